@@ -1,0 +1,31 @@
+# Two entry points (README "Quick start"): `make demo` and `make test`.
+PY      ?= python3.11
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+
+.PHONY: setup demo test test-all bench clean
+
+$(STAMP): pyproject.toml constraints.txt
+	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q -c constraints.txt -e ".[test]"
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+# the main job: a demo on the real CasA detections (later: the flagship study)
+demo: $(STAMP)
+	$(BIN)/robmot track ../shared/data/kitti-detections/casa out/demo-casa --preset casa
+	$(BIN)/robmot bench --quick
+
+# the whole test suite: default (fast) tests, then the slow ones
+test: $(STAMP)
+	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -m slow || [ $$? -eq 5 ]
+
+bench: $(STAMP)
+	$(BIN)/robmot bench
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

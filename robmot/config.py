@@ -1,0 +1,127 @@
+"""Typed, frozen tracker configuration and the per-detector presets (paper appendix table).
+
+Every field carries the paper's symbol and unit. Defaults are the paper's where the paper is
+explicit; the authors' C++ choices are switches (see README, "Tracker switches").
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Literal
+
+Association = Literal["hungarian", "greedy"]
+ValidityScore = Literal["paper", "code"]
+Output = Literal["online", "retrospective"]
+ReportBox = Literal["filtered", "detection"]
+CertaintyAs = Literal["variance", "std"]
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    # --- A. multi-stage observational gate (Algorithm 1) ---------------------------------
+    alpha_conf: float = 0.0        # α_conf: drop detections with score <= α_conf  [native score]
+    alpha_nconf: float = 0.0       # α_nconf: pass detections with score >= α_nconf [native score]
+    # --- B. association -------------------------------------------------------------------
+    sigma: float = 3.0             # σ: BEV Euclidean gate for association and the gate  [m]
+    association: Association = "hungarian"   # paper: Hungarian; authors' code: greedy NN
+    # --- C. constant-acceleration Kalman filter on (x, y, vx, vy, ax, ay) ----------------
+    dt: float = 0.1                # Δt between frames  [s] (KITTI 10 Hz)
+    use_dt_noise: bool = True      # add D_t to S = H P Hᵀ + R + D_t
+    dt_var_x: float = 0.034966     # D_t σ_x²  [m²]
+    dt_var_y: float = 0.019720     # D_t σ_y²  [m²]
+    r_var: float = 0.0             # R: LiDAR measurement noise variance per axis [m²]
+                                   # (paper has R_t; the authors' code has no R: 0)
+    p0_pos: float = 2.0            # initial P diagonal, position  [m²]
+    p0_vel: float = 4.0            # initial P diagonal, velocity  [m²/s²]
+    p0_acc: float = 8.0            # initial P diagonal, acceleration  [m²/s⁴]
+    q_v: float = 0.1               # process noise intensity (velocity block)
+    q_a: float = 0.01              # process noise intensity (acceleration / jerk block)
+    # --- D. trajectory validity mechanism -------------------------------------------------
+    use_validity: bool = True      # off: the usual baseline (score threshold + max-age)
+    alpha_legit: float = 25.0      # α_legit: confirm once f_t > α_legit  [score units]
+    validity_score: ValidityScore = "paper"  # "paper": s; "code": max(s, 1)
+    score_floor: float = 0.01      # paper mode: s <= score_floor is used as score_floor
+                                   # (the formula needs s > 0; see README)
+    # --- E. cache / termination -----------------------------------------------------------
+    sigma_est_certainty: float = 4.0   # σ_est_certainty: drop a track when P_xx or P_yy exceeds it
+    certainty_as: CertaintyAs = "variance"  # "variance": P_xx > σ_est (code, m²);
+                                            # "std": sqrt(P_xx) > σ_est (m)
+    # --- baseline used when use_validity=False (CasTrack / AB3DMOT style) ----------------
+    baseline_score_threshold: float = 0.0  # keep detections with score >= this
+    baseline_max_age: int = 12             # terminate after this many frames unmatched
+    # --- output ---------------------------------------------------------------------------
+    output: Output = "online"          # "online": reported from the confirming frame on;
+                                       # "retrospective": every frame of ever-confirmed tracks
+    report_box: ReportBox = "filtered" # matched tracks report the filtered state or the detection
+
+    def __post_init__(self):
+        _check_choice(self, "association", ("hungarian", "greedy"))
+        _check_choice(self, "validity_score", ("paper", "code"))
+        _check_choice(self, "output", ("online", "retrospective"))
+        _check_choice(self, "report_box", ("filtered", "detection"))
+        _check_choice(self, "certainty_as", ("variance", "std"))
+        for name in ("sigma", "dt", "sigma_est_certainty", "score_floor"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"TrackerConfig.{name}: expected > 0, got {getattr(self, name)!r}")
+        for name in ("dt_var_x", "dt_var_y", "r_var", "p0_pos", "p0_vel", "p0_acc", "q_v", "q_a"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"TrackerConfig.{name}: expected >= 0, got {getattr(self, name)!r}")
+        if self.alpha_conf > self.alpha_nconf:
+            raise ValueError("TrackerConfig: the gate needs alpha_conf <= alpha_nconf, got "
+                             f"{self.alpha_conf} > {self.alpha_nconf}")
+        if self.baseline_max_age < 0:
+            raise ValueError("TrackerConfig.baseline_max_age: expected >= 0")
+
+    def replace(self, **changes) -> "TrackerConfig":
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ValueError(f"TrackerConfig: unknown field(s) {sorted(unknown)}; "
+                             f"known: {[f.name for f in fields(self)]}")
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _check_choice(cfg, name, choices):
+    if getattr(cfg, name) not in choices:
+        raise ValueError(f"TrackerConfig.{name}: expected one of {list(choices)}, "
+                         f"got {getattr(cfg, name)!r}")
+
+
+# Paper appendix table (and the authors' code): σ (EclTh), α_legit (GhostRemTh),
+# α_nconf (ConfTh), α_conf (ConfThConfirmed), D_t = diag(XVar, YVar).
+PRESETS: dict[str, dict] = {
+    "casa":      dict(sigma=3.0, alpha_legit=25.0, alpha_nconf=0.0, alpha_conf=0.0,
+                      dt_var_x=0.034966, dt_var_y=0.019720),
+    "pointrcnn": dict(sigma=4.0, alpha_legit=35.0, alpha_nconf=0.0, alpha_conf=0.0,
+                      dt_var_x=0.030874, dt_var_y=0.009379),
+    "pvrcnn":    dict(sigma=2.0, alpha_legit=20.0, alpha_nconf=0.5, alpha_conf=0.5,
+                      dt_var_x=0.036383, dt_var_y=0.013067),
+    "virconv":   dict(sigma=4.0, alpha_legit=20.0, alpha_nconf=0.0, alpha_conf=-1.0,
+                      dt_var_x=0.017221, dt_var_y=0.005901),
+    "second":    dict(sigma=3.0, alpha_legit=10.0, alpha_nconf=-1.0, alpha_conf=-2.0,
+                      dt_var_x=0.039156, dt_var_y=0.014357),
+}
+
+
+def preset(name: str, **overrides) -> TrackerConfig:
+    """The appendix-table configuration of detector `name`, with optional field overrides.
+
+    The baseline score threshold defaults to the preset's α_nconf (the gate's own floor)."""
+    try:
+        base = PRESETS[name]
+    except KeyError:
+        raise ValueError(f"unknown preset {name!r}; known: {sorted(PRESETS)}") from None
+    kw = dict(base, baseline_score_threshold=base["alpha_nconf"])
+    return TrackerConfig(**kw).replace(**overrides) if overrides else TrackerConfig(**kw)
+
+
+# Named variants the testbed uses: name -> overrides applied on top of a preset.
+VARIANTS: dict[str, dict] = {
+    "robmot": {},
+    "robmot-no-dt": {"use_dt_noise": False},
+    "robmot-no-validity": {"use_validity": False},
+    # the authors' C++ choices, all at once
+    "robmot-code": {"association": "greedy", "validity_score": "code", "output": "retrospective",
+                    "report_box": "detection"},
+}

@@ -1,0 +1,105 @@
+"""Frames exchanged with the tracker, as structs of arrays.
+
+A frame is a handful of numpy arrays, never a list of objects. All coordinates are
+metres in a right-handed frame with z up (LiDAR or world), yaw in radians counter-clockwise
+from +x.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _f64(a, shape, name):
+    arr = np.ascontiguousarray(a, dtype=np.float64)
+    if arr.ndim != len(shape) or any(s is not None and arr.shape[i] != s for i, s in enumerate(shape)):
+        raise ValueError(f"Detections.{name}: expected shape {shape}, got {arr.shape}")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Detections:
+    """M detections of one frame.
+
+    xyz   (M,3) box centre [m]
+    lwh   (M,3) length (along heading), width, height [m]
+    yaw   (M,)  heading, counter-clockwise from +x [rad]
+    score (M,)  the detector's native score (may be negative)
+    """
+
+    xyz: np.ndarray
+    lwh: np.ndarray
+    yaw: np.ndarray
+    score: np.ndarray
+
+    def __post_init__(self):
+        xyz = _f64(self.xyz, (None, 3), "xyz")
+        m = xyz.shape[0]
+        object.__setattr__(self, "xyz", xyz)
+        object.__setattr__(self, "lwh", _f64(self.lwh, (m, 3), "lwh"))
+        object.__setattr__(self, "yaw", _f64(self.yaw, (m,), "yaw"))
+        object.__setattr__(self, "score", _f64(self.score, (m,), "score"))
+
+    def __len__(self) -> int:
+        return self.xyz.shape[0]
+
+    @staticmethod
+    def empty() -> "Detections":
+        return Detections(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
+
+    def take(self, idx) -> "Detections":
+        return Detections(self.xyz[idx], self.lwh[idx], self.yaw[idx], self.score[idx])
+
+
+@dataclass(frozen=True, eq=False)
+class Tracks:
+    """The tracker's cache after one step: every live track, reported or not.
+
+    ids        (T,)   track id, unique within a tracker's life
+    xyz        (T,3)  reported box centre, world frame [m]: the filtered (or, with
+                      ``report_box="detection"``, the detection's) position when matched,
+                      the predicted position x_{t|t-1} when coasting
+    xyz_pred   (T,3)  the prior x_{t|t-1} of this frame, before any update (drift is
+                      measured with it)
+    lwh        (T,3)  size of the last associated detection [m]
+    yaw        (T,)   heading of the last associated detection [rad]
+    velocity   (T,2)  filtered (vx, vy) [m/s]
+    P_diag     (T,6)  diagonal of the state covariance (x, y, vx, vy, ax, ay)
+    confirmed  (T,)   validity mechanism has confirmed the track (never reverts)
+    certainty  (T,)   validity score f_t
+    matched    (T,)   associated with a detection this frame (False = coasting)
+    det_index  (T,)   index into this frame's input detections, -1 when coasting
+    score      (T,)   score of the associated detection this frame (nan when coasting)
+    reported   (T,)   what an online tracker outputs this frame
+    """
+
+    ids: np.ndarray
+    xyz: np.ndarray
+    xyz_pred: np.ndarray
+    lwh: np.ndarray
+    yaw: np.ndarray
+    velocity: np.ndarray
+    P_diag: np.ndarray
+    confirmed: np.ndarray
+    certainty: np.ndarray
+    matched: np.ndarray
+    det_index: np.ndarray
+    score: np.ndarray
+    reported: np.ndarray
+    frame: int = field(default=0)
+
+    def __len__(self) -> int:
+        return self.ids.shape[0]
+
+    def take(self, mask) -> "Tracks":
+        kw = {k: getattr(self, k)[mask] for k in _TRACK_ARRAYS}
+        return Tracks(frame=self.frame, **kw)
+
+    @property
+    def coasting(self) -> np.ndarray:
+        return ~self.matched
+
+
+_TRACK_ARRAYS = ("ids", "xyz", "xyz_pred", "lwh", "yaw", "velocity", "P_diag", "confirmed",
+                 "certainty", "matched", "det_index", "score", "reported")

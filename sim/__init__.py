@@ -1,0 +1,1 @@
+"""The RobMOT testbed: truth sources, sensor and noise models, scenarios, runner, metrics."""

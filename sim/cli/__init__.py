@@ -1,0 +1,61 @@
+"""The `robmot` console command.
+
+Each subcommand lives in its own module `sim.cli.<name>` exposing
+``add_arguments(parser)`` and ``run(args) -> int``; heavy imports stay inside ``run``.
+Errors meant for the user are raised as ``UserError`` and printed as one line.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from sim.errors import UserError
+
+# name -> (module, one-line help)
+SUBCOMMANDS = {
+    "track": ("sim.cli.track", "track KITTI detection files with RobMOT"),
+    "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
+    "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
+    "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="robmot",
+        description="RobMOT 3D multi-object tracker and its simulation testbed.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (module, help_) in SUBCOMMANDS.items():
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:  # a subcommand not built yet
+            if exc.name != module:
+                raise
+            continue
+        p = sub.add_parser(name, help=help_, description=(mod.__doc__ or help_).strip(),
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except UserError as exc:
+        print(f"robmot {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

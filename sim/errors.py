@@ -1,0 +1,25 @@
+"""Errors the user caused: the CLI prints them as one line and exits non-zero."""
+
+
+class UserError(Exception):
+    """Bad input from the user (file, field, argument). Printed as one line, exit code 2."""
+
+
+class ConfigError(UserError):
+    """A scenario/study/config file is wrong: names the file, the field and what was expected."""
+
+    def __init__(self, where: str, field: str, expected: str, got=None):
+        self.where, self.field, self.expected = where, field, expected
+        msg = f"{where}: field '{field}': expected {expected}"
+        if got is not None:
+            msg += f", got {got!r}"
+        super().__init__(msg)
+
+
+class InputFormatError(UserError):
+    """A data file (KITTI layout, calib, poses) is malformed: names the file and line."""
+
+    def __init__(self, path, line: int | None, problem: str):
+        self.path, self.line, self.problem = str(path), line, problem
+        loc = f"{path}:{line}" if line is not None else f"{path}"
+        super().__init__(f"{loc}: {problem}")
