@@ -52,6 +52,9 @@ class TrackerConfig:
     output: Output = "online"          # "online": reported from the confirming frame on;
                                        # "retrospective": every frame of ever-confirmed tracks
     report_box: ReportBox = "filtered" # matched tracks report the filtered state or the detection
+    report_coasting: bool = False      # also report confirmed tracks on frames with no detection
+                                       # (their prediction); the authors' code reports only
+                                       # detected objects (processDetectedObjectsOnly = true)
 
     def __post_init__(self):
         _check_choice(self, "association", ("hungarian", "greedy"))

@@ -1,0 +1,22 @@
+"""A. Multi-stage observational gate (paper Algorithm 1).
+
+A detection with score ≤ α_conf is dropped; one with score ≥ α_nconf passes; one in between
+passes only when it lies within σ (BEV Euclidean) of a confirmed track's last state estimate.
+The paper gates before projecting to the world; distances are frame-invariant, so we compare
+world-frame detections with world-frame tracks, which is the same test.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def observational_gate(score: np.ndarray, det_xy: np.ndarray, confirmed_xy: np.ndarray,
+                       alpha_conf: float, alpha_nconf: float, sigma: float) -> np.ndarray:
+    """Boolean mask (M,) of the detections that pass."""
+    passed = score >= alpha_nconf
+    middle = (score > alpha_conf) & ~passed
+    if middle.any() and confirmed_xy.shape[0]:
+        d = det_xy[middle, None, :] - confirmed_xy[None, :, :]
+        near = ((d * d).sum(axis=2) <= sigma * sigma).any(axis=1)
+        passed[np.flatnonzero(middle)[near]] = True
+    return passed

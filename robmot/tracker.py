@@ -1,0 +1,195 @@
+"""The RobMOT tracker: one `step` per frame, in the order of the paper's pipeline figure.
+
+    A  gate        drop / pass / pass-if-near-a-confirmed-track        (Algorithm 1)
+       project     LiDAR → world with the ego pose
+    B  associate   detections ↔ predicted track positions, BEV distance ≤ σ
+    C  update      Kalman update of matched tracks, S = H P Hᵀ + R + D_t
+    D  validity    f_t = s·e^(−d) − d/s + f_k; confirm once f > α_legit
+       birth       unmatched detections start tracks
+       report      snapshot of the cache for this frame
+    C  predict     every track to the next frame
+    E  cache       drop tracks whose P_xx or P_yy exceeds σ_est_certainty
+
+All tracks live in a struct of arrays; the filter runs over all of them at once.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from robmot.association import associate
+from robmot.cache import too_old, uncertain
+from robmot.config import TrackerConfig
+from robmot.gate import observational_gate
+from robmot.kalman import CAFilterBank
+from robmot.projection import to_world
+from robmot.types import Detections, Tracks
+from robmot.validity import certainty_increment, effective_score
+
+_STATE_FIELDS = ("ids", "x", "P", "z", "lwh", "yaw", "f", "confirmed", "last", "score")
+
+
+class Tracker:
+    """RobMOT on one sequence. `step` once per frame, in order; `reset` for a new sequence."""
+
+    def __init__(self, config: TrackerConfig | None = None):
+        self.config = config if config is not None else TrackerConfig()
+        c = self.config
+        noise = (c.r_var + (c.dt_var_x if c.use_dt_noise else 0.0),
+                 c.r_var + (c.dt_var_y if c.use_dt_noise else 0.0))
+        if noise[0] <= 0 or noise[1] <= 0:
+            # without D_t and R the innovation covariance of a fresh track is still P0 > 0,
+            # but after many updates S → 0; keep it strictly positive
+            noise = (max(noise[0], 1e-9), max(noise[1], 1e-9))
+        self.kf = CAFilterBank(c.dt, c.q_v, c.q_a, (c.p0_pos, c.p0_vel, c.p0_acc), noise)
+        self.reset()
+
+    def reset(self) -> None:
+        self.frame = 0
+        self._next_id = 0
+        self.ids = np.zeros(0, dtype=np.int64)
+        self.x = np.zeros((0, 2, 3))           # (track, axis, [p v a]) — predicted for `frame`
+        self.P = np.zeros((0, 2, 3, 3))
+        self.z = np.zeros(0)                   # z of the last associated detection
+        self.lwh = np.zeros((0, 3))
+        self.yaw = np.zeros(0)
+        self.f = np.zeros(0)                   # validity score f
+        self.confirmed = np.zeros(0, dtype=bool)
+        self.last = np.zeros(0, dtype=np.int64)  # k: frame of the last associated detection
+        self.score = np.zeros(0)
+
+    def __len__(self) -> int:
+        return self.ids.shape[0]
+
+    # ------------------------------------------------------------------------------------
+    def step(self, detections: Detections, ego_pose: np.ndarray | None = None) -> Tracks:
+        c, t = self.config, self.frame
+        xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
+        score = detections.score
+        x_prior = self.x[:, :, 0].copy()       # x_{t|t-1} of every cached track
+
+        # A. gate
+        if c.use_validity:
+            keep = observational_gate(score, xyz[:, :2], x_prior[self.confirmed],
+                                      c.alpha_conf, c.alpha_nconf, c.sigma)
+        else:
+            keep = score >= c.baseline_score_threshold
+        det_idx = np.flatnonzero(keep)
+
+        # B. associate
+        di, ti = associate(xyz[det_idx, :2], x_prior, c.sigma, c.association)
+        di = det_idx[di]
+
+        # C. update the matched tracks
+        if ti.size:
+            self.x[ti], self.P[ti] = self.kf.update(self.x[ti], self.P[ti], xyz[di, :2])
+            # D. validity: d = t − (k + 1) frames of absence
+            if c.use_validity:
+                d = (t - self.last[ti] - 1).astype(np.float64)
+                self.f[ti] += certainty_increment(score[di], d, c.validity_score, c.score_floor)
+                self.confirmed[ti] |= self.f[ti] > c.alpha_legit
+            self.last[ti] = t
+            self.z[ti] = xyz[di, 2]
+            self.lwh[ti] = detections.lwh[di]
+            self.yaw[ti] = yaw[di]
+            self.score[ti] = score[di]
+
+        # birth: unmatched gated detections start tracks
+        unmatched = np.ones(score.shape[0], dtype=bool)
+        unmatched[di] = False
+        born = det_idx[unmatched[det_idx]]
+        n_old = self.ids.shape[0]
+        if born.size:
+            self._birth(born, xyz, yaw, score, detections.lwh, t)
+
+        tracks = self._snapshot(t, n_old, ti, di, born, x_prior, xyz)
+
+        # C. predict every track to t+1;  E. cache
+        self.x, self.P = self.kf.predict(self.x, self.P)
+        if c.use_validity:
+            drop = uncertain(self.P[:, 0, 0, 0], self.P[:, 1, 0, 0], c.sigma_est_certainty,
+                             c.certainty_as)
+        else:
+            drop = too_old(t - self.last, c.baseline_max_age)
+        if drop.any():
+            self._keep(~drop)
+        self.frame = t + 1
+        return tracks
+
+    # ------------------------------------------------------------------------------------
+    def _birth(self, born, xyz, yaw, score, lwh, t):
+        c = self.config
+        n = born.size
+        x0, P0 = self.kf.init(xyz[born, :2])
+        if c.use_validity:
+            # first observation: d = 0, f = s·e⁰ − 0 + 0 = s
+            f0 = effective_score(score[born], c.validity_score, c.score_floor)
+            conf0 = f0 > c.alpha_legit
+        else:
+            f0 = np.zeros(n)
+            conf0 = np.ones(n, dtype=bool)     # baseline: every gated track is reported
+        self.ids = np.concatenate([self.ids, np.arange(self._next_id, self._next_id + n)])
+        self._next_id += n
+        self.x = np.concatenate([self.x, x0])
+        self.P = np.concatenate([self.P, P0])
+        self.z = np.concatenate([self.z, xyz[born, 2]])
+        self.lwh = np.concatenate([self.lwh, lwh[born]])
+        self.yaw = np.concatenate([self.yaw, yaw[born]])
+        self.f = np.concatenate([self.f, f0])
+        self.confirmed = np.concatenate([self.confirmed, conf0])
+        self.last = np.concatenate([self.last, np.full(n, t, dtype=np.int64)])
+        self.score = np.concatenate([self.score, score[born]])
+
+    def _keep(self, mask):
+        for name in _STATE_FIELDS:
+            setattr(self, name, getattr(self, name)[mask])
+
+    def _snapshot(self, t, n_old, ti, di, born, x_prior, det_xyz) -> Tracks:
+        c = self.config
+        T = self.ids.shape[0]
+        matched = np.zeros(T, dtype=bool)
+        matched[ti] = True
+        matched[n_old:] = True
+        det_index = np.full(T, -1, dtype=np.int64)
+        det_index[ti] = di
+        det_index[n_old:] = born
+        xy = self.x[:, :, 0]
+        xyz = np.empty((T, 3))
+        xyz[:, :2] = xy
+        xyz[:, 2] = self.z
+        if c.report_box == "detection" and ti.size:
+            xyz[ti] = det_xyz[di]
+        xyz_pred = xyz.copy()
+        xyz_pred[:n_old, :2] = x_prior          # new tracks have no prior: their detection
+        P = self.P
+        P_diag = np.stack([P[:, 0, 0, 0], P[:, 1, 0, 0], P[:, 0, 1, 1], P[:, 1, 1, 1],
+                           P[:, 0, 2, 2], P[:, 1, 2, 2]], axis=1)
+        score = np.where(matched, self.score, np.nan)
+        reported = self.confirmed & (matched | c.report_coasting)
+        return Tracks(ids=self.ids.copy(), xyz=xyz, xyz_pred=xyz_pred, lwh=self.lwh.copy(),
+                      yaw=self.yaw.copy(), velocity=self.x[:, :, 1].copy(), P_diag=P_diag,
+                      confirmed=self.confirmed.copy(), certainty=self.f.copy(),
+                      matched=matched, det_index=det_index, score=score, reported=reported,
+                      frame=t)
+
+
+def finalize_output(history: list[Tracks], config: TrackerConfig) -> list[Tracks]:
+    """Apply the output mode to a finished sequence.
+
+    online: unchanged (each frame reports its confirmed tracks).
+    retrospective (the authors' code): every frame of every track that was ever confirmed,
+    frames before its confirmation included."""
+    if config.output == "online" or not history:
+        return history
+    ever = np.unique(np.concatenate([h.ids[h.confirmed] for h in history] or [np.zeros(0, int)]))
+    out = []
+    for h in history:
+        shown = h.matched | config.report_coasting
+        reported = np.isin(h.ids, ever) & shown
+        out.append(Tracks(**{**{k: getattr(h, k) for k in _track_fields()},
+                             "reported": reported, "frame": h.frame}))
+    return out
+
+
+def _track_fields():
+    from robmot.types import _TRACK_ARRAYS
+    return [k for k in _TRACK_ARRAYS if k != "reported"]

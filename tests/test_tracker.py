@@ -1,0 +1,272 @@
+"""Behaviour of the tracker's modules: validity, gate, association, cache, output switches."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from robmot import Detections, Tracker, TrackerConfig, preset
+from robmot.association import associate
+from robmot.gate import observational_gate
+from robmot.kalman import full_matrices
+from robmot.tracker import finalize_output
+from robmot.validity import certainty_increment
+
+
+def dets(xy, score, z=0.0):
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    m = xy.shape[0]
+    return Detections(np.c_[xy, np.full(m, z)], np.tile([4.5, 1.8, 1.5], (m, 1)), np.zeros(m),
+                      np.asarray(score, dtype=float).reshape(m))
+
+
+# ---- D. validity score, hand-computed on a grid of (s, d) -------------------------------
+@pytest.mark.parametrize("s,d,expected", [
+    (5.0, 0, 5.0),                                   # 5·e⁰ − 0/5
+    (5.0, 1, 5 * math.exp(-1) - 1 / 5),              # 1.8394 − 0.2
+    (2.0, 3, 2 * math.exp(-3) - 3 / 2),              # 0.0996 − 1.5
+    (0.5, 2, 0.5 * math.exp(-2) - 2 / 0.5),          # 0.0677 − 4
+    (10.0, 0, 10.0),
+    (0.2, 0, 0.2),
+])
+def test_validity_increment_paper(s, d, expected):
+    got = certainty_increment(np.array([s]), np.array([float(d)]), "paper")
+    assert got[0] == pytest.approx(expected, abs=1e-12)
+
+
+@pytest.mark.parametrize("s,d,expected", [
+    (0.3, 0, 1.0),                      # max(s,1) = 1
+    (0.3, 2, math.exp(-2) - 2.0),
+    (-1.5, 1, math.exp(-1) - 1.0),
+    (4.0, 1, 4 * math.exp(-1) - 0.25),  # s ≥ 1 unchanged
+])
+def test_validity_increment_code(s, d, expected):
+    got = certainty_increment(np.array([s]), np.array([float(d)]), "code")
+    assert got[0] == pytest.approx(expected, abs=1e-12)
+
+
+def test_nonpositive_score_uses_floor_in_paper_mode():
+    got = certainty_increment(np.array([-2.0, 0.0]), np.array([0.0, 1.0]), "paper", 0.01)
+    assert got[0] == pytest.approx(0.01)
+    assert got[1] == pytest.approx(0.01 * math.exp(-1) - 100.0)
+
+
+def test_confirmation_when_f_exceeds_alpha_legit():
+    # casa: α_legit = 25. Score 6 every frame: f = 6, 12, 18, 24, 30 → confirmed at frame 4
+    tr = Tracker(preset("casa"))
+    conf = [bool(tr.step(dets([[10, 0]], [6.0])).confirmed[0]) for _ in range(6)]
+    assert conf == [False, False, False, False, True, True]
+
+
+def test_gap_penalises_certainty():
+    tr = Tracker(preset("casa"))
+    tr.step(dets([[10, 0]], [6.0]))
+    tr.step(Detections.empty())
+    tr.step(Detections.empty())
+    out = tr.step(dets([[10, 0]], [6.0]))         # d = 3 − (0 + 1) = 2
+    assert out.certainty[0] == pytest.approx(6 + 6 * math.exp(-2) - 2 / 6)
+
+
+def test_confirmed_track_never_reverts_and_survives_coasting():
+    tr = Tracker(preset("casa"))
+    for _ in range(5):
+        tr.step(dets([[10, 0]], [9.0]))
+    for _ in range(5):
+        out = tr.step(Detections.empty())
+        assert out.confirmed.all() and len(out) == 1
+        assert not out.matched[0] and not out.reported[0]   # coasting is not reported by default
+
+
+# ---- A. gate (Algorithm 1) ---------------------------------------------------------------
+def test_gate_three_bands():
+    score = np.array([-3.0, -2.0, -1.5, -1.5, 0.0, 2.0])
+    xy = np.array([[0, 0], [0, 0], [0, 0], [50, 0], [50, 0], [80, 0]], dtype=float)
+    confirmed = np.array([[1.0, 0.0]])
+    # α_conf = −2 (drop ≤), α_nconf = −1 (pass ≥), σ = 3
+    got = observational_gate(score, xy, confirmed, -2.0, -1.0, 3.0)
+    assert got.tolist() == [False, False, True, False, True, True]
+
+
+def test_gate_middle_band_needs_confirmed_track():
+    got = observational_gate(np.array([-1.5]), np.array([[0.0, 0.0]]), np.zeros((0, 2)), -2, -1, 3)
+    assert not got[0]
+
+
+def test_gate_distance_is_inclusive_at_sigma():
+    got = observational_gate(np.array([-1.5]), np.array([[3.0, 0.0]]), np.array([[0.0, 0.0]]),
+                             -2, -1, 3.0)
+    assert got[0]
+
+
+def test_tracker_gate_uses_confirmed_tracks_only():
+    cfg = preset("second")          # α_conf −2, α_nconf −1, σ 3, α_legit 10
+    tr = Tracker(cfg)
+    tr.step(dets([[0, 0]], [-1.5]))  # middle band, nothing confirmed → dropped
+    assert len(tr) == 0
+    for _ in range(5):
+        tr.step(dets([[0, 0]], [3.0]))
+    assert tr.confirmed.all()
+    out = tr.step(dets([[0.5, 0]], [-1.5]))   # near a confirmed track → passes and matches
+    assert out.matched[0] and out.score[0] == -1.5
+
+
+# ---- B. association -----------------------------------------------------------------------
+def test_hungarian_beats_greedy_on_crossing_case():
+    # greedy takes the closest pair (d0, B: 0.1) first; d1 is then 2.2 m from A > σ.
+    # Hungarian matches both: (d0, A) 1.0 and (d1, B) 1.1
+    det = np.array([[1.0, 0.0], [2.2, 0.0]])
+    trk = np.array([[0.0, 0.0], [1.1, 0.0]])
+    dg, tg = associate(det, trk, 1.5, "greedy")
+    dh, th = associate(det, trk, 1.5, "hungarian")
+    assert sorted(zip(dg.tolist(), tg.tolist())) == [(0, 1)]
+    assert sorted(zip(dh.tolist(), th.tolist())) == [(0, 0), (1, 1)]
+
+
+def test_association_respects_sigma():
+    d, t = associate(np.array([[0.0, 0.0]]), np.array([[3.01, 0.0]]), 3.0)
+    assert d.size == 0 and t.size == 0
+
+
+def test_unmatched_detection_starts_track_and_ids_unique():
+    tr = Tracker(preset("casa"))
+    out = tr.step(dets([[0, 0], [10, 0]], [5, 5]))
+    assert out.ids.tolist() == [0, 1]
+    out = tr.step(dets([[0.1, 0], [10.1, 0], [30, 0]], [5, 5, 5]))
+    assert sorted(out.ids.tolist()) == [0, 1, 2]
+    assert out.det_index[out.ids == 2][0] == 2
+
+
+# ---- E. cache -----------------------------------------------------------------------------
+def _frames_until_uncertain(cfg):
+    F, Q, _ = full_matrices(cfg.dt, cfg.q_v, cfg.q_a)
+    P = np.diag([cfg.p0_pos] * 2 + [cfg.p0_vel] * 2 + [cfg.p0_acc] * 2)
+    n = 0
+    while True:
+        P = F @ P @ F.T + Q
+        n += 1
+        if P[0, 0] > cfg.sigma_est_certainty:
+            return n
+
+
+def test_unobserved_track_dropped_when_variance_exceeds_sigma_est():
+    cfg = preset("casa")
+    n = _frames_until_uncertain(cfg)      # predictions after birth until P_xx > 4
+    tr = Tracker(cfg)
+    tr.step(dets([[0, 0]], [0.5]))
+    alive = 1
+    for _ in range(20):
+        if len(tr) == 0:
+            break
+        tr.step(Detections.empty())
+        alive += 1
+    # birth frame + (n − 1) coasting frames are reported in the cache, then it is dropped
+    assert alive == n
+    assert len(tr) == 0
+
+
+def test_certainty_as_std_keeps_tracks_longer():
+    a = _frames_until_uncertain(preset("casa"))
+    tr = Tracker(preset("casa", certainty_as="std"))
+    tr.step(dets([[0, 0]], [0.5]))
+    for _ in range(a + 1):
+        tr.step(Detections.empty())
+    assert len(tr) == 1
+
+
+def test_baseline_max_age_and_score_threshold():
+    cfg = preset("casa", use_validity=False, baseline_score_threshold=1.0, baseline_max_age=3)
+    tr = Tracker(cfg)
+    out = tr.step(dets([[0, 0], [20, 0]], [2.0, 0.5]))
+    assert len(out) == 1 and out.reported.all()        # reported from birth, low score dropped
+    for k in range(3):
+        out = tr.step(Detections.empty())
+        assert len(out) == 1
+    assert len(tr) == 0                                  # 3 frames unmatched → dropped
+
+
+# ---- switches ----------------------------------------------------------------------------
+def test_report_box_detection_reports_the_detection():
+    tr = Tracker(preset("casa", report_box="detection"))
+    tr.step(dets([[0, 0]], [9.0]))
+    out = tr.step(dets([[0.3, 0.1]], [9.0], z=0.7))
+    np.testing.assert_allclose(out.xyz[0], [0.3, 0.1, 0.7])
+    tr2 = Tracker(preset("casa"))
+    tr2.step(dets([[0, 0]], [9.0]))
+    out2 = tr2.step(dets([[0.3, 0.1]], [9.0]))
+    assert not np.allclose(out2.xyz[0, :2], [0.3, 0.1])  # filtered lies between prior and z
+
+
+def test_no_dt_changes_the_gain():
+    a = Tracker(preset("casa"))
+    b = Tracker(preset("casa", use_dt_noise=False))
+    for k in range(3):
+        oa = a.step(dets([[k * 0.1, 0]], [9.0]))
+        ob = b.step(dets([[k * 0.1, 0]], [9.0]))
+    assert not np.allclose(oa.xyz, ob.xyz)
+    assert ob.P_diag[0, 0] < oa.P_diag[0, 0]
+
+
+def test_retrospective_output_reports_frames_before_confirmation():
+    cfg = preset("casa", output="retrospective")
+    tr = Tracker(cfg)
+    hist = [tr.step(dets([[0, 0]], [6.0])) for _ in range(6)]
+    assert [bool(h.reported[0]) for h in hist] == [False] * 4 + [True] * 2   # online
+    final = finalize_output(hist, cfg)
+    assert all(bool(h.reported[0]) for h in final)
+
+
+def test_ego_pose_projects_to_world():
+    pose = np.eye(4)
+    c, s = math.cos(math.pi / 2), math.sin(math.pi / 2)
+    pose[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    pose[:3, 3] = [100.0, 50.0, 1.7]
+    tr = Tracker(preset("casa"))
+    out = tr.step(dets([[10, 0]], [5.0]), ego_pose=pose)
+    np.testing.assert_allclose(out.xyz[0], [100.0, 60.0, 1.7], atol=1e-12)
+    assert out.yaw[0] == pytest.approx(math.pi / 2)
+
+
+def test_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="association"):
+        TrackerConfig(association="auction")
+    with pytest.raises(ValueError, match="alpha_conf"):
+        TrackerConfig(alpha_conf=1.0, alpha_nconf=0.0)
+    with pytest.raises(ValueError, match="unknown preset"):
+        preset("yolo")
+    with pytest.raises(ValueError, match="unknown field"):
+        preset("casa", sigmaa=2)
+
+
+def test_presets_have_appendix_values():
+    p = preset("virconv")
+    assert (p.sigma, p.alpha_legit, p.alpha_nconf, p.alpha_conf) == (4.0, 20.0, 0.0, -1.0)
+    assert (p.dt_var_x, p.dt_var_y) == (0.017221, 0.005901)
+    p = preset("pvrcnn")
+    assert (p.sigma, p.alpha_legit, p.alpha_nconf, p.alpha_conf) == (2.0, 20.0, 0.5, 0.5)
+
+
+# ---- properties (hypothesis) -------------------------------------------------------------
+frame_st = st.lists(
+    st.tuples(st.floats(-60, 60), st.floats(-60, 60), st.floats(-12, 17)), max_size=25)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(frame_st, min_size=1, max_size=30),
+       st.sampled_from(["casa", "pointrcnn", "pvrcnn", "virconv", "second"]),
+       st.sampled_from(["hungarian", "greedy"]), st.booleans(), st.booleans())
+def test_random_streams_invariants(frames, name, assoc, validity, dt_on):
+    tr = Tracker(preset(name, association=assoc, use_validity=validity, use_dt_noise=dt_on))
+    ever_confirmed = set()
+    for fr in frames:
+        xy = np.array([[a, b] for a, b, _ in fr], dtype=float).reshape(-1, 2)
+        sc = np.array([s for *_, s in fr], dtype=float)
+        out = tr.step(dets(xy, sc))
+        assert len(set(out.ids.tolist())) == len(out)                       # unique ids
+        for name_ in ("xyz", "xyz_pred", "velocity", "P_diag", "certainty", "lwh", "yaw"):
+            assert np.isfinite(getattr(out, name_)).all(), name_             # no NaN leaves
+        now = set(out.ids[out.confirmed].tolist())
+        assert ever_confirmed & set(out.ids.tolist()) <= now                 # never reverts
+        ever_confirmed |= now
+        assert (out.det_index[out.matched] >= 0).all()
+        assert np.unique(out.det_index[out.matched]).size == out.matched.sum()
+        assert (out.P_diag > 0).all()
