@@ -11,14 +11,12 @@ Pairs farther than σ are never matched; unmatched detections start new tracks.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 _EMPTY = np.zeros(0, dtype=np.intp)
 
 
 def pairwise_distance(det_xy: np.ndarray, trk_xy: np.ndarray) -> np.ndarray:
-    d = det_xy[:, None, :] - trk_xy[None, :, :]
-    return np.sqrt((d * d).sum(axis=2))
+    return np.hypot(det_xy[:, 0:1] - trk_xy[:, 0], det_xy[:, 1:2] - trk_xy[:, 1])
 
 
 def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str = "hungarian"):
@@ -40,6 +38,8 @@ def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str 
             r, c = _single(sub, ok)
         else:
             cost = np.where(ok, sub, (sigma + 1.0) * (min(sub.shape) + 1))
+            from scipy.optimize import linear_sum_assignment  # lazy: scipy.optimize is slow to import
+
             r, c = linear_sum_assignment(cost)
             keep = ok[r, c]
             r, c = r[keep], c[keep]

@@ -16,7 +16,9 @@ def observational_gate(score: np.ndarray, det_xy: np.ndarray, confirmed_xy: np.n
     passed = score >= alpha_nconf
     middle = (score > alpha_conf) & ~passed
     if middle.any() and confirmed_xy.shape[0]:
-        d = det_xy[middle, None, :] - confirmed_xy[None, :, :]
-        near = ((d * d).sum(axis=2) <= sigma * sigma).any(axis=1)
+        m = det_xy[middle]
+        dx = m[:, 0:1] - confirmed_xy[:, 0]
+        dy = m[:, 1:2] - confirmed_xy[:, 1]
+        near = (dx * dx + dy * dy <= sigma * sigma).any(axis=1)
         passed[np.flatnonzero(middle)[near]] = True
     return passed
