@@ -18,6 +18,10 @@ SUBCOMMANDS = {
     "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
+    "study": ("sim.cli.study", "run a noise study (grid of runs) on a local pool or a Ray cluster"),
+    "report": ("sim.cli.report", "write the Markdown + PNG report of a finished study"),
+    "regress": ("sim.cli.regress", "run the regression suite against a committed baseline"),
+    "view": ("sim.cli.view", "build (and open) a Rerun recording of a finished run"),
 }
 
 

@@ -1,0 +1,80 @@
+"""Simulate a scenario, track it, score it, and write a run folder.
+
+  robmot run parked_drift --seed 0 --out runs/pd
+  robmot run scenarios/ghost_storm.yaml --out runs/gs --tracker robmot-no-validity
+  robmot run dense_traffic --out runs/dt --preset pvrcnn --set noise.sigma_scale=2
+  robmot run parked_drift --out runs/other --tracks-from their_results/   # score other tracks
+
+SCENARIO is a scenario file, or the name of one in scenarios/. The run folder holds
+truth/0000.txt (KITTI labels, not-evaluable truth as DontCare), detections/0000.txt,
+detections_meta/0000.txt, tracks/0000.txt (KITTI tracking layout, camera coordinates of each
+frame's ego), metrics.json and config.yaml (the resolved configuration and seeds). The same
+scenario and seed give byte-identical files. A wrong scenario file or --set gives one error
+naming the file and the field, exit code 2, and nothing written.
+"""
+from __future__ import annotations
+
+import sys
+
+
+def add_arguments(p) -> None:
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario file or name in scenarios/")
+    p.add_argument("--seed", type=int, default=None, help="root seed (default: the scenario's)")
+    p.add_argument("--out", required=True, metavar="DIR", help="run folder to write")
+    p.add_argument("--tracker", default=None, metavar="NAME",
+                   help="tracker from the registry (default: the scenario's tracker.name)")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="tracker preset (default: the scenario's tracker.preset)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
+                   help="override a scenario field by dotted path, e.g. noise.sigma_scale=2, "
+                        "tracker.set.use_dt_noise=false, duration=10 (repeatable)")
+    p.add_argument("--rerun", default=None, metavar="FILE",
+                   help="also write a rerun recording (.rrd) of the run")
+    p.add_argument("--tracks-from", default=None, metavar="DIR",
+                   help="score KITTI-layout tracks another tool wrote for this scenario and seed "
+                        "(DIR/tracks/0000.txt, DIR/0000.txt or a file) instead of tracking")
+    p.add_argument("--no-cache", action="store_true", help="recompute the truth, ignore the cache")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args) -> int:
+    from sim.runner import run_scenario, summary_line
+    from sim.scenario import load_scenario
+
+    overrides = list(args.overrides)
+    if args.seed is not None:
+        overrides.append(f"seed={args.seed}")
+    if args.tracker is not None:
+        overrides.append(f"tracker.name={args.tracker}")
+    if args.preset is not None:
+        overrides.append(f"tracker.preset={args.preset}")
+    scenario = load_scenario(args.scenario, overrides)
+    rerun_log = _rerun_logger(args.rerun) if args.rerun else None
+    result = run_scenario(scenario, out_dir=args.out, use_cache=not args.no_cache,
+                          progress=not args.quiet and scenario.n_frames >= 500,
+                          tracks_from=args.tracks_from)
+    if rerun_log is not None:
+        rerun_log(result, args.rerun)
+    print(summary_line(result), file=sys.stderr)
+    return 0
+
+
+def _rerun_logger(path):
+    """The visualiser's entry point, checked before anything runs (so a missing one fails fast)."""
+    from sim.errors import UserError
+
+    try:
+        from sim.viz import record_run
+    except (ImportError, AttributeError):
+        raise UserError("--rerun: the rerun visualiser (sim.viz.record_run) is not available "
+                        "in this build") from None
+
+    def log(result, rrd):
+        import yaml
+
+        s = result.scenario
+        record_run(rrd, f"{s.name}-seed{s.seed}-{result.tracker_name}", result.truth,
+                   result.sensor, result.tracks, occluders=result.occluders,
+                   sensor_range=s.sensor.range_max, fov_deg=s.sensor.fov_deg,
+                   config_text=yaml.safe_dump(result.config, sort_keys=False))
+    return log

@@ -1,0 +1,388 @@
+"""Run one scenario: truth → sensor → tracker → metrics, and write its run folder.
+
+    from sim.scenario import load_scenario
+    from sim.runner import run_scenario
+    result = run_scenario(load_scenario("parked_drift"), out_dir="runs/pd", tracker="robmot")
+
+Per frame: truth (from the truth cache) → SensorModel.observe → tracker.step(sensor_frame,
+ego_pose); then tracker.finalize(history) and sim.metrics.evaluate. One root seed,
+`np.random.SeedSequence(scenario.seed).spawn(3)`: [truth source, sensor + noise, tracker].
+
+Run folder (KITTI tracking layouts in each frame's ego camera coordinates, DESIGN.md):
+
+    truth/0000.txt            labels; not-evaluable truth (hidden, out of range/FOV) as DontCare
+    detections/0000.txt       18 columns, track id -1, the detector's native score
+    detections_meta/0000.txt  per detection line: frame truth_id origin ghost_id
+    tracks/0000.txt           reported tracks, score column = the track's validity score f_t
+    metrics.json              sim.metrics.evaluate
+    config.yaml               resolved scenario + tracker config, seeds, versions (written last)
+
+The folder is built as a hidden sibling `.DIR.tmp-<pid>` and renamed into place only when
+complete, so an error leaves nothing half-written. Same scenario + seed ⇒ byte-identical files.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from robmot.types import Tracks
+from sim.errors import UserError
+from sim.frames import KINDS, SensorFrame, TruthFrame
+from sim.scenario import Scenario, _plain
+
+SEQUENCE = "0000"
+N_STREAMS = 3  # SeedSequence children: truth source, sensor + noise, tracker
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult:
+    scenario: Scenario
+    tracker_name: str
+    truth: list[TruthFrame]
+    sensor: list[SensorFrame]
+    tracks: list[Tracks]          # the tracker's final history (reported masks final)
+    metrics: dict
+    out_dir: Path | None
+    truth_cache_hit: bool
+    occluders: list = field(default_factory=list)  # static BEV polygons the sensor used
+    config: dict = field(default_factory=dict)     # what config.yaml holds
+    timings: dict = field(default_factory=dict)    # seconds per stage
+
+
+# --------------------------------------------------------------------------------------------
+# seeds, stages
+# --------------------------------------------------------------------------------------------
+def seed_streams(seed: int) -> list[np.random.SeedSequence]:
+    return np.random.SeedSequence(seed).spawn(N_STREAMS)
+
+
+def truth_seed(seed: int) -> int:
+    """The integer seed the truth source gets (32 bits: simulators such as SUMO take that)."""
+    return int(seed_streams(seed)[0].generate_state(1, np.uint32)[0])
+
+
+def load_scenario_truth(scenario: Scenario, use_cache: bool = True):
+    from sim.truth.cache import load_truth
+
+    return load_truth(scenario.source_name, scenario.source_settings, where=scenario.where,
+                      seed=truth_seed(scenario.seed), dt=scenario.dt, n_frames=scenario.n_frames,
+                      use_cache=use_cache)
+
+
+def all_occluders(scenario: Scenario, truth) -> list[np.ndarray]:
+    return [o.polygon for o in scenario.occluders] + list(truth.occluders)
+
+
+def make_sensor(scenario: Scenario, occluders: list[np.ndarray]):
+    from sim.sensor import SensorModel
+
+    return SensorModel(scenario.sensor, scenario.noise, occluders=occluders,
+                       seed=seed_streams(scenario.seed)[1])
+
+
+def oracle_config(scenario: Scenario):
+    """The scenario's tracker config with D_t set to the true jitter variances (σ at range 0:
+    with a range-dependent σ the oracle gets its near-range value)."""
+    from sim.sensor import PROFILES
+    from sim.sensor.noise import xy_sigma
+
+    sx, sy = xy_sigma(PROFILES[scenario.noise.profile], scenario.noise, np.zeros(1))[0]
+    return scenario.tracker_config.replace(dt_var_x=float(sx**2), dt_var_y=float(sy**2))
+
+
+def make_run_tracker(scenario: Scenario, tracker=None):
+    """tracker: None (the scenario's), a registered name, or an object with step/finalize."""
+    from sim.trackers import TRACKERS, make_tracker
+
+    tracker = scenario.tracker_name if tracker is None else tracker
+    if not isinstance(tracker, str):
+        if not (hasattr(tracker, "step") and hasattr(tracker, "finalize")):
+            raise TypeError("run_scenario: tracker must be a name or an object with "
+                            "step(frame, ego_pose) and finalize(history)")
+        return getattr(tracker, "name", type(tracker).__name__), tracker
+    if tracker not in TRACKERS:
+        raise UserError(f"unknown tracker {tracker!r}; known: {', '.join(sorted(TRACKERS))}")
+    config = oracle_config(scenario) if tracker == "oracle" else scenario.tracker_config
+    return tracker, make_tracker(tracker, config)
+
+
+def _progress(iterable, total: int, enabled: bool, desc: str):
+    if not enabled:
+        return iterable
+    from tqdm import tqdm
+
+    # disable=None: no bar when stderr is not a terminal (CI logs stay clean)
+    return tqdm(iterable, total=total, desc=desc, file=sys.stderr, leave=False, unit="frame",
+                disable=None)
+
+
+def _metrics(truth, sensor, tracks, tracker_name: str, seed: int) -> dict:
+    try:
+        from sim.metrics import evaluate
+    except ImportError:   # metrics package not there: a placeholder, said so in the file
+        return {"tracker": tracker_name, "seed": seed, "summary": None,
+                "note": "sim.metrics is not available in this build"}
+    return evaluate(truth, sensor, tracks, similarity="center", tracker_name=tracker_name,
+                    seed=seed)
+
+
+# --------------------------------------------------------------------------------------------
+# the run
+# --------------------------------------------------------------------------------------------
+def run_scenario(scenario: Scenario, out_dir=None, tracker=None, *, use_cache: bool = True,
+                 progress: bool = False, tracks_from=None) -> RunResult:
+    """Simulate, track (or read tracks another tool wrote, `tracks_from`), score, and write
+    the run folder when `out_dir` is given. `scenario` may also be a file path or a name."""
+    if not isinstance(scenario, Scenario):
+        from sim.scenario import load_scenario
+
+        scenario = load_scenario(scenario)
+    out_dir = Path(out_dir) if out_dir is not None else None
+    if out_dir is not None:
+        _check_out_dir(out_dir)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    truth = load_scenario_truth(scenario, use_cache)
+    timings["truth"] = time.perf_counter() - t0
+
+    occluders = all_occluders(scenario, truth)
+    sensor_model = make_sensor(scenario, occluders)
+    if tracks_from is not None:
+        name, trk = "external", None
+    else:
+        name, trk = make_run_tracker(scenario, tracker)
+    sensor_frames, history = [], []
+    t_sensor = t_track = 0.0
+    for tf in _progress(truth.frames, len(truth.frames), progress, scenario.name):
+        t1 = time.perf_counter()
+        sf = sensor_model.observe(tf)
+        t2 = time.perf_counter()
+        sensor_frames.append(sf)
+        if trk is not None:
+            history.append(trk.step(sf, tf.ego_pose))
+        t_sensor += t2 - t1
+        t_track += time.perf_counter() - t2
+    t1 = time.perf_counter()
+    if trk is not None:
+        history = trk.finalize(history)
+    else:
+        history = read_external_tracks(tracks_from, truth.frames)
+    timings["sensor"], timings["tracker"] = t_sensor, t_track + time.perf_counter() - t1
+
+    t1 = time.perf_counter()
+    metrics = _metrics(truth.frames, sensor_frames, history, name, scenario.seed)
+    timings["metrics"] = time.perf_counter() - t1
+
+    config = run_config(scenario, name, trk, truth)
+    if out_dir is not None:
+        t1 = time.perf_counter()
+        write_run(out_dir, truth.frames, sensor_frames, history, metrics, config)
+        timings["write"] = time.perf_counter() - t1
+    timings["total"] = time.perf_counter() - t0
+    return RunResult(scenario=scenario, tracker_name=name, truth=truth.frames,
+                     sensor=sensor_frames, tracks=history, metrics=metrics, out_dir=out_dir,
+                     truth_cache_hit=truth.cache_hit, occluders=occluders, config=config,
+                     timings=timings)
+
+
+def run_config(scenario: Scenario, tracker_name: str, tracker, truth) -> dict:
+    cfg = getattr(tracker, "config", None)
+    used = cfg.to_dict() if hasattr(cfg, "to_dict") else None
+    return _plain({
+        "scenario": scenario.to_dict(),
+        "run": {"seed": scenario.seed, "tracker": tracker_name,
+                "tracker_config": used,   # as the tracker ran it (variant / oracle changes)
+                "seed_streams": ["truth", "sensor+noise", "tracker"],
+                "truth_seed": truth_seed(scenario.seed)},
+        "truth": {"source": scenario.source_name, "source_version": truth.source_version,
+                  "cache_key": truth.key, "resolved": truth.resolved_settings},
+        "versions": versions(),
+    })
+
+
+def versions() -> dict:
+    from importlib import metadata
+
+    out = {"python": ".".join(map(str, sys.version_info[:3])), "numpy": np.__version__}
+    for dist in ("robmot-testbed", "scipy", "trackeval"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# run folder
+# --------------------------------------------------------------------------------------------
+def _check_out_dir(out_dir: Path) -> None:
+    """Refuse to replace a folder that is not a previous run (never delete a user's files)."""
+    if out_dir.exists():
+        if not out_dir.is_dir():
+            raise UserError(f"{out_dir}: --out exists and is not a folder")
+        if any(out_dir.iterdir()) and not (out_dir / "config.yaml").is_file():
+            raise UserError(f"{out_dir}: --out exists and is not a run folder (no config.yaml); "
+                            "choose another folder")
+
+
+def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict) -> None:
+    _check_out_dir(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out_dir.parent / f".{out_dir.name}.tmp-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    try:
+        for sub in ("truth", "detections", "detections_meta", "tracks"):
+            (tmp / sub).mkdir(parents=True)
+        poses = np.stack([f.ego_pose for f in truth])
+        write_truth(tmp / "truth" / f"{SEQUENCE}.txt", truth, sensor, poses)
+        write_detections(tmp / "detections" / f"{SEQUENCE}.txt",
+                         tmp / "detections_meta" / f"{SEQUENCE}.txt", sensor)
+        write_tracks(tmp / "tracks" / f"{SEQUENCE}.txt", tracks, poses)
+        (tmp / "metrics.json").write_text(
+            json.dumps(metrics, indent=2, sort_keys=True, allow_nan=False) + "\n")
+        (tmp / "config.yaml").write_text(
+            yaml.safe_dump(config, sort_keys=False, width=100, default_flow_style=None))
+        _swap_into_place(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _swap_into_place(tmp: Path, out_dir: Path) -> None:
+    old = None
+    if out_dir.exists():
+        old = out_dir.parent / f".{out_dir.name}.old-{os.getpid()}"
+        os.replace(out_dir, old)
+    os.replace(tmp, out_dir)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def kitti_types(kind_codes: np.ndarray) -> np.ndarray:
+    from sim.truth.scripted import KIND_DEFAULTS
+
+    table = np.array([KIND_DEFAULTS[k][1] for k in KINDS])
+    return table[kind_codes.astype(np.int64)]
+
+
+def occlusion_level(visible: np.ndarray) -> np.ndarray:
+    """KITTI `occluded`: 0 fully visible (>= 0.8), 1 partly (>= 0.4), 2 largely (> 0), 3 hidden."""
+    return np.select([visible >= 0.8, visible >= 0.4, visible > 0], [0, 1, 2], 3).astype(np.int64)
+
+
+def _cat(parts, shape_tail=(), dtype=np.float64):
+    return np.concatenate(parts) if parts else np.zeros((0, *shape_tail), dtype=dtype)
+
+
+def write_truth(path: Path, truth, sensor, poses) -> None:
+    from sim.io.kitti import write_labels
+
+    frame = _cat([np.full(len(f), f.frame, np.int64) for f in truth], dtype=np.int64)
+    types = kitti_types(_cat([f.kind for f in truth], dtype=np.int8))
+    evaluable = _cat([s.evaluable for s in sensor], dtype=bool)
+    types = np.where(evaluable, types, "DontCare")
+    write_labels(path, frame, _cat([f.ids for f in truth], dtype=np.int64), types,
+                 _cat([f.xyz for f in truth], (3,)), _cat([f.lwh for f in truth], (3,)),
+                 _cat([f.yaw for f in truth]), poses=poses,
+                 occluded=occlusion_level(_cat([s.visible for s in sensor])))
+
+
+def write_detections(path: Path, meta_path: Path, sensor) -> None:
+    from sim.io.kitti import write_atomic
+    from sim.io.kitti import write_detections as write_kitti_detections
+
+    frame = _cat([np.full(len(s.detections), i, np.int64) for i, s in enumerate(sensor)],
+                 dtype=np.int64)
+    d = [s.detections for s in sensor]
+    write_kitti_detections(path, frame, _cat([x.xyz for x in d], (3,)), _cat([x.lwh for x in d], (3,)),
+                           _cat([x.yaw for x in d]), _cat([x.score for x in d]))
+    cols = np.column_stack([frame, _cat([s.truth_id for s in sensor], dtype=np.int64),
+                            _cat([s.origin for s in sensor], dtype=np.int64),
+                            _cat([s.ghost_id for s in sensor], dtype=np.int64)]).astype(np.int64)
+    header = "# frame truth_id origin ghost_id  (origin: 0 true, 1 ghost, 2 clutter, 3 duplicate)\n"
+    body = "".join(f"{a} {b} {c} {e}\n" for a, b, c, e in cols.tolist())
+    write_atomic(meta_path, (header + body).encode())
+
+
+def write_tracks(path: Path, tracks, poses) -> None:
+    from sim.io.kitti import write_tracking
+
+    rep = [t.take(t.reported) for t in tracks]
+    frame = _cat([np.full(len(r), i, np.int64) for i, r in enumerate(rep)], dtype=np.int64)
+    score = _cat([r.certainty for r in rep])
+    write_tracking(path, frame, _cat([r.ids for r in rep], dtype=np.int64), "Car",
+                   _cat([r.xyz for r in rep], (3,)), _cat([r.lwh for r in rep], (3,)),
+                   _cat([r.yaw for r in rep]), score=np.nan_to_num(score), poses=poses)
+
+
+# --------------------------------------------------------------------------------------------
+# tracks another tool wrote
+# --------------------------------------------------------------------------------------------
+def external_tracks_file(tracks_from) -> Path:
+    p = Path(tracks_from)
+    for cand in (p / "tracks" / f"{SEQUENCE}.txt", p / f"{SEQUENCE}.txt", p):
+        if cand.is_file():
+            return cand
+    raise UserError(f"{p}: --tracks-from expected a file, or a folder with tracks/{SEQUENCE}.txt "
+                    f"or {SEQUENCE}.txt")
+
+
+def read_external_tracks(tracks_from, truth) -> list[Tracks]:
+    """KITTI-layout tracks (camera coords of each frame's ego) → world-frame robmot.Tracks."""
+    from sim.io.kitti import lidar_to_world, read_sequence, to_lidar
+
+    path = external_tracks_file(tracks_from)
+    seq = read_sequence(path)
+    if seq.layout != "tracking":
+        raise UserError(f"{path}: expected the KITTI tracking layout (with track ids)")
+    if len(seq) and seq.frame.max() >= len(truth):
+        raise UserError(f"{path}: frame {int(seq.frame.max())} is beyond the scenario's "
+                        f"{len(truth)} frames (same scenario and --seed?)")
+    if len(seq) and seq.frame.min() < 0:
+        raise UserError(f"{path}: negative frame number {int(seq.frame.min())}")
+    boxes = to_lidar(seq)
+    poses = np.stack([f.ego_pose for f in truth])
+    xyz, yaw = lidar_to_world(boxes.xyz, boxes.yaw, poses[seq.frame]) if len(seq) else (
+        np.zeros((0, 3)), np.zeros(0))
+    score = np.where(np.isnan(seq.score), 1.0, seq.score) if len(seq) else np.zeros(0)
+    order = np.argsort(seq.frame, kind="stable")
+    cut = np.searchsorted(seq.frame[order], np.arange(len(truth) + 1))
+    return [_external_frame(t, order[cut[t]:cut[t + 1]], seq.track_id, xyz, boxes.lwh, yaw, score)
+            for t in range(len(truth))]
+
+
+def _external_frame(t, rows, track_id, xyz, lwh, yaw, score) -> Tracks:
+    n = len(rows)
+    ones = np.ones(n, dtype=bool)
+    return Tracks(ids=track_id[rows].astype(np.int64), xyz=xyz[rows], xyz_pred=xyz[rows],
+                  lwh=lwh[rows], yaw=yaw[rows], velocity=np.zeros((n, 2)),
+                  P_diag=np.zeros((n, 6)), confirmed=ones, certainty=score[rows],
+                  matched=ones.copy(), det_index=np.full(n, -1, np.int64), score=score[rows],
+                  reported=ones.copy(), frame=t)
+
+
+def summary_line(result: RunResult) -> str:
+    s = result.metrics.get("summary") or {}
+    n_det = sum(len(f.detections) for f in result.sensor)
+    n_false = sum(int(np.count_nonzero(f.truth_id < 0)) for f in result.sensor)
+    n_trk = len(np.unique(np.concatenate([t.ids[t.reported] for t in result.tracks]))) if result.tracks else 0
+
+    def fmt(k):
+        v = s.get(k)
+        return f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
+
+    scores = ", ".join(fmt(k) for k in ("HOTA", "MOTA", "IDSW", "drift_mean_m",
+                                         "ghost_tracks_confirmed") if k in s) or "no metrics"
+    where = f" -> {result.out_dir}" if result.out_dir is not None else ""
+    return (f"{result.scenario.name} seed {result.scenario.seed} [{result.tracker_name}]: "
+            f"{len(result.truth)} frames, {n_det} detections ({n_false} false), {n_trk} tracks "
+            f"reported; {scores}; {result.timings.get('total', 0.0):.2f} s{where}")

@@ -1,0 +1,429 @@
+"""Scenario files: one declarative YAML per case, validated on load into a frozen `Scenario`.
+
+    name: parked_drift
+    description: what this scenario stresses
+    seed: 0
+    duration: 30.0        # [s]   n_frames = round(duration / dt)
+    dt: 0.1               # [s]
+    source: {name: scripted, ...}           # the source's own settings (sim/truth/base.py)
+    occluders: [{kind: building, polygon: [[x, y], ...]}]   # static BEV polygons, world [m]
+    sensor: {...}                           # -> sim.sensor.sensor_from_dict
+    noise: {profile: casa, ...}             # -> sim.sensor.noise_from_dict
+    tracker: {name: robmot, preset: casa, set: {field: value}}
+
+`load_scenario(path_or_name, overrides)` applies `--set key=value` overrides (dotted paths,
+values parsed as YAML scalars) to the file's mapping, then validates everything: a wrong
+file raises ONE `sim.errors.ConfigError` naming the file, the field and what was expected.
+A source factory is called once at load to validate its settings (factories are cheap; a
+simulator starts only when its frames are read).
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from sim.errors import ConfigError
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SCENARIO_DIR = REPO_ROOT / "scenarios"
+REQUIRED = object()
+
+
+# --------------------------------------------------------------------------------------------
+# field readers shared by every config section (and by the scripted source)
+# --------------------------------------------------------------------------------------------
+def _type_name(v) -> str:
+    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean",
+            type(None): "nothing (null)"}.get(type(v), type(v).__name__)
+
+
+class Fields:
+    """Reads one mapping of a config file; every error names the file and the dotted field.
+
+    Unknown keys are rejected on construction, so a typo never silently becomes a default."""
+
+    def __init__(self, d, where: str, path: str, known):
+        self.where, self.path, self.known = where, path, tuple(known)
+        if d is None:
+            d = {}
+        if not isinstance(d, dict):
+            raise ConfigError(where, path or "<top level>", "a mapping", _type_name(d))
+        for k in d:
+            if k not in self.known:
+                raise ConfigError(where, self.name(str(k)),
+                                  f"a known field name (one of: {', '.join(sorted(self.known))})")
+        self.d = d
+
+    def name(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def has(self, key: str) -> bool:
+        return key in self.d and self.d[key] is not None
+
+    def error(self, key: str, expected: str, got=None) -> ConfigError:
+        return ConfigError(self.where, self.name(key), expected, got)
+
+    def raw(self, key: str, default=REQUIRED):
+        if key not in self.d or self.d[key] is None:
+            if default is REQUIRED:
+                raise ConfigError(self.where, self.name(key), "a value (required field is missing)")
+            return default
+        return self.d[key]
+
+    def number(self, key, default=REQUIRED, *, lo=None, hi=None, gt=None, integer=False):
+        v = self.raw(key, default)
+        if v is None:
+            return None
+        what = "an integer" if integer else "a number"
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
+            raise self.error(key, what, v)
+        if not math.isfinite(v):
+            raise self.error(key, f"a finite {what[2:] if integer else 'number'}", v)
+        if gt is not None and not v > gt:
+            raise self.error(key, f"{what} > {gt}", v)
+        if lo is not None and v < lo:
+            raise self.error(key, f"{what} >= {lo}", v)
+        if hi is not None and v > hi:
+            raise self.error(key, f"{what} <= {hi}", v)
+        return int(v) if integer else float(v)
+
+    def string(self, key, default=REQUIRED, choices=None) -> str | None:
+        v = self.raw(key, default)
+        if v is None:
+            return None
+        if not isinstance(v, str):
+            raise self.error(key, "a string" if choices is None else f"one of {list(choices)}", v)
+        if choices is not None and v not in choices:
+            raise self.error(key, f"one of {list(choices)}", v)
+        return v
+
+    def boolean(self, key, default=REQUIRED) -> bool:
+        v = self.raw(key, default)
+        if not isinstance(v, bool):
+            raise self.error(key, "true or false", v)
+        return v
+
+    def mapping(self, key, default=REQUIRED) -> dict:
+        v = self.raw(key, default)
+        if not isinstance(v, dict):
+            raise self.error(key, "a mapping", _type_name(v))
+        return v
+
+    def items(self, key, default=REQUIRED) -> list:
+        v = self.raw(key, default)
+        if not isinstance(v, list):
+            raise self.error(key, "a list", _type_name(v))
+        return v
+
+    def sub(self, key, known, default=REQUIRED) -> "Fields":
+        return Fields(self.raw(key, default), self.where, self.name(key), known)
+
+    def vector(self, key, n: int, default=REQUIRED, *, positive=False) -> np.ndarray | None:
+        v = self.raw(key, default)
+        if v is None:
+            return None
+        expected = f"a list of {n} {'positive ' if positive else ''}numbers"
+        if not isinstance(v, (list, tuple)) or len(v) != n or not all(_is_num(x) for x in v):
+            raise self.error(key, expected, v)
+        a = np.asarray(v, dtype=np.float64)
+        if positive and not np.all(a > 0):
+            raise self.error(key, expected, v)
+        return a
+
+    def points(self, key, default=REQUIRED, *, min_len=2) -> np.ndarray | None:
+        v = self.raw(key, default)
+        if v is None:
+            return None
+        expected = f"a list of at least {min_len} [x, y] points (metres)"
+        if (not isinstance(v, list) or len(v) < min_len
+                or not all(isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_num(x) for x in p)
+                           for p in v)):
+            raise self.error(key, expected, v if not isinstance(v, list) or len(v) < 6 else f"{len(v)} items")
+        return np.asarray(v, dtype=np.float64)
+
+    def range2(self, key, default=REQUIRED, *, lo=None) -> tuple[float, float]:
+        """[low, high] (or one number meaning low == high)."""
+        v = self.raw(key, default)
+        if _is_num(v):
+            v = [v, v]
+        ok = (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_num(x) for x in v)
+              and v[0] <= v[1] and (lo is None or v[0] >= lo))
+        if not ok:
+            bound = f" >= {lo}" if lo is not None else ""
+            raise self.error(key, f"a number or [low, high] with low <= high{bound}", v)
+        return float(v[0]), float(v[1])
+
+
+def _is_num(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+# --------------------------------------------------------------------------------------------
+# the scenario
+# --------------------------------------------------------------------------------------------
+_TOP_KEYS = ("name", "description", "seed", "duration", "dt", "source", "occluders", "sensor",
+             "noise", "tracker")
+_TRACKER_KEYS = ("name", "preset", "set")
+OCCLUDER_KINDS = ("building", "wall", "vegetation", "other")
+
+
+@dataclass(frozen=True, eq=False)
+class Occluder:
+    kind: str            # building | wall | vegetation | other
+    polygon: np.ndarray  # (K,2) BEV vertices, world [m]
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario. `raw` is the file's mapping after overrides (what to_dict resolves)."""
+
+    name: str
+    description: str
+    where: str                 # the file it came from (for messages)
+    seed: int                  # root seed: np.random.SeedSequence(seed).spawn(...) per stage
+    duration: float            # [s]
+    dt: float                  # [s]
+    n_frames: int              # round(duration / dt)
+    source_name: str
+    source_settings: dict      # the `source:` mapping minus `name`
+    occluders: tuple[Occluder, ...]
+    sensor: Any                # sim.sensor config (sensor_from_dict)
+    noise: Any                 # sim.sensor noise config (noise_from_dict)
+    tracker_name: str
+    tracker_preset: str
+    tracker_set: dict
+    tracker_config: Any        # robmot.TrackerConfig = preset(preset).replace(**set)
+    raw: dict = field(repr=False, default_factory=dict)
+
+    def with_overrides(self, overrides) -> "Scenario":
+        """The same file with more `key=value` overrides applied (e.g. in a sweep)."""
+        return scenario_from_dict(self.raw, where=self.where, overrides=overrides)
+
+    def to_dict(self) -> dict:
+        """The fully resolved configuration: every parameter and the seed."""
+        return {
+            "name": self.name, "description": self.description, "seed": self.seed,
+            "duration": self.duration, "dt": self.dt, "n_frames": self.n_frames,
+            "source": {"name": self.source_name, **copy.deepcopy(self.source_settings)},
+            "occluders": [{"kind": o.kind, "polygon": o.polygon.tolist()} for o in self.occluders],
+            "sensor": _config_dict(self.sensor), "noise": _config_dict(self.noise),
+            "tracker": {"name": self.tracker_name, "preset": self.tracker_preset,
+                        "set": dict(self.tracker_set),
+                        "config": self.tracker_config.to_dict()},
+        }
+
+
+def _config_dict(cfg) -> dict:
+    from dataclasses import asdict, is_dataclass
+
+    if hasattr(cfg, "to_dict"):
+        return _plain(cfg.to_dict())
+    if is_dataclass(cfg):
+        return _plain(asdict(cfg))
+    return _plain(cfg)
+
+
+def _plain(x):
+    """Plain YAML-safe values (tuples -> lists, numpy -> python)."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
+
+
+def resolve_path(path_or_name) -> Path:
+    """A path to a file, or a bare name meaning scenarios/<name>.yaml at the repo root."""
+    p = Path(path_or_name)
+    if p.suffix in (".yaml", ".yml") or p.exists() or len(p.parts) > 1:
+        return p
+    return SCENARIO_DIR / f"{p.name}.yaml"
+
+
+def load_scenario(path_or_name, overrides=()) -> Scenario:
+    """Read, override and validate a scenario file (see the module docstring)."""
+    path = resolve_path(path_or_name)
+    where = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        known = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+        raise ConfigError(where, "<file>", f"an existing scenario file (named scenarios: "
+                                           f"{', '.join(known) or 'none'})") from None
+    except OSError as exc:
+        raise ConfigError(where, "<file>", f"a readable file ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = f"line {mark.line + 1}" if mark is not None else "<file>"
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(where, f"<YAML {line}>", f"valid YAML ({problem})") from None
+    return scenario_from_dict(data, where=where, overrides=overrides)
+
+
+def scenario_from_dict(data, *, where: str = "<scenario>", overrides=()) -> Scenario:
+    data = copy.deepcopy(data)
+    if not isinstance(data, dict):
+        raise ConfigError(where, "<top level>", "a mapping of scenario fields", _type_name(data))
+    sets = [parse_override(o) for o in overrides]
+    for key, value, text in sets:
+        apply_override(data, key, value, where=f"{where} (--set {text})")
+    try:
+        return _validate(data, where)
+    except ConfigError as exc:
+        # name the --set that caused it, when one did
+        field = exc.field.replace("[", ".").replace("]", "")
+        for key, _, text in sets:
+            if field == key or field.startswith(key + ".") or key.startswith(field + "."):
+                raise ConfigError(f"{where} (--set {text})", exc.field, exc.expected) from None
+        raise
+
+
+def parse_override(text: str):
+    """'a.b.c=value' -> ('a.b.c', value parsed as a YAML scalar, text)."""
+    if not isinstance(text, str) or "=" not in text or not text.split("=", 1)[0].strip():
+        raise ConfigError("--set", str(text), "key=value with a dotted key, "
+                                              "e.g. noise.sigma_scale=2")
+    key, raw = (s.strip() for s in text.split("=", 1))
+    try:
+        value = yaml.safe_load(raw) if raw else None
+    except yaml.YAMLError:
+        raise ConfigError("--set", key, "a YAML value (number, true/false, string, [list])",
+                          raw) from None
+    return key.replace("[", ".").replace("]", ""), value, text
+
+
+def apply_override(data: dict, key: str, value, *, where: str) -> None:
+    """Set data[a][b][c] = value for key 'a.b.c' (list items by index, 'actors.0.speed')."""
+    parts = key.split(".")
+    node = data
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        dotted = ".".join(parts[:i + 1])
+        if isinstance(node, list):
+            if not part.lstrip("-").isdigit() or not -len(node) <= int(part) < len(node):
+                raise ConfigError(where, dotted, f"a list index in 0..{len(node) - 1}", part)
+            idx = int(part)
+            if last:
+                node[idx] = value
+            else:
+                node = node[idx]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            else:
+                if node.get(part) is None:
+                    node[part] = {}
+                node = node[part]
+        else:
+            raise ConfigError(where, ".".join(parts[:i]), "a mapping or list to set a field in",
+                              node)
+
+
+def _validate(data: dict, where: str) -> Scenario:
+    f = Fields(data, where, "", _TOP_KEYS)
+    name = f.string("name")
+    dt = f.number("dt", 0.1, gt=0)
+    duration = f.number("duration", gt=0)
+    n_frames = int(round(duration / dt))
+    if n_frames < 1:
+        raise f.error("duration", f"at least one frame (duration >= dt = {dt} s)", duration)
+    seed = f.number("seed", 0, lo=0, integer=True)
+    source = f.mapping("source")
+    source_name = Fields({"name": source.get("name")}, where, "source", ("name",)).string("name")
+    from sim.truth.base import SOURCES, get_source_factory
+
+    if source_name not in SOURCES:
+        raise ConfigError(where, "source.name", f"one of {sorted(SOURCES)}", source_name)
+    settings = {k: v for k, v in source.items() if k != "name"}
+    # the factory validates its own settings (cheap: simulators start only in frames())
+    get_source_factory(source_name)(copy.deepcopy(settings), where=where, seed=seed, dt=dt,
+                                    n_frames=n_frames)
+    occluders = _occluders(f)
+    sensor, noise = _sensor_and_noise(f, where)
+    tracker_name, preset_name, tracker_set, tracker_config = _tracker(f, where)
+    if "dt" not in tracker_set:   # the filter's Δt is the scenario's frame interval
+        tracker_config = tracker_config.replace(dt=dt)
+    return Scenario(name=name, description=f.string("description", "").strip(), where=where,
+                    seed=seed, duration=duration, dt=dt, n_frames=n_frames,
+                    source_name=source_name, source_settings=settings, occluders=occluders,
+                    sensor=sensor, noise=noise, tracker_name=tracker_name,
+                    tracker_preset=preset_name, tracker_set=tracker_set,
+                    tracker_config=tracker_config, raw=data)
+
+
+def _occluders(f: Fields) -> tuple[Occluder, ...]:
+    out = []
+    for i, item in enumerate(f.items("occluders", [])):
+        g = Fields(item, f.where, f"occluders[{i}]", ("kind", "polygon"))
+        poly = g.points("polygon", min_len=3)
+        x, y = poly[:, 0], poly[:, 1]
+        if abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) < 1e-9:
+            raise g.error("polygon", "a polygon with non-zero area")
+        out.append(Occluder(kind=g.string("kind", "building", OCCLUDER_KINDS), polygon=poly))
+    return tuple(out)
+
+
+def _sensor_and_noise(f: Fields, where: str):
+    sensor_d = f.mapping("sensor", {})
+    noise_d = f.mapping("noise", {})
+    try:
+        from sim.sensor import noise_from_dict, sensor_from_dict
+    except ImportError:   # the sensor package has not landed: keep the mappings as given
+        return copy.deepcopy(sensor_d), copy.deepcopy(noise_d)
+    return sensor_from_dict(sensor_d, where), noise_from_dict(noise_d, where)
+
+
+def _tracker(f: Fields, where: str):
+    from robmot.config import PRESETS
+
+    from sim.trackers import TRACKERS
+
+    g = f.sub("tracker", _TRACKER_KEYS, default={})
+    name = g.string("name", "robmot")
+    if name not in TRACKERS:
+        raise g.error("name", f"a registered tracker (one of: {', '.join(sorted(TRACKERS))})", name)
+    preset_name = g.string("preset", "casa", tuple(PRESETS))
+    changes = g.mapping("set", {})
+    return name, preset_name, dict(changes), tracker_config(preset_name, changes, where)
+
+
+def tracker_config(preset_name: str, changes: dict, where: str):
+    """robmot.preset(preset).replace(**changes); robmot's errors become ConfigErrors."""
+    from dataclasses import fields as dc_fields
+
+    from robmot.config import TrackerConfig, preset
+
+    types = {fl.name: fl.type for fl in dc_fields(TrackerConfig)}
+    base = preset(preset_name)
+    for k, v in changes.items():
+        if k not in types:
+            raise ConfigError(where, f"tracker.set.{k}",
+                              f"a TrackerConfig field (one of: {', '.join(sorted(types))})")
+        want = type(getattr(base, k))
+        ok = (isinstance(v, bool) if want is bool else
+              isinstance(v, want) and not isinstance(v, bool) if want is str else
+              _is_num(v) and (want is float or isinstance(v, int)))
+        if not ok:
+            raise ConfigError(where, f"tracker.set.{k}", f"a {want.__name__}", v)
+    try:
+        return base.replace(**{k: (float(v) if type(getattr(base, k)) is float else v)
+                               for k, v in changes.items()})
+    except ValueError as exc:
+        msg = str(exc)
+        bad = next((k for k in changes if f".{k}" in msg or f"{k}" in msg.split(":")[0]),
+                   next(iter(changes), "?"))
+        expected = msg.split(": ", 1)[-1]
+        expected = expected[len("expected "):] if expected.startswith("expected ") else expected
+        raise ConfigError(where, f"tracker.set.{bad}", expected) from None

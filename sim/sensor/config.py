@@ -1,0 +1,185 @@
+"""Typed, frozen configs of the sensor model and the noise layers, and their YAML loaders.
+
+`sensor_from_dict` / `noise_from_dict` turn a scenario's `sensor:` / `noise:` mapping into a
+config, rejecting unknown fields, wrong types and out-of-range values with a ConfigError that
+names the field and what was expected.
+"""
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import asdict, dataclass, fields
+
+from sim.errors import ConfigError
+
+
+class _Bad(ValueError):
+    """A field value outside its allowed range (raised by __post_init__)."""
+
+    def __init__(self, field: str, expected: str, got):
+        self.field, self.expected, self.got = field, expected, got
+        super().__init__(f"{field}: expected {expected}, got {got!r}")
+
+
+def _need(ok: bool, field: str, expected: str, got):
+    if not ok:
+        raise _Bad(field, expected, got)
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Ego-mounted LiDAR: what geometry lets it see and how likely it detects a vehicle."""
+
+    range_max: float = 80.0        # detection / evaluation range from the sensor  [m]
+    fov_deg: float = 360.0         # horizontal field of view centred on LiDAR +x  [deg]
+                                   # (Velodyne 360; KITTI's camera-labelled region ~90)
+    min_visible: float = 0.1       # evaluable needs visible fraction >= this  [0..1]
+    n_bins: int = 1440             # angular bins of the BEV depth buffer over 360°  [count]
+    p_max: float = 0.95            # detection probability, near and fully visible  [0..1]
+    p_range_half: float = 65.0     # range where p_det falls to p_max/2  [m]
+    p_range_scale: float = 8.0     # logistic width of the fall-off in range  [m]
+    p_visible_half: float = 0.25   # visible fraction where p_det falls to p_max/2  [0..1]
+    p_visible_scale: float = 0.07  # logistic width of the fall-off in visible fraction  [0..1]
+
+    def __post_init__(self):
+        _need(self.range_max > 0, "range_max", "> 0 [m]", self.range_max)
+        _need(0 < self.fov_deg <= 360, "fov_deg", "in (0, 360] [deg]", self.fov_deg)
+        _need(0 <= self.min_visible <= 1, "min_visible", "in [0, 1]", self.min_visible)
+        _need(36 <= self.n_bins <= 100_000, "n_bins", "an integer in [36, 100000]", self.n_bins)
+        _need(0 <= self.p_max <= 1, "p_max", "in [0, 1]", self.p_max)
+        _need(self.p_range_half > 0, "p_range_half", "> 0 [m]", self.p_range_half)
+        _need(self.p_range_scale > 0, "p_range_scale", "> 0 [m]", self.p_range_scale)
+        _need(0 <= self.p_visible_half <= 1, "p_visible_half", "in [0, 1]", self.p_visible_half)
+        _need(self.p_visible_scale > 0, "p_visible_scale", "> 0", self.p_visible_scale)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """Noise layers over the perfect sensor, on one detector profile's native score scale."""
+
+    profile: str = "casa"               # one of PROFILES: casa|pointrcnn|pvrcnn|virconv|second
+    # --- Gaussian box jitter (LiDAR-frame axes, as the paper measured D_t) ---------------
+    sigma_scale: float = 1.0            # multiplies σx, σy (variance by sigma_scale²)  [x]
+    sigma_x: float | None = None        # σ along LiDAR x at range 0; None: sqrt(D_t σx²)  [m]
+    sigma_y: float | None = None        # σ along LiDAR y at range 0; None: sqrt(D_t σy²)  [m]
+    sigma_range_k: float = 0.0          # σ(r) = σ0·(1 + k·r); 0 = constant D_t (paper)  [1/m]
+    sigma_z: float = 0.05               # centre height jitter  [m]
+    size_sigma_rel: float = 0.03        # l, w, h jitter relative to the true size  [fraction]
+    yaw_sigma: float = 0.03             # heading jitter  [rad]
+    yaw_flip_prob: float = 0.0          # probability a box's heading is reported reversed
+    # --- detection and score -------------------------------------------------------------
+    miss_rate: float = 0.0              # extra miss probability on top of sensor p_det  [0..1]
+    score_visibility_slope: float = 1.5  # probit shift of the score level per unit visible
+                                         # fraction (half hidden: -0.75)  [probit]
+    score_range_slope: float | None = None  # probit shift per metre; None: profile's fit [1/m]
+    score_range_ref: float | None = None    # range of zero shift; None: profile's fit  [m]
+    # --- ghost tracks: intermittent low-moderate-score sequences where no vehicle is ------
+    ghost_birth_rate: float = 0.1       # new ghost sequences per frame (Poisson mean)  [1/frame]
+    ghost_lifetime: float = 12.0        # mean sequence length (geometric)  [frames]
+    ghost_min_lifetime: int = 4         # shortest sequence  [frames]
+    ghost_appear_prob: float = 0.6      # per-frame probability a live ghost is reported  [0..1]
+    ghost_speed_max: float = 1.0        # ghost speed ~ U(0, this), random heading  [m/s]
+    ghost_score_band: tuple[float, float] = (0.0, 0.4)  # levels of the profile's TRUE score
+                                        # table ghosts draw from (low to moderate)  [0..1]
+    ghost_min_gap: float = 4.0          # births closer than this to a vehicle are dropped  [m]
+    # --- single-frame clutter --------------------------------------------------------------
+    clutter_rate: float | None = None   # false boxes per frame (Poisson mean); None: the
+                                        # profile's KITTI false boxes per frame  [1/frame]
+    clutter_score_band: tuple[float, float] = (0.0, 1.0)  # levels of the FALSE table  [0..1]
+    false_min_range: float = 3.0        # ghosts and clutter are placed beyond this range  [m]
+    # --- duplicate boxes near real vehicles -------------------------------------------------
+    duplicate_prob: float = 0.02        # probability a detection gets a duplicate  [0..1]
+    duplicate_offset: float = 0.6       # σ of the duplicate's BEV offset  [m]
+    duplicate_score_factor: float = 0.6  # duplicate score level = original level × this  [x]
+
+    def __post_init__(self):
+        from sim.sensor.profiles import PROFILES
+
+        _need(self.profile in PROFILES, "profile", f"one of {'|'.join(PROFILES)}", self.profile)
+        for name in ("sigma_scale", "sigma_range_k", "sigma_z", "size_sigma_rel", "yaw_sigma",
+                     "ghost_birth_rate", "ghost_speed_max", "ghost_min_gap", "false_min_range",
+                     "duplicate_offset", "duplicate_score_factor"):
+            _need(getattr(self, name) >= 0, name, ">= 0", getattr(self, name))
+        for name in ("sigma_x", "sigma_y", "clutter_rate", "score_range_ref"):
+            v = getattr(self, name)
+            _need(v is None or v >= 0, name, ">= 0 or null", v)
+        for name in ("yaw_flip_prob", "miss_rate", "ghost_appear_prob", "duplicate_prob"):
+            v = getattr(self, name)
+            _need(0 <= v <= 1, name, "a probability in [0, 1]", v)
+        _need(self.ghost_lifetime >= 1, "ghost_lifetime", ">= 1 [frames]", self.ghost_lifetime)
+        _need(1 <= self.ghost_min_lifetime <= self.ghost_lifetime, "ghost_min_lifetime",
+              f">= 1 and <= ghost_lifetime ({self.ghost_lifetime}) [frames]",
+              self.ghost_min_lifetime)
+        for name in ("ghost_score_band", "clutter_score_band"):
+            lo, hi = getattr(self, name)
+            _need(0 <= lo <= hi <= 1, name, "[lo, hi] with 0 <= lo <= hi <= 1", [lo, hi])
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+# ----------------------------------------------------------------------------------------
+# loaders
+
+def _coerce(value, hint, field: str, where: str):
+    """Check one YAML value against a field's type hint; return it in the field's type."""
+    args = typing.get_args(hint)
+    if type(None) in args:  # Optional[X]
+        if value is None:
+            return None
+        hint = next(a for a in args if a is not type(None))
+        args = typing.get_args(hint)
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise ConfigError(where, field, "a finite number", value)
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(where, field, "an integer", value)
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(where, field, "true or false", value)
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(where, field, "a string", value)
+        return value
+    if typing.get_origin(hint) is tuple:
+        n = len(args)
+        if not isinstance(value, (list, tuple)) or len(value) != n:
+            raise ConfigError(where, field, f"a list of {n} numbers", value)
+        return tuple(_coerce(v, a, field, where) for v, a in zip(value, args))
+    raise TypeError(f"unsupported config type {hint!r} for {field}")  # programming error
+
+
+def _from_dict(cls, d, where: str, prefix: str):
+    if d is None:
+        d = {}
+    if not isinstance(d, dict):
+        raise ConfigError(where, prefix, "a mapping of fields", d)
+    hints = typing.get_type_hints(cls)
+    known = [f.name for f in fields(cls)]
+    kw = {}
+    for key, value in d.items():
+        if key not in hints:
+            raise ConfigError(where, f"{prefix}.{key}", f"one of the known fields {known}", key)
+        kw[key] = _coerce(value, hints[key], f"{prefix}.{key}", where)
+    try:
+        return cls(**kw)
+    except _Bad as e:
+        raise ConfigError(where, f"{prefix}.{e.field}", e.expected, e.got) from None
+
+
+def sensor_from_dict(d: dict | None, where: str) -> SensorConfig:
+    """The scenario's `sensor:` mapping as a SensorConfig (missing fields take defaults)."""
+    return _from_dict(SensorConfig, d, where, "sensor")
+
+
+def noise_from_dict(d: dict | None, where: str) -> NoiseConfig:
+    """The scenario's `noise:` mapping as a NoiseConfig (missing fields take defaults)."""
+    return _from_dict(NoiseConfig, d, where, "noise")

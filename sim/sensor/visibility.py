@@ -1,0 +1,241 @@
+"""Bird's-eye-view visibility of vehicle boxes from the sensor: occlusion and FOV truncation.
+
+Method: a 1-D depth buffer over the sensor's full circle. The circle is cut into `n_bins`
+equal angular bins; the ray through each bin centre is cast against every static occluder edge
+and every vehicle box (slab test in the box's own frame), and the bin keeps the nearest hit.
+A box's visible fraction is the share of the bins its outline spans in which the box itself is
+the nearest hit *and* the bin lies inside the field of view; its in-FOV fraction (truncation) is
+the share of its bins inside the field of view. A car straight behind a truck therefore scores 0,
+one half behind it about 0.5, and a box cut by the FOV edge keeps the part inside.
+
+Cost is O(E·b + N·b) for E occluder edges and N boxes spanning b bins each (a car at 20 m spans
+~20 bins at the default 0.25° resolution), not O(N²·rays): boxes only meet through the buffer.
+The kernel is compiled with numba (cached on disk after the first run). Heights are ignored:
+this is BEV occlusion, so a tall truck and a low car occlude alike.
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import numba
+import numpy as np
+
+_EPS = 1e-7
+
+
+@numba.njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@numba.njit(cache=True)
+def _bin_span(lo, hi, n_bins):
+    """First and last bin index (unwrapped) whose centre angle lies in [lo, hi]."""
+    step = 2.0 * math.pi / n_bins
+    k0 = math.ceil((lo + math.pi) / step - 0.5)
+    k1 = math.floor((hi + math.pi) / step - 0.5)
+    return k0, k1
+
+
+@numba.njit(cache=True)
+def _box_interval(cx, cy, hl, hw, c, s):
+    """Angular interval [lo, hi] of a box's outline seen from the origin (lo may be < -π)."""
+    th = math.atan2(cy, cx)
+    dmin, dmax = 1e9, -1e9
+    for sx, sy in ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)):
+        px = cx + sx * hl * c - sy * hw * s
+        py = cy + sx * hl * s + sy * hw * c
+        d = _wrap(math.atan2(py, px) - th)
+        dmin = min(dmin, d)
+        dmax = max(dmax, d)
+    return th + dmin, th + dmax
+
+
+@numba.njit(cache=True)
+def _slab_depth(ox, oy, hl, hw, c, s, rc, rs):
+    """Distance along the ray (rc, rs) from the origin to a box, inf if it misses.
+
+    (ox, oy) is the origin in the box's frame; the ray direction is rotated into it."""
+    dx = rc * c + rs * s
+    dy = -rc * s + rs * c
+    tnear, tfar = -1e18, 1e18
+    if abs(dx) < 1e-12:
+        if abs(ox) > hl:
+            return np.inf
+    else:
+        t1, t2 = (-hl - ox) / dx, (hl - ox) / dx
+        tnear, tfar = max(tnear, min(t1, t2)), min(tfar, max(t1, t2))
+    if abs(dy) < 1e-12:
+        if abs(oy) > hw:
+            return np.inf
+    else:
+        t1, t2 = (-hw - oy) / dy, (hw - oy) / dy
+        tnear, tfar = max(tnear, min(t1, t2)), min(tfar, max(t1, t2))
+    if tnear > tfar + 1e-9 or tfar <= 0:
+        return np.inf
+    return max(tnear, 0.0)
+
+
+@numba.njit(cache=True)
+def _kernel(boxes, segs, cb, sb, in_fov, vis_out, fov_out):
+    n_bins = cb.shape[0]
+    step = 2.0 * math.pi / n_bins
+    depth = np.full(n_bins, np.inf)
+    # 1. static occluder edges
+    for e in range(segs.shape[0]):
+        x0, y0, x1, y1 = segs[e, 0], segs[e, 1], segs[e, 2], segs[e, 3]
+        a0 = math.atan2(y0, x0)
+        da = _wrap(math.atan2(y1, x1) - a0)
+        ex, ey = x1 - x0, y1 - y0
+        k0, k1 = _bin_span(min(a0, a0 + da), max(a0, a0 + da), n_bins)
+        for k in range(k0, k1 + 1):
+            b = k % n_bins
+            den = cb[b] * ey - sb[b] * ex          # cross(d, e)
+            if abs(den) < 1e-12:
+                continue
+            t = (x0 * ey - y0 * ex) / den          # cross(P0, e) / cross(d, e)
+            if 0.0 < t < depth[b]:
+                depth[b] = t
+    # 2. vehicle boxes write their near faces; boxes around the sensor are skipped
+    n = boxes.shape[0]
+    k0s = np.zeros(n, np.int64)
+    k1s = np.full(n, -1, np.int64)
+    oxs, oys = np.zeros(n), np.zeros(n)
+    inside = np.zeros(n, np.bool_)
+    for i in range(n):
+        cx, cy, hl, hw = boxes[i, 0], boxes[i, 1], 0.5 * boxes[i, 2], 0.5 * boxes[i, 3]
+        c, s = math.cos(boxes[i, 4]), math.sin(boxes[i, 4])
+        oxs[i] = -(cx * c + cy * s)
+        oys[i] = cx * s - cy * c
+        if abs(oxs[i]) <= hl and abs(oys[i]) <= hw:
+            inside[i] = True
+            continue
+        lo, hi = _box_interval(cx, cy, hl, hw, c, s)
+        k0s[i], k1s[i] = _bin_span(lo, hi, n_bins)
+        for k in range(k0s[i], k1s[i] + 1):
+            b = k % n_bins
+            t = _slab_depth(oxs[i], oys[i], hl, hw, c, s, cb[b], sb[b])
+            if t < depth[b]:
+                depth[b] = t
+    # 3. each box: share of its bins where it is the nearest hit, and share inside the FOV
+    for i in range(n):
+        cx, cy, hl, hw = boxes[i, 0], boxes[i, 1], 0.5 * boxes[i, 2], 0.5 * boxes[i, 3]
+        c, s = math.cos(boxes[i, 4]), math.sin(boxes[i, 4])
+        if inside[i]:
+            b = int(math.floor((math.atan2(cy, cx) + math.pi) / step)) % n_bins
+            vis_out[i] = 1.0
+            fov_out[i] = 1.0 if in_fov[b] else 0.0
+            continue
+        total, seen, infov = 0, 0, 0
+        for k in range(k0s[i], k1s[i] + 1):
+            b = k % n_bins
+            t = _slab_depth(oxs[i], oys[i], hl, hw, c, s, cb[b], sb[b])
+            if t == np.inf:
+                continue
+            total += 1
+            if in_fov[b]:
+                infov += 1
+                if t <= depth[b] * (1.0 + _EPS) + _EPS:
+                    seen += 1
+        if total == 0:  # narrower than one bin: judge by the bin of its centre
+            b = int(math.floor((math.atan2(cy, cx) + math.pi) / step)) % n_bins
+            r = math.hypot(cx, cy) - max(hl, hw)
+            fov_out[i] = 1.0 if in_fov[b] else 0.0
+            vis_out[i] = fov_out[i] if depth[b] >= r else 0.0
+        else:
+            vis_out[i] = seen / total
+            fov_out[i] = infov / total
+
+
+@numba.njit(cache=True)
+def _sensor_frame_kernel(xyz, lwh, yaw, pose, segs_world, cb, sb, in_fov):
+    """World-frame truth boxes and occluder edges into the sensor frame, then visibility.
+
+    Returns (xyz_s (N,3), yaw_s (N,), range (N,) BEV [m], visible (N,), in_fov (N,))."""
+    n = xyz.shape[0]
+    ego_yaw = math.atan2(pose[1, 0], pose[0, 0])
+    xyz_s = np.empty((n, 3))
+    yaw_s = np.empty(n)
+    r = np.empty(n)
+    boxes = np.empty((n, 5))
+    for i in range(n):
+        d0, d1, d2 = xyz[i, 0] - pose[0, 3], xyz[i, 1] - pose[1, 3], xyz[i, 2] - pose[2, 3]
+        for j in range(3):  # Rᵀ (p − t)
+            xyz_s[i, j] = pose[0, j] * d0 + pose[1, j] * d1 + pose[2, j] * d2
+        yaw_s[i] = _wrap(yaw[i] - ego_yaw)
+        r[i] = math.hypot(xyz_s[i, 0], xyz_s[i, 1])
+        boxes[i, 0], boxes[i, 1] = xyz_s[i, 0], xyz_s[i, 1]
+        boxes[i, 2], boxes[i, 3], boxes[i, 4] = lwh[i, 0], lwh[i, 1], yaw_s[i]
+    segs = np.empty_like(segs_world)
+    for e in range(segs_world.shape[0]):
+        for k in (0, 2):
+            d0, d1 = segs_world[e, k] - pose[0, 3], segs_world[e, k + 1] - pose[1, 3]
+            segs[e, k] = pose[0, 0] * d0 + pose[1, 0] * d1
+            segs[e, k + 1] = pose[0, 1] * d0 + pose[1, 1] * d1
+    vis = np.empty(n)
+    fov = np.empty(n)
+    _kernel(boxes, segs, cb, sb, in_fov, vis, fov)
+    return xyz_s, yaw_s, r, vis, fov
+
+
+def sensor_frame_visibility(xyz, lwh, yaw, ego_pose, segments_world, n_bins: int = 1440,
+                            fov_deg: float = 360.0):
+    """Truth boxes (world) seen from the ego's LiDAR (4x4 LiDAR->world pose): returns
+    (xyz (N,3) and yaw (N,) in the LiDAR frame, BEV range (N,) [m], visible, in_fov)."""
+    f = np.float64
+    return _sensor_frame_kernel(
+        np.ascontiguousarray(xyz, f).reshape(-1, 3), np.ascontiguousarray(lwh, f).reshape(-1, 3),
+        np.ascontiguousarray(yaw, f).reshape(-1), np.ascontiguousarray(ego_pose, f),
+        np.ascontiguousarray(segments_world, f).reshape(-1, 4), *_bins(int(n_bins), fov_deg))
+
+
+@functools.lru_cache(maxsize=16)
+def _bins(n_bins: int, fov_deg: float):
+    """cos, sin of the bin-centre angles and their in-FOV mask (cached: trig per bin)."""
+    ang = -math.pi + (np.arange(n_bins) + 0.5) * (2.0 * math.pi / n_bins)
+    return np.cos(ang), np.sin(ang), np.abs(ang) <= math.radians(fov_deg) / 2.0 + 1e-12
+
+
+def polygon_segments(polygons) -> np.ndarray:
+    """(E,4) edges x0, y0, x1, y1 of closed BEV polygons (each (K,2), either orientation)."""
+    segs = []
+    for p in polygons:
+        p = np.asarray(p, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
+            raise ValueError(f"occluder polygon: expected (K,2) vertices, got shape {p.shape}")
+        segs.append(np.hstack([p, np.roll(p, -1, axis=0)]))
+    return np.vstack(segs) if segs else np.zeros((0, 4))
+
+
+def visibility(boxes: np.ndarray, segments: np.ndarray, n_bins: int = 1440,
+               fov_deg: float = 360.0) -> tuple[np.ndarray, np.ndarray]:
+    """(visible, in_fov) fractions of boxes seen from the origin looking along +x.
+
+    boxes (N,5) x, y, length, width, yaw in the sensor frame [m, rad]; segments (E,4) occluder
+    edges in the same frame. visible counts only the part inside the FOV."""
+    boxes = np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 5)
+    segments = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
+    vis = np.empty(boxes.shape[0])
+    fov = np.empty(boxes.shape[0])
+    _kernel(boxes, segments, *_bins(int(n_bins), float(fov_deg)), vis, fov)
+    return vis, fov
+
+
+def visible_fraction(ego_xy, boxes: np.ndarray, occluder_polygons=(), n_bins: int = 1440,
+                     fov_deg: float = 360.0, ego_yaw: float = 0.0) -> np.ndarray:
+    """(N,) visible fraction of world-frame boxes (N,5: x, y, l, w, yaw) seen from ego_xy.
+
+    The FOV is centred on the heading ego_yaw [rad]; occluder_polygons are (K,2) world BEV
+    polygons."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 5)
+    c, s = math.cos(ego_yaw), math.sin(ego_yaw)
+    rot = np.array([[c, s], [-s, c]])  # world -> sensor: Rᵀ (p - t)
+    local = boxes.copy()
+    local[:, :2] = (boxes[:, :2] - np.asarray(ego_xy, dtype=np.float64)) @ rot.T
+    local[:, 4] = boxes[:, 4] - ego_yaw
+    segs = polygon_segments(occluder_polygons)
+    if segs.size:
+        e = np.asarray(ego_xy, dtype=np.float64)
+        segs = np.hstack([(segs[:, :2] - e) @ rot.T, (segs[:, 2:] - e) @ rot.T])
+    return visibility(local, segs, n_bins, fov_deg)[0]

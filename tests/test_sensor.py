@@ -1,0 +1,315 @@
+"""Sensor model: BEV visibility geometry, FOV/range, detection probability, scores, configs,
+determinism. Hand-made scenes with hand-computed expectations."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.errors import ConfigError
+from sim.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
+from sim.sensor import (PROFILES, NoiseConfig, SensorConfig, SensorModel, detection_probability,
+                        noise_from_dict, sensor_from_dict, visibility, visible_fraction)
+from sim.sensor.profiles import LEVELS, cdf, quantile
+
+CAR, TRUCK = (4.5, 1.8, 1.6), (10.0, 2.5, 3.2)
+QUIET = dict(ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.0)
+
+
+def truth(xy, lwh=None, yaw=None, pose=None, t=0.0, frame=0):
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    n = xy.shape[0]
+    lwh = np.tile(CAR, (n, 1)) if lwh is None else np.asarray(lwh, float).reshape(n, 3)
+    return TruthFrame(frame=frame, t=t, ids=np.arange(n, dtype=np.int64) + 100,
+                      xyz=np.column_stack([xy, np.full(n, 0.8)]), lwh=lwh,
+                      yaw=np.zeros(n) if yaw is None else np.asarray(yaw, float),
+                      velocity=np.zeros((n, 2)),
+                      kind=np.full(n, KIND_CODE["car"], np.int8),
+                      ego_pose=np.eye(4) if pose is None else pose)
+
+
+def pose_xy_yaw(x, y, yaw):
+    p = np.eye(4)
+    c, s = math.cos(yaw), math.sin(yaw)
+    p[:2, :2] = [[c, -s], [s, c]]
+    p[0, 3], p[1, 3], p[2, 3] = x, y, 1.73
+    return p
+
+
+def box(x, y, dims, yaw=0.0):
+    return [x, y, dims[0], dims[1], yaw]
+
+
+# --- visibility geometry ------------------------------------------------------------------
+
+def test_car_directly_behind_truck_is_hidden():
+    v = visible_fraction((0, 0), np.array([box(10, 0, TRUCK), box(25, 0, CAR)]))
+    assert v[0] == pytest.approx(1.0)
+    assert v[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_car_half_behind_truck_is_half_visible():
+    # truck's right edge on the x axis: it shadows bearings >= 0, the car spans ±1.9°
+    v = visible_fraction((0, 0), np.array([box(10, 1.25, TRUCK), box(25, 0, CAR)]))
+    assert v[1] == pytest.approx(0.5, abs=0.05)
+
+
+def test_nearer_car_is_not_hidden_by_farther_truck():
+    v = visible_fraction((0, 0), np.array([box(40, 0, TRUCK), box(15, 0, CAR)]))
+    assert v[1] == pytest.approx(1.0)
+    assert v[0] < 0.6  # the truck is partly behind the car
+
+
+def test_building_hides_car_and_partial_building_half_hides():
+    wall = np.array([[10, -5], [12, -5], [12, 5], [10, 5]], float)
+    assert visible_fraction((0, 0), np.array([box(30, 0, CAR)]), [wall])[0] == 0.0
+    half_wall = np.array([[10, 0], [12, 0], [12, 5], [10, 5]], float)
+    v = visible_fraction((0, 0), np.array([box(30, 0, CAR)]), [half_wall])[0]
+    assert v == pytest.approx(0.5, abs=0.05)
+    # a car in front of the building is unaffected
+    assert visible_fraction((0, 0), np.array([box(6, 0, CAR)]), [wall])[0] == 1.0
+
+
+def test_visibility_uses_ego_position_and_heading():
+    # ego at (100, 50) looking along +y; truck 10 m ahead, car 25 m ahead, 90° FOV
+    boxes = np.array([box(100, 60, TRUCK, math.pi / 2), box(100, 75, CAR, math.pi / 2),
+                      box(125, 50, CAR)])
+    v = visible_fraction((100, 50), boxes, fov_deg=90, ego_yaw=math.pi / 2)
+    assert v[0] == pytest.approx(1.0) and v[1] == 0.0
+    assert v[2] == 0.0  # to the ego's right: outside the 90° FOV
+
+
+def test_fov_edge_truncation_is_fraction_inside():
+    # a car on the 45° ray, aligned with it: its outline is symmetric about the FOV edge
+    _, in_fov = visibility(np.array([box(20, 20, CAR, math.pi / 4)]), np.zeros((0, 4)),
+                           fov_deg=90)
+    assert in_fov[0] == pytest.approx(0.5, abs=0.05)
+    vis, in_fov = visibility(np.array([box(20, 0, CAR), box(-20, 0, CAR)]), np.zeros((0, 4)),
+                             fov_deg=90)
+    assert list(in_fov) == [1.0, 0.0] and list(vis) == [1.0, 0.0]
+
+
+def _brute_force_visible(boxes, n_bins):
+    """Independent reference: cast each bin-centre ray against every box edge as a segment."""
+    ang = -math.pi + (np.arange(n_bins) + 0.5) * 2 * math.pi / n_bins
+    d = np.column_stack([np.cos(ang), np.sin(ang)])
+    hits = np.full((len(boxes), n_bins), np.inf)
+    for i, (x, y, l, w, yaw) in enumerate(boxes):
+        c, s = math.cos(yaw), math.sin(yaw)
+        corners = np.array([[x + a * l / 2 * c - b * w / 2 * s, y + a * l / 2 * s + b * w / 2 * c]
+                            for a, b in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
+        for p0, p1 in zip(corners, np.roll(corners, -1, axis=0)):
+            e = p1 - p0
+            den = d[:, 0] * e[1] - d[:, 1] * e[0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (p0[0] * e[1] - p0[1] * e[0]) / den
+                u = (p0[0] * d[:, 1] - p0[1] * d[:, 0]) / den
+            ok = (t > 0) & (u >= 0) & (u <= 1)
+            hits[i] = np.where(ok, np.minimum(hits[i], t), hits[i])
+    nearest = hits.min(axis=0)
+    own = np.isfinite(hits)
+    seen = own & (hits <= nearest + 1e-9)
+    return seen.sum(axis=1) / np.maximum(own.sum(axis=1), 1)
+
+
+def test_visibility_matches_brute_force_ray_casting():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        xy = []
+        while len(xy) < 25:  # non-overlapping boxes
+            p = rng.uniform(-40, 40, 2)
+            if np.hypot(*p) > 6 and all(np.hypot(*(p - q)) > 6 for q in xy):
+                xy.append(p)
+        boxes = np.array([box(p[0], p[1], CAR, rng.uniform(-3, 3)) for p in xy])
+        v, _ = visibility(boxes, np.zeros((0, 4)), n_bins=720)
+        ref = _brute_force_visible(boxes, 720)
+        np.testing.assert_allclose(v, ref, atol=0.1)
+        assert np.mean(np.abs(v - ref)) < 0.02
+
+
+# --- sensor model: evaluable, frames -------------------------------------------------------
+
+def test_out_of_range_and_out_of_fov_not_evaluable():
+    cfg = SensorConfig(range_max=50.0, fov_deg=90.0)
+    m = SensorModel(cfg, NoiseConfig(**QUIET), [], np.random.SeedSequence(0))
+    f = m.observe(truth([[20, 0], [60, 0], [0, 20], [20, 2.5]]))
+    assert list(f.evaluable) == [True, False, False, True]
+    assert f.visible[1] == 0.0 and f.visible[2] == 0.0
+
+
+def test_hidden_vehicle_is_not_evaluable_and_not_detected():
+    m = SensorModel(SensorConfig(p_max=1.0), NoiseConfig(**QUIET), [],
+                    np.random.SeedSequence(0))
+    tf = truth([[10, 0], [25, 0]], lwh=[TRUCK, CAR])
+    for _ in range(50):
+        f = m.observe(tf)
+        assert list(f.evaluable) == [True, False]
+        assert 101 not in f.truth_id
+
+
+def test_detections_in_lidar_frame_from_ego_pose():
+    noiseless = NoiseConfig(sigma_scale=0.0, sigma_z=0.0, size_sigma_rel=0.0, yaw_sigma=0.0,
+                            **QUIET)
+    m = SensorModel(SensorConfig(p_max=1.0), noiseless, [], np.random.SeedSequence(0))
+    pose = pose_xy_yaw(100.0, 50.0, math.pi / 2)  # ego looks along world +y
+    f = m.observe(truth([[100, 70]], yaw=[math.pi / 2], pose=pose))  # 20 m ahead
+    assert len(f.detections) == 1 and f.origin[0] == ORIGIN_TRUE and f.truth_id[0] == 100
+    np.testing.assert_allclose(f.detections.xyz[0], [20.0, 0.0, 0.8 - 1.73], atol=1e-9)
+    assert f.detections.yaw[0] == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(f.detections.lwh[0], CAR)
+
+
+def test_occluder_polygon_hides_car_in_model():
+    wall = np.array([[10, -5], [12, -5], [12, 5], [10, 5]], float)
+    m = SensorModel(SensorConfig(), NoiseConfig(**QUIET), [wall], np.random.SeedSequence(0))
+    f = m.observe(truth([[30, 0], [30, 20]]))
+    assert f.visible[0] == 0.0 and not f.evaluable[0]
+    assert f.visible[1] == 1.0 and f.evaluable[1]
+
+
+# --- detection probability and scores ------------------------------------------------------
+
+def test_detection_probability_monotone_in_range_and_visibility():
+    cfg = SensorConfig()
+    r = np.linspace(0, 80, 200)
+    p = detection_probability(r, np.ones_like(r), cfg)
+    assert np.all(np.diff(p) < 0) and p[0] > 0.9 and p[-1] < 0.3
+    v = np.linspace(0.01, 1, 100)
+    pv = detection_probability(np.full_like(v, 20.0), v, cfg)
+    assert np.all(np.diff(pv) > 0)
+    assert detection_probability(np.array([20.0, 81.0]), np.array([0.0, 1.0]), cfg).tolist() \
+        == [0.0, 0.0]
+
+
+def test_detection_rate_falls_with_range_in_model():
+    m = SensorModel(SensorConfig(), NoiseConfig(**QUIET), [], np.random.SeedSequence(1))
+    tf = truth([[0, 15], [0, -45], [75, 0]])  # far apart: no mutual occlusion
+    counts = np.zeros(3)
+    for _ in range(1000):
+        counts += np.isin([100, 101, 102], m.observe(tf).truth_id)
+    rate = counts / 1000
+    assert rate[0] > rate[1] > rate[2]
+    assert rate[0] == pytest.approx(0.95, abs=0.03)
+
+
+@pytest.mark.parametrize("name", list(PROFILES))
+def test_scores_fall_with_range_and_occlusion(name):
+    from sim.sensor.scores import true_scores
+
+    rng = np.random.default_rng(0)
+    u = rng.random(20000)
+    cfg, prof = NoiseConfig(profile=name), PROFILES[name]
+    near, _ = true_scores(u, np.full_like(u, 10.0), np.ones_like(u), prof, cfg)
+    far, _ = true_scores(u, np.full_like(u, 70.0), np.ones_like(u), prof, cfg)
+    hidden, _ = true_scores(u, np.full_like(u, 10.0), np.full_like(u, 0.3), prof, cfg)
+    assert np.all(far <= near) and np.mean(far) < np.mean(near) - 0.3
+    assert np.mean(hidden) < np.mean(near) - 0.3
+    assert near.min() >= prof.score_min and near.max() <= prof.score_max
+
+
+# the real files' statistics (all boxes): mean score and share of negative scores
+REAL = {"casa": (-3.68, 0.90), "pointrcnn": (3.29, 0.38), "pvrcnn": (1.59, 0.44),
+        "second": (-0.45, 0.65)}
+
+
+@pytest.mark.parametrize("name", list(REAL))
+def test_profile_mixture_reproduces_real_score_distribution(name):
+    """True and false components, mixed at the fitted per-frame rates, give back the real
+    files' mean and negative share."""
+    p = PROFILES[name]
+    rng = np.random.default_rng(0)
+    n_t = int(20000 * p.true_per_frame / (p.true_per_frame + p.false_per_frame))
+    s = np.concatenate([quantile(p.true_q, rng.random(n_t)),
+                        quantile(p.false_q, rng.random(20000 - n_t))])
+    mean, neg = REAL[name]
+    assert s.mean() == pytest.approx(mean, abs=0.25)
+    assert (s < 0).mean() == pytest.approx(neg, abs=0.04)
+
+
+def test_profiles_carry_paper_dt_and_sorted_quantiles():
+    from robmot.config import PRESETS
+
+    assert set(PROFILES) == {"casa", "pointrcnn", "pvrcnn", "virconv", "second"}
+    for name, p in PROFILES.items():
+        assert (p.dt_var_x, p.dt_var_y) == (PRESETS[name]["dt_var_x"], PRESETS[name]["dt_var_y"])
+        assert np.all(np.diff(p.true_q) >= 0) and np.all(np.diff(p.false_q) >= 0)
+        assert np.median(p.true_q) > np.median(p.false_q)
+        assert p.range_slope < 0
+    # quantile and cdf are inverse
+    lv = np.array(LEVELS[1:-1])
+    np.testing.assert_allclose(cdf(PROFILES["casa"].true_q,
+                                   quantile(PROFILES["casa"].true_q, lv)), lv, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_fit_reproduces_stored_constants_from_real_files():
+    from pathlib import Path
+
+    from sim.sensor.profiles import fit_profile, load_kitti_scores
+
+    data = Path(__file__).resolve().parents[1].parent / "shared/data/kitti-detections"
+    if not data.is_dir():
+        pytest.skip("real KITTI detections not present")
+    s, r, n = load_kitti_scores(data / "pvrcnn")
+    p = fit_profile("pvrcnn", s, r, n)
+    np.testing.assert_allclose(p.true_q, PROFILES["pvrcnn"].true_q, atol=1e-3)
+    assert p.range_slope == pytest.approx(PROFILES["pvrcnn"].range_slope, abs=1e-4)
+
+
+# --- determinism ------------------------------------------------------------------------------
+
+def _run(seed, n_frames=40, **noise):
+    m = SensorModel(SensorConfig(), NoiseConfig(ghost_birth_rate=0.5, **noise), [],
+                    np.random.SeedSequence(seed))
+    rng = np.random.default_rng(9)
+    xy = rng.uniform(-60, 60, (30, 2))
+    out = []
+    for k in range(n_frames):
+        f = m.observe(truth(xy + 0.5 * k, t=0.1 * k, frame=k))
+        out.append((f.detections.xyz, f.detections.lwh, f.detections.yaw, f.detections.score,
+                    f.truth_id, f.origin, f.ghost_id, f.visible, f.evaluable))
+    return out
+
+
+def test_same_seed_same_frames_other_seed_other_detections():
+    a, b, c = _run(5), _run(5), _run(6)
+    for fa, fb in zip(a, b):
+        for x, y in zip(fa, fb):
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+    assert any(fa[0].shape != fc[0].shape or not np.array_equal(fa[0], fc[0])
+               for fa, fc in zip(a, c))
+    # visibility is geometry, not noise: the same under any seed
+    assert all(np.array_equal(fa[7], fc[7]) for fa, fc in zip(a, c))
+
+
+# --- configs ----------------------------------------------------------------------------------
+
+def test_from_dict_fills_defaults_and_coerces():
+    s = sensor_from_dict({"range_max": 100, "fov_deg": 90}, "s.yaml")
+    assert s == SensorConfig(range_max=100.0, fov_deg=90.0) and isinstance(s.range_max, float)
+    n = noise_from_dict({"profile": "second", "ghost_score_band": [0.1, 0.5],
+                         "clutter_rate": None}, "s.yaml")
+    assert n.profile == "second" and n.ghost_score_band == (0.1, 0.5)
+    assert sensor_from_dict(None, "s.yaml") == SensorConfig()
+
+
+@pytest.mark.parametrize("loader,d,field,expected", [
+    (sensor_from_dict, {"rnage_max": 80}, "sensor.rnage_max", "known fields"),
+    (sensor_from_dict, {"range_max": "far"}, "sensor.range_max", "a finite number"),
+    (sensor_from_dict, {"range_max": True}, "sensor.range_max", "a finite number"),
+    (sensor_from_dict, {"n_bins": 720.5}, "sensor.n_bins", "an integer"),
+    (sensor_from_dict, {"fov_deg": 400}, "sensor.fov_deg", "(0, 360]"),
+    (sensor_from_dict, [1, 2], "sensor", "a mapping"),
+    (noise_from_dict, {"profile": "yolo"}, "noise.profile", "casa|pointrcnn"),
+    (noise_from_dict, {"miss_rate": 1.5}, "noise.miss_rate", "probability"),
+    (noise_from_dict, {"ghost_score_band": [0.5]}, "noise.ghost_score_band", "2 numbers"),
+    (noise_from_dict, {"ghost_score_band": [0.6, 0.2]}, "noise.ghost_score_band", "lo <= hi"),
+    (noise_from_dict, {"sigma_x": -1}, "noise.sigma_x", ">= 0"),
+])
+def test_config_errors_name_file_and_field(loader, d, field, expected):
+    with pytest.raises(ConfigError) as e:
+        loader(d, "scenarios/x.yaml")
+    assert e.value.field == field and e.value.where == "scenarios/x.yaml"
+    assert expected in e.value.expected
+    assert str(e.value).startswith(f"scenarios/x.yaml: field '{field}'")
