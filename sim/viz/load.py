@@ -1,0 +1,80 @@
+"""A finished run folder back as frames, for `robmot view`.
+
+The run folder's KITTI files keep what a tracking tool needs, not the tracker's inner state
+(P, certainty of unreported tracks, matched flags). So a run is re-simulated from its
+`config.yaml` (resolved scenario, seed, tracker) with `sim.runner.run_scenario`: same scenario
+and seed give byte-identical outputs, and the truth comes from the truth cache. The
+re-simulated tracks are checked against the folder's tracks/0000.txt line count.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from sim.errors import UserError
+
+# keys of Scenario.to_dict() that are derived, not scenario-file fields
+_DERIVED_TOP = ("n_frames",)
+_DERIVED_TRACKER = ("config",)
+
+
+def load_run(run_dir):
+    """Re-run a run folder's resolved configuration; returns the sim.runner.RunResult."""
+    import yaml
+
+    from sim.runner import run_scenario
+    from sim.scenario import scenario_from_dict
+
+    run_dir = Path(run_dir)
+    cfg_path = run_dir / "config.yaml"
+    if not cfg_path.is_file():
+        raise UserError(f"{run_dir}: not a run folder (no config.yaml); "
+                        "make one with `robmot run SCENARIO --out DIR`")
+    try:
+        config = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
+        data = dict(config["scenario"])
+        tracker = (config.get("run") or {}).get("tracker")
+    except (yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+        raise UserError(f"{cfg_path}: expected a run config with a 'scenario' mapping "
+                        f"({type(exc).__name__}: {exc})") from None
+    for k in _DERIVED_TOP:
+        data.pop(k, None)
+    if isinstance(data.get("tracker"), dict):
+        data["tracker"] = {k: v for k, v in data["tracker"].items() if k not in _DERIVED_TRACKER}
+    scenario = scenario_from_dict(data, where=str(cfg_path))
+    external = tracker == "external"
+    result = run_scenario(scenario, out_dir=None, tracker=None if external else tracker,
+                          tracks_from=run_dir if external else None)
+    _check_same(run_dir, result)
+    return result
+
+
+def load_run_frames(run_dir):
+    """(truth, sensor, tracks, occluders, scenario) of a run folder, re-simulated."""
+    result = load_run(run_dir)
+    return result.truth, result.sensor, result.tracks, run_occluders(result), result.scenario
+
+
+def run_occluders(result) -> list[np.ndarray]:
+    """The scenario's occluders plus the truth source's own (e.g. SUMO buildings)."""
+    occ = getattr(result, "occluders", None)
+    if occ is not None:
+        return [np.asarray(o) for o in occ]
+    from sim.runner import all_occluders, load_scenario_truth
+
+    return all_occluders(result.scenario, load_scenario_truth(result.scenario, use_cache=True))
+
+
+def _check_same(run_dir: Path, result) -> None:
+    """The re-simulation must reproduce the folder's reported tracks (else code or cache changed)."""
+    path = run_dir / "tracks" / "0000.txt"
+    if not path.is_file():
+        return
+    lines = sum(1 for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#"))
+    reported = sum(int(t.reported.sum()) for t in result.tracks)
+    if lines != reported:
+        raise UserError(f"{path}: re-simulating {run_dir}/config.yaml gives {reported} reported "
+                        f"track boxes, the folder has {lines}; the code or the truth cache changed "
+                        f"since the run. Re-run it with `robmot run`, or record while running "
+                        f"with `robmot run ... --rerun FILE.rrd`")
