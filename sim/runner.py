@@ -110,7 +110,8 @@ def make_run_tracker(scenario: Scenario, tracker=None):
         return getattr(tracker, "name", type(tracker).__name__), tracker
     if tracker not in TRACKERS:
         raise UserError(f"unknown tracker {tracker!r}; known: {', '.join(sorted(TRACKERS))}")
-    config = oracle_config(scenario) if tracker == "oracle" else scenario.tracker_config
+    config = (oracle_config(scenario) if tracker in ("oracle", "oracle-cv")
+              else scenario.tracker_config)
     return tracker, make_tracker(tracker, config)
 
 

@@ -31,6 +31,7 @@ class TestbedTracker(Protocol):
 TrackerFactory = Callable[[TrackerConfig], TestbedTracker]
 TRACKERS: dict[str, TrackerFactory | str] = {
     "oracle": "sim.trackers.oracle:make_tracker",
+    "oracle-cv": "sim.trackers.oracle:make_cv_tracker",
 }
 
 

@@ -1,0 +1,14 @@
+"""Metrics against known truth: TrackEval's HOTA/CLEAR/Identity on a BEV similarity, and the
+testbed-only metrics (drift, re-identification, ghosts, confirmation latency), per range bin.
+
+    from sim.metrics import evaluate, combine
+    m = evaluate(truth, sensor, tracks, similarity="center", tracker_name="robmot", seed=0)
+    json.dump(m, f, allow_nan=False)          # the run's metrics.json
+    total = combine([m_seq0, m_seq1])         # counts summed first, scores derived after
+
+TrackEval itself is imported only when a run is scored.
+"""
+from sim.metrics.core import GROUPS, SUMMARY_KEYS, combine, evaluate
+from sim.metrics.tables import RANGE_BINS, RANGE_EDGES_M
+
+__all__ = ["evaluate", "combine", "SUMMARY_KEYS", "GROUPS", "RANGE_BINS", "RANGE_EDGES_M"]

@@ -1,0 +1,144 @@
+"""evaluate(): one run's metrics.json content; combine(): several sequences the TrackEval way.
+
+metrics.json layout (keys of issue 4, plus extras)::
+
+    {"summary": {...}, "by_range": {"0-30": {...}, "30-50": {...}, "50-inf": {...}},
+     "similarity": "center" | "iou", "tracker": str, "seed": int, "n_frames": int,
+     "raw": {"all" | bin: {"trackeval": {...}, "testbed": {...}}}}
+
+Every group holds the same keys: the standard ones from TrackEval (HOTA, DetA, AssA, MOTA,
+MOTP, IDSW, IDF1, MT, ML, FP, FN, ...) and the testbed ones (drift_mean_m, drift_max_m,
+reid_rate, ghost_tracks_confirmed, ghost_frames_reported, confirm_latency_frames, ...).
+Rates are fractions in [0, 1] (MOTA may be negative), counts are ints, undefined values
+are null. "raw" keeps the summed counts so that ``combine`` can add sequences first and derive
+the scores after, as TrackEval does.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sim.metrics import testbed, trackeval_adapter as te
+from sim.metrics.similarity import CENTER_SCALE_M, SIMILARITIES
+from sim.metrics.tables import RANGE_BINS, EvalTables, build_tables
+
+GROUPS = ("all",) + RANGE_BINS
+SUMMARY_KEYS = ("HOTA", "DetA", "AssA", "MOTA", "MOTP", "IDSW", "IDF1", "MT", "ML", "FP", "FN",
+                "drift_mean_m", "drift_max_m", "reid_rate", "ghost_tracks_confirmed",
+                "ghost_frames_reported", "confirm_latency_frames")
+
+
+def evaluate(truth, sensor, tracks, *, similarity: str = "center", tracker_name: str,
+             seed: int) -> dict:
+    """Score one run: truth[i], sensor[i] (or sensor=None), tracks[i] are frame i.
+
+    With ``sensor=None`` (tracks another tool wrote) every truth box is evaluated and the
+    testbed metrics, which need the detections' provenance, are null."""
+    if similarity not in SIMILARITIES:
+        raise ValueError(f"evaluate: similarity expected one of {list(SIMILARITIES)}, "
+                         f"got {similarity!r}")
+    tb = build_tables(truth, sensor, tracks, similarity)
+    # scores are always derived from summed counts by combine_sequences, even for one sequence:
+    # TrackEval's eval_sequence shortcuts (no truth, no tracks) leave some scores at 0 that
+    # combine_sequences would derive differently (CLEAR: MOTA 0 vs -FP)
+    raw_te = {g: te.combine_raw([te.eval_sequence(_group_data(tb, g))]) for g in GROUPS}
+    raw_tb = testbed.raw_counts(tb) if tb.has_sensor else dict.fromkeys(GROUPS)
+    raw = {g: {"trackeval": te.to_jsonable(raw_te[g]), "testbed": raw_tb[g]} for g in GROUPS}
+    return _assemble(raw, similarity, tracker_name, seed, tb.n_frames)
+
+
+def combine(results: list[dict], *, tracker_name: str | None = None) -> dict:
+    """Several sequences' metrics.json dicts -> one, counts summed before scores are derived.
+
+    Seeds that differ are kept as a list."""
+    if not results:
+        raise ValueError("combine: need at least one result")
+    sims = {r["similarity"] for r in results}
+    if len(sims) != 1:
+        raise ValueError(f"combine: results use different similarities {sorted(sims)}")
+    raw = {}
+    for g in GROUPS:
+        tev = te.combine_raw([te.from_jsonable(r["raw"][g]["trackeval"]) for r in results])
+        tbs = [r["raw"][g]["testbed"] for r in results]
+        raw[g] = {"trackeval": te.to_jsonable(tev),
+                  "testbed": None if any(t is None for t in tbs) else testbed.combine_counts(tbs)}
+    seeds = [r["seed"] for r in results]
+    names = {r["tracker"] for r in results}
+    name = tracker_name or (names.pop() if len(names) == 1 else "+".join(sorted(names)))
+    return _assemble(raw, sims.pop(), name, seeds[0] if len(set(seeds)) == 1 else seeds,
+                     sum(r.get("n_frames", 0) for r in results))
+
+
+def _group_data(tb: EvalTables, group: str) -> dict:
+    """TrackEval's sequence dict for all evaluated boxes, or for one range bin."""
+    g_rows = np.nonzero(tb.g_eval)[0]
+    k_rows = np.nonzero(tb.k_keep)[0]
+    g_cut = np.searchsorted(tb.g_frame[g_rows], np.arange(1, tb.n_frames))
+    k_cut = np.searchsorted(tb.k_frame[k_rows], np.arange(1, tb.n_frames))
+    gt_ids = np.split(tb.g_id[g_rows], g_cut)
+    tr_ids = np.split(tb.k_id[k_rows], k_cut)
+    if group == "all":
+        return te.sequence_data(gt_ids, tr_ids, tb.sims)
+    b = RANGE_BINS.index(group)
+    g_in = np.split(tb.g_bin[g_rows] == b, g_cut)
+    k_in = np.split(tb.k_bin[k_rows] == b, k_cut)
+    keep_g, keep_k, sims = [], [], []
+    for t in range(tb.n_frames):
+        gm, km = g_in[t], k_in[t]
+        if not (gm.any() or km.any()):
+            continue            # an empty frame changes no TrackEval count: skip it
+        keep_g.append(gt_ids[t][gm])
+        keep_k.append(tr_ids[t][km])
+        sims.append(tb.sims[t][np.ix_(gm, km)])
+    return te.sequence_data(keep_g, keep_k, sims)
+
+
+def _standard(raw_te: dict, similarity: str) -> dict:
+    s = te.summary(te.from_jsonable(raw_te))
+    n_gt, n_tp = s["TP"] + s["FN"], s["TP"]
+    if n_gt == 0:                         # ratios over the truth count are undefined
+        for k in ("MOTA", "DetRe", "IDR"):
+            s[k] = None
+        if s["FP"] == 0:                  # nothing at all to evaluate in this group
+            for k in ("HOTA", "DetA", "AssA", "DetPr", "IDF1", "IDP"):
+                s[k] = None
+    if n_tp == 0:
+        s["MOTP"] = s["LocA"] = None
+    # MOTP in metres: for "center", similarity = 1 - d / 4 m is linear in d
+    s["MOTP_m"] = (CENTER_SCALE_M * (1.0 - s["MOTP"])
+                   if similarity == "center" and s["MOTP"] is not None else None)
+    return s
+
+
+def _group_summary(raw_g: dict, similarity: str) -> dict:
+    s = _standard(raw_g["trackeval"], similarity) | testbed.summary(raw_g["testbed"])
+    ordered = {k: s.pop(k) for k in SUMMARY_KEYS}
+    return _clean(ordered | s)
+
+
+def _assemble(raw, similarity, tracker_name, seed, n_frames) -> dict:
+    return {
+        "summary": _group_summary(raw["all"], similarity),
+        "by_range": {g: _group_summary(raw[g], similarity) for g in RANGE_BINS},
+        "similarity": similarity,
+        "tracker": tracker_name,
+        "seed": seed,
+        "n_frames": int(n_frames),
+        "raw": _clean(raw),
+    }
+
+
+def _clean(obj):
+    """Python scalars only, NaN/inf -> None, so json.dumps(allow_nan=False) succeeds."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
