@@ -1,0 +1,57 @@
+"""Measure RobMOT's frames/s: tracker only, `robmot track` end to end, and a filterpy baseline.
+
+Workloads: (a) a seeded synthetic KITTI-like dense load, 15 cars driving + 40 low-score
+(0-0.3) boxes a frame, 5,000 frames (500 with --quick); (b) the real CasA detections
+(default ../shared/data/kitti-detections/casa next to the checkout; skipped with a note when
+absent). Figures are medians over --repeats. "tracker" times Tracker.step on detections
+already in arrays (the paper's 3,221 FPS figure is of this kind, file I/O excluded);
+"end-to-end" parses every file, tracks and writes every result in process; "process" is one
+whole `robmot track` subprocess. The ratio compares the tracker with a plain per-track
+filterpy implementation (benchmarks/filterpy_baseline.py) timed in the same process on the
+same detections. Prints the machine it ran on. The code lives in benchmarks/bench_tracker.py.
+"""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+from sim.errors import UserError
+
+_BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_tracker.py"
+
+
+def _module():
+    if not _BENCH.is_file():
+        raise UserError(f"{_BENCH.name}: benchmarks/ folder not found (run from a source checkout)")
+    spec = importlib.util.spec_from_file_location("robmot_bench_tracker", _BENCH)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--quick", action="store_true",
+                   help="500 dense frames, 1 repeat, 200 filterpy frames (a smoke run)")
+    p.add_argument("--casa", metavar="DIR", help="real CasA detections (default "
+                   "../shared/data/kitti-detections/casa next to the checkout)")
+    p.add_argument("--frames", type=int, metavar="N", help="dense synthetic frames (default 5000)")
+    p.add_argument("--repeats", type=int, metavar="R", help="repeats per figure (default 3)")
+    p.add_argument("--baseline-frames", type=int, metavar="N",
+                   help="frames the filterpy baseline is timed on (default 1000)")
+    p.add_argument("--preset", default="casa", help="tracker preset (default casa)")
+
+
+def run(args) -> int:
+    for name in ("frames", "repeats", "baseline_frames"):
+        v = getattr(args, name)
+        if v is not None and v < 1:
+            raise UserError(f"--{name.replace('_', '-')}: expected a whole number >= 1, got {v}")
+    from robmot.config import PRESETS
+
+    if args.preset not in PRESETS:
+        raise UserError(f"unknown preset {args.preset!r}; known: {', '.join(PRESETS)}")
+    if args.casa and not Path(args.casa).is_dir():
+        raise UserError(f"{args.casa}: CasA folder not found")
+    _module().run_bench(args.quick, args.casa, args.frames, args.repeats, args.baseline_frames,
+                        args.preset)
+    return 0

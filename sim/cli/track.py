@@ -1,0 +1,279 @@
+"""Track KITTI detection files with RobMOT.
+
+Reads every DET_DIR/NNNN.txt (18-column tracking layout with track id -1 and a score, or the
+17-column detection layout with no track id, as the real detector outputs are), tracks each
+sequence with a fresh tracker, and writes OUT_DIR/NNNN.txt in the 18-column KITTI tracking
+layout: frame id Car 0 0 alpha x1 y1 x2 y2 h w l x y z rotation_y score. The 2D box is the
+matched detection's (-1 -1 -1 -1 when coasting); the score column is the track's validity
+score f_t. Every input file is parsed and checked before anything is written, and every
+output file is written atomically.
+
+Coordinates: KITTI camera boxes (bottom centre) are moved to the LiDAR frame (box centre) with
+--calib DIR/NNNN.txt (R_rect · Tr_velo_cam) or, without it, the camera axes at the sensor
+origin; --poses DIR/NNNN.txt gives each frame's LiDAR->world pose (3x4, 12 numbers a line,
+optionally led by the frame number) so the tracker works in world coordinates.
+
+Configuration, applied in this order: --preset (the paper's appendix table), --tracker
+variant, the switch flags, then --set field=value for any TrackerConfig field.
+Paper vs the authors' public C++ code, per switch:
+  --no-dt              the paper adds D_t to S = H P H^T + R + D_t (default); off drops it
+  --no-validity        the paper's validity score and cache (default); off = the field's usual
+                       baseline: score threshold + fixed max-age termination (CasTrack/AB3DMOT)
+  --association        paper: hungarian (default); code: greedy nearest neighbour
+  --validity-score     paper: s (default, s <= 0 floored at score_floor); code: max(s, 1)
+  --output             paper/online: a track is reported from the frame it is confirmed
+                       (default); code/retrospective: every frame of every ever-confirmed track
+  --report-box         filtered state (default) or, as the code does, the matched detection box
+  --report-coasting    also report confirmed tracks on frames they were not detected (the
+                       code reports detected objects only, the default)
+"""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from sim.errors import UserError
+
+_VARIANTS = ("robmot", "robmot-no-dt", "robmot-no-validity", "robmot-code")
+
+
+def add_arguments(p) -> None:
+    from robmot.config import PRESETS
+
+    p.add_argument("det_dir", metavar="DET_DIR", help="folder of KITTI detection files NNNN.txt")
+    p.add_argument("out_dir", metavar="OUT_DIR", help="folder for the track files NNNN.txt "
+                   "(created; must differ from DET_DIR)")
+    p.add_argument("--preset", required=True, metavar="NAME",
+                   help=f"detector preset from the paper's appendix table: {', '.join(PRESETS)}")
+    p.add_argument("--calib", metavar="DIR", help="KITTI calib folder (calib/NNNN.txt with "
+                   "R_rect and Tr_velo_cam, or R0_rect: / Tr_velo_to_cam:)")
+    p.add_argument("--poses", metavar="DIR", help="pose folder (pose/NNNN.txt: per frame a 3x4 "
+                   "LiDAR->world pose, 12 numbers, optionally led by the frame number)")
+    p.add_argument("--tracker", default="robmot", choices=_VARIANTS, metavar="VARIANT",
+                   help="named variant: robmot (the paper, default), robmot-no-dt, "
+                   "robmot-no-validity, robmot-code (all of the authors' code choices at once)")
+    p.add_argument("--no-dt", action="store_true",
+                   help="drop D_t from S (paper: S = H P H^T + R + D_t)")
+    p.add_argument("--no-validity", action="store_true",
+                   help="replace the validity score and cache by score threshold + max-age")
+    p.add_argument("--association", choices=("hungarian", "greedy"),
+                   help="paper: hungarian (default); authors' code: greedy nearest neighbour")
+    p.add_argument("--validity-score", choices=("paper", "code"),
+                   help="paper: s (default); authors' code: max(s, 1)")
+    p.add_argument("--output", choices=("online", "retrospective"),
+                   help="online (default): from the confirming frame on; retrospective "
+                   "(authors' code): every frame of every ever-confirmed track")
+    p.add_argument("--report-box", choices=("filtered", "detection"),
+                   help="filtered state (default) or the matched detection box (authors' code)")
+    p.add_argument("--report-coasting", action="store_true",
+                   help="also report confirmed tracks on frames without their detection")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override any TrackerConfig field, e.g. --set sigma=2.5 (repeatable)")
+
+
+# ----------------------------------------------------------------------------------------
+def build_config(args):
+    """preset -> variant -> switch flags -> --set, as a validated TrackerConfig."""
+    from robmot.config import PRESETS, VARIANTS, preset
+
+    if args.preset not in PRESETS:
+        raise UserError(f"unknown preset {args.preset!r}; known: {', '.join(PRESETS)}")
+    changes = dict(VARIANTS[args.tracker])
+    if args.no_dt:
+        changes["use_dt_noise"] = False
+    if args.no_validity:
+        changes["use_validity"] = False
+    if args.report_coasting:
+        changes["report_coasting"] = True
+    for flag, name in (("association", "association"), ("validity_score", "validity_score"),
+                       ("output", "output"), ("report_box", "report_box")):
+        if getattr(args, flag) is not None:
+            changes[name] = getattr(args, flag)
+    changes.update(parse_sets(args.set))
+    try:
+        return preset(args.preset, **changes)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"tracker configuration: {exc}") from None
+
+
+def parse_sets(items) -> dict:
+    """'field=value' strings -> typed overrides, typed by the TrackerConfig field's default."""
+    from robmot.config import TrackerConfig
+
+    defaults = {f.name: f.default for f in fields(TrackerConfig)}
+    out = {}
+    for item in items:
+        name, sep, raw = item.partition("=")
+        name, raw = name.strip(), raw.strip()
+        if not sep or not name:
+            raise UserError(f"--set {item!r}: expected FIELD=VALUE")
+        if name not in defaults:
+            raise UserError(f"--set {name}: unknown TrackerConfig field; known: "
+                            f"{', '.join(defaults)}")
+        out[name] = _typed(name, raw, defaults[name])
+    return out
+
+
+def _typed(name, raw, default):
+    if isinstance(default, bool):
+        low = raw.lower()
+        if low in ("true", "yes", "on", "1"):
+            return True
+        if low in ("false", "no", "off", "0"):
+            return False
+        raise UserError(f"--set {name}: expected true or false, got {raw!r}")
+    if isinstance(default, (int, float)):
+        kind = type(default)
+        try:
+            return kind(raw) if kind is float else int(raw)
+        except ValueError:
+            raise UserError(f"--set {name}: expected {'a number' if kind is float else 'an integer'}"
+                            f", got {raw!r}") from None
+    return raw
+
+
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class TrackRows:
+    """Reported track boxes of one sequence, world frame: struct of arrays (R rows)."""
+
+    frame: np.ndarray
+    ids: np.ndarray
+    xyz: np.ndarray
+    lwh: np.ndarray
+    yaw: np.ndarray
+    score: np.ndarray
+    bbox2d: np.ndarray
+    n_tracks: int
+
+    def __len__(self) -> int:
+        return self.frame.shape[0]
+
+
+def track_sequence(boxes, n_frames: int, config) -> TrackRows:
+    """Run a fresh Tracker over frames 0..n_frames-1 of one sequence's LidarBoxes."""
+    from robmot import Detections
+    from robmot.tracker import Tracker, finalize_output
+
+    order = np.argsort(boxes.frame, kind="stable")
+    fr = boxes.frame[order]
+    xyz, lwh = boxes.xyz[order], boxes.lwh[order]
+    yaw, score = boxes.yaw[order], boxes.score[order]
+    bounds = np.searchsorted(fr, np.arange(n_frames + 1))
+    poses = boxes.ego_pose
+    tracker = Tracker(config)
+    history = []
+    for f in range(n_frames):
+        a, b = bounds[f], bounds[f + 1]
+        dets = Detections(xyz[a:b], lwh[a:b], yaw[a:b], score[a:b])
+        history.append(tracker.step(dets, None if poses is None else poses[f]))
+    history = finalize_output(history, config)
+    return _collect(history, bounds, boxes.bbox2d[order])
+
+
+def _collect(history, bounds, bbox2d) -> TrackRows:
+    """The reported rows of every frame, as one struct of arrays."""
+    hit = [(f, h.reported) for f, h in enumerate(history) if h.reported.any()]
+    if not hit:
+        return TrackRows(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)),
+                         np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros((0, 4)), 0)
+    frame = np.concatenate([np.full(int(m.sum()), f) for f, m in hit])
+    cat = lambda name: np.concatenate([getattr(history[f], name)[m] for f, m in hit])  # noqa: E731
+    ids, det = cat("ids"), cat("det_index")
+    gdet = np.where(det >= 0, bounds[frame] + det, -1)     # frame-local -> sequence index
+    bb = np.full((ids.shape[0], 4), -1.0)
+    bb[gdet >= 0] = bbox2d[gdet[gdet >= 0]]
+    return TrackRows(frame, ids, cat("xyz"), cat("lwh"), cat("yaw"), cat("certainty"), bb,
+                     int(np.unique(ids).size))
+
+
+def write_rows(path, rows: TrackRows, calib, poses) -> None:
+    from sim.io.kitti import write_tracking
+
+    write_tracking(path, rows.frame, rows.ids, "Car", rows.xyz, rows.lwh, rows.yaw,
+                   score=rows.score, bbox2d=rows.bbox2d, calib=calib, poses=poses,
+                   truncated=0, occluded=0)
+
+
+# ----------------------------------------------------------------------------------------
+def run(args) -> int:
+    summary = track_folder(args.det_dir, args.out_dir, build_config(args), args.calib, args.poses)
+    print(summary.line())
+    return 0
+
+
+@dataclass
+class Summary:
+    sequences: int = 0
+    frames: int = 0
+    boxes: int = 0
+    tracks: int = 0
+    rows: int = 0
+    seconds: float = 0.0
+    parse_s: float = 0.0
+    track_s: float = 0.0
+    write_s: float = 0.0
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else float("inf")
+
+    def line(self) -> str:
+        return (f"tracked {self.sequences} sequences, {self.frames} frames, {self.boxes} boxes: "
+                f"{self.tracks} tracks, {self.rows} rows written in {self.seconds:.2f} s "
+                f"({self.fps:,.0f} frames/s; parse {self.parse_s:.2f} s, track {self.track_s:.2f} s, "
+                f"write {self.write_s:.2f} s)")
+
+
+def _warm_tracker(config) -> None:
+    """Build a tracker and step it once on nothing, so its compiled kernels are loaded."""
+    from robmot import Detections
+    from robmot.tracker import Tracker
+
+    try:
+        Tracker(config).step(Detections.empty())
+    except Exception:  # noqa: BLE001 - a real failure shows again, with its traceback, later
+        pass
+
+
+def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Summary:
+    """Parse and check every sequence, then track and write each; returns the counts."""
+    from sim.io.kitti import load_sequence, sequence_files
+
+    t0 = time.perf_counter()
+    files = sequence_files(det_dir, "detections")
+    for folder, what in ((calib_dir, "calibration"), (pose_dir, "pose")):
+        if folder is not None and not Path(folder).is_dir():
+            raise UserError(f"{folder}: {what} folder not found")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{out}: output exists and is not a folder")
+    if out.exists() and out.resolve() == Path(det_dir).resolve():
+        raise UserError(f"{out}: output folder must differ from the detections folder")
+    warm = threading.Thread(target=_warm_tracker, args=(config,), daemon=True)
+    warm.start()          # numba's import and JIT-cache load overlap the (GIL-free) parsing
+    loaded = [load_sequence(f, calib_dir, pose_dir) for f in files]
+    for f, (seq, _, _) in zip(files, loaded):
+        if len(seq) and not seq.has_score:
+            raise UserError(f"{f}: detections need a score column (got {seq.layout} layout "
+                            "without score)")
+    warm.join()
+    out.mkdir(parents=True, exist_ok=True)
+    s = Summary(sequences=len(files), parse_s=time.perf_counter() - t0)
+    for f, (seq, boxes, calib) in zip(files, loaded):
+        t1 = time.perf_counter()
+        rows = track_sequence(boxes, seq.n_frames, config)
+        t2 = time.perf_counter()
+        write_rows(out / f.name, rows, calib, boxes.ego_pose)
+        s.track_s += t2 - t1
+        s.write_s += time.perf_counter() - t2
+        s.frames += seq.n_frames
+        s.boxes += len(seq)
+        s.tracks += rows.n_tracks
+        s.rows += len(rows)
+    s.seconds = time.perf_counter() - t0
+    return s

@@ -1,0 +1,114 @@
+"""`robmot calibrate`: the paper's D_t estimate (eq. process_noise_eq) from truth + detections."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from sim.cli import main
+from sim.cli.calibrate import calibrate_folders, estimate, match_frame
+from sim.io import kitti
+
+MU = (0.05, -0.03)          # truth - detection mean [m]
+SIGMA = (0.18, 0.12)        # per-axis std of truth - detection [m]
+
+
+def make_folders(root, rng, n_seq=3, n_frames=150, n_cars=12):
+    """Well separated cars (8 m grid: no pair of cars inside one 2 m gate), 10% missed,
+    far-away false boxes, DontCare and Van rows in the truth."""
+    (root / "truth").mkdir()
+    (root / "det").mkdir()
+    gx, gy = np.meshgrid(np.arange(4) * 8.0 + 10, np.arange(3) * 8.0 - 8)
+    grid = np.column_stack([gx.ravel(), gy.ravel()])[:n_cars]
+    n_true = 0
+    for s in range(n_seq):
+        tf, tid, ttype, txyz, df, dxyz, dscore = [], [], [], [], [], [], []
+        for f in range(n_frames):
+            xy = grid + rng.uniform(-1.5, 1.5, grid.shape)
+            xyz = np.column_stack([xy, np.full(n_cars, -0.8)])
+            types = np.where(np.arange(n_cars) == 0, "Van", "Car")
+            tf += [f] * (n_cars + 1)
+            tid += list(range(n_cars)) + [-1]
+            ttype += list(types) + ["DontCare"]
+            txyz += list(xyz) + [[60.0, 0.0, -0.8]]
+            seen = (rng.random(n_cars) > 0.1) & (types == "Car")
+            res = np.column_stack([rng.normal(MU[0], SIGMA[0], n_cars),
+                                   rng.normal(MU[1], SIGMA[1], n_cars), np.zeros(n_cars)])
+            det = xyz - res                       # residual = truth - detection
+            df += [f] * int(seen.sum()) + [f]
+            dxyz += list(det[seen]) + [[80.0, 30.0, -0.8]]       # a false box, never matched
+            dscore += [1.0] * int(seen.sum()) + [0.5]
+            n_true += int(seen.sum())
+        k = len(tf)
+        kitti.write_labels(root / "truth" / f"{s:04d}.txt", tf, tid, np.array(ttype), txyz,
+                           np.tile([4.0, 1.8, 1.5], (k, 1)), np.zeros(k))
+        k = len(df)
+        kitti.write_detections(root / "det" / f"{s:04d}.txt", df, dxyz,
+                               np.tile([4.0, 1.8, 1.5], (k, 1)), np.zeros(k), dscore)
+    return n_true
+
+
+def test_recovers_known_noise(tmp_path):
+    n_true = make_folders(tmp_path, np.random.default_rng(2024))
+    est, seqs = calibrate_folders(tmp_path / "truth", tmp_path / "det", gate=2.0, types=("Car",))
+    assert seqs == ["0000.txt", "0001.txt", "0002.txt"]
+    # every true detection matched once; Van, DontCare and the false boxes never
+    assert est.pairs == n_true
+    n = est.pairs
+    for var, mu, sig, mu_true in ((est.var_x, est.mu_x, SIGMA[0], MU[0]),
+                                  (est.var_y, est.mu_y, SIGMA[1], MU[1])):
+        # sample variance of n Gaussian draws has std sigma^2·sqrt(2/n) (1.5% at n≈4,400):
+        # allow 4 of those; the 2 m gate cuts the residuals at > 10 sigma, and the files'
+        # 6 decimals add < 1e-6 m, both negligible
+        assert abs(var - sig**2) < 4 * sig**2 * math.sqrt(2 / n)
+        assert abs(mu - mu_true) < 4 * sig / math.sqrt(n)
+
+
+def test_population_variance_exactly_as_the_paper():
+    res = np.array([[0.1, 0.0], [-0.1, 0.2], [0.3, -0.4]])
+    est = estimate(res)
+    assert est.mu_x == pytest.approx(0.1) and est.mu_y == pytest.approx(-0.2 / 3)
+    assert est.var_x == pytest.approx(((0.0) ** 2 + 0.2**2 + 0.2**2) / 3)   # 1/N, not 1/(N-1)
+    assert est.var_y == pytest.approx(np.var(res[:, 1], ddof=0))
+    assert est.pairs == 3
+
+
+def test_hungarian_not_greedy():
+    # greedy would pair truth 1 with detection 0 (0.7 m) and leave truth 0 with 2.4 m > gate;
+    # the optimal assignment matches both
+    t = np.array([[0.0, 0.0], [1.5, 0.0]])
+    d = np.array([[0.8, 0.0], [2.4, 0.0]])
+    ti, di = match_frame(t, d, gate=2.0)
+    assert sorted(zip(ti.tolist(), di.tolist())) == [(0, 0), (1, 1)]
+    ti, di = match_frame(t, np.array([[10.0, 0.0]]), gate=2.0)
+    assert ti.size == 0
+
+
+def test_cli_prints_a_preset_fragment(tmp_path, capsys):
+    make_folders(tmp_path, np.random.default_rng(7), n_seq=1, n_frames=40)
+    assert main(["calibrate", "--truth", str(tmp_path / "truth"), "--detections",
+                 str(tmp_path / "det"), "--gate", "2", "--types", "Car,Van"]) == 0
+    text = capsys.readouterr().out
+    frag = yaml.safe_load(text)
+    assert set(frag) == {"dt_var_x", "dt_var_y"}
+    est, _ = calibrate_folders(tmp_path / "truth", tmp_path / "det", types=("Car", "Van"))
+    assert frag["dt_var_x"] == pytest.approx(est.var_x, abs=1e-6)
+    assert f"# pairs: {est.pairs}" in text and "# mu_x:" in text and "# mu_y:" in text
+
+
+def test_cli_errors(tmp_path, capsys):
+    make_folders(tmp_path, np.random.default_rng(1), n_seq=1, n_frames=3)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "0042.txt").write_text("")
+    cases = [(["--truth", str(tmp_path / "nope"), "--detections", str(tmp_path / "det")], "not found"),
+             (["--truth", str(tmp_path / "truth"), "--detections", str(tmp_path / "other")], "no sequence"),
+             (["--truth", str(tmp_path / "truth"), "--detections", str(tmp_path / "det"),
+               "--gate", "0"], "gate"),
+             (["--truth", str(tmp_path / "truth"), "--detections", str(tmp_path / "det"),
+               "--types", "Bus"], "no detection matched")]
+    for argv, words in cases:
+        assert main(["calibrate"] + argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert words in err and len(err.splitlines()) == 1 and "Traceback" not in err

@@ -1,0 +1,241 @@
+"""`robmot track` end to end: generated folders (with and without calib and poses), two real
+CasA sequences, and the user-error paths (exit 2, one line, nothing written)."""
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.cli import main
+from sim.io import kitti
+
+REPO = Path(__file__).parents[1]
+CASA = REPO.parent / "shared" / "data" / "kitti-detections" / "casa"
+R_RECT = [9.999128e-01, 1.009263e-02, -8.511932e-03, -1.012729e-02, 9.999406e-01,
+          -4.037671e-03, 8.470675e-03, 4.123522e-03, 9.999556e-01]
+TR_VELO_CAM = [6.927964e-03, -9.999722e-01, -2.757829e-03, -2.457729e-02, -1.162982e-03,
+               2.749836e-03, -9.999955e-01, -6.127237e-02, 9.999753e-01, 6.931141e-03,
+               -1.143899e-03, -3.321029e-01]
+
+
+def make_scene(rng, n_frames=40, n_cars=4, clutter=3, ego_speed=0.0):
+    """Cars at 8 m/s on parallel lanes, jittered detections (score 5) plus low-score clutter.
+
+    Returns world-frame truth (frame, id, xyz) and the detections in the LiDAR frame of an ego
+    driving along x at ego_speed, with its LiDAR->world poses."""
+    dt = 0.1
+    poses = np.tile(np.eye(4), (n_frames, 1, 1))
+    poses[:, 0, 3] = ego_speed * dt * np.arange(n_frames)
+    th = 0.3   # ego heading: a rotated world exercises the yaw transforms
+    rot = np.array([[math.cos(th), -math.sin(th), 0], [math.sin(th), math.cos(th), 0], [0, 0, 1]])
+    poses[:, :3, :3] = rot
+    poses[:, :3, 3] = poses[:, :3, 3] @ rot.T
+    tf, tid, txyz, tlid, df, dxyz, dscore = [], [], [], [], [], [], []
+    for f in range(n_frames):
+        for c in range(n_cars):
+            lidar = np.array([10 + 8 * dt * f + 3 * c, -6 + 4 * c, -0.8])
+            world = poses[f, :3, :3] @ lidar + poses[f, :3, 3]
+            tf.append(f), tid.append(c), txyz.append(world), tlid.append(lidar)
+            df.append(f), dxyz.append(lidar + np.r_[rng.normal(0, 0.05, 2), 0]), dscore.append(5.0)
+        for _ in range(clutter):
+            # clutter keeps > σ away from the lanes: this test checks the file plumbing,
+            # not how association copes with clutter next to a car
+            df.append(f), dxyz.append([rng.uniform(5, 60), rng.choice([-1, 1]) * rng.uniform(12, 25), -0.8])
+            dscore.append(rng.uniform(-0.5, 0.3))
+    k = len(df)
+    det = dict(frame=np.array(df), xyz=np.array(dxyz), lwh=np.tile([4.2, 1.8, 1.6], (k, 1)),
+               yaw=np.full(k, 0.05), score=np.array(dscore))
+    truth = dict(frame=np.array(tf), ids=np.array(tid), xyz=np.array(txyz), lidar=np.array(tlid))
+    return truth, det, poses
+
+
+def write_folder(root, rng, names=("0000", "0001"), calib=False, poses=False, empty=("0002",)):
+    det_dir = root / "det"
+    det_dir.mkdir()
+    scenes = {}
+    for name in names:
+        truth, det, pz = make_scene(rng, ego_speed=6.0 if poses else 0.0)
+        cal = None
+        if calib:
+            (root / "calib").mkdir(exist_ok=True)
+            txt = ("R_rect " + " ".join(map(str, R_RECT)) + "\nTr_velo_cam "
+                   + " ".join(map(str, TR_VELO_CAM)) + "\n")
+            (root / "calib" / f"{name}.txt").write_text(txt)
+            cal = kitti.read_calib(root / "calib" / f"{name}.txt")
+        if poses:
+            (root / "pose").mkdir(exist_ok=True)
+            lines = [f"{f} " + " ".join(f"{v:.17g}" for v in p[:3].ravel()) for f, p in enumerate(pz)]
+            (root / "pose" / f"{name}.txt").write_text("\n".join(lines) + "\n")
+        kitti.write_detections(det_dir / f"{name}.txt", det["frame"], det["xyz"], det["lwh"],
+                               det["yaw"], det["score"], bbox2d=np.tile([1, 2, 3, 4.5], (len(det["frame"]), 1)),
+                               calib=cal)
+        scenes[name] = (truth, det, pz, cal)
+    for name in empty:
+        (det_dir / f"{name}.txt").write_text("")
+    return det_dir, scenes
+
+
+def check_unique_ids(seq):
+    for f in np.unique(seq.frame):
+        ids = seq.track_id[seq.frame == f]
+        assert ids.size == np.unique(ids).size, f"duplicate ids in frame {f}"
+
+
+@pytest.mark.parametrize("calib,poses", [(False, False), (True, False), (True, True), (False, True)])
+def test_track_generated_folder_recovers_the_cars(tmp_path, capsys, calib, poses):
+    rng = np.random.default_rng(42)
+    det_dir, scenes = write_folder(tmp_path, rng, calib=calib, poses=poses)
+    out = tmp_path / "out"
+    argv = ["track", str(det_dir), str(out), "--preset", "casa"]
+    if calib:
+        argv += ["--calib", str(tmp_path / "calib")]
+    if poses:
+        argv += ["--poses", str(tmp_path / "pose")]
+    assert main(argv) == 0
+    summary = capsys.readouterr().out.strip()
+    assert "\n" not in summary and "3 sequences" in summary and "80 frames" in summary
+    assert (out / "0002.txt").read_text() == ""            # empty sequence -> empty result
+    for name, (truth, det, pz, cal) in scenes.items():
+        seq = kitti.read_sequence(out / f"{name}.txt")
+        assert seq.layout == "tracking" and seq.has_score and len(seq) > 0
+        check_unique_ids(seq)
+        b = kitti.to_lidar(seq, cal)
+        world = kitti.to_world(b, pz, out / name).xyz if poses else b.xyz
+        # 4 cars, score 5, alpha_legit 25: confirmed at the 6th detection, online from there
+        assert np.unique(seq.track_id).size == 4
+        assert seq.frame.min() == 5 and seq.frame.max() == 39
+        for f, xyz in zip(seq.frame, world):
+            t = truth["xyz" if poses else "lidar"][truth["frame"] == f]
+            assert np.min(np.linalg.norm(t[:, :2] - xyz[:2], axis=1)) < 0.3
+        np.testing.assert_allclose(seq.bbox2d, np.tile([1, 2, 3, 4.5], (len(seq), 1)))
+        assert set(seq.type) == {"Car"}
+        assert np.all(seq.score > 25)     # validity score f_t of confirmed tracks
+
+
+def test_retrospective_output_reports_frames_before_confirmation(tmp_path, capsys):
+    det_dir, _ = write_folder(tmp_path, np.random.default_rng(1), names=("0000",), empty=())
+    assert main(["track", str(det_dir), str(tmp_path / "o"), "--preset", "casa",
+                 "--output", "retrospective", "--association", "greedy"]) == 0
+    seq = kitti.read_sequence(tmp_path / "o" / "0000.txt")
+    assert seq.frame.min() == 0 and len(seq) == 4 * 40
+
+
+def test_track_two_real_casa_sequences(tmp_path, capsys):
+    if not CASA.exists():
+        pytest.skip("real CasA detections not present")
+    det_dir = tmp_path / "casa"
+    det_dir.mkdir()
+    for name in ("0012.txt", "0014.txt"):
+        shutil.copy(CASA / name, det_dir / name)
+    out = tmp_path / "out"
+    assert main(["track", str(det_dir), str(out), "--preset", "casa", "--tracker", "robmot-code"]) == 0
+    assert "2 sequences" in capsys.readouterr().out
+    for name in ("0012.txt", "0014.txt"):
+        src = kitti.read_sequence(det_dir / name)
+        seq = kitti.read_sequence(out / name)
+        assert len(seq) > 100 and seq.layout == "tracking"
+        check_unique_ids(seq)
+        assert seq.frame.max() <= src.frame.max()
+        # report_box=detection: each row is one of that frame's detections, 2D box included
+        for i in range(0, len(seq), 97):
+            m = src.frame == seq.frame[i]
+            d = np.abs(src.xyz_cam[m] - seq.xyz_cam[i]).max(axis=1)
+            j = np.argmin(d)
+            assert d[j] < 1e-5
+            np.testing.assert_allclose(src.bbox2d[m][j], seq.bbox2d[i], atol=1e-6)
+
+
+# ----------------------------------------------------------------------------------------
+# user errors: exit 2, one line on stderr, no traceback, nothing written
+
+def _err(capsys, argv):
+    rc = main(argv)
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    return err
+
+
+@pytest.fixture
+def small(tmp_path):
+    det_dir, _ = write_folder(tmp_path, np.random.default_rng(0), names=("0000",), empty=())
+    return det_dir, tmp_path / "out"
+
+
+def test_unknown_preset(small, capsys):
+    det, out = small
+    err = _err(capsys, ["track", str(det), str(out), "--preset", "nope"])
+    assert "unknown preset" in err and "casa" in err and not out.exists()
+
+
+@pytest.mark.parametrize("setting,words", [("nope=1", "unknown TrackerConfig field"),
+                                           ("sigma=abc", "expected a number"),
+                                           ("sigma=-1", "sigma"),
+                                           ("use_dt_noise=maybe", "true or false"),
+                                           ("association=random", "association"),
+                                           ("sigma", "FIELD=VALUE")])
+def test_bad_set(small, capsys, setting, words):
+    det, out = small
+    err = _err(capsys, ["track", str(det), str(out), "--preset", "casa", "--set", setting])
+    assert words in err and not out.exists()
+
+
+def test_missing_folders(small, capsys, tmp_path):
+    det, out = small
+    assert "not found" in _err(capsys, ["track", str(tmp_path / "nope"), str(out), "--preset", "casa"])
+    assert "calibration folder not found" in _err(
+        capsys, ["track", str(det), str(out), "--preset", "casa", "--calib", str(tmp_path / "c")])
+    assert "pose" in _err(capsys, ["track", str(det), str(out), "--preset", "casa",
+                                   "--poses", str(tmp_path / "p")])
+    (tmp_path / "calib").mkdir()
+    assert "0000.txt" in _err(capsys, ["track", str(det), str(out), "--preset", "casa",
+                                       "--calib", str(tmp_path / "calib")])
+    assert not out.exists()
+    assert "must differ" in _err(capsys, ["track", str(det), str(det), "--preset", "casa"])
+
+
+def test_malformed_second_file_writes_nothing(small, capsys):
+    det, out = small
+    good = (det / "0000.txt").read_text().splitlines()
+    (det / "0001.txt").write_text("\n".join(good[:5] + [good[5].replace(" Car ", " Car nan ")]) + "\n")
+    err = _err(capsys, ["track", str(det), str(out), "--preset", "casa"])
+    assert "0001.txt:6:" in err and not out.exists()
+
+
+def test_detections_without_score(small, capsys):
+    det, out = small
+    (det / "0000.txt").write_text("0 0 Car 0 0 0 1 2 3 4 1.5 1.6 4 1 2 10 0\n")
+    assert "score" in _err(capsys, ["track", str(det), str(out), "--preset", "casa"])
+
+
+def test_switch_flags_build_the_config():
+    from sim.cli import track
+
+    p = __import__("argparse").ArgumentParser()
+    track.add_arguments(p)
+    args = p.parse_args(["d", "o", "--preset", "pvrcnn", "--tracker", "robmot-code", "--no-dt",
+                         "--association", "hungarian", "--set", "sigma=2.5",
+                         "--set", "baseline_max_age=7", "--report-coasting"])
+    c = track.build_config(args)
+    assert (c.sigma, c.alpha_legit, c.use_dt_noise, c.association) == (2.5, 20.0, False, "hungarian")
+    assert (c.validity_score, c.output, c.report_box) == ("code", "retrospective", "detection")
+    assert c.baseline_max_age == 7 and c.report_coasting
+
+
+def test_help_explains_every_switch(capsys):
+    with pytest.raises(SystemExit):
+        main(["track", "--help"])
+    text = capsys.readouterr().out
+    for opt in ("--preset", "--calib", "--poses", "--tracker", "--no-dt", "--no-validity",
+                "--association", "--validity-score", "--output", "--report-box", "--set"):
+        assert opt in text
+    assert "authors' code" in text and "paper" in text
+
+
+def test_bench_argument_errors(capsys):
+    # the benchmark itself is never timed in tests; only its argument checks are
+    assert "--frames" in _err(capsys, ["bench", "--frames", "0"])
+    assert "unknown preset" in _err(capsys, ["bench", "--preset", "nope"])
