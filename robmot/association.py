@@ -1,10 +1,13 @@
 """B. Association of detections to the tracks' predicted positions on BEV Euclidean distance.
 
 Pairs farther than σ are never matched; unmatched detections start new tracks.
-- `hungarian` (the paper): an optimal assignment. Infeasible pairs cost more than any set of
-  feasible ones, so the solution first matches as many gated pairs as possible, then
-  minimises their total distance; per connected group of candidate pairs this is the same as
-  solving each group alone.
+- `hungarian` (the paper): an optimal assignment on BEV distance. What a pair beyond σ costs
+  is `hungarian_cost`: `clipped` (default) — σ, so leaving a detection or a track unmatched
+  costs σ and an extra match is taken only when it pays for its distance (the authors' code
+  clips its distance matrix at σ the same way); `max_matches` — more than any set of feasible
+  pairs, so the solution first matches as many gated pairs as possible (which lets a
+  tentative clutter track take a confirmed car's detection to make room for one more pair).
+  Either way the problem decomposes by connected group of candidate pairs.
 - `greedy` (the authors' code): repeatedly take the closest remaining pair (ties in
   detection-major order, as Eigen's minCoeff scans).
 """
@@ -13,16 +16,24 @@ from __future__ import annotations
 import numpy as np
 
 _EMPTY = np.zeros(0, dtype=np.intp)
+# above this many detection × track pairs, candidate pairs come from a k-d tree and the
+# assignment runs per connected component (robmot/spatial.py): the same matches, near-linear
+_SPARSE_MIN_PAIRS = 40_000
 
 
 def pairwise_distance(det_xy: np.ndarray, trk_xy: np.ndarray) -> np.ndarray:
     return np.hypot(det_xy[:, 0:1] - trk_xy[:, 0], det_xy[:, 1:2] - trk_xy[:, 1])
 
 
-def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str = "hungarian"):
+def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str = "hungarian",
+              cost: str = "clipped"):
     """Matched (det_idx, trk_idx) index arrays, each pair within σ."""
     if det_xy.shape[0] == 0 or trk_xy.shape[0] == 0:
         return _EMPTY, _EMPTY
+    if det_xy.shape[0] * trk_xy.shape[0] > _SPARSE_MIN_PAIRS:
+        from robmot.spatial import associate_sparse
+
+        return associate_sparse(det_xy, trk_xy, sigma, method, cost)
     D = pairwise_distance(det_xy, trk_xy)
     feasible = D <= sigma
     rows = np.flatnonzero(feasible.any(axis=1))
@@ -31,19 +42,25 @@ def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str 
     cols = np.flatnonzero(feasible[rows].any(axis=0))
     sub = D[np.ix_(rows, cols)]
     ok = sub <= sigma
-    if method == "greedy":
-        r, c = _greedy(sub, ok)
-    else:
-        if rows.size == 1 or cols.size == 1:   # one candidate row/col: the nearest feasible
-            r, c = _single(sub, ok)
-        else:
-            cost = np.where(ok, sub, (sigma + 1.0) * (min(sub.shape) + 1))
-            from scipy.optimize import linear_sum_assignment  # lazy: scipy.optimize is slow to import
-
-            r, c = linear_sum_assignment(cost)
-            keep = ok[r, c]
-            r, c = r[keep], c[keep]
+    r, c = _greedy(sub, ok) if method == "greedy" else _solve_block(sub, ok, sigma, cost)
     return rows[r], cols[c]
+
+
+def infeasible_cost(sigma: float, n_rows: int, n_cols: int, cost: str) -> float:
+    """What a pair beyond σ costs in the assignment (see the module docstring)."""
+    return sigma if cost == "clipped" else (sigma + 1.0) * (min(n_rows, n_cols) + 1)
+
+
+def _solve_block(sub, ok, sigma, cost="clipped"):
+    """Optimal assignment of one block of candidate rows × columns; only feasible pairs."""
+    if sub.shape[0] == 1 or sub.shape[1] == 1:   # one candidate row/col: the nearest feasible
+        return _single(sub, ok)
+    cost = np.where(ok, sub, infeasible_cost(sigma, *sub.shape, cost))
+    from scipy.optimize import linear_sum_assignment  # lazy: scipy.optimize is slow to import
+
+    r, c = linear_sum_assignment(cost)
+    keep = ok[r, c]
+    return r[keep], c[keep]
 
 
 def _single(sub, ok):
@@ -67,4 +84,19 @@ def _greedy(sub, ok):
         used_c.add(c)
         rr.append(r)
         cc.append(c)
+    return np.array(rr, dtype=np.intp), np.array(cc, dtype=np.intp)
+
+
+def _greedy_pairs(d, t, dist):
+    """`_greedy` on a list of candidate pairs in detection-major order."""
+    used_d, used_t = set(), set()
+    rr, cc = [], []
+    dl, tl = d.tolist(), t.tolist()
+    for k in np.argsort(dist, kind="stable").tolist():
+        if dl[k] in used_d or tl[k] in used_t:
+            continue
+        used_d.add(dl[k])
+        used_t.add(tl[k])
+        rr.append(dl[k])
+        cc.append(tl[k])
     return np.array(rr, dtype=np.intp), np.array(cc, dtype=np.intp)

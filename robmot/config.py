@@ -13,6 +13,7 @@ ValidityScore = Literal["paper", "code"]
 Output = Literal["online", "retrospective"]
 ReportBox = Literal["filtered", "detection"]
 CertaintyAs = Literal["variance", "std"]
+HungarianCost = Literal["clipped", "max_matches"]
 
 
 @dataclass(frozen=True)
@@ -23,6 +24,11 @@ class TrackerConfig:
     # --- B. association -------------------------------------------------------------------
     sigma: float = 3.0             # σ: BEV Euclidean gate for association and the gate  [m]
     association: Association = "hungarian"   # paper: Hungarian; authors' code: greedy NN
+    hungarian_cost: HungarianCost = "clipped"  # cost of a pair beyond σ in the assignment:
+                                   # "clipped": σ, i.e. leaving a detection or track unmatched
+                                   # costs σ (the code's matrix is clipped at σ the same way);
+                                   # "max_matches": more than any feasible set (as many gated
+                                   # pairs as possible, then the least total distance)
     # --- C. constant-acceleration Kalman filter on (x, y, vx, vy, ax, ay) ----------------
     dt: float = 0.1                # Δt between frames  [s] (KITTI 10 Hz)
     use_dt_noise: bool = True      # add D_t to S = H P Hᵀ + R + D_t
@@ -58,6 +64,7 @@ class TrackerConfig:
 
     def __post_init__(self):
         _check_choice(self, "association", ("hungarian", "greedy"))
+        _check_choice(self, "hungarian_cost", ("clipped", "max_matches"))
         _check_choice(self, "validity_score", ("paper", "code"))
         _check_choice(self, "output", ("online", "retrospective"))
         _check_choice(self, "report_box", ("filtered", "detection"))

@@ -31,7 +31,10 @@ _STATE_FIELDS = ("ids", "x", "P", "z", "lwh", "yaw", "f", "confirmed", "last", "
 class Tracker:
     """RobMOT on one sequence. `step` once per frame, in order; `reset` for a new sequence."""
 
-    def __init__(self, config: TrackerConfig | None = None):
+    def __init__(self, config: TrackerConfig | None = None, backend: str = "auto"):
+        """`backend`: "numpy" (this file, the readable reference), "numba" (robmot/_fast.py,
+        the same Tracks, compiled), or "auto" (numba when it imports). Not a config field:
+        it changes the speed, not the algorithm."""
         self.config = config if config is not None else TrackerConfig()
         c = self.config
         noise = (c.r_var + (c.dt_var_x if c.use_dt_noise else 0.0),
@@ -41,9 +44,30 @@ class Tracker:
             # but after many updates S → 0; keep it strictly positive
             noise = (max(noise[0], 1e-9), max(noise[1], 1e-9))
         self.kf = CAFilterBank(c.dt, c.q_v, c.q_a, (c.p0_pos, c.p0_vel, c.p0_acc), noise)
+        self.backend = _resolve_backend(backend)
+        self._fast = None
+        if self.backend == "numba":
+            from robmot._fast import FastBackend
+
+            self._fast = FastBackend(c, self.kf)
         self.reset()
 
+    def __getattr__(self, name):
+        # numba backend: the state fields are views of its capacity arrays
+        fast = self.__dict__.get("_fast")
+        if fast is not None:
+            if name in _STATE_FIELDS:
+                return fast.view(name)
+            if name == "frame":
+                return int(fast.meta[2])
+            if name == "_next_id":
+                return int(fast.meta[1])
+        raise AttributeError(name)
+
     def reset(self) -> None:
+        if self._fast is not None:
+            self._fast.reset()
+            return
         self.frame = 0
         self._next_id = 0
         self.ids = np.zeros(0, dtype=np.int64)
@@ -62,6 +86,8 @@ class Tracker:
 
     # ------------------------------------------------------------------------------------
     def step(self, detections: Detections, ego_pose: np.ndarray | None = None) -> Tracks:
+        if self._fast is not None:
+            return self._step_fast(detections, ego_pose)
         c, t = self.config, self.frame
         xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
         score = detections.score
@@ -76,7 +102,7 @@ class Tracker:
         det_idx = np.flatnonzero(keep)
 
         # B. associate
-        di, ti = associate(xyz[det_idx, :2], x_prior, c.sigma, c.association)
+        di, ti = associate(xyz[det_idx, :2], x_prior, c.sigma, c.association, c.hungarian_cost)
         di = det_idx[di]
 
         # C. update the matched tracks
@@ -114,6 +140,15 @@ class Tracker:
             self._keep(~drop)
         self.frame = t + 1
         return tracks
+
+    def _step_fast(self, detections, ego_pose) -> Tracks:
+        """The same pipeline in one compiled call (robmot/_fast.py)."""
+        xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
+        (ids, xyz, xyz_pred, lwh, yaw, vel, P_diag, confirmed, f, matched, det_index, score,
+         reported), t = self._fast.step(xyz, detections.lwh, yaw, detections.score)
+        return Tracks(ids=ids, xyz=xyz, xyz_pred=xyz_pred, lwh=lwh, yaw=yaw, velocity=vel,
+                      P_diag=P_diag, confirmed=confirmed, certainty=f, matched=matched,
+                      det_index=det_index, score=score, reported=reported, frame=t)
 
     # ------------------------------------------------------------------------------------
     def _birth(self, born, xyz, yaw, score, lwh, t):
@@ -170,6 +205,18 @@ class Tracker:
                       confirmed=self.confirmed.copy(), certainty=self.f.copy(),
                       matched=matched, det_index=det_index, score=score, reported=reported,
                       frame=t)
+
+
+def _resolve_backend(backend: str) -> str:
+    if backend not in ("auto", "numba", "numpy"):
+        raise ValueError(f"Tracker backend: expected 'auto', 'numba' or 'numpy', got {backend!r}")
+    if backend == "auto":
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            return "numpy"
+        return "numba"
+    return backend
 
 
 def finalize_output(history: list[Tracks], config: TrackerConfig) -> list[Tracks]:

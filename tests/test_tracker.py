@@ -111,10 +111,24 @@ def test_tracker_gate_uses_confirmed_tracks_only():
 
 
 # ---- B. association -----------------------------------------------------------------------
-def test_hungarian_beats_greedy_on_crossing_case():
-    # greedy takes the closest pair (d0, B: 0.1) first; d1 is then 2.2 m from A > σ.
-    # Hungarian matches both: (d0, A) 1.0 and (d1, B) 1.1
+def test_hungarian_cost_clipped_vs_max_matches():
+    # d0–B 0.1, d0–A 1.0, d1–B 1.1, d1–A 2.2 > σ = 1.5.
+    # clipped (a pair beyond σ costs σ): {d0–B 0.1, d1 unmatched 1.5} = 1.6 < {d0–A, d1–B} = 2.1
+    # max_matches: two pairs beat one, whatever their distance
     det = np.array([[1.0, 0.0], [2.2, 0.0]])
+    trk = np.array([[0.0, 0.0], [1.1, 0.0]])
+    dg, tg = associate(det, trk, 1.5, "greedy")
+    dc, tc = associate(det, trk, 1.5, "hungarian", "clipped")
+    dm, tm = associate(det, trk, 1.5, "hungarian", "max_matches")
+    assert sorted(zip(dg.tolist(), tg.tolist())) == [(0, 1)]
+    assert sorted(zip(dc.tolist(), tc.tolist())) == [(0, 1)]
+    assert sorted(zip(dm.tolist(), tm.tolist())) == [(0, 0), (1, 1)]
+
+
+def test_hungarian_beats_greedy_when_an_extra_match_pays():
+    # greedy: d0–B 0.5 first; d1–A is 1.7 > σ, so d1 is left. Clipped optimum:
+    # {d0–A 0.6, d1–B 0.6} = 1.2 < {d0–B 0.5, d1 unmatched σ} = 2.0
+    det = np.array([[0.6, 0.0], [1.7, 0.0]])
     trk = np.array([[0.0, 0.0], [1.1, 0.0]])
     dg, tg = associate(det, trk, 1.5, "greedy")
     dh, th = associate(det, trk, 1.5, "hungarian")

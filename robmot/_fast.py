@@ -1,0 +1,642 @@
+"""The numba backend: one compiled kernel per frame, the same pipeline as robmot/tracker.py.
+
+robmot/tracker.py (numpy) is the readable reference; this module computes the same Tracks
+(tests/test_fast.py checks it to 1e-9) without per-call numpy overhead:
+
+- track state lives in preallocated capacity arrays that grow by doubling, in the same
+  order as the numpy backend (survivors in order, births appended in detection order);
+- candidate pairs come from a uniform grid over the predicted positions with cell ≥ σ, so a
+  detection looks at the tracks of its 3×3 neighbouring cells only (near-linear cost);
+- Hungarian assignment runs per connected component of the candidate-pair graph (the global
+  problem decomposes by component, with either `hungarian_cost`); 1×n and n×1 components take the nearest pair and
+  larger ones a port of scipy's shortest-augmenting-path solver (`lsap`, Crouse 2016);
+- greedy takes candidate pairs by distance, ties in detection-major order, exactly as the
+  numpy greedy scans its matrix.
+
+Everything is @njit(cache=True): the first process compiles (a few seconds) and writes the
+machine code to __pycache__; later processes load it.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# a cell slightly larger than σ: |Δx| ≤ σ then never spans two cell boundaries, even after
+# the rounding of x / cell; the same margin keeps the |Δ| ≤ σ pre-filter conservative
+_MARGIN = 1.0 + 1e-9
+_BRUTE_MAX_PAIRS = 4096   # below this many det × track pairs, scanning beats building a grid
+
+
+# ---- assignment ----------------------------------------------------------------------------
+@njit(cache=True)
+def _augmenting_path(nc, cost, u, v, path, row4col, spc, i, SR, SC, remaining):
+    """One shortest augmenting path from free row i (scipy's rectangular_lsap.cpp)."""
+    min_val = 0.0
+    num_remaining = nc
+    for it in range(nc):
+        remaining[it] = nc - it - 1
+    SR[:] = False
+    SC[:] = False
+    spc[:] = np.inf
+    sink = -1
+    while sink == -1:
+        index = -1
+        lowest = np.inf
+        SR[i] = True
+        for it in range(num_remaining):
+            j = remaining[it]
+            r = min_val + cost[i, j] - u[i] - v[j]
+            if r < spc[j]:
+                path[j] = i
+                spc[j] = r
+            if spc[j] < lowest or (spc[j] == lowest and row4col[j] == -1):
+                lowest = spc[j]
+                index = it
+        min_val = lowest
+        if min_val == np.inf:
+            return -1, min_val
+        j = remaining[index]
+        if row4col[j] == -1:
+            sink = j
+        else:
+            i = row4col[j]
+        SC[j] = True
+        num_remaining -= 1
+        remaining[index] = remaining[num_remaining]
+    return sink, min_val
+
+
+@njit(cache=True)
+def lsap(cost):
+    """Minimum-cost assignment of a dense (nr, nc) matrix: (rows, cols), min(nr, nc) pairs,
+    rows ascending. The algorithm of scipy.optimize.linear_sum_assignment."""
+    transpose = cost.shape[1] < cost.shape[0]
+    c = cost.T.copy() if transpose else cost
+    nr, nc = c.shape
+    u = np.zeros(nr)
+    v = np.zeros(nc)
+    spc = np.empty(nc)
+    path = np.full(nc, -1, np.int64)
+    col4row = np.full(nr, -1, np.int64)
+    row4col = np.full(nc, -1, np.int64)
+    SR = np.zeros(nr, np.bool_)
+    SC = np.zeros(nc, np.bool_)
+    remaining = np.empty(nc, np.int64)
+    for cur in range(nr):
+        sink, min_val = _augmenting_path(nc, c, u, v, path, row4col, spc, cur, SR, SC, remaining)
+        if sink < 0:
+            raise ValueError("cost matrix is infeasible")
+        # update the dual variables
+        u[cur] += min_val
+        for i in range(nr):
+            if SR[i] and i != cur:
+                u[i] += min_val - spc[col4row[i]]
+        for j in range(nc):
+            if SC[j]:
+                v[j] -= min_val - spc[j]
+        # augment the previous solution
+        j = sink
+        while True:
+            i = path[j]
+            row4col[j] = i
+            col4row[i], j = j, col4row[i]
+            if i == cur:
+                break
+    if transpose:
+        order = np.argsort(col4row)
+        return col4row[order], order
+    return np.arange(nr), col4row
+
+
+# ---- candidate pairs -----------------------------------------------------------------------
+@njit(cache=True)
+def _build_grid(px, py, cell):
+    """Finite tracks sorted by cell key; NaN/inf positions are never within σ of anything."""
+    n = px.shape[0]
+    ok = np.empty(n, np.int64)
+    m = 0
+    for i in range(n):
+        if math.isfinite(px[i]) and math.isfinite(py[i]):
+            ok[m] = i
+            m += 1
+    ok = ok[:m]
+    cx = np.empty(m, np.int64)
+    cy = np.empty(m, np.int64)
+    for k in range(m):
+        cx[k] = np.int64(math.floor(px[ok[k]] / cell))
+        cy[k] = np.int64(math.floor(py[ok[k]] / cell))
+    if m == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 0, 0, 0, 1
+    cx0, cx1, cy0, cy1 = cx.min(), cx.max(), cy.min(), cy.max()
+    width = cy1 - cy0 + 1
+    keys = (cx - cx0) * width + (cy - cy0)
+    order = np.argsort(keys)
+    return keys[order], ok[order], cx0, cx1, cy0, cy1, width
+
+
+@njit(cache=True)
+def _near(x, y, px, py, reach, grid, use_grid, buf):
+    """Tracks within `reach` in |Δx| and |Δy| of (x, y) (a superset of those within σ),
+    ascending by index, in buf[:count]."""
+    count = 0
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return 0
+    if not use_grid:
+        for i in range(px.shape[0]):
+            if abs(x - px[i]) <= reach and abs(y - py[i]) <= reach:
+                buf[count] = i
+                count += 1
+        return count
+    keys, order, cx0, cx1, cy0, cy1, width, cell = grid
+    if keys.shape[0] == 0:
+        return 0
+    cx = np.int64(math.floor(x / cell))
+    cy = np.int64(math.floor(y / cell))
+    lo_y, hi_y = max(cy - 1, cy0), min(cy + 1, cy1)
+    if lo_y > hi_y:
+        return 0
+    for gx in range(max(cx - 1, cx0), min(cx + 1, cx1) + 1):
+        base = (gx - cx0) * width - cy0
+        for k in range(_lower_bound(keys, base + lo_y), _lower_bound(keys, base + hi_y + 1)):
+            i = order[k]
+            if abs(x - px[i]) <= reach and abs(y - py[i]) <= reach:
+                # insertion sort: a handful of candidates, kept ascending by track index
+                q = count
+                while q > 0 and buf[q - 1] > i:
+                    buf[q] = buf[q - 1]
+                    q -= 1
+                buf[q] = i
+                count += 1
+    return count
+
+
+@njit(cache=True)
+def _lower_bound(keys, v):
+    lo, hi = 0, keys.shape[0]
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if keys[mid] < v:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def _grow(a, need):
+    if need <= a.shape[0]:
+        return a
+    b = np.empty(max(need, 2 * a.shape[0]), a.dtype)
+    b[:a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
+def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid):
+    """Candidate pairs (det, track, distance) with hypot ≤ σ, detection-major, tracks
+    ascending within a detection: the order the numpy backend scans its matrix in."""
+    reach = sigma * _MARGIN
+    buf = np.empty(px.shape[0], np.int64)
+    cap = 4 * (det_idx.shape[0] + px.shape[0]) + 16
+    pd = np.empty(cap, np.int64)
+    pt = np.empty(cap, np.int64)
+    pr = np.empty(cap)
+    m = 0
+    for j in det_idx:
+        cnt = _near(dx[j], dy[j], px, py, reach, grid, use_grid, buf)
+        if m + cnt > pd.shape[0]:
+            pd, pt, pr = _grow(pd, m + cnt), _grow(pt, m + cnt), _grow(pr, m + cnt)
+        for k in range(cnt):
+            i = buf[k]
+            r = math.hypot(dx[j] - px[i], dy[j] - py[i])
+            if r <= sigma:
+                pd[m] = j
+                pt[m] = i
+                pr[m] = r
+                m += 1
+    return pd[:m], pt[:m], pr[:m]
+
+
+# ---- association ---------------------------------------------------------------------------
+@njit(cache=True)
+def _greedy(pd, pt, pr, M, T):
+    """Closest remaining pair first; a stable sort keeps detection-major order on ties."""
+    used_d = np.zeros(M, np.bool_)
+    used_t = np.zeros(T, np.bool_)
+    md = np.empty(min(M, T), np.int64)
+    mt = np.empty(min(M, T), np.int64)
+    m = 0
+    for p in np.argsort(pr, kind="mergesort"):
+        if used_d[pd[p]] or used_t[pt[p]]:
+            continue
+        used_d[pd[p]] = True
+        used_t[pt[p]] = True
+        md[m] = pd[p]
+        mt[m] = pt[p]
+        m += 1
+    return md[:m], mt[:m]
+
+
+@njit(cache=True)
+def _find(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@njit(cache=True)
+def _components(pd, pt, M, T):
+    """Pairs grouped by connected component of the bipartite det/track graph:
+    (start offsets, pair indices), pair order kept inside each component."""
+    parent = np.arange(M + T)
+    for p in range(pd.shape[0]):
+        a, b = _find(parent, pd[p]), _find(parent, M + pt[p])
+        if a != b:
+            parent[max(a, b)] = min(a, b)
+    label = np.full(M + T, -1, np.int64)
+    comp = np.empty(pd.shape[0], np.int64)
+    nc = 0
+    for p in range(pd.shape[0]):
+        r = _find(parent, pd[p])
+        if label[r] < 0:
+            label[r] = nc
+            nc += 1
+        comp[p] = label[r]
+    start = np.zeros(nc + 1, np.int64)
+    for p in range(pd.shape[0]):
+        start[comp[p] + 1] += 1
+    for c in range(nc):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    members = np.empty(pd.shape[0], np.int64)
+    for p in range(pd.shape[0]):
+        members[fill[comp[p]]] = p
+        fill[comp[p]] += 1
+    return start, members
+
+
+@njit(cache=True)
+def _sorted_unique(a):
+    """np.unique for the small index arrays of one component (numba's np.unique is slow)."""
+    b = np.sort(a)
+    m = 0
+    for k in range(b.shape[0]):
+        if k == 0 or b[k] != b[m - 1]:
+            b[m] = b[k]
+            m += 1
+    return b[:m]
+
+
+@njit(cache=True)
+def _hungarian(pd, pt, pr, M, T, sigma, max_matches):
+    """The global optimal assignment (infeasible pairs cost σ, or more than any feasible set
+    with `max_matches`), solved one connected component at a time."""
+    start, members = _components(pd, pt, M, T)
+    md = np.empty(min(M, T), np.int64)
+    mt = np.empty(min(M, T), np.int64)
+    m = 0
+    row_of = np.full(M, -1, np.int64)
+    col_of = np.full(T, -1, np.int64)
+    for c in range(start.shape[0] - 1):
+        mem = members[start[c]:start[c + 1]]
+        one_row, one_col = True, True
+        for p in mem:
+            one_row &= pd[p] == pd[mem[0]]
+            one_col &= pt[p] == pt[mem[0]]
+        if one_row or one_col:
+            # one row or one column: the nearest pair (first in row-major order on ties)
+            best = mem[0]
+            for p in mem:
+                if pr[p] < pr[best]:
+                    best = p
+            md[m] = pd[best]
+            mt[m] = pt[best]
+            m += 1
+            continue
+        rows = _sorted_unique(pd[mem])
+        cols = _sorted_unique(pt[mem])
+        nr, ncol = rows.shape[0], cols.shape[0]
+        for k in range(nr):
+            row_of[rows[k]] = k
+        for k in range(ncol):
+            col_of[cols[k]] = k
+        # infeasible pairs: σ (clipped), or more than any set of feasible ones (max_matches)
+        big = (sigma + 1.0) * (min(nr, ncol) + 1) if max_matches else sigma
+        cost = np.full((nr, ncol), big)
+        ok = np.zeros((nr, ncol), np.bool_)
+        for p in mem:
+            cost[row_of[pd[p]], col_of[pt[p]]] = pr[p]
+            ok[row_of[pd[p]], col_of[pt[p]]] = True
+        r, q = lsap(cost)
+        for k in range(r.shape[0]):
+            if ok[r[k], q[k]]:
+                md[m] = rows[r[k]]
+                mt[m] = cols[q[k]]
+                m += 1
+    return md[:m], mt[:m]
+
+
+# ---- the frame -----------------------------------------------------------------------------
+# prm (float64): sigma, alpha_conf, alpha_nconf, alpha_legit, score_floor, certainty limit,
+#   baseline score threshold, noise x, noise y, p0 pos, p0 vel, p0 acc, F (9), Q (9)
+# flags (int64): use_validity, greedy, code score, report detection box, report coasting,
+#   baseline max age, hungarian max_matches
+@njit(cache=True)
+def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
+                dxyz, dlwh, dyaw, dscore, prm, flags):
+    n, t = meta[0], meta[2]
+    sigma, a_conf, a_nconf, a_legit = prm[0], prm[1], prm[2], prm[3]
+    floor_s, limit, base_thr = prm[4], prm[5], prm[6]
+    F = prm[12:21].copy().reshape(3, 3)
+    Q = prm[21:30].copy().reshape(3, 3)
+    use_validity, greedy, code_score = flags[0] != 0, flags[1] != 0, flags[2] != 0
+    report_det, report_coasting, max_age = flags[3] != 0, flags[4] != 0, flags[5]
+    M = dscore.shape[0]
+    dx = dxyz[:, 0].copy()
+    dy = dxyz[:, 1].copy()
+
+    # x_{t|t-1} of every cached track
+    px = X[:n, 0, 0].copy()
+    py = X[:n, 1, 0].copy()
+    use_grid = M * n > _BRUTE_MAX_PAIRS
+    cell = sigma * _MARGIN
+    if use_grid:
+        keys, order, cx0, cx1, cy0, cy1, width = _build_grid(px, py, cell)
+    else:
+        keys, order, cx0, cx1, cy0, cy1, width = np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 0, 0, 0, 1
+    grid = (keys, order, cx0, cx1, cy0, cy1, width, cell)
+
+    # A. gate
+    keep = np.zeros(M, np.bool_)
+    if use_validity:
+        _gate(keep, dscore, dx, dy, px, py, conf[:n], a_conf, a_nconf, sigma, grid, use_grid)
+    else:
+        for j in range(M):
+            keep[j] = dscore[j] >= base_thr
+    det_idx = np.flatnonzero(keep)
+
+    # B. associate
+    pd, pt, pr = _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid)
+    if greedy:
+        di, ti = _greedy(pd, pt, pr, M, n)
+    else:
+        di, ti = _hungarian(pd, pt, pr, M, n, sigma, flags[6] != 0)
+
+    # C. update the matched tracks;  D. validity
+    for k in range(ti.shape[0]):
+        i, j = ti[k], di[k]
+        _kf_update(X, P, i, dx[j], dy[j], prm[7], prm[8])
+        if use_validity:
+            d = float(t - last[i] - 1)
+            s = dscore[j]
+            s = (s if s > 1.0 else 1.0) if code_score else (s if s > floor_s else floor_s)
+            f[i] += s * math.exp(-d) - d / s
+            conf[i] |= f[i] > a_legit
+        last[i] = t
+        z[i] = dxyz[j, 2]
+        for q in range(3):
+            lwh[i, q] = dlwh[j, q]
+        yaw[i] = dyaw[j]
+        score[i] = dscore[j]
+
+    # birth: unmatched gated detections start tracks, in detection order
+    det_matched = np.zeros(M, np.bool_)
+    det_matched[di] = True
+    n_old = n
+    for j in det_idx:
+        if det_matched[j]:
+            continue
+        for a in range(2):
+            for r in range(3):
+                X[n, a, r] = 0.0
+                for q in range(3):
+                    P[n, a, r, q] = prm[9 + q] if r == q else 0.0
+        X[n, 0, 0] = dx[j]
+        X[n, 1, 0] = dy[j]
+        if use_validity:
+            s = dscore[j]
+            f[n] = (s if s > 1.0 else 1.0) if code_score else (s if s > floor_s else floor_s)
+            conf[n] = f[n] > a_legit
+        else:
+            f[n] = 0.0
+            conf[n] = True
+        ids[n] = meta[1]
+        meta[1] += 1
+        last[n] = t
+        z[n] = dxyz[j, 2]
+        for q in range(3):
+            lwh[n, q] = dlwh[j, q]
+        yaw[n] = dyaw[j]
+        score[n] = dscore[j]
+        n += 1
+
+    out = _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx,
+                    det_matched, px, py, dxyz, report_det, report_coasting)
+
+    # C. predict every track to t+1;  E. cache
+    keep_n = 0
+    for i in range(n):
+        _kf_predict(X, P, i, F, Q)
+        if use_validity:
+            drop = P[i, 0, 0, 0] > limit or P[i, 1, 0, 0] > limit
+        else:
+            drop = t - last[i] >= max_age
+        if not drop:
+            if keep_n != i:
+                _move(ids, X, P, z, lwh, yaw, f, conf, last, score, i, keep_n)
+            keep_n += 1
+    meta[0] = keep_n
+    meta[2] = t + 1
+    return out
+
+
+@njit(cache=True)
+def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_grid):
+    """Algorithm 1: drop ≤ α_conf, pass ≥ α_nconf, between: pass within σ of a confirmed
+    track (squared distance, as robmot/gate.py)."""
+    buf = np.empty(px.shape[0], np.int64)
+    reach = sigma * _MARGIN
+    any_conf = False
+    for i in range(conf.shape[0]):
+        any_conf |= conf[i]
+    for j in range(dscore.shape[0]):
+        s = dscore[j]
+        if s >= a_nconf:
+            keep[j] = True
+        elif s > a_conf and any_conf:
+            cnt = _near(dx[j], dy[j], px, py, reach, grid, use_grid, buf)
+            for k in range(cnt):
+                i = buf[k]
+                if conf[i]:
+                    ex, ey = dx[j] - px[i], dy[j] - py[i]
+                    if ex * ex + ey * ey <= sigma * sigma:
+                        keep[j] = True
+                        break
+
+
+@njit(cache=True)
+def _kf_update(X, P, i, zx, zy, noise_x, noise_y):
+    """Track i, both axes: S = P₀₀ + R + D_t, K = P[:,0] / S, x += K ỹ, P −= K (H P)."""
+    for a in range(2):
+        y = (zx if a == 0 else zy) - X[i, a, 0]
+        h0, h1, h2 = P[i, a, 0, 0], P[i, a, 0, 1], P[i, a, 0, 2]
+        S = h0 + (noise_x if a == 0 else noise_y)
+        for r in range(3):
+            k = P[i, a, r, 0] / S
+            X[i, a, r] += k * y
+            P[i, a, r, 0] -= k * h0
+            P[i, a, r, 1] -= k * h1
+            P[i, a, r, 2] -= k * h2
+
+
+@njit(cache=True)
+def _kf_predict(X, P, i, F, Q):
+    """x = F x;  P = (F P) Fᵀ + Q, per axis, for track i.
+
+    F = [[1, dt, dt²/2], [0, 1, dt], [0, 0, 1]]: its zero terms are left out and its unit
+    terms not multiplied, which gives bit for bit the full 3×3 products (x·1 = x, x + 0 = x)."""
+    f01, f02, f12 = F[0, 1], F[0, 2], F[1, 2]
+    for a in range(2):
+        X[i, a, 0] = X[i, a, 0] + X[i, a, 1] * f01 + X[i, a, 2] * f02
+        X[i, a, 1] = X[i, a, 1] + X[i, a, 2] * f12
+        p00, p01, p02 = P[i, a, 0, 0], P[i, a, 0, 1], P[i, a, 0, 2]
+        p10, p11, p12 = P[i, a, 1, 0], P[i, a, 1, 1], P[i, a, 1, 2]
+        p20, p21, p22 = P[i, a, 2, 0], P[i, a, 2, 1], P[i, a, 2, 2]
+        # A = F P
+        a00 = p00 + f01 * p10 + f02 * p20
+        a01 = p01 + f01 * p11 + f02 * p21
+        a02 = p02 + f01 * p12 + f02 * p22
+        a10 = p10 + f12 * p20
+        a11 = p11 + f12 * p21
+        a12 = p12 + f12 * p22
+        # P = A Fᵀ + Q
+        P[i, a, 0, 0] = (a00 + a01 * f01 + a02 * f02) + Q[0, 0]
+        P[i, a, 0, 1] = (a01 + a02 * f12) + Q[0, 1]
+        P[i, a, 0, 2] = a02 + Q[0, 2]
+        P[i, a, 1, 0] = (a10 + a11 * f01 + a12 * f02) + Q[1, 0]
+        P[i, a, 1, 1] = (a11 + a12 * f12) + Q[1, 1]
+        P[i, a, 1, 2] = a12 + Q[1, 2]
+        P[i, a, 2, 0] = (p20 + p21 * f01 + p22 * f02) + Q[2, 0]
+        P[i, a, 2, 1] = (p21 + p22 * f12) + Q[2, 1]
+        P[i, a, 2, 2] = p22 + Q[2, 2]
+
+
+@njit(cache=True)
+def _move(ids, X, P, z, lwh, yaw, f, conf, last, score, src, dst):
+    # element by element: numba's slice assignment costs more than these few copies
+    ids[dst] = ids[src]
+    for a in range(2):
+        for r in range(3):
+            X[dst, a, r] = X[src, a, r]
+            for c in range(3):
+                P[dst, a, r, c] = P[src, a, r, c]
+    z[dst] = z[src]
+    for q in range(3):
+        lwh[dst, q] = lwh[src, q]
+    yaw[dst] = yaw[src]
+    f[dst] = f[src]
+    conf[dst] = conf[src]
+    last[dst] = last[src]
+    score[dst] = score[src]
+
+
+@njit(cache=True)
+def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx, det_matched,
+              px, py, dxyz, report_det, report_coasting):
+    """The Tracks arrays of this frame (after update and birth, before predict)."""
+    matched = np.zeros(n, np.bool_)
+    det_index = np.full(n, -1, np.int64)
+    for k in range(ti.shape[0]):
+        matched[ti[k]] = True
+        det_index[ti[k]] = di[k]
+    i = n_old
+    for j in det_idx:
+        if not det_matched[j]:
+            matched[i] = True
+            det_index[i] = j
+            i += 1
+    xyz = np.empty((n, 3))
+    xyz_pred = np.empty((n, 3))
+    vel = np.empty((n, 2))
+    P_diag = np.empty((n, 6))
+    sc = np.empty(n)
+    reported = np.empty(n, np.bool_)
+    for i in range(n):
+        if report_det and matched[i] and i < n_old:
+            xyz[i, 0] = dxyz[det_index[i], 0]
+            xyz[i, 1] = dxyz[det_index[i], 1]
+            xyz[i, 2] = dxyz[det_index[i], 2]
+        else:
+            xyz[i, 0] = X[i, 0, 0]
+            xyz[i, 1] = X[i, 1, 0]
+            xyz[i, 2] = z[i]
+        if i < n_old:
+            xyz_pred[i, 0] = px[i]
+            xyz_pred[i, 1] = py[i]
+        else:
+            xyz_pred[i, 0] = xyz[i, 0]
+            xyz_pred[i, 1] = xyz[i, 1]
+        xyz_pred[i, 2] = xyz[i, 2]
+        vel[i, 0] = X[i, 0, 1]
+        vel[i, 1] = X[i, 1, 1]
+        for q in range(3):
+            P_diag[i, 2 * q] = P[i, 0, q, q]
+            P_diag[i, 2 * q + 1] = P[i, 1, q, q]
+        sc[i] = score[i] if matched[i] else np.nan
+        reported[i] = conf[i] and (matched[i] or report_coasting)
+    return (ids[:n].copy(), xyz, xyz_pred, lwh[:n].copy(), yaw[:n].copy(), vel, P_diag,
+            conf[:n].copy(), f[:n].copy(), matched, det_index, sc, reported)
+
+
+# ---- the Python side -----------------------------------------------------------------------
+_STATE = (("ids", (), np.int64), ("x", (2, 3), np.float64), ("P", (2, 3, 3), np.float64),
+          ("z", (), np.float64), ("lwh", (3,), np.float64), ("yaw", (), np.float64),
+          ("f", (), np.float64), ("confirmed", (), np.bool_), ("last", (), np.int64),
+          ("score", (), np.float64))
+
+
+class FastBackend:
+    """Capacity arrays for the track state and the per-frame call into `step_kernel`."""
+
+    def __init__(self, config, kf):
+        c = config
+        limit = c.sigma_est_certainty if c.certainty_as == "variance" else c.sigma_est_certainty ** 2
+        self.prm = np.concatenate([
+            [c.sigma, c.alpha_conf, c.alpha_nconf, c.alpha_legit, c.score_floor, limit,
+             c.baseline_score_threshold, kf.noise[0], kf.noise[1]],
+            np.diag(kf.P0), kf.F.ravel(), kf.Q.ravel()]).astype(np.float64)
+        self.flags = np.array([c.use_validity, c.association == "greedy",
+                               c.validity_score == "code", c.report_box == "detection",
+                               c.report_coasting, c.baseline_max_age,
+                               c.hungarian_cost == "max_matches"], dtype=np.int64)
+        self.reset()
+
+    def reset(self, capacity: int = 64) -> None:
+        self.cap = {name: np.zeros((capacity,) + shape, dtype) for name, shape, dtype in _STATE}
+        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
+        self.meta = np.zeros(3, dtype=np.int64)     # live tracks, next id, frame
+
+    def _grow(self, need: int) -> None:
+        size = self.args[0].shape[0]
+        while size < need:
+            size *= 2
+        n = int(self.meta[0])
+        for name, shape, dtype in _STATE:
+            a = np.zeros((size,) + shape, dtype)
+            a[:n] = self.cap[name][:n]
+            self.cap[name] = a
+        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
+
+    def view(self, name: str):
+        return self.cap[name][:int(self.meta[0])]
+
+    def step(self, xyz, lwh, yaw, score):
+        """World-frame detections → the 13 Tracks arrays and the frame number."""
+        t = int(self.meta[2])
+        if self.meta[0] + score.shape[0] > self.args[0].shape[0]:
+            self._grow(int(self.meta[0]) + score.shape[0])
+        out = step_kernel(*self.args, self.meta, xyz, lwh, yaw, score, self.prm, self.flags)
+        return out, t

@@ -1,0 +1,272 @@
+"""The numba backend (robmot/_fast.py) gives the same Tracks as the numpy reference backend.
+
+Same ids, positions, priors, covariances, certainty, confirmation, matches and reported flags
+to 1e-9 on long random streams (every preset × association × validity × D_t, with ego poses),
+on real CasA detections, and on hypothesis streams; its assignment solver equals scipy's.
+"""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy.optimize import linear_sum_assignment
+
+from robmot import Detections, Tracker, preset
+from robmot.association import associate
+from robmot.types import _TRACK_ARRAYS
+
+numba = pytest.importorskip("numba")
+from robmot import _fast  # noqa: E402
+
+CASA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "kitti-detections" / "casa"
+PRESETS = ["casa", "pointrcnn", "pvrcnn", "virconv", "second"]
+
+
+def assert_same_tracks(a, b, where=""):
+    assert a.frame == b.frame, where
+    for name in _TRACK_ARRAYS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.shape == y.shape and x.dtype == y.dtype, f"{where} {name}: {x.shape} {y.shape}"
+        if x.dtype.kind == "f":
+            np.testing.assert_allclose(y, x, rtol=0, atol=1e-9, equal_nan=True,
+                                       err_msg=f"{where} {name}")
+        else:
+            np.testing.assert_array_equal(y, x, err_msg=f"{where} {name}")
+
+
+def run_both(config, frames, poses=None):
+    a, b = Tracker(config, backend="numpy"), Tracker(config, backend="numba")
+    assert (a.backend, b.backend) == ("numpy", "numba")
+    n_tracks = 0
+    for k, dets in enumerate(frames):
+        pose = None if poses is None else poses[k]
+        ta, tb = a.step(dets, pose), b.step(dets, pose)
+        assert_same_tracks(ta, tb, f"frame {k}")
+        n_tracks += len(ta)
+    # the state the tests of test_tracker.py read is the same too
+    assert len(a) == len(b) and a.frame == b.frame
+    np.testing.assert_array_equal(a.ids, b.ids)
+    np.testing.assert_array_equal(a.confirmed, b.confirmed)
+    np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.P, a.P, rtol=0, atol=1e-9)
+    return n_tracks
+
+
+def random_stream(seed, frames=150, n_cars=20, n_clutter=15, span=50.0):
+    """Cars that drive, get missed and come back, plus clutter; scores spanning every preset's
+    gate bands (negative, middle, high)."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    pos = rng.uniform(-span, span, (n_cars, 2))
+    vel = rng.normal(0, 5, (n_cars, 2))
+    out = []
+    for _ in range(frames):
+        pos = pos + vel * 0.1
+        seen = rng.random(n_cars) > 0.3
+        k = int(seen.sum())
+        xy = np.r_[pos[seen] + rng.normal(0, 0.3, (k, 2)),
+                   rng.uniform(-span, span, (n_clutter, 2))]
+        m = xy.shape[0]
+        score = np.r_[rng.uniform(-1.5, 12, k), rng.uniform(-2.5, 1, n_clutter)]
+        out.append(Detections(np.c_[xy, rng.normal(-0.8, 0.3, m)], rng.uniform(1, 5, (m, 3)),
+                              rng.uniform(-3, 3, m), score))
+    return out
+
+
+def random_poses(seed, frames):
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    poses, heading, t = [], 0.0, np.zeros(3)
+    for _ in range(frames):
+        heading += rng.normal(0, 0.05)
+        t = t + np.array([math.cos(heading), math.sin(heading), 0.0]) * 1.2
+        pose = np.eye(4)
+        c, s = math.cos(heading), math.sin(heading)
+        pose[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+        pose[:3, 3] = t + [0, 0, 1.7]
+        poses.append(pose)
+    return poses
+
+
+# ---- assignment: the numba solver equals scipy -------------------------------------------
+def test_lsap_equals_scipy_on_random_matrices():
+    rng = np.random.default_rng(11)
+    for trial in range(3000):
+        nr, nc = rng.integers(1, 9, size=2)
+        cost = rng.uniform(0, 3, (nr, nc))
+        if trial % 3 == 0:     # big-M infeasible entries, as the tracker builds them
+            cost[rng.random((nr, nc)) < 0.5] = 4.0 * (min(nr, nc) + 1)
+        r, c = _fast.lsap(cost)
+        r0, c0 = linear_sum_assignment(cost)
+        assert r.size == r0.size == min(nr, nc)
+        assert cost[r, c].sum() == pytest.approx(cost[r0, c0].sum(), abs=1e-9)
+        assert sorted(zip(r.tolist(), c.tolist())) == sorted(zip(r0.tolist(), c0.tolist()))
+
+
+def test_lsap_breaks_ties_as_scipy_does():
+    """Integer costs, many optimal assignments: the port picks scipy's, element for element."""
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        nr, nc = rng.integers(1, 8, size=2)
+        cost = rng.integers(0, 3, (nr, nc)).astype(float)
+        r, c = _fast.lsap(cost)
+        r0, c0 = linear_sum_assignment(cost)
+        np.testing.assert_array_equal(r, r0)
+        np.testing.assert_array_equal(c, c0)
+
+
+@pytest.mark.parametrize("method,cost", [("hungarian", "clipped"), ("hungarian", "max_matches"),
+                                         ("greedy", "clipped")])
+def test_component_association_equals_global(method, cost):
+    """Per connected component (numba, grid candidates) = one global matrix (numpy)."""
+    rng = np.random.default_rng(2)
+    sigma = 3.0
+    for trial in range(300):
+        m, t = rng.integers(0, 60), rng.integers(0, 60)
+        span = rng.uniform(5, 60)
+        det, trk = rng.uniform(0, span, (m, 2)), rng.uniform(0, span, (t, 2))
+        d0, t0 = associate(det, trk, sigma, method, cost)
+        for use_grid in (False, True):
+            cell = sigma * _fast._MARGIN
+            grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
+            pd, pt, pr = _fast._pairs(np.arange(m), det[:, 0].copy(), det[:, 1].copy(),
+                                      trk[:, 0].copy(), trk[:, 1].copy(), sigma, grid, use_grid)
+            if method == "greedy":
+                d1, t1 = _fast._greedy(pd, pt, pr, m, t)
+            else:
+                d1, t1 = _fast._hungarian(pd, pt, pr, m, t, sigma, cost == "max_matches")
+            assert sorted(zip(d0.tolist(), t0.tolist())) == sorted(zip(d1.tolist(), t1.tolist()))
+
+
+@pytest.mark.parametrize("method,cost", [("hungarian", "clipped"), ("hungarian", "max_matches"),
+                                         ("greedy", "clipped")])
+def test_spatial_association_equals_dense_matrix(method, cost, monkeypatch):
+    """robmot/spatial.py (k-d tree + components, the numpy backend at scale) = one matrix."""
+    from robmot import association
+    from robmot.spatial import associate_sparse
+
+    rng = np.random.default_rng(4)
+    monkeypatch.setattr(association, "_SPARSE_MIN_PAIRS", 10**12)   # force the dense path
+    for trial in range(150):
+        m, t = rng.integers(1, 80), rng.integers(1, 80)
+        span = rng.uniform(5, 60)
+        det, trk = rng.uniform(0, span, (m, 2)), rng.uniform(0, span, (t, 2))
+        if trial % 5 == 0:   # exact duplicates and pairs at exactly σ
+            det[: m // 2] = np.round(det[: m // 2])
+            trk[: t // 2] = np.round(trk[: t // 2])
+        d0, t0 = associate(det, trk, 3.0, method, cost)
+        d1, t1 = associate_sparse(det, trk, 3.0, method, cost)
+        if method == "hungarian" and trial % 5 == 0:
+            # exact ties: several optimal assignments; both must be optimal, not identical
+            assert d0.size == d1.size
+            cost = lambda d, t: np.hypot(*(det[d] - trk[t]).T).sum()   # noqa: E731
+            assert cost(d1, t1) == pytest.approx(cost(d0, t0), abs=1e-9)
+            continue
+        assert sorted(zip(d0.tolist(), t0.tolist())) == sorted(zip(d1.tolist(), t1.tolist()))
+
+
+def test_grid_finds_every_pair_within_sigma_on_cell_boundaries():
+    sigma = 2.0
+    trk = np.array([[0.0, 0.0], [2.0, 0.0], [-2.0, 2.0], [4.0, 4.0], [1.9999999, -2.0]])
+    det = np.array([[0.0, 2.0], [2.0, 2.0], [0.0, -0.0], [6.0, 4.0], [-1.0e-12, 0.0]])
+    cell = sigma * _fast._MARGIN
+    grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
+    got = _fast._pairs(np.arange(5), det[:, 0].copy(), det[:, 1].copy(), trk[:, 0].copy(),
+                       trk[:, 1].copy(), sigma, grid, True)
+    want = [(i, j) for i in range(5) for j in range(5)
+            if math.hypot(*(det[i] - trk[j])) <= sigma]
+    assert list(zip(got[0].tolist(), got[1].tolist())) == want
+
+
+# ---- whole tracker: numba == numpy -------------------------------------------------------
+@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("assoc", ["hungarian", "greedy"])
+@pytest.mark.parametrize("validity", [True, False])
+@pytest.mark.parametrize("dt_on", [True, False])
+def test_same_tracks_on_long_random_streams(name, assoc, validity, dt_on):
+    seed = PRESETS.index(name) * 8 + (assoc == "greedy") * 4 + validity * 2 + dt_on
+    frames = random_stream(seed)
+    cfg = preset(name, association=assoc, use_validity=validity, use_dt_noise=dt_on)
+    assert run_both(cfg, frames, random_poses(seed, len(frames))) > 1000
+
+
+@pytest.mark.parametrize("overrides", [
+    dict(report_box="detection"), dict(report_coasting=True), dict(validity_score="code"),
+    dict(certainty_as="std"), dict(r_var=0.05), dict(hungarian_cost="max_matches"), dict(baseline_max_age=0, use_validity=False),
+    dict(association="greedy", validity_score="code", report_box="detection"),
+])
+def test_same_tracks_with_switches(overrides):
+    frames = random_stream(99, frames=120)
+    assert run_both(preset("second", **overrides), frames) > 500
+
+
+def test_same_tracks_when_dense_enough_for_the_grid():
+    """Enough detections × tracks that the grid (not the scan) makes the candidate pairs."""
+    frames = random_stream(7, frames=60, n_cars=120, n_clutter=80, span=120.0)
+    assert len(frames[0]) * 150 > _fast._BRUTE_MAX_PAIRS
+    for assoc in ("hungarian", "greedy"):
+        run_both(preset("virconv", association=assoc), frames, random_poses(7, len(frames)))
+
+
+def test_same_tracks_with_empty_frames_and_capacity_growth():
+    frames = random_stream(3, frames=40, n_cars=5, n_clutter=0)
+    frames[5:9] = [Detections.empty()] * 4
+    frames += random_stream(4, frames=10, n_cars=200, n_clutter=100)   # grows past 64 tracks
+    run_both(preset("casa"), frames)
+
+
+def _casa_sequences(k):
+    files = sorted(CASA.glob("[0-9][0-9][0-9][0-9].txt"))[:k]
+    seqs = []
+    for path in files:
+        a = np.loadtxt(path, usecols=[0] + list(range(2, 17)), ndmin=2)
+        frame = a[:, 0].astype(int)
+        h, w, l, cx, cy, cz, ry, score = (a[:, i] for i in range(8, 16))
+        xyz = np.c_[cz, -cx, -cy + h / 2]                # camera → LiDAR, bottom → centre
+        lwh, yaw = np.c_[l, w, h], -ry - np.pi / 2
+        b = np.searchsorted(frame, np.arange(frame.max() + 2))
+        seqs.append([Detections(xyz[b[i]:b[i + 1]], lwh[b[i]:b[i + 1]], yaw[b[i]:b[i + 1]],
+                                score[b[i]:b[i + 1]]) for i in range(frame.max() + 1)])
+    return seqs
+
+
+@pytest.mark.skipif(not CASA.is_dir(), reason="real CasA detections not present")
+@pytest.mark.parametrize("assoc", ["hungarian", "greedy"])
+def test_same_tracks_on_real_casa_sequences(assoc):
+    seqs = _casa_sequences(3)
+    assert len(seqs) == 3
+    for frames in seqs:
+        assert run_both(preset("casa", association=assoc), frames) > 0
+
+
+frame_st = st.lists(st.tuples(st.sampled_from([0.0, 0.5, 2.9, 3.0, 3.1, -3.0]) | st.floats(-60, 60),
+                              st.floats(-60, 60), st.floats(-12, 17)), max_size=25)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(frame_st, min_size=1, max_size=30), st.sampled_from(PRESETS),
+       st.sampled_from(["hungarian", "greedy"]), st.booleans(), st.booleans())
+def test_same_tracks_on_hypothesis_streams(frames, name, assoc, validity, dt_on):
+    """Duplicated and on-the-gate positions. Greedy breaks exact distance ties the same way
+    in both backends (detection-major order). The Hungarian optimum is unique only without
+    exact ties (with two identical boxes, either assignment is optimal, and per component vs
+    one matrix may pick differently): there, a distinct 1e-7 m offset per box."""
+    dets = []
+    for fr in frames:
+        xy = np.array([[a, b] for a, b, _ in fr], dtype=float).reshape(-1, 2)
+        m = xy.shape[0]
+        if assoc == "hungarian":
+            xy[:, 0] += 1e-7 * np.arange(m)
+        dets.append(Detections(np.c_[xy, np.zeros(m)], np.tile([4.5, 1.8, 1.5], (m, 1)),
+                               np.zeros(m), np.array([s for *_, s in fr], dtype=float)))
+    run_both(preset(name, association=assoc, use_validity=validity, use_dt_noise=dt_on), dets)
+
+
+def test_backend_switch():
+    assert Tracker(preset("casa")).backend == "numba"        # auto: numba when importable
+    with pytest.raises(ValueError, match="backend"):
+        Tracker(preset("casa"), backend="cuda")
+    tr = Tracker(preset("casa"), backend="numba")
+    tr.step(Detections(np.zeros((2, 3)), np.ones((2, 3)), np.zeros(2), np.array([5.0, -1.0])))
+    assert len(tr) == 1 and tr.frame == 1 and tr.x.shape == (1, 2, 3)
+    tr.reset()
+    assert len(tr) == 0 and tr.frame == 0
