@@ -10,6 +10,7 @@ $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q -c constraints.txt -e ".[test]"
+	$(BIN)/python -m sim.warmup
 	@touch $(STAMP)
 
 setup: $(STAMP)
