@@ -245,7 +245,7 @@ def _plain(x):
 def resolve_path(path_or_name) -> Path:
     """A path to a file, or a bare name meaning scenarios/<name>.yaml at the repo root."""
     p = Path(path_or_name)
-    if p.suffix in (".yaml", ".yml") or p.exists() or len(p.parts) > 1:
+    if p.suffix in (".yaml", ".yml") or p.is_file() or len(p.parts) > 1:
         return p
     return SCENARIO_DIR / f"{p.name}.yaml"
 

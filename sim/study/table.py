@@ -1,0 +1,184 @@
+"""The results of a study: one JSON file per finished run, and one tidy Parquet table.
+
+Layout of a study folder DIR:
+
+    DIR/study.yaml              the study file as it was run (its text)
+    DIR/results.d/<run_id>.json one record per finished run (written atomically as it arrives)
+    DIR/errors.d/<run_id>.txt   the traceback of a run that failed (retried on the next start)
+    DIR/results.parquet         the table, rebuilt from results.d at the end of every start
+    DIR/runs/<run_id>/          run folders, only with --keep-runs
+
+Table: one row per run, in the study's expansion order (not completion order), so the same
+study gives the same table on any executor. Columns, in this order:
+
+    run_id    string   16 hex digits (sim.study.spec.run_id)
+    study     string   the study's name
+    scenario  string   the scenario's name
+    tracker   string   the tracker's registry name (robmot, robmot-no-dt, oracle, ...)
+    seed      int64    the run's root seed
+    <param>   every swept or fixed parameter, named by its dotted override key exactly as in
+              the study file (`noise.sigma_scale`, `tracker.set.use_dt_noise`, `duration`),
+              including `couple` targets (`tracker.preset`). A run that does not set a key
+              (a `list:` point without it) has null there: the scenario's own value applies.
+              Types: bool, int64, float64 (ints and floats mixed) or string; list or mapping
+              values are stored as their JSON text.
+    <metric>  every scalar of metrics.json's `summary` under its own name: HOTA, DetA, AssA,
+              MOTA, MOTP, IDSW, IDF1, MT, ML, FP, FN, drift_mean_m, drift_max_m, reid_rate,
+              ghost_tracks_confirmed, ghost_frames_reported, confirm_latency_frames, ...
+              Counts are int64, rates and distances float64.
+    <metric>@<bin>  the same metric in one range bin of `by_range` (`MOTA@0-30`,
+              `MOTA@30-50`, `MOTA@50-inf`), metric by metric, bins in the file's order.
+    wall_s    float64  seconds the run took in its worker (the only column that differs
+              between two executions of the same study)
+
+Nulls stay null (a metric undefined for a run, e.g. reid_rate without re-appearances); a
+metric column that is null in every row is float64. The Parquet schema metadata key
+`robmot.columns` holds JSON {"id": [...], "params": [...], "metrics": [...],
+"range_bins": [...]} naming each group, and `robmot.study` the study's name.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+ID_COLUMNS = ("run_id", "study", "scenario", "tracker", "seed")
+RESULTS_DIR = "results.d"
+ERRORS_DIR = "errors.d"
+TABLE_FILE = "results.parquet"
+
+
+def _scalar(v) -> bool:
+    return v is None or isinstance(v, (bool, int, float, str))
+
+
+def flatten_metrics(metrics: dict | None) -> dict:
+    """metrics.json → {metric: value, 'metric@bin': value}; non-scalar entries are left out."""
+    out: dict = {}
+    summary = (metrics or {}).get("summary") or {}
+    for k, v in summary.items():
+        if _scalar(v):
+            out[k] = v
+    by_range = (metrics or {}).get("by_range") or {}
+    names = list(dict.fromkeys(k for b in by_range.values() for k, v in (b or {}).items()
+                               if _scalar(v)))
+    for name in names:                       # metric-major: MOTA@0-30, MOTA@30-50, ...
+        for bin_, values in by_range.items():
+            if values and name in values:
+                out[f"{name}@{bin_}"] = values[name]
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# per-run records
+# --------------------------------------------------------------------------------------------
+def write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_record(out_dir: Path, record: dict) -> None:
+    # allow_nan: a NaN metric survives the round trip (Python's json reads it back)
+    write_atomic(Path(out_dir) / RESULTS_DIR / f"{record['run_id']}.json",
+                 json.dumps(record, sort_keys=False) + "\n")
+
+
+def read_records(out_dir: Path) -> dict[str, dict]:
+    """run_id → record, for every readable record in DIR/results.d (an unreadable one is not
+    finished: it is run again)."""
+    folder = Path(out_dir) / RESULTS_DIR
+    out = {}
+    for p in sorted(folder.glob("*.json")) if folder.is_dir() else ():
+        try:
+            rec = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(rec, dict) and rec.get("run_id") == p.stem and "metrics" in rec:
+            out[p.stem] = rec
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# the table
+# --------------------------------------------------------------------------------------------
+def build_table(study, records: dict[str, dict]):
+    """The study's table from its records (runs without a record are left out)."""
+    import pyarrow as pa
+
+    rows = [records[r.run_id] for r in study.runs if r.run_id in records]
+    params = list(study.param_keys)
+    metrics = list(dict.fromkeys(k for rec in rows for k in rec["metrics"]))
+    summary = [m for m in metrics if "@" not in m]
+    present = {m for m in metrics if "@" in m}
+    bins = list(dict.fromkeys(m.split("@", 1)[1] for m in metrics if "@" in m))
+    names = list(dict.fromkeys(m.split("@", 1)[0] for m in metrics if "@" in m))
+    ranged = [f"{n}@{b}" for n in names for b in bins if f"{n}@{b}" in present]
+    cols: dict = {}
+    cols["run_id"] = pa.array([r["run_id"] for r in rows], pa.string())
+    cols["study"] = pa.array([r["study"] for r in rows], pa.string())
+    cols["scenario"] = pa.array([r["scenario"] for r in rows], pa.string())
+    cols["tracker"] = pa.array([r["tracker"] for r in rows], pa.string())
+    cols["seed"] = pa.array([r["seed"] for r in rows], pa.int64())
+    for k in params:
+        cols[k] = _column([r["params"].get(k) for r in rows], all_null=pa.string())
+    for k in summary + ranged:
+        cols[k] = _column([r["metrics"].get(k) for r in rows], all_null=pa.float64())
+    cols["wall_s"] = pa.array([r.get("wall_s") for r in rows], pa.float64())
+    meta = {"robmot.study": study.name,
+            "robmot.columns": json.dumps({"id": list(ID_COLUMNS), "params": params,
+                                          "metrics": summary + ranged, "range_bins": bins})}
+    return pa.table(cols).replace_schema_metadata(meta)
+
+
+def _column(values: list, all_null):
+    """One typed column: bool, int64, float64 (int + float), string, else JSON text."""
+    import pyarrow as pa
+
+    present = [v for v in values if v is not None]
+    if not present:
+        return pa.array(values, all_null)
+    if all(isinstance(v, bool) for v in present):
+        return pa.array(values, pa.bool_())
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in present):
+        return pa.array(values, pa.int64())
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in present):
+        return pa.array([None if v is None else float(v) for v in values], pa.float64())
+    if all(isinstance(v, str) for v in present):
+        return pa.array(values, pa.string())
+    return pa.array([None if v is None else json.dumps(v, sort_keys=True) for v in values],
+                    pa.string())
+
+
+def write_table(table, path: Path) -> None:
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_table(out_dir):
+    """DIR/results.parquet as a pyarrow Table (`.to_pylist()` for rows)."""
+    import pyarrow.parquet as pq
+
+    return pq.read_table(Path(out_dir) / TABLE_FILE)
+
+
+def column_groups(table) -> dict:
+    """{"id": [...], "params": [...], "metrics": [...], "range_bins": [...]} of a results table."""
+    meta = table.schema.metadata or {}
+    return json.loads(meta[b"robmot.columns"])

@@ -1,0 +1,181 @@
+"""Study reports: statistics by hand, a report from a small synthetic results table, skipped
+sections, and the `robmot report` command's errors."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sim.report.stats import mean_ci, paired_difference, per_seed
+from sim.report.occlusion import longest_interior_gap
+
+PROFILES = ("virconv", "casa", "pointrcnn", "pvrcnn", "second")
+
+
+# --------------------------------------------------------------------------------------------
+# statistics
+# --------------------------------------------------------------------------------------------
+def test_mean_ci_hand_computed_on_three_values():
+    iv = mean_ci([1.0, 2.0, 6.0])
+    # mean 3, s² = ((−2)² + (−1)² + 3²) / 2 = 7, t(0.975, 2) = 4.302653, half = t·sqrt(7/3)
+    assert iv.n == 3
+    assert iv.mean == pytest.approx(3.0)
+    assert iv.half == pytest.approx(4.302653 * math.sqrt(7.0 / 3.0), rel=1e-6)
+    assert iv.lo == pytest.approx(3.0 - iv.half) and iv.hi == pytest.approx(3.0 + iv.half)
+
+
+def test_mean_ci_drops_nulls_and_has_no_interval_for_one_value():
+    iv = mean_ci([None, 4.0, float("nan")])
+    assert (iv.mean, iv.half, iv.n) == (4.0, None, 1)
+    assert mean_ci([]).mean is None and mean_ci([]).n == 0
+
+
+def test_per_seed_averages_or_sums_within_a_seed_and_pairs_by_seed():
+    rows = [{"seed": s, "g": g, "scenario": sc, "m": v}
+            for s, g, sc, v in [(0, "a", "x", 1.0), (0, "a", "y", 3.0), (1, "a", "x", 5.0),
+                                (0, "b", "x", 0.0), (0, "b", "y", 1.0), (1, "b", "x", 4.0)]]
+    assert per_seed(rows, ("g",), "m") == {("a",): {0: 2.0, 1: 5.0}, ("b",): {0: 0.5, 1: 4.0}}
+    assert per_seed(rows, ("g",), "m", "sum")[("a",)] == {0: 4.0, 1: 5.0}
+    d = paired_difference({0: 2.0, 1: 5.0, 2: 9.0}, {0: 0.5, 1: 4.0})   # seed 2 unpaired
+    assert d.n == 2 and d.mean == pytest.approx((1.5 + 1.0) / 2)
+
+
+def test_longest_interior_gap_needs_a_visible_frame_on_both_sides():
+    assert longest_interior_gap(np.array([0, 1, 1, 0, 0, 0, 1, 0, 1, 0, 0], bool)) == 3
+    assert longest_interior_gap(np.array([0, 0, 1, 1], bool)) == 0
+
+
+# --------------------------------------------------------------------------------------------
+# a synthetic results table in the study engine's format (sim/study/table.py)
+# --------------------------------------------------------------------------------------------
+def _metrics(rng, tracker, profile, sigma, ghost):
+    good = {"robmot": 0.8, "robmot-no-dt": 0.72, "robmot-no-validity": 0.6}[tracker]
+    good -= 0.05 * (sigma - 1) + 0.03 * ghost + 0.01 * PROFILES.index(profile)
+    noise = rng.normal(0, 0.01)
+    m = {"HOTA": good + noise, "DetA": good, "AssA": good, "MOTA": good - 0.05 + noise,
+         "MOTP": 0.8, "IDSW": int(rng.integers(0, 4)), "IDF1": good, "MT": int(rng.integers(3, 6)),
+         "ML": 0, "FP": int(rng.integers(0, 30)), "FN": int(rng.integers(10, 50)),
+         "drift_mean_m": 0.3 + 0.1 * sigma + (0.2 if tracker == "robmot-no-dt" else 0.0),
+         "drift_max_m": 1.0, "reid_rate": None if ghost == 0 else 0.5,
+         "ghost_tracks_confirmed": int(ghost * (3 if tracker == "robmot-no-validity" else 1)),
+         "ghost_frames_reported": int(ghost * 10), "confirm_latency_frames": 12.0}
+    for b in ("0-30", "30-50", "50-inf"):
+        m[f"MOTA@{b}"] = m["MOTA"] - 0.1 * ("0-30", "30-50", "50-inf").index(b)
+        m[f"IDSW@{b}"] = 0
+    return m
+
+
+def write_table(path, with_metrics=True):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    rng = np.random.default_rng(1)
+    recs = []
+    for profile in ("casa", "pvrcnn"):
+        for sigma in (1.0, 2.0):
+            for ghost in (0.0, 1.0):
+                for tracker in ("robmot", "robmot-no-dt", "robmot-no-validity"):
+                    for seed in range(3):
+                        recs.append({"run_id": f"{len(recs):016x}", "study": "synthetic",
+                                     "scenario": "parked_drift", "tracker": tracker, "seed": seed,
+                                     "noise.profile": profile, "tracker.preset": profile,
+                                     "noise.sigma_scale": sigma, "noise.ghost_birth_rate": ghost,
+                                     **(_metrics(rng, tracker, profile, sigma, ghost)
+                                        if with_metrics else {}),
+                                     "wall_s": 0.5})
+    cols = {k: [r.get(k) for r in recs] for k in recs[0]}
+    table = pa.table(cols)
+    params = ["noise.profile", "tracker.preset", "noise.sigma_scale", "noise.ghost_birth_rate"]
+    metrics = [k for k in recs[0] if k not in params and k not in
+               ("run_id", "study", "scenario", "tracker", "seed", "wall_s")]
+    meta = {"robmot.study": "synthetic",
+            "robmot.columns": json.dumps({"id": ["run_id", "study", "scenario", "tracker", "seed"],
+                                          "params": params, "metrics": metrics,
+                                          "range_bins": ["0-30", "30-50", "50-inf"]})}
+    path.mkdir(parents=True, exist_ok=True)
+    pq.write_table(table.replace_schema_metadata(meta), path / "results.parquet")
+    return recs
+
+
+def _nonblank(png) -> bool:
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)
+    return img.ndim == 3 and img.shape[0] > 100 and float(img[..., :3].std()) > 0.02
+
+
+def test_report_on_a_synthetic_table_has_its_sections_and_figures(tmp_path):
+    from sim.report import write_report
+
+    recs = write_table(tmp_path / "study")
+    pub = tmp_path / "published"
+    path = write_report(tmp_path / "study", publish=pub)
+    text = path.read_text()
+    for heading in ("# Study `synthetic`", "## D_t ablation by detector profile",
+                    "## Trajectory validity ablation by detector profile",
+                    "## Per-tracker summary", "## HOTA and MOTA vs noise σ",
+                    "## MOTA and ghosts confirmed vs ghost rate",
+                    "## MOTA per range bin"):
+        assert heading in text, heading
+    # the paper's numbers beside ours, in the ref_analysis shape (CasA, PV-RCNN columns)
+    assert "| Metric | D_t | CasA | PV-RCNN |" in text
+    assert "(82.2)" in text and "(78.6)" in text          # paper HOTA Y for CasA, PV-RCNN
+    assert "**Agreement with the paper**" in text
+    # robmot HOTA of casa (mean over σ and ghost settings per seed), n = 3 seeds
+    hota = [r["HOTA"] for r in recs if r["tracker"] == "robmot" and r["noise.profile"] == "casa"]
+    assert f"{100 * np.mean(hota):.1f} ±" in text
+    # no occlusion knob swept: the section says why it is skipped
+    assert "skipped — no swept parameter sets an occlusion length" in text
+    figs = sorted(p.name for p in (tmp_path / "study").glob("fig_*.png"))
+    assert figs == ["fig_dt_ablation.png", "fig_ghost_rate.png", "fig_mota_by_range.png",
+                    "fig_sigma.png", "fig_validity_ablation.png"]
+    for f in figs:
+        assert f"]({f})" in text
+        assert _nonblank(tmp_path / "study" / f)
+        assert (pub / f).is_file()
+    readme = (pub / "README.md").read_text()
+    assert "robmot report runs/synthetic --publish" in readme
+    assert str(tmp_path) not in readme                    # no machine paths in published files
+
+
+def test_missing_columns_skip_plots_with_a_note(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from sim.report import write_report
+
+    d = tmp_path / "bare"
+    d.mkdir()
+    pq.write_table(pa.table({"run_id": ["a", "b"], "study": ["bare", "bare"],
+                             "scenario": ["s", "s"], "tracker": ["robmot", "robmot"],
+                             "seed": [0, 1], "HOTA": [0.5, 0.7], "wall_s": [1.0, 1.0]}),
+                   d / "results.parquet")
+    text = write_report(d).read_text()
+    assert "*HOTA and MOTA vs noise σ: skipped — needs `noise.sigma_scale` swept" in text
+    assert "*MOTA and ghosts confirmed vs ghost rate: skipped" in text
+    assert "*MOTA per range bin: skipped — the table has no MOTA@<bin> columns" in text
+    assert "| robmot | 2 | 60.0 ± " in text                # HOTA mean of 0.5 and 0.7, in %
+    assert not list(d.glob("*.png"))
+
+
+@pytest.mark.parametrize("make", ["missing", "empty_dir", "empty_table"])
+def test_report_cli_on_a_missing_or_empty_dir_is_a_one_line_error(tmp_path, capsys, make):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from sim.cli import main
+
+    d = tmp_path / "study"
+    if make != "missing":
+        d.mkdir()
+    if make == "empty_table":
+        pq.write_table(pa.table({"run_id": pa.array([], pa.string()),
+                                 "scenario": pa.array([], pa.string()),
+                                 "tracker": pa.array([], pa.string()),
+                                 "seed": pa.array([], pa.int64())}), d / "results.parquet")
+    assert main(["report", str(d)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("robmot report: error: ")
+    assert str(d) in err
