@@ -15,10 +15,11 @@ $(STAMP): pyproject.toml constraints.txt
 
 setup: $(STAMP)
 
-# the main job: a demo on the real CasA detections (later: the flagship study)
+# the main job: the demo study (RobMOT vs its ablations vs the oracle, with its report),
+# then RobMOT on the real CasA detections
 demo: $(STAMP)
+	$(BIN)/robmot study demo --out out/demo-study
 	$(BIN)/robmot track ../shared/data/kitti-detections/casa out/demo-casa --preset casa
-	$(BIN)/robmot bench --quick
 
 # the whole test suite: default (fast) tests, then the slow ones
 test: $(STAMP)
