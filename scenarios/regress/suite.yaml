@@ -1,0 +1,47 @@
+# The regression suite of `robmot regress` (sim/regress/): the scenarios that stress what the
+# paper is about — prolonged occlusion, distant objects, ghosts, parked-car drift — plus dense
+# traffic for identity switches, each run for 5 seeds on the scripted source (no simulator),
+# at the scenario's full length where the stressed event needs it. 25 runs take ~10 s warm on
+# one core; the committed baseline is scenarios/regress/baseline-robmot.json
+# (`robmot regress --update` on the default tracker robmot).
+name: robmot-regress
+description: >
+  Prolonged occlusion, distant objects, ghost storm, parked drift and dense traffic × 5 seeds;
+  the mean over seeds of each metric is compared with the committed baseline.
+seeds: [0, 1, 2, 3, 4]
+cases:
+  # two cars hidden 50+ frames (building, moving truck), seen again at ~6.5-12.5 s: full 20 s
+  - {name: prolonged_occlusion, scenario: prolonged_occlusion, duration: 20.0}
+  # vehicles 50-100 m ahead, sparse low-score detections; 20 s lets the closing car come in
+  - {name: distant_objects, scenario: distant_objects, duration: 20.0}
+  # ~1 ghost sequence/frame + clutter + duplicates (SECOND profile); the truck's lane change
+  # is at 6-10 s
+  - {name: ghost_storm, scenario: ghost_storm, duration: 20.0}
+  # parked cars hidden by a bus/truck while the ego waits (2-16 s), then the side street at ~21 s
+  - {name: parked_drift, scenario: parked_drift, duration: 30.0}
+  # 60 vehicles in mutual occlusion: identity switches; 10 s is plenty of lane-speed shuffling
+  - {name: dense_traffic, scenario: dense_traffic, duration: 10.0}
+
+# Tolerances written by --update, per case and metric (sim/regress/baseline.py):
+#   allowed change in the bad direction = max(abs, rel * |value|),
+#   abs = max(floor_abs, k_se * std_over_seeds / sqrt(n_seeds)).
+# Runs are deterministic, so the baseline's own tracker reproduces it exactly; the tolerance is
+# how far a change may move the 5-seed mean before it counts: k_se = 2 standard errors of that
+# mean (less would flag differences that other seeds could equally have produced), never less
+# than a floor of about one unit of the metric's resolution on these runs.
+tolerance: {k_se: 2.0}
+metrics:
+  # floor_abs in the metric's unit (for counts: per run, mean over seeds); rel = fraction of |value|
+  HOTA: {floor_abs: 0.01}
+  DetA: {floor_abs: 0.01}
+  AssA: {floor_abs: 0.01}
+  MOTA: {floor_abs: 0.01}
+  IDF1: {floor_abs: 0.01}
+  IDSW: {floor_abs: 1.0, rel: 0.05}
+  FP: {floor_abs: 1.0, rel: 0.02}
+  FN: {floor_abs: 2.0, rel: 0.01}
+  drift_mean_m: {floor_abs: 0.05, rel: 0.05}            # [m]
+  reid_rate: {floor_abs: 0.02}
+  ghost_tracks_confirmed: {floor_abs: 0.4, rel: 0.05}   # 0.4 = 2 more ghosts over 5 seeds
+  ghost_frames_reported: {floor_abs: 1.0, rel: 0.05}
+  confirm_latency_frames: {floor_abs: 0.5, rel: 0.05}   # [frames]

@@ -1,0 +1,91 @@
+"""Regression testing of tracker changes: a suite of short scenario runs × seeds, a committed
+baseline of their metrics with direction-aware tolerances, a table, JUnit XML.
+
+    from sim.regress import regress
+    report = regress(tracker="robmot-no-dt")        # committed suite and baseline
+    report.failed, print(report.table())
+
+`robmot regress` (sim/cli/regress.py) is the command; sim/pytest_plugin.py the pytest fixture.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from sim.regress.baseline import (Baseline, Check, build_baseline, compare, read_baseline,
+                                  write_baseline)
+from sim.regress.suite import (DEFAULT_SUITE, DIRECTIONS, SUITE_DIR, Suite, SuiteResult,
+                               load_suite, run_suite)
+
+DEFAULT_BASELINE = SUITE_DIR / "baseline-robmot.json"
+
+__all__ = ["DEFAULT_BASELINE", "DEFAULT_SUITE", "DIRECTIONS", "Report", "Suite", "SuiteResult",
+           "build_baseline", "compare", "format_table", "load_suite", "read_baseline", "regress",
+           "run_suite", "write_baseline"]
+
+
+@dataclass
+class Report:
+    suite: Suite
+    baseline: Baseline
+    result: SuiteResult
+    checks: list[Check]
+
+    @property
+    def failed(self) -> list[Check]:
+        return [c for c in self.checks if c.failed]
+
+    @property
+    def passed(self) -> bool:
+        return not self.failed
+
+    def table(self) -> str:
+        return format_table(self.checks)
+
+
+def regress(tracker="robmot", *, suite=None, baseline=None, cases=(), workers: int = 1) -> Report:
+    """Validate the baseline against the suite first (a bad file fails before any run), then
+    run the suite and compare."""
+    full = load_suite(suite)
+    b = read_baseline(baseline if baseline is not None else DEFAULT_BASELINE, full)
+    s = full.select(cases)
+    if cases:
+        b = Baseline(b.path, b.tracker, tuple(e for e in b.expected if e.case in cases))
+    result = run_suite(s, tracker, workers=workers)
+    return Report(s, b, result, compare(b, result))
+
+
+def display_path(p) -> str:
+    """Repository-relative when inside the repository (never this machine's absolute path)."""
+    from sim.scenario import REPO_ROOT
+
+    p = Path(p)
+    try:
+        return p.resolve().relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(p)
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if float(v).is_integer() and abs(v) >= 1:
+        return f"{v:.0f}"
+    return f"{v:.4f}"
+
+
+def format_table(checks: list[Check]) -> str:
+    rows = [("scenario", "metric", "baseline", "now", "tolerance", "verdict")]
+    for c in checks:
+        sign = "-" if c.direction == "higher_better" else "+"
+        tol = "-" if c.baseline is None else f"{sign}{c.allowed:.4g}"
+        rows.append((c.case, c.metric, _fmt(c.baseline), _fmt(c.now), tol, c.verdict))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    right = (False, False, True, True, True, False)
+
+    def line(r):
+        return "  ".join(x.rjust(w) if rt else x.ljust(w)
+                         for x, w, rt in zip(r, widths, right)).rstrip()
+
+    sep = "  ".join("-" * w for w in widths)
+    return "\n".join([line(rows[0]), sep] + [line(r) for r in rows[1:]])

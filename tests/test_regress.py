@@ -1,0 +1,350 @@
+"""`robmot regress`: the committed suite passes against the committed baseline, degraded
+trackers fail it, numbers are identical run to run, bad baseline files give one clear error,
+JUnit XML parses, and the pytest plugin works in a user's test suite."""
+from __future__ import annotations
+
+import json
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+import yaml
+
+from sim.cli import SUBCOMMANDS, main
+from sim.errors import ConfigError
+from sim.pytest_plugin import Testbed, assert_metrics, testbed  # noqa: F401 (the fixture)
+from sim.regress import DEFAULT_BASELINE, DEFAULT_SUITE, load_suite, read_baseline, regress
+from sim.regress.baseline import Expected, derive_tolerance, verdict
+from sim.regress.suite import run_suite
+
+pytest_plugins = ["pytester"]
+
+ROOT = Path(__file__).parents[1]
+TINY = {
+    "name": "tiny",
+    "seeds": [0, 1],
+    "cases": [{"name": "ghosts", "scenario": "ghost_storm", "duration": 4.0},
+              {"name": "occl", "scenario": "prolonged_occlusion", "duration": 4.0, "seeds": [2]}],
+    "tolerance": {"k_se": 2.0},
+    "metrics": {"HOTA": {"floor_abs": 0.01}, "FP": {"floor_abs": 1.0, "rel": 0.02},
+                "reid_rate": {"floor_abs": 0.02}, "ghost_frames_reported": {"floor_abs": 1.0}},
+}
+
+
+@pytest.fixture(autouse=True)
+def _cli_and_cache(tmp_path_factory, monkeypatch):
+    # `regress` is called through the real CLI entry point, registered here until the lead
+    # adds it to sim/cli/__init__.py's SUBCOMMANDS
+    monkeypatch.setitem(SUBCOMMANDS, "regress", ("sim.cli.regress", "regression suite"))
+    monkeypatch.setenv("ROBMOT_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> tuple[Path, Path]:
+    """A 3-run suite and the baseline `--update` writes for it."""
+    d = tmp_path_factory.mktemp("tiny")
+    suite = d / "suite.yaml"
+    suite.write_text(yaml.safe_dump(TINY, sort_keys=False))
+    base = d / "baseline.json"
+    mp = pytest.MonkeyPatch()
+    mp.setitem(SUBCOMMANDS, "regress", ("sim.cli.regress", "regression suite"))
+    try:
+        assert main(["regress", "--suite", str(suite), "--baseline", str(base), "--update"]) == 0
+    finally:
+        mp.undo()
+    return suite, base
+
+
+def cli(*args) -> int:
+    return main(["regress", *map(str, args)])
+
+
+# --------------------------------------------------------------------------------------------
+# the committed suite and baseline (this is how .ci/run runs the regression check)
+# --------------------------------------------------------------------------------------------
+def test_committed_suite_passes_against_committed_baseline(capsys):
+    suite = load_suite()
+    base = read_baseline(DEFAULT_BASELINE, suite)
+    assert base.tracker == "robmot"
+    names = {c.name for c in suite.cases}
+    assert {"prolonged_occlusion", "distant_objects", "ghost_storm", "parked_drift"} <= names
+    assert cli() == 0
+    out = capsys.readouterr().out
+    n = len(suite.cases) * len(suite.metrics)
+    assert f"{n} checks, 0 regressed" in out
+    assert "REGRESSED" not in out
+
+
+def test_committed_baseline_is_what_update_writes():
+    """Tolerances in the file follow its rule: abs = max(floor, k_se * std / sqrt(n))."""
+    suite = load_suite()
+    data = json.loads(DEFAULT_BASELINE.read_text())
+    rules = {r.name: r for r in suite.metrics}
+    for case, c in data["cases"].items():
+        for m, e in c["metrics"].items():
+            vals = [v for v in e["per_seed"] if v is not None]
+            if vals:
+                assert e["value"] == pytest.approx(sum(vals) / len(vals), abs=2e-6)
+            tol, std = derive_tolerance(e["per_seed"], rules[m].floor_abs, rules[m].rel, suite.k_se)
+            assert e["tolerance"] == pytest.approx(tol, abs=2e-6), (case, m)
+            assert e["direction"] == rules[m].direction
+
+
+@pytest.mark.parametrize("tracker, cases", [
+    ("robmot-no-validity", ["ghost_storm"]),        # ghosts confirmed and reported
+    ("robmot-no-dt", ["parked_drift"]),             # drift of coasting parked cars
+])
+def test_degraded_tracker_fails_against_robmot_baseline(tracker, cases, tmp_path, capsys):
+    xml = tmp_path / "r.xml"
+    args = ["--tracker", tracker, "--junit", xml]
+    for c in cases:
+        args += ["--case", c]
+    assert cli(*args) == 1
+    out = capsys.readouterr().out
+    assert "REGRESSED" in out
+    root = ET.parse(xml).getroot()
+    assert root.tag == "testsuites" and int(root.get("failures")) > 0
+    fails = root.findall(".//testcase/failure")
+    assert len(fails) == int(root.get("failures")) == out.count("REGRESSED")
+    failed_metrics = {tc.get("name") for tc in root.iter("testcase") if tc.find("failure") is not None}
+    key = {"robmot-no-validity": "ghost_frames_reported", "robmot-no-dt": "drift_mean_m"}[tracker]
+    assert key in failed_metrics
+    assert all(f.get("message") and "baseline" in f.get("message") for f in fails)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tracker", ["robmot-no-validity", "robmot-no-dt"])
+def test_degraded_tracker_fails_the_whole_suite(tracker):
+    report = regress(tracker)
+    assert not report.passed
+    # it fails in more than one scenario, not by one unlucky metric
+    assert len({c.case for c in report.failed}) >= 3
+
+
+# --------------------------------------------------------------------------------------------
+# comparison rule (hand-computed)
+# --------------------------------------------------------------------------------------------
+def _e(value, direction, a=0.0, r=0.0):
+    return Expected("c", "m", value, direction, a, r)
+
+
+@pytest.mark.parametrize("e, now, want", [
+    (_e(0.5, "higher_better", 0.05), 0.9, "better"),       # a gain never fails
+    (_e(0.5, "higher_better", 0.05), 0.46, "ok"),          # within the allowed drop
+    (_e(0.5, "higher_better", 0.05), 0.44, "REGRESSED"),
+    (_e(10.0, "lower_better", 1.0), 0.0, "better"),
+    (_e(10.0, "lower_better", 1.0), 10.9, "ok"),
+    (_e(10.0, "lower_better", 1.0), 11.2, "REGRESSED"),
+    (_e(100.0, "lower_better", 1.0, 0.05), 104.0, "ok"),   # rel: allowed 5 > abs 1
+    (_e(100.0, "lower_better", 1.0, 0.05), 105.5, "REGRESSED"),
+    (_e(0.5, "higher_better", 0.0), 0.5, "ok"),            # zero tolerance: equal is fine
+    (_e(0.5, "higher_better", 0.05), None, "REGRESSED"),   # undefined now
+    (_e(None, "higher_better", 0.05), 0.3, "n/a"),         # undefined in the baseline
+])
+def test_verdict_is_direction_aware(e, now, want):
+    assert verdict(e, now) == want
+
+
+def test_tolerance_from_seed_spread():
+    tol, std = derive_tolerance([1.0, 2.0, 3.0, None], floor_abs=0.1, rel=0.01, k_se=2.0)
+    assert std == pytest.approx(1.0)                        # ddof=1 over the 3 defined values
+    assert tol == {"abs": round(2 / math.sqrt(3), 6), "rel": 0.01}
+    tol, _ = derive_tolerance([4.0, 4.0], floor_abs=0.5, rel=0.0, k_se=2.0)
+    assert tol["abs"] == 0.5                                # no spread: the floor
+
+
+# --------------------------------------------------------------------------------------------
+# determinism, --update
+# --------------------------------------------------------------------------------------------
+def test_two_runs_give_identical_numbers(tiny, tmp_path, monkeypatch):
+    suite = load_suite(tiny[0])
+    a = run_suite(suite, "robmot")                           # truth cache cold (fresh dir)
+    monkeypatch.setenv("ROBMOT_CACHE", str(tmp_path / "other-cache"))
+    b = run_suite(suite, "robmot", workers=2)                # another cache, two processes
+    c = run_suite(suite, "robmot")                           # warm cache
+    assert a.summaries == b.summaries == c.summaries
+    assert set(a.summaries) == {"ghosts", "occl"} and set(a.summaries["ghosts"]) == {0, 1}
+    assert a.summaries["ghosts"][0] != a.summaries["ghosts"][1]   # seeds do differ
+
+
+def test_update_rewrites_only_when_asked_and_is_reproducible(tiny, tmp_path, capsys):
+    suite, base = tiny
+    before = base.read_bytes()
+    assert cli("--suite", suite, "--baseline", base) == 0   # a check never writes
+    assert base.read_bytes() == before
+    again = tmp_path / "again.json"
+    assert cli("--suite", suite, "--baseline", again, "--update") == 0
+    assert again.read_bytes() == before                       # byte-identical rerun
+    assert not list(tmp_path.glob(".again.json.*"))           # no temporary left behind
+    data = json.loads(before)
+    assert data["tracker"] == "robmot" and "tolerance_rule" in data
+    hota = data["cases"]["ghosts"]["metrics"]["HOTA"]
+    assert hota["direction"] == "higher_better" and hota["n"] == 2 and "how" in hota
+    assert cli("--suite", suite, "--baseline", again, "--update", "--case", "ghosts") == 2
+
+
+def test_yaml_baseline_round_trip(tiny, tmp_path):
+    y = tmp_path / "b.yaml"
+    assert cli("--suite", tiny[0], "--baseline", y, "--update") == 0
+    assert yaml.safe_load(y.read_text()) == json.loads(tiny[1].read_text())
+    assert cli("--suite", tiny[0], "--baseline", y) == 0
+
+
+# --------------------------------------------------------------------------------------------
+# bad baseline files: one clear error naming the file and the field, exit code 2
+# --------------------------------------------------------------------------------------------
+def _edit(data, path, value):
+    *head, last = path
+    node = data
+    for k in head:
+        node = node[k]
+    if value is KeyError:
+        del node[last]
+    else:
+        node[last] = value
+
+
+@pytest.mark.parametrize("path, value, field", [
+    (("cases", "ghosts", "metrics", "HOTA", "value"), KeyError, "cases.ghosts.metrics.HOTA.value"),
+    (("cases", "ghosts", "metrics", "HOTA", "value"), "0.5", "cases.ghosts.metrics.HOTA.value"),
+    (("cases", "ghosts", "metrics", "FP", "tolerance", "abs"), [1],
+     "cases.ghosts.metrics.FP.tolerance.abs"),
+    (("cases", "ghosts", "metrics", "FP", "tolerance", "rel"), -0.1,
+     "cases.ghosts.metrics.FP.tolerance.rel"),
+    (("cases", "ghosts", "metrics", "FP", "tolerance"), {}, "cases.ghosts.metrics.FP.tolerance"),
+    (("cases", "ghosts", "metrics", "HOTA", "direction"), "lower_better",
+     "cases.ghosts.metrics.HOTA.direction"),
+    (("cases", "ghosts", "metrics", "HOTA", "direction"), KeyError,
+     "cases.ghosts.metrics.HOTA.direction"),
+    (("cases", "ghosts", "metrics", "SPEED"), {"value": 1}, "cases.ghosts.metrics.SPEED"),
+    (("cases", "ghosts", "metrics", "MOTA"), {"value": 1}, "cases.ghosts.metrics.MOTA"),
+    (("cases", "ghosts", "metrics", "reid_rate"), KeyError, "cases.ghosts.metrics.reid_rate"),
+    (("cases", "highway"), {"seeds": [0]}, "cases.highway"),
+    (("cases", "occl"), KeyError, "cases.occl"),
+    (("cases", "ghosts", "seeds"), [0, 1, 2], "cases.ghosts.seeds"),
+    (("cases", "ghosts", "duration"), 8.0, "cases.ghosts.duration"),
+    (("cases", "ghosts"), [1, 2], "cases.ghosts"),
+    (("cases",), KeyError, "cases"),
+    (("format",), "v0", "format"),
+    (("tracker",), 3, "tracker"),
+    (("colour",), "red", "colour"),
+])
+def test_bad_baseline_field(tiny, tmp_path, capsys, path, value, field):
+    data = json.loads(tiny[1].read_text())
+    _edit(data, path, value)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    assert cli("--suite", tiny[0], "--baseline", bad) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert str(bad) in err and f"field '{field}'" in err, err
+
+
+@pytest.mark.parametrize("name, text, field", [
+    ("missing.json", None, "<file>"),
+    ("b.json", "{\"format\": \"robmot-regress-baseline/1\",\n  \"cases\": [1,", "<JSON line 2>"),
+    ("b.json", "format: yaml-in-a-json-file\n", "<JSON line 1>"),
+    ("b.yaml", "cases: {ghosts: [unclosed\n", "<YAML line 2>"),
+    ("b.yaml", "- just\n- a list\n", "<top level>"),
+    ("b.json", "", "<JSON line 1>"),
+])
+def test_bad_baseline_file(tiny, tmp_path, capsys, name, text, field):
+    p = tmp_path / name
+    if text is not None:
+        p.write_text(text)
+    assert cli("--suite", tiny[0], "--baseline", p) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(p) in err and f"field '{field}'" in err, err
+
+
+def test_bad_arguments_and_suite(tiny, tmp_path, capsys):
+    assert cli("--suite", tiny[0], "--baseline", tiny[1], "--tracker", "nope") == 2
+    assert "unknown tracker 'nope'" in capsys.readouterr().err
+    assert cli("--suite", tiny[0], "--baseline", tiny[1], "--case", "nope") == 2
+    assert "nope" in capsys.readouterr().err
+    s = tmp_path / "s.yaml"
+    s.write_text(yaml.safe_dump({**TINY, "metrics": {"SPEED": {}}}))
+    with pytest.raises(ConfigError, match=r"field 'metrics\.SPEED'"):
+        load_suite(s)
+    s.write_text(yaml.safe_dump({**TINY, "seeds": [0, 0]}))
+    with pytest.raises(ConfigError, match=r"field 'seeds'"):
+        load_suite(s)
+
+
+def test_junit_xml_one_testcase_per_case_and_metric(tiny, tmp_path):
+    xml = tmp_path / "j" / "r.xml"
+    assert cli("--suite", tiny[0], "--baseline", tiny[1], "--junit", xml) == 0
+    root = ET.parse(xml).getroot()
+    cases = root.findall("testsuite")
+    assert [c.get("name") for c in cases] == ["regress.ghosts", "regress.occl"]
+    tcs = root.findall(".//testcase")
+    assert len(tcs) == int(root.get("tests")) == 2 * len(TINY["metrics"])
+    assert int(root.get("failures")) == 0 and not root.findall(".//failure")
+    assert {t.get("classname") for t in tcs} == {"regress.ghosts", "regress.occl"}
+    # a regression shows as a failure with its message: tighten a baseline value by hand
+    data = json.loads(tiny[1].read_text())
+    data["cases"]["occl"]["metrics"]["HOTA"]["value"] += 0.5
+    b = tmp_path / "tight.json"
+    b.write_text(json.dumps(data))
+    assert cli("--suite", tiny[0], "--baseline", b, "--junit", xml) == 1
+    root = ET.parse(xml).getroot()
+    (f,) = root.findall(".//failure")
+    assert root.get("failures") == "1" and "occl HOTA" in f.get("message")
+
+
+# --------------------------------------------------------------------------------------------
+# the pytest plugin
+# --------------------------------------------------------------------------------------------
+def test_testbed_fixture_runs_and_asserts(testbed):
+    assert isinstance(testbed, Testbed)
+    s = testbed.run("ghost_storm", tracker="robmot", seed=1, duration=4)
+    assert s == testbed.run("ghost_storm", seed=1, overrides=["duration=4"])
+    assert s != testbed.run("ghost_storm", seed=1, duration=4, noise__ghost_birth_rate=3.0)
+    assert_metrics(s, HOTA=(">=", 0.0), FP=("<=", s["FP"]))
+    with pytest.raises(AssertionError, match=r"HOTA = .*expected > 2.*NOPE: not in the summary"):
+        assert_metrics(s, HOTA=(">", 2), NOPE=("==", 1))
+    with pytest.raises(TypeError):
+        assert_metrics(s, HOTA=0.5)
+
+
+def test_testbed_regress_with_a_tracker_class(testbed, tiny):
+    from sim.trackers import RobmotAdapter
+
+    class NoValidity(RobmotAdapter):
+        def __init__(self, config):
+            super().__init__("no-validity", config.replace(use_validity=False))
+
+    assert testbed.regress("robmot", suite=tiny[0], baseline=tiny[1]).passed
+    report = testbed.regress(NoValidity, suite=tiny[0], baseline=tiny[1], workers=2)
+    assert report.result.tracker == "NoValidity" and not report.passed
+    assert "ghost_frames_reported" in {c.metric for c in report.failed}
+    assert "REGRESSED" in report.table()
+
+
+def test_plugin_in_a_user_suite(pytester):
+    pytester.makeconftest('pytest_plugins = ["sim.pytest_plugin"]\n')
+    pytester.makepyfile(test_user='''
+        from sim.pytest_plugin import assert_metrics
+        from sim.trackers import RobmotAdapter
+
+        class NoValidity(RobmotAdapter):            # "my tracker": a class taking the config
+            def __init__(self, config):
+                super().__init__("no-validity", config.replace(use_validity=False))
+
+        def test_class_equals_the_registered_variant(testbed):
+            mine = testbed.run("ghost_storm", tracker=NoValidity, duration=4)
+            assert mine == testbed.run("ghost_storm", tracker="robmot-no-validity", duration=4)
+
+        def test_robmot_keeps_ghosts_out(testbed):
+            s = testbed.run("ghost_storm", duration=4)
+            assert_metrics(s, ghost_tracks_confirmed=("<=", 1), MOTA=(">", 0.0))
+
+        def test_mine_keeps_ghosts_out(testbed):
+            s = testbed.run("ghost_storm", tracker=NoValidity, duration=4)
+            assert_metrics(s, ghost_tracks_confirmed=("<=", 1))
+    ''')
+    res = pytester.runpytest("-p", "no:cacheprovider",
+                             "-W", "ignore::pytest.PytestAssertRewriteWarning")
+    res.assert_outcomes(passed=2, failed=1)
+    res.stdout.fnmatch_lines(["*metrics check failed: ghost_tracks_confirmed = *expected <= 1*"])
