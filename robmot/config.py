@@ -131,6 +131,8 @@ VARIANTS: dict[str, dict] = {
     "robmot": {},
     "robmot-no-dt": {"use_dt_noise": False},
     "robmot-no-validity": {"use_validity": False},
+    # σ_est_certainty read literally as 4 m (std) instead of the code's 4 m² (variance)
+    "robmot-std": {"certainty_as": "std"},
     # the authors' C++ choices, all at once
     "robmot-code": {"association": "greedy", "validity_score": "code", "output": "retrospective",
                     "report_box": "detection"},

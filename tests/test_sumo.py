@@ -190,6 +190,18 @@ def test_determinism_same_seed_same_truth_other_seed_other_traffic():
     assert any(len(fa) != len(fc) or not np.array_equal(fa.xyz, fc.xyz) for fa, fc in zip(a, c))
 
 
+@pytest.mark.slow
+def test_traci_fallback_gives_the_same_truth_as_libsumo(monkeypatch):
+    """The socket fallback (traci + the sumo binary of the eclipse-sumo wheel) = libsumo."""
+    a = list(scenario_source(CROSS, n_frames=30, seed=2).frames())
+    monkeypatch.setenv("ROBMOT_SUMO_API", "traci")
+    b = list(scenario_source(CROSS, n_frames=30, seed=2).frames())
+    assert len(a) == len(b) == 30 and sum(len(f) for f in a) > 0
+    for fa, fb in zip(a, b):
+        for name in ("ids", "xyz", "lwh", "yaw", "velocity", "kind", "ego_pose"):
+            np.testing.assert_allclose(getattr(fa, name), getattr(fb, name), atol=1e-9)
+
+
 # ---------------------------------------------------------------- lifetime and errors
 
 def test_close_and_reopen_twice_in_one_process():

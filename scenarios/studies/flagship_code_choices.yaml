@@ -1,6 +1,7 @@
 # Flagship 3 — what the authors' code choices are worth (DESIGN.md, "what the authors' public
 # C++ code does"): each switch of robmot changed one at a time against the paper's formulation,
-# and all four at once (the authors' code):
+# and all four at once (the authors' code); plus two readings the paper leaves open
+# (certainty_as, hungarian_cost):
 #   output         online (paper)     vs retrospective (code: every frame of ever-confirmed tracks)
 #   validity_score paper: s           vs code: max(s, 1)
 #   association    hungarian (paper)  vs greedy nearest neighbour (code)
@@ -22,5 +23,7 @@ list:
   - {tracker.set.validity_score: code}
   - {tracker.set.association: greedy}
   - {tracker.set.report_box: detection}
+  - {tracker.set.certainty_as: std}               # what the paper leaves open: σ_est as 4 m, not 4 m²
+  - {tracker.set.hungarian_cost: max_matches}     # ... and how the assignment prices pairs beyond σ
   - {tracker.set.output: retrospective, tracker.set.validity_score: code,
      tracker.set.association: greedy, tracker.set.report_box: detection}

@@ -45,7 +45,7 @@ import numpy as np
 from sim.errors import ConfigError, UserError
 from sim.frames import KIND_CODE, KINDS, TruthFrame
 
-SOURCE_VERSION = "1"  # bump when the same settings + seed give other truth
+SOURCE_VERSION = "2"  # bump when the same settings + seed give other truth (2: rows by id)
 
 # SUMO vehicle class -> truth kind
 VCLASS_KIND = {
@@ -264,15 +264,18 @@ def read_occluders(files: tuple[Path, ...], types: tuple[str, ...], where: str) 
 # ----------------------------------------------------------------------------- the source
 
 def _traci_api():
-    """libsumo in process; traci over a socket only where libsumo cannot load."""
-    try:
-        import libsumo
+    """libsumo in process; traci over a socket only where libsumo cannot load (or when
+    ROBMOT_SUMO_API=traci asks for it, which is how the fallback is tested)."""
+    if os.environ.get("ROBMOT_SUMO_API", "libsumo") != "traci":
+        try:
+            import libsumo
 
-        return libsumo, True
-    except ImportError:
-        import traci
+            return libsumo, True
+        except ImportError:
+            pass
+    import traci
 
-        return traci, False
+    return traci, False
 
 
 class SumoSource:
@@ -387,6 +390,8 @@ class SumoSource:
             raise UserError(f"{self.where}: ego vehicle '{self.s.ego}' left the SUMO simulation at "
                             f"frame {k}; lengthen its route or shorten the duration")
         P, A, V, S = self._vars
+        # rows in truth-id order: libsumo and traci return subscriptions in different orders
+        res = dict(sorted(res.items(), key=lambda kv: self._static[kv[0]][0]))
         n = len(res)
         st = np.array([self._static[vid] for vid in res], dtype=np.float64).reshape(n, 5)
         front = np.array([r[P] for r in res.values()], dtype=np.float64).reshape(n, 3)
