@@ -253,23 +253,11 @@ def resolve_path(path_or_name) -> Path:
 def load_scenario(path_or_name, overrides=()) -> Scenario:
     """Read, override and validate a scenario file (see the module docstring)."""
     path = resolve_path(path_or_name)
-    where = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        known = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
-        raise ConfigError(where, "<file>", f"an existing scenario file (named scenarios: "
-                                           f"{', '.join(known) or 'none'})") from None
-    except OSError as exc:
-        raise ConfigError(where, "<file>", f"a readable file ({exc.strerror or exc})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f"line {mark.line + 1}" if mark is not None else "<file>"
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(where, f"<YAML {line}>", f"valid YAML ({problem})") from None
-    return scenario_from_dict(data, where=where, overrides=overrides)
+    from sim.io.files import read_yaml_file
+
+    known = ", ".join(sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))) or "none"
+    data, _ = read_yaml_file(path, f"an existing scenario file (named scenarios: {known})")
+    return scenario_from_dict(data, where=str(path), overrides=overrides)
 
 
 def scenario_from_dict(data, *, where: str = "<scenario>", overrides=()) -> Scenario:

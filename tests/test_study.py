@@ -242,7 +242,7 @@ def test_failed_runs_are_reported_and_retried(tmp_path):
 
 
 def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path):
-    path = write_study(tmp_path / "s.yaml", dict(TINY, seeds={"count": 6},
+    path = write_study(tmp_path / "s.yaml", dict(TINY, seeds={"count": 30},
                                                  set={"duration": 5.0}))
     out = tmp_path / "out"
     cmd = [sys.executable, "-c", "import sys; from sim.cli import main; sys.exit(main())",
@@ -257,10 +257,10 @@ def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path):
     saved = len(list((out / "results.d").glob("*.json")))
     assert proc.returncode == 130, err
     assert "run the same command again to resume" in err
-    assert 1 <= saved < 12
+    assert 1 <= saved < 60   # 60 runs: the interrupt lands well before the end
     assert not list((out / "results.d").glob(".*.tmp"))      # no half-written record
     again = run_study(load_study(path), out, workers=2, progress=False)
-    assert (again.skipped, again.ran) == (saved, 12 - saved)
+    assert (again.skipped, again.ran) == (saved, 60 - saved)
 
 
 # --------------------------------------------------------------------------------------------

@@ -38,13 +38,13 @@ from __future__ import annotations
 import math
 import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from sim.errors import InputFormatError, UserError
+from sim.io.files import write_atomic  # noqa: F401  (re-exported for the runner)
 
 # ----------------------------------------------------------------------------------------
 # layouts
@@ -588,22 +588,6 @@ def write_labels(path, frame, track_id, type_names, xyz, lwh, yaw, bbox2d=None, 
     """Truth labels in the 17-column tracking layout (type may be 'DontCare')."""
     write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None, bbox2d=bbox2d,
                    calib=calib, poses=poses, **kw)
-
-
-def write_atomic(path, data: bytes) -> None:
-    """Write `data` to `path` so no reader ever sees a partial file."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 # vectorised formatting: every column becomes an arrow string array, joined row-wise in C++

@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +29,7 @@ import numpy as np
 import yaml
 
 from sim.errors import ConfigError
+from sim.io.files import write_atomic
 from sim.regress.suite import DIRECTIONS, Suite, SuiteResult
 
 FORMAT = "robmot-regress-baseline/1"
@@ -102,19 +101,11 @@ def _rel_scenario(scen: str) -> str:
 def write_baseline(path, data: dict) -> None:
     """Atomic: a temporary file in the same folder, then rename (never half a baseline)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix in (".yaml", ".yml"):
         text = yaml.safe_dump(data, sort_keys=False, width=100)
     else:
         text = _json(data) + "\n"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, text)
 
 
 def _json(x, indent: str = "") -> str:

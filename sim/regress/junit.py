@@ -6,8 +6,6 @@ the one-line message; a metric undefined in the baseline is <skipped>.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -48,13 +46,7 @@ def junit_tree(checks: list[Check], result: SuiteResult, *, suite_name: str,
 
 
 def write_junit(path, tree: ET.ElementTree) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            tree.write(fh, encoding="utf-8", xml_declaration=True)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    from sim.io.files import atomic_file
+
+    with atomic_file(path) as fh:
+        tree.write(fh, encoding="utf-8", xml_declaration=True)

@@ -47,6 +47,7 @@ from typing import Any
 import yaml
 
 from sim.errors import ConfigError
+from sim.io.files import read_yaml_file
 from sim.scenario import REPO_ROOT, Fields, apply_override, resolve_path, scenario_from_dict
 
 _TOP_KEYS = ("name", "description", "scenarios", "trackers", "seeds", "grid", "list", "set",
@@ -93,23 +94,10 @@ class Study:
 def load_study(path) -> Study:
     """Read, validate and expand a study file (see the module docstring)."""
     path = Path(path)
-    where = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        known = sorted(p.stem for p in (REPO_ROOT / "scenarios" / "studies").glob("*.yaml"))
-        raise ConfigError(where, "<file>", "an existing study file (studies in "
-                          f"scenarios/studies: {', '.join(known) or 'none'})") from None
-    except OSError as exc:
-        raise ConfigError(where, "<file>", f"a readable file ({exc.strerror or exc})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f"line {mark.line + 1}" if mark is not None else "<file>"
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(where, f"<YAML {line}>", f"valid YAML ({problem})") from None
-    return study_from_dict(data, where=where, text=text, base_dir=path.parent)
+    known = sorted(p.stem for p in (REPO_ROOT / "scenarios" / "studies").glob("*.yaml"))
+    data, text = read_yaml_file(path, "an existing study file (studies in scenarios/studies: "
+                                      f"{', '.join(known) or 'none'})")
+    return study_from_dict(data, where=str(path), text=text, base_dir=path.parent)
 
 
 def study_from_dict(data, *, where: str = "<study>", text: str | None = None,

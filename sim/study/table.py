@@ -39,9 +39,9 @@ metric column that is null in every row is float64. The Parquet schema metadata 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
+
+from sim.io.files import atomic_file, write_atomic  # noqa: F401  (write_atomic: re-exported)
 
 ID_COLUMNS = ("run_id", "study", "scenario", "tracker", "seed")
 RESULTS_DIR = "results.d"
@@ -73,18 +73,6 @@ def flatten_metrics(metrics: dict | None) -> dict:
 # --------------------------------------------------------------------------------------------
 # per-run records
 # --------------------------------------------------------------------------------------------
-def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_record(out_dir: Path, record: dict) -> None:
     # allow_nan: a NaN metric survives the round trip (Python's json reads it back)
     write_atomic(Path(out_dir) / RESULTS_DIR / f"{record['run_id']}.json",
@@ -160,15 +148,8 @@ def _column(values: list, all_null):
 def write_table(table, path: Path) -> None:
     import pyarrow.parquet as pq
 
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(path) as fh:
+        pq.write_table(table, fh)
 
 
 def read_table(out_dir):

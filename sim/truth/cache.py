@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -124,12 +123,7 @@ def _read(path: Path, key: str):
 
 
 def _write(path: Path, key: str, frames, occluders) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, key=np.array(key), **pack(frames, occluders))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    from sim.io.files import atomic_file
+
+    with atomic_file(path) as fh:
+        np.savez(fh, key=np.array(key), **pack(frames, occluders))

@@ -1,0 +1,53 @@
+"""Small file helpers every stage shares: atomic writes and YAML files with clear errors."""
+from __future__ import annotations
+
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+from sim.errors import ConfigError
+
+
+@contextmanager
+def atomic_file(path, mode: str = "wb"):
+    """A temporary file beside `path`: it replaces `path` when the block succeeds and is
+    removed when it fails, so no reader ever sees a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
+            yield fh
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_atomic(path, data: bytes | str) -> None:
+    """Write `data` (text is UTF-8 encoded) to `path` atomically."""
+    with atomic_file(path, "wb") as fh:
+        fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+
+
+def read_yaml_file(path, missing: str):
+    """(data, text) of a YAML file; a missing, unreadable or malformed file is one ConfigError
+    naming the file (and the YAML line). `missing` says what was expected instead."""
+    import yaml
+
+    where = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(where, "<file>", missing) from None
+    except OSError as exc:
+        raise ConfigError(where, "<file>", f"a readable file ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = f"line {mark.line + 1}" if mark is not None else "<file>"
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(where, f"<YAML {line}>", f"valid YAML ({problem})") from None
+    return data, text
