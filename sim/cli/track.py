@@ -176,13 +176,15 @@ def track_sequence(boxes, n_frames: int, config) -> TrackRows:
 
 
 def _collect(history, bounds, bbox2d) -> TrackRows:
-    """The reported rows of every frame, as one struct of arrays."""
-    hit = [(f, h.reported) for f, h in enumerate(history) if h.reported.any()]
-    if not hit:
+    """The reported rows of every frame, as one struct of arrays (one concatenation per
+    field over the whole sequence, then one mask: no per-frame indexing)."""
+    n = np.fromiter((len(h) for h in history), np.int64, len(history))
+    rep = np.concatenate([h.reported for h in history]) if n.sum() else np.zeros(0, bool)
+    if not rep.any():
         return TrackRows(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)),
                          np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros((0, 4)), 0)
-    frame = np.concatenate([np.full(int(m.sum()), f) for f, m in hit])
-    cat = lambda name: np.concatenate([getattr(history[f], name)[m] for f, m in hit])  # noqa: E731
+    frame = np.repeat(np.arange(len(history)), n)[rep]
+    cat = lambda name: np.concatenate([getattr(h, name) for h in history])[rep]  # noqa: E731
     ids, det = cat("ids"), cat("det_index")
     gdet = np.where(det >= 0, bounds[frame] + det, -1)     # frame-local -> sequence index
     bb = np.full((ids.shape[0], 4), -1.0)
