@@ -14,11 +14,7 @@ from sim.io import kitti
 
 REPO = Path(__file__).parents[1]
 CASA = REPO.parent / "shared" / "data" / "kitti-detections" / "casa"
-R_RECT = [9.999128e-01, 1.009263e-02, -8.511932e-03, -1.012729e-02, 9.999406e-01,
-          -4.037671e-03, 8.470675e-03, 4.123522e-03, 9.999556e-01]
-TR_VELO_CAM = [6.927964e-03, -9.999722e-01, -2.757829e-03, -2.457729e-02, -1.162982e-03,
-               2.749836e-03, -9.999955e-01, -6.127237e-02, 9.999753e-01, 6.931141e-03,
-               -1.143899e-03, -3.321029e-01]
+from test_kitti_io import R_RECT, TR_VELO_CAM  # noqa: E402  (a real KITTI calibration)
 
 
 def make_scene(rng, n_frames=40, n_cars=4, clutter=3, ego_speed=0.0):

@@ -47,13 +47,14 @@ def fmt_value(v, metric: str) -> str:
     return f"{v * scale(metric):.{_digits(metric)}f}"
 
 
-def fmt(iv: Interval | None, metric: str, show_n: bool = False) -> str:
-    """'85.1 ± 1.2' (the mean and the 95 % half-width, in the metric's display unit)."""
+def fmt(iv: Interval | None, metric: str, show_n: bool = False, signed: bool = False) -> str:
+    """'85.1 ± 1.2' (the mean and the 95 % half-width, in the metric's display unit);
+    `signed` writes the mean with its sign, for differences."""
     if iv is None or iv.mean is None:
         return "–"
     s = scale(metric)
     d = _digits(metric)
-    out = f"{iv.mean * s:.{d}f}"
+    out = f"{iv.mean * s:{'+' if signed else ''}.{d}f}"
     if iv.half is not None:
         out += f" ± {iv.half * s:.{d}f}"
     if show_n:
@@ -62,14 +63,7 @@ def fmt(iv: Interval | None, metric: str, show_n: bool = False) -> str:
 
 
 def fmt_delta(iv: Interval | None, metric: str) -> str:
-    if iv is None or iv.mean is None:
-        return "–"
-    s = scale(metric)
-    d = _digits(metric)
-    out = f"{iv.mean * s:+.{d}f}"
-    if iv.half is not None:
-        out += f" ± {iv.half * s:.{d}f}"
-    return out
+    return fmt(iv, metric, signed=True)
 
 
 def markdown(header: list[str], rows: list[list], align: list[str] | None = None) -> str:
