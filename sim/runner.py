@@ -100,7 +100,7 @@ def oracle_config(scenario: Scenario):
 
 def make_run_tracker(scenario: Scenario, tracker=None):
     """tracker: None (the scenario's), a registered name, or an object with step/finalize."""
-    from sim.trackers import TRACKERS, make_tracker
+    from sim.trackers import TRACKERS, is_known, make_tracker
 
     tracker = scenario.tracker_name if tracker is None else tracker
     if not isinstance(tracker, str):
@@ -108,8 +108,9 @@ def make_run_tracker(scenario: Scenario, tracker=None):
             raise TypeError("run_scenario: tracker must be a name or an object with "
                             "step(frame, ego_pose) and finalize(history)")
         return getattr(tracker, "name", type(tracker).__name__), tracker
-    if tracker not in TRACKERS:
-        raise UserError(f"unknown tracker {tracker!r}; known: {', '.join(sorted(TRACKERS))}")
+    if not is_known(tracker):
+        raise UserError(f"unknown tracker {tracker!r}; known: {', '.join(sorted(TRACKERS))} "
+                        "(or a 'package.module:factory' that imports)")
     config = (oracle_config(scenario) if tracker in ("oracle", "oracle-cv")
               else scenario.tracker_config)
     return tracker, make_tracker(tracker, config)

@@ -376,12 +376,13 @@ def _sensor_and_noise(f: Fields, where: str):
 def _tracker(f: Fields, where: str):
     from robmot.config import PRESETS
 
-    from sim.trackers import TRACKERS
+    from sim.trackers import TRACKERS, is_known
 
     g = f.sub("tracker", _TRACKER_KEYS, default={})
     name = g.string("name", "robmot")
-    if name not in TRACKERS:
-        raise g.error("name", f"a registered tracker (one of: {', '.join(sorted(TRACKERS))})", name)
+    if not is_known(name):
+        raise g.error("name", f"a registered tracker (one of: {', '.join(sorted(TRACKERS))}) or "
+                              "an importable 'package.module:factory'", name)
     preset_name = g.string("preset", "casa", tuple(PRESETS))
     changes = g.mapping("set", {})
     return name, preset_name, dict(changes), tracker_config(preset_name, changes, where)

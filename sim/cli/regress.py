@@ -41,9 +41,9 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from sim.errors import UserError
     from sim.regress import DEFAULT_BASELINE, display_path
-    from sim.trackers import TRACKERS
+    from sim.trackers import TRACKERS, is_known
 
-    if args.tracker not in TRACKERS:
+    if not is_known(args.tracker):
         raise UserError(f"--tracker: unknown tracker {args.tracker!r}; known: "
                         f"{', '.join(sorted(TRACKERS))}")
     if args.workers < 1:

@@ -143,7 +143,7 @@ def _scenario_files(f: Fields, base_dir: Path | None) -> dict[str, ScenarioFile]
 
 
 def _trackers(f: Fields) -> list[str | None]:
-    from sim.trackers import TRACKERS
+    from sim.trackers import TRACKERS, is_known
 
     if not f.has("trackers"):
         return [None]                      # each scenario's own tracker.name
@@ -151,9 +151,10 @@ def _trackers(f: Fields) -> list[str | None]:
     if not names:
         raise f.error("trackers", "a non-empty list of tracker names")
     for i, t in enumerate(names):
-        if not isinstance(t, str) or t not in TRACKERS:
+        if not is_known(t):
             raise ConfigError(f.where, f"trackers[{i}]",
-                              f"a registered tracker (one of: {', '.join(sorted(TRACKERS))})", t)
+                              f"a registered tracker (one of: {', '.join(sorted(TRACKERS))}) "
+                              "or an importable 'package.module:factory'", t)
     if len(set(names)) != len(names):
         raise f.error("trackers", "distinct tracker names", names)
     return list(names)

@@ -7,7 +7,10 @@ A testbed tracker follows the step protocol:
     history = tracker.finalize(history)           # list[Tracks] -> list[Tracks] (reported masks final)
 
 `sensor_frame` is a sim.frames.SensorFrame (detections in the LiDAR frame, plus truth_id and
-origin, which only an oracle may look at). Plug in your own tracker with `register_tracker`.
+origin, which only an oracle may look at). Plug in your own tracker with `register_tracker`,
+or name it as `package.module:factory` wherever a tracker name is taken (`robmot run
+--tracker`, study files' `trackers:`, a scenario's `tracker.name`, `robmot regress --tracker`):
+the factory is imported and registered under that name on first use.
 """
 from __future__ import annotations
 
@@ -32,6 +35,7 @@ TrackerFactory = Callable[[TrackerConfig], TestbedTracker]
 TRACKERS: dict[str, TrackerFactory | str] = {
     "oracle": "sim.trackers.oracle:make_tracker",
     "oracle-cv": "sim.trackers.oracle:make_cv_tracker",
+    "nearest": "sim.trackers.nearest:make_tracker",     # the naive floor (and a worked example)
 }
 
 
@@ -68,11 +72,30 @@ def register_tracker(name: str, factory: TrackerFactory | str) -> None:
     TRACKERS[name] = factory
 
 
-def make_tracker(name: str, config: TrackerConfig) -> TestbedTracker:
+def is_known(name) -> bool:
+    """A registered name, or a `module:factory` spec that imports (then registered)."""
+    if not isinstance(name, str):
+        return False
+    if name in TRACKERS:
+        return True
+    mod, sep, fn = name.partition(":")
+    if not (sep and mod and fn):
+        return False
     try:
-        f = TRACKERS[name]
-    except KeyError:
-        raise KeyError(f"unknown tracker {name!r}; known: {sorted(TRACKERS)}") from None
+        factory = getattr(importlib.import_module(mod), fn)
+    except (ImportError, AttributeError):
+        return False
+    if not callable(factory):
+        return False
+    TRACKERS[name] = factory
+    return True
+
+
+def make_tracker(name: str, config: TrackerConfig) -> TestbedTracker:
+    if not is_known(name):
+        raise KeyError(f"unknown tracker {name!r}; known: {sorted(TRACKERS)} "
+                       "(or a 'package.module:factory' that imports)")
+    f = TRACKERS[name]
     if isinstance(f, str):
         mod, fn = f.split(":")
         f = getattr(importlib.import_module(mod), fn)
