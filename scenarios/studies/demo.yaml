@@ -4,17 +4,18 @@
 #   robmot-no-dt        without the detector noise D_t in the innovation covariance
 #   robmot-no-validity  without the validity mechanism (score threshold + max-age baseline)
 #   oracle              the ceiling: truth association and the true jitter as R
+#   nearest             the naive floor: greedy nearest neighbour, every track reported
 # on parked_drift (drift of parked, coasting tracks), prolonged_occlusion (50+ frame
 # occlusions, re-identification) and ghost_storm (ghost sequences, clutter, duplicates), at
-# half, nominal and twice the detectors' σ, 5 seeds: 3 × 3 × 4 × 5 = 180 runs, about a
+# half, nominal and twice the detectors' σ, 5 seeds: 3 × 3 × 5 × 5 = 225 runs, about a
 # minute on 2 free cores (the scenarios keep their own durations, profiles and presets).
 name: demo
 description: >
-  RobMOT against its ablations (no D_t, no validity) and the oracle on the drift,
-  prolonged-occlusion and ghost-storm scenarios, at 0.5x, 1x and 2x detector noise σ,
-  five seeds each.
+  RobMOT against its ablations (no D_t, no validity), the naive nearest-neighbour floor and
+  the oracle on the drift, prolonged-occlusion and ghost-storm scenarios, at 0.5x, 1x and 2x
+  detector noise σ, five seeds each.
 scenarios: [parked_drift, prolonged_occlusion, ghost_storm]
-trackers: [robmot, robmot-no-dt, robmot-no-validity, oracle]
+trackers: [nearest, robmot, robmot-no-dt, robmot-no-validity, oracle]
 seeds: {count: 5, start: 0}
 grid:
   noise.sigma_scale: [0.5, 1.0, 2.0]
