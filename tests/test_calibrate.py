@@ -112,3 +112,21 @@ def test_cli_errors(tmp_path, capsys):
         assert main(["calibrate"] + argv) == 2
         err = capsys.readouterr().err.strip()
         assert words in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_recovers_the_simulated_detectors_dt_from_a_run_folder(tmp_path):
+    """Testbed → KITTI run folder → calibrate: the casa profile's jitter is D_t of the preset."""
+    from robmot import preset
+    from sim.runner import run_scenario
+    from sim.scenario import load_scenario
+
+    out = tmp_path / "run"
+    run_scenario(load_scenario("parked_drift", ["noise.clutter_rate=0", "noise.ghost_birth_rate=0",
+                                                "noise.duplicate_prob=0"]), out_dir=out)
+    est, _ = calibrate_folders(out / "truth", out / "detections")
+    want = preset("casa")
+    n = est.pairs
+    assert n > 1000
+    # sample variance of n Gaussian draws: standard error σ²·√(2/n); allow 4 of them
+    for got, var in ((est.var_x, want.dt_var_x), (est.var_y, want.dt_var_y)):
+        assert abs(got - var) < 4 * var * math.sqrt(2 / n)
