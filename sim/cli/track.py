@@ -170,7 +170,11 @@ def track_sequence(boxes, n_frames: int, config) -> TrackRows:
     for f in range(n_frames):
         a, b = bounds[f], bounds[f + 1]
         dets = Detections(xyz[a:b], lwh[a:b], yaw[a:b], score[a:b])
-        history.append(tracker.step(dets, None if poses is None else poses[f]))
+        h = tracker.step(dets, None if poses is None else poses[f])
+        # keep only rows that can ever be written (matched, or coasting when those are
+        # reported): a track is confirmed only on a matched frame, so both output modes see
+        # the same rows, and memory grows with the output, not with the cache
+        history.append(h if config.report_coasting else h.take(h.matched))
     history = finalize_output(history, config)
     return _collect(history, bounds, boxes.bbox2d[order])
 
