@@ -1,9 +1,10 @@
 """A naive tracker, and a worked example of plugging your own tracker into the testbed.
 
-Nearest-neighbour association on BEV distance (greedy, gated), an alpha-beta (constant
-velocity) smoother per track, every track reported from its first detection, dropped after
-`max_misses` frames without one. No score threshold, no validity, no D_t: the naive floor
-below RobMOT (the oracle is the ceiling).
+A score threshold (the preset's baseline threshold, its α_nconf), nearest-neighbour
+association on BEV distance (greedy, gated), an alpha-beta (constant velocity) smoother per
+track, every track reported from its first detection, dropped after `max_misses` frames
+without one. No Kalman filter, no validity, no D_t: the naive floor below RobMOT (the oracle
+is the ceiling).
 
 Use it by name anywhere a tracker is taken:
 
@@ -25,8 +26,9 @@ class NearestTracker:
     name = "nearest"
 
     def __init__(self, dt: float = 0.1, gate: float = 2.0, alpha: float = 0.5, beta: float = 0.1,
-                 max_misses: int = 3):
+                 max_misses: int = 3, score_threshold: float = -np.inf):
         self.dt, self.gate, self.alpha, self.beta, self.max_misses = dt, gate, alpha, beta, max_misses
+        self.score_threshold = score_threshold
         self.ids = np.zeros(0, np.int64)
         self.pos = np.zeros((0, 3))
         self.vel = np.zeros((0, 2))
@@ -39,9 +41,11 @@ class NearestTracker:
     def step(self, frame, ego_pose=None) -> Tracks:
         d = frame.detections
         xyz, yaw = to_world(d.xyz, d.yaw, ego_pose)
+        keep = np.flatnonzero(d.score >= self.score_threshold)   # indices into the input
         pred = self.pos.copy()
         pred[:, :2] += self.vel * self.dt                       # constant-velocity prior
-        di, ti = associate(xyz[:, :2], pred[:, :2], self.gate, "greedy")
+        di, ti = associate(xyz[keep, :2], pred[:, :2], self.gate, "greedy")
+        di = keep[di]
         self.pos = pred
         r = xyz[di, :2] - pred[ti, :2]                          # alpha-beta update
         self.pos[ti, :2] += self.alpha * r
@@ -53,7 +57,7 @@ class NearestTracker:
         det_index = np.full(len(self.ids), -1, np.int64)
         det_index[ti] = di
         self.misses[~matched] += 1
-        born = np.setdiff1d(np.arange(len(d)), di)
+        born = np.setdiff1d(keep, di)
         n = born.size
         self.ids = np.r_[self.ids, np.arange(self._next, self._next + n)]
         self._next += n
@@ -82,4 +86,4 @@ class NearestTracker:
 
 
 def make_tracker(config) -> NearestTracker:
-    return NearestTracker(dt=config.dt)
+    return NearestTracker(dt=config.dt, score_threshold=config.baseline_score_threshold)
