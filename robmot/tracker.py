@@ -14,6 +14,8 @@ All tracks live in a struct of arrays; the filter runs over all of them at once.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from robmot.association import associate
@@ -228,15 +230,5 @@ def finalize_output(history: list[Tracks], config: TrackerConfig) -> list[Tracks
     if config.output == "online" or not history:
         return history
     ever = np.unique(np.concatenate([h.ids[h.confirmed] for h in history] or [np.zeros(0, int)]))
-    out = []
-    for h in history:
-        shown = h.matched | config.report_coasting
-        reported = np.isin(h.ids, ever) & shown
-        out.append(Tracks(**{**{k: getattr(h, k) for k in _track_fields()},
-                             "reported": reported, "frame": h.frame}))
-    return out
-
-
-def _track_fields():
-    from robmot.types import _TRACK_ARRAYS
-    return [k for k in _TRACK_ARRAYS if k != "reported"]
+    return [replace(h, reported=np.isin(h.ids, ever) & (h.matched | config.report_coasting))
+            for h in history]
