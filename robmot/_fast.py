@@ -339,6 +339,13 @@ def _hungarian(pd, pt, pr, M, T, sigma, max_matches):
     return md[:m], mt[:m]
 
 
+@njit(cache=True)
+def _effective_score(s, code_score, floor_s):
+    """robmot.validity.effective_score for one score: max(s, 1) (code) or max(s, floor)."""
+    lo = 1.0 if code_score else floor_s
+    return s if s > lo else lo
+
+
 # ---- the frame -----------------------------------------------------------------------------
 # prm (float64): sigma, alpha_conf, alpha_nconf, alpha_legit, score_floor, certainty limit,
 #   baseline score threshold, noise x, noise y, p0 pos, p0 vel, p0 acc, F (9), Q (9)
@@ -391,8 +398,7 @@ def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
         _kf_update(X, P, i, dx[j], dy[j], prm[7], prm[8])
         if use_validity:
             d = float(t - last[i] - 1)
-            s = dscore[j]
-            s = (s if s > 1.0 else 1.0) if code_score else (s if s > floor_s else floor_s)
+            s = _effective_score(dscore[j], code_score, floor_s)
             f[i] += s * math.exp(-d) - d / s
             conf[i] |= f[i] > a_legit
         last[i] = t
@@ -417,8 +423,7 @@ def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
         X[n, 0, 0] = dx[j]
         X[n, 1, 0] = dy[j]
         if use_validity:
-            s = dscore[j]
-            f[n] = (s if s > 1.0 else 1.0) if code_score else (s if s > floor_s else floor_s)
+            f[n] = _effective_score(dscore[j], code_score, floor_s)
             conf[n] = f[n] > a_legit
         else:
             f[n] = 0.0
