@@ -70,10 +70,15 @@ def line_panels(path: Path, panels: list[dict], xlabel: str, title: str,
             ax.set_xscale("log")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="best")
+    return _save(fig, path, title)
+
+
+def _save(fig, path: Path, title: str) -> Path:
+    """Title, lay out, write the PNG and free the figure."""
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    _pyplot().close(fig)
     return path
 
 
@@ -115,7 +120,7 @@ def grouped_bars(path: Path, categories: list[str], panels: list[dict], title: s
                 py = [p for p in paper if p is not None]
                 ax.scatter(px, py, marker="D", s=28, facecolors="none",
                            edgecolors=PAPER_COLOUR, linewidths=1.3, zorder=5,
-                           label=f"paper ({label})" if i == 0 else f"paper ({label})")
+                           label=f"paper ({label})")
         ax.set_xticks(range(len(categories)))
         ax.set_xticklabels(categories, fontsize=9)
         ax.set_ylabel(panel["ylabel"])
@@ -123,11 +128,7 @@ def grouped_bars(path: Path, categories: list[str], panels: list[dict], title: s
             ax.set_xlabel(xlabel)
         ax.grid(True, axis="y", alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def bars_per_setting(path: Path, settings: list[str], panels: list[dict], title: str,
@@ -148,8 +149,4 @@ def bars_per_setting(path: Path, settings: list[str], panels: list[dict], title:
         ax.set_ylabel(panel["ylabel"])
         ax.set_xlabel("tracker setting")
         ax.grid(True, axis="y", alpha=0.3)
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
