@@ -71,20 +71,9 @@ def _single(sub, ok):
 
 
 def _greedy(sub, ok):
-    flat = np.flatnonzero(ok.ravel())
-    order = flat[np.argsort(sub.ravel()[flat], kind="stable")]
-    n_cols = sub.shape[1]
-    used_r, used_c = set(), set()
-    rr, cc = [], []
-    for k in order.tolist():
-        r, c = divmod(k, n_cols)
-        if r in used_r or c in used_c:
-            continue
-        used_r.add(r)
-        used_c.add(c)
-        rr.append(r)
-        cc.append(c)
-    return np.array(rr, dtype=np.intp), np.array(cc, dtype=np.intp)
+    """Greedy on a block: its feasible pairs in row-major (detection-major) order."""
+    r, c = np.nonzero(ok)
+    return _greedy_pairs(r, c, sub[r, c])
 
 
 def _greedy_pairs(d, t, dist):
