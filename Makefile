@@ -4,7 +4,7 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: setup demo test test-all bench clean
+.PHONY: setup kernels demo test bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
@@ -14,6 +14,10 @@ $(STAMP): pyproject.toml constraints.txt
 	@touch $(STAMP)
 
 setup: $(STAMP)
+
+# after editing robmot/_fast.py: recompile the JIT cache and rebuild the ahead-of-time module
+kernels: $(STAMP)
+	$(BIN)/python -m sim.warmup
 
 # the main job: the demo study (RobMOT vs its ablations vs the oracle, with its report),
 # then RobMOT on the real CasA detections

@@ -4,16 +4,23 @@
     tracker = Tracker(preset("casa"))
     tracks = tracker.step(Detections(xyz=..., lwh=..., yaw=..., score=...), ego_pose=None)
 
+    from robmot import track_sequence          # a whole sequence in one call, as rows
+    rows = track_sequence(frame, xyz, lwh, yaw, score, preset("casa"))
+
 numpy/scipy only; no simulator imports.
 """
 from robmot.config import PRESETS, VARIANTS, TrackerConfig, preset
 from robmot.types import Detections, Tracks
 
-__all__ = ["Tracker", "Detections", "Tracks", "TrackerConfig", "preset", "PRESETS", "VARIANTS"]
+__all__ = ["Tracker", "Detections", "Tracks", "TrackerConfig", "preset", "PRESETS", "VARIANTS",
+           "track_sequence", "TrackRows"]
 
 
-def __getattr__(name):  # Tracker is imported lazily so config-only users stay light
+def __getattr__(name):  # imported lazily so config-only users stay light
     if name == "Tracker":
         from robmot.tracker import Tracker
         return Tracker
+    if name in ("track_sequence", "TrackRows"):
+        from robmot import sequence
+        return getattr(sequence, name)
     raise AttributeError(name)

@@ -1,4 +1,4 @@
-"""The numba backend: one compiled kernel per frame, the same pipeline as robmot/tracker.py.
+"""The compiled backend: the same pipeline as robmot/tracker.py, as numba kernels.
 
 robmot/tracker.py (numpy) is the readable reference; this module computes the same Tracks
 (tests/test_fast.py checks it to 1e-9) without per-call numpy overhead:
@@ -8,13 +8,21 @@ robmot/tracker.py (numpy) is the readable reference; this module computes the sa
 - candidate pairs come from a uniform grid over the predicted positions with cell ≥ σ, so a
   detection looks at the tracks of its 3×3 neighbouring cells only (near-linear cost);
 - Hungarian assignment runs per connected component of the candidate-pair graph (the global
-  problem decomposes by component, with either `hungarian_cost`); 1×n and n×1 components take the nearest pair and
-  larger ones a port of scipy's shortest-augmenting-path solver (`lsap`, Crouse 2016);
+  problem decomposes by component, with either `hungarian_cost`); 1×n and n×1 components take
+  the nearest pair and larger ones a port of scipy's shortest-augmenting-path solver (`lsap`,
+  Crouse 2016);
 - greedy takes candidate pairs by distance, ties in detection-major order, exactly as the
   numpy greedy scans its matrix.
 
+Two entry points: `step_kernel` (one frame, for Tracker.step) and `sequence_kernel` (a whole
+sequence from a fresh tracker, for robmot.track_sequence); both run the frame as
+`_observe` (A–D and birth) then `_predict_cache` (C predict, E cache).
+
 Everything is @njit(cache=True): the first process compiles (a few seconds) and writes the
-machine code to __pycache__; later processes load it.
+machine code to __pycache__; later processes load it, which costs ~0.5 s of numba start-up
+(its import and registries). robmot/_aot.py builds the two entry points ahead of time into
+an extension module that loads in a millisecond without numba; robmot/_kernels.py picks it
+when it was built from this very source, and this JIT otherwise.
 """
 from __future__ import annotations
 
@@ -186,9 +194,10 @@ def _lower_bound(keys, v):
 
 @njit(cache=True)
 def _grow(a, need):
+    """`a` itself when it has `need` rows, else a copy in at least twice the rows."""
     if need <= a.shape[0]:
         return a
-    b = np.empty(max(need, 2 * a.shape[0]), a.dtype)
+    b = np.empty((max(need, 2 * a.shape[0]),) + a.shape[1:], a.dtype)
     b[:a.shape[0]] = a
     return b
 
@@ -354,13 +363,26 @@ def _effective_score(s, code_score, floor_s):
 @njit(cache=True)
 def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
                 dxyz, dlwh, dyaw, dscore, prm, flags):
+    """One frame: A-D, the frame's Tracks arrays (`_snapshot`), then C. predict and E. cache."""
+    n_old, ti, di, det_idx, det_matched, px, py = _observe(
+        ids, X, P, z, lwh, yaw, f, conf, last, score, meta, dxyz, dlwh, dyaw, dscore, prm, flags)
+    out = _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, meta[0], n_old, ti, di, det_idx,
+                    det_matched, px, py, dxyz, flags[3] != 0, flags[4] != 0)
+    _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags)
+    return out
+
+
+@njit(cache=True)
+def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
+             dxyz, dlwh, dyaw, dscore, prm, flags):
+    """A. gate, B. associate, C. update, D. validity and birth for frame meta[2]; the state
+    arrays need room for meta[0] + len(dscore) tracks. Sets meta[0] to the tracks after birth
+    and returns (n_old, ti, di, det_idx, det_matched, px, py): the matched (track, detection)
+    pairs, the gated detections, which of them matched, and the priors x_{t|t-1}."""
     n, t = meta[0], meta[2]
     sigma, a_conf, a_nconf, a_legit = prm[0], prm[1], prm[2], prm[3]
-    floor_s, limit, base_thr = prm[4], prm[5], prm[6]
-    F = prm[12:21].copy().reshape(3, 3)
-    Q = prm[21:30].copy().reshape(3, 3)
+    floor_s, base_thr = prm[4], prm[6]
     use_validity, greedy, code_score = flags[0] != 0, flags[1] != 0, flags[2] != 0
-    report_det, report_coasting, max_age = flags[3] != 0, flags[4] != 0, flags[5]
     M = dscore.shape[0]
     dx = dxyz[:, 0].copy()
     dy = dxyz[:, 1].copy()
@@ -437,11 +459,18 @@ def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
         yaw[n] = dyaw[j]
         score[n] = dscore[j]
         n += 1
+    meta[0] = n
+    return n_old, ti, di, det_idx, det_matched, px, py
 
-    out = _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx,
-                    det_matched, px, py, dxyz, report_det, report_coasting)
 
-    # C. predict every track to t+1;  E. cache
+@njit(cache=True)
+def _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags):
+    """C. predict every track to t+1;  E. cache: drop on P_{t+1|t} (or on age, baseline)."""
+    n, t = meta[0], meta[2]
+    limit = prm[5]
+    F = prm[12:21].copy().reshape(3, 3)
+    Q = prm[21:30].copy().reshape(3, 3)
+    use_validity, max_age = flags[0] != 0, flags[5]
     keep_n = 0
     for i in range(n):
         _kf_predict(X, P, i, F, Q)
@@ -455,7 +484,6 @@ def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
             keep_n += 1
     meta[0] = keep_n
     meta[2] = t + 1
-    return out
 
 
 @njit(cache=True)
@@ -596,52 +624,80 @@ def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx,
             conf[:n].copy(), f[:n].copy(), matched, det_index, sc, reported)
 
 
-# ---- the Python side -----------------------------------------------------------------------
-_STATE = (("ids", (), np.int64), ("x", (2, 3), np.float64), ("P", (2, 3, 3), np.float64),
-          ("z", (), np.float64), ("lwh", (3,), np.float64), ("yaw", (), np.float64),
-          ("f", (), np.float64), ("confirmed", (), np.bool_), ("last", (), np.int64),
-          ("score", (), np.float64))
+# ---- the sequence --------------------------------------------------------------------------
+@njit(cache=True)
+def sequence_kernel(dxyz, dlwh, dyaw, dscore, bounds, prm, flags):
+    """Every frame of one sequence in one call, from a fresh tracker.
 
-
-class FastBackend:
-    """Capacity arrays for the track state and the per-frame call into `step_kernel`."""
-
-    def __init__(self, config, kf):
-        c = config
-        limit = c.sigma_est_certainty if c.certainty_as == "variance" else c.sigma_est_certainty ** 2
-        self.prm = np.concatenate([
-            [c.sigma, c.alpha_conf, c.alpha_nconf, c.alpha_legit, c.score_floor, limit,
-             c.baseline_score_threshold, kf.noise[0], kf.noise[1]],
-            np.diag(kf.P0), kf.F.ravel(), kf.Q.ravel()]).astype(np.float64)
-        self.flags = np.array([c.use_validity, c.association == "greedy",
-                               c.validity_score == "code", c.report_box == "detection",
-                               c.report_coasting, c.baseline_max_age,
-                               c.hungarian_cost == "max_matches"], dtype=np.int64)
-        self.reset()
-
-    def reset(self, capacity: int = 64) -> None:
-        self.cap = {name: np.zeros((capacity,) + shape, dtype) for name, shape, dtype in _STATE}
-        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
-        self.meta = np.zeros(3, dtype=np.int64)     # live tracks, next id, frame
-
-    def _grow(self, need: int) -> None:
-        size = self.args[0].shape[0]
-        while size < need:
-            size *= 2
-        n = int(self.meta[0])
-        for name, shape, dtype in _STATE:
-            a = np.zeros((size,) + shape, dtype)
-            a[:n] = self.cap[name][:n]
-            self.cap[name] = a
-        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
-
-    def view(self, name: str):
-        return self.cap[name][:int(self.meta[0])]
-
-    def step(self, xyz, lwh, yaw, score):
-        """World-frame detections → the 13 Tracks arrays and the frame number."""
-        t = int(self.meta[2])
-        if self.meta[0] + score.shape[0] > self.args[0].shape[0]:
-            self._grow(int(self.meta[0]) + score.shape[0])
-        out = step_kernel(*self.args, self.meta, xyz, lwh, yaw, score, self.prm, self.flags)
-        return out, t
+    Frame t's (world-frame) detections are rows bounds[t]:bounds[t+1]. Each frame runs
+    `_observe` and `_predict_cache` exactly as `step_kernel` does, and instead of the frame's
+    Tracks arrays it appends one row per track detected this frame (per live track when
+    coasting tracks are reported), in the order the Tracks arrays have them:
+    rows_i (R,3) frame, track id, detection row (-1 when coasting);
+    rows_f (R,8) x y z l w h yaw f (the state, or the detection's xyz with report_box=detection);
+    rows_b (R,2) confirmed, matched.  Also returns the number of tracks started."""
+    report_det, report_coasting = flags[3] != 0, flags[4] != 0
+    cap = 64                              # track capacity, doubled as needed
+    ids = np.zeros(cap, np.int64)
+    X = np.zeros((cap, 2, 3))
+    P = np.zeros((cap, 2, 3, 3))
+    z = np.zeros(cap)
+    lwh = np.zeros((cap, 3))
+    yaw = np.zeros(cap)
+    f = np.zeros(cap)
+    conf = np.zeros(cap, np.bool_)
+    last = np.zeros(cap, np.int64)
+    score = np.zeros(cap)
+    meta = np.zeros(3, np.int64)
+    R = max(64, dscore.shape[0])          # without coasting rows: at most one per detection
+    rows_i = np.empty((R, 3), np.int64)
+    rows_f = np.empty((R, 8))
+    rows_b = np.empty((R, 2), np.bool_)
+    r = 0
+    for t in range(bounds.shape[0] - 1):
+        a, b = bounds[t], bounds[t + 1]
+        need = meta[0] + (b - a)
+        if need > cap:
+            ids, X, P, z = _grow(ids, need), _grow(X, need), _grow(P, need), _grow(z, need)
+            lwh, yaw, f = _grow(lwh, need), _grow(yaw, need), _grow(f, need)
+            conf, last, score = _grow(conf, need), _grow(last, need), _grow(score, need)
+            cap = ids.shape[0]
+        fxyz = dxyz[a:b]
+        n_old, ti, di, det_idx, det_matched, px, py = _observe(
+            ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
+            fxyz, dlwh[a:b], dyaw[a:b], dscore[a:b], prm, flags)
+        n = meta[0]
+        det_index = np.full(n, -1, np.int64)
+        for k in range(ti.shape[0]):
+            det_index[ti[k]] = di[k]
+        i = n_old
+        for j in det_idx:
+            if not det_matched[j]:
+                det_index[i] = j
+                i += 1
+        if r + n > rows_i.shape[0]:
+            rows_i, rows_f, rows_b = _grow(rows_i, r + n), _grow(rows_f, r + n), _grow(rows_b, r + n)
+        for i in range(n):
+            j = det_index[i]
+            if j < 0 and not report_coasting:
+                continue
+            rows_i[r, 0] = t
+            rows_i[r, 1] = ids[i]
+            rows_i[r, 2] = a + j if j >= 0 else -1
+            if report_det and j >= 0 and i < n_old:
+                rows_f[r, 0] = fxyz[j, 0]
+                rows_f[r, 1] = fxyz[j, 1]
+                rows_f[r, 2] = fxyz[j, 2]
+            else:
+                rows_f[r, 0] = X[i, 0, 0]
+                rows_f[r, 1] = X[i, 1, 0]
+                rows_f[r, 2] = z[i]
+            for q in range(3):
+                rows_f[r, 3 + q] = lwh[i, q]
+            rows_f[r, 6] = yaw[i]
+            rows_f[r, 7] = f[i]
+            rows_b[r, 0] = conf[i]
+            rows_b[r, 1] = j >= 0
+            r += 1
+        _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags)
+    return rows_i[:r].copy(), rows_f[:r].copy(), rows_b[:r].copy(), meta[1]

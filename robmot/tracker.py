@@ -35,8 +35,9 @@ class Tracker:
 
     def __init__(self, config: TrackerConfig | None = None, backend: str = "auto"):
         """`backend`: "numpy" (this file, the readable reference), "numba" (robmot/_fast.py,
-        the same Tracks, compiled), or "auto" (numba when it imports). Not a config field:
-        it changes the speed, not the algorithm."""
+        the same Tracks, compiled: ahead of time when robmot/_aot.py built it, else numba's
+        JIT; see robmot/_kernels.py), or "auto" (numba when either is available). Not a
+        config field: it changes the speed, not the algorithm."""
         self.config = config if config is not None else TrackerConfig()
         c = self.config
         noise = (c.r_var + (c.dt_var_x if c.use_dt_noise else 0.0),
@@ -49,7 +50,7 @@ class Tracker:
         self.backend = _resolve_backend(backend)
         self._fast = None
         if self.backend == "numba":
-            from robmot._fast import FastBackend
+            from robmot._kernels import FastBackend
 
             self._fast = FastBackend(c, self.kf)
         self.reset()
@@ -213,11 +214,9 @@ def _resolve_backend(backend: str) -> str:
     if backend not in ("auto", "numba", "numpy"):
         raise ValueError(f"Tracker backend: expected 'auto', 'numba' or 'numpy', got {backend!r}")
     if backend == "auto":
-        try:
-            import numba  # noqa: F401
-        except ImportError:
-            return "numpy"
-        return "numba"
+        from robmot import _kernels
+
+        return "numba" if _kernels.available() else "numpy"
     return backend
 
 

@@ -29,7 +29,7 @@ Paper vs the authors' public C++ code, per switch:
 """
 from __future__ import annotations
 
-import threading
+import sys
 import time
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -137,71 +137,26 @@ def _typed(name, raw, default):
 
 
 # ----------------------------------------------------------------------------------------
-@dataclass(frozen=True, eq=False)
-class TrackRows:
-    """Reported track boxes of one sequence, world frame: struct of arrays (R rows)."""
+def track_boxes(boxes, n_frames: int, config):
+    """A fresh tracker over frames 0..n_frames-1 of one sequence's LidarBoxes: the reported
+    rows (robmot.TrackRows) and their 2D boxes (the matched detection's, -1 when coasting)."""
+    from robmot import track_sequence
 
-    frame: np.ndarray
-    ids: np.ndarray
-    xyz: np.ndarray
-    lwh: np.ndarray
-    yaw: np.ndarray
-    score: np.ndarray
-    bbox2d: np.ndarray
-    n_tracks: int
-
-    def __len__(self) -> int:
-        return self.frame.shape[0]
+    rows = track_sequence(boxes.frame, boxes.xyz, boxes.lwh, boxes.yaw, boxes.score, config,
+                          n_frames=n_frames, ego_pose=boxes.ego_pose)
+    rows = rows.take(rows.reported)
+    bbox2d = np.full((len(rows), 4), -1.0)
+    det = rows.det_index >= 0
+    bbox2d[det] = boxes.bbox2d[rows.det_index[det]]
+    return rows, bbox2d
 
 
-def track_sequence(boxes, n_frames: int, config) -> TrackRows:
-    """Run a fresh Tracker over frames 0..n_frames-1 of one sequence's LidarBoxes."""
-    from robmot import Detections
-    from robmot.tracker import Tracker, finalize_output
-
-    order = np.argsort(boxes.frame, kind="stable")
-    fr = boxes.frame[order]
-    xyz, lwh = boxes.xyz[order], boxes.lwh[order]
-    yaw, score = boxes.yaw[order], boxes.score[order]
-    bounds = np.searchsorted(fr, np.arange(n_frames + 1))
-    poses = boxes.ego_pose
-    tracker = Tracker(config)
-    history = []
-    for f in range(n_frames):
-        a, b = bounds[f], bounds[f + 1]
-        dets = Detections(xyz[a:b], lwh[a:b], yaw[a:b], score[a:b])
-        h = tracker.step(dets, None if poses is None else poses[f])
-        # keep only rows that can ever be written (matched, or coasting when those are
-        # reported): a track is confirmed only on a matched frame, so both output modes see
-        # the same rows, and memory grows with the output, not with the cache
-        history.append(h if config.report_coasting else h.take(h.matched))
-    history = finalize_output(history, config)
-    return _collect(history, bounds, boxes.bbox2d[order])
-
-
-def _collect(history, bounds, bbox2d) -> TrackRows:
-    """The reported rows of every frame, as one struct of arrays (one concatenation per
-    field over the whole sequence, then one mask: no per-frame indexing)."""
-    n = np.fromiter((len(h) for h in history), np.int64, len(history))
-    rep = np.concatenate([h.reported for h in history]) if n.sum() else np.zeros(0, bool)
-    if not rep.any():
-        return TrackRows(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)),
-                         np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros((0, 4)), 0)
-    frame = np.repeat(np.arange(len(history)), n)[rep]
-    cat = lambda name: np.concatenate([getattr(h, name) for h in history])[rep]  # noqa: E731
-    ids, det = cat("ids"), cat("det_index")
-    gdet = np.where(det >= 0, bounds[frame] + det, -1)     # frame-local -> sequence index
-    bb = np.full((ids.shape[0], 4), -1.0)
-    bb[gdet >= 0] = bbox2d[gdet[gdet >= 0]]
-    return TrackRows(frame, ids, cat("xyz"), cat("lwh"), cat("yaw"), cat("certainty"), bb,
-                     int(np.unique(ids).size))
-
-
-def write_rows(path, rows: TrackRows, calib, poses) -> None:
+def write_rows(path, rows, bbox2d, calib, poses) -> None:
+    """The rows in the KITTI tracking layout; the score column is the validity score f_t."""
     from sim.io.kitti import write_tracking
 
     write_tracking(path, rows.frame, rows.ids, "Car", rows.xyz, rows.lwh, rows.yaw,
-                   score=rows.score, bbox2d=rows.bbox2d, calib=calib, poses=poses,
+                   score=rows.certainty, bbox2d=bbox2d, calib=calib, poses=poses,
                    truncated=0, occluded=0)
 
 
@@ -209,7 +164,19 @@ def write_rows(path, rows: TrackRows, calib, poses) -> None:
 def run(args) -> int:
     summary = track_folder(args.det_dir, args.out_dir, build_config(args), args.calib, args.poses)
     print(summary.line())
+    _note_kernels()
     return 0
+
+
+def _note_kernels() -> None:
+    """Say so when the tracker ran on numba's JIT because the ahead-of-time module is stale."""
+    from robmot import _kernels
+
+    if _kernels.available():
+        k = _kernels.kernels()
+        if k.origin == "jit" and k.note:
+            print(f"note: {k.note}, so numba's JIT ran the tracker (about 0.5 s more start-up); "
+                  "`python -m robmot._aot` builds it", file=sys.stderr)
 
 
 @dataclass
@@ -235,17 +202,6 @@ class Summary:
                 f"write {self.write_s:.2f} s)")
 
 
-def _warm_tracker(config) -> None:
-    """Build a tracker and step it once on nothing, so its compiled kernels are loaded."""
-    from robmot import Detections
-    from robmot.tracker import Tracker
-
-    try:
-        Tracker(config).step(Detections.empty())
-    except Exception:  # noqa: BLE001 - a real failure shows again, with its traceback, later
-        pass
-
-
 def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Summary:
     """Parse and check every sequence, then track and write each; returns the counts."""
     from sim.io.kitti import load_sequence, sequence_files
@@ -260,21 +216,18 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Sum
         raise UserError(f"{out}: output exists and is not a folder")
     if out.exists() and out.resolve() == Path(det_dir).resolve():
         raise UserError(f"{out}: output folder must differ from the detections folder")
-    warm = threading.Thread(target=_warm_tracker, args=(config,), daemon=True)
-    warm.start()          # numba's import and JIT-cache load overlap the (GIL-free) parsing
     loaded = [load_sequence(f, calib_dir, pose_dir) for f in files]
     for f, (seq, _, _) in zip(files, loaded):
         if len(seq) and not seq.has_score:
             raise UserError(f"{f}: detections need a score column (got {seq.layout} layout "
                             "without score)")
-    warm.join()
     out.mkdir(parents=True, exist_ok=True)
     s = Summary(sequences=len(files), parse_s=time.perf_counter() - t0)
     for f, (seq, boxes, calib) in zip(files, loaded):
         t1 = time.perf_counter()
-        rows = track_sequence(boxes, seq.n_frames, config)
+        rows, bbox2d = track_boxes(boxes, seq.n_frames, config)
         t2 = time.perf_counter()
-        write_rows(out / f.name, rows, calib, boxes.ego_pose)
+        write_rows(out / f.name, rows, bbox2d, calib, boxes.ego_pose)
         s.track_s += t2 - t1
         s.write_s += time.perf_counter() - t2
         s.frames += seq.n_frames

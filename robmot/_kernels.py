@@ -1,0 +1,140 @@
+"""Where the compiled tracker kernels come from, and the Python side of the compiled backend.
+
+The kernels are robmot/_fast.py's `step_kernel` (one frame) and `sequence_kernel` (a whole
+sequence). They come from one of two places, with the same machine code semantics:
+
+  aot  robmot/_fast_aot.*.so, built ahead of time by `python -m robmot._aot` (`make setup`
+       runs it): it loads in about a millisecond and needs no numba at run time. Taken only
+       when it was built from the current robmot/_fast.py and robmot/_aot.py (their hash is
+       compiled into it), so an edited kernel never runs stale machine code.
+  jit  numba's cached JIT of robmot/_fast.py: about 0.5 s of numba start-up per process
+       (numba's import and its registries, which import scipy.linalg), then the same speed.
+
+ROBMOT_KERNELS=auto (default: aot when fresh, else jit) | aot | jit forces one.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+_HERE = Path(__file__).resolve().parent
+_SOURCES = ("_fast.py", "_aot.py")   # what the ahead-of-time module is built from
+
+
+def source_key() -> int:
+    """63-bit hash of the sources the ahead-of-time module is built from."""
+    h = hashlib.sha256()
+    for name in _SOURCES:
+        h.update((_HERE / name).read_bytes())
+    return int(h.hexdigest()[:15], 16)
+
+
+@dataclass(frozen=True)
+class Kernels:
+    step: Callable
+    sequence: Callable
+    origin: str          # "aot" or "jit"
+    note: str = ""       # why the ahead-of-time module was not taken, when it was not
+
+
+def ahead_of_time():
+    """(the ahead-of-time module, "") when it is built from the current sources, else
+    (None, why not)."""
+    try:
+        from robmot import _fast_aot as aot
+    except ImportError:
+        return None, "robmot/_fast_aot is not built"
+    if aot.source_key() != source_key():
+        return None, "robmot/_fast_aot was built from another robmot/_fast.py or robmot/_aot.py"
+    return aot, ""
+
+
+@cache
+def kernels() -> Kernels:
+    """The kernels this process uses (ImportError when neither source is available)."""
+    mode = os.environ.get("ROBMOT_KERNELS", "auto")
+    if mode not in ("auto", "aot", "jit"):
+        raise ValueError(f"ROBMOT_KERNELS: expected auto, aot or jit, got {mode!r}")
+    note = ""
+    if mode != "jit":
+        aot, note = ahead_of_time()
+        if aot is not None:
+            return Kernels(aot.step_kernel, aot.sequence_kernel, "aot")
+        if mode == "aot":
+            raise ImportError(f"ROBMOT_KERNELS=aot: {note}; build it with `python -m robmot._aot`")
+    from robmot import _fast     # needs numba
+    return Kernels(_fast.step_kernel, _fast.sequence_kernel, "jit", note)
+
+
+def available() -> bool:
+    try:
+        kernels()
+    except ImportError:
+        return False
+    return True
+
+
+def parameters(config, kf):
+    """(prm float64, flags int64): the configuration as the kernels read it (see _fast.py)."""
+    c = config
+    limit = c.sigma_est_certainty if c.certainty_as == "variance" else c.sigma_est_certainty ** 2
+    prm = np.concatenate([
+        [c.sigma, c.alpha_conf, c.alpha_nconf, c.alpha_legit, c.score_floor, limit,
+         c.baseline_score_threshold, kf.noise[0], kf.noise[1]],
+        np.diag(kf.P0), kf.F.ravel(), kf.Q.ravel()]).astype(np.float64)
+    flags = np.array([c.use_validity, c.association == "greedy", c.validity_score == "code",
+                      c.report_box == "detection", c.report_coasting, c.baseline_max_age,
+                      c.hungarian_cost == "max_matches"], dtype=np.int64)
+    return prm, flags
+
+
+_STATE = (("ids", (), np.int64), ("x", (2, 3), np.float64), ("P", (2, 3, 3), np.float64),
+          ("z", (), np.float64), ("lwh", (3,), np.float64), ("yaw", (), np.float64),
+          ("f", (), np.float64), ("confirmed", (), np.bool_), ("last", (), np.int64),
+          ("score", (), np.float64))
+
+
+class FastBackend:
+    """Capacity arrays for the track state and the per-frame call into `step_kernel`.
+
+    The ahead-of-time kernels do not check their arguments' dtype or layout: every array
+    passed here is C-contiguous with the kernel's dtype (Detections and to_world make
+    theirs so; the state arrays are allocated here)."""
+
+    def __init__(self, config, kf):
+        self.prm, self.flags = parameters(config, kf)
+        self._step = kernels().step
+        self.reset()
+
+    def reset(self, capacity: int = 64) -> None:
+        self.cap = {name: np.zeros((capacity,) + shape, dtype) for name, shape, dtype in _STATE}
+        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
+        self.meta = np.zeros(3, dtype=np.int64)     # live tracks, next id, frame
+
+    def _grow(self, need: int) -> None:
+        size = self.args[0].shape[0]
+        while size < need:
+            size *= 2
+        n = int(self.meta[0])
+        for name, shape, dtype in _STATE:
+            a = np.zeros((size,) + shape, dtype)
+            a[:n] = self.cap[name][:n]
+            self.cap[name] = a
+        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
+
+    def view(self, name: str):
+        return self.cap[name][:int(self.meta[0])]
+
+    def step(self, xyz, lwh, yaw, score):
+        """World-frame detections → the 13 Tracks arrays and the frame number."""
+        t = int(self.meta[2])
+        if self.meta[0] + score.shape[0] > self.args[0].shape[0]:
+            self._grow(int(self.meta[0]) + score.shape[0])
+        out = self._step(*self.args, self.meta, xyz, lwh, yaw, score, self.prm, self.flags)
+        return out, t
