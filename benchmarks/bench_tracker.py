@@ -9,6 +9,8 @@ Workloads
 Figures (medians over --repeats)
   tracker-only  Tracker.step over detections pre-built as robmot.Detections, one fresh
                 tracker per sequence (the paper's 3,221 FPS is this kind of figure)
+  sequence      robmot.track_sequence over each sequence's pre-built arrays: the whole
+                sequence in one compiled call (what `robmot track` runs)
   end-to-end    `robmot track` in process: parse every file, track, write every result file
   process       one `robmot track` subprocess, interpreter start and imports included
   filterpy      benchmarks/filterpy_baseline.py (one filterpy KalmanFilter per track, greedy
@@ -91,6 +93,17 @@ def load_frames(folder: Path):
     return seqs
 
 
+def load_arrays(folder: Path):
+    """Per sequence, (frame, xyz, lwh, yaw, score, n_frames) arrays, as track_sequence takes."""
+    from sim.io.kitti import load_sequence, sequence_files
+
+    out = []
+    for path in sequence_files(folder):
+        seq, b, _ = load_sequence(path)
+        out.append((b.frame, b.xyz, b.lwh, b.yaw, b.score, seq.n_frames))
+    return out
+
+
 # ----------------------------------------------------------------------------------------
 # timings
 
@@ -102,6 +115,15 @@ def time_tracker(seqs, config) -> float:
         tracker = Tracker(config)
         for dets in frames:
             tracker.step(dets)
+    return time.perf_counter() - t0
+
+
+def time_sequence(arrays, config) -> float:
+    from robmot import track_sequence
+
+    t0 = time.perf_counter()
+    for frame, xyz, lwh, yaw, score, n in arrays:
+        track_sequence(frame, xyz, lwh, yaw, score, config, n_frames=n)
     return time.perf_counter() - t0
 
 
@@ -160,8 +182,12 @@ def machine() -> str:
         cpu = platform.processor() or cpu
     import pyarrow
 
+    from robmot import _kernels
+
+    k = _kernels.kernels()
+    kernels = k.origin + (f" ({k.note})" if k.note else "")
     return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-            f"numpy {np.__version__}, pyarrow {pyarrow.__version__}")
+            f"numpy {np.__version__}, pyarrow {pyarrow.__version__}; tracker kernels: {kernels}")
 
 
 # ----------------------------------------------------------------------------------------
@@ -171,6 +197,8 @@ def bench_workload(name, folder, config, preset_name, repeats, baseline_frames, 
     boxes = sum(len(d) for s in seqs for d in s)
     time_tracker(seqs[:1], config)                       # warm imports / caches
     trk = statistics.median(time_tracker(seqs, config) for _ in range(repeats))
+    arrays = load_arrays(folder)
+    seq_t = statistics.median(time_sequence(arrays, config) for _ in range(repeats))
     e2e = statistics.median(time_end_to_end(folder, config) for _ in range(repeats))
     proc = time_process(folder, preset_name) if process else float("nan")
     sub = baseline_subset(seqs, baseline_frames)
@@ -178,17 +206,17 @@ def bench_workload(name, folder, config, preset_name, repeats, baseline_frames, 
     fp = fp_n / time_filterpy(sub, config)
     ours_sub = fp_n / statistics.median(time_tracker(sub, config) for _ in range(repeats))
     return dict(name=name, frames=frames, per_frame=boxes / max(frames, 1), tracker=frames / trk,
-                e2e=frames / e2e, process=frames / proc, filterpy=fp, filterpy_frames=fp_n,
+                sequence=frames / seq_t, e2e=frames / e2e, process=frames / proc, filterpy=fp, filterpy_frames=fp_n,
                 ratio=ours_sub / fp)
 
 
 def format_table(rows) -> str:
-    head = (f"{'workload':<26}{'frames':>8}{'boxes/fr':>9}{'tracker fps':>13}{'end-to-end':>12}"
-            f"{'process':>10}{'filterpy fps':>14}{'ratio':>8}")
+    head = (f"{'workload':<26}{'frames':>8}{'boxes/fr':>9}{'tracker fps':>13}{'sequence':>10}"
+            f"{'end-to-end':>12}{'process':>10}{'filterpy fps':>14}{'ratio':>8}")
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(f"{r['name']:<26}{r['frames']:>8}{r['per_frame']:>9.1f}{r['tracker']:>13,.0f}"
-                     f"{r['e2e']:>12,.0f}{r['process']:>10,.0f}{r['filterpy']:>14,.0f}"
+                     f"{r['sequence']:>10,.0f}{r['e2e']:>12,.0f}{r['process']:>10,.0f}{r['filterpy']:>14,.0f}"
                      f"{r['ratio']:>7,.1f}x")
     return "\n".join(lines)
 
@@ -222,9 +250,9 @@ def run_bench(quick=False, casa=None, frames=None, repeats=None, baseline_frames
     out(format_table(rows))
     if note:
         out(note)
-    out("tracker = Tracker.step on pre-built arrays; end-to-end = parse + track + write in "
-        "process; process = one `robmot track` subprocess; ratio = tracker / filterpy on the "
-        "same frames")
+    out("tracker = Tracker.step on pre-built arrays; sequence = robmot.track_sequence on "
+        "pre-built arrays; end-to-end = parse + track + write in process; process = one "
+        "`robmot track` subprocess; ratio = tracker / filterpy on the same frames")
     return rows
 
 

@@ -235,3 +235,15 @@ def test_bench_argument_errors(capsys):
     # the benchmark itself is never timed in tests; only its argument checks are
     assert "--frames" in _err(capsys, ["bench", "--frames", "0"])
     assert "unknown preset" in _err(capsys, ["bench", "--preset", "nope"])
+
+
+def test_bench_writes_the_dense_load_that_robmot_track_reads(tmp_path, capsys):
+    dense = tmp_path / "dense"
+    assert main(["bench", "--write-dense", str(dense), "--frames", "30"]) == 0
+    seq = kitti.read_sequence(dense / "0000.txt")
+    assert seq.n_frames == 30 and len(seq) == 30 * 55 and seq.has_score
+    assert (seq.score[seq.score < 1] <= 0.3).all()         # the 40 low-score boxes a frame
+    assert main(["track", str(dense), str(tmp_path / "out"), "--preset", "casa"]) == 0
+    assert "tracked 1 sequences, 30 frames, 1650 boxes" in capsys.readouterr().out
+    (tmp_path / "file").write_text("x")
+    assert "is not a folder" in _err(capsys, ["bench", "--write-dense", str(tmp_path / "file")])

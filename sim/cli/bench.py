@@ -39,6 +39,9 @@ def add_arguments(p) -> None:
     p.add_argument("--baseline-frames", type=int, metavar="N",
                    help="frames the filterpy baseline is timed on (default 1000)")
     p.add_argument("--preset", default="casa", help="tracker preset (default casa)")
+    p.add_argument("--write-dense", metavar="DIR",
+                   help="only write the dense load as KITTI detections DIR/0000.txt (--frames "
+                   "frames, default 5000) and exit: to time `robmot track DIR OUT --preset casa`")
 
 
 def run(args) -> int:
@@ -52,6 +55,13 @@ def run(args) -> int:
         raise UserError(f"unknown preset {args.preset!r}; known: {', '.join(PRESETS)}")
     if args.casa and not Path(args.casa).is_dir():
         raise UserError(f"{args.casa}: CasA folder not found")
+    if args.write_dense:
+        folder = Path(args.write_dense)
+        if folder.exists() and not folder.is_dir():
+            raise UserError(f"{folder}: exists and is not a folder")
+        _module().write_dense_folder(folder, args.frames or 5000)
+        print(f"wrote {folder / '0000.txt'}: {args.frames or 5000} frames of the dense load")
+        return 0
     _module().run_bench(args.quick, args.casa, args.frames, args.repeats, args.baseline_frames,
                         args.preset)
     return 0
