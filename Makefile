@@ -3,6 +3,9 @@ PY      ?= python3.11
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
+KERNELS := $(VENV)/.kernels
+# what the compiled kernels are built from: an edit to any of these recompiles them
+KERNEL_SOURCES := robmot/_fast.py robmot/_aot.py $(wildcard sim/sensor/*.py)
 
 .PHONY: setup kernels demo test bench clean
 
@@ -10,27 +13,31 @@ $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q -c constraints.txt -e ".[test]"
-	$(BIN)/python -m sim.warmup
 	@touch $(STAMP)
 
-setup: $(STAMP)
-
-# after editing robmot/_fast.py: recompile the JIT cache and rebuild the ahead-of-time module
-kernels: $(STAMP)
+# numba's JIT cache and the tracker's ahead-of-time module (README "Backends")
+$(KERNELS): $(STAMP) $(KERNEL_SOURCES)
 	$(BIN)/python -m sim.warmup
+	@touch $(KERNELS)
+
+setup: $(KERNELS)
+
+kernels:
+	@rm -f $(KERNELS)
+	@$(MAKE) --no-print-directory $(KERNELS)
 
 # the main job: the demo study (RobMOT vs its ablations vs the oracle, with its report),
 # then RobMOT on the real CasA detections
-demo: $(STAMP)
+demo: $(KERNELS)
 	$(BIN)/robmot study demo --out out/demo-study
 	$(BIN)/robmot track ../shared/data/kitti-detections/casa out/demo-casa --preset casa
 
 # the whole test suite: default (fast) tests, then the slow ones
-test: $(STAMP)
+test: $(KERNELS)
 	$(BIN)/python -m pytest
 	$(BIN)/python -m pytest -m slow || [ $$? -eq 5 ]
 
-bench: $(STAMP)
+bench: $(KERNELS)
 	$(BIN)/robmot bench
 
 clean:
