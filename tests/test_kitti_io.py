@@ -323,3 +323,21 @@ def test_writes_are_atomic_and_leave_no_temp_files(tmp_path):
     assert sorted(x.name for x in tmp_path.iterdir()) == ["0000.txt"]
     kitti.write_detections(p, [], np.zeros((0, 3)), np.zeros((0, 3)), [], [])
     assert p.read_text() == "" and len(kitti.read_sequence(p)) == 0
+
+
+def test_atomic_writes_get_the_usual_file_mode(tmp_path):
+    """mkstemp makes 0600 files; a result file gets the mode of any new file (umask)."""
+    import os
+    import stat
+
+    from sim.io.files import write_atomic
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    p = tmp_path / "out.txt"
+    write_atomic(p, "x")
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    assert stat.S_IMODE(p.stat().st_mode) == stat.S_IMODE(plain.stat().st_mode)
+    if not mask & 0o044:                    # the usual umask: group and others may read
+        assert stat.S_IMODE(p.stat().st_mode) & 0o044

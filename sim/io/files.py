@@ -9,6 +9,17 @@ from pathlib import Path
 from sim.errors import ConfigError
 
 
+def _current_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# mkstemp creates its file 0600; a finished file gets the mode any new file gets (0644 with
+# the usual umask 022), read once at import (os.umask can only be read by setting it)
+_FILE_MODE = 0o666 & ~_current_umask()
+
+
 @contextmanager
 def atomic_file(path, mode: str = "wb"):
     """A temporary file beside `path`: it replaces `path` when the block succeeds and is
@@ -19,6 +30,7 @@ def atomic_file(path, mode: str = "wb"):
     try:
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
             yield fh
+        os.chmod(tmp, _FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
