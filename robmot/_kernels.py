@@ -15,6 +15,7 @@ ROBMOT_KERNELS=auto (default: aot when fresh, else jit) | aot | jit forces one.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import os
 from dataclasses import dataclass
 from functools import cache
@@ -47,9 +48,11 @@ def ahead_of_time():
     """(the ahead-of-time module, "") when it is built from the current sources, else
     (None, why not)."""
     try:
-        from robmot import _fast_aot as aot
-    except ImportError:
+        aot = importlib.import_module("robmot._fast_aot")
+    except ModuleNotFoundError:
         return None, "robmot/_fast_aot is not built"
+    except ImportError as exc:           # built, but does not load here (another numpy ABI…)
+        return None, f"robmot/_fast_aot does not load ({exc})"
     if aot.source_key() != source_key():
         return None, "robmot/_fast_aot was built from another robmot/_fast.py or robmot/_aot.py"
     return aot, ""

@@ -216,3 +216,22 @@ def test_a_stale_ahead_of_time_module_is_not_used(monkeypatch):
         monkeypatch.undo()
         _kernels.kernels.cache_clear()
     assert _kernels.kernels().origin == "aot"
+
+
+@pytest.mark.parametrize("error, why", [
+    (ModuleNotFoundError("No module named 'robmot._fast_aot'"), "is not built"),
+    (ImportError("undefined symbol: foo"), "does not load (undefined symbol: foo)"),
+])
+def test_a_missing_or_broken_ahead_of_time_module_falls_back_to_the_jit(monkeypatch, error, why):
+    def fail(name):
+        raise error
+
+    monkeypatch.setattr(_kernels.importlib, "import_module", fail)
+    _kernels.kernels.cache_clear()
+    try:
+        assert _kernels.ahead_of_time() == (None, f"robmot/_fast_aot {why}")
+        k = _kernels.kernels()
+        assert k.origin == "jit" and k.step is _fast.step_kernel and why in k.note
+    finally:
+        monkeypatch.undo()
+        _kernels.kernels.cache_clear()
