@@ -423,12 +423,7 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
             s = _effective_score(dscore[j], code_score, floor_s)
             f[i] += s * math.exp(-d) - d / s
             conf[i] |= f[i] > a_legit
-        last[i] = t
-        z[i] = dxyz[j, 2]
-        for q in range(3):
-            lwh[i, q] = dlwh[j, q]
-        yaw[i] = dyaw[j]
-        score[i] = dscore[j]
+        _take_box(i, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore)
 
     # birth: unmatched gated detections start tracks, in detection order
     det_matched = np.zeros(M, np.bool_)
@@ -452,15 +447,37 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
             conf[n] = True
         ids[n] = meta[1]
         meta[1] += 1
-        last[n] = t
-        z[n] = dxyz[j, 2]
-        for q in range(3):
-            lwh[n, q] = dlwh[j, q]
-        yaw[n] = dyaw[j]
-        score[n] = dscore[j]
+        _take_box(n, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore)
         n += 1
     meta[0] = n
     return n_old, ti, di, det_idx, det_matched, px, py
+
+
+@njit(cache=True)
+def _take_box(i, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore):
+    """Track i was associated with (or born from) detection j at frame t: z, size, yaw and
+    score are the detection's (not filtered)."""
+    last[i] = t
+    z[i] = dxyz[j, 2]
+    for q in range(3):
+        lwh[i, q] = dlwh[j, q]
+    yaw[i] = dyaw[j]
+    score[i] = dscore[j]
+
+
+@njit(cache=True)
+def _det_index(n, n_old, ti, di, det_idx, det_matched):
+    """Per track, the detection it was associated with or born from this frame, -1 coasting
+    (births are tracks n_old.. in the order of the unmatched gated detections)."""
+    det_index = np.full(n, -1, np.int64)
+    for k in range(ti.shape[0]):
+        det_index[ti[k]] = di[k]
+    i = n_old
+    for j in det_idx:
+        if not det_matched[j]:
+            det_index[i] = j
+            i += 1
+    return det_index
 
 
 @njit(cache=True)
@@ -580,17 +597,8 @@ def _move(ids, X, P, z, lwh, yaw, f, conf, last, score, src, dst):
 def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx, det_matched,
               px, py, dxyz, report_det, report_coasting):
     """The Tracks arrays of this frame (after update and birth, before predict)."""
-    matched = np.zeros(n, np.bool_)
-    det_index = np.full(n, -1, np.int64)
-    for k in range(ti.shape[0]):
-        matched[ti[k]] = True
-        det_index[ti[k]] = di[k]
-    i = n_old
-    for j in det_idx:
-        if not det_matched[j]:
-            matched[i] = True
-            det_index[i] = j
-            i += 1
+    det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
+    matched = det_index >= 0
     xyz = np.empty((n, 3))
     xyz_pred = np.empty((n, 3))
     vel = np.empty((n, 2))
@@ -667,14 +675,7 @@ def sequence_kernel(dxyz, dlwh, dyaw, dscore, bounds, prm, flags):
             ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
             fxyz, dlwh[a:b], dyaw[a:b], dscore[a:b], prm, flags)
         n = meta[0]
-        det_index = np.full(n, -1, np.int64)
-        for k in range(ti.shape[0]):
-            det_index[ti[k]] = di[k]
-        i = n_old
-        for j in det_idx:
-            if not det_matched[j]:
-                det_index[i] = j
-                i += 1
+        det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
         if r + n > rows_i.shape[0]:
             rows_i, rows_f, rows_b = _grow(rows_i, r + n), _grow(rows_f, r + n), _grow(rows_b, r + n)
         for i in range(n):
