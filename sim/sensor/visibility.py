@@ -59,22 +59,22 @@ def _slab_depth(ox, oy, hl, hw, c, s, rc, rs):
     (ox, oy) is the origin in the box's frame; the ray direction is rotated into it."""
     dx = rc * c + rs * s
     dy = -rc * s + rs * c
-    tnear, tfar = -1e18, 1e18
-    if abs(dx) < 1e-12:
-        if abs(ox) > hl:
-            return np.inf
-    else:
-        t1, t2 = (-hl - ox) / dx, (hl - ox) / dx
-        tnear, tfar = max(tnear, min(t1, t2)), min(tfar, max(t1, t2))
-    if abs(dy) < 1e-12:
-        if abs(oy) > hw:
-            return np.inf
-    else:
-        t1, t2 = (-hw - oy) / dy, (hw - oy) / dy
-        tnear, tfar = max(tnear, min(t1, t2)), min(tfar, max(t1, t2))
-    if tnear > tfar + 1e-9 or tfar <= 0:
+    tnear, tfar, hit = _slab(ox, hl, dx, -1e18, 1e18)
+    if hit:
+        tnear, tfar, hit = _slab(oy, hw, dy, tnear, tfar)
+    if not hit or tnear > tfar + 1e-9 or tfar <= 0:
         return np.inf
     return max(tnear, 0.0)
+
+
+@numba.njit(cache=True)
+def _slab(o, h, d, tnear, tfar):
+    """[tnear, tfar] clipped to the ray's stretch inside the slab |o + t·d| ≤ h of one box
+    axis, and False when a ray parallel to the slab lies outside it."""
+    if abs(d) < 1e-12:
+        return tnear, tfar, abs(o) <= h
+    t1, t2 = (-h - o) / d, (h - o) / d
+    return max(tnear, min(t1, t2)), min(tfar, max(t1, t2)), True
 
 
 @numba.njit(cache=True)
