@@ -30,7 +30,7 @@ kernels:
 # then RobMOT on the real CasA detections
 demo: $(KERNELS)
 	$(BIN)/robmot study demo --out out/demo-study
-	$(BIN)/robmot track ../shared/data/kitti-detections/casa out/demo-casa --preset casa
+	$(BIN)/robmot track data/kitti/detections/casa out/demo-casa --preset casa --calib data/kitti/calib
 
 # the whole test suite: default (fast) tests, then the slow ones
 test: $(KERNELS)

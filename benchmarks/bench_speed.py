@@ -1,7 +1,7 @@
 """Tracker.step speed, numpy vs numba backend, and how it grows with the number of objects.
 
 Loads (detections pre-built as robmot.Detections, outside every timed loop)
-  casa    the real CasA detections, ../shared/data/kitti-detections/casa (one fresh tracker
+  casa    the real CasA detections, data/kitti/detections/casa (one fresh tracker
           per sequence)
   dense   15 cars + 40 low-score (0-0.3) boxes a frame, 5,000 frames (bench_tracker.py's load)
   scale   1,000 vehicles + 1,000 false boxes a frame, 200 frames, 400 m² of road per vehicle

@@ -4,7 +4,7 @@ Workloads
   dense   synthetic KITTI-like load, one sequence: 15 cars driving (scores 3-8, box jitter of
           the casa D_t) + 40 low-score boxes (0-0.3) scattered in 80 m x 80 m, every frame;
           seeded
-  casa    the real CasA detections, ../shared/data/kitti-detections/casa (21 files, 6,949 frames)
+  casa    the real CasA detections, data/kitti/detections/casa (20 files, 6,949 frames)
 
 Figures (medians over --repeats)
   tracker-only  Tracker.step over detections pre-built as robmot.Detections, one fresh
@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_CASA = REPO.parent / "shared" / "data" / "kitti-detections" / "casa"
+DEFAULT_CASA = REPO / "data" / "kitti" / "detections" / "casa"
 
 
 # ----------------------------------------------------------------------------------------
@@ -91,6 +91,16 @@ def load_frames(folder: Path):
         seqs.append([Detections(xyz[b[i]:b[i + 1]], lwh[b[i]:b[i + 1]], yaw[b[i]:b[i + 1]],
                                 sc[b[i]:b[i + 1]]) for i in range(seq.n_frames)])
     return seqs
+
+
+def plain_copy(folder: Path, dest: Path) -> Path:
+    """dest/NNNN.txt for every NNNN.txt or NNNN.txt.gz of folder (gunzipped)."""
+    from sim.io.kitti import read_bytes, sequence_files, sequence_name
+
+    dest.mkdir(parents=True, exist_ok=True)
+    for path in sequence_files(folder):
+        (dest / f"{sequence_name(path)}.txt").write_bytes(read_bytes(path))
+    return dest
 
 
 def load_arrays(folder: Path):
@@ -242,9 +252,13 @@ def run_bench(quick=False, casa=None, frames=None, repeats=None, baseline_frames
         shutil.rmtree(tmp, ignore_errors=True)
     casa = Path(casa) if casa else DEFAULT_CASA
     note = None
-    if casa.is_dir() and any(casa.glob("[0-9][0-9][0-9][0-9].txt")):
-        rows.append(bench_workload("CasA (real KITTI)", casa, config, preset_name, repeats,
-                                   baseline_frames))
+    if casa.is_dir() and any(casa.glob("[0-9][0-9][0-9][0-9].txt*")):
+        tmp = Path(tempfile.mkdtemp(prefix="robmot-bench-"))
+        try:   # timed on plain text, as the detectors write it (the vendored copy is gzipped)
+            rows.append(bench_workload("CasA (real KITTI)", plain_copy(casa, tmp / "casa"),
+                                       config, preset_name, repeats, baseline_frames))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
     else:
         note = f"note: real CasA detections not found at {casa}: that row is skipped"
     out(format_table(rows))

@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/fit_score_profiles.py [DATA_DIR]
     .venv/bin/python benchmarks/fit_score_profiles.py --check [DATA_DIR]
 
-DATA_DIR defaults to ../shared/data/kitti-detections relative to the repository root.
+DATA_DIR defaults to data/kitti/detections (vendored in the repository).
 Paste the printed constants into sim/sensor/profiles.py (`_FITTED`).
 
 --check instead runs the sensor model on a KITTI-like scene (90° FOV, cars 5-70 m ahead, the
@@ -52,10 +52,10 @@ def main(argv: list[str]) -> int:
     root = Path(__file__).resolve().parents[1]
     if len(argv) > 1 and argv[1] == "--check":
         argv = argv[1:]
-        data = Path(argv[1]) if len(argv) > 1 else root.parent / "shared/data/kitti-detections"
+        data = Path(argv[1]) if len(argv) > 1 else root / "data" / "kitti" / "detections"
         check(data)
         return 0
-    data = Path(argv[1]) if len(argv) > 1 else root.parent / "shared/data/kitti-detections"
+    data = Path(argv[1]) if len(argv) > 1 else root / "data" / "kitti" / "detections"
     fits = {}
     for name in ("pointrcnn", "pvrcnn", "second", "casa"):
         s, r, n = load_kitti_scores(data / name)

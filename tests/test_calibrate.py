@@ -53,7 +53,7 @@ def make_folders(root, rng, n_seq=3, n_frames=150, n_cars=12):
 def test_recovers_known_noise(tmp_path):
     n_true = make_folders(tmp_path, np.random.default_rng(2024))
     est, seqs = calibrate_folders(tmp_path / "truth", tmp_path / "det", gate=2.0, types=("Car",))
-    assert seqs == ["0000.txt", "0001.txt", "0002.txt"]
+    assert seqs == ["0000", "0001", "0002"]
     # every true detection matched once; Van, DontCare and the false boxes never
     assert est.pairs == n_true
     n = est.pairs

@@ -13,7 +13,7 @@ from sim.cli import main
 from sim.io import kitti
 
 REPO = Path(__file__).parents[1]
-CASA = REPO.parent / "shared" / "data" / "kitti-detections" / "casa"
+CASA = REPO / "data" / "kitti" / "detections" / "casa"
 from test_kitti_io import R_RECT, TR_VELO_CAM  # noqa: E402  (a real KITTI calibration)
 
 
@@ -120,17 +120,15 @@ def test_retrospective_output_reports_frames_before_confirmation(tmp_path, capsy
 
 
 def test_track_two_real_casa_sequences(tmp_path, capsys):
-    if not CASA.exists():
-        pytest.skip("real CasA detections not present")
     det_dir = tmp_path / "casa"
     det_dir.mkdir()
     for name in ("0012.txt", "0014.txt"):
-        shutil.copy(CASA / name, det_dir / name)
+        shutil.copy(CASA / f"{name}.gz", det_dir / f"{name}.gz")
     out = tmp_path / "out"
     assert main(["track", str(det_dir), str(out), "--preset", "casa", "--tracker", "robmot-code"]) == 0
     assert "2 sequences" in capsys.readouterr().out
     for name in ("0012.txt", "0014.txt"):
-        src = kitti.read_sequence(det_dir / name)
+        src = kitti.read_sequence(det_dir / f"{name}.gz")
         seq = kitti.read_sequence(out / name)
         assert len(seq) > 100 and seq.layout == "tracking"
         check_unique_ids(seq)

@@ -19,7 +19,7 @@ from robmot.types import _TRACK_ARRAYS
 numba = pytest.importorskip("numba")
 from robmot import _fast  # noqa: E402
 
-CASA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "kitti-detections" / "casa"
+CASA = Path(__file__).resolve().parents[1] / "data" / "kitti" / "detections" / "casa"
 PRESETS = ["casa", "pointrcnn", "pvrcnn", "virconv", "second"]
 
 
@@ -215,7 +215,7 @@ def test_same_tracks_with_empty_frames_and_capacity_growth():
 
 
 def _casa_sequences(k):
-    files = sorted(CASA.glob("[0-9][0-9][0-9][0-9].txt"))[:k]
+    files = sorted(CASA.glob("[0-9][0-9][0-9][0-9].txt.gz"))[:k]
     seqs = []
     for path in files:
         a = np.loadtxt(path, usecols=[0] + list(range(2, 17)), ndmin=2)
@@ -229,7 +229,6 @@ def _casa_sequences(k):
     return seqs
 
 
-@pytest.mark.skipif(not CASA.is_dir(), reason="real CasA detections not present")
 @pytest.mark.parametrize("assoc", ["hungarian", "greedy"])
 def test_same_tracks_on_real_casa_sequences(assoc):
     seqs = _casa_sequences(3)

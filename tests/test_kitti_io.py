@@ -2,6 +2,7 @@
 convention on hand-checked values, every error case, atomic writes."""
 from __future__ import annotations
 
+import gzip
 import math
 from pathlib import Path
 
@@ -12,7 +13,7 @@ from sim.errors import InputFormatError, UserError
 from sim.io import kitti
 
 REPO = Path(__file__).parents[1]
-CASA = REPO.parent / "shared" / "data" / "kitti-detections" / "casa"
+CASA = REPO / "data" / "kitti" / "detections" / "casa"
 
 # KITTI tracking calib of training sequence 0000 (R_rect, Tr_velo_cam): a real, slightly
 # tilted transform
@@ -224,11 +225,9 @@ def test_dontcare_may_have_negative_sizes(tmp_path):
 
 
 def test_real_casa_file_parses_completely():
-    p = CASA / "0012.txt"
-    if not p.exists():
-        pytest.skip("real CasA detections not present")
+    p = CASA / "0012.txt.gz"
     seq = kitti.read_sequence(p)
-    n_lines = sum(1 for line in p.read_text().splitlines() if line.strip())
+    n_lines = sum(1 for line in gzip.decompress(p.read_bytes()).splitlines() if line.strip())
     assert len(seq) == n_lines and seq.layout == "detection" and seq.has_score
     assert set(seq.type) == {"Car"} and np.all(seq.hwl > 0) and (seq.score < 0).any()
 
@@ -341,3 +340,42 @@ def test_atomic_writes_get_the_usual_file_mode(tmp_path):
     assert stat.S_IMODE(p.stat().st_mode) == stat.S_IMODE(plain.stat().st_mode)
     if not mask & 0o044:                    # the usual umask: group and others may read
         assert stat.S_IMODE(p.stat().st_mode) & 0o044
+
+
+# ----------------------------------------------------------------------------------------
+# gzip-compressed files (the vendored data is .txt.gz)
+
+def test_gzipped_files_read_as_their_text(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    text = (GOOD + "\n" + GOOD.replace("0 Car", "3 Car", 1) + "\n").encode()
+    (tmp_path / "a" / "0007.txt").write_bytes(text)
+    (tmp_path / "b" / "0007.txt.gz").write_bytes(gzip.compress(text))
+    plain, packed = (kitti.read_sequence(tmp_path / d / n)
+                     for d, n in (("a", "0007.txt"), ("b", "0007.txt.gz")))
+    assert len(plain) == len(packed) == 2 and plain.n_frames == packed.n_frames == 4
+    np.testing.assert_array_equal(plain.xyz_cam, packed.xyz_cam)
+    files = kitti.sequence_files(tmp_path / "b")
+    assert [kitti.sequence_name(f) for f in files] == ["0007"]
+    # a calib companion may be compressed too
+    (tmp_path / "calib").mkdir()
+    (tmp_path / "calib" / "0007.txt.gz").write_bytes(gzip.compress(
+        b"R0_rect: 1 0 0 0 1 0 0 0 1\nTr_velo_to_cam: 0 -1 0 0 0 0 -1 0 1 0 0 0\n"))
+    assert kitti.companion(tmp_path / "calib", files[0], "calibration").name == "0007.txt.gz"
+    np.testing.assert_allclose(kitti.read_calib(tmp_path / "calib" / "0007.txt.gz").velo_to_cam,
+                               kitti.DEFAULT_VELO_TO_CAM)
+
+
+def test_both_forms_of_one_sequence_and_corrupt_gzip_are_errors(tmp_path):
+    (tmp_path / "0001.txt").write_text(GOOD + "\n")
+    (tmp_path / "0001.txt.gz").write_bytes(gzip.compress((GOOD + "\n").encode()))
+    with pytest.raises(UserError, match="sequence 0001 is there twice"):
+        kitti.sequence_files(tmp_path)
+    bad = tmp_path / "x" / "0002.txt.gz"
+    bad.parent.mkdir()
+    bad.write_bytes(gzip.compress((GOOD + "\n").encode())[:-9])     # truncated
+    with pytest.raises(UserError, match=r"0002\.txt\.gz: cannot read: .*gzip"):
+        kitti.read_sequence(bad)
+    bad.write_bytes(b"not gzip at all")
+    with pytest.raises(UserError, match=r"0002\.txt\.gz: cannot read"):
+        kitti.read_sequence(bad)

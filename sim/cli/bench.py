@@ -2,8 +2,7 @@
 
 Workloads: (a) a seeded synthetic KITTI-like dense load, 15 cars driving + 40 low-score
 (0-0.3) boxes a frame, 5,000 frames (500 with --quick); (b) the real CasA detections
-(default ../shared/data/kitti-detections/casa next to the checkout; skipped with a note when
-absent). Figures are medians over --repeats. "tracker" times Tracker.step on detections
+(default data/kitti/detections/casa, vendored in the repository). Figures are medians over --repeats. "tracker" times Tracker.step on detections
 already in arrays (the paper's 3,221 FPS figure is of this kind, file I/O excluded);
 "end-to-end" parses every file, tracks and writes every result in process; "process" is one
 whole `robmot track` subprocess. The ratio compares the tracker with a plain per-track
@@ -33,7 +32,7 @@ def add_arguments(p) -> None:
     p.add_argument("--quick", action="store_true",
                    help="500 dense frames, 1 repeat, 200 filterpy frames (a smoke run)")
     p.add_argument("--casa", metavar="DIR", help="real CasA detections (default "
-                   "../shared/data/kitti-detections/casa next to the checkout)")
+                   "data/kitti/detections/casa)")
     p.add_argument("--frames", type=int, metavar="N", help="dense synthetic frames (default 5000)")
     p.add_argument("--repeats", type=int, metavar="R", help="repeats per figure (default 3)")
     p.add_argument("--baseline-frames", type=int, metavar="N",

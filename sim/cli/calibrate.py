@@ -110,14 +110,14 @@ def _select(boxes, types: set[str], min_score):
 def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car",),
                       min_score=None) -> tuple[NoiseEstimate, list[str]]:
     """Estimate over every sequence present in both folders; returns (estimate, sequences)."""
-    from sim.io.kitti import load_sequence, sequence_files
+    from sim.io.kitti import load_sequence, sequence_files, sequence_name
 
     if not gate > 0:
         raise UserError(f"--gate: expected a distance > 0 m, got {gate}")
     if calib_dir is not None and not Path(calib_dir).is_dir():
         raise UserError(f"{calib_dir}: calibration folder not found")
-    truth_files = {p.name: p for p in sequence_files(truth_dir, "truth")}
-    det_files = {p.name: p for p in sequence_files(det_dir, "detections")}
+    truth_files = {sequence_name(p): p for p in sequence_files(truth_dir, "truth")}
+    det_files = {sequence_name(p): p for p in sequence_files(det_dir, "detections")}
     common = sorted(set(truth_files) & set(det_files))
     if not common:
         raise UserError(f"{truth_dir} and {det_dir}: no sequence NNNN.txt in both folders")

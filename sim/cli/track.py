@@ -44,7 +44,8 @@ _VARIANTS = ("robmot", "robmot-no-dt", "robmot-no-validity", "robmot-code")
 def add_arguments(p) -> None:
     from robmot.config import PRESETS
 
-    p.add_argument("det_dir", metavar="DET_DIR", help="folder of KITTI detection files NNNN.txt")
+    p.add_argument("det_dir", metavar="DET_DIR", help="folder of KITTI detection files NNNN.txt "
+                   "(or NNNN.txt.gz)")
     p.add_argument("out_dir", metavar="OUT_DIR", help="folder for the track files NNNN.txt "
                    "(created; must differ from DET_DIR)")
     p.add_argument("--preset", required=True, metavar="NAME",
@@ -204,7 +205,7 @@ class Summary:
 
 def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Summary:
     """Parse and check every sequence, then track and write each; returns the counts."""
-    from sim.io.kitti import load_sequence, sequence_files
+    from sim.io.kitti import load_sequence, sequence_files, sequence_name
 
     t0 = time.perf_counter()
     files = sequence_files(det_dir, "detections")
@@ -227,7 +228,7 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Sum
         t1 = time.perf_counter()
         rows, bbox2d = track_boxes(boxes, seq.n_frames, config)
         t2 = time.perf_counter()
-        write_rows(out / f.name, rows, bbox2d, calib, boxes.ego_pose)
+        write_rows(out / f"{sequence_name(f)}.txt", rows, bbox2d, calib, boxes.ego_pose)
         s.track_s += t2 - t1
         s.write_s += time.perf_counter() - t2
         s.frames += seq.n_frames

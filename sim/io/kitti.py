@@ -6,7 +6,10 @@ One file per sequence, ``NNNN.txt``, one box a line, space separated. Two layout
              (17 columns for labels, 18 with a score; detections carry track_id -1)
   detection  ``frame type truncated occluded alpha x1 y1 x2 y2 h w l x y z rotation_y [score]``
              (16 / 17 columns: the object-label layout led by the frame number, as the real
-             detector outputs in ../shared/data/kitti-detections/ are)
+             detector outputs in data/kitti/detections/ are)
+
+A file may be gzip-compressed, ``NNNN.txt.gz`` (as the vendored data in ``data/kitti/`` is);
+every reader here accepts both, and a folder holding both forms of one sequence is an error.
 
 They differ in whether column 2 is an integer. A whole file is parsed at once with
 pyarrow.csv (fast path); when that fails or a value is invalid, the file is re-read line by
@@ -122,13 +125,34 @@ class KittiSequence:
                              np.zeros((0, 3)), z, z)
 
 
-def read_sequence(path) -> KittiSequence:
-    """Parse one KITTI sequence file (either layout). Empty file: empty sequence."""
+def read_bytes(path, what: str = "") -> bytes:
+    """A file's bytes, gunzipped when its name ends in ``.gz``; one UserError when it cannot
+    be read or is not valid gzip."""
+    import gzip
+    import zlib
+
     path = Path(path)
+    what = f" {what}" if what else ""
     try:
         data = path.read_bytes()
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        return gzip.decompress(data) if path.name.endswith(".gz") else data
+    except OSError as exc:     # gzip.BadGzipFile is an OSError
+        raise UserError(f"{path}: cannot read{what}: {exc.strerror or exc}") from None
+    except (EOFError, zlib.error) as exc:
+        raise UserError(f"{path}: cannot read{what}: truncated or corrupt gzip ({exc})") from None
+
+
+def sequence_name(path) -> str:
+    """'0001' for 0001.txt or 0001.txt.gz."""
+    m = _SEQ_FILE_RE.fullmatch(Path(path).name)
+    return m.group(1) if m else Path(path).stem
+
+
+def read_sequence(path) -> KittiSequence:
+    """Parse one KITTI sequence file (either layout, .txt or .txt.gz). Empty file: empty
+    sequence."""
+    path = Path(path)
+    data = read_bytes(path)
     first = _first_box_line(data)
     if first is None:
         return KittiSequence.empty(path)
@@ -312,10 +336,7 @@ def read_calib(path) -> Calib:
     """KITTI calib file: tracking keys ``R_rect`` / ``Tr_velo_cam`` or object-style
     ``R0_rect:`` / ``Tr_velo_to_cam:`` (with or without the colon)."""
     path = Path(path)
-    try:
-        lines = path.read_text(errors="replace").splitlines()
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read calibration: {exc.strerror or exc}") from None
+    lines = read_bytes(path, "calibration").decode("utf-8", "replace").splitlines()
     found: dict[str, np.ndarray] = {}
     for lineno, line in enumerate(lines, 1):
         tokens = line.replace(":", " ", 1).split()
@@ -343,10 +364,7 @@ def read_poses(path) -> np.ndarray:
     """``pose/NNNN.txt``: one line per frame, 12 numbers of a 3x4 LiDAR->world pose, optionally
     led by the frame number (13). Returns (F,4,4); frames never given hold NaN."""
     path = Path(path)
-    try:
-        lines = path.read_text(errors="replace").splitlines()
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read poses: {exc.strerror or exc}") from None
+    lines = read_bytes(path, "poses").decode("utf-8", "replace").splitlines()
     frames, mats = [], []
     for lineno, line in enumerate(lines, 1):
         tokens = line.split()
@@ -501,24 +519,36 @@ def to_world(boxes: LidarBoxes, poses: np.ndarray, path) -> LidarBoxes:
 # ----------------------------------------------------------------------------------------
 # folders
 
+_SEQ_FILE_RE = re.compile(r"(\d{4,})\.txt(?:\.gz)?")
+
+
 def sequence_files(folder, what: str = "detections") -> list[Path]:
-    """Sorted NNNN.txt files of a folder; UserError when the folder or the files are missing."""
+    """NNNN.txt / NNNN.txt.gz files of a folder, sorted by sequence name; UserError when the
+    folder or the files are missing, or a sequence is there in both forms."""
     folder = Path(folder)
     if not folder.is_dir():
         raise UserError(f"{folder}: {what} folder not found")
-    files = sorted(p for p in folder.iterdir()
-                   if p.is_file() and re.fullmatch(r"\d{4,}\.txt", p.name))
-    if not files:
+    by_name: dict[str, Path] = {}
+    for p in folder.iterdir():
+        m = _SEQ_FILE_RE.fullmatch(p.name)
+        if not (m and p.is_file()):
+            continue
+        if m.group(1) in by_name:
+            raise UserError(f"{folder}: sequence {m.group(1)} is there twice "
+                            f"({by_name[m.group(1)].name} and {p.name}); keep one")
+        by_name[m.group(1)] = p
+    if not by_name:
         raise UserError(f"{folder}: no sequence files NNNN.txt in the {what} folder")
-    return files
+    return [by_name[k] for k in sorted(by_name)]
 
 
 def companion(folder, seq_file: Path, what: str) -> Path:
-    """calib/NNNN.txt or pose/NNNN.txt for a sequence; UserError when missing."""
-    p = Path(folder) / seq_file.name
-    if not p.is_file():
-        raise UserError(f"{p}: {what} file for sequence {seq_file.stem} not found")
-    return p
+    """calib/NNNN.txt(.gz) or pose/NNNN.txt(.gz) for a sequence; UserError when missing."""
+    name = sequence_name(seq_file)
+    for p in (Path(folder) / f"{name}.txt", Path(folder) / f"{name}.txt.gz"):
+        if p.is_file():
+            return p
+    raise UserError(f"{Path(folder) / (name + '.txt')}: {what} file for sequence {name} not found")
 
 
 def load_sequence(path, calib_dir=None, pose_dir=None):

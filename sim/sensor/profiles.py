@@ -1,7 +1,7 @@
 """Detector profiles: the native score distributions of five real LiDAR detectors.
 
 A real detector emits a high-score mode for true objects and a large low (often negative)
-score mass for false boxes. The KITTI files in ``../shared/data/kitti-detections/`` carry no
+score mass for false boxes. The KITTI files in ``data/kitti/detections/`` carry no
 labels, so true and false boxes cannot be told apart there; instead a two-component Gaussian
 mixture is fitted to each detector's scores by EM (`fit_profile`), and each component is then
 described non-parametrically by the responsibility-weighted quantiles of the real scores at
@@ -171,7 +171,7 @@ def load_kitti_scores(folder) -> tuple[np.ndarray, np.ndarray, int]:
     from pathlib import Path
 
     scores, ranges, frames = [], [], 0
-    for f in sorted(Path(folder).glob("*.txt")):
+    for f in sorted(Path(folder).glob("*.txt*")):      # .txt or .txt.gz
         if f.stat().st_size == 0:
             continue
         a = np.loadtxt(f, usecols=(0, 12, 14, 16), ndmin=2)
