@@ -15,6 +15,7 @@ from sim.errors import UserError
 # name -> (module, one-line help)
 SUBCOMMANDS = {
     "track": ("sim.cli.track", "track KITTI detection files with RobMOT"),
+    "eval": ("sim.cli.eval", "score KITTI tracking results on the KITTI labels (TrackEval)"),
     "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),

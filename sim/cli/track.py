@@ -74,6 +74,12 @@ def add_arguments(p) -> None:
                    help="also report confirmed tracks on frames without their detection")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any TrackerConfig field, e.g. --set sigma=2.5 (repeatable)")
+    p.add_argument("--eval", nargs="?", const="val", default=None, metavar="SPLIT",
+                   help="after tracking, score OUT_DIR on the KITTI labels as `robmot eval` "
+                        "does: split val (default), train-minus-val, training or 0001,0006")
+    from sim.cli.eval import add_labels_option
+
+    add_labels_option(p)
 
 
 # ----------------------------------------------------------------------------------------
@@ -163,10 +169,30 @@ def write_rows(path, rows, bbox2d, calib, poses) -> None:
 
 # ----------------------------------------------------------------------------------------
 def run(args) -> int:
-    summary = track_folder(args.det_dir, args.out_dir, build_config(args), args.calib, args.poses)
+    config = build_config(args)
+    evaluation = _prepare_eval(args)
+    summary = track_folder(args.det_dir, args.out_dir, config, args.calib, args.poses)
     print(summary.line())
     _note_kernels()
+    if evaluation is not None:
+        from sim.cli.eval import evaluate, print_table
+
+        print()
+        print_table(evaluate(args.out_dir, args.labels, args.calib, args.eval), args.out_dir,
+                    args.eval)
     return 0
+
+
+def _prepare_eval(args):
+    """Check --eval's split and labels before tracking (so a typo costs no tracking run)."""
+    if args.eval is None:
+        if args.labels is not None:
+            raise UserError("--labels is only used with --eval")
+        return None
+    from sim.eval.kitti import KittiEvaluation
+
+    KittiEvaluation(args.labels, args.eval, args.calib).close()
+    return args.eval
 
 
 def _note_kernels() -> None:

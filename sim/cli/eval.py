@@ -1,0 +1,86 @@
+"""Score KITTI tracking results on the KITTI labels: the official KITTI tracking evaluation.
+
+  robmot eval out/casa-val                      # the vendored labels, split val
+  robmot eval out/casa --split train-minus-val --json
+  robmot eval my_tracks --labels KITTI/training/label_02 --calib KITTI/training/calib
+
+TRACKS_DIR holds one KITTI tracking results file per sequence, NNNN.txt or NNNN.txt.gz
+(frame id type truncated occluded alpha x1 y1 x2 y2 h w l x y z rotation_y [score]), as
+`robmot track` and every KITTI tracker write. The evaluation is TrackEval's Kitti2DBox for
+class Car, called as TrackEval's own evaluator does: 2D-box IoU, Van boxes and boxes occluded
+> 2 or truncated as distractors, DontCare regions and boxes under 25 px removed; HOTA, DetA,
+AssA, LocA (HOTA family, averaged over its 19 thresholds), MOTA, MOTP, IDSW, Frag, MT/PT/ML
+(CLEAR at IoU 0.5), IDF1, per sequence and combined (counts summed first).
+
+Splits: val = 0001 0006 0008 0010 0012 0013 0014 0015 0016 0018 0019 (CasTrack's, AB3DMOT's and
+the RobMOT paper's "validation"); train-minus-val = the other ten; training = all 21; or a list
+such as 0001,0006. A split sequence with no file in TRACKS_DIR is scored as empty (all misses)
+and named in a warning; files of other sequences are not scored.
+
+Also the testbed's own measures on labelled data: MOTA, HOTA and IDSW per range bin (0-30,
+30-50, 50+ m of BEV distance to the LiDAR, through the calibration), the confirmation latency
+(frames from a label track's first evaluated frame to the first frame a reported box matches
+it) and the share of label gaps of >= 10 frames after which the track id is the same.
+
+--json prints one object: {"combined": {...}, "sequences": {"0001": {...}, ...}, ...}, rates
+as fractions. Bad input (missing columns, a sequence with no labels, frames past a sequence's
+end, repeated ids in a frame, an empty folder) is one line naming file and line, exit 2.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import warnings
+
+
+def add_arguments(p) -> None:
+    p.add_argument("tracks_dir", metavar="TRACKS_DIR",
+                   help="folder of KITTI tracking results NNNN.txt (or .txt.gz)")
+    add_labels_option(p)
+    p.add_argument("--calib", metavar="DIR", default=None,
+                   help="calibration of the labelled sequences (calib/NNNN.txt), for the range "
+                        "bins' distances; default: data/kitti/calib")
+    p.add_argument("--split", default="val", metavar="SPLIT",
+                   help="val (default), train-minus-val, training, or a list 0001,0006")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (combined and per sequence) instead of the table")
+    p.add_argument("--no-by-range", action="store_true",
+                   help="skip the range bins (about 4x faster)")
+
+
+def add_labels_option(p) -> None:
+    """--labels, shared with `robmot track --eval`."""
+    p.add_argument("--labels", metavar="DIR", default=None,
+                   help="KITTI label folder (label_02/NNNN.txt[.gz]); default: the KITTI "
+                        "tracking training labels vendored in data/kitti/label_02")
+
+
+def evaluate(tracks_dir, labels, calib, split, by_range=True):
+    """Run the evaluation, turning missing-sequence warnings into stderr lines."""
+    from sim.eval.kitti import MissingSequenceWarning, evaluate_folder
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MissingSequenceWarning)
+        result = evaluate_folder(tracks_dir, labels, split, calib, by_range=by_range)
+    for w in caught:
+        if issubclass(w.category, MissingSequenceWarning):
+            print(f"warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return result
+
+
+def run(args) -> int:
+    result = evaluate(args.tracks_dir, args.labels, args.calib, args.split,
+                      by_range=not args.no_by_range)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+    else:
+        print_table(result, args.tracks_dir, args.split)
+    return 0
+
+
+def print_table(result, tracks_dir, split) -> None:
+    print(f"KITTI tracking evaluation, Car (TrackEval Kitti2DBox): {tracks_dir}, "
+          f"{len(result.sequences)} sequences of split {split}")
+    print(result.table())
