@@ -189,6 +189,7 @@ class KittiEvaluation:
             self.n_frames[seq] = labels_seq.n_frames
             self._label_dist[seq] = _distance_table(boxes.frame, boxes.track_id, boxes.xyz)
         self._runs = 0
+        self._gt_raw: dict = {}       # sequence -> TrackEval's raw label data, read once
 
     # -- lifetime ------------------------------------------------------------------------
     def close(self) -> None:
@@ -211,8 +212,6 @@ class KittiEvaluation:
         A split sequence without a file is scored as empty (all misses) and named in a
         MissingSequenceWarning; a bad file is a UserError naming file and line.
         by_range=False skips the range bins (a quarter of the time; their scores are None)."""
-        from trackeval.datasets import Kitti2DBox
-
         seqs = tuple(self.sequences if sequences is None else sequences)
         outside = [s for s in seqs if s not in self.sequences]
         if outside:
@@ -240,7 +239,7 @@ class KittiEvaluation:
         with open(self._gt / f"evaluate_tracking.seqmap.{key}", "w") as fh:
             for seq in seqs:
                 fh.write(f"{seq} empty 000000 {self.n_frames[seq]:06d}\n")
-        dataset = Kitti2DBox({
+        dataset = _dataset_class(self._gt_raw)({
             "GT_FOLDER": str(self._gt), "TRACKERS_FOLDER": str(self._tmp / "trackers"),
             "OUTPUT_FOLDER": str(self._tmp / "out"), "TRACKERS_TO_EVAL": [key],
             "CLASSES_TO_EVAL": [CLASS], "SPLIT_TO_EVAL": key, "PRINT_CONFIG": False})
@@ -330,6 +329,22 @@ def evaluate_folder(tracks_dir, labels=None, split: str = "val", calib=None,
 
 # ----------------------------------------------------------------------------------------
 # helpers
+
+def _dataset_class(gt_cache: dict):
+    """TrackEval's Kitti2DBox, reading each label file once per KittiEvaluation (its raw
+    label data does not depend on the tracker; TrackEval reads it again for every tracker)."""
+    from trackeval.datasets import Kitti2DBox
+
+    class CachedLabels(Kitti2DBox):
+        def _load_raw_file(self, tracker, seq, is_gt):
+            if not is_gt:
+                return super()._load_raw_file(tracker, seq, is_gt)
+            if seq not in gt_cache:
+                gt_cache[seq] = super()._load_raw_file(tracker, seq, is_gt)
+            return dict(gt_cache[seq])
+
+    return CachedLabels
+
 
 def _metric_objects() -> dict:
     from trackeval.metrics import CLEAR, HOTA, Identity
