@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from sim.errors import UserError
@@ -16,6 +17,7 @@ from sim.errors import UserError
 SUBCOMMANDS = {
     "track": ("sim.cli.track", "track KITTI detection files with RobMOT"),
     "eval": ("sim.cli.eval", "score KITTI tracking results on the KITTI labels (TrackEval)"),
+    "reproduce": ("sim.cli.reproduce", "the paper's KITTI validation tables on the real detections"),
     "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
@@ -60,6 +62,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:       # `robmot ... | head`: the reader left; not an error of ours
+        # what is still buffered would fail again at exit: send it to /dev/null (Python docs)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":
