@@ -34,6 +34,9 @@ def add_arguments(p) -> None:
                    "(default Car; e.g. Car,Van)")
     p.add_argument("--min-score", type=float, default=None, metavar="S",
                    help="ignore detections scoring below S (default: keep all)")
+    p.add_argument("--split", default=None, metavar="SPLIT",
+                   help="only these KITTI sequences: val, train-minus-val, training or a list "
+                        "0001,0006 (default: every sequence in both folders)")
 
 
 @dataclass(frozen=True)
@@ -108,8 +111,9 @@ def _select(boxes, types: set[str], min_score):
 
 
 def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car",),
-                      min_score=None) -> tuple[NoiseEstimate, list[str]]:
-    """Estimate over every sequence present in both folders; returns (estimate, sequences)."""
+                      min_score=None, split=None) -> tuple[NoiseEstimate, list[str]]:
+    """Estimate over every sequence present in both folders (and in `split`, a split name or
+    list as `robmot eval --split` takes, when given); returns (estimate, sequences)."""
     from sim.io.kitti import load_sequence, sequence_files, sequence_name
 
     if not gate > 0:
@@ -119,6 +123,10 @@ def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car"
     truth_files = {sequence_name(p): p for p in sequence_files(truth_dir, "truth")}
     det_files = {sequence_name(p): p for p in sequence_files(det_dir, "detections")}
     common = sorted(set(truth_files) & set(det_files))
+    if split is not None:
+        from sim.eval.splits import resolve_split
+
+        common = [c for c in common if c in resolve_split(split, list(truth_files), str(truth_dir))]
     if not common:
         raise UserError(f"{truth_dir} and {det_dir}: no sequence NNNN.txt in both folders")
     types = set(types)
@@ -135,7 +143,8 @@ def run(args) -> int:
     if not types:
         raise UserError("--types: expected at least one type name, e.g. Car,Van")
     est, seqs = calibrate_folders(args.truth, args.detections, args.calib, args.gate, types,
-                                  args.min_score)
-    print(est.fragment(f" ({len(seqs)} sequences, gate {args.gate:g} m, types "
+                                  args.min_score, args.split)
+    what = f"split {args.split}, " if args.split else ""
+    print(est.fragment(f" ({what}{len(seqs)} sequences, gate {args.gate:g} m, types "
                        f"{','.join(types)})"))
     return 0
