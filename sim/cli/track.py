@@ -229,12 +229,16 @@ class Summary:
                 f"write {self.write_s:.2f} s)")
 
 
-def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Summary:
-    """Parse and check every sequence, then track and write each; returns the counts."""
+def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
+                 sequences=None) -> Summary:
+    """Parse and check every sequence (or only those named in `sequences`), then track and
+    write each; returns the counts."""
     from sim.io.kitti import load_sequence, sequence_files, sequence_name
 
     t0 = time.perf_counter()
     files = sequence_files(det_dir, "detections")
+    if sequences is not None:
+        files = [f for f in files if sequence_name(f) in set(sequences)]
     for folder, what in ((calib_dir, "calibration"), (pose_dir, "pose")):
         if folder is not None and not Path(folder).is_dir():
             raise UserError(f"{folder}: {what} folder not found")

@@ -1,0 +1,42 @@
+"""`robmot reproduce`: the paper's KITTI validation tables on the vendored real detections."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sim.eval.reproduce import PEERS, VARIANTS, Job, jobs, run_job, val_sequences
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_jobs_cover_every_detector_variant_and_reference():
+    js = jobs()
+    assert len(js) == 4 * len(VARIANTS) + sum(len(d) for _, d in PEERS.values())
+    assert {j.detector for j in js} == {"casa", "pointrcnn", "pvrcnn", "second"}
+    assert val_sequences("casa") == val_sequences("pvrcnn")[:-1]        # CasA lacks 0019
+    assert "0019" not in val_sequences("casa")
+
+
+def test_one_tracker_run_and_one_reference_score_as_measured(tmp_path):
+    r = run_job(Job("tracker", "pvrcnn", "robmot-no-dt"), str(tmp_path))
+    assert r["frames"] == 3908 and sorted(p.name for p in (tmp_path / "pvrcnn" / "robmot-no-dt")
+                                          .glob("*.txt"))[0] == "0001.txt"
+    s = r["summary"]
+    assert round(100 * s["HOTA"], 2) == 72.57 and s["IDSW"] == 11
+    ref = run_job(Job("peer", "pvrcnn", "castrack-online"), str(tmp_path))
+    # data/kitti/reference/README: CasTrack pvrcnn 77.86 / 83.12 / 25
+    assert round(100 * ref["summary"]["HOTA"], 2) == 77.86
+    assert round(100 * ref["summary"]["MOTA"], 2) == 83.12 and ref["summary"]["IDSW"] == 25
+    assert ref["by_range"]["0-30"]["MOTA"] is not None
+
+
+@pytest.mark.slow
+def test_reproduction_regenerates_the_committed_report(tmp_path):
+    """The committed reports/kitti_real is what `robmot reproduce` writes, byte for byte."""
+    from sim.eval.reproduce import reproduce, write_report
+
+    res = reproduce(tmp_path / "tracks")
+    path = write_report(res, tmp_path / "report", "robmot reproduce")
+    assert path.read_text() == (REPO / "reports" / "kitti_real" / "README.md").read_text()
+    assert (tmp_path / "report" / "fig_kitti_val_hota.png").stat().st_size > 10_000
