@@ -27,10 +27,11 @@ kernels:
 	@$(MAKE) --no-print-directory $(KERNELS)
 
 # the main job: the demo study (RobMOT vs its ablations vs the oracle, with its report),
-# then RobMOT on the real CasA detections
+# then RobMOT on the real PV-RCNN detections of KITTI, scored on the KITTI val labels
 demo: $(KERNELS)
 	$(BIN)/robmot study demo --out out/demo-study
-	$(BIN)/robmot track data/kitti/detections/casa out/demo-casa --preset casa --calib data/kitti/calib
+	$(BIN)/robmot track data/kitti/detections/pvrcnn out/demo-kitti --preset pvrcnn \
+	    --calib data/kitti/calib --eval val
 
 # the whole test suite: default (fast) tests, then the slow ones
 test: $(KERNELS)
