@@ -1,7 +1,7 @@
 """Typed, frozen tracker configuration and the per-detector presets (paper appendix table).
 
 Every field carries the paper's symbol and unit. Defaults are the paper's where the paper is
-explicit; the authors' C++ choices are switches (see README, "Tracker switches").
+explicit; the authors' C++ choices are switches (see docs/tracker.md).
 """
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ class TrackerConfig:
     alpha_legit: float = 25.0      # α_legit: confirm once f_t > α_legit  [score units]
     validity_score: ValidityScore = "paper"  # "paper": s; "code": max(s, 1)
     score_floor: float = 0.01      # paper mode: s <= score_floor is used as score_floor
-                                   # (the formula needs s > 0; see README)
+                                   # (the formula needs s > 0; see docs/tracker.md)
     # --- E. cache / termination -----------------------------------------------------------
     sigma_est_certainty: float = 4.0   # σ_est_certainty: drop a track when P_xx or P_yy exceeds it
     certainty_as: CertaintyAs = "variance"  # "variance": P_xx > σ_est (code, m²);

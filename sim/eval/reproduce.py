@@ -216,7 +216,7 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
          "paper's own runs used poses.",
          "- **Thresholds**: the paper's appendix presets as they are (σ, α_legit, α_nconf, "
          "α_conf, D_t); nothing tuned on these numbers. A track's 2D box is the one "
-         "`robmot track` writes (see the README's *Tracking KITTI files*).",
+         "`robmot track` writes (see docs/kitti.md).",
          "- The paper's tables are quoted as printed. They come from runs with ego poses, on "
          "the authors' code (retrospective output), and Tables *ref_analysis* and "
          "*w_wo_track_val* give different HOTA for the same detector with everything on "
@@ -234,7 +234,7 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
         cells.append(f"{pap['HOTA'][d]['Y']} / {pap['MOTA'][d]['Y']} / {pap['IDSW'][d]['Y']}")
         L.append(f"| {DETECTOR_NAMES[d]} | " + " | ".join(cells) + " |")
     L += ["", "Each cell: HOTA / MOTA in %, IDSW. `robmot-code` against the C++ it mirrors, "
-          "row by row: see the README's *The authors' C++, row by row*.", ""]
+          "row by row: see docs/kitti.md.", ""]
     # ref_analysis
     L += ["## Table ref_analysis on real detections: with and without D_t", "",
           "| metric | tracker | D_t | " + " | ".join(d_names) + " |",
