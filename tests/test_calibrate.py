@@ -130,3 +130,43 @@ def test_recovers_the_simulated_detectors_dt_from_a_run_folder(tmp_path):
     # sample variance of n Gaussian draws: standard error σ²·√(2/n); allow 4 of them
     for got, var in ((est.var_x, want.dt_var_x), (est.var_y, want.dt_var_y)):
         assert abs(got - var) < 4 * var * math.sqrt(2 / n)
+
+
+# --- D_t by range -------------------------------------------------------------------------
+
+def test_by_range_recovers_a_known_variance_model():
+    from sim.cli.calibrate import estimate_by_range
+
+    rng = np.random.default_rng(7)
+    a, b = (0.008, 0.002), (1.5e-5, 6e-6)          # sigma^2(r) = a + b r^2 per axis
+    n = 60_000
+    r = rng.uniform(2, 75, n)
+    th = rng.uniform(-0.7, 0.7, n)
+    xy = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    res = np.column_stack([rng.normal(0, np.sqrt(a[k] + b[k] * r ** 2)) for k in (0, 1)])
+    est = estimate_by_range(res, xy)
+    assert est.total == n and sum(est.pairs) == n and est.pairs[-1] == 0      # nothing past 80
+    assert est.a_x == pytest.approx(a[0], rel=0.05) and est.b_x == pytest.approx(b[0], rel=0.05)
+    assert est.a_y == pytest.approx(a[1], rel=0.05) and est.b_y == pytest.approx(b[1], rel=0.05)
+    # the per-bin variances follow the model (bin 20-30 m: centre 25 m)
+    assert est.var_x[2] == pytest.approx(a[0] + b[0] * 25 ** 2, rel=0.06)
+    frag = est.fragment()
+    assert "dt_model: range" in frag and "(too few pairs)" in frag
+    vals = yaml.safe_load("\n".join(l for l in frag.splitlines() if not l.startswith("#")))
+    assert vals["dt_var_x"] == pytest.approx(est.a_x, rel=1e-3)
+    assert vals["dt_var_y_r2"] == pytest.approx(est.b_y, rel=1e-3)
+
+
+def test_by_range_on_real_casa_shows_the_range_dependence(capsys):
+    """The labels' story (issue 18): near-sensor variance far below the appendix constant,
+    beyond 60 m well above it."""
+    from sim.io import vendored
+
+    assert main(["calibrate", "--truth", str(vendored.LABELS), "--detections",
+                 str(vendored.detections("casa")), "--calib", str(vendored.CALIB),
+                 "--min-score", "0", "--split", "train-minus-val", "--by-range"]) == 0
+    out = capsys.readouterr().out
+    rows = {l.split()[1]: l.split() for l in out.splitlines() if l.startswith("# ") and
+            l.split()[1][0].isdigit() and "too few" not in l}
+    near, far = float(rows["0-10"][3]), float(rows["60-80"][3])
+    assert near < 0.5 * 0.034966 < 2 * 0.034966 < far

@@ -10,6 +10,11 @@ Over all N matched pairs, per axis (paper, eq. process_noise_eq):
 and likewise for y. D_t = diag(sigma_x^2, sigma_y^2) goes into the tracker as dt_var_x /
 dt_var_y. Both folders hold KITTI files NNNN.txt (any layout robmot reads); sequences are
 paired by file name. Truth rows of other types (DontCare included) are ignored.
+
+--by-range estimates the same variances per range bin of the truth box (BEV distance to the
+LiDAR) and fits sigma^2(r) = a + b r^2 per axis (maximum likelihood of zero-mean Gaussian
+residuals, a, b >= 0), printed with the measured / modelled ratio per bin, as a preset fragment
+for the tracker's `dt_model: range` (docs/tracker.md).
 """
 from __future__ import annotations
 
@@ -34,6 +39,9 @@ def add_arguments(p) -> None:
                    "(default Car; e.g. Car,Van)")
     p.add_argument("--min-score", type=float, default=None, metavar="S",
                    help="ignore detections scoring below S (default: keep all)")
+    p.add_argument("--by-range", action="store_true",
+                   help="D_t per range bin (0-10-...-60-80-inf m) and a fitted model "
+                        "sigma^2(r) = a + b r^2 per LiDAR axis, with its residuals per bin")
     p.add_argument("--split", default=None, metavar="SPLIT",
                    help="only these KITTI sequences: val, train-minus-val, training or a list "
                         "0001,0006 (default: every sequence in both folders)")
@@ -77,7 +85,13 @@ def match_frame(truth_xy: np.ndarray, det_xy: np.ndarray, gate: float):
 
 def residuals(truth, dets, gate: float) -> np.ndarray:
     """(N,2) truth - detection in x/y over all matched pairs of one sequence (LidarBoxes)."""
-    out = []
+    return matched_pairs(truth, dets, gate)[0]
+
+
+def matched_pairs(truth, dets, gate: float) -> tuple[np.ndarray, np.ndarray]:
+    """((N,2) truth - detection in x/y, (N,2) truth x/y) over the matched pairs of one
+    sequence (LidarBoxes, LiDAR frame)."""
+    out, where = [], []
     t_order, d_order = np.argsort(truth.frame, kind="stable"), np.argsort(dets.frame, kind="stable")
     t_fr, d_fr = truth.frame[t_order], dets.frame[d_order]
     t_xy, d_xy = truth.xyz[t_order, :2], dets.xyz[d_order, :2]
@@ -86,7 +100,107 @@ def residuals(truth, dets, gate: float) -> np.ndarray:
         da, db = np.searchsorted(d_fr, [f, f + 1])
         ti, di = match_frame(t_xy[ta:tb], d_xy[da:db], gate)
         out.append(t_xy[ta:tb][ti] - d_xy[da:db][di])
-    return np.concatenate(out) if out else np.zeros((0, 2))
+        where.append(t_xy[ta:tb][ti])
+    if not out:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    return np.concatenate(out), np.concatenate(where)
+
+
+# range bins of --by-range [m]: 10 m wide to 60 m, then 60-80 and beyond
+RANGE_EDGES_M = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 80.0)
+
+
+@dataclass(frozen=True)
+class RangeNoise:
+    """D_t by range: per-bin population variances along the LiDAR x (forward) and y (lateral)
+    axes, and the fitted model sigma^2(r) = a + b * r^2 per axis (r = BEV range of the truth
+    box [m]; maximum likelihood of Gaussian residuals, a, b >= 0)."""
+
+    edges: tuple        # lower bin edges [m]; the last bin is open
+    pairs: tuple        # matched pairs per bin
+    var_x: tuple        # per-bin variance along x [m^2] (None where a bin has < 2 pairs)
+    var_y: tuple
+    a_x: float          # [m^2]
+    b_x: float          # [m^2 / m^2]
+    a_y: float
+    b_y: float
+    total: int
+
+    def model(self, r):
+        r2 = np.asarray(r, dtype=float) ** 2
+        return self.a_x + self.b_x * r2, self.a_y + self.b_y * r2
+
+    def bin_label(self, i: int) -> str:
+        lo = self.edges[i]
+        return f"{lo:g}-{self.edges[i + 1]:g}" if i + 1 < len(self.edges) else f"{lo:g}+"
+
+    def table(self) -> str:
+        """Per bin: pairs, measured and modelled variances, measured / model."""
+        mids = [(self.edges[i] + self.edges[i + 1]) / 2 if i + 1 < len(self.edges)
+                else self.edges[i] + 10.0 for i in range(len(self.edges))]
+        lines = ["# range [m]   pairs   var_x  model_x  ratio   var_y  model_y  ratio   "
+                 "(model at the bin centre)"]
+        for i, mid in enumerate(mids):
+            mx, my = self.model(mid)
+            vx, vy = self.var_x[i], self.var_y[i]
+            if vx is None:
+                lines.append(f"# {self.bin_label(i):10s} {self.pairs[i]:7d}   (too few pairs)")
+                continue
+            lines.append(f"# {self.bin_label(i):10s} {self.pairs[i]:7d}  {vx:.4f}  {mx:.4f}  "
+                         f"{vx / mx:5.2f}  {vy:.4f}  {my:.4f}  {vy / my:5.2f}")
+        return "\n".join(lines)
+
+    def fragment(self, note: str = "") -> str:
+        return "\n".join([
+            f"# D_t by range over {self.total} matched pairs{note}: sigma^2(r) = a + b r^2 per "
+            "LiDAR axis (x forward, y lateral), r = BEV range [m]",
+            self.table(),
+            "dt_model: range",
+            f"dt_var_x: {self.a_x:.6f}",
+            f"dt_var_x_r2: {self.b_x:.3e}",
+            f"dt_var_y: {self.a_y:.6f}",
+            f"dt_var_y_r2: {self.b_y:.3e}"])
+
+
+def estimate_by_range(res: np.ndarray, xy: np.ndarray, edges=RANGE_EDGES_M) -> RangeNoise:
+    """Per-bin variances and the a + b r^2 fit of truth - detection residuals `res` (N,2) of
+    truth boxes at LiDAR-frame positions `xy` (N,2)."""
+    if res.shape[0] < 2:
+        raise UserError("no detection matched a truth box within the gate: nothing to estimate")
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    b = np.searchsorted(np.asarray(edges), r, side="right") - 1
+    pairs, vx, vy = [], [], []
+    for i in range(len(edges)):
+        e = res[b == i]
+        pairs.append(int(e.shape[0]))
+        v = ((e - e.mean(axis=0)) ** 2).mean(axis=0) if e.shape[0] >= 2 else (None, None)
+        vx.append(None if v[0] is None else float(v[0]))
+        vy.append(None if v[1] is None else float(v[1]))
+    sq = (res - res.mean(axis=0)) ** 2
+    (ax, bx), (ay, by) = (_fit_variance(r, sq[:, k]) for k in (0, 1))
+    return RangeNoise(tuple(edges), tuple(pairs), tuple(vx), tuple(vy), ax, bx, ay, by,
+                      int(res.shape[0]))
+
+
+def _fit_variance(r: np.ndarray, sq: np.ndarray) -> tuple[float, float]:
+    """(a, b) of v(r) = a + b r^2 by maximum likelihood of zero-mean Gaussian residuals with
+    squared values `sq` (least squares would let the many near boxes' small variances be
+    swamped by the far ones'); started from the least-squares fit, a, b >= 0."""
+    from scipy.optimize import minimize, nnls
+
+    r2 = r ** 2
+    (a0, b0), _ = nnls(np.column_stack([np.ones_like(r), r2]), sq)
+    v_floor = 1e-8
+
+    def nll(p):                     # p = log a, log b
+        v = np.exp(p[0]) + np.exp(p[1]) * r2 + v_floor
+        return 0.5 * np.sum(np.log(v) + sq / v)
+
+    start = np.log([max(a0, 1e-6), max(b0, 1e-9)])
+    best = minimize(nll, start, method="Nelder-Mead",
+                    options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000})
+    a, b = np.exp(best.x)
+    return float(a), float(b)
 
 
 def estimate(res: np.ndarray) -> NoiseEstimate:
@@ -111,9 +225,10 @@ def _select(boxes, types: set[str], min_score):
 
 
 def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car",),
-                      min_score=None, split=None) -> tuple[NoiseEstimate, list[str]]:
+                      min_score=None, split=None, by_range: bool = False):
     """Estimate over every sequence present in both folders (and in `split`, a split name or
-    list as `robmot eval --split` takes, when given); returns (estimate, sequences)."""
+    list as `robmot eval --split` takes, when given); returns (estimate, sequences) — a
+    NoiseEstimate, or with by_range a RangeNoise."""
     from sim.io.kitti import load_sequence, sequence_files, sequence_name
 
     if not gate > 0:
@@ -130,12 +245,15 @@ def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car"
     if not common:
         raise UserError(f"{truth_dir} and {det_dir}: no sequence NNNN.txt in both folders")
     types = set(types)
-    res = []
+    res, xy = [], []
     for name in common:
         _, truth, _ = load_sequence(truth_files[name], calib_dir)
         _, dets, _ = load_sequence(det_files[name], calib_dir)
-        res.append(residuals(_select(truth, types, None), _select(dets, types, min_score), gate))
-    return estimate(np.concatenate(res)), common
+        e, p = matched_pairs(_select(truth, types, None), _select(dets, types, min_score), gate)
+        res.append(e)
+        xy.append(p)
+    res, xy = np.concatenate(res), np.concatenate(xy)
+    return (estimate_by_range(res, xy) if by_range else estimate(res)), common
 
 
 def run(args) -> int:
@@ -143,7 +261,7 @@ def run(args) -> int:
     if not types:
         raise UserError("--types: expected at least one type name, e.g. Car,Van")
     est, seqs = calibrate_folders(args.truth, args.detections, args.calib, args.gate, types,
-                                  args.min_score, args.split)
+                                  args.min_score, args.split, args.by_range)
     what = f"split {args.split}, " if args.split else ""
     print(est.fragment(f" ({what}{len(seqs)} sequences, gate {args.gate:g} m, types "
                        f"{','.join(types)})"))
