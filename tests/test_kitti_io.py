@@ -379,3 +379,17 @@ def test_both_forms_of_one_sequence_and_corrupt_gzip_are_errors(tmp_path):
     bad.write_bytes(b"not gzip at all")
     with pytest.raises(UserError, match=r"0002\.txt\.gz: cannot read"):
         kitti.read_sequence(bad)
+
+
+def test_results_without_sizes_read_with_check_sizes_off(tmp_path):
+    # tracker results may carry no 3D size (2D trackers write -1; the authors' C++ writes its
+    # world x, y and -1 in the h w l slots)
+    p = tmp_path / "0042.txt"
+    p.write_text("0 1 Car -1 -1 -10 716 179 856 280 13.4719 -2.9578 -1 2.9753 1.6721 13.1815 "
+                 "-10 2.5759 \n")
+    with pytest.raises(InputFormatError, match="size"):
+        kitti.read_sequence(p)
+    seq = kitti.read_sequence(p, check_sizes=False)
+    assert seq.layout == "tracking" and seq.track_id.tolist() == [1]
+    assert seq.hwl.tolist() == [[13.4719, -2.9578, -1.0]]
+    assert np.allclose(seq.xyz_cam, [[2.9753, 1.6721, 13.1815]]) and seq.score[0] == 2.5759

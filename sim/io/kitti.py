@@ -148,9 +148,13 @@ def sequence_name(path) -> str:
     return m.group(1) if m else Path(path).stem
 
 
-def read_sequence(path) -> KittiSequence:
+def read_sequence(path, check_sizes: bool = True) -> KittiSequence:
     """Parse one KITTI sequence file (either layout, .txt or .txt.gz). Empty file: empty
-    sequence."""
+    sequence.
+
+    check_sizes: reject a negative h, w or l outside ``DontCare`` rows (labels and detections).
+    Tracker results need not carry a 3D size (2D trackers write -1, the authors' C++ writes its
+    world x, y and -1 there): read them with ``check_sizes=False``."""
     path = Path(path)
     data = read_bytes(path)
     first = _first_box_line(data)
@@ -160,8 +164,8 @@ def read_sequence(path) -> KittiSequence:
     tracking, has_score = _layout_of(tokens, path, lineno)
     cols = _layout_columns(tracking, has_score)
     arrays = _parse_fast(data, cols)
-    if arrays is None or _first_invalid_row(arrays) is not None:
-        arrays = _parse_slow(data, cols, path)   # names the first bad line, or accepts
+    if arrays is None or _first_invalid_row(arrays, check_sizes) is not None:
+        arrays = _parse_slow(data, cols, path, check_sizes)   # names the first bad line, or accepts
     return _to_sequence(path, arrays, tracking, has_score)
 
 
@@ -232,19 +236,20 @@ def _column_numpy_array(arr, dtype) -> np.ndarray:
                          offset=arr.offset * dtype.itemsize)
 
 
-def _first_invalid_row(a: dict):
+def _first_invalid_row(a: dict, check_sizes: bool = True):
     """Row index of the first value the format forbids, else None (vectorised check)."""
     bad = a["frame"] < 0
     for c in _FLOAT_COLS:
         if c in a:
             bad |= ~np.isfinite(a[c])
-    care = a["type"] != "DontCare"       # KITTI writes DontCare boxes with size -1
-    bad |= care & ((a["h"] < 0) | (a["w"] < 0) | (a["l"] < 0))
+    if check_sizes:
+        care = a["type"] != "DontCare"       # KITTI writes DontCare boxes with size -1
+        bad |= care & ((a["h"] < 0) | (a["w"] < 0) | (a["l"] < 0))
     idx = np.flatnonzero(bad)
     return int(idx[0]) if idx.size else None
 
 
-def _parse_slow(data: bytes, cols: list[str], path) -> dict:
+def _parse_slow(data: bytes, cols: list[str], path, check_sizes: bool = True) -> dict:
     """Line by line: raise InputFormatError at the first bad line, else return the arrays."""
     ncol = len(cols)
     rows, types = [], []
@@ -255,7 +260,7 @@ def _parse_slow(data: bytes, cols: list[str], path) -> dict:
         if len(tokens) != ncol:
             raise InputFormatError(path, lineno, f"expected {ncol} columns like the first box "
                                    f"line, got {len(tokens)}")
-        rows.append(_check_line(tokens, cols, path, lineno))
+        rows.append(_check_line(tokens, cols, path, lineno, check_sizes))
         types.append(tokens[cols.index("type")])
     num = [c for c in cols if c != "type"]
     mat = np.array(rows, dtype=np.float64).reshape(len(rows), len(num))
@@ -267,7 +272,7 @@ def _parse_slow(data: bytes, cols: list[str], path) -> dict:
     return out
 
 
-def _check_line(tokens, cols, path, lineno) -> list[float]:
+def _check_line(tokens, cols, path, lineno, check_sizes: bool = True) -> list[float]:
     vals = []
     for name, tok in zip(cols, tokens):
         if name == "type":
@@ -287,7 +292,8 @@ def _check_line(tokens, cols, path, lineno) -> list[float]:
             if not math.isfinite(v):
                 raise InputFormatError(path, lineno, f"column '{name}': expected a finite "
                                        f"number, got {tok!r}")
-            if name in ("h", "w", "l") and v < 0 and tokens[cols.index("type")] != "DontCare":
+            if (check_sizes and name in ("h", "w", "l") and v < 0
+                    and tokens[cols.index("type")] != "DontCare"):
                 raise InputFormatError(path, lineno, f"column '{name}': expected a size >= 0, got {v}")
         vals.append(v)
     return vals
