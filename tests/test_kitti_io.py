@@ -393,3 +393,61 @@ def test_results_without_sizes_read_with_check_sizes_off(tmp_path):
     assert seq.layout == "tracking" and seq.track_id.tolist() == [1]
     assert seq.hwl.tolist() == [[13.4719, -2.9578, -1.0]]
     assert np.allclose(seq.xyz_cam, [[2.9753, 1.6721, 13.1815]]) and seq.score[0] == 2.5759
+
+
+def test_calib_p2_is_read_when_present(tmp_path):
+    obj = write_calib(tmp_path / "a.txt", object_style=True)      # P2: all zeros
+    assert obj.P2 is not None and obj.P2.shape == (3, 4) and not obj.P2.any()
+    assert write_calib(tmp_path / "b.txt").P2 is None             # no P2 line: still a Calib
+    assert kitti.Calib.default().P2 is None
+    real = kitti.read_calib(REPO / "data" / "kitti" / "calib" / "0001.txt")
+    assert real.P2[0, 0] == pytest.approx(721.5377) and real.P2[2, 3] == pytest.approx(2.745884e-3)
+
+
+@pytest.mark.parametrize("use_calib", [False, True])
+def test_bottom_point_is_kitti_location_in_the_lidar_frame(tmp_path, use_calib):
+    cal = write_calib(tmp_path / "c.txt") if use_calib else None
+    rng = np.random.default_rng(5)
+    _, xyz, lwh, yaw, _, _ = random_boxes(rng, k=50)
+    loc, hwl, ry = kitti.lidar_to_cam(xyz, lwh, yaw, cal)
+    bottom, lwh_b, yaw_b = kitti.cam_to_lidar(loc, hwl, ry, cal, point="bottom")
+    tinv = (cal or kitti.Calib.default()).cam_to_velo
+    np.testing.assert_allclose(bottom, loc @ tinv[:3, :3].T + tinv[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(lwh_b, lwh)
+    assert_angles_close(yaw_b, yaw)
+    # the bottom face's centre: h/2 below the centre along the camera's y axis
+    np.testing.assert_allclose(bottom, xyz + lwh[:, 2:3] / 2 * tinv[:3, 1], atol=1e-9)
+    bev = np.hypot(*(bottom - xyz)[:, :2].T)
+    if use_calib:      # a real calibration is tilted: about a centimetre apart in BEV
+        assert np.all(bev > 1e-3) and np.all(bev < 0.02)
+    else:
+        assert np.all(bev < 1e-12)
+    # and back, exactly
+    loc2, hwl2, ry2 = kitti.lidar_to_cam(bottom, lwh_b, yaw_b, cal, point="bottom")
+    np.testing.assert_allclose(loc2, loc, atol=1e-9)
+    np.testing.assert_allclose(hwl2, hwl)
+    assert_angles_close(ry2, ry)
+    with pytest.raises(ValueError, match="box point"):
+        kitti.cam_to_lidar(loc, hwl, ry, cal, point="top")
+
+
+def assert_angles_close(a, b):
+    assert np.all(ang_diff(a, b) < 1e-9)
+
+
+def test_load_and_write_with_the_bottom_point(tmp_path):
+    cal_dir = tmp_path / "calib"
+    cal_dir.mkdir()
+    cal = write_calib(cal_dir / "0000.txt")
+    rng = np.random.default_rng(6)
+    frame, xyz, lwh, yaw, score, bbox = random_boxes(rng, k=40)
+    kitti.write_detections(tmp_path / "0000.txt", frame, xyz, lwh, yaw, score, bbox, calib=cal)
+    seq, centre, _ = kitti.load_sequence(tmp_path / "0000.txt", cal_dir)
+    _, bottom, _ = kitti.load_sequence(tmp_path / "0000.txt", cal_dir, point="bottom")
+    np.testing.assert_allclose(bottom.xyz, kitti.cam_to_lidar(seq.xyz_cam, seq.hwl,
+                                                              seq.rotation_y, cal, "bottom")[0])
+    assert not np.allclose(bottom.xyz[:, :2], centre.xyz[:, :2], atol=1e-4, rtol=0)
+    kitti.write_tracking(tmp_path / "b.txt", frame, 1, "Car", bottom.xyz, bottom.lwh, bottom.yaw,
+                         calib=cal, point="bottom")
+    np.testing.assert_allclose(kitti.read_sequence(tmp_path / "b.txt").xyz_cam, seq.xyz_cam,
+                               atol=2e-6)

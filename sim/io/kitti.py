@@ -321,9 +321,12 @@ def _to_sequence(path, a: dict, tracking: bool, has_score: bool) -> KittiSequenc
 
 @dataclass(frozen=True, eq=False)
 class Calib:
-    """velo_to_cam (4,4): LiDAR -> rectified camera, R_rect · Tr_velo_cam."""
+    """velo_to_cam (4,4): LiDAR -> rectified camera, R_rect · Tr_velo_cam; P2 (3,4): the left
+    colour camera's projection matrix (rectified camera -> image, KITTI's ``P2:``), or None
+    when the calibration file has none."""
 
     velo_to_cam: np.ndarray
+    P2: np.ndarray | None = None
 
     @property
     def cam_to_velo(self) -> np.ndarray:
@@ -335,12 +338,14 @@ class Calib:
 
 
 _CALIB_KEYS = {"R_rect": ("R_rect", 9), "R0_rect": ("R_rect", 9),
-               "Tr_velo_cam": ("Tr_velo_cam", 12), "Tr_velo_to_cam": ("Tr_velo_cam", 12)}
+               "Tr_velo_cam": ("Tr_velo_cam", 12), "Tr_velo_to_cam": ("Tr_velo_cam", 12),
+               "P2": ("P2", 12), "P_rect_02": ("P2", 12)}
 
 
 def read_calib(path) -> Calib:
     """KITTI calib file: tracking keys ``R_rect`` / ``Tr_velo_cam`` or object-style
-    ``R0_rect:`` / ``Tr_velo_to_cam:`` (with or without the colon)."""
+    ``R0_rect:`` / ``Tr_velo_to_cam:`` (with or without the colon); ``P2:`` (or KITTI raw's
+    ``P_rect_02:``) when present."""
     path = Path(path)
     lines = read_bytes(path, "calibration").decode("utf-8", "replace").splitlines()
     found: dict[str, np.ndarray] = {}
@@ -363,7 +368,8 @@ def read_calib(path) -> Calib:
     t = r @ tr
     if abs(np.linalg.det(t[:3, :3])) < 1e-6:
         raise InputFormatError(path, None, "R_rect · Tr_velo_cam is singular")
-    return Calib(t)
+    p2 = found["P2"].reshape(3, 4) if "P2" in found else None
+    return Calib(t, p2)
 
 
 def read_poses(path) -> np.ndarray:
@@ -439,12 +445,28 @@ def _rows_times(v: np.ndarray, m: np.ndarray) -> np.ndarray:
     return np.einsum("kj,ij->ki", v, m)
 
 
-def cam_to_lidar(xyz_cam, hwl, rotation_y, calib: Calib | None = None):
-    """KITTI camera boxes (bottom centre) -> LiDAR box centres: (xyz (K,3), lwh (K,3), yaw (K,))."""
+POINTS = ("centre", "bottom")
+
+
+def _check_point(point: str) -> None:
+    if point not in POINTS:
+        raise ValueError(f"box point: expected one of {list(POINTS)}, got {point!r}")
+
+
+def cam_to_lidar(xyz_cam, hwl, rotation_y, calib: Calib | None = None, point: str = "centre"):
+    """KITTI camera boxes (bottom centre) -> LiDAR boxes: (xyz (K,3), lwh (K,3), yaw (K,)).
+
+    point: which point of the box xyz is. "centre": the box centre (default). "bottom": the
+    centre of the box's bottom face, KITTI's camera-frame location, moved to the LiDAR frame,
+    which is the point the authors' C++ tracks (src/util.cpp:248-252). A KITTI box is upright
+    in the camera frame; the camera and the LiDAR are tilted by about a degree, so in the
+    LiDAR's bird's-eye view the two points differ by h/2 times that tilt (about 1 cm)."""
+    _check_point(point)
     tinv = (calib or Calib.default()).cam_to_velo
     hwl = np.asarray(hwl, dtype=np.float64)
     centre = np.asarray(xyz_cam, dtype=np.float64).copy()
-    centre[:, 1] -= hwl[:, 0] / 2             # camera y points down: the centre is h/2 above
+    if point == "centre":
+        centre[:, 1] -= hwl[:, 0] / 2         # camera y points down: the centre is h/2 above
     xyz = _rows_times(centre, tinv[:3, :3]) + tinv[:3, 3]
     # heading in camera = cos(ry)·e_x - sin(ry)·e_z
     b = np.column_stack([tinv[:2, 0], -tinv[:2, 2]])
@@ -454,13 +476,16 @@ def cam_to_lidar(xyz_cam, hwl, rotation_y, calib: Calib | None = None):
     return xyz, hwl[:, [2, 1, 0]].copy(), wrap_angle(yaw)
 
 
-def lidar_to_cam(xyz, lwh, yaw, calib: Calib | None = None):
-    """LiDAR box centres -> KITTI camera boxes: (xyz_cam bottom centre, hwl, rotation_y)."""
+def lidar_to_cam(xyz, lwh, yaw, calib: Calib | None = None, point: str = "centre"):
+    """LiDAR boxes (xyz the box `point`, see cam_to_lidar) -> KITTI camera boxes:
+    (xyz_cam bottom centre, hwl, rotation_y)."""
+    _check_point(point)
     t = (calib or Calib.default()).velo_to_cam
     tinv = np.linalg.inv(t)
     lwh = np.asarray(lwh, dtype=np.float64)
     centre = _rows_times(np.asarray(xyz, dtype=np.float64), t[:3, :3]) + t[:3, 3]
-    centre[:, 1] += lwh[:, 2] / 2
+    if point == "centre":
+        centre[:, 1] += lwh[:, 2] / 2
     b = np.column_stack([tinv[:2, 0], -tinv[:2, 2]])
     yaw = np.asarray(yaw, dtype=np.float64)
     q = _rows_times(np.column_stack([np.cos(yaw), np.sin(yaw)]), np.linalg.inv(b))
@@ -492,8 +517,9 @@ def world_to_lidar(xyz, yaw, poses_k: np.ndarray):
 class LidarBoxes:
     """A sequence's boxes in the LiDAR frame (or world frame when poses were applied).
 
-    frame, track_id, type, score, bbox2d as in KittiSequence; xyz (K,3) box centre,
-    lwh (K,3), yaw (K,). ego_pose (F,4,4) LiDAR->world per frame, or None."""
+    frame, track_id, type, score, bbox2d as in KittiSequence; xyz (K,3) box centre (or the
+    box point cam_to_lidar was given), lwh (K,3), yaw (K,). ego_pose (F,4,4) LiDAR->world per
+    frame, or None."""
 
     frame: np.ndarray
     track_id: np.ndarray
@@ -509,8 +535,8 @@ class LidarBoxes:
         return self.frame.shape[0]
 
 
-def to_lidar(seq: KittiSequence, calib: Calib | None = None) -> LidarBoxes:
-    xyz, lwh, yaw = cam_to_lidar(seq.xyz_cam, seq.hwl, seq.rotation_y, calib)
+def to_lidar(seq: KittiSequence, calib: Calib | None = None, point: str = "centre") -> LidarBoxes:
+    xyz, lwh, yaw = cam_to_lidar(seq.xyz_cam, seq.hwl, seq.rotation_y, calib, point)
     return LidarBoxes(seq.frame, seq.track_id, seq.type, xyz, lwh, yaw, seq.score, seq.bbox2d)
 
 
@@ -557,17 +583,19 @@ def companion(folder, seq_file: Path, what: str) -> Path:
     raise UserError(f"{Path(folder) / (name + '.txt')}: {what} file for sequence {name} not found")
 
 
-def load_sequence(path, calib_dir=None, pose_dir=None):
+def load_sequence(path, calib_dir=None, pose_dir=None, point: str = "centre"):
     """Read one sequence to the tracker's frame: (KittiSequence, LidarBoxes, Calib|None).
 
-    LidarBoxes.xyz/yaw are in the LiDAR frame; LidarBoxes.ego_pose holds the per-frame
-    LiDAR->world poses when pose_dir is given (the tracker applies them)."""
+    LidarBoxes.xyz/yaw are in the LiDAR frame, xyz the box `point` (see cam_to_lidar);
+    LidarBoxes.ego_pose holds the per-frame LiDAR->world poses when pose_dir is given (the
+    tracker applies them)."""
+    _check_point(point)
     path = Path(path)
     seq = read_sequence(path)
     if len(seq) == 0:          # nothing to transform: an empty sequence needs no calib or pose
         return seq, to_lidar(seq), None
     calib = read_calib(companion(calib_dir, path, "calibration")) if calib_dir else None
-    boxes = to_lidar(seq, calib)
+    boxes = to_lidar(seq, calib, point)
     if pose_dir:
         pose_path = companion(pose_dir, path, "pose")
         poses = read_poses(pose_path)
@@ -582,12 +610,13 @@ def load_sequence(path, calib_dir=None, pose_dir=None):
 
 def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None, bbox2d=None,
                    calib: Calib | None = None, poses: np.ndarray | None = None,
-                   truncated=0, occluded=0, decimals: int = 6) -> None:
+                   truncated=0, occluded=0, decimals: int = 6, point: str = "centre") -> None:
     """Write boxes in the KITTI tracking layout (17 columns, 18 with score), atomically.
 
-    xyz (K,3) box centres and yaw (K,) in the LiDAR frame, or in the world frame when
-    `poses` (F,4,4 LiDAR->world, indexed by frame) is given; lwh (K,3). type_names: one str
-    or (K,). bbox2d (K,4) or None (written -1 -1 -1 -1). alpha = ry - atan2(x, z)."""
+    xyz (K,3) box centres (or the box `point`, see cam_to_lidar) and yaw (K,) in the LiDAR
+    frame, or in the world frame when `poses` (F,4,4 LiDAR->world, indexed by frame) is given;
+    lwh (K,3). type_names: one str or (K,). bbox2d (K,4) or None (written -1 -1 -1 -1).
+    alpha = ry - atan2(x, z)."""
     frame = np.asarray(frame, dtype=np.int64)
     k = frame.shape[0]
     xyz = np.asarray(xyz, dtype=np.float64).reshape(k, 3)
@@ -595,7 +624,7 @@ def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None,
     lwh = np.asarray(lwh, dtype=np.float64).reshape(k, 3)
     if poses is not None:
         xyz, yaw = world_to_lidar(xyz, yaw, poses_for(poses, frame, path))
-    loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib)
+    loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib, point)
     alpha = wrap_angle(ry - np.arctan2(loc[:, 0], loc[:, 2]))
     bb = (np.full((k, 4), -1.0) if bbox2d is None
           else np.asarray(bbox2d, dtype=np.float64).reshape(k, 4))
