@@ -11,9 +11,11 @@ import pytest
 
 from sim.cli import main
 from sim.io import kitti
+from sim.io.camera import image_boxes_cam, in_lidar_range
 
 REPO = Path(__file__).parents[1]
 CASA = REPO / "data" / "kitti" / "detections" / "casa"
+CALIB = REPO / "data" / "kitti" / "calib"
 from test_kitti_io import R_RECT, TR_VELO_CAM  # noqa: E402  (a real KITTI calibration)
 
 
@@ -119,27 +121,104 @@ def test_retrospective_output_reports_frames_before_confirmation(tmp_path, capsy
     assert seq.frame.min() == 0 and len(seq) == 4 * 40
 
 
-def test_track_two_real_casa_sequences(tmp_path, capsys):
+@pytest.mark.parametrize("writing", [[], ["--box2d", "detection", "--output-rule", "all"]])
+def test_track_two_real_casa_sequences(tmp_path, capsys, writing):
     det_dir = tmp_path / "casa"
     det_dir.mkdir()
     for name in ("0012.txt", "0014.txt"):
         shutil.copy(CASA / f"{name}.gz", det_dir / f"{name}.gz")
     out = tmp_path / "out"
-    assert main(["track", str(det_dir), str(out), "--preset", "casa", "--tracker", "robmot-code"]) == 0
+    assert main(["track", str(det_dir), str(out), "--preset", "casa", "--tracker", "robmot-code",
+                 "--calib", str(CALIB)] + writing) == 0
     assert "2 sequences" in capsys.readouterr().out
     for name in ("0012.txt", "0014.txt"):
         src = kitti.read_sequence(det_dir / f"{name}.gz")
         seq = kitti.read_sequence(out / name)
+        cal = kitti.read_calib(CALIB / name)
         assert len(seq) > 100 and seq.layout == "tracking"
         check_unique_ids(seq)
         assert seq.frame.max() <= src.frame.max()
-        # report_box=detection: each row is one of that frame's detections, 2D box included
+        # report_box=detection: each row is one of that frame's detections; its 2D box is the
+        # detection's own, or (robmot-code's default) the detection's 3D box projected
         for i in range(0, len(seq), 97):
             m = src.frame == seq.frame[i]
             d = np.abs(src.xyz_cam[m] - seq.xyz_cam[i]).max(axis=1)
             j = np.argmin(d)
             assert d[j] < 1e-5
-            np.testing.assert_allclose(src.bbox2d[m][j], seq.bbox2d[i], atol=1e-6)
+            if writing:
+                np.testing.assert_allclose(src.bbox2d[m][j], seq.bbox2d[i], atol=1e-6)
+            else:
+                want = image_boxes_cam(src.xyz_cam[m][j], src.hwl[m][j], src.rotation_y[m][j],
+                                       cal.P2, float32=True)
+                assert want.touches.all()
+                np.testing.assert_array_equal(want.box[0], seq.bbox2d[i])
+
+
+def test_output_rule_and_projected_boxes(tmp_path, capsys):
+    """--output-rule code keeps the rows whose point is 0 < x < 120, |y| < 120 and whose
+    projected box touches the image; --box2d projected writes that box; both on any
+    variant, and on world-frame tracks (an ego that drives and turns) too."""
+    n, rng = 40, np.random.default_rng(4)
+    poses = np.tile(np.eye(4), (n, 1, 1))
+    th = 0.01 * np.arange(n)
+    poses[:, 0, 0], poses[:, 0, 1], poses[:, 1, 0], poses[:, 1, 1] = (
+        np.cos(th), -np.sin(th), np.sin(th), np.cos(th))
+    poses[:, 0, 3] = 0.6 * np.arange(n)
+    # LiDAR frame: ahead (always in view), beside the ego (comes into view), behind it (x < 0
+    # at first)
+    start = np.array([[15.0, 0.0], [3.0, 9.0], [-12.0, -2.0]])
+    f = np.repeat(np.arange(n), 3)
+    xy = start[np.tile(np.arange(3), n)] + np.c_[0.5 * f, np.zeros_like(f)]
+    xyz = np.c_[xy + rng.normal(0, 0.03, xy.shape), np.full(len(f), -0.9)]
+    (tmp_path / "calib").mkdir()
+    (tmp_path / "calib" / "0000.txt").write_text(
+        "P2: 7.215377e+02 0 6.095593e+02 4.485728e+01 0 7.215377e+02 1.728540e+02 "
+        "2.163791e-01 0 0 1 2.745884e-03\nR_rect " + " ".join(map(str, R_RECT))
+        + "\nTr_velo_cam " + " ".join(map(str, TR_VELO_CAM)) + "\n")
+    (tmp_path / "pose").mkdir()
+    (tmp_path / "pose" / "0000.txt").write_text("".join(
+        " ".join(f"{v:.17g}" for v in p[:3].ravel()) + "\n" for p in poses))
+    cal = kitti.read_calib(tmp_path / "calib" / "0000.txt")
+    (tmp_path / "det").mkdir()
+    kitti.write_detections(tmp_path / "det" / "0000.txt", f, xyz, np.tile([4.2, 1.8, 1.6], (len(f), 1)),
+                           np.zeros(len(f)), np.full(len(f), 5.0),
+                           bbox2d=np.tile([1, 2, 3, 4.5], (len(f), 1)), calib=cal)
+    base = ["track", str(tmp_path / "det"), "--preset", "casa", "--calib", str(tmp_path / "calib"),
+            "--poses", str(tmp_path / "pose"), "--output", "retrospective"]
+    assert main(base[:2] + [str(tmp_path / "all")] + base[2:]) == 0
+    assert main(base[:2] + [str(tmp_path / "code")] + base[2:] +
+                ["--output-rule", "code", "--box2d", "projected"]) == 0
+    a = kitti.read_sequence(tmp_path / "all" / "0000.txt")
+    c = kitti.read_sequence(tmp_path / "code" / "0000.txt")
+    assert np.unique(a.track_id).size == 3 and len(a) == 3 * n
+    proj = image_boxes_cam(a.xyz_cam, a.hwl, a.rotation_y, cal.P2)
+    lidar = kitti.cam_to_lidar(a.xyz_cam, a.hwl, a.rotation_y, cal)[0]
+    keep = proj.touches & in_lidar_range(lidar)
+    assert n < keep.sum() < len(a) - 10 and not np.array_equal(proj.touches, in_lidar_range(lidar))
+    np.testing.assert_array_equal(c.frame, a.frame[keep])
+    np.testing.assert_array_equal(c.track_id, a.track_id[keep])
+    np.testing.assert_allclose(c.xyz_cam, a.xyz_cam[keep], atol=1e-6)
+    np.testing.assert_array_equal(c.bbox2d, proj.box[keep])
+    np.testing.assert_allclose(a.bbox2d, np.tile([1, 2, 3, 4.5], (len(a), 1)))
+
+
+def test_writing_options_resolve_per_variant():
+    from sim.cli import track
+
+    p = __import__("argparse").ArgumentParser()
+    track.add_arguments(p)
+    w = track.build_writing(p.parse_args(["d", "o", "--preset", "casa", "--tracker", "robmot-code"]))
+    assert w == track.CODE_WRITING == track.Writing("projected", "code", "bottom")
+    w = track.build_writing(p.parse_args(["d", "o", "--preset", "casa", "--tracker", "robmot-code",
+                                          "--box2d", "detection", "--track-point", "centre"]))
+    assert w == track.Writing("detection", "code", "centre")
+    for variant in ("robmot", "robmot-no-dt", "robmot-no-validity"):
+        args = p.parse_args(["d", "o", "--preset", "casa", "--tracker", variant])
+        assert track.build_writing(args) == track.Writing() == track.Writing("detection", "all", "centre")
+    args = p.parse_args(["d", "o", "--preset", "casa", "--output-rule", "code"])
+    assert track.build_writing(args) == track.Writing("detection", "code", "centre")
+    with pytest.raises(ValueError, match="box2d"):
+        track.Writing(box2d="image")
 
 
 # ----------------------------------------------------------------------------------------
@@ -191,6 +270,20 @@ def test_missing_folders(small, capsys, tmp_path):
     assert "must differ" in _err(capsys, ["track", str(det), str(det), "--preset", "casa"])
 
 
+def test_projection_needs_p2(small, capsys, tmp_path):
+    det, out = small
+    err = _err(capsys, ["track", str(det), str(out), "--preset", "casa", "--tracker", "robmot-code"])
+    assert "--box2d projected and --output-rule code need P2" in err and not out.exists()
+    (tmp_path / "calib").mkdir()
+    (tmp_path / "calib" / "0000.txt").write_text(
+        "R_rect " + " ".join(map(str, R_RECT)) + "\nTr_velo_cam " + " ".join(map(str, TR_VELO_CAM)))
+    err = _err(capsys, ["track", str(det), str(out), "--preset", "casa", "--box2d", "projected",
+                        "--calib", str(tmp_path / "calib")])
+    assert "--box2d projected needs P2" in err and not out.exists()
+    assert main(["track", str(det), str(out), "--preset", "casa", "--tracker", "robmot-code",
+                 "--box2d", "detection", "--output-rule", "all"]) == 0
+
+
 def test_malformed_second_file_writes_nothing(small, capsys):
     det, out = small
     good = (det / "0000.txt").read_text().splitlines()
@@ -224,7 +317,8 @@ def test_help_explains_every_switch(capsys):
         main(["track", "--help"])
     text = capsys.readouterr().out
     for opt in ("--preset", "--calib", "--poses", "--tracker", "--no-dt", "--no-validity",
-                "--association", "--validity-score", "--output", "--report-box", "--set"):
+                "--association", "--validity-score", "--output", "--report-box", "--set",
+                "--box2d", "--output-rule", "--track-point"):
         assert opt in text
     assert "authors' code" in text and "paper" in text
 

@@ -3,10 +3,26 @@
 Reads every DET_DIR/NNNN.txt (18-column tracking layout with track id -1 and a score, or the
 17-column detection layout with no track id, as the real detector outputs are), tracks each
 sequence with a fresh tracker, and writes OUT_DIR/NNNN.txt in the 18-column KITTI tracking
-layout: frame id Car 0 0 alpha x1 y1 x2 y2 h w l x y z rotation_y score. The 2D box is the
-matched detection's (-1 -1 -1 -1 when coasting); the score column is the track's validity
-score f_t. Every input file is parsed and checked before anything is written, and every
-output file is written atomically.
+layout: frame id Car 0 0 alpha x1 y1 x2 y2 h w l x y z rotation_y score; the score column is
+the track's validity score f_t. Every input file is parsed and checked before anything is
+written, and every output file is written atomically.
+
+What is written (input/output choices, beside the tracker's configuration):
+  --box2d detection    the 2D box is the matched detection's own, from the input file
+                       (-1 -1 -1 -1 when coasting)
+  --box2d projected    the reported 3D box projected through P2 (8 corners, rounded, min/max,
+                       clamped to 1242x375), as the authors' C++ writes it; needs --calib
+                       with P2
+  --output-rule all    every reported row
+  --output-rule code   as the authors' C++: only rows whose LiDAR point has 0 < x < 120 and
+                       |y| < 120 and whose projected 2D box touches the image (a corner
+                       strictly inside 1242x375); needs --calib with P2
+  --track-point        the point of each box the tracker tracks: its centre, or (bottom) the
+                       centre of its bottom face, KITTI's location, as the authors' C++
+                       tracks it (in bird's-eye view ~1 cm apart with a real calibration)
+--tracker robmot-code implies --box2d projected --output-rule code --track-point bottom (it
+reproduces the C++'s rows); every other variant --box2d detection --output-rule all
+--track-point centre. An explicit option overrides either.
 
 Coordinates: KITTI camera boxes (bottom centre) are moved to the LiDAR frame (box centre) with
 --calib DIR/NNNN.txt (R_rect · Tr_velo_cam) or, without it, the camera axes at the sensor
@@ -74,6 +90,16 @@ def add_arguments(p) -> None:
                    help="also report confirmed tracks on frames without their detection")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any TrackerConfig field, e.g. --set sigma=2.5 (repeatable)")
+    p.add_argument("--box2d", choices=("detection", "projected"),
+                   help="2D box written: the detection's own (default) or the reported 3D box "
+                   "projected through P2 (authors' code; robmot-code's default; needs --calib)")
+    p.add_argument("--output-rule", choices=("all", "code"),
+                   help="all (default): every reported row; code (authors' code, robmot-code's "
+                   "default; needs --calib): only rows with 0 < x < 120, |y| < 120 in the LiDAR "
+                   "frame whose projected 2D box touches the 1242x375 image")
+    p.add_argument("--track-point", choices=("centre", "bottom"),
+                   help="box point tracked: its centre (default) or the centre of its bottom "
+                   "face, KITTI's location (authors' code, robmot-code's default)")
 
 
 # ----------------------------------------------------------------------------------------
@@ -137,6 +163,40 @@ def _typed(name, raw, default):
     return raw
 
 
+@dataclass(frozen=True)
+class Writing:
+    """What `robmot track` writes and which box point it tracks: input/output choices, not
+    the tracker's (see the module docstring)."""
+
+    box2d: str = "detection"        # "detection" | "projected"
+    output_rule: str = "all"        # "all" | "code"
+    point: str = "centre"           # "centre" | "bottom"
+
+    def __post_init__(self):
+        for name, choices in (("box2d", ("detection", "projected")),
+                              ("output_rule", ("all", "code")), ("point", ("centre", "bottom"))):
+            if getattr(self, name) not in choices:
+                raise ValueError(f"Writing.{name}: expected one of {list(choices)}, "
+                                 f"got {getattr(self, name)!r}")
+
+    @property
+    def needs_p2(self) -> bool:
+        return self.box2d == "projected" or self.output_rule == "code"
+
+
+# what the authors' C++ writes; every other variant writes as Writing() does
+CODE_WRITING = Writing(box2d="projected", output_rule="code", point="bottom")
+
+
+def build_writing(args) -> Writing:
+    """The variant's writing defaults, then the explicit --box2d / --output-rule /
+    --track-point."""
+    base = CODE_WRITING if args.tracker == "robmot-code" else Writing()
+    return Writing(box2d=args.box2d or base.box2d,
+                   output_rule=args.output_rule or base.output_rule,
+                   point=args.track_point or base.point)
+
+
 # ----------------------------------------------------------------------------------------
 def track_boxes(boxes, n_frames: int, config):
     """A fresh tracker over frames 0..n_frames-1 of one sequence's LidarBoxes: the reported
@@ -152,18 +212,49 @@ def track_boxes(boxes, n_frames: int, config):
     return rows, bbox2d
 
 
-def write_rows(path, rows, bbox2d, calib, poses) -> None:
+def written_rows(rows, bbox2d, seq, boxes, calib, config, writing: Writing):
+    """The rows `writing` keeps and their 2D boxes (see the module docstring).
+
+    The projected box is the reported 3D box. Where that is the detection's own box
+    (report_box="detection", a matched row), the detection's camera box is projected as read,
+    in the C++'s float precision (sim.io.camera), so the pixels are the C++'s."""
+    from sim.io.camera import image_boxes, image_boxes_cam, in_lidar_range
+    from sim.io.kitti import poses_for, world_to_lidar
+
+    if not writing.needs_p2 or len(rows) == 0:
+        return rows, bbox2d
+    xyz, yaw = rows.xyz, rows.yaw
+    if boxes.ego_pose is not None:
+        xyz, yaw = world_to_lidar(xyz, yaw, poses_for(boxes.ego_pose, rows.frame, seq.path))
+    proj = image_boxes(xyz, rows.lwh, yaw, calib, point=writing.point)
+    box, touches = proj.box, proj.touches
+    if config.report_box == "detection":
+        own = np.flatnonzero(rows.det_index >= 0)
+        d = rows.det_index[own]
+        exact = image_boxes_cam(seq.xyz_cam[d], seq.hwl[d], seq.rotation_y[d], calib.P2,
+                                float32=True)
+        box[own], touches[own] = exact.box, exact.touches
+    if writing.box2d == "projected":
+        bbox2d = box
+    if writing.output_rule == "code":
+        keep = in_lidar_range(xyz) & touches
+        rows, bbox2d = rows.take(keep), bbox2d[keep]
+    return rows, bbox2d
+
+
+def write_rows(path, rows, bbox2d, calib, poses, point: str = "centre") -> None:
     """The rows in the KITTI tracking layout; the score column is the validity score f_t."""
     from sim.io.kitti import write_tracking
 
     write_tracking(path, rows.frame, rows.ids, "Car", rows.xyz, rows.lwh, rows.yaw,
                    score=rows.certainty, bbox2d=bbox2d, calib=calib, poses=poses,
-                   truncated=0, occluded=0)
+                   truncated=0, occluded=0, point=point)
 
 
 # ----------------------------------------------------------------------------------------
 def run(args) -> int:
-    summary = track_folder(args.det_dir, args.out_dir, build_config(args), args.calib, args.poses)
+    summary = track_folder(args.det_dir, args.out_dir, build_config(args), args.calib, args.poses,
+                           build_writing(args))
     print(summary.line())
     _note_kernels()
     return 0
@@ -203,7 +294,8 @@ class Summary:
                 f"write {self.write_s:.2f} s)")
 
 
-def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Summary:
+def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
+                 writing: Writing = Writing()) -> Summary:
     """Parse and check every sequence, then track and write each; returns the counts."""
     from sim.io.kitti import load_sequence, sequence_files, sequence_name
 
@@ -217,18 +309,27 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Sum
         raise UserError(f"{out}: output exists and is not a folder")
     if out.exists() and out.resolve() == Path(det_dir).resolve():
         raise UserError(f"{out}: output folder must differ from the detections folder")
-    loaded = [load_sequence(f, calib_dir, pose_dir) for f in files]
-    for f, (seq, _, _) in zip(files, loaded):
+    loaded = [load_sequence(f, calib_dir, pose_dir, writing.point) for f in files]
+    for f, (seq, _, calib) in zip(files, loaded):
         if len(seq) and not seq.has_score:
             raise UserError(f"{f}: detections need a score column (got {seq.layout} layout "
                             "without score)")
+        if len(seq) and writing.needs_p2 and (calib is None or calib.P2 is None):
+            what = [o for o, on in (("--box2d projected", writing.box2d == "projected"),
+                                    ("--output-rule code", writing.output_rule == "code")) if on]
+            raise UserError(f"{f}: {' and '.join(what)} {'need' if len(what) > 1 else 'needs'} "
+                            "P2 to project boxes into the image: pass --calib DIR with "
+                            "calib/NNNN.txt holding a P2: line (--tracker robmot-code implies "
+                            "both; --box2d detection --output-rule all turn them off)")
     out.mkdir(parents=True, exist_ok=True)
     s = Summary(sequences=len(files), parse_s=time.perf_counter() - t0)
     for f, (seq, boxes, calib) in zip(files, loaded):
         t1 = time.perf_counter()
         rows, bbox2d = track_boxes(boxes, seq.n_frames, config)
+        rows, bbox2d = written_rows(rows, bbox2d, seq, boxes, calib, config, writing)
         t2 = time.perf_counter()
-        write_rows(out / f"{sequence_name(f)}.txt", rows, bbox2d, calib, boxes.ego_pose)
+        write_rows(out / f"{sequence_name(f)}.txt", rows, bbox2d, calib, boxes.ego_pose,
+                   writing.point)
         s.track_s += t2 - t1
         s.write_s += time.perf_counter() - t2
         s.frames += seq.n_frames
