@@ -514,9 +514,11 @@ def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_
         any_conf |= conf[i]
     for j in range(dscore.shape[0]):
         s = dscore[j]
+        if not s > a_conf:
+            continue
         if s >= a_nconf:
             keep[j] = True
-        elif s > a_conf and any_conf:
+        elif any_conf:
             cnt = _near(dx[j], dy[j], px, py, reach, grid, use_grid, buf)
             for k in range(cnt):
                 i = buf[k]

@@ -1,7 +1,8 @@
 """A. Multi-stage observational gate (paper Algorithm 1).
 
-A detection with score ≤ α_conf is dropped; one with score ≥ α_nconf passes; one in between
-passes only when it lies within σ (BEV Euclidean) of a confirmed track's last state estimate.
+A detection with score ≤ α_conf is dropped (also when α_conf = α_nconf: Algorithm 1 drops
+before it passes); one with score ≥ α_nconf passes; one in between passes only when it lies
+within σ (BEV Euclidean) of a confirmed track's last state estimate.
 The paper gates before projecting to the world; distances are frame-invariant, so we compare
 world-frame detections with world-frame tracks, which is the same test.
 """
@@ -13,8 +14,9 @@ import numpy as np
 def observational_gate(score: np.ndarray, det_xy: np.ndarray, confirmed_xy: np.ndarray,
                        alpha_conf: float, alpha_nconf: float, sigma: float) -> np.ndarray:
     """Boolean mask (M,) of the detections that pass."""
-    passed = score >= alpha_nconf
-    middle = (score > alpha_conf) & ~passed
+    above = score > alpha_conf
+    passed = above & (score >= alpha_nconf)
+    middle = above & ~passed
     if middle.any() and confirmed_xy.shape[0]:
         m = det_xy[middle]
         dx = m[:, 0:1] - confirmed_xy[:, 0]

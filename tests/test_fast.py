@@ -237,8 +237,11 @@ def test_same_tracks_on_real_casa_sequences(assoc):
         assert run_both(preset("casa", association=assoc), frames) > 0
 
 
+# positions on and around the gate, scores on every preset's thresholds (0, 0.5, -1, -2)
 frame_st = st.lists(st.tuples(st.sampled_from([0.0, 0.5, 2.9, 3.0, 3.1, -3.0]) | st.floats(-60, 60),
-                              st.floats(-60, 60), st.floats(-12, 17)), max_size=25)
+                              st.floats(-60, 60),
+                              st.sampled_from([0.0, 0.5, -1.0, -2.0]) | st.floats(-12, 17)),
+                    max_size=25)
 
 
 @settings(max_examples=80, deadline=None)

@@ -87,6 +87,13 @@ def test_gate_three_bands():
     assert got.tolist() == [False, False, True, False, True, True]
 
 
+def test_gate_drops_at_alpha_conf_even_when_it_equals_alpha_nconf():
+    # Algorithm 1 tests score ≤ α_conf first: with α_conf = α_nconf = 0, a score of 0 is dropped
+    got = observational_gate(np.array([-0.1, 0.0, 1e-9]), np.zeros((3, 2)), np.zeros((0, 2)),
+                             0.0, 0.0, 3.0)
+    assert got.tolist() == [False, False, True]
+
+
 def test_gate_middle_band_needs_confirmed_track():
     got = observational_gate(np.array([-1.5]), np.array([[0.0, 0.0]]), np.zeros((0, 2)), -2, -1, 3)
     assert not got[0]
