@@ -60,9 +60,9 @@ def associate_sparse(det_xy, trk_xy, sigma: float, method: str = "hungarian",
         return _greedy_pairs(d, t, dist)
     label = components(d, t, det_xy.shape[0], trk_xy.shape[0])
     order = np.argsort(label, kind="stable")
-    bounds = np.flatnonzero(np.diff(label[order])) + 1
+    cuts = np.flatnonzero(np.diff(label[order])) + 1
     out_d, out_t = [], []
-    for idx in np.split(order, bounds):
+    for idx in np.split(order, cuts):
         rows, r_inv = np.unique(d[idx], return_inverse=True)
         cols, c_inv = np.unique(t[idx], return_inverse=True)
         sub = np.full((rows.size, cols.size), np.inf)
