@@ -203,9 +203,10 @@ def _grow(a, need):
 
 
 @njit(cache=True)
-def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid):
-    """Candidate pairs (det, track, distance) with hypot ≤ σ, detection-major, tracks
-    ascending within a detection: the order the numpy backend scans its matrix in."""
+def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid, strict):
+    """Candidate pairs (det, track, distance) with hypot ≤ σ (< σ when `strict`, the code's
+    bounds), detection-major, tracks ascending within a detection: the order the numpy
+    backend scans its matrix in."""
     reach = sigma * _MARGIN
     buf = np.empty(px.shape[0], np.int64)
     cap = 4 * (det_idx.shape[0] + px.shape[0]) + 16
@@ -220,7 +221,7 @@ def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid):
         for k in range(cnt):
             i = buf[k]
             r = math.hypot(dx[j] - px[i], dy[j] - py[i])
-            if r <= sigma:
+            if r < sigma or (r == sigma and not strict):
                 pd[m] = j
                 pt[m] = i
                 pr[m] = r
@@ -359,7 +360,7 @@ def _effective_score(s, code_score, floor_s):
 # prm (float64): sigma, alpha_conf, alpha_nconf, alpha_legit, score_floor, certainty limit,
 #   baseline score threshold, noise x, noise y, p0 pos, p0 vel, p0 acc, F (9), Q (9)
 # flags (int64): use_validity, greedy, code score, report detection box, report coasting,
-#   baseline max age, hungarian max_matches
+#   baseline max age, hungarian max_matches, code bounds (score >= α_conf kept, distance < σ)
 @njit(cache=True)
 def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
                 dxyz, dlwh, dyaw, dscore, prm, flags):
@@ -383,6 +384,7 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
     sigma, a_conf, a_nconf, a_legit = prm[0], prm[1], prm[2], prm[3]
     floor_s, base_thr = prm[4], prm[6]
     use_validity, greedy, code_score = flags[0] != 0, flags[1] != 0, flags[2] != 0
+    strict = flags[7] != 0
     M = dscore.shape[0]
     dx = dxyz[:, 0].copy()
     dy = dxyz[:, 1].copy()
@@ -401,14 +403,15 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
     # A. gate
     keep = np.zeros(M, np.bool_)
     if use_validity:
-        _gate(keep, dscore, dx, dy, px, py, conf[:n], a_conf, a_nconf, sigma, grid, use_grid)
+        _gate(keep, dscore, dx, dy, px, py, conf[:n], a_conf, a_nconf, sigma, grid, use_grid,
+              strict)
     else:
         for j in range(M):
             keep[j] = dscore[j] >= base_thr
     det_idx = np.flatnonzero(keep)
 
     # B. associate
-    pd, pt, pr = _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid)
+    pd, pt, pr = _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid, strict)
     if greedy:
         di, ti = _greedy(pd, pt, pr, M, n)
     else:
@@ -504,9 +507,10 @@ def _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flag
 
 
 @njit(cache=True)
-def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_grid):
+def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_grid, strict):
     """Algorithm 1: drop ≤ α_conf, pass ≥ α_nconf, between: pass within σ of a confirmed
-    track (squared distance, as robmot/gate.py)."""
+    track (squared distance, as robmot/gate.py); `strict` (the code's bounds): drop < α_conf,
+    within < σ."""
     buf = np.empty(px.shape[0], np.int64)
     reach = sigma * _MARGIN
     any_conf = False
@@ -514,7 +518,7 @@ def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_
         any_conf |= conf[i]
     for j in range(dscore.shape[0]):
         s = dscore[j]
-        if not s > a_conf:
+        if not (s >= a_conf if strict else s > a_conf):
             continue
         if s >= a_nconf:
             keep[j] = True
@@ -524,7 +528,8 @@ def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_
                 i = buf[k]
                 if conf[i]:
                     ex, ey = dx[j] - px[i], dy[j] - py[i]
-                    if ex * ex + ey * ey <= sigma * sigma:
+                    d2 = ex * ex + ey * ey
+                    if d2 < sigma * sigma or (d2 == sigma * sigma and not strict):
                         keep[j] = True
                         break
 

@@ -93,7 +93,7 @@ def parameters(config, kf):
         np.diag(kf.P0), kf.F.ravel(), kf.Q.ravel()]).astype(np.float64)
     flags = np.array([c.use_validity, c.association == "greedy", c.validity_score == "code",
                       c.report_box == "detection", c.report_coasting, c.baseline_max_age,
-                      c.hungarian_cost == "max_matches"], dtype=np.int64)
+                      c.hungarian_cost == "max_matches", c.bounds == "code"], dtype=np.int64)
     return prm, flags
 
 

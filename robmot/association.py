@@ -1,6 +1,7 @@
 """B. Association of detections to the tracks' predicted positions on BEV Euclidean distance.
 
-Pairs farther than σ are never matched; unmatched detections start new tracks.
+Pairs farther than σ are never matched (with bounds="code", as the authors' C++, a pair at
+exactly σ is not matched either); unmatched detections start new tracks.
 - `hungarian` (the paper): an optimal assignment on BEV distance. What a pair beyond σ costs
   is `hungarian_cost`: `clipped` (default) — σ, so leaving a detection or a track unmatched
   costs σ and an extra match is taken only when it pays for its distance (the authors' code
@@ -25,23 +26,28 @@ def pairwise_distance(det_xy: np.ndarray, trk_xy: np.ndarray) -> np.ndarray:
     return np.hypot(det_xy[:, 0:1] - trk_xy[:, 0], det_xy[:, 1:2] - trk_xy[:, 1])
 
 
+def within(dist: np.ndarray, sigma: float, bounds: str = "paper") -> np.ndarray:
+    """Pairs that may match: distance <= σ (paper), < σ (bounds="code", the authors' C++)."""
+    return dist < sigma if bounds == "code" else dist <= sigma
+
+
 def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str = "hungarian",
-              cost: str = "clipped"):
+              cost: str = "clipped", bounds: str = "paper"):
     """Matched (det_idx, trk_idx) index arrays, each pair within σ."""
     if det_xy.shape[0] == 0 or trk_xy.shape[0] == 0:
         return _EMPTY, _EMPTY
     if det_xy.shape[0] * trk_xy.shape[0] > _SPARSE_MIN_PAIRS:
         from robmot.spatial import associate_sparse
 
-        return associate_sparse(det_xy, trk_xy, sigma, method, cost)
+        return associate_sparse(det_xy, trk_xy, sigma, method, cost, bounds)
     D = pairwise_distance(det_xy, trk_xy)
-    feasible = D <= sigma
+    feasible = within(D, sigma, bounds)
     rows = np.flatnonzero(feasible.any(axis=1))
     if rows.size == 0:
         return _EMPTY, _EMPTY
     cols = np.flatnonzero(feasible[rows].any(axis=0))
     sub = D[np.ix_(rows, cols)]
-    ok = sub <= sigma
+    ok = within(sub, sigma, bounds)
     r, c = _greedy(sub, ok) if method == "greedy" else _solve_block(sub, ok, sigma, cost)
     return rows[r], cols[c]
 

@@ -14,6 +14,7 @@ Output = Literal["online", "retrospective"]
 ReportBox = Literal["filtered", "detection"]
 CertaintyAs = Literal["variance", "std"]
 HungarianCost = Literal["clipped", "max_matches"]
+Bounds = Literal["paper", "code"]
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,14 @@ class TrackerConfig:
     # --- A. multi-stage observational gate (Algorithm 1) ---------------------------------
     alpha_conf: float = 0.0        # α_conf: drop detections with score <= α_conf  [native score]
     alpha_nconf: float = 0.0       # α_nconf: pass detections with score >= α_nconf [native score]
+    bounds: Bounds = "paper"       # which side of a threshold its value falls on.
+                                   # "paper" (Algorithm 1, Section B): drop score <= α_conf;
+                                   # the gate's near-a-confirmed-track test and association
+                                   # accept a BEV distance <= σ ("exceeds σ" starts a track).
+                                   # "code" (the authors' C++): drop score < α_conf
+                                   # (util.cpp:160), near test distance < σ (util.cpp:164),
+                                   # association distance < σ (ObjectAssociation.cpp:141 clips
+                                   # the matrix at σ, :75 stops at distance/σ >= 1)
     # --- B. association -------------------------------------------------------------------
     sigma: float = 3.0             # σ: BEV Euclidean gate for association and the gate  [m]
     association: Association = "hungarian"   # paper: Hungarian; authors' code: greedy NN
@@ -69,6 +78,7 @@ class TrackerConfig:
         _check_choice(self, "output", ("online", "retrospective"))
         _check_choice(self, "report_box", ("filtered", "detection"))
         _check_choice(self, "certainty_as", ("variance", "std"))
+        _check_choice(self, "bounds", ("paper", "code"))
         for name in ("sigma", "dt", "sigma_est_certainty", "score_floor"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"TrackerConfig.{name}: expected > 0, got {getattr(self, name)!r}")
@@ -135,5 +145,5 @@ VARIANTS: dict[str, dict] = {
     "robmot-std": {"certainty_as": "std"},
     # the authors' C++ choices, all at once
     "robmot-code": {"association": "greedy", "validity_score": "code", "output": "retrospective",
-                    "report_box": "detection"},
+                    "report_box": "detection", "bounds": "code"},
 }

@@ -16,9 +16,10 @@ import numpy as np
 _MARGIN = 1.0 + 1e-9
 
 
-def candidate_pairs(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float):
-    """(det, trk, distance) of every pair with hypot ≤ σ, sorted detection-major (then track),
-    the order a row-major scan of the dense matrix visits them."""
+def candidate_pairs(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, bounds: str = "paper"):
+    """(det, trk, distance) of every pair with hypot ≤ σ (< σ with bounds="code"), sorted
+    detection-major (then track), the order a row-major scan of the dense matrix visits them."""
+    from robmot.association import within
     from scipy.spatial import cKDTree
 
     ok_d = np.flatnonzero(np.isfinite(det_xy).all(axis=1))
@@ -31,7 +32,7 @@ def candidate_pairs(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float):
     sp = tree_d.sparse_distance_matrix(tree_t, sigma * _MARGIN, output_type="ndarray")
     d, t = ok_d[sp["i"]], ok_t[sp["j"]]
     dist = np.hypot(det_xy[d, 0] - trk_xy[t, 0], det_xy[d, 1] - trk_xy[t, 1])
-    keep = dist <= sigma
+    keep = within(dist, sigma, bounds)
     d, t, dist = d[keep], t[keep], dist[keep]
     order = np.lexsort((t, d))
     return d[order], t[order], dist[order]
@@ -49,11 +50,11 @@ def components(d: np.ndarray, t: np.ndarray, n_det: int, n_trk: int) -> np.ndarr
 
 
 def associate_sparse(det_xy, trk_xy, sigma: float, method: str = "hungarian",
-                     cost: str = "clipped"):
+                     cost: str = "clipped", bounds: str = "paper"):
     """robmot.association.associate on candidate pairs: the same matches, near-linear cost."""
-    from robmot.association import _greedy_pairs, _solve_block
+    from robmot.association import _greedy_pairs, _solve_block, within
 
-    d, t, dist = candidate_pairs(det_xy, trk_xy, sigma)
+    d, t, dist = candidate_pairs(det_xy, trk_xy, sigma, bounds)
     if d.size == 0:
         return d, t
     if method == "greedy":
@@ -67,7 +68,7 @@ def associate_sparse(det_xy, trk_xy, sigma: float, method: str = "hungarian",
         cols, c_inv = np.unique(t[idx], return_inverse=True)
         sub = np.full((rows.size, cols.size), np.inf)
         sub[r_inv, c_inv] = dist[idx]
-        r, c = _solve_block(sub, sub <= sigma, sigma, cost)
+        r, c = _solve_block(sub, within(sub, sigma, bounds), sigma, cost)
         out_d.append(rows[r])
         out_t.append(cols[c])
     return np.concatenate(out_d), np.concatenate(out_t)

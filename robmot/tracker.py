@@ -99,13 +99,14 @@ class Tracker:
         # A. gate
         if c.use_validity:
             keep = observational_gate(score, xyz[:, :2], x_prior[self.confirmed],
-                                      c.alpha_conf, c.alpha_nconf, c.sigma)
+                                      c.alpha_conf, c.alpha_nconf, c.sigma, c.bounds)
         else:
             keep = score >= c.baseline_score_threshold
         det_idx = np.flatnonzero(keep)
 
         # B. associate
-        di, ti = associate(xyz[det_idx, :2], x_prior, c.sigma, c.association, c.hungarian_cost)
+        di, ti = associate(xyz[det_idx, :2], x_prior, c.sigma, c.association, c.hungarian_cost,
+                           c.bounds)
         di = det_idx[di]
 
         # C. update the matched tracks

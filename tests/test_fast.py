@@ -116,7 +116,8 @@ def test_lsap_breaks_ties_as_scipy_does():
 
 @pytest.mark.parametrize("method,cost", [("hungarian", "clipped"), ("hungarian", "max_matches"),
                                          ("greedy", "clipped")])
-def test_component_association_equals_global(method, cost):
+@pytest.mark.parametrize("bounds", ["paper", "code"])
+def test_component_association_equals_global(method, cost, bounds):
     """Per connected component (numba, grid candidates) = one global matrix (numpy)."""
     rng = np.random.default_rng(2)
     sigma = 3.0
@@ -124,12 +125,17 @@ def test_component_association_equals_global(method, cost):
         m, t = rng.integers(0, 60), rng.integers(0, 60)
         span = rng.uniform(5, 60)
         det, trk = rng.uniform(0, span, (m, 2)), rng.uniform(0, span, (t, 2))
-        d0, t0 = associate(det, trk, sigma, method, cost)
+        if trial % 5 == 0:   # pairs at exactly σ
+            det[: m // 2] = np.round(det[: m // 2])
+            trk[: t // 2] = np.round(trk[: t // 2]) + [0.0, 0.5]
+            det[: m // 2] += 1e-7 * np.arange(m // 2)[:, None]   # but no exact ties
+        d0, t0 = associate(det, trk, sigma, method, cost, bounds)
         for use_grid in (False, True):
             cell = sigma * _fast._MARGIN
             grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
             pd, pt, pr = _fast._pairs(np.arange(m), det[:, 0].copy(), det[:, 1].copy(),
-                                      trk[:, 0].copy(), trk[:, 1].copy(), sigma, grid, use_grid)
+                                      trk[:, 0].copy(), trk[:, 1].copy(), sigma, grid, use_grid,
+                                      bounds == "code")
             if method == "greedy":
                 d1, t1 = _fast._greedy(pd, pt, pr, m, t)
             else:
@@ -139,7 +145,8 @@ def test_component_association_equals_global(method, cost):
 
 @pytest.mark.parametrize("method,cost", [("hungarian", "clipped"), ("hungarian", "max_matches"),
                                          ("greedy", "clipped")])
-def test_spatial_association_equals_dense_matrix(method, cost, monkeypatch):
+@pytest.mark.parametrize("bounds", ["paper", "code"])
+def test_spatial_association_equals_dense_matrix(method, cost, bounds, monkeypatch):
     """robmot/spatial.py (k-d tree + components, the numpy backend at scale) = one matrix."""
     from robmot import association
     from robmot.spatial import associate_sparse
@@ -153,8 +160,8 @@ def test_spatial_association_equals_dense_matrix(method, cost, monkeypatch):
         if trial % 5 == 0:   # exact duplicates and pairs at exactly σ
             det[: m // 2] = np.round(det[: m // 2])
             trk[: t // 2] = np.round(trk[: t // 2])
-        d0, t0 = associate(det, trk, 3.0, method, cost)
-        d1, t1 = associate_sparse(det, trk, 3.0, method, cost)
+        d0, t0 = associate(det, trk, 3.0, method, cost, bounds)
+        d1, t1 = associate_sparse(det, trk, 3.0, method, cost, bounds)
         if method == "hungarian" and trial % 5 == 0:
             # exact ties: several optimal assignments; both must be optimal, not identical
             assert d0.size == d1.size
@@ -170,11 +177,16 @@ def test_grid_finds_every_pair_within_sigma_on_cell_boundaries():
     det = np.array([[0.0, 2.0], [2.0, 2.0], [0.0, -0.0], [6.0, 4.0], [-1.0e-12, 0.0]])
     cell = sigma * _fast._MARGIN
     grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
-    got = _fast._pairs(np.arange(5), det[:, 0].copy(), det[:, 1].copy(), trk[:, 0].copy(),
-                       trk[:, 1].copy(), sigma, grid, True)
-    want = [(i, j) for i in range(5) for j in range(5)
-            if math.hypot(*(det[i] - trk[j])) <= sigma]
-    assert list(zip(got[0].tolist(), got[1].tolist())) == want
+    n = {}
+    for strict in (False, True):
+        got = _fast._pairs(np.arange(5), det[:, 0].copy(), det[:, 1].copy(), trk[:, 0].copy(),
+                           trk[:, 1].copy(), sigma, grid, True, strict)
+        want = [(i, j) for i in range(5) for j in range(5)
+                if (math.hypot(*(det[i] - trk[j])) < sigma if strict
+                    else math.hypot(*(det[i] - trk[j])) <= sigma)]
+        assert list(zip(got[0].tolist(), got[1].tolist())) == want
+        n[strict] = len(want)
+    assert n[True] < n[False]          # pairs at exactly σ: kept by the paper's bounds only
 
 
 # ---- whole tracker: numba == numpy -------------------------------------------------------
@@ -193,6 +205,7 @@ def test_same_tracks_on_long_random_streams(name, assoc, validity, dt_on):
     dict(report_box="detection"), dict(report_coasting=True), dict(validity_score="code"),
     dict(certainty_as="std"), dict(r_var=0.05), dict(hungarian_cost="max_matches"), dict(baseline_max_age=0, use_validity=False),
     dict(association="greedy", validity_score="code", report_box="detection"),
+    dict(bounds="code"), dict(bounds="code", association="greedy"),
 ])
 def test_same_tracks_with_switches(overrides):
     frames = random_stream(99, frames=120)
@@ -246,8 +259,9 @@ frame_st = st.lists(st.tuples(st.sampled_from([0.0, 0.5, 2.9, 3.0, 3.1, -3.0]) |
 
 @settings(max_examples=80, deadline=None)
 @given(st.lists(frame_st, min_size=1, max_size=30), st.sampled_from(PRESETS),
-       st.sampled_from(["hungarian", "greedy"]), st.booleans(), st.booleans())
-def test_same_tracks_on_hypothesis_streams(frames, name, assoc, validity, dt_on):
+       st.sampled_from(["hungarian", "greedy"]), st.booleans(), st.booleans(),
+       st.sampled_from(["paper", "code"]))
+def test_same_tracks_on_hypothesis_streams(frames, name, assoc, validity, dt_on, bounds):
     """Duplicated and on-the-gate positions. Greedy breaks exact distance ties the same way
     in both backends (detection-major order). The Hungarian optimum is unique only without
     exact ties (with two identical boxes, either assignment is optimal, and per component vs
@@ -260,7 +274,8 @@ def test_same_tracks_on_hypothesis_streams(frames, name, assoc, validity, dt_on)
             xy[:, 0] += 1e-7 * np.arange(m)
         dets.append(Detections(np.c_[xy, np.zeros(m)], np.tile([4.5, 1.8, 1.5], (m, 1)),
                                np.zeros(m), np.array([s for *_, s in fr], dtype=float)))
-    run_both(preset(name, association=assoc, use_validity=validity, use_dt_noise=dt_on), dets)
+    run_both(preset(name, association=assoc, use_validity=validity, use_dt_noise=dt_on,
+                    bounds=bounds), dets)
 
 
 def test_backend_switch():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from robmot import Detections, Tracker, TrackerConfig, preset
+from robmot import VARIANTS, Detections, Tracker, TrackerConfig, preset
 from robmot.association import associate
 from robmot.gate import observational_gate
 from robmot.kalman import full_matrices
@@ -92,6 +92,28 @@ def test_gate_drops_at_alpha_conf_even_when_it_equals_alpha_nconf():
     got = observational_gate(np.array([-0.1, 0.0, 1e-9]), np.zeros((3, 2)), np.zeros((0, 2)),
                              0.0, 0.0, 3.0)
     assert got.tolist() == [False, False, True]
+
+
+def test_gate_code_bounds_keep_alpha_conf_and_exclude_sigma():
+    score = np.array([-2.0, -2.0, -1.5, -1.5])
+    xy = np.array([[0.0, 0], [3.0, 0], [3.0, 0], [2.999, 0]])
+    confirmed = np.array([[0.0, 0.0]])
+    # paper: score −2 ≤ α_conf dropped; distance σ is near.  code: −2 kept, σ is not near
+    assert observational_gate(score, xy, confirmed, -2, -1, 3.0).tolist() == [False, False, True, True]
+    assert observational_gate(score, xy, confirmed, -2, -1, 3.0, "code").tolist() == [True, False, False, True]
+    # with α_conf = α_nconf the code keeps a score equal to both (it passes at once)
+    assert observational_gate(np.array([0.0]), np.zeros((1, 2)), np.zeros((0, 2)), 0.0, 0.0, 3.0,
+                              "code").tolist() == [True]
+
+
+def test_association_at_exactly_sigma_depends_on_bounds():
+    det, trk = np.array([[3.0, 0.0], [10.0, 0.0]]), np.array([[0.0, 0.0], [10.0, 2.0]])
+    for method in ("hungarian", "greedy"):
+        d, t = associate(det, trk, 3.0, method)
+        assert sorted(zip(d.tolist(), t.tolist())) == [(0, 0), (1, 1)]
+        d, t = associate(det, trk, 3.0, method, bounds="code")
+        assert sorted(zip(d.tolist(), t.tolist())) == [(1, 1)]
+    assert VARIANTS["robmot-code"]["bounds"] == "code" and preset("casa").bounds == "paper"
 
 
 def test_gate_middle_band_needs_confirmed_track():
