@@ -12,7 +12,7 @@ robmot/tracker.py (numpy) is the readable reference; this module computes the sa
   the nearest pair and larger ones a port of scipy's shortest-augmenting-path solver (`lsap`,
   Crouse 2016);
 - greedy takes candidate pairs by distance, ties in detection-major order, exactly as the
-  numpy greedy scans its matrix.
+  numpy greedy scans its matrix (the same pairs as the authors' track-major minCoeff loop).
 
 Two entry points: `step_kernel` (one frame, for Tracker.step) and `sequence_kernel` (a whole
 sequence from a fresh tracker, for robmot.track_sequence); both run the frame as

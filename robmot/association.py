@@ -9,8 +9,11 @@ exactly σ is not matched either); unmatched detections start new tracks.
   pairs, so the solution first matches as many gated pairs as possible (which lets a
   tentative clutter track take a confirmed car's detection to make room for one more pair).
   Either way the problem decomposes by connected group of candidate pairs.
-- `greedy` (the authors' code): repeatedly take the closest remaining pair (ties in
-  detection-major order, as Eigen's minCoeff scans).
+- `greedy` (the authors' code): repeatedly take the closest remaining pair. Ties are taken in
+  detection-major order. The C++ (ObjectAssociation::matchingByMatrix) takes Eigen 3.4's
+  minCoeff of its column-major detection × track matrix, the first minimum track by track,
+  i.e. track-major; on ties both lexicographic orders end in the same set of pairs
+  (tests/test_tracker.py checks ours against a port of the C++ loop on tie-heavy frames).
 """
 from __future__ import annotations
 

@@ -116,6 +116,36 @@ def test_association_at_exactly_sigma_depends_on_bounds():
     assert VARIANTS["robmot-code"]["bounds"] == "code" and preset("casa").bounds == "paper"
 
 
+def _cpp_matching(det, trk, sigma):
+    """A port of the authors' ObjectAssociation (associationBy3D_KalmanFilterUsingLiDAR +
+    matchingByMatrix): distances clipped at σ and divided by σ, then repeatedly Eigen 3.4's
+    minCoeff (column-major scan, first strict minimum) until it is >= 1."""
+    a = np.minimum(np.hypot(det[:, None, 0] - trk[None, :, 0], det[:, None, 1] - trk[None, :, 1]),
+                   sigma) / sigma
+    out = set()
+    while a.size:
+        flat = int(np.argmin(a.T))          # a.T row-major = a column-major: first minimum
+        j, i = divmod(flat, a.shape[0])
+        if a[i, j] >= 1:
+            break
+        out.add((i, j))
+        a[:, j] = 1.0
+        a[i, :] = 1.0
+    return out
+
+
+def test_greedy_gives_the_authors_pairs_on_tie_heavy_frames():
+    """Integer positions: many exactly equal distances. Our greedy takes ties detection-major,
+    the C++ track-major; the pairs must be the same."""
+    rng = np.random.default_rng(8)
+    for _ in range(3000):
+        m, t = rng.integers(1, 9, size=2)
+        det = rng.integers(0, 4, (m, 2)).astype(float)
+        trk = rng.integers(0, 4, (t, 2)).astype(float)
+        d, k = associate(det, trk, 3.0, "greedy", bounds="code")
+        assert set(zip(d.tolist(), k.tolist())) == _cpp_matching(det, trk, 3.0)
+
+
 def test_gate_middle_band_needs_confirmed_track():
     got = observational_gate(np.array([-1.5]), np.array([[0.0, 0.0]]), np.zeros((0, 2)), -2, -1, 3)
     assert not got[0]
