@@ -24,7 +24,8 @@ What is written (input/output choices, beside the tracker's configuration):
 reproduces the C++'s rows); every other variant --box2d detection --output-rule all
 --track-point centre. An explicit option overrides either.
 
-Coordinates: KITTI camera boxes (bottom centre) are moved to the LiDAR frame (box centre) with
+Coordinates: KITTI camera boxes (bottom centre) are moved to the LiDAR frame (box centre, or
+the bottom face's centre with --track-point bottom) with
 --calib DIR/NNNN.txt (R_rect · Tr_velo_cam) or, without it, the camera axes at the sensor
 origin; --poses DIR/NNNN.txt gives each frame's LiDAR->world pose (3x4, 12 numbers a line,
 optionally led by the frame number) so the tracker works in world coordinates.
@@ -226,14 +227,17 @@ def written_rows(rows, bbox2d, seq, boxes, calib, config, writing: Writing):
     xyz, yaw = rows.xyz, rows.yaw
     if boxes.ego_pose is not None:
         xyz, yaw = world_to_lidar(xyz, yaw, poses_for(boxes.ego_pose, rows.frame, seq.path))
-    proj = image_boxes(xyz, rows.lwh, yaw, calib, point=writing.point)
-    box, touches = proj.box, proj.touches
-    if config.report_box == "detection":
-        own = np.flatnonzero(rows.det_index >= 0)
+    own = rows.det_index >= 0 if config.report_box == "detection" else np.zeros(len(rows), bool)
+    box, touches = np.empty((len(rows), 4)), np.empty(len(rows), dtype=bool)
+    if own.any():
         d = rows.det_index[own]
         exact = image_boxes_cam(seq.xyz_cam[d], seq.hwl[d], seq.rotation_y[d], calib.P2,
                                 float32=True)
         box[own], touches[own] = exact.box, exact.touches
+    if not own.all():
+        rest = ~own
+        proj = image_boxes(xyz[rest], rows.lwh[rest], yaw[rest], calib, point=writing.point)
+        box[rest], touches[rest] = proj.box, proj.touches
     if writing.box2d == "projected":
         bbox2d = box
     if writing.output_rule == "code":
