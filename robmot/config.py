@@ -143,7 +143,10 @@ VARIANTS: dict[str, dict] = {
     "robmot-no-validity": {"use_validity": False},
     # σ_est_certainty read literally as 4 m (std) instead of the code's 4 m² (variance)
     "robmot-std": {"certainty_as": "std"},
-    # the authors' C++ choices, all at once
+    # the authors' C++ choices, all at once. Its rows on KITTI also need two input/output
+    # choices outside the tracker, which `robmot track --tracker robmot-code` makes: track the
+    # bottom face's centre (sim.io.kitti point="bottom") and write its output rule and
+    # projected 2D boxes (sim/cli/track.py, sim/io/camera.py); tests/test_authors_cpp.py
     "robmot-code": {"association": "greedy", "validity_score": "code", "output": "retrospective",
                     "report_box": "detection", "bounds": "code"},
 }
