@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from robmot import Detections, Tracker, TrackerConfig, preset
+from robmot import VARIANTS, Detections, Tracker, TrackerConfig, preset
 from robmot.association import associate
 from robmot.gate import observational_gate
 from robmot.kalman import full_matrices
@@ -85,6 +85,65 @@ def test_gate_three_bands():
     # α_conf = −2 (drop ≤), α_nconf = −1 (pass ≥), σ = 3
     got = observational_gate(score, xy, confirmed, -2.0, -1.0, 3.0)
     assert got.tolist() == [False, False, True, False, True, True]
+
+
+def test_gate_drops_at_alpha_conf_even_when_it_equals_alpha_nconf():
+    # Algorithm 1 tests score ≤ α_conf first: with α_conf = α_nconf = 0, a score of 0 is dropped
+    got = observational_gate(np.array([-0.1, 0.0, 1e-9]), np.zeros((3, 2)), np.zeros((0, 2)),
+                             0.0, 0.0, 3.0)
+    assert got.tolist() == [False, False, True]
+
+
+def test_gate_code_bounds_keep_alpha_conf_and_exclude_sigma():
+    score = np.array([-2.0, -2.0, -1.5, -1.5])
+    xy = np.array([[0.0, 0], [3.0, 0], [3.0, 0], [2.999, 0]])
+    confirmed = np.array([[0.0, 0.0]])
+    # paper: score −2 ≤ α_conf dropped; distance σ is near.  code: −2 kept, σ is not near
+    assert observational_gate(score, xy, confirmed, -2, -1, 3.0).tolist() == [False, False, True, True]
+    assert observational_gate(score, xy, confirmed, -2, -1, 3.0, "code").tolist() == [True, False, False, True]
+    # with α_conf = α_nconf the code keeps a score equal to both (it passes at once)
+    assert observational_gate(np.array([0.0]), np.zeros((1, 2)), np.zeros((0, 2)), 0.0, 0.0, 3.0,
+                              "code").tolist() == [True]
+
+
+def test_association_at_exactly_sigma_depends_on_bounds():
+    det, trk = np.array([[3.0, 0.0], [10.0, 0.0]]), np.array([[0.0, 0.0], [10.0, 2.0]])
+    for method in ("hungarian", "greedy"):
+        d, t = associate(det, trk, 3.0, method)
+        assert sorted(zip(d.tolist(), t.tolist())) == [(0, 0), (1, 1)]
+        d, t = associate(det, trk, 3.0, method, bounds="code")
+        assert sorted(zip(d.tolist(), t.tolist())) == [(1, 1)]
+    assert VARIANTS["robmot-code"]["bounds"] == "code" and preset("casa").bounds == "paper"
+
+
+def _cpp_matching(det, trk, sigma):
+    """A port of the authors' ObjectAssociation (associationBy3D_KalmanFilterUsingLiDAR +
+    matchingByMatrix): distances clipped at σ and divided by σ, then repeatedly Eigen 3.4's
+    minCoeff (column-major scan, first strict minimum) until it is >= 1."""
+    a = np.minimum(np.hypot(det[:, None, 0] - trk[None, :, 0], det[:, None, 1] - trk[None, :, 1]),
+                   sigma) / sigma
+    out = set()
+    while a.size:
+        flat = int(np.argmin(a.T))          # a.T row-major = a column-major: first minimum
+        j, i = divmod(flat, a.shape[0])
+        if a[i, j] >= 1:
+            break
+        out.add((i, j))
+        a[:, j] = 1.0
+        a[i, :] = 1.0
+    return out
+
+
+def test_greedy_gives_the_authors_pairs_on_tie_heavy_frames():
+    """Integer positions: many exactly equal distances. Our greedy takes ties detection-major,
+    the C++ track-major; the pairs must be the same."""
+    rng = np.random.default_rng(8)
+    for _ in range(3000):
+        m, t = rng.integers(1, 9, size=2)
+        det = rng.integers(0, 4, (m, 2)).astype(float)
+        trk = rng.integers(0, 4, (t, 2)).astype(float)
+        d, k = associate(det, trk, 3.0, "greedy", bounds="code")
+        assert set(zip(d.tolist(), k.tolist())) == _cpp_matching(det, trk, 3.0)
 
 
 def test_gate_middle_band_needs_confirmed_track():

@@ -21,30 +21,38 @@ from pathlib import Path
 
 import numpy as np
 
+from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.eval import paper
-from sim.eval.splits import VAL, TRAIN_MINUS_VAL
+from sim.eval.splits import VAL
 
 DETECTORS = ("casa", "pointrcnn", "pvrcnn", "second")
 DETECTOR_NAMES = {"casa": "CasA", "pointrcnn": "PointRCNN", "pvrcnn": "PV-RCNN",
                   "second": "SECOND", "virconv": "VirConv"}
-# name -> (what it is, TrackerConfig overrides on top of the detector's preset)
-_CODE = {"association": "greedy", "validity_score": "code", "output": "retrospective",
-         "report_box": "detection"}
-VARIANTS: dict[str, tuple[str, dict]] = {
-    "robmot": ("the paper's formulation (online)", {}),
-    "robmot-code": ("all four of the authors' code choices", dict(_CODE)),
-    "output=retrospective": ("code choice alone: retrospective output", {"output": "retrospective"}),
+# name -> (what it is, TrackerConfig overrides on top of the detector's preset, how
+# `robmot track` writes: None = as every variant but robmot-code does, "code" = as the C++)
+_CODE = dict(CONFIG_VARIANTS["robmot-code"])
+VARIANTS: dict[str, tuple[str, dict, str | None]] = {
+    "robmot": ("the paper's formulation (online)", {}, None),
+    "robmot-code": ("all of the authors' code choices (its rows, exactly)", _CODE, "code"),
+    "output=retrospective": ("code choice alone: retrospective output",
+                             {"output": "retrospective"}, None),
     "validity_score=code": ("code choice alone: max(s, 1) in the validity score",
-                            {"validity_score": "code"}),
-    "association=greedy": ("code choice alone: greedy association", {"association": "greedy"}),
+                            {"validity_score": "code"}, None),
+    "association=greedy": ("code choice alone: greedy association",
+                           {"association": "greedy"}, None),
     "report_box=detection": ("code choice alone: report the detection box",
-                             {"report_box": "detection"}),
-    "robmot-no-dt": ("robmot without D_t", {"use_dt_noise": False}),
-    "robmot-code-no-dt": ("robmot-code without D_t", {**_CODE, "use_dt_noise": False}),
+                             {"report_box": "detection"}, None),
+    "bounds=code": ("code choice alone: drop score < α_conf, match distance < σ",
+                    {"bounds": "code"}, None),
+    "writing=code": ("code choice alone: track the bottom-face centre, write the C++'s rows "
+                     "(LiDAR 0<x<120, |y|<120, box in the image) and projected 2D boxes", {},
+                     "code"),
+    "robmot-no-dt": ("robmot without D_t", {"use_dt_noise": False}, None),
+    "robmot-code-no-dt": ("robmot-code without D_t", {**_CODE, "use_dt_noise": False}, "code"),
     "robmot-no-validity": ("robmot without the validity mechanism (score threshold + max age)",
-                           {"use_validity": False}),
+                           {"use_validity": False}, None),
     "robmot-code-no-validity": ("robmot-code without the validity mechanism",
-                                {**_CODE, "use_validity": False}),
+                                {**_CODE, "use_validity": False}, "code"),
 }
 BY_RANGE = ("robmot", "robmot-code", "authors-cpp", "castrack-online")   # also per range bin
 # reference outputs: folder name -> (shown as, detectors it has)
@@ -87,17 +95,19 @@ def _evaluation():
 def run_job(job: Job, tracks_root: str) -> dict:
     """Track (for a tracker variant) and score one job; a JSON-able record."""
     from robmot.config import preset
-    from sim.cli.track import track_folder
+    from sim.cli.track import CODE_WRITING, Writing, track_folder
     from sim.io import vendored
 
     t0 = time.perf_counter()
     seqs = val_sequences(job.detector)
     info = {}
     if job.kind == "tracker":
-        config = preset(job.detector, **VARIANTS[job.name][1])
+        _, changes, writing = VARIANTS[job.name]
         folder = Path(tracks_root) / job.detector / job.name
-        s = track_folder(vendored.detections(job.detector), folder, config,
-                         calib_dir=vendored.CALIB, sequences=seqs)
+        s = track_folder(vendored.detections(job.detector), folder,
+                         preset(job.detector, **changes), calib_dir=vendored.CALIB,
+                         writing=CODE_WRITING if writing == "code" else Writing(),
+                         sequences=seqs)
         info = {"frames": s.frames, "rows": s.rows, "track_s": round(s.track_s, 4)}
     else:
         folder = vendored.reference(job.name, job.detector)
@@ -281,7 +291,7 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
     L += ["## What each of the authors' code choices is worth", "",
           "HOTA of each variant, and its difference to `robmot` (the paper's formulation).", "",
           "| variant | what | " + " | ".join(d_names) + " |", "|---|---|" + "---|" * len(DETECTORS)]
-    for v, (what, _) in VARIANTS.items():
+    for v, (what, _, _) in VARIANTS.items():
         cells = []
         for d in DETECTORS:
             h = _tracker(res, d, v)["summary"]["HOTA"]
@@ -397,7 +407,7 @@ def _findings(res: dict) -> list[str]:
                "`robmot`. " + "; ".join(
                    f"`{v}` alone {_span([H(d, v) - H(d, 'robmot') for d in DETECTORS])}"
                    for v in ("output=retrospective", "validity_score=code", "association=greedy",
-                             "report_box=detection")) + ".")
+                             "report_box=detection", "bounds=code", "writing=code")) + ".")
     cpp = [(_get(res, "peer", d, "authors-cpp"), d) for d in DETECTORS]
     diffs = [H(d, "robmot-code") - r["summary"]["HOTA"] for r, d in cpp if r]
     out.append(f"- **Against the authors' C++** on the same files: `robmot-code` − C++ = "
