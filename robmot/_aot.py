@@ -36,8 +36,9 @@ _STATE = "i8[::1], f8[:,:,::1], f8[:,:,:,::1], f8[::1], f8[:,::1], f8[::1], f8[:
 _DETS = "f8[:,::1], f8[:,::1], f8[::1], f8[::1]"
 _TRACKS = ("i8[::1], f8[:,::1], f8[:,::1], f8[:,::1], f8[::1], f8[:,::1], f8[:,::1], b1[::1], "
            "f8[::1], b1[::1], i8[::1], f8[::1], b1[::1]")
-STEP_SIG = f"Tuple(({_TRACKS}))({_STATE}, i8[::1], {_DETS}, f8[::1], i8[::1])"
-SEQUENCE_SIG = f"Tuple((i8[:,::1], f8[:,::1], b1[:,::1], i8))({_DETS}, i8[::1], f8[::1], i8[::1])"
+STEP_SIG = f"Tuple(({_TRACKS}))({_STATE}, i8[::1], {_DETS}, f8[:,::1], f8[::1], i8[::1])"
+SEQUENCE_SIG = (f"Tuple((i8[:,::1], f8[:,::1], b1[:,::1], i8))({_DETS}, f8[:,::1], i8[::1], "
+                "f8[::1], i8[::1])")
 
 cc = CC(NAME)
 cc.target_cpu = "host"
@@ -46,14 +47,14 @@ cc.verbose = False
 
 @cc.export("step_kernel", STEP_SIG)
 def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-                dxyz, dlwh, dyaw, dscore, prm, flags):
+                dxyz, dlwh, dyaw, dscore, dnoise, prm, flags):
     return _fast.step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-                             dxyz, dlwh, dyaw, dscore, prm, flags)
+                             dxyz, dlwh, dyaw, dscore, dnoise, prm, flags)
 
 
 @cc.export("sequence_kernel", SEQUENCE_SIG)
-def sequence_kernel(dxyz, dlwh, dyaw, dscore, bounds, prm, flags):
-    return _fast.sequence_kernel(dxyz, dlwh, dyaw, dscore, bounds, prm, flags)
+def sequence_kernel(dxyz, dlwh, dyaw, dscore, dnoise, bounds, prm, flags):
+    return _fast.sequence_kernel(dxyz, dlwh, dyaw, dscore, dnoise, bounds, prm, flags)
 
 
 @cc.export("source_key", "i8()")

@@ -360,13 +360,15 @@ def _effective_score(s, code_score, floor_s):
 # prm (float64): sigma, alpha_conf, alpha_nconf, alpha_legit, score_floor, certainty limit,
 #   baseline score threshold, noise x, noise y, p0 pos, p0 vel, p0 acc, F (9), Q (9)
 # flags (int64): use_validity, greedy, code score, report detection box, report coasting,
-#   baseline max age, hungarian max_matches, code bounds (score >= α_conf kept, distance < σ)
+#   baseline max age, hungarian max_matches, code bounds (score >= α_conf kept, distance < σ),
+#   range D_t (dnoise (M,2) holds each detection's R + D_t(r); else prm's noise x, y)
 @njit(cache=True)
 def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-                dxyz, dlwh, dyaw, dscore, prm, flags):
+                dxyz, dlwh, dyaw, dscore, dnoise, prm, flags):
     """One frame: A-D, the frame's Tracks arrays (`_snapshot`), then C. predict and E. cache."""
     n_old, ti, di, det_idx, det_matched, px, py = _observe(
-        ids, X, P, z, lwh, yaw, f, conf, last, score, meta, dxyz, dlwh, dyaw, dscore, prm, flags)
+        ids, X, P, z, lwh, yaw, f, conf, last, score, meta, dxyz, dlwh, dyaw, dscore, dnoise,
+        prm, flags)
     out = _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, meta[0], n_old, ti, di, det_idx,
                     det_matched, px, py, dxyz, flags[3] != 0, flags[4] != 0)
     _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags)
@@ -375,7 +377,7 @@ def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
 
 @njit(cache=True)
 def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-             dxyz, dlwh, dyaw, dscore, prm, flags):
+             dxyz, dlwh, dyaw, dscore, dnoise, prm, flags):
     """A. gate, B. associate, C. update, D. validity and birth for frame meta[2]; the state
     arrays need room for meta[0] + len(dscore) tracks. Sets meta[0] to the tracks after birth
     and returns (n_old, ti, di, det_idx, det_matched, px, py): the matched (track, detection)
@@ -385,6 +387,7 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
     floor_s, base_thr = prm[4], prm[6]
     use_validity, greedy, code_score = flags[0] != 0, flags[1] != 0, flags[2] != 0
     strict = flags[7] != 0
+    range_noise = flags[8] != 0
     M = dscore.shape[0]
     dx = dxyz[:, 0].copy()
     dy = dxyz[:, 1].copy()
@@ -420,7 +423,10 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
     # C. update the matched tracks;  D. validity
     for k in range(ti.shape[0]):
         i, j = ti[k], di[k]
-        _kf_update(X, P, i, dx[j], dy[j], prm[7], prm[8])
+        if range_noise:
+            _kf_update(X, P, i, dx[j], dy[j], dnoise[j, 0], dnoise[j, 1])
+        else:
+            _kf_update(X, P, i, dx[j], dy[j], prm[7], prm[8])
         if use_validity:
             d = float(t - last[i] - 1)
             s = _effective_score(dscore[j], code_score, floor_s)
@@ -641,10 +647,11 @@ def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx,
 
 # ---- the sequence --------------------------------------------------------------------------
 @njit(cache=True)
-def sequence_kernel(dxyz, dlwh, dyaw, dscore, bounds, prm, flags):
+def sequence_kernel(dxyz, dlwh, dyaw, dscore, dnoise, bounds, prm, flags):
     """Every frame of one sequence in one call, from a fresh tracker.
 
-    Frame t's (world-frame) detections are rows bounds[t]:bounds[t+1]. Each frame runs
+    Frame t's (world-frame) detections are rows bounds[t]:bounds[t+1] (of dnoise too, with
+    the range D_t; else dnoise is empty). Each frame runs
     `_observe` and `_predict_cache` exactly as `step_kernel` does, and instead of the frame's
     Tracks arrays it appends one row per track detected this frame (per live track when
     coasting tracks are reported), in the order the Tracks arrays have them:
@@ -652,6 +659,7 @@ def sequence_kernel(dxyz, dlwh, dyaw, dscore, bounds, prm, flags):
     rows_f (R,8) x y z l w h yaw f (the state, or the detection's xyz with report_box=detection);
     rows_b (R,2) confirmed, matched.  Also returns the number of tracks started."""
     report_det, report_coasting = flags[3] != 0, flags[4] != 0
+    range_noise = flags[8] != 0
     cap = 64                              # track capacity, doubled as needed
     ids = np.zeros(cap, np.int64)
     X = np.zeros((cap, 2, 3))
@@ -678,9 +686,10 @@ def sequence_kernel(dxyz, dlwh, dyaw, dscore, bounds, prm, flags):
             conf, last, score = _grow(conf, need), _grow(last, need), _grow(score, need)
             cap = ids.shape[0]
         fxyz = dxyz[a:b]
+        fnoise = dnoise[a:b] if range_noise else dnoise
         n_old, ti, di, det_idx, det_matched, px, py = _observe(
             ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-            fxyz, dlwh[a:b], dyaw[a:b], dscore[a:b], prm, flags)
+            fxyz, dlwh[a:b], dyaw[a:b], dscore[a:b], fnoise, prm, flags)
         n = meta[0]
         det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
         if r + n > rows_i.shape[0]:

@@ -93,7 +93,8 @@ def parameters(config, kf):
         np.diag(kf.P0), kf.F.ravel(), kf.Q.ravel()]).astype(np.float64)
     flags = np.array([c.use_validity, c.association == "greedy", c.validity_score == "code",
                       c.report_box == "detection", c.report_coasting, c.baseline_max_age,
-                      c.hungarian_cost == "max_matches", c.bounds == "code"], dtype=np.int64)
+                      c.hungarian_cost == "max_matches", c.bounds == "code",
+                      c.dt_model == "range"], dtype=np.int64)
     return prm, flags
 
 
@@ -134,10 +135,12 @@ class FastBackend:
     def view(self, name: str):
         return self.cap[name][:int(self.meta[0])]
 
-    def step(self, xyz, lwh, yaw, score):
-        """World-frame detections → the 13 Tracks arrays and the frame number."""
+    def step(self, xyz, lwh, yaw, score, noise):
+        """World-frame detections and their R + D_t (M,2) (an empty (0,2) with the constant
+        D_t) → the 13 Tracks arrays and the frame number."""
         t = int(self.meta[2])
         if self.meta[0] + score.shape[0] > self.args[0].shape[0]:
             self._grow(int(self.meta[0]) + score.shape[0])
-        out = self._step(*self.args, self.meta, xyz, lwh, yaw, score, self.prm, self.flags)
+        out = self._step(*self.args, self.meta, xyz, lwh, yaw, score, noise, self.prm,
+                         self.flags)
         return out, t

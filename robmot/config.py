@@ -14,6 +14,7 @@ Output = Literal["online", "retrospective"]
 ReportBox = Literal["filtered", "detection"]
 CertaintyAs = Literal["variance", "std"]
 HungarianCost = Literal["clipped", "max_matches"]
+DtModel = Literal["constant", "range"]
 Bounds = Literal["paper", "code"]
 
 
@@ -43,6 +44,14 @@ class TrackerConfig:
     use_dt_noise: bool = True      # add D_t to S = H P Hᵀ + R + D_t
     dt_var_x: float = 0.034966     # D_t σ_x²  [m²]
     dt_var_y: float = 0.019720     # D_t σ_y²  [m²]
+    dt_model: DtModel = "constant"  # "constant": D_t = diag(dt_var_x, dt_var_y) along the
+                                   # world axes (the paper; the code's constant 2×2 D);
+                                   # "range": σ²(r) = dt_var + dt_var_r2·r² along the LiDAR's
+                                   # x/y axes at the detection's BEV range r, turned into the
+                                   # world axes with the ego heading (the paper's future work;
+                                   # docs/tracker.md, `robmot calibrate --by-range`)
+    dt_var_x_r2: float = 0.0       # growth of σ_x² with r² (dt_model=range)  [m²/m²]
+    dt_var_y_r2: float = 0.0       # growth of σ_y² with r² (dt_model=range)  [m²/m²]
     r_var: float = 0.0             # R: LiDAR measurement noise variance per axis [m²]
                                    # (paper has R_t; the authors' code has no R: 0)
     p0_pos: float = 2.0            # initial P diagonal, position  [m²]
@@ -78,11 +87,13 @@ class TrackerConfig:
         _check_choice(self, "output", ("online", "retrospective"))
         _check_choice(self, "report_box", ("filtered", "detection"))
         _check_choice(self, "certainty_as", ("variance", "std"))
+        _check_choice(self, "dt_model", ("constant", "range"))
         _check_choice(self, "bounds", ("paper", "code"))
         for name in ("sigma", "dt", "sigma_est_certainty", "score_floor"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"TrackerConfig.{name}: expected > 0, got {getattr(self, name)!r}")
-        for name in ("dt_var_x", "dt_var_y", "r_var", "p0_pos", "p0_vel", "p0_acc", "q_v", "q_a"):
+        for name in ("dt_var_x", "dt_var_y", "dt_var_x_r2", "dt_var_y_r2", "r_var", "p0_pos",
+                     "p0_vel", "p0_acc", "q_v", "q_a"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"TrackerConfig.{name}: expected >= 0, got {getattr(self, name)!r}")
         if self.alpha_conf > self.alpha_nconf:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robmot.config import TrackerConfig
+from robmot.kalman import detection_noise
 from robmot.projection import to_world
 from robmot.types import Detections
 
@@ -108,12 +109,17 @@ def track_sequence(frame, xyz, lwh, yaw, score, config: TrackerConfig | None = N
     if tracker.backend == "numpy":
         rows = _step_frames(tracker, xyz, lwh, yaw, score, bounds, poses)
     else:
+        noise = np.zeros((0, 2))
+        if config.dt_model == "range":      # R + D_t(r) per box, from its LiDAR-frame range
+            heading = (np.zeros(xyz.shape[0]) if poses is None else
+                       np.repeat(np.arctan2(poses[:, 1, 0], poses[:, 0, 0]), np.diff(bounds)))
+            noise = detection_noise(config, xyz, heading)
         if poses is not None:     # frame by frame, exactly as Tracker.step projects
             xyz, yaw = xyz.copy(), yaw.copy()
             for t in range(n_frames):
                 a, b = bounds[t], bounds[t + 1]
                 xyz[a:b], yaw[a:b] = to_world(xyz[a:b], yaw[a:b], poses[t])
-        rows = _sequence_kernel(tracker, xyz, lwh, yaw, score, bounds)
+        rows = _sequence_kernel(tracker, xyz, lwh, yaw, score, noise, bounds)
     frame_, ids, xyz_, lwh_, yaw_, cert, det, conf, matched = rows
     if config.output == "online":
         reported = conf.copy()
@@ -125,14 +131,14 @@ def track_sequence(frame, xyz, lwh, yaw, score, config: TrackerConfig | None = N
     return TrackRows(frame_, ids, xyz_, lwh_, yaw_, cert, det, conf, matched, reported)
 
 
-def _sequence_kernel(tracker, xyz, lwh, yaw, score, bounds):
+def _sequence_kernel(tracker, xyz, lwh, yaw, score, noise, bounds):
     from robmot import _kernels
 
     prm, flags = _kernels.parameters(tracker.config, tracker.kf)
     c = np.ascontiguousarray        # the ahead-of-time kernel trusts dtypes and layouts
     ri, rf, rb, _ = _kernels.kernels().sequence(
         c(xyz, np.float64), c(lwh, np.float64), c(yaw, np.float64), c(score, np.float64),
-        c(bounds, np.int64), prm, flags)
+        c(noise, np.float64), c(bounds, np.int64), prm, flags)
     return (ri[:, 0].copy(), ri[:, 1].copy(), rf[:, 0:3].copy(), rf[:, 3:6].copy(),
             rf[:, 6].copy(), rf[:, 7].copy(), ri[:, 2].copy(), rb[:, 0].copy(), rb[:, 1].copy())
 

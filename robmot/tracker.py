@@ -22,7 +22,7 @@ from robmot.association import associate
 from robmot.cache import too_old, uncertain
 from robmot.config import TrackerConfig
 from robmot.gate import observational_gate
-from robmot.kalman import CAFilterBank
+from robmot.kalman import CAFilterBank, detection_noise
 from robmot.projection import to_world
 from robmot.types import Detections, Tracks
 from robmot.validity import certainty_increment, effective_score
@@ -111,7 +111,10 @@ class Tracker:
 
         # C. update the matched tracks
         if ti.size:
-            self.x[ti], self.P[ti] = self.kf.update(self.x[ti], self.P[ti], xyz[di, :2])
+            noise = None
+            if c.dt_model == "range":    # R + D_t(r) of each detection, world axes
+                noise = detection_noise(c, detections.xyz[di], _heading(ego_pose))
+            self.x[ti], self.P[ti] = self.kf.update(self.x[ti], self.P[ti], xyz[di, :2], noise)
             # D. validity: d = t − (k + 1) frames of absence
             if c.use_validity:
                 d = (t - self.last[ti] - 1).astype(np.float64)
@@ -148,8 +151,10 @@ class Tracker:
     def _step_fast(self, detections, ego_pose) -> Tracks:
         """The same pipeline in one compiled call (robmot/_fast.py)."""
         xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
+        noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
+                 if self.config.dt_model == "range" else _NO_NOISE)
         (ids, xyz, xyz_pred, lwh, yaw, vel, P_diag, confirmed, f, matched, det_index, score,
-         reported), t = self._fast.step(xyz, detections.lwh, yaw, detections.score)
+         reported), t = self._fast.step(xyz, detections.lwh, yaw, detections.score, noise)
         return Tracks(ids=ids, xyz=xyz, xyz_pred=xyz_pred, lwh=lwh, yaw=yaw, velocity=vel,
                       P_diag=P_diag, confirmed=confirmed, certainty=f, matched=matched,
                       det_index=det_index, score=score, reported=reported, frame=t)
@@ -209,6 +214,16 @@ class Tracker:
                       confirmed=self.confirmed.copy(), certainty=self.f.copy(),
                       matched=matched, det_index=det_index, score=score, reported=reported,
                       frame=t)
+
+
+_NO_NOISE = np.zeros((0, 2))          # dt_model="constant": the kernels read the constant pair
+
+
+def _heading(ego_pose) -> float:
+    """The heading an ego pose adds, as to_world applies it: atan2(R10, R00) [rad]."""
+    if ego_pose is None:
+        return 0.0
+    return float(np.arctan2(ego_pose[1, 0], ego_pose[0, 0]))
 
 
 def _resolve_backend(backend: str) -> str:

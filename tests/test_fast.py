@@ -212,6 +212,18 @@ def test_same_tracks_with_switches(overrides):
     assert run_both(preset("second", **overrides), frames) > 500
 
 
+RANGE_DT = dict(dt_model="range", dt_var_x=0.013, dt_var_x_r2=2.0e-5, dt_var_y=0.0034,
+                dt_var_y_r2=7.8e-6)
+
+
+@pytest.mark.parametrize("assoc", ["hungarian", "greedy"])
+def test_same_tracks_with_range_dt_and_a_turning_ego(assoc):
+    frames = random_stream(31, frames=150)
+    cfg = preset("pvrcnn", association=assoc, **RANGE_DT)
+    assert run_both(cfg, frames, random_poses(31, len(frames))) > 1000
+    assert run_both(cfg.replace(use_dt_noise=False, r_var=0.02), frames) > 1000
+
+
 def test_same_tracks_when_dense_enough_for_the_grid():
     """Enough detections × tracks that the grid (not the scan) makes the candidate pairs."""
     frames = random_stream(7, frames=60, n_cars=120, n_clutter=80, span=120.0)

@@ -4,7 +4,7 @@ import pytest
 from filterpy.kalman import KalmanFilter
 
 from robmot import Detections, Tracker, preset
-from robmot.kalman import CAFilterBank, full_matrices
+from robmot.kalman import CAFilterBank, detection_noise, full_matrices
 
 DT, QV, QA = 0.1, 0.1, 0.01
 P0 = (2.0, 4.0, 8.0)
@@ -93,3 +93,81 @@ def test_process_noise_is_symmetric_psd(dt):
     _, Q, _ = full_matrices(dt, QV, QA)
     np.testing.assert_allclose(Q, Q.T)
     assert np.linalg.eigvalsh(Q).min() > -1e-15
+
+
+# --- dt_model="range": D_t(r) along the LiDAR axes, turned into the world axes ---------------
+
+def test_detection_noise_grows_with_range_and_turns_with_the_ego():
+    cfg = preset("casa", dt_model="range", dt_var_x=0.01, dt_var_x_r2=2e-5, dt_var_y=0.003,
+                 dt_var_y_r2=5e-6, r_var=0.001)
+    xyz = np.array([[0.0, 0.0, 0.0], [30.0, 40.0, 1.0]])          # r = 0 and 50 m
+    n = detection_noise(cfg, xyz, 0.0)
+    np.testing.assert_allclose(n, [[0.011, 0.004], [0.011 + 2e-5 * 2500, 0.004 + 5e-6 * 2500]])
+    # a quarter turn of the ego: the LiDAR's x (forward) variance is now along world y
+    np.testing.assert_allclose(detection_noise(cfg, xyz, np.pi / 2), n[:, ::-1], atol=1e-15)
+    # at 45 degrees each world axis sees the mean of the two
+    np.testing.assert_allclose(detection_noise(cfg, xyz, np.pi / 4), np.repeat(
+        n.mean(axis=1, keepdims=True), 2, axis=1), atol=1e-15)
+    assert np.all(detection_noise(cfg.replace(use_dt_noise=False), xyz, 0.3) == 0.001)
+
+
+def test_range_model_with_no_growth_is_the_constant_model_bit_for_bit():
+    rng = np.random.default_rng(5)
+    frames = [Detections(np.c_[rng.uniform(-40, 40, (9, 2)), np.zeros(9)],
+                         np.tile([4.5, 1.8, 1.5], (9, 1)), np.zeros(9), rng.uniform(0, 9, 9))
+              for _ in range(60)]
+    for backend in ("numpy", "numba"):
+        a = Tracker(preset("casa"), backend=backend)
+        b = Tracker(preset("casa", dt_model="range"), backend=backend)
+        for d in frames:
+            ta, tb = a.step(d), b.step(d)
+            np.testing.assert_array_equal(ta.xyz, tb.xyz)
+            np.testing.assert_array_equal(ta.P_diag, tb.P_diag)
+
+
+def _pose(theta, t):
+    p = np.eye(4)
+    p[:2, :2] = [[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]]
+    p[:2, 3] = t
+    return p
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_tracker_with_range_dt_equals_filterpy_per_track(backend):
+    """filterpy with each measurement's own R = diag(R + D_t(r)) in world axes, a turning ego."""
+    rng = np.random.default_rng(11)
+    cfg = preset("pvrcnn", alpha_legit=1e9, alpha_conf=-1e9, alpha_nconf=-1e9,
+                 dt_model="range", dt_var_x=0.013, dt_var_x_r2=2e-5, dt_var_y=0.0034,
+                 dt_var_y_r2=8e-6)
+    tracker = Tracker(cfg, backend=backend)
+    n = 5
+    start = np.stack([10.0 + np.arange(n) * 15.0, rng.uniform(-8, 8, n)], axis=1)   # world
+    vel = np.stack([np.full(n, 2.0), rng.normal(0, 0.5, n)], axis=1)
+    F, Q, H = full_matrices(cfg.dt, cfg.q_v, cfg.q_a)
+    refs = {}
+    for k in range(120):
+        pose = _pose(0.01 * k, [0.5 * k * 0.1, 0.0])
+        world = start + vel * cfg.dt * k
+        seen = np.flatnonzero((rng.random(n) > 0.25) | (k == 0))
+        zw = world[seen] + rng.normal(0, 0.1, (seen.size, 2))
+        # into the LiDAR frame of this pose: x_l = Rᵀ (x_w − t)
+        zl = (zw - pose[:2, 3]) @ pose[:2, :2]
+        dets = Detections(np.c_[zl, np.zeros(seen.size)], np.tile([4.5, 1.8, 1.5], (seen.size, 1)),
+                          np.zeros(seen.size), np.full(seen.size, 5.0))
+        noise = detection_noise(cfg, dets.xyz, 0.01 * k)
+        out = tracker.step(dets, pose)
+        for tid, di, m, xyz, xp in zip(out.ids, out.det_index, out.matched, out.xyz, out.xyz_pred):
+            if tid not in refs:
+                kf = KalmanFilter(dim_x=6, dim_z=2)
+                kf.F, kf.Q, kf.H = F, Q, H
+                kf.P = np.diag([2.0, 2.0, 4.0, 4.0, 8.0, 8.0])
+                kf.x = np.array([*xyz[:2], 0, 0, 0, 0], dtype=float).reshape(6, 1)
+                refs[tid] = kf
+                continue
+            ref = refs[tid]
+            ref.predict()
+            np.testing.assert_allclose(xp[:2], ref.x[:2, 0], atol=1e-9)
+            if m:
+                ref.update(zw[di].reshape(2, 1), R=np.diag(noise[di]))
+            np.testing.assert_allclose(xyz[:2], ref.x[:2, 0], atol=1e-9)
+    assert len(refs) == n

@@ -177,10 +177,15 @@ def test_ahead_of_time_kernels_equal_the_jit():
     frames = random_stream(12, frames=80)
     frame, xyz, lwh, yaw, score = flatten(frames)
     bounds = np.searchsorted(frame, np.arange(len(frames) + 1)).astype(np.int64)
-    for cfg in (preset("casa"), preset("second", association="greedy", report_coasting=True)):
+    from robmot.kalman import detection_noise
+
+    for cfg in (preset("casa"), preset("second", association="greedy", report_coasting=True),
+                preset("pvrcnn", dt_model="range", dt_var_x_r2=2e-5, dt_var_y_r2=8e-6)):
         tr = Tracker(cfg, backend="numpy")
         prm, flags = _kernels.parameters(cfg, tr.kf)
-        args = (xyz, lwh, yaw, score, bounds, prm, flags)
+        rng_noise = cfg.dt_model == "range"
+        noise = detection_noise(cfg, xyz, 0.0) if rng_noise else np.zeros((0, 2))
+        args = (xyz, lwh, yaw, score, noise, bounds, prm, flags)
         a, b = aot.sequence_kernel(*args), _fast.sequence_kernel(*args)
         assert a[3] == b[3] and a[0].shape[0] > 1000
         for x, y in zip(a[:3], b[:3]):
@@ -190,8 +195,9 @@ def test_ahead_of_time_kernels_equal_the_jit():
         fb._step = _fast.step_kernel
         assert fa._step is aot.step_kernel
         for d in frames:
-            (oa, ta), (ob, tb) = fa.step(d.xyz, d.lwh, d.yaw, d.score), \
-                fb.step(d.xyz, d.lwh, d.yaw, d.score)
+            nz = detection_noise(cfg, d.xyz, 0.0) if rng_noise else np.zeros((0, 2))
+            (oa, ta), (ob, tb) = fa.step(d.xyz, d.lwh, d.yaw, d.score, nz), \
+                fb.step(d.xyz, d.lwh, d.yaw, d.score, nz)
             assert ta == tb
             for x, y in zip(oa, ob):
                 np.testing.assert_array_equal(x, y)
