@@ -45,7 +45,8 @@ VARIANTS: dict[str, tuple[str, dict, str | None]] = {
     "bounds=code": ("code choice alone: drop score < α_conf, match distance < σ",
                     {"bounds": "code"}, None),
     "writing=code": ("code choice alone: track the bottom-face centre, write the C++'s rows "
-                     "(LiDAR 0<x<120, |y|<120, box in the image) and projected 2D boxes", {},
+                     "(LiDAR 0 < x < 120, −120 < y < 120, box in the image) and projected 2D "
+                     "boxes", {},
                      "code"),
     "robmot-no-dt": ("robmot without D_t", {"use_dt_noise": False}, None),
     "robmot-code-no-dt": ("robmot-code without D_t", {**_CODE, "use_dt_noise": False}, "code"),
@@ -109,6 +110,14 @@ def run_job(job: Job, tracks_root: str) -> dict:
                          writing=CODE_WRITING if writing == "code" else Writing(),
                          sequences=seqs)
         info = {"frames": s.frames, "rows": s.rows, "track_s": round(s.track_s, 4)}
+        if job.name == "robmot-code":      # against the C++ it mirrors, row by row
+            from sim.eval.rows import compare_folders
+
+            t = compare_folders(folder, vendored.reference("authors-cpp", job.detector),
+                                sequences=seqs).total
+            info["cpp_rows"] = {"reference": t.reference, "ours": t.ours, "missing": t.missing,
+                                "extra": t.extra, "conflicts": t.conflicts,
+                                "boxes_differ": t.boxes_differ}
     else:
         folder = vendored.reference(job.name, job.detector)
     r = _evaluation().evaluate(folder, seqs, by_range=job.name in BY_RANGE)
@@ -243,8 +252,17 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
         pap = paper.REF_ANALYSIS
         cells.append(f"{pap['HOTA'][d]['Y']} / {pap['MOTA'][d]['Y']} / {pap['IDSW'][d]['Y']}")
         L.append(f"| {DETECTOR_NAMES[d]} | " + " | ".join(cells) + " |")
-    L += ["", "Each cell: HOTA / MOTA in %, IDSW. `robmot-code` against the C++ it mirrors, "
-          "row by row: see docs/kitti.md.", ""]
+    L += ["", "Each cell: HOTA / MOTA in %, IDSW.", "",
+          "`robmot-code` against the authors' C++ it mirrors, row by row on these sequences "
+          "(rows matched by frame and camera-frame centre, ids one to one; `sim.eval.rows`, "
+          "docs/kitti.md):", "",
+          "| detector | C++ rows | ours | missing | extra | conflicting ids | other 2D box |",
+          "|---|---|---|---|---|---|---|"]
+    for d in DETECTORS:
+        c = _tracker(res, d, "robmot-code")["cpp_rows"]
+        L.append(f"| {DETECTOR_NAMES[d]} | {c['reference']:,} | {c['ours']:,} | {c['missing']} | "
+                 f"{c['extra']} | {c['conflicts']} | {c['boxes_differ']} |")
+    L.append("")
     # ref_analysis
     L += ["## Table ref_analysis on real detections: with and without D_t", "",
           "| metric | tracker | D_t | " + " | ".join(d_names) + " |",
@@ -410,8 +428,13 @@ def _findings(res: dict) -> list[str]:
                              "report_box=detection", "bounds=code", "writing=code")) + ".")
     cpp = [(_get(res, "peer", d, "authors-cpp"), d) for d in DETECTORS]
     diffs = [H(d, "robmot-code") - r["summary"]["HOTA"] for r, d in cpp if r]
-    out.append(f"- **Against the authors' C++** on the same files: `robmot-code` − C++ = "
-               f"{_span(diffs)} HOTA per detector.")
+    rows = [_tracker(res, d, "robmot-code")["cpp_rows"] for d in DETECTORS]
+    same = [r["missing"] == r["extra"] == r["conflicts"] == 0 for r in rows]
+    out.append(f"- **Against the authors' C++** on the same files: `robmot-code` writes the "
+               f"C++'s rows exactly on {sum(same)} of {n} detectors "
+               f"({sum(r['reference'] for r in rows):,} rows; "
+               f"{sum(r['missing'] + r['extra'] + r['conflicts'] for r in rows)} missing, extra "
+               f"or with another id); HOTA differs by {_span(diffs)}.")
     ct = [(H(d, "robmot") - _get(res, "peer", d, "castrack-online")["summary"]["HOTA"])
           for d in DETECTORS]
     ctc = [(H(d, "robmot-code") - _get(res, "peer", d, "castrack-online")["summary"]["HOTA"])

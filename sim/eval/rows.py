@@ -139,12 +139,14 @@ def compare_sequence(ours: KittiSequence, ref: KittiSequence, name: str = "",
 
 
 def compare_folders(ours_dir, ref_dir, tol: float = TOLERANCE,
-                    box_tol: float = BOX_TOLERANCE) -> RowComparison:
-    """Every sequence of either folder (a sequence one folder lacks counts as empty there)."""
+                    box_tol: float = BOX_TOLERANCE, sequences=None) -> RowComparison:
+    """Every sequence of either folder (a sequence one folder lacks counts as empty there),
+    or only those named in `sequences`."""
     ours = {sequence_name(p): p for p in sequence_files(ours_dir, "tracking results")}
     ref = {sequence_name(p): p for p in sequence_files(ref_dir, "reference")}
+    names = sorted(set(ours) | set(ref)) if sequences is None else sorted(sequences)
     out = []
-    for name in sorted(set(ours) | set(ref)):
+    for name in names:
         a, b = (_read(d.get(name)) for d in (ours, ref))
         out.append(compare_sequence(a, b, name, tol, box_tol))
     return RowComparison(tuple(out))
