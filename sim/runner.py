@@ -17,14 +17,14 @@ Run folder (KITTI tracking layouts in each frame's ego camera coordinates, DESIG
     metrics.json              sim.metrics.evaluate
     config.yaml               resolved scenario + tracker config, seeds, versions (written last)
 
-The folder is built as a hidden sibling `.DIR.tmp-<pid>` and renamed into place only when
-complete, so an error leaves nothing half-written. Same scenario + seed ⇒ byte-identical files.
+The folder is built as a hidden sibling `.DIR.tmp-<pid>-<random>` and renamed into place only
+when complete, so an error leaves nothing half-written; an existing --out is replaced only
+when it is a run folder (its `.robmot-run` marker and nothing but a run's files:
+sim.io.outdir). Same scenario + seed ⇒ byte-identical files.
 """
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -226,22 +226,17 @@ def versions() -> dict:
 # run folder
 # --------------------------------------------------------------------------------------------
 def _check_out_dir(out_dir: Path) -> None:
-    """Refuse to replace a folder that is not a previous run (never delete a user's files)."""
-    if out_dir.exists():
-        if not out_dir.is_dir():
-            raise UserError(f"{out_dir}: --out exists and is not a folder")
-        if any(out_dir.iterdir()) and not (out_dir / "config.yaml").is_file():
-            raise UserError(f"{out_dir}: --out exists and is not a run folder (no config.yaml); "
-                            "choose another folder")
+    """Refuse, before any work, a folder that is not a previous run (never delete a user's
+    files): sim.io.outdir.RUN."""
+    from sim.io.outdir import RUN, check_target
+
+    check_target(out_dir, RUN, "--out")
 
 
 def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict) -> None:
-    _check_out_dir(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_dir.parent / f".{out_dir.name}.tmp-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    try:
+    from sim.io.outdir import RUN, staged
+
+    with staged(out_dir, RUN, "--out") as tmp:
         for sub in ("truth", "detections", "detections_meta", "tracks"):
             (tmp / sub).mkdir(parents=True)
         poses = np.stack([f.ego_pose for f in truth])
@@ -253,20 +248,6 @@ def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict)
             json.dumps(metrics, indent=2, sort_keys=True, allow_nan=False) + "\n")
         (tmp / "config.yaml").write_text(
             yaml.safe_dump(config, sort_keys=False, width=100, default_flow_style=None))
-        _swap_into_place(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-def _swap_into_place(tmp: Path, out_dir: Path) -> None:
-    old = None
-    if out_dir.exists():
-        old = out_dir.parent / f".{out_dir.name}.old-{os.getpid()}"
-        os.replace(out_dir, old)
-    os.replace(tmp, out_dir)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def kitti_types(kind_codes: np.ndarray) -> np.ndarray:

@@ -16,8 +16,8 @@ from sim.runner import oracle_config, run_scenario
 from sim.scenario import load_scenario
 
 NAMED = ("parked_drift", "prolonged_occlusion", "distant_objects", "ghost_storm", "dense_traffic")
-FILES = ("truth/0000.txt", "detections/0000.txt", "detections_meta/0000.txt", "tracks/0000.txt",
-         "metrics.json", "config.yaml")
+FILES = (".robmot-run", "truth/0000.txt", "detections/0000.txt", "detections_meta/0000.txt",
+         "tracks/0000.txt", "metrics.json", "config.yaml")
 
 
 @pytest.fixture(autouse=True)
@@ -112,9 +112,14 @@ def test_rerun_into_existing_run_folder_replaces_it_but_never_a_user_folder(tmp_
     s = load_scenario("ghost_storm", ["duration=1"])
     out = tmp_path / "run"
     run_scenario(s, out_dir=out)
-    (out / "stale.txt").write_text("old")
+    assert (out / ".robmot-run").is_file()
+    (out / "metrics.json").write_text("old")
     run_scenario(s, out_dir=out)
-    assert not (out / "stale.txt").exists() and (out / "config.yaml").is_file()
+    assert (out / "metrics.json").read_text() != "old" and (out / "config.yaml").is_file()
+    (out / "stale.txt").write_text("old")          # not a file a run writes: refused
+    with pytest.raises(UserError, match="'stale.txt', which robmot did not write"):
+        run_scenario(s, out_dir=out)
+    assert (out / "stale.txt").read_text() == "old"
     user = tmp_path / "mine"
     user.mkdir()
     (user / "thesis.tex").write_text("precious")

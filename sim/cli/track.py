@@ -5,8 +5,10 @@ Reads every DET_DIR/NNNN.txt (18-column tracking layout with track id -1 and a s
 sequence with a fresh tracker, and writes OUT_DIR/NNNN.txt in the 18-column KITTI tracking
 layout: frame id Car 0 0 alpha x1 y1 x2 y2 h w l x y z rotation_y score. The 2D box is the
 matched detection's (-1 -1 -1 -1 when coasting); the score column is the track's validity
-score f_t. Every input file is parsed and checked before anything is written, and every
-output file is written atomically.
+score f_t. Every input file is parsed and checked before anything is written. OUT_DIR is
+built beside and swapped into place whole (a failure leaves it as it was); an existing
+OUT_DIR is replaced only when an earlier `robmot track` wrote it (its .robmot-tracks marker
+and nothing but NNNN.txt files), any other non-empty folder is refused.
 
 Coordinates: KITTI camera boxes (bottom centre) are moved to the LiDAR frame (box centre) with
 --calib DIR/NNNN.txt (R_rect · Tr_velo_cam) or, without it, the camera axes at the sensor
@@ -206,6 +208,7 @@ class Summary:
 def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Summary:
     """Parse and check every sequence, then track and write each; returns the counts."""
     from sim.io.kitti import load_sequence, sequence_files, sequence_name
+    from sim.io.outdir import TRACKS, check_target, staged
 
     t0 = time.perf_counter()
     files = sequence_files(det_dir, "detections")
@@ -213,27 +216,27 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None) -> Sum
         if folder is not None and not Path(folder).is_dir():
             raise UserError(f"{folder}: {what} folder not found")
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"{out}: output exists and is not a folder")
     if out.exists() and out.resolve() == Path(det_dir).resolve():
         raise UserError(f"{out}: output folder must differ from the detections folder")
+    check_target(out, TRACKS, "OUT_DIR")     # a user's folder is refused before any work
     loaded = [load_sequence(f, calib_dir, pose_dir) for f in files]
     for f, (seq, _, _) in zip(files, loaded):
         if len(seq) and not seq.has_score:
             raise UserError(f"{f}: detections need a score column (got {seq.layout} layout "
                             "without score)")
-    out.mkdir(parents=True, exist_ok=True)
     s = Summary(sequences=len(files), parse_s=time.perf_counter() - t0)
-    for f, (seq, boxes, calib) in zip(files, loaded):
-        t1 = time.perf_counter()
-        rows, bbox2d = track_boxes(boxes, seq.n_frames, config)
-        t2 = time.perf_counter()
-        write_rows(out / f"{sequence_name(f)}.txt", rows, bbox2d, calib, boxes.ego_pose)
-        s.track_s += t2 - t1
-        s.write_s += time.perf_counter() - t2
-        s.frames += seq.n_frames
-        s.boxes += len(seq)
-        s.tracks += rows.n_tracks
-        s.rows += len(rows)
+    # built beside OUT and swapped into place: whole or not at all (sim.io.outdir)
+    with staged(out, TRACKS, "OUT_DIR") as tmp:
+        for f, (seq, boxes, calib) in zip(files, loaded):
+            t1 = time.perf_counter()
+            rows, bbox2d = track_boxes(boxes, seq.n_frames, config)
+            t2 = time.perf_counter()
+            write_rows(tmp / f"{sequence_name(f)}.txt", rows, bbox2d, calib, boxes.ego_pose)
+            s.track_s += t2 - t1
+            s.write_s += time.perf_counter() - t2
+            s.frames += seq.n_frames
+            s.boxes += len(seq)
+            s.tracks += rows.n_tracks
+            s.rows += len(rows)
     s.seconds = time.perf_counter() - t0
     return s

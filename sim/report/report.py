@@ -62,9 +62,14 @@ class Report:
 
 def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -> Path:
     """Write DIR/report.md and DIR/fig_*.png from DIR/results.parquet; with `publish`, also
-    that folder's README.md (with the one command that regenerates it) and the PNGs.
-    Returns the path of report.md."""
+    that folder's README.md (with the one command that regenerates it) and the PNGs; a
+    non-empty `publish` folder must be a published report (its .robmot-report marker and
+    only README.md and fig_*.png). Returns the path of report.md."""
+    from sim.io.outdir import REPORT, check_target, staged
+
     d = Path(study_dir)
+    if publish is not None:     # refused before any work: a folder that is not ours
+        check_target(publish, REPORT, "--publish")
     res = load_results(d)
     _clear_figures(d)
     rep = Report(res, d)
@@ -74,12 +79,12 @@ def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -
     path.write_text(header(res, f"robmot report {_shown(d)}") + body, encoding="utf-8")
     if publish is not None:
         pub = Path(publish)
-        pub.mkdir(parents=True, exist_ok=True)
-        _clear_figures(pub)
-        for fig in rep.figures:
-            shutil.copyfile(fig, pub / fig.name)
-        (pub / PUBLISH_FILE).write_text(header(res, publish_command(res, pub)) + body,
-                                        encoding="utf-8")
+        # only a folder marked as a published report is replaced, as a whole (sim.io.outdir)
+        with staged(pub, REPORT, "--publish") as tmp:
+            for fig in rep.figures:
+                shutil.copyfile(fig, tmp / fig.name)
+            (tmp / PUBLISH_FILE).write_text(header(res, publish_command(res, pub)) + body,
+                                            encoding="utf-8")
     return path
 
 
