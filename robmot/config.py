@@ -63,6 +63,7 @@ class TrackerConfig:
                                        # detected objects (processDetectedObjectsOnly = true)
 
     def __post_init__(self):
+        _check_types(self)
         _check_choice(self, "association", ("hungarian", "greedy"))
         _check_choice(self, "hungarian_cost", ("clipped", "max_matches"))
         _check_choice(self, "validity_score", ("paper", "code"))
@@ -90,6 +91,28 @@ class TrackerConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def _check_types(cfg) -> None:
+    """bool fields take only True/False (not "no"), int fields integers, float fields finite
+    numbers; a wrong type is a ValueError naming the field, never a TypeError further on."""
+    import math
+    import numbers
+
+    for f in fields(cfg):
+        v, kind = getattr(cfg, f.name), f.type
+        is_bool = isinstance(v, bool) or type(v).__name__ == "bool_"   # numpy's too
+        if kind == "bool":
+            ok, want = is_bool, "true or false"
+        elif kind == "int":
+            ok, want = isinstance(v, numbers.Integral) and not is_bool, "an integer"
+        elif kind == "float":
+            ok = isinstance(v, numbers.Real) and not is_bool and math.isfinite(v)
+            want = "a finite number"
+        else:
+            continue          # Literal choices: _check_choice
+        if not ok:
+            raise ValueError(f"TrackerConfig.{f.name}: expected {want}, got {v!r}")
 
 
 def _check_choice(cfg, name, choices):

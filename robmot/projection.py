@@ -6,10 +6,48 @@ import math
 import numpy as np
 
 
+RIGID_TOL = 1e-3      # max |RᵀR − I| of a pose read from a file with a few decimals
+MAX_TRANSLATION = 1e7  # [m]
+
+
+def pose_problem(pose) -> str | None:
+    """Why a 4x4 LiDAR->world pose is not usable (shape, non-finite, not a rotation plus a
+    translation within RIGID_TOL, translation beyond MAX_TRANSLATION), else None."""
+    pose = np.asarray(pose)
+    if pose.shape != (4, 4):
+        return f"expected a 4x4 matrix, got shape {pose.shape}"
+    if not np.all(np.isfinite(pose)):
+        return "expected finite numbers, got nan/inf"
+    R = pose[:3, :3]
+    # RᵀR = I and det R = +1: a rotation (no scale, shear or mirror)
+    err = float(np.max(np.abs(R.T @ R - np.eye(3))))
+    if err > RIGID_TOL or np.linalg.det(R) <= 0:
+        return (f"expected a rotation (RᵀR = I within {RIGID_TOL:g}, det R = +1), got "
+                f"max |RᵀR − I| = {err:.3g}, det R = {np.linalg.det(R):.3g}")
+    if np.any(np.abs(pose[:3, 3]) > MAX_TRANSLATION):
+        return f"expected a translation within {MAX_TRANSLATION:g} m, got {pose[:3, 3].tolist()}"
+    if np.any(np.abs(pose[3] - (0.0, 0.0, 0.0, 1.0)) > RIGID_TOL):
+        return f"expected the last row 0 0 0 1, got {pose[3].tolist()}"
+    return None
+
+
+def check_pose(pose, where: str = "ego_pose") -> np.ndarray:
+    """The pose as a float64 4x4 array; ValueError naming `where` when it is not usable."""
+    try:
+        arr = np.asarray(pose, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: expected a 4x4 matrix of numbers") from None
+    problem = pose_problem(arr)
+    if problem:
+        raise ValueError(f"{where}: {problem}")
+    return arr
+
+
 def to_world(xyz: np.ndarray, yaw: np.ndarray, ego_pose: np.ndarray | None):
     """Box centres and headings in the world frame. `ego_pose` None means identity."""
     if ego_pose is None:
         return xyz, yaw
+    ego_pose = check_pose(ego_pose)
     R = ego_pose[:3, :3]
     xyz_w = xyz @ R.T + ego_pose[:3, 3]
     yaw_w = yaw + math.atan2(R[1, 0], R[0, 0])

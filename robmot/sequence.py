@@ -16,8 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from robmot.config import TrackerConfig
-from robmot.projection import to_world
+from robmot.projection import check_pose, to_world
 from robmot.types import Detections
+
+# frames a sequence may have (the per-frame bounds and poses are built for every frame)
+MAX_FRAMES = 10_000_000
 
 _ROW_ARRAYS = ("frame", "ids", "xyz", "lwh", "yaw", "certainty", "det_index", "confirmed",
                "matched", "reported")
@@ -86,11 +89,14 @@ def track_sequence(frame, xyz, lwh, yaw, score, config: TrackerConfig | None = N
     dets = Detections(xyz, lwh, yaw, score)
     if len(dets) != frame.shape[0]:
         raise ValueError(f"track_sequence: {frame.shape[0]} frame numbers for {len(dets)} boxes")
+    if frame.size and not (frame.min() >= 0 and frame.max() < MAX_FRAMES):
+        raise ValueError(f"track_sequence: frame numbers must be 0 to {MAX_FRAMES - 1:,}, got "
+                         f"{int(frame.min()) if frame.min() < 0 else int(frame.max())}")
     frame = frame.astype(np.int64)
     last = int(frame.max()) + 1 if frame.size else 0
-    if frame.size and frame.min() < 0:
-        raise ValueError(f"track_sequence: frame numbers must be >= 0, got {int(frame.min())}")
     n_frames = last if n_frames is None else int(n_frames)
+    if not 0 <= n_frames <= MAX_FRAMES:
+        raise ValueError(f"track_sequence: n_frames must be 0 to {MAX_FRAMES:,}, got {n_frames}")
     if n_frames < last:
         raise ValueError(f"track_sequence: n_frames={n_frames} but a box is in frame {last - 1}")
     order = np.argsort(frame, kind="stable")
@@ -99,10 +105,15 @@ def track_sequence(frame, xyz, lwh, yaw, score, config: TrackerConfig | None = N
     lwh, score = dets.lwh[order], dets.score[order]
     poses = None
     if ego_pose is not None:
-        poses = np.asarray(ego_pose, dtype=np.float64)
+        try:
+            poses = np.asarray(ego_pose, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError("track_sequence: ego_pose must be an array of numbers") from None
         if poses.shape != (n_frames, 4, 4):
             raise ValueError(f"track_sequence: ego_pose must have shape ({n_frames}, 4, 4), got "
                              f"{poses.shape}")
+        for t in range(n_frames):
+            check_pose(poses[t], f"track_sequence: ego_pose[{t}]")
 
     tracker = Tracker(config, backend=backend)
     if tracker.backend == "numpy":

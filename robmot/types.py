@@ -11,10 +11,22 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+# |value| beyond this is no box of this world (the filter's arithmetic stays finite under it)
+MAX_ABS = 1e7   # [m] for positions and sizes, native units for scores
+
+
 def _f64(a, shape, name):
-    arr = np.ascontiguousarray(a, dtype=np.float64)
+    try:
+        arr = np.ascontiguousarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"Detections.{name}: expected numbers of shape {shape}") from None
     if arr.ndim != len(shape) or any(s is not None and arr.shape[i] != s for i, s in enumerate(shape)):
         raise ValueError(f"Detections.{name}: expected shape {shape}, got {arr.shape}")
+    bad = ~(np.abs(arr) <= MAX_ABS)          # nan compares False: bad too
+    if bad.any():
+        i = np.argwhere(bad)[0]
+        raise ValueError(f"Detections.{name}: expected finite values with |value| <= "
+                         f"{MAX_ABS:g}, got {arr[tuple(i)]!r} at index {tuple(int(j) for j in i)}")
     return arr
 
 

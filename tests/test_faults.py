@@ -263,3 +263,169 @@ def _dead_pid() -> int:
     p = subprocess.Popen([sys.executable, "-c", "pass"])
     p.wait()
     return p.pid
+
+
+# --------------------------------------------------------------------------------------------
+# 5-7. no silent wrong results: huge, non-finite or degenerate values are refused
+# --------------------------------------------------------------------------------------------
+def casa_lines(n=40) -> list[str]:
+    return gzip.decompress((CASA / "0000.txt.gz").read_bytes()).decode().splitlines()[:n]
+
+
+def write_det(folder: Path, lines, name="0000.txt") -> Path:
+    folder.mkdir(exist_ok=True)
+    (folder / name).write_text("\n".join(lines) + "\n")
+    return folder
+
+
+def with_column(lines, col: int, value: str, row: int = 0):
+    out = list(lines)
+    toks = out[row].split()
+    toks[col] = value
+    out[row] = " ".join(toks)
+    return out
+
+
+def cli(argv, capsys):
+    rc = main(argv)
+    cap = capsys.readouterr()
+    return rc, cap.err.strip()
+
+
+@pytest.mark.parametrize("col,value,message", [
+    (16, "1e308", "column 'score': expected |value| <= 1e+15"),            # 5
+    (14, "1e308", "column 'z': expected |value| <= 1e+07"),                # 5
+    (0, str(2**63 - 1), "column 'frame': expected 0 to 999,999"),          # 6
+    (0, str(2**64), "column 'frame': expected 0 to 999,999"),              # 6
+    (0, str(10**12), "column 'frame': expected 0 to 999,999"),             # 6
+    (12, "nan", "column 'x': expected a finite number"),
+])
+def test_track_refuses_extreme_values_with_file_and_line(tmp_path, capsys, col, value, message):
+    det = write_det(tmp_path / "det", with_column(casa_lines(), col, value, row=3))
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa"], capsys)
+    assert rc == 2 and "0000.txt:4:" in err and message in err and "\n" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_writer_never_writes_inf_and_what_it_writes_reads_back(tmp_path):
+    big = 0.9e15
+    kitti.write_tracking(tmp_path / "0000.txt", [0], [1], "Car", [[1.0, 2.0, 0.0]],
+                         [[4.0, 2.0, 1.5]], [0.1], score=[big])
+    assert kitti.read_sequence(tmp_path / "0000.txt").score[0] == pytest.approx(big)
+    for score in (1e308, float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="refusing to write"):
+            kitti.write_tracking(tmp_path / "0001.txt", [0], [1], "Car", [[1.0, 2.0, 0.0]],
+                                 [[4.0, 2.0, 1.5]], [0.1], score=[score])
+    with pytest.raises(ValueError, match="refusing to write"):
+        kitti.write_tracking(tmp_path / "0001.txt", [0], [1], "Car", [[1e303, 2.0, 0.0]],
+                             [[4.0, 2.0, 1.5]], [0.1], score=[1.0])
+    assert not (tmp_path / "0001.txt").exists()
+
+
+def pose_line(frame, R=np.eye(3), t=(0.0, 0.0, 0.0)) -> str:
+    m = np.column_stack([np.asarray(R, float), np.asarray(t, float)])
+    return f"{frame} " + " ".join(f"{v:.17g}" for v in m.ravel())
+
+
+def _pose_case(tmp_path, poses: list[str]):
+    lines = casa_lines(400)
+    frames = sorted({int(line.split()[0]) for line in lines})
+    lines = [line for line in lines if int(line.split()[0]) <= 3]
+    det = write_det(tmp_path / "det", lines)
+    (tmp_path / "pose").mkdir()
+    (tmp_path / "pose" / "0000.txt").write_text("\n".join(poses) + "\n")
+    return det, frames
+
+
+@pytest.mark.parametrize("bad,message", [
+    (dict(t=(1e308, 0, 0)), "expected a translation within 1e+07 m"),
+    (dict(R=np.zeros((3, 3))), "expected a rotation"),
+    (dict(R=2 * np.eye(3)), "expected a rotation"),
+    (dict(R=np.diag([1.0, 1.0, -1.0])), "expected a rotation"),          # a mirror
+])
+def test_track_refuses_degenerate_poses(tmp_path, capsys, bad, message):
+    poses = [pose_line(f) for f in range(4)]
+    poses[2] = pose_line(2, **bad)
+    det, _ = _pose_case(tmp_path, poses)
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa", "--poses",
+                   str(tmp_path / "pose")], capsys)
+    assert rc == 2 and "0000.txt:3: pose of frame 2" in err and message in err
+
+
+def test_pose_file_longer_than_the_sequence_is_accepted_and_duplicates_refused(tmp_path, capsys):
+    det, _ = _pose_case(tmp_path, [pose_line(f) for f in range(20)])          # 13
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa", "--poses",
+                   str(tmp_path / "pose")], capsys)
+    assert rc == 0, err
+    (tmp_path / "pose" / "0000.txt").write_text(
+        "\n".join([pose_line(f) for f in range(4)] + [pose_line(2)]) + "\n")    # 17
+    rc, err = cli(["track", str(det), str(tmp_path / "out2"), "--preset", "casa", "--poses",
+                   str(tmp_path / "pose")], capsys)
+    assert rc == 2 and "0000.txt:5: frame 2 has a pose already (line 3)" in err
+
+
+def test_pose_frame_numbers_are_bounded(tmp_path, capsys):
+    det, _ = _pose_case(tmp_path, [pose_line(f) for f in range(4)] + [pose_line(10**10)])
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa", "--poses",
+                   str(tmp_path / "pose")], capsys)
+    assert rc == 2 and "0000.txt:5: expected a frame number 0 to 999,999" in err
+
+
+def test_calibration_must_be_rigid(tmp_path, capsys):                              # 17
+    from test_kitti_io import R_RECT, TR_VELO_CAM
+
+    det = write_det(tmp_path / "det", casa_lines())
+    (tmp_path / "calib").mkdir()
+    scaled = [3 * v for v in TR_VELO_CAM]
+    (tmp_path / "calib" / "0000.txt").write_text(
+        "R_rect " + " ".join(map(str, R_RECT)) + "\nTr_velo_cam " + " ".join(map(str, scaled)))
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa", "--calib",
+                   str(tmp_path / "calib")], capsys)
+    assert rc == 2 and "'Tr_velo_cam': expected a rotation" in err
+
+
+@pytest.mark.parametrize("field,value", [("alpha_legit", "nan"), ("dt", "inf"),
+                                         ("sigma", "inf"), ("q_v", "-inf")])
+def test_non_finite_tracker_settings_are_refused(tmp_path, capsys, field, value):
+    det = write_det(tmp_path / "det", casa_lines())
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa", "--set",
+                   f"{field}={value}"], capsys)
+    assert rc == 2 and f"TrackerConfig.{field}: expected a finite number" in err
+
+
+@pytest.mark.parametrize("kw,message", [
+    (dict(sigma="3"), "TrackerConfig.sigma: expected a finite number, got '3'"),      # 17
+    (dict(use_validity="no"), "TrackerConfig.use_validity: expected true or false"),  # 17
+    (dict(baseline_max_age=2.5), "TrackerConfig.baseline_max_age: expected an integer"),
+])
+def test_config_types_are_checked(kw, message):
+    from robmot import preset
+
+    with pytest.raises(ValueError, match=message):
+        preset("casa", **kw)
+
+
+@pytest.mark.parametrize("pose,message", [
+    (np.eye(3), "expected a 4x4 matrix"),                                               # 17
+    ([[1, 2], [3]], "expected a 4x4 matrix"),
+    (np.full((4, 4), np.nan), "expected finite numbers"),
+    (np.diag([2.0, 2.0, 2.0, 1.0]), "expected a rotation"),
+])
+def test_tracker_step_refuses_a_bad_ego_pose(pose, message):
+    from robmot import Detections, Tracker, preset
+
+    for backend in ("numpy", "numba"):
+        with pytest.raises(ValueError, match=message):
+            Tracker(preset("casa"), backend=backend).step(Detections.empty(), pose)
+
+
+@pytest.mark.parametrize("field", ["xyz", "lwh", "yaw", "score"])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf, 1e308])
+def test_detections_refuse_non_finite_and_huge_values(field, value):
+    from robmot import Detections
+
+    arrays = dict(xyz=np.zeros((2, 3)), lwh=np.ones((2, 3)), yaw=np.zeros(2), score=np.ones(2))
+    arrays[field] = arrays[field].copy()
+    arrays[field].flat[1] = value
+    with pytest.raises(ValueError, match=f"Detections.{field}: expected finite values"):
+        Detections(**arrays)

@@ -143,7 +143,7 @@ def test_empty_sequences():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(frame=np.array([0, -1])), "frame numbers must be >= 0"),
+    (dict(frame=np.array([0, -1])), "frame numbers must be 0 to"),
     (dict(frame=np.array([0.0, 1.0])), "1-D integer array"),
     (dict(frame=np.array([0, 1, 2])), "3 frame numbers for 2 boxes"),
     (dict(n_frames=1), "n_frames=1 but a box is in frame 1"),

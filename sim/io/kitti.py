@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robmot.projection import pose_problem
 from sim.errors import InputFormatError, UserError
 from sim.io.files import write_atomic  # noqa: F401  (re-exported for the runner)
 
@@ -56,6 +57,18 @@ _BOX_COLS = ["truncated", "occluded", "alpha", "x1", "y1", "x2", "y2", "h", "w",
              "x", "y", "z", "rotation_y"]
 _FLOAT_COLS = _BOX_COLS + ["score"]
 _INT_RE = re.compile(r"^[+-]?\d+$")
+
+# Bounds every file read or written here keeps (what the writer writes, the reader reads):
+# frame numbers (a day at 10 Hz is 864,000 frames; the pose table is built per frame),
+# |value| of a box number, and of a score (a track's validity score f_t sums its detections'
+# scores over its frames, so it may grow past a detection's bound).
+MAX_FRAME = 999_999
+MAX_ABS = 1e7          # [m] positions and sizes, [px] 2D boxes, [rad] angles
+MAX_ABS_SCORE = 1e15
+
+
+def _limit(col: str) -> float:
+    return MAX_ABS_SCORE if col == "score" else MAX_ABS
 
 # velo -> camera axes when no calibration is given (camera at the sensor origin)
 DEFAULT_VELO_TO_CAM = np.array([[0.0, -1.0, 0.0, 0.0],
@@ -234,10 +247,10 @@ def _column_numpy_array(arr, dtype) -> np.ndarray:
 
 def _first_invalid_row(a: dict):
     """Row index of the first value the format forbids, else None (vectorised check)."""
-    bad = a["frame"] < 0
+    bad = (a["frame"] < 0) | (a["frame"] > MAX_FRAME)
     for c in _FLOAT_COLS:
         if c in a:
-            bad |= ~np.isfinite(a[c])
+            bad |= ~(np.abs(a[c]) <= _limit(c))      # nan/inf too
     care = a["type"] != "DontCare"       # KITTI writes DontCare boxes with size -1
     bad |= care & ((a["h"] < 0) | (a["w"] < 0) | (a["l"] < 0))
     idx = np.flatnonzero(bad)
@@ -276,8 +289,12 @@ def _check_line(tokens, cols, path, lineno) -> list[float]:
             if not _INT_RE.match(tok):
                 raise InputFormatError(path, lineno, f"column '{name}': expected an integer, got {tok!r}")
             v = int(tok)
-            if name == "frame" and v < 0:
-                raise InputFormatError(path, lineno, f"column 'frame': expected >= 0, got {v}")
+            if name == "frame" and not 0 <= v <= MAX_FRAME:
+                raise InputFormatError(path, lineno, f"column 'frame': expected 0 to "
+                                       f"{MAX_FRAME:,}, got {tok}")
+            if name == "track_id" and abs(v) >= 2**63:
+                raise InputFormatError(path, lineno, f"column 'track_id': expected a 64-bit "
+                                       f"integer, got {tok}")
         else:
             try:
                 v = float(tok)
@@ -287,6 +304,9 @@ def _check_line(tokens, cols, path, lineno) -> list[float]:
             if not math.isfinite(v):
                 raise InputFormatError(path, lineno, f"column '{name}': expected a finite "
                                        f"number, got {tok!r}")
+            if abs(v) > _limit(name):
+                raise InputFormatError(path, lineno, f"column '{name}': expected |value| <= "
+                                       f"{_limit(name):g}, got {tok}")
             if name in ("h", "w", "l") and v < 0 and tokens[cols.index("type")] != "DontCare":
                 raise InputFormatError(path, lineno, f"column '{name}': expected a size >= 0, got {v}")
         vals.append(v)
@@ -354,18 +374,21 @@ def read_calib(path) -> Calib:
     r[:3, :3] = found["R_rect"].reshape(3, 3)
     tr = np.eye(4)
     tr[:3, :] = found["Tr_velo_cam"].reshape(3, 4)
-    t = r @ tr
-    if abs(np.linalg.det(t[:3, :3])) < 1e-6:
-        raise InputFormatError(path, None, "R_rect · Tr_velo_cam is singular")
-    return Calib(t)
+    for key, m in (("R_rect", r), ("Tr_velo_cam", tr)):
+        problem = pose_problem(m)     # both are rigid: a rotation (and a translation)
+        if problem:
+            raise InputFormatError(path, None, f"'{key}': {problem}")
+    return Calib(r @ tr)
 
 
 def read_poses(path) -> np.ndarray:
     """``pose/NNNN.txt``: one line per frame, 12 numbers of a 3x4 LiDAR->world pose, optionally
-    led by the frame number (13). Returns (F,4,4); frames never given hold NaN."""
+    led by the frame number (13). Returns (F,4,4); frames never given hold NaN. Each pose
+    must be rigid (robmot.projection.pose_problem), each frame given once, frames <=
+    MAX_FRAME."""
     path = Path(path)
     lines = read_bytes(path, "poses").decode("utf-8", "replace").splitlines()
-    frames, mats = [], []
+    frames, mats, seen = [], [], {}
     for lineno, line in enumerate(lines, 1):
         tokens = line.split()
         if not tokens:
@@ -374,13 +397,24 @@ def read_poses(path) -> np.ndarray:
             raise InputFormatError(path, lineno, f"expected 12 numbers (3x4 pose) or 13 "
                                    f"(frame + pose), got {len(tokens)}")
         if len(tokens) == 13:
-            if not _INT_RE.match(tokens[0]) or int(tokens[0]) < 0:
-                raise InputFormatError(path, lineno, f"expected a frame number >= 0, got {tokens[0]!r}")
+            if not _INT_RE.match(tokens[0]) or not 0 <= int(tokens[0]) <= MAX_FRAME:
+                raise InputFormatError(path, lineno, f"expected a frame number 0 to "
+                                       f"{MAX_FRAME:,}, got {tokens[0]!r}")
             frames.append(int(tokens[0]))
             tokens = tokens[1:]
         else:
             frames.append(len(frames))
-        mats.append(_numbers(tokens, path, lineno))
+        if frames[-1] > MAX_FRAME:
+            raise InputFormatError(path, lineno, f"more than {MAX_FRAME + 1:,} poses")
+        if frames[-1] in seen:
+            raise InputFormatError(path, lineno, f"frame {frames[-1]} has a pose already "
+                                   f"(line {seen[frames[-1]]})")
+        seen[frames[-1]] = lineno
+        m = np.vstack([_numbers(tokens, path, lineno).reshape(3, 4), [0.0, 0.0, 0.0, 1.0]])
+        problem = pose_problem(m)
+        if problem:
+            raise InputFormatError(path, lineno, f"pose of frame {frames[-1]}: {problem}")
+        mats.append(m[:3].ravel())
     n = max(frames) + 1 if frames else 0
     poses = np.full((n, 4, 4), np.nan)
     poses[:, 3, :] = (0.0, 0.0, 0.0, 1.0)
@@ -531,8 +565,13 @@ def sequence_files(folder, what: str = "detections") -> list[Path]:
     by_name: dict[str, Path] = {}
     for p in folder.iterdir():
         m = _SEQ_FILE_RE.fullmatch(p.name)
-        if not (m and p.is_file()):
+        if not m:
             continue
+        if not p.is_file():     # a folder, FIFO or broken link named like a sequence
+            kind = ("a broken symbolic link" if p.is_symlink() and not p.exists() else
+                    "a folder" if p.is_dir() else "not a regular file")
+            raise UserError(f"{p}: named like a sequence file but is {kind}; remove or "
+                            "rename it")
         if m.group(1) in by_name:
             raise UserError(f"{folder}: sequence {m.group(1)} is there twice "
                             f"({by_name[m.group(1)].name} and {p.name}); keep one")
@@ -566,6 +605,8 @@ def load_sequence(path, calib_dir=None, pose_dir=None):
         pose_path = companion(pose_dir, path, "pose")
         poses = read_poses(pose_path)
         poses_for(poses, np.arange(seq.n_frames), pose_path)   # the tracker steps every frame
+        # a pose file may go on past the last detection (the last frames often have none)
+        poses = poses[:seq.n_frames]
         boxes = LidarBoxes(boxes.frame, boxes.track_id, boxes.type, boxes.xyz, boxes.lwh,
                            boxes.yaw, boxes.score, boxes.bbox2d, poses)
     return seq, boxes, calib
@@ -584,6 +625,8 @@ def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None,
     or (K,). bbox2d (K,4) or None (written -1 -1 -1 -1). alpha = ry - atan2(x, z)."""
     frame = np.asarray(frame, dtype=np.int64)
     k = frame.shape[0]
+    if k and not (0 <= frame.min() and frame.max() <= MAX_FRAME):
+        raise ValueError(f"KITTI writer: frame numbers must be 0 to {MAX_FRAME:,}")
     xyz = np.asarray(xyz, dtype=np.float64).reshape(k, 3)
     yaw = np.asarray(yaw, dtype=np.float64).reshape(k)
     lwh = np.asarray(lwh, dtype=np.float64).reshape(k, 3)
@@ -601,7 +644,7 @@ def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None,
     cols += [_nums(loc[:, i], k, decimals) for i in range(3)]
     cols.append(_nums(ry, k, decimals))
     if score is not None:
-        cols.append(_nums(score, k, decimals))
+        cols.append(_nums(score, k, decimals, MAX_ABS_SCORE))
     write_atomic(path, _join_lines(cols, k))
 
 
@@ -656,13 +699,17 @@ def _ints(a):
                    pa.string())
 
 
-def _nums(a, k, decimals):
+def _nums(a, k, decimals, limit=MAX_ABS):
     import pyarrow as pa
     import pyarrow.compute as pc
 
     arr = np.broadcast_to(np.asarray(a, dtype=np.float64), (k,))
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("KITTI writer: refusing to write nan/inf")
+    # checked before rounding, which overflows to inf for |x| >~ 1.8e302; the bound is the
+    # reader's, so whatever is written here reads back
+    bad = ~(np.abs(arr) <= limit)
+    if bad.any():
+        raise ValueError(f"KITTI writer: refusing to write {arr[bad][0]!r} (nan, inf or "
+                         f"|value| > {limit:g})")
     # round in numpy (the nearest double to a 6-decimal number prints as that number);
     # + 0.0 turns the -0.0 rounding leaves into 0
     return pc.cast(_f64_array(np.round(arr, decimals) + 0.0), pa.string())
