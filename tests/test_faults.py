@@ -429,3 +429,46 @@ def test_detections_refuse_non_finite_and_huge_values(field, value):
     arrays[field].flat[1] = value
     with pytest.raises(ValueError, match=f"Detections.{field}: expected finite values"):
         Detections(**arrays)
+
+
+# --------------------------------------------------------------------------------------------
+# 8. a bad study record is redone, never mixed into the table
+# --------------------------------------------------------------------------------------------
+TINY = {"name": "tiny", "scenarios": ["prolonged_occlusion"], "trackers": ["robmot"],
+        "seeds": [0, 1], "grid": {"noise.sigma_scale": [1.0]}, "set": {"duration": 1.0}}
+
+
+@pytest.fixture
+def own_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("ROBMOT_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+def write_study(path: Path, data: dict) -> Path:
+    import yaml
+
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize("change", [
+    {"metrics": {"MOTA": "0.5"}}, {"metrics": {"MOTA": [1]}}, {"seed": "0"}, {"params": None},
+    {"wall_s": "fast"}])
+def test_an_invalid_record_is_redone_and_the_table_stays_typed(tmp_path, own_cache, capsys, change):
+    import json
+
+    from sim.study import read_table, run_study, study_from_dict
+
+    study = study_from_dict(TINY)
+    out = tmp_path / "out"
+    run_study(study, out, workers=1, progress=False)
+    victim = out / "results.d" / f"{study.runs[0].run_id}.json"
+    rec = json.loads(victim.read_text())
+    for k, v in change.items():
+        rec[k] = {**rec[k], **v} if isinstance(v, dict) and isinstance(rec[k], dict) else v
+    victim.write_text(json.dumps(rec))
+    again = run_study(study, out, workers=1, progress=False)
+    assert (again.ran, again.skipped) == (1, 1)
+    assert "invalid record" in capsys.readouterr().err
+    table = read_table(out)
+    assert str(table.schema.field("MOTA").type) == "double"
+    assert str(table.schema.field("seed").type) == "int64"

@@ -67,7 +67,9 @@ def run_study(study, out_dir, *, executor: str = "local", workers: int | None = 
         raise UserError("--address needs --executor ray")
     out_dir = Path(out_dir)
     _claim_folder(study, out_dir)
-    done = read_records(out_dir)
+    bad: dict[str, str] = {}
+    done = read_records(out_dir, bad)
+    _say_invalid(study, out_dir, bad)
     todo = [r for r in study.runs if r.run_id not in done]
     skipped = len(study.runs) - len(todo)
     ran = failed = 0
@@ -108,6 +110,15 @@ def run_study(study, out_dir, *, executor: str = "local", workers: int | None = 
     write_table(build_table(study, read_records(out_dir)), table_path)
     return StudyOutcome(out_dir, table_path, len(study.runs), skipped, ran, failed, n_workers,
                         time.perf_counter() - t0, warm_s, run_s)
+
+
+def _say_invalid(study, out_dir: Path, bad: dict[str, str]) -> None:
+    """One line per invalid record of this study's runs: it is run again, never mixed in."""
+    ours = {r.run_id for r in study.runs}
+    for rid, why in sorted(bad.items()):
+        if rid in ours:
+            print(f"{out_dir / 'results.d' / (rid + '.json')}: invalid record ({why}); "
+                  "the run is done again", file=sys.stderr)
 
 
 def _prime(todo: list, ctx: Context, out_dir: Path) -> list:

@@ -79,19 +79,45 @@ def write_record(out_dir: Path, record: dict) -> None:
                  json.dumps(record, sort_keys=False) + "\n")
 
 
-def read_records(out_dir: Path) -> dict[str, dict]:
-    """run_id → record, for every readable record in DIR/results.d (an unreadable one is not
-    finished: it is run again)."""
+def read_records(out_dir: Path, bad: dict | None = None) -> dict[str, dict]:
+    """run_id → record, for every valid record in DIR/results.d. An unreadable or invalid
+    one (record_problem) is not finished: it is left out, so the run is done again, and
+    put in `bad` (run_id → why) when given."""
     folder = Path(out_dir) / RESULTS_DIR
     out = {}
     for p in sorted(folder.glob("*.json")) if folder.is_dir() else ():
         try:
             rec = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
-        if isinstance(rec, dict) and rec.get("run_id") == p.stem and "metrics" in rec:
+        except (OSError, ValueError) as exc:
+            problem = f"not readable JSON ({exc})"
+        else:
+            problem = record_problem(rec, p.stem)
+        if problem is None:
             out[p.stem] = rec
+        elif bad is not None:
+            bad[p.stem] = problem
     return out
+
+
+def record_problem(rec, run_id: str) -> str | None:
+    """Why a results.d record is not a finished run's, else None: every field of the
+    layout with its type, every metric a number, true/false or null (one string among
+    numbers would turn the whole table column into strings)."""
+    if not isinstance(rec, dict):
+        return "not a JSON object"
+    if rec.get("run_id") != run_id:
+        return f"run_id {rec.get('run_id')!r} differs from the file name"
+    for key, kind in (("study", str), ("scenario", str), ("tracker", str), ("seed", int),
+                      ("params", dict), ("metrics", dict)):
+        if not isinstance(rec.get(key), kind) or isinstance(rec.get(key), bool):
+            return f"field '{key}': expected {kind.__name__}, got {rec.get(key)!r:.60}"
+    for k, v in rec["metrics"].items():
+        if not (v is None or isinstance(v, (bool, int, float))):
+            return f"metric '{k}': expected a number, true/false or null, got {v!r:.60}"
+    wall = rec.get("wall_s")
+    if not (wall is None or (isinstance(wall, (int, float)) and not isinstance(wall, bool))):
+        return f"field 'wall_s': expected a number, got {wall!r:.60}"
+    return None
 
 
 # --------------------------------------------------------------------------------------------
