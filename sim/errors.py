@@ -23,3 +23,8 @@ class InputFormatError(UserError):
         self.path, self.line, self.problem = str(path), line, problem
         loc = f"{path}:{line}" if line is not None else f"{path}"
         super().__init__(f"{loc}: {problem}")
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C (sim.cli), so that every clean stop
+    path (study workers ended, temporary folders removed) runs for it too."""

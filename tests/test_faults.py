@@ -472,3 +472,121 @@ def test_an_invalid_record_is_redone_and_the_table_stays_typed(tmp_path, own_cac
     table = read_table(out)
     assert str(table.schema.field("MOTA").type) == "double"
     assert str(table.schema.field("seed").type) == "int64"
+
+
+# --------------------------------------------------------------------------------------------
+# 9, 11, 12. signals and processes
+# --------------------------------------------------------------------------------------------
+def _children(pid: int) -> list[int]:
+    out = []
+    for p in Path("/proc").iterdir():
+        if p.name.isdigit():
+            try:
+                stat = (p / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(p.name))
+    return out
+
+
+def _running(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def _start_study(tmp_path, seeds=40, workers=2, code="import sys; from sim.cli import main; "
+                 "sys.exit(main())"):
+    path = write_study(tmp_path / "s.yaml", dict(TINY, seeds={"count": seeds},
+                                                 set={"duration": 4.0}))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-c", code, "study", str(path), "--out", str(out), "--workers",
+           str(workers), "--no-report", "--quiet"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "PYTHONPATH": str(REPO),
+                                            "ROBMOT_CACHE": str(tmp_path / "cache")})
+    return proc, out
+
+
+def _wait_for_workers(proc, n: int, timeout: float = 60.0) -> list[int]:
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        kids = [k for k in _children(proc.pid) if _running(k)]
+        if len(kids) >= n:
+            return kids
+        time.sleep(0.05)
+    raise AssertionError("the study's pool never started")
+
+
+def _all_gone(pids, timeout: float = 10.0) -> bool:
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not any(_running(p) for p in pids):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_sigterm_to_the_study_driver_ends_its_workers(tmp_path):
+    import signal
+
+    proc, out = _start_study(tmp_path)
+    kids = _wait_for_workers(proc, 2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)           # returns: no worker holds our pipes
+    assert proc.returncode == 143, err
+    assert "run the same command again to resume" in err
+    assert _all_gone(kids)
+
+
+def test_sigkill_to_the_study_driver_ends_its_workers_too(tmp_path):
+    import signal
+
+    proc, out = _start_study(tmp_path)
+    kids = _wait_for_workers(proc, 2)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert _all_gone(kids)                          # PR_SET_PDEATHSIG
+
+
+def test_a_second_study_into_the_same_folder_is_refused(tmp_path, own_cache, capsys):
+    proc, out = _start_study(tmp_path)
+    try:
+        _wait_for_workers(proc, 2)
+        rc = main(["study", str(tmp_path / "s.yaml"), "--out", str(out), "--workers", "1",
+                   "--no-report", "--quiet"])
+        err = capsys.readouterr().err
+        assert rc == 2 and f"another `robmot study` (pid {proc.pid}) is running" in err
+    finally:
+        proc.kill()
+        proc.communicate(timeout=60)
+
+
+SIGTERM_IN_WRITE = """
+import os, signal, sys
+import sim.runner as runner
+real = runner.write_tracks
+def write_tracks(*a, **kw):
+    real(*a, **kw)
+    os.kill(os.getpid(), signal.SIGTERM)
+runner.write_tracks = write_tracks
+from sim.cli import main
+sys.exit(main())
+"""
+
+
+def test_sigterm_during_the_final_write_of_a_run_leaves_no_temp_folder(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-c", SIGTERM_IN_WRITE, "run", "parked_drift",
+                           "--set", "duration=1", "--out", str(out), "--quiet"], cwd=REPO,
+                          capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert proc.returncode == 143, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -241,19 +241,32 @@ def test_failed_runs_are_reported_and_retried(tmp_path):
     assert read_table(tmp_path / "out")["tracker"].to_pylist() == ["robmot"]
 
 
+# Ctrl-C at the worst moment, forced instead of hoped for: the first time the driver forks
+# a pool worker (after the first run, which runs in the driver), a SIGINT lands inside
+# fork's at-fork handlers, where Python used to swallow it ("Exception ignored in
+# _releaseLock") and the study ran to its end with exit 0.
+CTRL_C_AT_FORK = """
+import os, signal, sys
+fired = []
+def ctrl_c():
+    if not fired:
+        fired.append(1)
+        os.kill(os.getpid(), signal.SIGINT)
+os.register_at_fork(after_in_parent=ctrl_c)
+from sim.cli import main
+sys.exit(main())
+"""
+
+
 def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path):
     path = write_study(tmp_path / "s.yaml", dict(TINY, seeds={"count": 30},
                                                  set={"duration": 5.0}))
     out = tmp_path / "out"
-    cmd = [sys.executable, "-c", "import sys; from sim.cli import main; sys.exit(main())",
+    cmd = [sys.executable, "-c", CTRL_C_AT_FORK,
            "study", str(path), "--out", str(out), "--workers", "1", "--no-report", "--quiet"]
     proc = subprocess.Popen(cmd, cwd=REPO, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONPATH": str(REPO)})
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(list((out / "results.d").glob("*.json"))) < 1:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=120)
     saved = len(list((out / "results.d").glob("*.json")))
     assert proc.returncode == 130, err
     assert "run the same command again to resume" in err

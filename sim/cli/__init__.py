@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
-from sim.errors import UserError
+from sim.errors import Terminated, UserError
 
 # name -> (module, one-line help)
 SUBCOMMANDS = {
@@ -51,14 +52,36 @@ def main(argv=None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
+    previous = _raise_on_sigterm()
     try:
         return int(args._run(args) or 0)
     except UserError as exc:
         print(f"robmot {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _raise_on_sigterm():
+    """SIGTERM raises Terminated (a KeyboardInterrupt) in the main thread: a study ends its
+    workers and a write removes its temporary folder, as on Ctrl-C. The previous handler,
+    or None when not in the main thread."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise Terminated()
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 if __name__ == "__main__":

@@ -66,7 +66,15 @@ def run_study(study, out_dir, *, executor: str = "local", workers: int | None = 
     if address and executor != "ray":
         raise UserError("--address needs --executor ray")
     out_dir = Path(out_dir)
-    _claim_folder(study, out_dir)
+    try:
+        _claim_folder(study, out_dir)
+        return _run_claimed(study, out_dir, executor, workers, address, keep_runs, progress, t0)
+    finally:
+        _unlock()
+
+
+def _run_claimed(study, out_dir: Path, executor, workers, address, keep_runs, progress,
+                 t0) -> StudyOutcome:
     bad: dict[str, str] = {}
     done = read_records(out_dir, bad)
     _say_invalid(study, out_dir, bad)
@@ -135,10 +143,55 @@ def _prime(todo: list, ctx: Context, out_dir: Path) -> list:
     return todo[1:]
 
 
+LOCK_FILE = ".robmot-study.lock"
+_LOCK_FD: int | None = None
+
+
+def _lock(out_dir: Path) -> None:
+    """Hold an exclusive lock on DIR for this start: a second study started into the same
+    folder is refused (both would run every run). The kernel drops it when we exit."""
+    import fcntl
+    import os
+
+    global _LOCK_FD
+    path = out_dir / LOCK_FILE
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise UserError(f"{out_dir}: another `robmot study` (pid {holder}) is running into "
+                        "this folder; wait for it to finish or choose another --out") from None
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    _LOCK_FD = fd
+
+
+def _unlock() -> None:
+    import os
+
+    global _LOCK_FD
+    if _LOCK_FD is not None:
+        os.close(_LOCK_FD)
+        _LOCK_FD = None
+
+
+def release_lock_in_child() -> None:
+    """A forked worker closes its copy of the lock's descriptor (the driver keeps it)."""
+    _unlock()
+
+
 def _claim_folder(study, out_dir: Path) -> None:
     marker = out_dir / "study.yaml"
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"{out_dir}: --out exists and is not a folder")
+    if out_dir.is_dir() and not marker.is_file() and any(
+            p.name != LOCK_FILE for p in out_dir.iterdir()):
+        raise UserError(f"{out_dir}: --out is a folder that is not a study folder (no "
+                        "study.yaml); choose another or an empty one")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _lock(out_dir)
     if marker.is_file():
         import yaml
 
@@ -149,10 +202,6 @@ def _claim_folder(study, out_dir: Path) -> None:
         if old != study.name:
             raise UserError(f"{out_dir}: holds the results of study {old!r}, not "
                             f"{study.name!r}; choose another --out")
-    elif out_dir.is_dir() and any(out_dir.iterdir()):
-        raise UserError(f"{out_dir}: --out is a folder that is not a study folder (no "
-                        "study.yaml); choose another or an empty one")
-    out_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(marker, study.text)
 
 

@@ -80,12 +80,36 @@ def run_chunk(kind: str, chunk: list, ctx: Context) -> list[tuple[str, str, obje
 _CTX: Context | None = None
 
 
-def _init_local_worker(ctx: Context) -> None:
+# the signals the driver stops on (sim.cli: SIGTERM is raised as an interrupt too)
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _init_local_worker(ctx: Context, driver_pid: int) -> None:
     global _CTX
     _CTX = ctx
     os.environ.update(ctx.env)
-    # Ctrl-C reaches the whole process group: only the driver handles it (and stops us)
+    # Ctrl-C reaches the whole process group: only the driver handles it (and stops us);
+    # SIGTERM ends a worker at once (the driver's own handler was inherited through fork)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent(driver_pid)
+    from sim.study import driver
+
+    driver.release_lock_in_child()
+
+
+def _die_with_parent(driver_pid: int) -> None:
+    """Linux: SIGTERM this worker when the driver dies, however it dies (SIGKILL too), so no
+    worker lives on holding the caller's pipes."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)     # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):                    # not Linux: the driver's close()
+        return
+    if os.getppid() != driver_pid:                      # it died before prctl took effect
+        os._exit(1)
 
 
 def _local_call(kind: str, chunk: list):
@@ -112,6 +136,28 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+class _held:
+    """Hold SIGINT and SIGTERM while the pool forks. A Ctrl-C that lands inside fork's
+    at-fork handlers was raised there and swallowed ('Exception ignored in _releaseLock'),
+    and the study then ran to its end with exit 0. Here a stop signal only sets a flag
+    (Python runs signal handlers in the main thread, whichever thread the signal reached;
+    blocking it with a signal mask would miss other threads, pyarrow's among them) and is
+    raised through the usual handler once the block ends, in the driver's own code. Forked
+    workers start with this handler and replace it first thing (_init_local_worker)."""
+
+    def __enter__(self):
+        self._caught: list[int] = []
+        self._old = {sig: signal.signal(sig, lambda signum, frame: self._caught.append(signum))
+                     for sig in _STOP_SIGNALS}
+
+    def __exit__(self, *exc):
+        for sig, handler in self._old.items():
+            signal.signal(sig, handler)
+        if self._caught:
+            signal.raise_signal(self._caught[0])
+        return False
+
+
 class LocalExecutor:
     """concurrent.futures.ProcessPoolExecutor over `workers` processes (fork on Linux: the
     workers inherit the imported modules and compiled kernels)."""
@@ -124,13 +170,17 @@ class LocalExecutor:
 
         self.workers = workers
         method = "fork" if "fork" in mp.get_all_start_methods() else None
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
-                                         initializer=_init_local_worker, initargs=(ctx,))
+        with _held():
+            self._pool = ProcessPoolExecutor(max_workers=workers,
+                                             mp_context=mp.get_context(method),
+                                             initializer=_init_local_worker,
+                                             initargs=(ctx, os.getpid()))
 
     def imap(self, kind: str, work: list[list]) -> Iterator[list]:
         from concurrent.futures import as_completed
 
-        futures = {self._pool.submit(_local_call, kind, c): c for c in work}
+        with _held():         # submit forks the workers
+            futures = {self._pool.submit(_local_call, kind, c): c for c in work}
         for fut in as_completed(futures):
             try:
                 yield fut.result()
