@@ -196,7 +196,11 @@ class LocalExecutor:
             procs = list((getattr(self._pool, "_processes", None) or {}).values())
             self._pool.shutdown(wait=False, cancel_futures=True)
             for p in procs:
-                p.terminate()
+                # SIGKILL, not SIGTERM: a worker forked a moment ago may not have replaced
+                # the signal handlers it inherited yet, and would survive a SIGTERM (the
+                # shutdown below then waits for it forever); a killed run has no record
+                # and its temp folder is swept on the next start
+                p.kill()
         self._pool.shutdown(wait=True)
 
 
