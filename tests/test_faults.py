@@ -590,3 +590,81 @@ def test_sigterm_during_the_final_write_of_a_run_leaves_no_temp_folder(tmp_path)
                           env={**os.environ, "PYTHONPATH": str(REPO)})
     assert proc.returncode == 143, proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------------------------
+# 10. exit codes are part of the interface: 2 after an error, also under CPU load
+# --------------------------------------------------------------------------------------------
+def _error_cases(root: Path) -> dict[str, list[str]]:
+    """name -> robmot argv that must print one error line and exit 2 (each read a KITTI
+    file with pyarrow first, where the SIGABRT at exit used to come from)."""
+    lines = gzip.decompress((CASA / "0001.txt.gz").read_bytes()).decode().splitlines()[:3000]
+    cases = {}
+    for name, col, value in (("nan_x", 12, "nan"), ("negative_size", 10, "-1")):
+        det = write_det(root / name, with_column(lines, col, value, row=99))
+        cases[name] = ["track", str(det), str(root / f"{name}-out"), "--preset", "casa"]
+    det = write_det(root / "no_score", [" ".join(line.split()[:16]) for line in lines])
+    cases["no_score"] = ["track", str(det), str(root / "no_score-out"), "--preset", "casa"]
+    short = write_det(root / "short_pose_det", lines[:400])
+    (root / "pose").mkdir()
+    (root / "pose" / "0000.txt").write_text("0 1 0 0 0 0 1 0 0 0 0 1\n")
+    cases["short_pose"] = ["track", str(short), str(root / "sp-out"), "--preset", "casa",
+                           "--poses", str(root / "pose")]
+    return cases
+
+
+CLI = "import sys; from sim.cli import main; sys.exit(main())"
+
+
+def _run_cli(argv, env=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", CLI, *argv], cwd=REPO,
+                          capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(REPO), **(env or {})})
+
+
+def test_error_exit_codes_are_2_with_one_line(tmp_path):
+    for name, argv in _error_cases(tmp_path).items():
+        p = _run_cli(argv)
+        assert p.returncode == 2, (name, p.returncode, p.stderr)
+        assert len(p.stderr.strip().splitlines()) == 1, (name, p.stderr)
+
+
+class cpu_load:
+    """`n` busy processes for the duration of the block (ended by pid)."""
+
+    def __init__(self, n: int = 3):
+        self.n = n
+
+    def __enter__(self):
+        self.procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+                      for _ in range(self.n)]
+        return self
+
+    def __exit__(self, *exc):
+        for p in self.procs:
+            p.kill()
+            p.wait()
+        return False
+
+
+@pytest.mark.slow
+def test_error_exit_codes_stay_2_under_cpu_load(tmp_path):
+    cases = _error_cases(tmp_path)
+    codes: dict[str, list[int]] = {name: [] for name in cases}
+    with cpu_load(3):
+        for _ in range(8):
+            for name, argv in cases.items():
+                codes[name].append(_run_cli(argv).returncode)
+    assert all(set(c) == {2} for c in codes.values()), codes
+
+
+@pytest.mark.slow
+def test_ctrl_c_at_fork_is_never_lost_under_cpu_load(tmp_path):
+    from test_study import CTRL_C_AT_FORK
+
+    with cpu_load(2):
+        for i in range(4):
+            (tmp_path / str(i)).mkdir()
+            proc, out = _start_study(tmp_path / str(i), seeds=20, code=CTRL_C_AT_FORK)
+            _, err = proc.communicate(timeout=120)
+            assert proc.returncode == 130, err

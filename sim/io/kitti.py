@@ -201,10 +201,14 @@ def _parse_fast(data: bytes, cols: list[str]):
     types["type"] = pa.dictionary(pa.int32(), pa.string())
     if "track_id" in cols:
         types["track_id"] = pa.int64()
+    # use_threads=False: a process that exits soon after a threaded read aborts now and
+    # then (SIGABRT, 'terminate called without an active exception', exit 134 instead of
+    # the error's 2; 5 of 60 tries at load 5, cf. apache/arrow#34314); the single-threaded
+    # read costs about 0.3 s more over all 57 MB of the vendored detections
     try:
         table = pcsv.read_csv(
             pa.BufferReader(data),
-            read_options=pcsv.ReadOptions(column_names=cols, use_threads=True),
+            read_options=pcsv.ReadOptions(column_names=cols, use_threads=False),
             parse_options=pcsv.ParseOptions(delimiter=" ", quote_char=False, double_quote=False,
                                             escape_char=False, newlines_in_values=False,
                                             ignore_empty_lines=True),
