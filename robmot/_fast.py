@@ -35,6 +35,10 @@ from numba import njit
 # the rounding of x / cell; the same margin keeps the |Δ| ≤ σ pre-filter conservative
 _MARGIN = 1.0 + 1e-9
 _BRUTE_MAX_PAIRS = 4096   # below this many det × track pairs, scanning beats building a grid
+# a pile of boxes (a detector emitting duplicates) must not cost O(n³) a frame; no real scene
+# comes near either bound (robmot/association.py has the same two, tests/test_fast.py checks):
+_MAX_CANDIDATES = 32      # candidate tracks a detection keeps: its nearest within σ
+_MAX_HUNGARIAN = 200      # a component with more rows and more columns than this: greedy
 
 
 # ---- assignment ----------------------------------------------------------------------------
@@ -146,8 +150,8 @@ def _build_grid(px, py, cell):
 
 @njit(cache=True)
 def _near(x, y, px, py, reach, grid, use_grid, buf):
-    """Tracks within `reach` in |Δx| and |Δy| of (x, y) (a superset of those within σ),
-    ascending by index, in buf[:count]."""
+    """Tracks within `reach` in |Δx| and |Δy| of (x, y) (a superset of those within σ), in
+    buf[:count], in no particular order."""
     count = 0
     if not (math.isfinite(x) and math.isfinite(y)):
         return 0
@@ -170,12 +174,7 @@ def _near(x, y, px, py, reach, grid, use_grid, buf):
         for k in range(_lower_bound(keys, base + lo_y), _lower_bound(keys, base + hi_y + 1)):
             i = order[k]
             if abs(x - px[i]) <= reach and abs(y - py[i]) <= reach:
-                # insertion sort: a handful of candidates, kept ascending by track index
-                q = count
-                while q > 0 and buf[q - 1] > i:
-                    buf[q] = buf[q - 1]
-                    q -= 1
-                buf[q] = i
+                buf[count] = i
                 count += 1
     return count
 
@@ -217,6 +216,7 @@ def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid):
         cnt = _near(dx[j], dy[j], px, py, reach, grid, use_grid, buf)
         if m + cnt > pd.shape[0]:
             pd, pt, pr = _grow(pd, m + cnt), _grow(pt, m + cnt), _grow(pr, m + cnt)
+        m0 = m
         for k in range(cnt):
             i = buf[k]
             r = math.hypot(dx[j] - px[i], dy[j] - py[i])
@@ -225,7 +225,43 @@ def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid):
                 pt[m] = i
                 pr[m] = r
                 m += 1
+        if m - m0 > _MAX_CANDIDATES:
+            m = _keep_nearest(pt, pr, m0, m)
+        if m - m0 > 1:
+            _by_track(pt, pr, m0, m)
     return pd[:m], pt[:m], pr[:m]
+
+
+@njit(cache=True)
+def _by_track(pt, pr, a, b):
+    """One detection's pairs a..b, tracks ascending: the order the numpy matrix is read in
+    (one sort of at most _MAX_CANDIDATES pairs; sorting every candidate with an insertion
+    sort was quadratic in a pile of boxes)."""
+    o = np.argsort(pt[a:b])
+    t = pt[a:b][o].copy()
+    r = pr[a:b][o].copy()
+    pt[a:b] = t
+    pr[a:b] = r
+
+
+@njit(cache=True)
+def _keep_nearest(pt, pr, a, b):
+    """Of one detection's pairs a..b, keep the _MAX_CANDIDATES nearest (ties: the lower
+    track index), in a..new end (returned); linear in b - a."""
+    k = _MAX_CANDIDATES
+    thr = np.partition(pr[a:b].copy(), k - 1)[k - 1]    # the k-th smallest distance
+    below = 0
+    for q in range(a, b):
+        below += pr[q] < thr
+    tied = np.sort(pt[a:b][pr[a:b] == thr])
+    last = tied[k - below - 1]          # at the k-th distance: the lowest track indices
+    n = a
+    for q in range(a, b):
+        if pr[q] < thr or (pr[q] == thr and pt[q] <= last):
+            pt[n] = pt[q]
+            pr[n] = pr[q]
+            n += 1
+    return n
 
 
 # ---- association ---------------------------------------------------------------------------
@@ -328,6 +364,14 @@ def _hungarian(pd, pt, pr, M, T, sigma, max_matches):
         rows = _sorted_unique(pd[mem])
         cols = _sorted_unique(pt[mem])
         nr, ncol = rows.shape[0], cols.shape[0]
+        if nr > _MAX_HUNGARIAN and ncol > _MAX_HUNGARIAN:
+            # a pile of boxes, no traffic: greedy, O(pairs log pairs), not O(n³)
+            gd, gt = _greedy(pd[mem], pt[mem], pr[mem], M, T)
+            for k in range(gd.shape[0]):
+                md[m] = gd[k]
+                mt[m] = gt[k]
+                m += 1
+            continue
         for k in range(nr):
             row_of[rows[k]] = k
         for k in range(ncol):

@@ -10,6 +10,12 @@ Pairs farther than σ are never matched; unmatched detections start new tracks.
   Either way the problem decomposes by connected group of candidate pairs.
 - `greedy` (the authors' code): repeatedly take the closest remaining pair (ties in
   detection-major order, as Eigen's minCoeff scans).
+
+Bounded cost for a pile of boxes (a detector bug emitting duplicates, thousands within a
+square metre), which made a frame cost O(n³) — seconds to minutes: a detection keeps only
+its MAX_CANDIDATES nearest tracks within σ as candidates, and a connected group with more
+than MAX_HUNGARIAN detections and tracks is matched greedily. No real scene comes near
+either bound (robmot/_fast.py has the same two; tests/test_fast.py checks both backends).
 """
 from __future__ import annotations
 
@@ -19,6 +25,8 @@ _EMPTY = np.zeros(0, dtype=np.intp)
 # above this many detection × track pairs, candidate pairs come from a k-d tree and the
 # assignment runs per connected component (robmot/spatial.py): the same matches, near-linear
 _SPARSE_MIN_PAIRS = 40_000
+MAX_CANDIDATES = 32      # candidate tracks a detection keeps: its nearest within σ
+MAX_HUNGARIAN = 200      # a component with more rows and more columns than this: greedy
 
 
 def pairwise_distance(det_xy: np.ndarray, trk_xy: np.ndarray) -> np.ndarray:
@@ -35,15 +43,32 @@ def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str 
 
         return associate_sparse(det_xy, trk_xy, sigma, method, cost)
     D = pairwise_distance(det_xy, trk_xy)
-    feasible = D <= sigma
+    feasible = keep_nearest(D, D <= sigma)
     rows = np.flatnonzero(feasible.any(axis=1))
     if rows.size == 0:
         return _EMPTY, _EMPTY
     cols = np.flatnonzero(feasible[rows].any(axis=0))
+    if method != "greedy" and min(rows.size, cols.size) > MAX_HUNGARIAN:
+        from robmot.spatial import associate_sparse   # per component, as the bound is
+
+        return associate_sparse(det_xy, trk_xy, sigma, method, cost)
     sub = D[np.ix_(rows, cols)]
-    ok = sub <= sigma
+    ok = feasible[np.ix_(rows, cols)]
     r, c = _greedy(sub, ok) if method == "greedy" else _solve_block(sub, ok, sigma, cost)
     return rows[r], cols[c]
+
+
+def keep_nearest(D: np.ndarray, feasible: np.ndarray) -> np.ndarray:
+    """`feasible` with each detection (row) left with at most MAX_CANDIDATES tracks: its
+    nearest (ties: the lower track index)."""
+    heavy = np.flatnonzero(feasible.sum(axis=1) > MAX_CANDIDATES)
+    if heavy.size:
+        feasible = feasible.copy()
+        for i in heavy:
+            near = np.argsort(np.where(feasible[i], D[i], np.inf), kind="stable")
+            feasible[i] = False
+            feasible[i, near[:MAX_CANDIDATES]] = True
+    return feasible
 
 
 def infeasible_cost(sigma: float, n_rows: int, n_cols: int, cost: str) -> float:
@@ -55,6 +80,8 @@ def _solve_block(sub, ok, sigma, cost="clipped"):
     """Optimal assignment of one block of candidate rows × columns; only feasible pairs."""
     if sub.shape[0] == 1 or sub.shape[1] == 1:   # one candidate row/col: the nearest feasible
         return _single(sub, ok)
+    if min(sub.shape) > MAX_HUNGARIAN:           # a pile of boxes: greedy, not O(n³)
+        return _greedy(sub, ok)
     cost = np.where(ok, sub, infeasible_cost(sigma, *sub.shape, cost))
     from scipy.optimize import linear_sum_assignment  # lazy: scipy.optimize is slow to import
 

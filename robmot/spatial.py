@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from robmot.association import MAX_CANDIDATES
+
 # query a hair beyond σ, then keep the pairs whose np.hypot is ≤ σ: exactly the pairs the
 # dense matrix of robmot/association.py keeps, whatever the tree's own rounding
 _MARGIN = 1.0 + 1e-9
@@ -33,6 +35,11 @@ def candidate_pairs(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float):
     dist = np.hypot(det_xy[d, 0] - trk_xy[t, 0], det_xy[d, 1] - trk_xy[t, 1])
     keep = dist <= sigma
     d, t, dist = d[keep], t[keep], dist[keep]
+    # each detection keeps its MAX_CANDIDATES nearest tracks (ties: the lower track index)
+    by_dist = np.lexsort((t, dist, d))
+    first = np.searchsorted(d[by_dist], d[by_dist], side="left")
+    near = by_dist[np.arange(by_dist.size) - first < MAX_CANDIDATES]
+    d, t, dist = d[near], t[near], dist[near]
     order = np.lexsort((t, d))
     return d[order], t[order], dist[order]
 

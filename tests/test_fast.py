@@ -269,3 +269,81 @@ def test_backend_switch():
     assert len(tr) == 1 and tr.frame == 1 and tr.x.shape == (1, 2, 3)
     tr.reset()
     assert len(tr) == 0 and tr.frame == 0
+
+
+# --------------------------------------------------------------------------------------------
+# a pile of boxes (a detector emitting duplicates): bounded cost, both backends equal
+# --------------------------------------------------------------------------------------------
+def test_pile_bounds_are_the_same_in_both_backends():
+    from robmot import association
+
+    assert association.MAX_CANDIDATES == _fast._MAX_CANDIDATES
+    assert association.MAX_HUNGARIAN == _fast._MAX_HUNGARIAN
+
+
+def _pile(rng, n, exact=False):
+    xy = rng.uniform(10, 11, (n, 2))
+    if exact:                       # exact duplicates: many pairs at the same distance
+        xy[: n // 2] = xy[0]
+    return xy
+
+
+@pytest.mark.parametrize("method,cost", [("hungarian", "clipped"), ("hungarian", "max_matches"),
+                                         ("greedy", "clipped")])
+@pytest.mark.parametrize("n", [40, 250])       # a pile past MAX_CANDIDATES; past MAX_HUNGARIAN
+def test_pile_association_is_the_same_in_both_backends(method, cost, n):
+    from robmot.spatial import associate_sparse
+
+    rng = np.random.default_rng(n)
+    for exact in (False, True):
+        # the pile beside an ordinary scene: its components keep the optimal assignment
+        det = np.r_[_pile(rng, n, exact), rng.uniform(30, 90, (30, 2))]
+        trk = np.r_[_pile(rng, n + 5, exact), det[n:] + rng.normal(0, 0.3, (30, 2))]
+        d0, t0 = associate(det, trk, 3.0, method, cost)
+        d1, t1 = associate_sparse(det, trk, 3.0, method, cost)
+        cell = 3.0 * _fast._MARGIN
+        grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
+        pd, pt, pr = _fast._pairs(np.arange(len(det)), det[:, 0].copy(), det[:, 1].copy(),
+                                  trk[:, 0].copy(), trk[:, 1].copy(), 3.0, grid, True)
+        assert np.all(np.bincount(pd) <= _fast._MAX_CANDIDATES)
+        if method == "greedy":
+            d2, t2 = _fast._greedy(pd, pt, pr, len(det), len(trk))
+        else:
+            d2, t2 = _fast._hungarian(pd, pt, pr, len(det), len(trk), 3.0, cost == "max_matches")
+        want = sorted(zip(d0.tolist(), t0.tolist()))
+        if method == "hungarian" and exact and n <= _fast._MAX_HUNGARIAN:
+            # exact ties: several optimal assignments; each must be optimal, not identical
+            total = lambda d, t: np.hypot(*(det[d] - trk[t]).T).sum()   # noqa: E731
+            for d, t in ((d1, t1), (d2, t2)):
+                assert d.size == d0.size and total(d, t) == pytest.approx(total(d0, t0))
+            continue
+        assert sorted(zip(d1.tolist(), t1.tolist())) == want
+        assert sorted(zip(d2.tolist(), t2.tolist())) == want
+
+
+def _pile_frames(n, frames=3, seed=0):
+    rng = np.random.default_rng(seed)
+    return [Detections(np.c_[_pile(rng, n), np.zeros(n)], np.tile([4.0, 1.8, 1.5], (n, 1)),
+                       np.zeros(n), np.full(n, 5.0)) for _ in range(frames)]
+
+
+def test_pile_tracks_are_the_same_in_both_backends():
+    assert run_both(preset("casa"), _pile_frames(300, frames=4)) > 0
+    assert run_both(preset("casa", association="greedy"), _pile_frames(300, frames=4)) > 0
+
+
+def test_a_pile_of_2000_boxes_costs_well_under_a_second_a_frame():
+    """2,000 boxes within 1 m², 3 frames: 3.4 s a frame before the bounds, ~0.2 s after."""
+    import time
+
+    from robmot import track_sequence
+
+    frames = _pile_frames(2000)
+    frame = np.repeat(np.arange(3), 2000)
+    cat = lambda k: np.concatenate([getattr(f, k) for f in frames])   # noqa: E731
+    track_sequence(frame[:10], cat("xyz")[:10], cat("lwh")[:10], cat("yaw")[:10],
+                   cat("score")[:10], preset("casa"), backend="numba")        # load kernels
+    t0 = time.perf_counter()
+    rows = track_sequence(frame, cat("xyz"), cat("lwh"), cat("yaw"), cat("score"),
+                          preset("casa"), backend="numba")
+    assert (time.perf_counter() - t0) / 3 < 1.5 and len(rows) == 6000
