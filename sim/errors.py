@@ -5,6 +5,16 @@ class UserError(Exception):
     """Bad input from the user (file, field, argument). Printed as one line, exit code 2."""
 
 
+def _short_repr(value) -> str:
+    """repr cut to a line: a huge (or alias-shared) value must not become a huge message."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxdict, r.maxtuple, r.maxset = 3, 6, 6, 6, 6
+    r.maxstring = r.maxother = r.maxlong = 80
+    return r.repr(value)
+
+
 class ConfigError(UserError):
     """A scenario/study/config file is wrong: names the file, the field and what was expected."""
 
@@ -12,7 +22,7 @@ class ConfigError(UserError):
         self.where, self.field, self.expected = where, field, expected
         msg = f"{where}: field '{field}': expected {expected}"
         if got is not None:
-            msg += f", got {got!r}"
+            msg += f", got {_short_repr(got)}"
         super().__init__(msg)
 
 

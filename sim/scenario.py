@@ -29,10 +29,15 @@ import numpy as np
 import yaml
 
 from sim.errors import ConfigError
+from sim.io.files import safe_load
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPO_ROOT / "scenarios"
 REQUIRED = object()
+# sizes bounded up front, so an absurd value is one error line, not a MemoryError minutes on
+MAX_NUMBER = 1e6          # |value| of any non-integer scenario number
+MAX_FRAMES = 100_000      # frames of one scenario (at 10 Hz: 2.8 hours)
+MAX_DURATION = 10_000.0   # [s]
 
 
 # --------------------------------------------------------------------------------------------
@@ -85,6 +90,8 @@ class Fields:
             raise self.error(key, what, v)
         if not math.isfinite(v):
             raise self.error(key, f"a finite {what[2:] if integer else 'number'}", v)
+        if not integer and abs(v) > MAX_NUMBER:
+            raise self.error(key, f"a number within ±{MAX_NUMBER:g}", v)
         if gt is not None and not v > gt:
             raise self.error(key, f"{what} > {gt}", v)
         if lo is not None and v < lo:
@@ -147,21 +154,24 @@ class Fields:
             raise self.error(key, expected, v if not isinstance(v, list) or len(v) < 6 else f"{len(v)} items")
         return np.asarray(v, dtype=np.float64)
 
-    def range2(self, key, default=REQUIRED, *, lo=None) -> tuple[float, float]:
+    def range2(self, key, default=REQUIRED, *, lo=None, hi=None) -> tuple[float, float]:
         """[low, high] (or one number meaning low == high)."""
         v = self.raw(key, default)
         if _is_num(v):
             v = [v, v]
         ok = (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_num(x) for x in v)
-              and v[0] <= v[1] and (lo is None or v[0] >= lo))
+              and v[0] <= v[1] and (lo is None or v[0] >= lo) and (hi is None or v[1] <= hi))
         if not ok:
-            bound = f" >= {lo}" if lo is not None else ""
+            bound = (f" >= {lo}" if lo is not None else "") + (f", high <= {hi}" if hi is not
+                                                               None else "")
             raise self.error(key, f"a number or [low, high] with low <= high{bound}", v)
         return float(v[0]), float(v[1])
 
 
 def _is_num(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    """A finite number within ±MAX_NUMBER (coordinates, lengths, speeds of a scenario)."""
+    return (isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+            and abs(x) <= MAX_NUMBER)
 
 
 # --------------------------------------------------------------------------------------------
@@ -285,7 +295,7 @@ def parse_override(text: str):
                                               "e.g. noise.sigma_scale=2")
     key, raw = (s.strip() for s in text.split("=", 1))
     try:
-        value = yaml.safe_load(raw) if raw else None
+        value = safe_load(raw) if raw else None
     except yaml.YAMLError:
         raise ConfigError("--set", key, "a YAML value (number, true/false, string, [list])",
                           raw) from None
@@ -322,11 +332,14 @@ def apply_override(data: dict, key: str, value, *, where: str) -> None:
 def _validate(data: dict, where: str) -> Scenario:
     f = Fields(data, where, "", _TOP_KEYS)
     name = f.string("name")
-    dt = f.number("dt", 0.1, gt=0)
-    duration = f.number("duration", gt=0)
+    dt = f.number("dt", 0.1, gt=0, hi=10.0)
+    duration = f.number("duration", gt=0, hi=MAX_DURATION)
     n_frames = int(round(duration / dt))
     if n_frames < 1:
         raise f.error("duration", f"at least one frame (duration >= dt = {dt} s)", duration)
+    if n_frames > MAX_FRAMES:
+        raise f.error("duration", f"at most {MAX_FRAMES:,} frames (duration / dt; got "
+                      f"{n_frames:,} with dt = {dt} s)", duration)
     seed = f.number("seed", 0, lo=0, integer=True)
     source = f.mapping("source")
     source_name = Fields({"name": source.get("name")}, where, "source", ("name",)).string("name")

@@ -43,6 +43,27 @@ def write_atomic(path, data: bytes | str) -> None:
         fh.write(data.encode("utf-8") if isinstance(data, str) else data)
 
 
+def safe_load(text: str):
+    """yaml.safe_load without aliases (*name): an alias bomb (billion laughs) expands to
+    gigabytes when walked or printed; no robmot file needs one. A yaml.YAMLError names the
+    line of the first alias."""
+    import yaml
+
+    class NoAliasLoader(yaml.SafeLoader):
+        def compose_node(self, parent, index):
+            if self.check_event(yaml.AliasEvent):
+                raise yaml.composer.ComposerError(
+                    None, None, "no aliases (*name): robmot files do not take them",
+                    self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+
+    loader = NoAliasLoader(text)
+    try:
+        return loader.get_single_data()
+    finally:
+        loader.dispose()
+
+
 def read_yaml_file(path, missing: str):
     """(data, text) of a YAML file; a missing, unreadable or malformed file is one ConfigError
     naming the file (and the YAML line). `missing` says what was expected instead."""
@@ -55,8 +76,10 @@ def read_yaml_file(path, missing: str):
         raise ConfigError(where, "<file>", missing) from None
     except OSError as exc:
         raise ConfigError(where, "<file>", f"a readable file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(where, "<file>", "a UTF-8 text file") from None
     try:
-        data = yaml.safe_load(text)
+        data = safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = f"line {mark.line + 1}" if mark is not None else "<file>"

@@ -26,6 +26,7 @@ from pathlib import Path
 import yaml
 
 from sim.errors import ConfigError
+from sim.io.files import safe_load
 from sim.scenario import REPO_ROOT, Fields
 
 SUITE_DIR = REPO_ROOT / "scenarios" / "regress"
@@ -93,11 +94,11 @@ def load_suite(path=None) -> Suite:
     path = Path(path) if path is not None else DEFAULT_SUITE
     where = str(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = safe_load(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(where, "<file>", "an existing suite file") from None
-    except OSError as exc:
-        raise ConfigError(where, "<file>", f"a readable file ({exc.strerror or exc})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(where, "<file>", f"a readable text file ({exc})") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = f"line {mark.line + 1}" if mark is not None else "<file>"

@@ -109,9 +109,11 @@ def _study_spec(d: Path) -> dict:
     import yaml
 
     p = d / STUDY_FILE
+    from sim.io.files import safe_load
+
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8")) if p.is_file() else None
-    except (OSError, yaml.YAMLError):
+        data = safe_load(p.read_text(encoding="utf-8")) if p.is_file() else None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
         return {}
     return data if isinstance(data, dict) else {}
 

@@ -52,6 +52,7 @@ from sim.scenario import REPO_ROOT, Fields, apply_override, resolve_path, scenar
 
 _TOP_KEYS = ("name", "description", "scenarios", "trackers", "seeds", "grid", "list", "set",
              "couple")
+MAX_RUNS = 100_000   # runs of one study, checked before expanding (a typo'd grid is one line)
 RESERVED = {"seed": "seeds", "tracker.name": "trackers"}   # key -> the study field to use
 
 
@@ -112,6 +113,11 @@ def study_from_dict(data, *, where: str = "<study>", text: str | None = None,
     trackers = _trackers(f)
     seeds = _seeds(f)
     points, param_keys = _points(f)
+    total = len(files) * len(points) * len(trackers) * len(seeds)
+    if total > MAX_RUNS:
+        raise ConfigError(where, "<study>", f"at most {MAX_RUNS:,} runs, got {total:,} "
+                          f"({len(files)} scenarios × {len(points):,} parameter points × "
+                          f"{len(trackers)} trackers × {len(seeds):,} seeds)")
     runs = _expand(f, name, files, trackers, seeds, points, param_keys)
     return Study(name=name, description=f.string("description", "").strip(), where=where,
                  text=text if text is not None else yaml.safe_dump(data, sort_keys=False),
@@ -166,7 +172,7 @@ def _seeds(f: Fields) -> list[int | None]:
     v = f.raw("seeds")
     if isinstance(v, dict):
         g = f.sub("seeds", ("count", "start"))
-        count = g.number("count", lo=1, integer=True)
+        count = g.number("count", lo=1, hi=MAX_RUNS, integer=True)
         start = g.number("start", 0, lo=0, integer=True)
         return list(range(start, start + count))
     seeds = [v] if isinstance(v, int) and not isinstance(v, bool) else v
@@ -229,6 +235,11 @@ def _points(f: Fields):
         listed.append(items)
 
     couples = _couples(f, origin)
+    n_points = math.prod(len(a) for a in axes) * max(1, len(listed))
+    if n_points > MAX_RUNS:
+        raise ConfigError(f.where, "grid", f"at most {MAX_RUNS:,} parameter points, got "
+                          f"{n_points:,} (" + " × ".join(str(len(a)) for a in axes)
+                          + (f" × {len(listed)} list points" if listed else "") + ")")
     grid_points = [list(p) for p in itertools.product(*axes)] if axes else [[]]
     points = []
     for g in grid_points:

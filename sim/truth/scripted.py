@@ -46,6 +46,8 @@ KIND_DEFAULTS: dict[str, tuple[tuple[float, float, float], str]] = {
 assert set(KIND_DEFAULTS) == set(KINDS)
 
 LIDAR_HEIGHT = 1.73   # [m] KITTI's Velodyne above the ground
+MAX_SPEED = 300.0     # [m/s] no road vehicle is faster (keeps every position within the
+                      # KITTI writer's bound over the longest scenario)
 _MOVING = 1e-3        # [m/s] below this the heading is the path tangent, not atan2(velocity)
 
 _MOTION_KEYS = ("path", "start", "heading_deg", "length", "s0", "offset", "speed", "accel",
@@ -126,11 +128,11 @@ def _motion(f: Fields, *, default_at_end_path: str, ego: bool) -> Motion:
         path = np.stack([start, start + (length if length is not None else 1.0) * u])
         at_end_default = default_at_end_path if length is not None else "extend"
     choices = ("stop", "extend") if ego else ("leave", "stop", "extend")
-    speed = f.number("speed", 0.0, lo=0)
+    speed = f.number("speed", 0.0, lo=0, hi=MAX_SPEED)
     m = Motion(path=path, at_end=f.string("at_end", at_end_default, choices),
                s0=f.number("s0", 0.0, lo=0), offset=f.number("offset", 0.0),
                speed=speed, accel=f.number("accel", 0.0),
-               max_speed=f.number("max_speed", max(speed, 70.0), gt=0),
+               max_speed=f.number("max_speed", max(speed, 70.0), gt=0, hi=MAX_SPEED),
                stops=_stops(f), lane_changes=_lane_changes(f))
     if m.speed > m.max_speed:
         raise f.error("max_speed", f"a number >= speed ({m.speed})", m.max_speed)
@@ -143,7 +145,7 @@ def _stops(f: Fields) -> tuple[Stop, ...]:
         g = Fields(item, f.where, f.name(f"stops[{i}]"), ("t", "decel", "wait", "accel", "resume_speed"))
         s = Stop(t=g.number("t", lo=0), decel=g.number("decel", 3.0, gt=0),
                  wait=g.number("wait", 0.0, lo=0), accel=g.number("accel", 1.5, gt=0),
-                 resume_speed=g.number("resume_speed", None, lo=0))
+                 resume_speed=g.number("resume_speed", None, lo=0, hi=MAX_SPEED))
         if s.t < t_free:
             raise g.error("t", f"a time after the previous stop's braking start ({t_free} s), "
                                "stops in time order")
@@ -197,7 +199,7 @@ def _ego(item, where: str) -> Ego:
 def _traffic(item, where: str, seed: int, id_start: int) -> list[Actor]:
     f = Fields(item, where, "source.traffic", _TRAFFIC_KEYS)
     n = f.number("n", lo=0, integer=True)
-    speed_all = f.range2("speed", [8.0, 14.0], lo=0)
+    speed_all = f.range2("speed", [8.0, 14.0], lo=0, hi=MAX_SPEED)
     gap = f.range2("gap", [5.0, 25.0], lo=0)
     kinds = f.mapping("kinds", {"car": 0.8, "van": 0.1, "truck": 0.05, "bus": 0.05})
     for k, w in kinds.items():
@@ -216,7 +218,7 @@ def _traffic(item, where: str, seed: int, id_start: int) -> list[Actor]:
     per_lane = [n // len(lanes_raw) + (i < n % len(lanes_raw)) for i in range(len(lanes_raw))]
     for li, (lane_raw, count) in enumerate(zip(lanes_raw, per_lane)):
         g = Fields(lane_raw, where, f"source.traffic.lanes[{li}]", _LANE_KEYS)
-        lo, hi = g.range2("speed", list(speed_all), lo=0)
+        lo, hi = g.range2("speed", list(speed_all), lo=0, hi=MAX_SPEED)
         lane = _motion(Fields({k: v for k, v in lane_raw.items() if k != "speed"}, where,
                               g.path, _LANE_KEYS), default_at_end_path="leave", ego=False)
         if lane.at_end == "extend":

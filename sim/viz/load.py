@@ -31,11 +31,14 @@ def load_run(run_dir):
     if not cfg_path.is_file():
         raise UserError(f"{run_dir}: not a run folder (no config.yaml); "
                         "make one with `robmot run SCENARIO --out DIR`")
+    from sim.io.files import safe_load
+
     try:
-        config = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
+        config = safe_load(cfg_path.read_text(encoding="utf-8"))
         data = dict(config["scenario"])
         tracker = (config.get("run") or {}).get("tracker")
-    except (yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError,
+            AttributeError) as exc:
         raise UserError(f"{cfg_path}: expected a run config with a 'scenario' mapping "
                         f"({type(exc).__name__}: {exc})") from None
     for k in _DERIVED_TOP:
