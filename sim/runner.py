@@ -325,8 +325,16 @@ def read_external_tracks(tracks_from, truth) -> list[Tracks]:
 
     path = external_tracks_file(tracks_from)
     seq = read_sequence(path)
-    if seq.layout != "tracking":
+    if len(seq) and seq.layout != "tracking":    # an empty file is valid: no tracks
         raise UserError(f"{path}: expected the KITTI tracking layout (with track ids)")
+    if len(seq):
+        key = seq.frame * (2 * int(np.abs(seq.track_id).max()) + 2) + seq.track_id
+        uniq, first, counts = np.unique(key, return_index=True, return_counts=True)
+        if (counts > 1).any():
+            i = first[np.flatnonzero(counts > 1)[0]]
+            raise UserError(f"{path}: frame {int(seq.frame[i])} has track id "
+                            f"{int(seq.track_id[i])} more than once (one row per track and "
+                            "frame)")
     if len(seq) and seq.frame.max() >= len(truth):
         raise UserError(f"{path}: frame {int(seq.frame.max())} is beyond the scenario's "
                         f"{len(truth)} frames (same scenario and --seed?)")

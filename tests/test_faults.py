@@ -668,3 +668,233 @@ def test_ctrl_c_at_fork_is_never_lost_under_cpu_load(tmp_path):
             proc, out = _start_study(tmp_path / str(i), seeds=20, code=CTRL_C_AT_FORK)
             _, err = proc.communicate(timeout=120)
             assert proc.returncode == 130, err
+
+
+# --------------------------------------------------------------------------------------------
+# 13. everyday environment problems: one line, exit 2, checked before the work
+# --------------------------------------------------------------------------------------------
+def test_output_under_a_file_or_dot_is_refused_before_any_work(tmp_path, capsys):
+    det = casa_copy(tmp_path / "det", names=("0000",))
+    (tmp_path / "file").write_text("x")
+    for out, message in ((tmp_path / "file" / "out", "is a file, not a folder"),
+                         (Path("."), "must name a folder of its own")):
+        rc, err = cli(["track", str(det), str(out), "--preset", "casa"], capsys)
+        assert rc == 2 and message in err and "\n" not in err
+        rc, err = cli(["run", "parked_drift", "--set", "duration=1", "--out", str(out),
+                       "--quiet"], capsys)
+        assert rc == 2 and message in err
+
+
+def test_read_only_output_is_one_line(tmp_path, monkeypatch, capsys):
+    import errno
+
+    import sim.io.outdir as outdir
+
+    det = casa_copy(tmp_path / "det", names=("0000",))
+
+    def read_only(*a, **kw):
+        raise OSError(errno.EROFS, "Read-only file system", str(tmp_path / "out"))
+
+    monkeypatch.setattr(outdir, "_swap", read_only)
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa"], capsys)
+    assert rc == 2 and "read-only file system" in err and "nothing was changed" in err
+    assert hidden_leftovers(tmp_path) == [] and not (tmp_path / "out").exists()
+
+
+def test_an_unreadable_detections_folder_is_one_line(tmp_path, monkeypatch, capsys):
+    det = casa_copy(tmp_path / "det", names=("0000",))
+    real = Path.iterdir
+
+    def denied(self):
+        if self == det:
+            raise PermissionError(13, "Permission denied", str(self))
+        return real(self)
+
+    monkeypatch.setattr(Path, "iterdir", denied)
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa"], capsys)
+    assert rc == 2 and "cannot list the detections folder (Permission denied)" in err
+
+
+def test_any_os_error_of_the_environment_is_one_line(tmp_path, monkeypatch, capsys):
+    import sim.cli.track as track
+
+    def full(*a, **kw):
+        raise OSError(28, "No space left on device", "/somewhere")
+
+    monkeypatch.setattr(track, "track_folder", full)
+    rc, err = cli(["track", str(tmp_path), str(tmp_path / "out"), "--preset", "casa"], capsys)
+    assert rc == 2 and err == "robmot track: error: /somewhere: No space left on device"
+
+
+@pytest.mark.parametrize("argv,flag", [
+    (["run", "parked_drift", "--set", "duration=1", "--quiet", "--rerun", "{dir}"], "--rerun"),
+    (["regress", "--case", "parked_drift", "--junit", "{file}/x.xml"], "--junit"),
+    (["view", "{run}", "--png", "{dir}", "--no-rrd"], "--png"),
+])
+def test_bad_output_file_paths_are_found_before_the_work(tmp_path, capsys, argv, flag):
+    import time
+
+    (tmp_path / "d").mkdir()
+    (tmp_path / "f").write_text("x")
+    run = tmp_path / "run"
+    if "{run}" in argv:
+        assert main(["run", "parked_drift", "--set", "duration=1", "--out", str(run),
+                     "--quiet"]) == 0
+        capsys.readouterr()
+    argv = [a.format(dir=tmp_path / "d", file=tmp_path / "f", run=run) for a in argv]
+    if argv[0] == "run":
+        argv += ["--out", str(tmp_path / "out")]
+    t0 = time.perf_counter()
+    rc, err = cli(argv, capsys)
+    assert rc == 2 and flag in err and time.perf_counter() - t0 < 5
+    assert not (tmp_path / "out").exists()
+
+
+def test_publish_path_is_checked_before_the_report_is_drawn(tmp_path, capsys, monkeypatch):
+    import sim.report.report as report
+
+    study = _study_table(tmp_path)
+    (tmp_path / "f").write_text("x")
+    monkeypatch.setattr(report, "sections", lambda *a: pytest.fail("drew the report"))
+    rc, err = cli(["report", str(study), "--publish", str(tmp_path / "f")], capsys)
+    assert rc == 2 and "--publish exists and is not a folder" in err
+
+
+def test_corrupt_study_folder_files_are_one_line(tmp_path, own_cache, capsys):
+    path = write_study(tmp_path / "s.yaml", dict(TINY, seeds=[0]))
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--no-report", "--quiet"]) == 0
+    (out / "study.yaml").write_bytes(b"\xff\xfe\x00garbage: [")
+    rc, err = cli(["study", str(path), "--out", str(out), "--no-report", "--quiet"], capsys)
+    assert rc == 2 and "holds the results of study None" in err
+    (tmp_path / "out2").mkdir()
+    (tmp_path / "out2" / "results.d").write_text("a file")
+    (tmp_path / "out2" / "study.yaml").write_text(path.read_text())
+    rc, err = cli(["study", str(path), "--out", str(tmp_path / "out2"), "--no-report",
+                   "--quiet"], capsys)
+    assert rc == 2 and "results.d: expected a folder of the study" in err
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(b"\xff\xfe\x00\x01")
+    rc, err = cli(["study", str(bad), "--out", str(tmp_path / "o3")], capsys)
+    assert rc == 2 and "a UTF-8 text file" in err
+    rc, err = cli(["run", str(bad), "--out", str(tmp_path / "o4")], capsys)
+    assert rc == 2 and "a UTF-8 text file" in err
+
+
+def test_tracks_from_duplicates_are_refused_and_an_empty_file_is_no_tracks(tmp_path, capsys):
+    out = tmp_path / "ours"
+    argv = ["run", "parked_drift", "--set", "duration=2", "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 0
+    lines = (out / "tracks" / "0000.txt").read_text().splitlines()
+    (tmp_path / "dup.txt").write_text("\n".join(lines + lines[:1]) + "\n")
+    rc, err = cli([*argv, "--out", str(tmp_path / "o1"), "--tracks-from",
+                   str(tmp_path / "dup.txt")], capsys)
+    assert rc == 2 and "more than once (one row per track and frame)" in err
+    (tmp_path / "empty.txt").write_text("")
+    rc, err = cli([*argv, "--out", str(tmp_path / "o2"), "--tracks-from",
+                   str(tmp_path / "empty.txt")], capsys)
+    assert rc == 0, err
+
+
+@pytest.mark.parametrize("override,message", [
+    ("source.actors.0.speed=1.0e+308", "within ±1e+06"),
+    ("source.actors.0.speed=400", "<= 300.0"),
+])
+def test_absurd_scenario_numbers_are_refused(tmp_path, capsys, override, message):
+    rc, err = cli(["run", "parked_drift", "--set", "duration=1", "--set", override, "--out",
+                   str(tmp_path / "o")], capsys)
+    assert rc == 2 and message in err
+
+
+# --------------------------------------------------------------------------------------------
+# 14. sizes bounded up front
+# --------------------------------------------------------------------------------------------
+BOMB = "".join(f"{c}: &{c} [" + ",".join([f"*{p}"] * 9) + "]\n"
+               for p, c in zip("abcdefgh", "bcdefghi"))
+
+
+@pytest.mark.parametrize("where", ["name", "source"])
+def test_a_yaml_alias_bomb_is_refused_at_once(tmp_path, capsys, where):
+    import resource
+    import time
+
+    body = 'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n' + BOMB
+    if where == "name":
+        text = body + "name: *i\n"
+    else:
+        text = body + "name: x\nduration: 1.0\nsource: {name: scripted, config: *i}\n"
+    (tmp_path / "bomb.yaml").write_text(text)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.perf_counter()
+    rc, err = cli(["run", str(tmp_path / "bomb.yaml"), "--out", str(tmp_path / "o")], capsys)
+    assert rc == 2 and "no aliases" in err and len(err) < 400
+    assert time.perf_counter() - t0 < 5
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000   # KiB
+
+
+def test_config_error_messages_stay_one_short_line():
+    from sim.errors import ConfigError
+
+    big = [list(range(1000))] * 1000
+    assert len(str(ConfigError("f.yaml", "name", "a string", big))) < 300
+
+
+@pytest.mark.parametrize("override,message", [
+    ("duration=1.0e+9", "within ±1e+06"),
+    ("duration=20000.0", "<= 10000.0"),
+    ("dt=1.0e-9", "at most 100,000 frames"),
+])
+def test_huge_scenarios_are_refused_before_they_run(tmp_path, capsys, override, message):
+    rc, err = cli(["run", "parked_drift", "--set", override, "--out", str(tmp_path / "o")],
+                  capsys)
+    assert rc == 2 and message in err
+
+
+def test_huge_studies_are_refused_before_they_expand(tmp_path, capsys):
+    import time
+
+    seeds = write_study(tmp_path / "seeds.yaml", dict(TINY, seeds={"count": 10**9}))
+    grid = write_study(tmp_path / "grid.yaml", dict(TINY, grid={
+        "noise.sigma_scale": [0.1 * i for i in range(1, 161)],
+        "noise.ghost_birth_rate": [0.01 * i for i in range(160)],
+        "noise.sigma_range_k": [0.001 * i for i in range(100)]}))
+    runs = write_study(tmp_path / "runs.yaml", dict(TINY, seeds={"count": 50_000},
+                                                    grid={"noise.sigma_scale": [1.0, 2.0, 3.0]}))
+    for path, message in ((seeds, "seeds.count': expected an integer <= 100000"),
+                          (grid, "at most 100,000 parameter points, got 2,560,000"),
+                          (runs, "at most 100,000 runs, got 150,000")):
+        t0 = time.perf_counter()
+        rc, err = cli(["study", str(path), "--out", str(tmp_path / "o")], capsys)
+        assert rc == 2 and message in err, err
+        assert time.perf_counter() - t0 < 5
+
+
+# --------------------------------------------------------------------------------------------
+# 16. nothing skipped without a word
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["folder", "broken_link", "fifo"])
+def test_a_non_file_named_like_a_sequence_is_an_error(tmp_path, capsys, kind):
+    det = casa_copy(tmp_path / "det", names=("0000",))
+    odd = det / "0001.txt"
+    if kind == "folder":
+        odd.mkdir()
+    elif kind == "broken_link":
+        odd.symlink_to(tmp_path / "nowhere.txt")
+    else:
+        os.mkfifo(odd)
+    rc, err = cli(["track", str(det), str(tmp_path / "out"), "--preset", "casa"], capsys)
+    assert rc == 2 and "0001.txt: named like a sequence file but is" in err
+
+
+# --------------------------------------------------------------------------------------------
+# 17. minor
+# --------------------------------------------------------------------------------------------
+def test_a_regress_tolerance_that_cannot_fail_is_refused(tmp_path, capsys):
+    import json
+
+    base = json.loads((REPO / "scenarios" / "regress" / "baseline-robmot.json").read_text())
+    case = next(iter(base["cases"].values()))
+    next(iter(case["metrics"].values()))["tolerance"]["abs"] = 1e308
+    (tmp_path / "b.json").write_text(json.dumps(base))
+    rc, err = cli(["regress", "--baseline", str(tmp_path / "b.json")], capsys)
+    assert rc == 2 and "a tolerance that can still fail" in err

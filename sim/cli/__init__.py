@@ -2,7 +2,9 @@
 
 Each subcommand lives in its own module `sim.cli.<name>` exposing
 ``add_arguments(parser)`` and ``run(args) -> int``; heavy imports stay inside ``run``.
-Errors meant for the user are raised as ``UserError`` and printed as one line.
+Errors meant for the user are raised as ``UserError`` and printed as one line, exit code 2;
+so is an OSError of the environment (read-only, disk full, permission denied). Ctrl-C exits
+130 and SIGTERM 143, each after the same clean stop (workers ended, temp folders removed).
 """
 from __future__ import annotations
 
@@ -57,6 +59,10 @@ def main(argv=None) -> int:
         return int(args._run(args) or 0)
     except UserError as exc:
         print(f"robmot {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:     # the environment: read-only, disk full, permissions, ...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"robmot {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except Terminated:
         print("terminated", file=sys.stderr)

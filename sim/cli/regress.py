@@ -49,6 +49,10 @@ def run(args) -> int:
     if args.workers < 1:
         raise UserError(f"--workers: expected an integer >= 1, got {args.workers}")
     baseline = args.baseline if args.baseline is not None else DEFAULT_BASELINE
+    if args.junit:                       # checked before the suite runs, not after it
+        from sim.io.outdir import check_output_file
+
+        check_output_file(args.junit, "--junit")
     if args.update:
         if args.cases:
             raise UserError("--update rewrites the whole baseline; it cannot be combined with "

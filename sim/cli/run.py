@@ -49,6 +49,10 @@ def run(args) -> int:
     if args.preset is not None:
         overrides.append(f"tracker.preset={args.preset}")
     scenario = load_scenario(args.scenario, overrides)
+    if args.rerun:                       # checked before the run, not found after it
+        from sim.io.outdir import check_output_file
+
+        check_output_file(args.rerun, "--rerun")
     rerun_log = _rerun_logger(args.rerun) if args.rerun else None
     result = run_scenario(scenario, out_dir=args.out, use_cache=not args.no_cache,
                           progress=not args.quiet and scenario.n_frames >= 500,

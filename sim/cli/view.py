@@ -57,6 +57,11 @@ def run(args) -> int:
         raise UserError("--no-rrd: nothing to do without --png FILE.png")
     if args.frames and not args.png:
         raise UserError("--frames: give --png FILE.png for the picture")
+    from sim.io.outdir import check_output_file
+
+    for flag, value in (("--png", args.png), ("--out", None if args.no_rrd else args.out)):
+        if value:                        # checked before the run is rebuilt
+            check_output_file(value, flag)
     result = load_run(run_dir)
     occluders = run_occluders(result)
     if args.png:

@@ -567,7 +567,11 @@ def sequence_files(folder, what: str = "detections") -> list[Path]:
     if not folder.is_dir():
         raise UserError(f"{folder}: {what} folder not found")
     by_name: dict[str, Path] = {}
-    for p in folder.iterdir():
+    try:
+        entries = sorted(folder.iterdir())
+    except OSError as exc:
+        raise UserError(f"{folder}: cannot list the {what} folder ({exc.strerror})") from None
+    for p in entries:
         m = _SEQ_FILE_RE.fullmatch(p.name)
         if not m:
             continue

@@ -42,7 +42,7 @@ class FolderKind:
 
 RUN = FolderKind("run folder", ".robmot-run",
                  ("truth", "detections", "detections_meta", "tracks", "metrics.json",
-                  "config.yaml"),
+                  "config.yaml", "recording.rrd"),      # recording.rrd: `robmot view`
                  "written by `robmot run`; replaced as a whole by the next run into it\n")
 TRACKS = FolderKind("track folder", ".robmot-tracks", ("[0-9][0-9][0-9][0-9]*.txt",),
                     "written by `robmot track`; replaced as a whole by the next run into it\n")
@@ -84,6 +84,16 @@ def check_target(path, kind: FolderKind, flag: str) -> Path:
                 raise UserError(f"{path}: {flag} is a {kind.what} but also holds "
                                 f"{foreign[0]!r}, which robmot did not write; move it away "
                                 "or choose another folder")
+    _check_parent(path, flag)
+    return path
+
+
+def check_output_file(path, flag: str) -> Path:
+    """Refuse, before any work, an output file that cannot be written: a folder, a name
+    like '.', a parent that is a file or not writable."""
+    path = Path(path)
+    if path.name in ("", ".", "..") or path.is_dir():
+        raise UserError(f"{path}: {flag} must name a file, not a folder")
     _check_parent(path, flag)
     return path
 

@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 from sim.errors import ConfigError
-from sim.io.files import write_atomic
+from sim.io.files import safe_load, write_atomic
 from sim.regress.suite import DIRECTIONS, Suite, SuiteResult
 
 FORMAT = "robmot-regress-baseline/1"
@@ -180,7 +180,7 @@ def _parse(path: Path):
         raise ConfigError(str(path), "<file>", f"a readable text file ({exc})") from None
     if path.suffix in (".yaml", ".yml"):
         try:
-            return yaml.safe_load(text)
+            return safe_load(text)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             line = f"line {mark.line + 1}" if mark is not None else "<file>"
@@ -239,6 +239,13 @@ def _metric(m: "_Map", case: str, metric: str, where: str) -> Expected:
         raise ConfigError(where, m.name("tolerance"), "abs and/or rel (numbers >= 0)", {})
     t_abs = tol.get("abs", (int, float), default=0.0, nonneg=True)
     t_rel = tol.get("rel", (int, float), default=0.0, nonneg=True)
+    # a tolerance past the metric's own scale (1e308) would disable its check
+    most = 10 * max(abs(value or 0.0), 1.0)
+    if t_abs > most:
+        raise ConfigError(where, tol.name("abs"), f"a tolerance that can still fail (<= 10 x "
+                          f"max(|value|, 1) = {most:g})", t_abs)
+    if t_rel > 1:
+        raise ConfigError(where, tol.name("rel"), "a relative tolerance <= 1", t_rel)
     m.get("std", (int, float), default=0.0, nonneg=True)   # informative, but typed
     n = m.get("n", (int, float), default=0, nonneg=True)
     if n != int(n):

@@ -192,13 +192,19 @@ def _claim_folder(study, out_dir: Path) -> None:
                         "study.yaml); choose another or an empty one")
     out_dir.mkdir(parents=True, exist_ok=True)
     _lock(out_dir)
+    for sub in ("results.d", ERRORS_DIR, "runs"):
+        if (out_dir / sub).exists() and not (out_dir / sub).is_dir():
+            raise UserError(f"{out_dir / sub}: expected a folder of the study (a file is "
+                            "there); move it away")
     if marker.is_file():
         import yaml
 
+        from sim.io.files import safe_load
+
         try:
-            old = (yaml.safe_load(marker.read_text(encoding="utf-8")) or {}).get("name")
-        except (yaml.YAMLError, AttributeError):
-            old = None
+            old = (safe_load(marker.read_text(encoding="utf-8")) or {}).get("name")
+        except (OSError, UnicodeDecodeError, yaml.YAMLError, AttributeError):
+            old = None        # a corrupt study.yaml: refused below as another study's
         if old != study.name:
             raise UserError(f"{out_dir}: holds the results of study {old!r}, not "
                             f"{study.name!r}; choose another --out")
