@@ -898,3 +898,92 @@ def test_a_regress_tolerance_that_cannot_fail_is_refused(tmp_path, capsys):
     (tmp_path / "b.json").write_text(json.dumps(base))
     rc, err = cli(["regress", "--baseline", str(tmp_path / "b.json")], capsys)
     assert rc == 2 and "a tolerance that can still fail" in err
+
+
+# --------------------------------------------------------------------------------------------
+# property tests: random non-finite and extreme values never pass silently
+# --------------------------------------------------------------------------------------------
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+EXTREME = st.sampled_from([np.nan, np.inf, -np.inf, 1e308, -1e308, 1e7, 1.5e7, -0.0, 5e-324])
+VALUE = st.floats(-60, 60) | EXTREME
+
+
+def _finite_rows(rows) -> bool:
+    return all(np.all(np.isfinite(getattr(rows, k))) for k in ("xyz", "lwh", "yaw", "certainty"))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.integers(0, 6), VALUE, VALUE, VALUE, VALUE), min_size=1,
+                max_size=40), st.sampled_from(["numpy", "numba"]))
+def test_tracker_step_refuses_or_stays_finite(boxes, backend):
+    from robmot import Detections, Tracker, preset
+
+    tracker = Tracker(preset("casa"), backend=backend)
+    for t in range(7):
+        rows = [b for b in boxes if b[0] == t]
+        xyz = np.array([[x, y, 0.0] for _, x, y, _, _ in rows]).reshape(-1, 3)
+        yaw = np.array([a for *_, a, _ in rows])
+        score = np.array([s for *_, s in rows])
+        try:
+            dets = Detections(xyz, np.tile([4.0, 1.8, 1.5], (len(rows), 1)), yaw, score)
+        except ValueError as exc:
+            assert "expected finite values" in str(exc)
+            assert not (np.all(np.abs(xyz) <= 1e7) and np.all(np.abs(yaw) <= 1e7)
+                        and np.all(np.abs(score) <= 1e7))
+            continue
+        tracks = tracker.step(dets)
+        for k in ("xyz", "xyz_pred", "velocity", "P_diag", "certainty"):
+            assert np.all(np.isfinite(getattr(tracks, k))), k
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.integers(-2, 12) | st.sampled_from([2**62, 10**12]), VALUE,
+                          VALUE, VALUE), min_size=0, max_size=40))
+def test_track_sequence_refuses_or_stays_finite(boxes):
+    from robmot import preset, track_sequence
+
+    k = len(boxes)
+    frame = np.array([b[0] for b in boxes], dtype=np.int64)
+    xyz = np.array([[x, y, 0.0] for _, x, y, _ in boxes]).reshape(k, 3)
+    score = np.array([s for *_, s in boxes])
+    try:
+        rows = track_sequence(frame, xyz, np.tile([4.0, 1.8, 1.5], (k, 1)), np.zeros(k), score,
+                              preset("casa"))
+    except ValueError as exc:
+        msg = str(exc)
+        assert "expected finite values" in msg or "frame numbers must be 0 to" in msg, msg
+        return
+    assert _finite_rows(rows)
+    assert np.all(frame >= 0) and np.all(frame < 10**7)
+
+
+KITTI_TOKEN = (st.sampled_from(["nan", "inf", "-inf", "1e308", "-1e308", "1e7", "1.1e7",
+                                "1e16", "-1", "0", "3.5", "abc", "", "1e", "0x10"])
+               | st.floats(-100, 100).map(repr))
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.lists(st.tuples(st.sampled_from(["0", "3", "-1", str(2**63 - 1), str(2**64),
+                                           "999999", "1000000", "x"]),
+                          st.integers(0, 16), KITTI_TOKEN), max_size=8))
+def test_kitti_reader_refuses_with_file_and_line_or_reads_bounded_values(tmp_path, changes):
+    from sim.errors import UserError
+
+    lines = casa_lines(8)
+    for i, (frame, col, tok) in enumerate(changes):
+        toks = lines[i].split()
+        toks[0] = frame
+        toks[col if col else 1] = tok if col else toks[1]
+        lines[i] = " ".join(t for t in toks)
+    path = tmp_path / "0000.txt"
+    path.write_text("\n".join(lines) + "\n")
+    try:
+        seq = kitti.read_sequence(path)
+    except UserError as exc:
+        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+        return
+    assert np.all((seq.frame >= 0) & (seq.frame <= kitti.MAX_FRAME))
+    for arr in (seq.xyz_cam, seq.hwl, seq.bbox2d, seq.rotation_y, seq.alpha):
+        assert np.all(np.abs(arr) <= kitti.MAX_ABS)
+    assert np.all(np.abs(seq.score) <= kitti.MAX_ABS_SCORE)
