@@ -652,7 +652,7 @@ def test_error_exit_codes_stay_2_under_cpu_load(tmp_path):
     cases = _error_cases(tmp_path)
     codes: dict[str, list[int]] = {name: [] for name in cases}
     with cpu_load(3):
-        for _ in range(8):
+        for _ in range(12):      # ~8 % of these aborted before (1 - 0.92**48: caught 98 %)
             for name, argv in cases.items():
                 codes[name].append(_run_cli(argv).returncode)
     assert all(set(c) == {2} for c in codes.values()), codes
