@@ -203,8 +203,8 @@ def _parse_fast(data: bytes, cols: list[str]):
         types["track_id"] = pa.int64()
     # use_threads=False: a process that exits soon after a threaded read aborts now and
     # then (SIGABRT, 'terminate called without an active exception', exit 134 instead of
-    # the error's 2; 5 of 60 tries at load 5, cf. apache/arrow#34314); the single-threaded
-    # read costs about 0.3 s more over all 57 MB of the vendored detections
+    # the error's 2; 5 of 60 tries at load 5, cf. apache/arrow#34314); single-threaded,
+    # parsing all 57 MB of the vendored detections takes 0.30 s instead of 0.23 s
     try:
         table = pcsv.read_csv(
             pa.BufferReader(data),
