@@ -2,16 +2,19 @@
 
 Each subcommand lives in its own module `sim.cli.<name>` exposing
 ``add_arguments(parser)`` and ``run(args) -> int``; heavy imports stay inside ``run``.
-Errors meant for the user are raised as ``UserError`` and printed as one line.
+Errors meant for the user are raised as ``UserError`` and printed as one line, exit code 2;
+so is an OSError of the environment (read-only, disk full, permission denied). Ctrl-C exits
+130 and SIGTERM 143, each after the same clean stop (workers ended, temp folders removed).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import os
+import signal
 import sys
 
-from sim.errors import UserError
+from sim.errors import Terminated, UserError
 
 # name -> (module, one-line help)
 SUBCOMMANDS = {
@@ -54,18 +57,44 @@ def main(argv=None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
+    previous = _raise_on_sigterm()
     try:
         return int(args._run(args) or 0)
     except UserError as exc:
         print(f"robmot {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:       # `robmot ... | head`: the reader left; not an error of ours
         # what is still buffered would fail again at exit: send it to /dev/null (Python docs)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:     # the environment: read-only, disk full, permissions, ...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"robmot {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except Terminated:
+        print("terminated", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _raise_on_sigterm():
+    """SIGTERM raises Terminated (a KeyboardInterrupt) in the main thread: a study ends its
+    workers and a write removes its temporary folder, as on Ctrl-C. The previous handler,
+    or None when not in the main thread."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise Terminated()
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 if __name__ == "__main__":

@@ -32,8 +32,12 @@ def run(args) -> int:
     from sim.errors import UserError
     from sim.eval.reproduce import jobs, reproduce, write_report
 
+    from sim.io.outdir import REPORT, REPRODUCE, check_target
+
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: expected >= 1, got {args.workers}")
+    check_target(Path(args.out), REPORT, "--out")          # before a minute of work
+    check_target(Path(args.tracks), REPRODUCE, "--tracks")
     n = len(jobs())
     res_workers = lambda a: a.workers or 2  # noqa: E731
 

@@ -153,12 +153,19 @@ def jobs() -> list[Job]:
 
 
 def reproduce(tracks_root: Path, workers: int | None = None, progress=None) -> dict:
-    """Run every job and calibration; returns the results (also written to
-    tracks_root/results.json)."""
+    """Run every job and calibration into a new tracks_root (built beside and swapped into
+    place, sim.io.outdir); returns the results (also written to tracks_root/results.json)."""
+    from sim.io.outdir import REPRODUCE, staged
+
+    with staged(Path(tracks_root), REPRODUCE, "--tracks") as tmp:
+        res = _run_all(tmp, workers, progress)
+        (tmp / "results.json").write_text(json.dumps(res, indent=1) + "\n")
+    return res
+
+
+def _run_all(tracks_root: Path, workers, progress) -> dict:
     from robmot.config import PRESETS
 
-    tracks_root = Path(tracks_root)
-    tracks_root.mkdir(parents=True, exist_ok=True)
     workers = workers or min(2, os.cpu_count() or 1)
     t0 = time.perf_counter()
     todo = jobs()
@@ -173,10 +180,8 @@ def reproduce(tracks_root: Path, workers: int | None = None, progress=None) -> d
             if progress:
                 progress(i, len(futs), runs[-1])
         dts = [f.result() for f in cfuts]
-    res = {"runs": runs, "dt": dts, "wall_s": round(time.perf_counter() - t0, 1),
-           "workers": workers}
-    (tracks_root / "results.json").write_text(json.dumps(res, indent=1) + "\n")
-    return res
+    return {"runs": runs, "dt": dts, "wall_s": round(time.perf_counter() - t0, 1),
+            "workers": workers}
 
 
 # ----------------------------------------------------------------------------------------
@@ -202,13 +207,15 @@ def _delta(a, b, pct=True) -> str:
 
 
 def write_report(res: dict, out: Path, command: str) -> Path:
-    """out/README.md and out/fig_kitti_val_hota.png from the results of reproduce()."""
-    from sim.io.files import write_atomic
+    """out/README.md and out/fig_kitti_val_hota.png from the results of reproduce(), as a
+    published report (replaced whole; a folder that is not one is refused)."""
+    from sim.io.outdir import REPORT, staged
 
-    out.mkdir(parents=True, exist_ok=True)
-    fig = _figure(res, out / "fig_kitti_val_hota.png")
-    md = "\n".join(_sections(res, command, fig.name)) + "\n"
-    write_atomic(out / "README.md", md)
+    out = Path(out)
+    with staged(out, REPORT, "--out") as tmp:
+        fig = _figure(res, tmp / "fig_kitti_val_hota.png")
+        md = "\n".join(_sections(res, command, fig.name)) + "\n"
+        (tmp / "README.md").write_text(md, encoding="utf-8")
     return out / "README.md"
 
 

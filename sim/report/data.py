@@ -72,7 +72,7 @@ def load_results(study_dir) -> Results:
     import pyarrow.parquet as pq
 
     try:
-        table = pq.read_table(path)
+        table = pq.read_table(path, use_threads=False)   # see sim/io/kitti._parse_fast
     except Exception as exc:   # pyarrow raises several types for a damaged file
         raise UserError(f"{path}: not a readable Parquet table ({exc})") from None
     if table.num_rows == 0:
@@ -109,9 +109,11 @@ def _study_spec(d: Path) -> dict:
     import yaml
 
     p = d / STUDY_FILE
+    from sim.io.files import safe_load
+
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8")) if p.is_file() else None
-    except (OSError, yaml.YAMLError):
+        data = safe_load(p.read_text(encoding="utf-8")) if p.is_file() else None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
         return {}
     return data if isinstance(data, dict) else {}
 
