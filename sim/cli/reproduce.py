@@ -46,7 +46,7 @@ def run(args) -> int:
               f"{100 * rec['summary']['HOTA']:.2f}  ({rec['wall_s']:.1f} s)", file=sys.stderr,
               flush=True)
 
-    print(f"reproduce: {n} runs (tracking + scoring) and 16 D_t estimates on {res_workers(args)} "
+    print(f"reproduce: {n} runs (tracking + scoring) and 12 D_t estimates on {res_workers(args)} "
           "processes", file=sys.stderr)
     res = reproduce(Path(args.tracks), args.workers, progress)
     cmd = "robmot reproduce" + ("" if args.out == "reports/kitti_real" else f" --out {args.out}")

@@ -55,7 +55,8 @@ VARIANTS: dict[str, tuple[str, dict, str | None]] = {
     "robmot-code-no-validity": ("robmot-code without the validity mechanism",
                                 {**_CODE, "use_validity": False}, "code"),
 }
-BY_RANGE = ("robmot", "robmot-code", "authors-cpp", "castrack-online")   # also per range bin
+BY_RANGE = ("robmot", "robmot-code", "castrack-online")   # also scored per range bin (the C++'s
+# rows are robmot-code's, row for row: its bins are robmot-code's)
 # reference outputs: folder name -> (shown as, detectors it has)
 PEERS: dict[str, tuple[str, tuple[str, ...]]] = {
     "authors-cpp": ("authors' C++", DETECTORS),
@@ -93,8 +94,10 @@ def _evaluation():
     return _EVAL
 
 
-def run_job(job: Job, tracks_root: str) -> dict:
-    """Track (for a tracker variant) and score one job; a JSON-able record."""
+def track_job(job: Job, tracks_root: str) -> dict:
+    """Track one variant (a tracker job) into tracks_root/<detector>/<variant>; a peer job
+    only names its reference folder. Returns the job's record so far, with the folder to
+    score and `eval_key`, the fingerprint of what the scoring reads."""
     from robmot.config import preset
     from sim.cli.track import CODE_WRITING, Writing, track_folder
     from sim.io import vendored
@@ -120,12 +123,48 @@ def run_job(job: Job, tracks_root: str) -> dict:
                                 "boxes_differ": t.boxes_differ}
     else:
         folder = vendored.reference(job.name, job.detector)
-    r = _evaluation().evaluate(folder, seqs, by_range=job.name in BY_RANGE)
-    c = r.combined
+    range_bins = job.name in BY_RANGE
     return {"kind": job.kind, "detector": job.detector, "name": job.name,
-            "summary": {k: c.summary[k] for k in KEEP}, "by_range": c.by_range,
-            "measures": c.measures, "sequences": list(seqs), **info,
+            "sequences": list(seqs), "folder": str(folder), "range_bins": range_bins,
+            "eval_key": _eval_key(folder, seqs, range_bins), **info,
             "wall_s": round(time.perf_counter() - t0, 3)}
+
+
+def _eval_key(folder: Path, seqs, by_range: bool) -> str:
+    """What `robmot eval` reads of a folder: frame, id, type and 2D box of every row (and,
+    for the range bins, the whole row). Variants whose outputs agree there — greedy and
+    Hungarian association often do — are scored once."""
+    import hashlib
+
+    from sim.io.kitti import read_bytes, sequence_files, sequence_name
+
+    h = hashlib.sha256(f"{by_range} {','.join(seqs)}".encode())
+    files = {sequence_name(p): p for p in sequence_files(folder, "tracks")}
+    for s in seqs:
+        h.update(f"\n#{s}\n".encode())
+        if s in files:
+            text = read_bytes(files[s])
+            if not by_range:
+                text = b"\n".join(b" ".join(t[:3] + t[6:10]) for t in
+                                  (line.split() for line in text.splitlines()) if t)
+            h.update(text)
+    return h.hexdigest()
+
+
+def eval_job(folder: str, seqs: list, by_range: bool) -> dict:
+    """Score one folder on its sequences: the record's summary, by_range and measures."""
+    r = _evaluation().evaluate(folder, seqs, by_range=by_range)
+    c = r.combined
+    return {"summary": {k: c.summary[k] for k in KEEP}, "by_range": c.by_range,
+            "measures": c.measures}
+
+
+def run_job(job: Job, tracks_root: str) -> dict:
+    """One job whole, tracking and scoring (what the pool does in two steps)."""
+    r = track_job(job, tracks_root)
+    r.update(eval_job(r.pop("folder"), r["sequences"], r.pop("range_bins")))
+    del r["eval_key"]
+    return r
 
 
 def calibrate_job(detector: str, split: str, min_score) -> dict:
@@ -169,17 +208,26 @@ def _run_all(tracks_root: Path, workers, progress) -> dict:
     workers = workers or min(2, os.cpu_count() or 1)
     t0 = time.perf_counter()
     todo = jobs()
-    cal = [(d, sp, ms) for d in DETECTORS for sp in ("train-minus-val", "training")
-           for ms in (None, PRESETS[d]["alpha_conf"])]
-    runs, dts = [], []
+    cal = [(d, sp, ms) for d in DETECTORS for sp, ms in
+           (("train-minus-val", PRESETS[d]["alpha_conf"]), ("training", None),
+            ("training", PRESETS[d]["alpha_conf"]))]
     with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
-        futs = [pool.submit(run_job, j, str(tracks_root)) for j in todo]
         cfuts = [pool.submit(calibrate_job, *c) for c in cal]
-        for i, f in enumerate(futs, 1):
-            runs.append(f.result())
+        runs = [f.result() for f in [pool.submit(track_job, j, str(tracks_root)) for j in todo]]
+        unique = {}                       # eval_key -> the first run with it
+        for r in runs:
+            unique.setdefault(r["eval_key"], r)
+        efuts = {k: pool.submit(eval_job, r["folder"], r["sequences"], r["range_bins"])
+                 for k, r in unique.items()}
+        for i, r in enumerate(runs, 1):
+            r.update(efuts[r["eval_key"]].result())
+            r["scored_as"] = unique[r["eval_key"]]["name"]
+            del r["folder"], r["eval_key"], r["range_bins"]
             if progress:
-                progress(i, len(futs), runs[-1])
+                progress(i, len(runs), r)
         dts = [f.result() for f in cfuts]
+    return {"runs": runs, "dt": dts, "wall_s": round(time.perf_counter() - t0, 1),
+            "workers": workers, "scored": len(unique)}
     return {"runs": runs, "dt": dts, "wall_s": round(time.perf_counter() - t0, 1),
             "workers": workers}
 
@@ -362,18 +410,17 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
           f"`robmot calibrate` (the paper's equation: population variance of truth − detection "
           f"over matched pairs, per LiDAR axis; Hungarian matching on BEV centre distance, gate "
           f"{GATE_M:g} m, Car): on train-minus-val (the split the val scores above do not see) "
-          "and on all 21 training sequences, with every detection or only those the gate keeps "
-          "(score ≥ α_conf).", "",
-          "| detector | appendix σx² / σy² [m²] | train-minus-val, all | train-minus-val, score ≥ α_conf "
-          "| training, all | training, score ≥ α_conf |", "|---|---|---|---|---|---|"]
+          "and on all 21 training sequences (as the paper's \"training\"), with every detection or "
+          "only those the gate keeps (score ≥ α_conf).", "",
+          "| detector | appendix σx² / σy² [m²] | train-minus-val, score ≥ α_conf "
+          "| training, all | training, score ≥ α_conf |", "|---|---|---|---|---|"]
     for d in DETECTORS:
         ax, ay = paper.APPENDIX_DT[d]
         cells = []
-        for sp in ("train-minus-val", "training"):
-            for filt in (False, True):
-                e = next(x for x in res["dt"] if x["detector"] == d and x["split"] == sp
-                         and (x["min_score"] is not None) == filt)
-                cells.append(f"{e['dt_var_x']:.4f} / {e['dt_var_y']:.4f} ({e['pairs']:,})")
+        for sp, filt in (("train-minus-val", True), ("training", False), ("training", True)):
+            e = next(x for x in res["dt"] if x["detector"] == d and x["split"] == sp
+                     and (x["min_score"] is not None) == filt)
+            cells.append(f"{e['dt_var_x']:.4f} / {e['dt_var_y']:.4f} ({e['pairs']:,})")
         L.append(f"| {DETECTOR_NAMES[d]} | {ax:.4f} / {ay:.4f} | " + " | ".join(cells) + " |")
     L += ["", "In parentheses: matched pairs.", ""]
     L += ["## What it found", ""] + _findings(res) + [""]
