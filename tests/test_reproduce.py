@@ -40,3 +40,28 @@ def test_reproduction_regenerates_the_committed_report(tmp_path):
     path = write_report(res, tmp_path / "report", "robmot reproduce")
     assert path.read_text() == (REPO / "reports" / "kitti_real" / "README.md").read_text()
     assert (tmp_path / "report" / "fig_kitti_val_hota.png").stat().st_size > 10_000
+
+
+def test_range_dt_fit_grows_with_range_and_maps_to_configs():
+    from robmot.config import preset
+    from sim.eval.range_dt import dt_changes, fit_job
+
+    fit = fit_job("pvrcnn")
+    r = fit["range"]
+    assert r["dt_model"] == "range" and r["dt_var_x_r2"] > 0 and r["dt_var_y_r2"] > 0
+    # near the sensor the range model is below the refit constant, beyond 60 m above it
+    c = fit["constant"]
+    assert r["dt_var_x"] < c["dt_var_x"] < r["dt_var_x"] + r["dt_var_x_r2"] * 70 ** 2
+    assert dt_changes(fit, "appendix") == {}
+    cfg = preset("pvrcnn", **dt_changes(fit, "range-fit"))
+    assert cfg.dt_model == "range" and cfg.dt_var_y == pytest.approx(r["dt_var_y"])
+    assert preset("pvrcnn", **dt_changes(fit, "constant-fit")).dt_model == "constant"
+
+
+@pytest.mark.slow
+def test_range_dt_reproduction_regenerates_the_committed_report(tmp_path):
+    from sim.eval import range_dt
+
+    res = range_dt.run(tmp_path / "tracks")
+    path = range_dt.write_report(res, tmp_path / "report", "robmot reproduce range_dt")
+    assert path.read_text() == (REPO / "reports" / "range_adaptive_dt" / "README.md").read_text()

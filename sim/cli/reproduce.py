@@ -1,55 +1,78 @@
-"""Reproduce the paper's KITTI validation tables on the real detections in this repository.
+"""Reproduce a real-KITTI report from the data in this repository.
 
-  robmot reproduce                                  # report into reports/kitti_real
+  robmot reproduce                      # kitti_real: the paper's tables -> reports/kitti_real
+  robmot reproduce range_dt             # range-adaptive D_t -> reports/range_adaptive_dt
   robmot reproduce --out my_report --tracks out/kitti_real --workers 2
 
-Tracks KITTI val (0001 0006 0008 0010 0012 0013 0014 0015 0016 0018 0019; CasA without 0019,
-which its files lack) with each of the four detectors (CasA, PointRCNN, PV-RCNN, SECOND) and
-each variant — robmot (the paper), robmot-code (the authors' code choices), each code choice
-alone, robmot-no-dt, robmot-code without D_t, robmot-no-validity — with the paper's appendix
-presets, scores every run and the reference outputs of the authors' C++, CasTrack and AB3DMOT
-with `robmot eval`, estimates D_t from the labels as `robmot calibrate` does, and writes
-OUT/README.md (tables beside the paper's Tables ref_analysis and w_wo_track_val, findings
-worded from the numbers) and OUT/fig_kitti_val_hota.png. The track files and a results.json
-stay in --tracks. No ego poses exist here: every tracker runs in the sensor frame.
+kitti_real: tracks KITTI val (0001 0006 0008 0010 0012 0013 0014 0015 0016 0018 0019; CasA
+without 0019, which its files lack) with each of the four detectors (CasA, PointRCNN, PV-RCNN,
+SECOND) and each variant — robmot (the paper), robmot-code (the authors' code choices), each
+code choice alone, robmot-no-dt, robmot-code without D_t, robmot(-code) without validity — with
+the paper's appendix presets, scores every run and the reference outputs of the authors' C++,
+CasTrack and AB3DMOT with `robmot eval`, estimates D_t from the labels as `robmot calibrate`
+does, and writes OUT/README.md (tables beside the paper's Tables ref_analysis and
+w_wo_track_val, findings worded from the numbers) and a figure.
+
+range_dt: fits D_t constant and by range (sigma^2(r) = a + b r^2) on train-minus-val, tracks
+val with robmot and robmot-code under the appendix constant, the refit constant and the range
+model, and scores them overall and per range bin (0-30, 30-50, 50+ m).
+
+The track files and a results.json stay in --tracks. No ego poses exist here: every tracker
+runs in the sensor frame. Every number is deterministic: a rerun writes the same report.
 """
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
+REPORTS = {"kitti_real": "reports/kitti_real", "range_dt": "reports/range_adaptive_dt"}
+
 
 def add_arguments(p) -> None:
-    p.add_argument("--out", default="reports/kitti_real", metavar="DIR",
-                   help="where the report goes (README.md + PNG; default reports/kitti_real)")
-    p.add_argument("--tracks", default="out/kitti_real", metavar="DIR",
-                   help="where the track files and results.json go (default out/kitti_real)")
+    p.add_argument("report", nargs="?", default="kitti_real", choices=tuple(REPORTS),
+                   help="which report: kitti_real (default) or range_dt")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="where the report goes (README.md + PNGs; default reports/kitti_real "
+                        "or reports/range_adaptive_dt)")
+    p.add_argument("--tracks", default=None, metavar="DIR",
+                   help="where the track files and results.json go (default out/<report>)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="processes (default: 2, or fewer cores)")
 
 
 def run(args) -> int:
     from sim.errors import UserError
-    from sim.eval.reproduce import jobs, reproduce, write_report
-
     from sim.io.outdir import REPORT, REPRODUCE, check_target
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: expected >= 1, got {args.workers}")
-    check_target(Path(args.out), REPORT, "--out")          # before a minute of work
-    check_target(Path(args.tracks), REPRODUCE, "--tracks")
-    n = len(jobs())
-    res_workers = lambda a: a.workers or 2  # noqa: E731
+    out = Path(args.out or REPORTS[args.report])
+    tracks = Path(args.tracks or f"out/{args.report}")
+    check_target(out, REPORT, "--out")          # before a minute of work
+    check_target(tracks, REPRODUCE, "--tracks")
+    cmd = "robmot reproduce" + ("" if args.report == "kitti_real" else f" {args.report}")
+    if args.out is not None and out != Path(REPORTS[args.report]):
+        cmd += f" --out {args.out}"
 
     def progress(i, total, rec):
-        print(f"[{i:2d}/{total}] {rec['detector']:9s} {rec['name']:24s} HOTA "
+        name = rec.get("name") or f"{rec['tracker']} {rec['model']}"
+        print(f"[{i:2d}/{total}] {rec['detector']:9s} {name:28s} HOTA "
               f"{100 * rec['summary']['HOTA']:.2f}  ({rec['wall_s']:.1f} s)", file=sys.stderr,
               flush=True)
 
-    print(f"reproduce: {n} runs (tracking + scoring) and 12 D_t estimates on {res_workers(args)} "
-          "processes", file=sys.stderr)
-    res = reproduce(Path(args.tracks), args.workers, progress)
-    cmd = "robmot reproduce" + ("" if args.out == "reports/kitti_real" else f" --out {args.out}")
-    path = write_report(res, Path(args.out), cmd)
+    if args.report == "kitti_real":
+        from sim.eval.reproduce import jobs, reproduce, write_report
+
+        print(f"reproduce kitti_real: {len(jobs())} runs (tracking + scoring) and 12 D_t "
+              f"estimates on {args.workers or 2} processes", file=sys.stderr)
+        res = reproduce(tracks, args.workers, progress)
+    else:
+        from sim.eval import range_dt
+
+        print("reproduce range_dt: 4 D_t fits, 36 runs (tracking + scoring per range bin) on "
+              f"{args.workers or 2} processes", file=sys.stderr)
+        res = range_dt.run(tracks, args.workers, progress)
+        write_report = range_dt.write_report
+    path = write_report(res, out, cmd)
     print(f"report: {path} ({res['wall_s']:.0f} s)", file=sys.stderr)
     return 0
