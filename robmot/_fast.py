@@ -653,40 +653,49 @@ def _move(ids, X, P, z, lwh, yaw, f, conf, last, score, src, dst):
 @njit(cache=True)
 def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx, det_matched,
               px, py, dxyz, report_det, report_coasting):
-    """The Tracks arrays of this frame (after update and birth, before predict)."""
+    """The Tracks arrays of this frame (after update and birth, before predict), packed in
+    three blocks (robmot.types.PACKED_COLUMNS): floats (n, 20) xyz, xyz_pred, lwh, yaw,
+    velocity, P_diag, certainty, score; ints (n, 2) ids, det_index; bools (n, 3) confirmed,
+    matched, reported. Three arrays to box instead of thirteen: that is most of a light
+    frame's cost through the ahead-of-time module."""
     det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
-    matched = det_index >= 0
-    xyz = np.empty((n, 3))
-    xyz_pred = np.empty((n, 3))
-    vel = np.empty((n, 2))
-    P_diag = np.empty((n, 6))
-    sc = np.empty(n)
-    reported = np.empty(n, np.bool_)
+    F = np.empty((n, 20))
+    I = np.empty((n, 2), np.int64)
+    B = np.empty((n, 3), np.bool_)
     for i in range(n):
-        if report_det and matched[i] and i < n_old:
-            xyz[i, 0] = dxyz[det_index[i], 0]
-            xyz[i, 1] = dxyz[det_index[i], 1]
-            xyz[i, 2] = dxyz[det_index[i], 2]
+        matched = det_index[i] >= 0
+        if report_det and matched and i < n_old:
+            F[i, 0] = dxyz[det_index[i], 0]
+            F[i, 1] = dxyz[det_index[i], 1]
+            F[i, 2] = dxyz[det_index[i], 2]
         else:
-            xyz[i, 0] = X[i, 0, 0]
-            xyz[i, 1] = X[i, 1, 0]
-            xyz[i, 2] = z[i]
+            F[i, 0] = X[i, 0, 0]
+            F[i, 1] = X[i, 1, 0]
+            F[i, 2] = z[i]
         if i < n_old:
-            xyz_pred[i, 0] = px[i]
-            xyz_pred[i, 1] = py[i]
+            F[i, 3] = px[i]
+            F[i, 4] = py[i]
         else:
-            xyz_pred[i, 0] = xyz[i, 0]
-            xyz_pred[i, 1] = xyz[i, 1]
-        xyz_pred[i, 2] = xyz[i, 2]
-        vel[i, 0] = X[i, 0, 1]
-        vel[i, 1] = X[i, 1, 1]
+            F[i, 3] = F[i, 0]
+            F[i, 4] = F[i, 1]
+        F[i, 5] = F[i, 2]
+        F[i, 6] = lwh[i, 0]
+        F[i, 7] = lwh[i, 1]
+        F[i, 8] = lwh[i, 2]
+        F[i, 9] = yaw[i]
+        F[i, 10] = X[i, 0, 1]
+        F[i, 11] = X[i, 1, 1]
         for q in range(3):
-            P_diag[i, 2 * q] = P[i, 0, q, q]
-            P_diag[i, 2 * q + 1] = P[i, 1, q, q]
-        sc[i] = score[i] if matched[i] else np.nan
-        reported[i] = conf[i] and (matched[i] or report_coasting)
-    return (ids[:n].copy(), xyz, xyz_pred, lwh[:n].copy(), yaw[:n].copy(), vel, P_diag,
-            conf[:n].copy(), f[:n].copy(), matched, det_index, sc, reported)
+            F[i, 12 + 2 * q] = P[i, 0, q, q]
+            F[i, 13 + 2 * q] = P[i, 1, q, q]
+        F[i, 18] = f[i]
+        F[i, 19] = score[i] if matched else np.nan
+        I[i, 0] = ids[i]
+        I[i, 1] = det_index[i]
+        B[i, 0] = conf[i]
+        B[i, 1] = matched
+        B[i, 2] = conf[i] and (matched or report_coasting)
+    return F, I, B
 
 
 # ---- the sequence --------------------------------------------------------------------------

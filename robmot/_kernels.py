@@ -137,7 +137,8 @@ class FastBackend:
 
     def step(self, xyz, lwh, yaw, score, noise):
         """World-frame detections and their R + D_t (M,2) (an empty (0,2) with the constant
-        D_t) → the 13 Tracks arrays and the frame number."""
+        D_t) → the frame's Tracks arrays packed in three blocks (robmot.types.PACKED_COLUMNS)
+        and the frame number."""
         t = int(self.meta[2])
         if self.meta[0] + score.shape[0] > self.args[0].shape[0]:
             self._grow(int(self.meta[0]) + score.shape[0])

@@ -153,11 +153,8 @@ class Tracker:
         xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
         noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
                  if self.config.dt_model == "range" else _NO_NOISE)
-        (ids, xyz, xyz_pred, lwh, yaw, vel, P_diag, confirmed, f, matched, det_index, score,
-         reported), t = self._fast.step(xyz, detections.lwh, yaw, detections.score, noise)
-        return Tracks(ids=ids, xyz=xyz, xyz_pred=xyz_pred, lwh=lwh, yaw=yaw, velocity=vel,
-                      P_diag=P_diag, confirmed=confirmed, certainty=f, matched=matched,
-                      det_index=det_index, score=score, reported=reported, frame=t)
+        (F, I, B), t = self._fast.step(xyz, detections.lwh, yaw, detections.score, noise)
+        return Tracks.packed(F, I, B, t)
 
     # ------------------------------------------------------------------------------------
     def _birth(self, born, xyz, yaw, score, lwh, t):

@@ -104,6 +104,26 @@ class Tracks:
     def __len__(self) -> int:
         return self.ids.shape[0]
 
+    @classmethod
+    def packed(cls, F: np.ndarray, I: np.ndarray, B: np.ndarray, frame: int) -> "Tracks":
+        """Tracks over three packed blocks (what the compiled backend returns, see
+        PACKED_COLUMNS): each field is a view of its block's columns, made on first access,
+        so a frame whose Tracks nobody reads costs no view at all."""
+        t = object.__new__(cls)
+        object.__setattr__(t, "_blocks", (F, I, B))
+        object.__setattr__(t, "frame", frame)
+        return t
+
+    def __getattr__(self, name):
+        # only for fields not yet made: a packed Tracks makes each view on first access
+        blocks = self.__dict__.get("_blocks")
+        if blocks is None or name not in PACKED_COLUMNS:
+            raise AttributeError(name)
+        block, cols = PACKED_COLUMNS[name]
+        view = blocks[block][:, cols]
+        object.__setattr__(self, name, view)
+        return view
+
     def take(self, mask) -> "Tracks":
         kw = {k: getattr(self, k)[mask] for k in _TRACK_ARRAYS}
         return Tracks(frame=self.frame, **kw)
@@ -115,3 +135,13 @@ class Tracks:
 
 _TRACK_ARRAYS = ("ids", "xyz", "xyz_pred", "lwh", "yaw", "velocity", "P_diag", "confirmed",
                  "certainty", "matched", "det_index", "score", "reported")
+
+# the compiled backend's packed Tracks: field -> (block, columns); blocks are floats (T,20),
+# ints (T,2), bools (T,3) (robmot/_fast.py `_snapshot` writes them in this layout)
+PACKED_COLUMNS = {
+    "xyz": (0, slice(0, 3)), "xyz_pred": (0, slice(3, 6)), "lwh": (0, slice(6, 9)),
+    "yaw": (0, 9), "velocity": (0, slice(10, 12)), "P_diag": (0, slice(12, 18)),
+    "certainty": (0, 18), "score": (0, 19),
+    "ids": (1, 0), "det_index": (1, 1),
+    "confirmed": (2, 0), "matched": (2, 1), "reported": (2, 2),
+}
