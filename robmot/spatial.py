@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robmot.association import MAX_CANDIDATES
+from robmot.assignment import MAX_CANDIDATES, greedy_pairs, solve_block, within
 
 # query a hair beyond σ, then keep the pairs whose np.hypot is ≤ σ: exactly the pairs the
 # dense matrix of robmot/association.py keeps, whatever the tree's own rounding
@@ -21,7 +21,6 @@ _MARGIN = 1.0 + 1e-9
 def candidate_pairs(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, bounds: str = "paper"):
     """(det, trk, distance) of every pair with hypot ≤ σ (< σ with bounds="code"), sorted
     detection-major (then track), the order a row-major scan of the dense matrix visits them."""
-    from robmot.association import within
     from scipy.spatial import cKDTree
 
     ok_d = np.flatnonzero(np.isfinite(det_xy).all(axis=1))
@@ -59,13 +58,11 @@ def components(d: np.ndarray, t: np.ndarray, n_det: int, n_trk: int) -> np.ndarr
 def associate_sparse(det_xy, trk_xy, sigma: float, method: str = "hungarian",
                      cost: str = "clipped", bounds: str = "paper"):
     """robmot.association.associate on candidate pairs: the same matches, near-linear cost."""
-    from robmot.association import _greedy_pairs, _solve_block, within
-
     d, t, dist = candidate_pairs(det_xy, trk_xy, sigma, bounds)
     if d.size == 0:
         return d, t
     if method == "greedy":
-        return _greedy_pairs(d, t, dist)
+        return greedy_pairs(d, t, dist)
     label = components(d, t, det_xy.shape[0], trk_xy.shape[0])
     order = np.argsort(label, kind="stable")
     cuts = np.flatnonzero(np.diff(label[order])) + 1
@@ -75,7 +72,7 @@ def associate_sparse(det_xy, trk_xy, sigma: float, method: str = "hungarian",
         cols, c_inv = np.unique(t[idx], return_inverse=True)
         sub = np.full((rows.size, cols.size), np.inf)
         sub[r_inv, c_inv] = dist[idx]
-        r, c = _solve_block(sub, within(sub, sigma, bounds), sigma, cost)
+        r, c = solve_block(sub, within(sub, sigma, bounds), sigma, cost)
         out_d.append(rows[r])
         out_t.append(cols[c])
     return np.concatenate(out_d), np.concatenate(out_t)

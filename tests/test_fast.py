@@ -305,10 +305,10 @@ def test_backend_switch():
 # a pile of boxes (a detector emitting duplicates): bounded cost, both backends equal
 # --------------------------------------------------------------------------------------------
 def test_pile_bounds_are_the_same_in_both_backends():
-    from robmot import association
+    from robmot import assignment
 
-    assert association.MAX_CANDIDATES == _fast._MAX_CANDIDATES
-    assert association.MAX_HUNGARIAN == _fast._MAX_HUNGARIAN
+    assert assignment.MAX_CANDIDATES == _fast._MAX_CANDIDATES
+    assert assignment.MAX_HUNGARIAN == _fast._MAX_HUNGARIAN
 
 
 def _pile(rng, n, exact=False):

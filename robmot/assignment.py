@@ -1,0 +1,69 @@
+"""B. The assignment of detections to tracks once the candidate pairs are known: which pairs
+may match (`within`: distance ≤ σ, or < σ as the authors' C++), what an infeasible pair costs
+(`infeasible_cost`), the optimal assignment of one block of candidates (`solve_block`) and the
+greedy one (`greedy`, `greedy_pairs`). `robmot.association` (dense) and `robmot.spatial`
+(k-d tree, per connected component) find the candidates and call these; robmot/_fast.py
+compiles the same rules.
+
+The two bounds keep a pile of boxes (a detector bug emitting duplicates) from costing O(n³)
+a frame: a detection keeps its MAX_CANDIDATES nearest tracks, and a block with more than
+MAX_HUNGARIAN rows and columns is matched greedily. No real scene comes near either.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+MAX_CANDIDATES = 32      # candidate tracks a detection keeps: its nearest within σ
+MAX_HUNGARIAN = 200      # a component with more rows and more columns than this: greedy
+
+
+def within(dist: np.ndarray, sigma: float, bounds: str = "paper") -> np.ndarray:
+    """Pairs that may match: distance <= σ (paper), < σ (bounds="code", the authors' C++)."""
+    return dist < sigma if bounds == "code" else dist <= sigma
+
+
+def infeasible_cost(sigma: float, n_rows: int, n_cols: int, cost: str) -> float:
+    """What a pair beyond σ costs in the assignment (see the module docstring)."""
+    return sigma if cost == "clipped" else (sigma + 1.0) * (min(n_rows, n_cols) + 1)
+
+
+def solve_block(sub, ok, sigma, cost="clipped"):
+    """Optimal assignment of one block of candidate rows × columns; only feasible pairs."""
+    if sub.shape[0] == 1 or sub.shape[1] == 1:   # one candidate row/col: the nearest feasible
+        return _single(sub, ok)
+    if min(sub.shape) > MAX_HUNGARIAN:           # a pile of boxes: greedy, not O(n³)
+        return greedy(sub, ok)
+    cost = np.where(ok, sub, infeasible_cost(sigma, *sub.shape, cost))
+    from scipy.optimize import linear_sum_assignment  # lazy: scipy.optimize is slow to import
+
+    r, c = linear_sum_assignment(cost)
+    keep = ok[r, c]
+    return r[keep], c[keep]
+
+
+def _single(sub, ok):
+    masked = np.where(ok, sub, np.inf)
+    i = int(np.argmin(masked))
+    r, c = divmod(i, sub.shape[1])
+    return np.array([r], dtype=np.intp), np.array([c], dtype=np.intp)
+
+
+def greedy(sub, ok):
+    """Greedy on a block: its feasible pairs in row-major (detection-major) order."""
+    r, c = np.nonzero(ok)
+    return greedy_pairs(r, c, sub[r, c])
+
+
+def greedy_pairs(d, t, dist):
+    """`greedy` on a list of candidate pairs in detection-major order."""
+    used_d, used_t = set(), set()
+    rr, cc = [], []
+    dl, tl = d.tolist(), t.tolist()
+    for k in np.argsort(dist, kind="stable").tolist():
+        if dl[k] in used_d or tl[k] in used_t:
+            continue
+        used_d.add(dl[k])
+        used_t.add(tl[k])
+        rr.append(dl[k])
+        cc.append(tl[k])
+    return np.array(rr, dtype=np.intp), np.array(cc, dtype=np.intp)
