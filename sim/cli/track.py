@@ -57,11 +57,10 @@ import numpy as np
 
 from sim.errors import UserError
 
-_VARIANTS = ("robmot", "robmot-no-dt", "robmot-no-validity", "robmot-code")
 
 
 def add_arguments(p) -> None:
-    from robmot.config import PRESETS
+    from robmot.config import PRESETS, VARIANTS
 
     p.add_argument("det_dir", metavar="DET_DIR", help="folder of KITTI detection files NNNN.txt "
                    "(or NNNN.txt.gz)")
@@ -73,9 +72,9 @@ def add_arguments(p) -> None:
                    "R_rect and Tr_velo_cam, or R0_rect: / Tr_velo_to_cam:)")
     p.add_argument("--poses", metavar="DIR", help="pose folder (pose/NNNN.txt: per frame a 3x4 "
                    "LiDAR->world pose, 12 numbers, optionally led by the frame number)")
-    p.add_argument("--tracker", default="robmot", choices=_VARIANTS, metavar="VARIANT",
-                   help="named variant: robmot (the paper, default), robmot-no-dt, "
-                   "robmot-no-validity, robmot-code (all of the authors' code choices at once)")
+    p.add_argument("--tracker", default="robmot", choices=tuple(VARIANTS), metavar="VARIANT",
+                   help=f"named variant: {', '.join(VARIANTS)} (robmot: the paper, the default; "
+                   "robmot-code: all of the authors' code choices at once)")
     p.add_argument("--no-dt", action="store_true",
                    help="drop D_t from S (paper: S = H P H^T + R + D_t)")
     p.add_argument("--no-validity", action="store_true",
