@@ -163,10 +163,15 @@ def test_spatial_association_equals_dense_matrix(method, cost, bounds, monkeypat
         d0, t0 = associate(det, trk, 3.0, method, cost, bounds)
         d1, t1 = associate_sparse(det, trk, 3.0, method, cost, bounds)
         if method == "hungarian" and trial % 5 == 0:
-            # exact ties: several optimal assignments; both must be optimal, not identical
-            assert d0.size == d1.size
-            cost = lambda d, t: np.hypot(*(det[d] - trk[t]).T).sum()   # noqa: E731
-            assert cost(d1, t1) == pytest.approx(cost(d0, t0), abs=1e-9)
+            # exact ties: several optimal assignments; both must be optimal, not identical.
+            # The objective: matched distances, plus σ for each of the min(m, t) assigned
+            # slots left unmatched (clipped), or the matches first (max_matches)
+            def objective(d, t_):
+                dist = np.hypot(*(det[d] - trk[t_]).T).sum()
+                if cost == "max_matches":
+                    return (-d.size, round(dist, 9))
+                return round(dist + 3.0 * (min(m, t) - d.size), 9)
+            assert objective(d1, t1) == objective(d0, t0)
             continue
         assert sorted(zip(d0.tolist(), t0.tolist())) == sorted(zip(d1.tolist(), t1.tolist()))
 
