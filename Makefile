@@ -5,7 +5,7 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
-KERNEL_SOURCES := robmot/_fast.py robmot/_aot.py $(wildcard sim/sensor/*.py)
+KERNEL_SOURCES := robmot/_fast.py robmot/_aot.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py)
 
 .PHONY: setup kernels demo test bench clean
 

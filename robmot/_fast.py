@@ -31,12 +31,22 @@ import math
 import numpy as np
 from numba import njit
 
+from robmot import assignment, cache, validity
+
+# the stage modules' rules, compiled for one track at a time (their sources are part of the
+# ahead-of-time module's key, robmot/_kernels.py)
+_effective_score = njit(cache=True)(validity.effective_score)
+_certainty_increment = njit(cache=True)(validity.certainty_increment)
+_is_reported = njit(cache=True)(validity.is_reported)
+_uncertain = njit(cache=True)(cache.uncertain)
+_infeasible_cost = njit(cache=True)(assignment.infeasible_cost)
+
 # a cell slightly larger than σ: |Δx| ≤ σ then never spans two cell boundaries, even after
 # the rounding of x / cell; the same margin keeps the |Δ| ≤ σ pre-filter conservative
 _MARGIN = 1.0 + 1e-9
 _BRUTE_MAX_PAIRS = 4096   # below this many det × track pairs, scanning beats building a grid
 # a pile of boxes (a detector emitting duplicates) must not cost O(n³) a frame; no real scene
-# comes near either bound (robmot/association.py has the same two, tests/test_fast.py checks):
+# comes near either bound (robmot/assignment.py has the same two, tests/test_fast.py checks):
 _MAX_CANDIDATES = 32      # candidate tracks a detection keeps: its nearest within σ
 _MAX_HUNGARIAN = 200      # a component with more rows and more columns than this: greedy
 
@@ -378,7 +388,7 @@ def _hungarian(pd, pt, pr, M, T, sigma, max_matches):
         for k in range(ncol):
             col_of[cols[k]] = k
         # infeasible pairs: σ (clipped), or more than any set of feasible ones (max_matches)
-        big = (sigma + 1.0) * (min(nr, ncol) + 1) if max_matches else sigma
+        big = _infeasible_cost(sigma, nr, ncol, max_matches)
         cost = np.full((nr, ncol), big)
         ok = np.zeros((nr, ncol), np.bool_)
         for p in mem:
@@ -391,13 +401,6 @@ def _hungarian(pd, pt, pr, M, T, sigma, max_matches):
                 mt[m] = cols[q[k]]
                 m += 1
     return md[:m], mt[:m]
-
-
-@njit(cache=True)
-def _effective_score(s, code_score, floor_s):
-    """robmot.validity.effective_score for one score: max(s, 1) (code) or max(s, floor)."""
-    lo = 1.0 if code_score else floor_s
-    return s if s > lo else lo
 
 
 # ---- the frame -----------------------------------------------------------------------------
@@ -473,8 +476,7 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
             _kf_update(X, P, i, dx[j], dy[j], prm[7], prm[8])
         if use_validity:
             d = float(t - last[i] - 1)
-            s = _effective_score(dscore[j], code_score, floor_s)
-            f[i] += s * math.exp(-d) - d / s
+            f[i] += _certainty_increment(dscore[j], d, code_score, floor_s)
             conf[i] |= f[i] > a_legit
         _take_box(i, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore)
 
@@ -545,7 +547,7 @@ def _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flag
     for i in range(n):
         _kf_predict(X, P, i, F, Q)
         if use_validity:
-            drop = P[i, 0, 0, 0] > limit or P[i, 1, 0, 0] > limit
+            drop = _uncertain(P[i, 0, 0, 0], P[i, 1, 0, 0], limit)
         else:
             drop = t - last[i] >= max_age
         if not drop:
@@ -694,7 +696,7 @@ def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx,
         I[i, 1] = det_index[i]
         B[i, 0] = conf[i]
         B[i, 1] = matched
-        B[i, 2] = conf[i] and (matched or report_coasting)
+        B[i, 2] = _is_reported(conf[i], matched, report_coasting)
     return F, I, B
 
 

@@ -25,7 +25,8 @@ from typing import Callable
 import numpy as np
 
 _HERE = Path(__file__).resolve().parent
-_SOURCES = ("_fast.py", "_aot.py")   # what the ahead-of-time module is built from
+# what the ahead-of-time module is built from: the kernels and the stage rules they compile
+_SOURCES = ("_fast.py", "_aot.py", "validity.py", "cache.py", "assignment.py")
 
 
 def source_key() -> int:
@@ -85,8 +86,10 @@ def available() -> bool:
 
 def parameters(config, kf):
     """(prm float64, flags int64): the configuration as the kernels read it (see _fast.py)."""
+    from robmot.cache import certainty_limit
+
     c = config
-    limit = c.sigma_est_certainty if c.certainty_as == "variance" else c.sigma_est_certainty ** 2
+    limit = certainty_limit(c.sigma_est_certainty, c.certainty_as == "std")
     prm = np.concatenate([
         [c.sigma, c.alpha_conf, c.alpha_nconf, c.alpha_legit, c.score_floor, limit,
          c.baseline_score_threshold, kf.noise[0], kf.noise[1]],

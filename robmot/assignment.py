@@ -22,9 +22,11 @@ def within(dist: np.ndarray, sigma: float, bounds: str = "paper") -> np.ndarray:
     return dist < sigma if bounds == "code" else dist <= sigma
 
 
-def infeasible_cost(sigma: float, n_rows: int, n_cols: int, cost: str) -> float:
-    """What a pair beyond σ costs in the assignment (see the module docstring)."""
-    return sigma if cost == "clipped" else (sigma + 1.0) * (min(n_rows, n_cols) + 1)
+def infeasible_cost(sigma: float, n_rows: int, n_cols: int, max_matches: bool) -> float:
+    """What a pair beyond σ costs in the assignment: σ (`hungarian_cost="clipped"`: leaving a
+    detection or track unmatched costs σ), or more than any set of feasible pairs
+    (`max_matches`: as many gated pairs as possible first)."""
+    return (sigma + 1.0) * (min(n_rows, n_cols) + 1) if max_matches else sigma
 
 
 def solve_block(sub, ok, sigma, cost="clipped"):
@@ -33,7 +35,7 @@ def solve_block(sub, ok, sigma, cost="clipped"):
         return _single(sub, ok)
     if min(sub.shape) > MAX_HUNGARIAN:           # a pile of boxes: greedy, not O(n³)
         return greedy(sub, ok)
-    cost = np.where(ok, sub, infeasible_cost(sigma, *sub.shape, cost))
+    cost = np.where(ok, sub, infeasible_cost(sigma, *sub.shape, cost == "max_matches"))
     from scipy.optimize import linear_sum_assignment  # lazy: scipy.optimize is slow to import
 
     r, c = linear_sum_assignment(cost)

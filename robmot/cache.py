@@ -10,8 +10,14 @@ from __future__ import annotations
 import numpy as np
 
 
-def uncertain(P_xx: np.ndarray, P_yy: np.ndarray, sigma_est: float, as_: str = "variance"):
-    limit = sigma_est if as_ == "variance" else sigma_est * sigma_est
+def certainty_limit(sigma_est: float, as_std: bool) -> float:
+    """The variance above which a track is dropped: σ_est_certainty (read as a variance, the
+    code's 4 m²), or its square (read as a standard deviation, 4 m)."""
+    return sigma_est * sigma_est if as_std else sigma_est
+
+
+def uncertain(P_xx, P_yy, limit: float):
+    """Drop when P_xx or P_yy exceeds the limit (scalar or array)."""
     return (P_xx > limit) | (P_yy > limit)
 
 

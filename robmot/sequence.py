@@ -17,6 +17,7 @@ import numpy as np
 
 from robmot.config import TrackerConfig
 from robmot.kalman import detection_noise
+from robmot.validity import is_reported
 from robmot.projection import check_pose, to_world
 from robmot.types import Detections
 
@@ -133,11 +134,10 @@ def track_sequence(frame, xyz, lwh, yaw, score, config: TrackerConfig | None = N
         rows = _sequence_kernel(tracker, xyz, lwh, yaw, score, noise, bounds)
     frame_, ids, xyz_, lwh_, yaw_, cert, det, conf, matched = rows
     if config.output == "online":
-        reported = conf.copy()
+        confirmed = conf
     else:                         # retrospective: every row of every ever-confirmed track
-        reported = np.isin(ids, np.unique(ids[conf]))
-    if not config.report_coasting:
-        reported &= matched
+        confirmed = np.isin(ids, np.unique(ids[conf]))
+    reported = is_reported(confirmed, matched, config.report_coasting)
     det = np.where(det >= 0, order[np.maximum(det, 0)], -1)   # sorted -> input rows
     return TrackRows(frame_, ids, xyz_, lwh_, yaw_, cert, det, conf, matched, reported)
 

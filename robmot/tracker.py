@@ -19,13 +19,13 @@ from dataclasses import replace
 import numpy as np
 
 from robmot.association import associate
-from robmot.cache import too_old, uncertain
+from robmot.cache import certainty_limit, too_old, uncertain
 from robmot.config import TrackerConfig
 from robmot.gate import observational_gate
 from robmot.kalman import CAFilterBank, detection_noise
 from robmot.projection import to_world
 from robmot.types import Detections, Tracks
-from robmot.validity import certainty_increment, effective_score
+from robmot.validity import certainty_increment, effective_score, is_reported
 
 _STATE_FIELDS = ("ids", "x", "P", "z", "lwh", "yaw", "f", "confirmed", "last", "score")
 
@@ -118,7 +118,8 @@ class Tracker:
             # D. validity: d = t − (k + 1) frames of absence
             if c.use_validity:
                 d = (t - self.last[ti] - 1).astype(np.float64)
-                self.f[ti] += certainty_increment(score[di], d, c.validity_score, c.score_floor)
+                self.f[ti] += certainty_increment(score[di], d, c.validity_score == "code",
+                                                  c.score_floor)
                 self.confirmed[ti] |= self.f[ti] > c.alpha_legit
             self.last[ti] = t
             self.z[ti] = xyz[di, 2]
@@ -139,8 +140,8 @@ class Tracker:
         # C. predict every track to t+1;  E. cache
         self.x, self.P = self.kf.predict(self.x, self.P)
         if c.use_validity:
-            drop = uncertain(self.P[:, 0, 0, 0], self.P[:, 1, 0, 0], c.sigma_est_certainty,
-                             c.certainty_as)
+            drop = uncertain(self.P[:, 0, 0, 0], self.P[:, 1, 0, 0],
+                             certainty_limit(c.sigma_est_certainty, c.certainty_as == "std"))
         else:
             drop = too_old(t - self.last, c.baseline_max_age)
         if drop.any():
@@ -163,7 +164,7 @@ class Tracker:
         x0, P0 = self.kf.init(xyz[born, :2])
         if c.use_validity:
             # first observation: d = 0, f = s·e⁰ − 0 + 0 = s
-            f0 = effective_score(score[born], c.validity_score, c.score_floor)
+            f0 = effective_score(score[born], c.validity_score == "code", c.score_floor)
             conf0 = f0 > c.alpha_legit
         else:
             f0 = np.zeros(n)
@@ -205,7 +206,7 @@ class Tracker:
         P_diag = np.stack([P[:, 0, 0, 0], P[:, 1, 0, 0], P[:, 0, 1, 1], P[:, 1, 1, 1],
                            P[:, 0, 2, 2], P[:, 1, 2, 2]], axis=1)
         score = np.where(matched, self.score, np.nan)
-        reported = self.confirmed & (matched | c.report_coasting)
+        reported = is_reported(self.confirmed, matched, c.report_coasting)
         return Tracks(ids=self.ids.copy(), xyz=xyz, xyz_pred=xyz_pred, lwh=self.lwh.copy(),
                       yaw=self.yaw.copy(), velocity=self.x[:, :, 1].copy(), P_diag=P_diag,
                       confirmed=self.confirmed.copy(), certainty=self.f.copy(),
@@ -242,5 +243,5 @@ def finalize_output(history: list[Tracks], config: TrackerConfig) -> list[Tracks
     if config.output == "online" or not history:
         return history
     ever = np.unique(np.concatenate([h.ids[h.confirmed] for h in history] or [np.zeros(0, int)]))
-    return [replace(h, reported=np.isin(h.ids, ever) & (h.matched | config.report_coasting))
-            for h in history]
+    return [replace(h, reported=is_reported(np.isin(h.ids, ever), h.matched,
+                                            config.report_coasting)) for h in history]

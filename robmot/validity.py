@@ -10,18 +10,31 @@ The formula needs s > 0, but several detectors' native scores are ≤ 0 and the 
 them (α_conf < 0). `paper` uses s' = max(s, score_floor) (a tiny positive floor: a ≤ 0 score
 earns ~no reward, and a gap after it is heavily penalised, which is the formula's intent for
 weak evidence); `code` uses s' = max(s, 1) as the authors' C++ does.
+
+Which tracks an online tracker reports (`is_reported`) is decided here too: the confirmed
+ones, on the frames they are detected (or on every frame with report_coasting).
+
+These rules are the single specification: the numpy tracker calls them on arrays, and
+robmot/_fast.py compiles the same functions (numba) for one track at a time, so they are
+written with operations that mean the same on a scalar and on an array.
 """
 from __future__ import annotations
 
 import numpy as np
 
 
-def effective_score(s: np.ndarray, mode: str, score_floor: float) -> np.ndarray:
-    return np.maximum(s, 1.0) if mode == "code" else np.maximum(s, score_floor)
+def effective_score(s, code: bool, score_floor: float):
+    """s' = max(s, 1) with the code's rule, else max(s, score_floor) (scalar or array)."""
+    return np.maximum(s, 1.0 if code else score_floor)
 
 
-def certainty_increment(s: np.ndarray, d: np.ndarray, mode: str = "paper",
-                        score_floor: float = 0.01) -> np.ndarray:
-    """s·e^(−d) − d/s with the score rule of `mode` ("paper" | "code")."""
-    s = effective_score(s, mode, score_floor)
+def certainty_increment(s, d, code: bool = False, score_floor: float = 0.01):
+    """f_t − f_k = s'·e^(−d) − d/s' for a score s after d frames of absence."""
+    s = np.maximum(s, 1.0 if code else score_floor)     # s' = effective_score(s, ...)
     return s * np.exp(-d) - d / s
+
+
+def is_reported(confirmed, matched, report_coasting: bool):
+    """What an online tracker outputs this frame: a confirmed track when it was detected
+    (or also when coasting, with report_coasting)."""
+    return confirmed & (matched | report_coasting)

@@ -30,7 +30,7 @@ def dets(xy, score, z=0.0):
     (0.2, 0, 0.2),
 ])
 def test_validity_increment_paper(s, d, expected):
-    got = certainty_increment(np.array([s]), np.array([float(d)]), "paper")
+    got = certainty_increment(np.array([s]), np.array([float(d)]), code=False)
     assert got[0] == pytest.approx(expected, abs=1e-12)
 
 
@@ -41,12 +41,13 @@ def test_validity_increment_paper(s, d, expected):
     (4.0, 1, 4 * math.exp(-1) - 0.25),  # s ≥ 1 unchanged
 ])
 def test_validity_increment_code(s, d, expected):
-    got = certainty_increment(np.array([s]), np.array([float(d)]), "code")
+    got = certainty_increment(np.array([s]), np.array([float(d)]), code=True)
     assert got[0] == pytest.approx(expected, abs=1e-12)
 
 
 def test_nonpositive_score_uses_floor_in_paper_mode():
-    got = certainty_increment(np.array([-2.0, 0.0]), np.array([0.0, 1.0]), "paper", 0.01)
+    got = certainty_increment(np.array([-2.0, 0.0]), np.array([0.0, 1.0]), code=False,
+                              score_floor=0.01)
     assert got[0] == pytest.approx(0.01)
     assert got[1] == pytest.approx(0.01 * math.exp(-1) - 100.0)
 
