@@ -10,6 +10,9 @@
     sensor: {...}                           # -> sim.sensor.sensor_from_dict
     noise: {profile: casa, ...}             # -> sim.sensor.noise_from_dict
     tracker: {name: robmot, preset: casa, set: {field: value}}
+                                            # or config: FILE.yaml (a preset file, as
+                                            # `robmot tune` writes; relative to this
+                                            # file's folder) instead of preset:
 
 `load_scenario(path_or_name, overrides)` applies `--set key=value` overrides (dotted paths,
 values parsed as YAML scalars) to the file's mapping, then validates everything: a wrong
@@ -169,7 +172,7 @@ def _is_num(x) -> bool:
 # --------------------------------------------------------------------------------------------
 _TOP_KEYS = ("name", "description", "seed", "duration", "dt", "source", "occluders", "sensor",
              "noise", "tracker")
-_TRACKER_KEYS = ("name", "preset", "set")
+_TRACKER_KEYS = ("name", "preset", "config", "set")
 OCCLUDER_KINDS = ("building", "wall", "vegetation", "other")
 
 
@@ -214,9 +217,14 @@ class Scenario:
             "occluders": [{"kind": o.kind, "polygon": o.polygon.tolist()} for o in self.occluders],
             "sensor": _config_dict(self.sensor), "noise": _config_dict(self.noise),
             "tracker": {"name": self.tracker_name, "preset": self.tracker_preset,
-                        "set": dict(self.tracker_set),
+                        **self._config_file(), "set": dict(self.tracker_set),
                         "config": self.tracker_config.to_dict()},
         }
+
+    def _config_file(self) -> dict:
+        """{"config_file": path} when the tracker came from a preset file (tracker.config)."""
+        path = (self.raw.get("tracker") or {}).get("config")
+        return {"config_file": str(path)} if path is not None else {}
 
 
 def _config_dict(cfg) -> dict:
@@ -383,29 +391,52 @@ def _tracker(f: Fields, where: str):
     if not is_known(name):
         raise g.error("name", f"a registered tracker (one of: {', '.join(sorted(TRACKERS))}) or "
                               "an importable 'package.module:factory'", name)
-    preset_name = g.string("preset", "casa", tuple(PRESETS))
     changes = g.mapping("set", {})
-    return name, preset_name, dict(changes), tracker_config(preset_name, changes, where)
+    base = None
+    if g.has("config"):
+        # a preset file: its preset and set are the base, this file's set goes on top
+        pf = _preset_file(g, where)
+        if g.has("preset") and g.string("preset") != pf.preset:
+            raise g.error("preset", f"no preset, or the config file's ({pf.preset!r})",
+                          g.raw("preset"))
+        preset_name, base = pf.preset, pf.config
+    else:
+        preset_name = g.string("preset", "casa", tuple(PRESETS))
+    return name, preset_name, dict(changes), tracker_config(preset_name, changes, where,
+                                                            base=base)
 
 
-def tracker_config(preset_name: str, changes: dict, where: str):
-    """robmot.preset(preset).replace(**changes); robmot's errors become ConfigErrors."""
+def _preset_file(g: Fields, where: str):
+    from sim.io.preset_file import read_preset_file, resolve_config_path
+
+    value = g.string("config")
+    base_dir = Path(where).parent if not where.startswith("<") else None
+    try:
+        return read_preset_file(resolve_config_path(value, base_dir))
+    except ConfigError as exc:
+        raise g.error("config", f"a valid preset file ({exc})", value) from None
+
+
+def tracker_config(preset_name: str, changes: dict, where: str, *, prefix: str = "tracker.set",
+                   base=None):
+    """(base or robmot.preset(preset)).replace(**changes); robmot's errors become
+    ConfigErrors naming `prefix`.field."""
     from dataclasses import fields as dc_fields
 
     from robmot.config import TrackerConfig, preset
 
     types = {fl.name: fl.type for fl in dc_fields(TrackerConfig)}
-    base = preset(preset_name)
+    base = preset(preset_name) if base is None else base
     for k, v in changes.items():
         if k not in types:
-            raise ConfigError(where, f"tracker.set.{k}",
+            raise ConfigError(where, f"{prefix}.{k}",
                               f"a TrackerConfig field (one of: {', '.join(sorted(types))})")
         want = type(getattr(base, k))
         ok = (isinstance(v, bool) if want is bool else
               isinstance(v, want) and not isinstance(v, bool) if want is str else
               _is_num(v) and (want is float or isinstance(v, int)))
         if not ok:
-            raise ConfigError(where, f"tracker.set.{k}", f"a {want.__name__}", v)
+            raise ConfigError(where, f"{prefix}.{k}", f"a {want.__name__}", v)
     try:
         return base.replace(**{k: (float(v) if type(getattr(base, k)) is float else v)
                                for k, v in changes.items()})
@@ -415,4 +446,4 @@ def tracker_config(preset_name: str, changes: dict, where: str):
                    next(iter(changes), "?"))
         expected = msg.split(": ", 1)[-1]
         expected = expected[len("expected "):] if expected.startswith("expected ") else expected
-        raise ConfigError(where, f"tracker.set.{bad}", expected) from None
+        raise ConfigError(where, f"{prefix}.{bad}", expected) from None

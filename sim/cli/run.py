@@ -3,6 +3,7 @@
   robmot run parked_drift --seed 0 --out runs/pd
   robmot run scenarios/ghost_storm.yaml --out runs/gs --tracker robmot-no-validity
   robmot run dense_traffic --out runs/dt --preset pvrcnn --set noise.sigma_scale=2
+  robmot run dense_traffic --out runs/dt2 --config tuned/pvrcnn.yaml     # a preset file
   robmot run parked_drift --out runs/other --tracks-from their_results/   # score other tracks
 
 SCENARIO is a scenario file, or the name of one in scenarios/. The run folder holds
@@ -25,6 +26,9 @@ def add_arguments(p) -> None:
                    help="tracker from the registry (default: the scenario's tracker.name)")
     p.add_argument("--preset", default=None, metavar="NAME",
                    help="tracker preset (default: the scenario's tracker.preset)")
+    p.add_argument("--config", default=None, metavar="FILE",
+                   help="a preset file (YAML, as `robmot tune` writes) instead of the "
+                        "scenario's tracker preset")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
                    help="override a scenario field by dotted path, e.g. noise.sigma_scale=2, "
                         "tracker.set.use_dt_noise=false, duration=10 (repeatable)")
@@ -38,6 +42,9 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    from pathlib import Path
+
+    from sim.errors import UserError
     from sim.runner import run_scenario, summary_line
     from sim.scenario import load_scenario
 
@@ -46,8 +53,13 @@ def run(args) -> int:
         overrides.append(f"seed={args.seed}")
     if args.tracker is not None:
         overrides.append(f"tracker.name={args.tracker}")
+    if args.preset is not None and args.config is not None:
+        raise UserError("give --preset or --config, not both")
     if args.preset is not None:
         overrides.append(f"tracker.preset={args.preset}")
+    if args.config is not None:
+        # relative to here, not to the scenario file; the file's preset replaces the scenario's
+        overrides += [f"tracker.config={Path(args.config).resolve()}", "tracker.preset="]
     scenario = load_scenario(args.scenario, overrides)
     rerun_log = _rerun_logger(args.rerun) if args.rerun else None
     result = run_scenario(scenario, out_dir=args.out, use_cache=not args.no_cache,

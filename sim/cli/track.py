@@ -13,8 +13,9 @@ Coordinates: KITTI camera boxes (bottom centre) are moved to the LiDAR frame (bo
 origin; --poses DIR/NNNN.txt gives each frame's LiDAR->world pose (3x4, 12 numbers a line,
 optionally led by the frame number) so the tracker works in world coordinates.
 
-Configuration, applied in this order: --preset (the paper's appendix table), --tracker
-variant, the switch flags, then --set field=value for any TrackerConfig field.
+Configuration, applied in this order: --preset (the paper's appendix table) or --config
+FILE.yaml (a preset file, as `robmot tune` writes), --tracker variant, the switch flags, then
+--set field=value for any TrackerConfig field.
 Paper vs the authors' public C++ code, per switch:
   --no-dt              the paper adds D_t to S = H P H^T + R + D_t (default); off drops it
   --no-validity        the paper's validity score and cache (default); off = the field's usual
@@ -48,8 +49,11 @@ def add_arguments(p) -> None:
                    "(or NNNN.txt.gz)")
     p.add_argument("out_dir", metavar="OUT_DIR", help="folder for the track files NNNN.txt "
                    "(created; must differ from DET_DIR)")
-    p.add_argument("--preset", required=True, metavar="NAME",
-                   help=f"detector preset from the paper's appendix table: {', '.join(PRESETS)}")
+    p.add_argument("--preset", metavar="NAME",
+                   help=f"detector preset (the paper's appendix table, and tuned ones): "
+                   f"{', '.join(PRESETS)}")
+    p.add_argument("--config", metavar="FILE", help="a preset file (YAML: preset + set, as "
+                   "`robmot tune` writes) instead of --preset")
     p.add_argument("--calib", metavar="DIR", help="KITTI calib folder (calib/NNNN.txt with "
                    "R_rect and Tr_velo_cam, or R0_rect: / Tr_velo_to_cam:)")
     p.add_argument("--poses", metavar="DIR", help="pose folder (pose/NNNN.txt: per frame a 3x4 "
@@ -84,10 +88,13 @@ def add_arguments(p) -> None:
 
 # ----------------------------------------------------------------------------------------
 def build_config(args):
-    """preset -> variant -> switch flags -> --set, as a validated TrackerConfig."""
+    """preset (or preset file) -> variant -> switch flags -> --set, a validated TrackerConfig."""
     from robmot.config import PRESETS, VARIANTS, preset
 
-    if args.preset not in PRESETS:
+    config_file = getattr(args, "config", None)
+    if (args.preset is None) == (config_file is None):
+        raise UserError("give one of --preset NAME or --config FILE.yaml")
+    if args.preset is not None and args.preset not in PRESETS:
         raise UserError(f"unknown preset {args.preset!r}; known: {', '.join(PRESETS)}")
     changes = dict(VARIANTS[args.tracker])
     if args.no_dt:
@@ -102,6 +109,10 @@ def build_config(args):
             changes[name] = getattr(args, flag)
     changes.update(parse_sets(args.set))
     try:
+        if config_file is not None:
+            from sim.io.preset_file import read_preset_file
+
+            return read_preset_file(config_file).config.replace(**changes)
         return preset(args.preset, **changes)
     except (TypeError, ValueError) as exc:
         raise UserError(f"tracker configuration: {exc}") from None

@@ -1,0 +1,81 @@
+"""Preset files: one tracker configuration in YAML, as `robmot tune` writes them.
+
+    # tuned by: robmot tune --detections ... --preset casa --set output=online --out casa.yaml
+    preset: casa                # the base: a named preset (robmot.config.PRESETS)
+    set:                        # TrackerConfig fields changed from the base
+      output: online
+      alpha_legit: 3.1
+    tuned:                      # optional: what `robmot tune` recorded (objective, value,
+      objective: HOTA           # split, sequences, detections, labels, budget, seed, space,
+      ...                       # date, robmot_version); never read back into the config
+    description: free text      # optional
+
+The configuration is ``robmot.preset(preset).replace(**set)``. Every command that takes a
+tracker reads it: ``robmot track --config FILE``, ``robmot run --config FILE``, a scenario's
+``tracker.config: FILE`` (a relative path is relative to the scenario file's folder) and a
+study's ``set: {tracker.config: FILE}`` (applied to each scenario, so the same rule holds). A
+wrong file is one ConfigError naming the file and the field.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+TOP_KEYS = ("preset", "set", "tuned", "description")
+
+
+@dataclass(frozen=True)
+class PresetFile:
+    where: str                   # the file (for messages)
+    preset: str                  # base preset name
+    set: dict                    # field -> value on top of the base
+    config: object               # robmot.TrackerConfig, validated
+    tuned: dict | None = None    # robmot tune's record, if any
+    description: str = ""
+
+
+def read_preset_file(path) -> PresetFile:
+    """Read and validate a preset file (see the module docstring)."""
+    from robmot.config import PRESETS
+    from sim.io.files import read_yaml_file
+    from sim.scenario import Fields, tracker_config
+
+    where = str(path)
+    data, _ = read_yaml_file(path, "an existing preset file (YAML with preset: and set:)")
+    f = Fields(data, where, "", TOP_KEYS)
+    name = f.string("preset", choices=tuple(PRESETS))
+    changes = dict(f.mapping("set", {}))
+    tuned = f.mapping("tuned") if f.has("tuned") else None
+    config = tracker_config(name, changes, where, prefix="set")
+    return PresetFile(where=where, preset=name, set=changes, config=config, tuned=tuned,
+                      description=f.string("description", "").strip())
+
+
+def resolve_config_path(value, base_dir: Path | None) -> Path:
+    """A preset file path as written in a scenario: relative to the scenario's folder."""
+    p = Path(value).expanduser()
+    if not p.is_absolute() and base_dir is not None:
+        p = base_dir / p
+    return p
+
+
+def write_preset_file(path, preset: str, changes: dict, tuned: dict | None = None,
+                      header: str = "", description: str = "") -> Path:
+    """Write a preset file atomically; reading it back gives preset(preset).replace(**changes)."""
+    import yaml
+
+    from sim.io.files import write_atomic
+    from sim.scenario import _plain
+
+    doc: dict = {"preset": preset, "set": _plain(dict(changes))}
+    if description:
+        doc["description"] = description
+    if tuned is not None:
+        doc["tuned"] = _plain(tuned)
+    lines = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
+    text = lines + yaml.safe_dump(doc, sort_keys=False, width=100, default_flow_style=None,
+                                  allow_unicode=True)
+    path = Path(path)
+    write_atomic(path, text)
+    return path
+
