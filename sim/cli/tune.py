@@ -1,0 +1,193 @@
+"""Fit a tracker's thresholds to a detector: an Optuna search scored by `robmot eval`.
+
+  robmot tune --detections data/kitti/detections/casa --preset casa --set output=online \\
+      --calib data/kitti/calib --out tuned/casa-online.yaml            # 200 trials
+  robmot tune --detections my_det --labels my_labels --calib my_calib --preset pvrcnn \\
+      --fields alpha_legit,alpha_nconf,alpha_conf --budget 50 --out tuned/mine.yaml
+  robmot tune --scenarios parked_drift,dense_traffic --seeds 3 --profile second \\
+      --preset second --out tuned/second-sim.yaml                       # no labels needed
+  robmot tune ... --executor ray --address auto                        # trials on a cluster
+
+Searches the TrackerConfig fields that are thresholds (alpha_legit, alpha_nconf, alpha_conf,
+sigma, sigma_est_certainty, score_floor; baseline_score_threshold and baseline_max_age with
+use_validity=false) with Optuna's TPE, seeded. Each trial tracks the tuning split (--split,
+default train-minus-val: never the val split the KITTI tables report) with the preset, the
+fixed --set fields and the trial's values, exactly as `robmot track` would, and scores it as
+`robmot eval` does (TrackEval Kitti2DBox, Car, no range bins); the objective is --objective
+(HOTA, MOTA, IDF1, DetA or AssA) of the combined split. Trial 0 is the start configuration
+itself. On simulated data a trial is a small study instead — each scenario × seed with the
+detector profile (--profile, default the preset's detector), tracker robmot — and the
+objective is the mean over its runs.
+
+Ranges: score-unit fields from the tuning data's detection scores, metric fields fixed (see
+`sim/tune/space.py`); --range FIELD=LO:HI replaces one. --set fixes a field (also a switch:
+--set output=online); fixed fields are not searched.
+
+Writes FILE.yaml, a preset file (preset, set: the chosen values, tuned: the objective on the
+tuning split, the data, budget, seed, space, date, version and this command) that `robmot
+track --config`, `robmot run --config` and a scenario's `tracker.config:` take, and FILE.png
+(the objective against each field, confirmation latency and FP). The search is stored in
+FILE.optuna.journal: rerun the same command after Ctrl-C and it resumes; a larger --budget
+continues it. Trials run in batches of one per worker (--workers, default all cores; or Ray
+actors with --executor ray): the same seed and worker count give the same trials.
+
+Bad input (no threshold to search, --budget 0, a field that is not a threshold, labels and
+detections with no sequence in common) is one line, exit 2.
+"""
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+
+def add_arguments(p) -> None:
+    from robmot.config import PRESETS
+
+    data = p.add_argument_group("data: real (labelled) ...")
+    data.add_argument("--detections", metavar="DIR", help="KITTI detection files NNNN.txt(.gz)")
+    data.add_argument("--labels", metavar="DIR", help="KITTI label files (default: the vendored "
+                      "KITTI tracking training labels, data/kitti/label_02)")
+    data.add_argument("--calib", metavar="DIR", help="calibration, as for robmot track")
+    data.add_argument("--poses", metavar="DIR", help="per-frame LiDAR->world poses, as for "
+                      "robmot track")
+    data.add_argument("--split", default="train-minus-val", metavar="SPLIT",
+                      help="the tuning split: train-minus-val (default), val, training, or a "
+                           "list 0002,0005")
+    sim = p.add_argument_group("... or simulated")
+    sim.add_argument("--scenarios", metavar="A,B", help="scenario names or files, e.g. "
+                     "parked_drift,dense_traffic")
+    sim.add_argument("--study", metavar="FILE", help="a study file whose runs make one trial")
+    sim.add_argument("--seeds", type=int, default=3, metavar="N",
+                     help="seeds per scenario with --scenarios (default 3)")
+    sim.add_argument("--profile", metavar="NAME", help="detector profile of the simulated "
+                     "detections (default: the preset's detector)")
+    cfg = p.add_argument_group("tracker and search")
+    cfg.add_argument("--preset", metavar="NAME", help=f"start preset: {', '.join(PRESETS)}")
+    cfg.add_argument("--config", metavar="FILE", help="start from a preset file instead")
+    cfg.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                     help="fix a TrackerConfig field, e.g. --set output=online (repeatable)")
+    cfg.add_argument("--fields", metavar="A,B", help="the thresholds to search (default: every "
+                     "threshold the switches use and --set does not fix)")
+    cfg.add_argument("--range", action="append", default=[], metavar="FIELD=LO:HI",
+                     help="a searched field's range (repeatable)")
+    cfg.add_argument("--objective", default="HOTA", help="HOTA (default), MOTA, IDF1, DetA, AssA")
+    cfg.add_argument("--budget", type=int, default=200, metavar="N",
+                     help="trials in all (default 200; a resumed search counts its old ones)")
+    cfg.add_argument("--seed", type=int, default=0, help="the sampler's seed (default 0)")
+    run = p.add_argument_group("execution")
+    run.add_argument("--executor", choices=("local", "ray"), default="local",
+                     help="local process pool (default) or Ray actors")
+    run.add_argument("--address", metavar="ADDR", help="with --executor ray: join this cluster")
+    run.add_argument("--workers", type=int, metavar="N",
+                     help="worker processes, = trials per batch (default: all cores)")
+    p.add_argument("--out", required=True, metavar="FILE.yaml",
+                   help="the preset file to write (the search goes to FILE.optuna.journal)")
+    p.add_argument("--quiet", action="store_true", help="no line per trial")
+
+
+def request(args):
+    """The parsed arguments as a TuneRequest (checked for what needs no data)."""
+    from sim.cli.track import parse_sets
+    from sim.errors import UserError
+    from sim.tune.driver import TuneRequest, check_request
+    from sim.tune.space import parse_ranges
+
+    fields = None
+    if args.fields is not None:
+        fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
+        if not fields:
+            raise UserError("empty search space: --fields names no field")
+    opt = lambda v: Path(v) if v is not None else None  # noqa: E731
+    req = TuneRequest(
+        out=Path(args.out), preset=args.preset, config_file=opt(args.config),
+        sets=parse_sets(args.set), fields=fields, ranges=parse_ranges(args.range),
+        objective=args.objective, budget=args.budget, seed=args.seed,
+        detections=opt(args.detections), labels=opt(args.labels), calib=opt(args.calib),
+        poses=opt(args.poses), split=args.split,
+        scenarios=(tuple(s.strip() for s in args.scenarios.split(",") if s.strip())
+                   if args.scenarios is not None else None),
+        study=opt(args.study), seeds=args.seeds, profile=args.profile,
+        executor=args.executor, address=args.address, workers=args.workers,
+        command=command(args))
+    check_request(req)
+    return req
+
+
+def command(args) -> str:
+    """The command line, canonical (options in a fixed order, defaults left out)."""
+    parts = ["robmot", "tune"]
+    for opt in ("detections", "labels", "calib", "poses", "scenarios", "study", "profile",
+                "preset", "config"):
+        if getattr(args, opt) is not None:
+            parts += [f"--{opt}", str(getattr(args, opt))]
+    if args.split != "train-minus-val" and args.detections is not None:
+        parts += ["--split", args.split]
+    if args.scenarios is not None and args.seeds != 3:
+        parts += ["--seeds", str(args.seeds)]
+    for s in args.set:
+        parts += ["--set", s]
+    if args.fields is not None:
+        parts += ["--fields", args.fields]
+    for r in args.range:
+        parts += ["--range", r]
+    for opt, default in (("objective", "HOTA"), ("budget", 200), ("seed", 0)):
+        if getattr(args, opt) != default:
+            parts += [f"--{opt}", str(getattr(args, opt))]
+    if args.workers is not None:
+        parts += ["--workers", str(args.workers)]
+    parts += ["--out", str(args.out)]
+    return shlex.join(parts)
+
+
+def print_trial(trial, best, done: int, budget: int, objective: str = "HOTA") -> None:
+    vals = "  ".join(f"{k}={_short(v)}" for k, v in trial.values.items())
+    tag = " (start)" if trial.start else ""
+    print(f"trial {done:4d}/{budget}  {objective} {100 * trial.value:6.2f}  best "
+          f"{100 * best.value:6.2f} (trial {best.number})  {trial.record['seconds']:.1f} s  "
+          f"{vals}{tag}", file=sys.stderr, flush=True)
+
+
+def _short(v) -> str:
+    return str(v) if isinstance(v, int) else f"{v:.4g}"
+
+
+def run(args) -> int:
+    from sim.tune.driver import tune
+
+    req = request(args)
+    progress = None if args.quiet else (
+        lambda t, b, n, total: print_trial(t, b, n, total, req.objective))
+    try:
+        res = tune(req, progress)
+    except KeyboardInterrupt:
+        from sim.tune.search import db_path
+
+        print(f"\ninterrupted: the finished trials are saved in {db_path(req.out)}; run the "
+              "same command again to resume", file=sys.stderr)
+        raise
+    for line in res.notes:
+        print(line, file=sys.stderr)
+    print(summary(res, req))
+    return 0
+
+
+def summary(res, req) -> str:
+    o = res.outcome
+    from sim.tune.driver import _data_line
+
+    ran = (f"{o.ran} trials in {o.wall_s:.0f} s on {o.workers} worker"
+           f"{'s' if o.workers != 1 else ''} (median {o.trial_s:.2f} s a trial)"
+           if o.ran else "no trial to run")
+    lines = [f"robmot tune: {ran}; {len(o.trials)} of budget {req.budget} done"
+             + (f" ({o.resumed} from an earlier start)" if o.resumed else "")]
+    start = o.start
+    lines.append(f"{req.objective} on {_data_line(res.data)}: "
+                 + (f"start {100 * start.value:.2f} -> " if start else "")
+                 + f"best {100 * o.best.value:.2f} (trial {o.best.number})")
+    for k, v in o.best.values.items():
+        was = f"{_short(start.values[k])} -> " if start else ""
+        lines.append(f"  {k:20s} {was}{_short(v)}")
+    lines.append(f"wrote {res.preset_file} (search: {res.db}"
+                 + (f"; figure: {res.figure}" if res.figure else "") + ")")
+    return "\n".join(lines)

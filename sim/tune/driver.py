@@ -1,0 +1,249 @@
+"""One `robmot tune`: request -> task and space -> search -> preset file (+ its figure).
+
+    req = TuneRequest(out=Path("casa-online.yaml"), preset="casa", sets={"output": "online"},
+                      detections=Path("data/kitti/detections/casa"), budget=200)
+    result = tune(req, progress=print_trial)
+
+The preset file holds ``preset:`` (the base), ``set:`` (the --config file's set, the --set
+fields, then the chosen values) and ``tuned:`` (objective and its value on the tuning data,
+the start's value, the data, budget, seed, workers, fixed fields, space, date, version,
+command). Paths are written as given, or relative to the current folder when they lie inside
+it.
+"""
+from __future__ import annotations
+
+import datetime
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from sim.errors import UserError
+
+FP_LABEL = {"kitti": "FP boxes (evaluation)", "simulated": "ghost frames reported"}
+
+
+@dataclass(frozen=True)
+class TuneRequest:
+    out: Path                              # the preset file to write (FILE.yaml)
+    preset: str | None = None              # base: a named preset ...
+    config_file: Path | None = None        # ... or a preset file
+    sets: dict = field(default_factory=dict)      # fixed TrackerConfig fields (--set)
+    fields: tuple | None = None            # searched fields (None: every active threshold)
+    ranges: dict = field(default_factory=dict)    # field -> (low, high)
+    objective: str = "HOTA"
+    budget: int = 200
+    seed: int = 0
+    # real data (robmot eval on the tuning split) ...
+    detections: Path | None = None
+    labels: Path | None = None             # None: the vendored KITTI training labels
+    calib: Path | None = None
+    poses: Path | None = None
+    split: str = "train-minus-val"
+    # ... or simulated (a small study with a detector profile)
+    scenarios: tuple | None = None
+    study: Path | None = None
+    seeds: int = 3
+    profile: str | None = None
+    # where trials run
+    executor: str = "local"
+    address: str | None = None
+    workers: int | None = None
+    command: str = ""                      # as invoked (recorded in the preset file)
+    figure: bool = True                    # also write FILE.png
+
+    @property
+    def kind(self) -> str:
+        return "kitti" if self.detections is not None else "simulated"
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    outcome: object                        # sim.tune.search.SearchOutcome
+    space: object
+    preset_file: Path
+    figure: Path | None
+    db: Path
+    data: dict                             # what it was tuned on (as in the preset file)
+    notes: tuple = ()
+
+
+def check_request(req: TuneRequest) -> None:
+    """The checks that need no data: one UserError each."""
+    from sim.tune.objective import check_objective
+
+    if req.budget < 1:
+        raise UserError(f"--budget {req.budget}: expected at least 1 trial")
+    check_objective(req.objective)
+    if (req.preset is None) == (req.config_file is None):
+        raise UserError("give one of --preset NAME or --config FILE.yaml")
+    real, sim = req.detections is not None, bool(req.scenarios) or req.study is not None
+    if real == sim:
+        raise UserError("tune on real data (--detections DIR [--labels DIR]) or on simulated "
+                        "data (--scenarios A,B or --study FILE), one of the two")
+    if req.scenarios is not None and req.study is not None:
+        raise UserError("give --scenarios or --study, not both")
+    if real and (req.profile is not None):
+        raise UserError("--profile is for simulated data (--scenarios/--study)")
+    if req.seeds < 1:
+        raise UserError(f"--seeds {req.seeds}: expected at least 1")
+    if req.workers is not None and req.workers < 1:
+        raise UserError(f"--workers {req.workers}: expected at least 1")
+    if Path(req.out).suffix not in (".yaml", ".yml"):
+        raise UserError(f"--out {req.out}: expected a .yaml file (the preset file to write)")
+
+
+def tune(req: TuneRequest, progress=None) -> TuneResult:
+    from sim.tune.search import SearchSpec, db_path, run_search
+    from sim.tune.space import ScoreStats, build_space
+    from sim.tune.workers import make_pool
+
+    check_request(req)
+    base, preset_name, file_set = _base(req)
+    if req.kind == "kitti":
+        task, scores, data, notes = _kitti(req, base)
+    else:
+        task, scores, data, notes = _simulated(req, base, preset_name)
+    space = build_space(base, req.fields, ScoreStats.of(scores), req.ranges, req.sets)
+    start = {f: getattr(base, f) for f in space.fields}
+    settings = {"preset": preset_name, "base_set": _plain(file_set), "fixed": _plain(req.sets),
+                "data": {k: v for k, v in data.items() if k in ("kind", "split", "sequences",
+                                                                  "digest", "scenarios",
+                                                                  "seeds", "profile")}}
+    spec = SearchSpec(space, start, req.objective, req.budget, req.seed, settings)
+    db = db_path(req.out)
+    outcome = run_search(spec, lambda: make_pool(req.executor, task, req.workers, req.address),
+                         db, progress)
+    path = _write(req, preset_name, file_set, outcome, space, data)
+    fig = None
+    if req.figure:
+        from sim.tune.plots import search_figure
+
+        fig = search_figure(Path(req.out).with_suffix(".png"), outcome.trials, space,
+                            req.objective, FP_LABEL[req.kind],
+                            f"robmot tune: {req.objective} on {_data_line(data)}, "
+                            f"{len(outcome.trials)} trials")
+    return TuneResult(outcome, space, path, fig, db, data, tuple(notes))
+
+
+# ----------------------------------------------------------------------------------------
+def _base(req: TuneRequest):
+    """(start TrackerConfig, base preset name, the config file's set)."""
+    from robmot.config import PRESETS, preset
+
+    try:
+        if req.config_file is not None:
+            from sim.io.preset_file import read_preset_file
+
+            pf = read_preset_file(req.config_file)
+            return pf.config.replace(**req.sets), pf.preset, dict(pf.set)
+        if req.preset not in PRESETS:
+            raise UserError(f"unknown preset {req.preset!r}; known: {', '.join(PRESETS)}")
+        return preset(req.preset, **req.sets), req.preset, {}
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"tracker configuration: {exc}") from None
+
+
+def _kitti(req: TuneRequest, base):
+    from sim.tune.objective import kitti_task
+
+    task, scores, notes = kitti_task(req.detections, req.labels, req.calib, req.poses,
+                                     req.split, base, req.objective)
+    digest = hashlib.sha256()
+    for s in task.sequences:
+        for files in (task.detections, task.labels, task.calib or {}, task.poses or {}):
+            if s in files:
+                digest.update(files[s][0].encode() + b"\0" + files[s][1])
+    from sim.io import vendored
+
+    data = {"kind": "kitti", "split": req.split, "sequences": list(task.sequences),
+            "detections": _shown(req.detections),
+            "labels": _shown(req.labels if req.labels is not None else vendored.LABELS),
+            "calib": _shown(req.calib) if req.calib is not None else None,
+            "poses": _shown(req.poses) if req.poses is not None else None,
+            "digest": digest.hexdigest()[:16]}
+    return task, scores, data, notes
+
+
+def _simulated(req: TuneRequest, base, preset_name: str):
+    from sim.sensor import PROFILES
+    from sim.tune.objective import sim_task
+
+    profile = req.profile or next((p for p in (preset_name, preset_name.split("-")[0])
+                                   if p in PROFILES), None)
+    if profile not in PROFILES:
+        raise UserError(f"--profile {profile or '(none)'}: expected a detector profile, one of "
+                        f"{', '.join(PROFILES)}")
+    overrides = {"noise.profile": profile}
+    if req.config_file is not None:
+        overrides.update({"tracker.config": str(Path(req.config_file).resolve()),
+                          "tracker.preset": None})
+    else:
+        overrides["tracker.preset"] = preset_name
+    overrides.update({f"tracker.set.{k}": v for k, v in req.sets.items()})
+    task, scores = sim_task(overrides, base, req.objective, scenarios=req.scenarios,
+                            study_file=req.study, seeds=req.seeds)
+    runs = task.study.runs
+    data = {"kind": "simulated", "profile": profile,
+            "scenarios": sorted({r.scenario for r in runs}),
+            "seeds": sorted({r.seed for r in runs}), "runs": len(runs),
+            "study": _shown(req.study) if req.study is not None else None,
+            "digest": hashlib.sha256(" ".join(r.run_id for r in runs).encode()).hexdigest()[:16]}
+    return task, scores, data, []
+
+
+def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, data) -> Path:
+    from sim.io.preset_file import write_preset_file
+
+    best = outcome.best
+    changes = {**file_set, **req.sets, **best.values}
+    rec = best.record
+    tuned = {
+        "objective": req.objective, "value": round(best.value, 6),
+        "start_value": round(outcome.start.value, 6) if outcome.start else None,
+        "best_trial": best.number, "trials": len(outcome.trials), "budget": req.budget,
+        "seed": req.seed, "workers": outcome.workers or None,
+        "data": {k: v for k, v in data.items() if v is not None},
+        "fixed": dict(req.sets), "space": space.to_dict(),
+        "metrics": {k: (round(v, 6) if isinstance(v, float) else v) for k, v in rec.items()
+                    if k not in ("value", "seconds")},
+        "date": datetime.date.today().isoformat(), "robmot_version": _version(),
+        "command": req.command or None,
+    }
+    header = (f"Tuned by robmot tune: {req.objective} {100 * best.value:.2f} on "
+              f"{_data_line(data)} (start {100 * outcome.start.value:.2f})"
+              if outcome.start else f"Tuned by robmot tune: {req.objective} "
+              f"{100 * best.value:.2f} on {_data_line(data)}")
+    if req.command:
+        header += f"\nTo redo: {req.command}"
+    return write_preset_file(req.out, preset_name, changes, tuned, header=header)
+
+
+def _data_line(data: dict) -> str:
+    if data["kind"] == "kitti":
+        return f"{data['split']} ({len(data['sequences'])} sequences of {data['detections']})"
+    return (f"{', '.join(data['scenarios'])} × {len(data['seeds'])} seeds, profile "
+            f"{data['profile']} (simulated)")
+
+
+def _shown(path) -> str:
+    """A path as given, relative to the current folder when it lies inside it."""
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def _version() -> str | None:
+    from importlib import metadata
+
+    try:
+        return metadata.version("robmot-testbed")
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _plain(d: dict) -> dict:
+    from sim.scenario import _plain as plain
+
+    return plain(dict(d))

@@ -1,0 +1,235 @@
+"""The search of `robmot tune`: Optuna's TPE over a Space, trials in batches, stored so that
+a search resumes.
+
+    spec = SearchSpec(space, start, "HOTA", budget=200, seed=0, settings={...})
+    outcome = run_search(spec, lambda: make_pool("local", task, 2), db_path("casa.yaml"))
+
+Trial 0 is the start configuration (preset + --set), so the best configuration found is never
+worse than the start on the tuning data. Then TPE (multivariate, constant liar), its first ten
+trials random.
+
+Determinism. Trials are asked in batches of one per worker and told in the batch's order
+once the whole batch is scored, and the sampler is made afresh for every batch with the seed
+SeedSequence([seed, completed trials]): a batch's trials depend only on the seed, the batch
+size and the trials completed before it, never on which worker finished first. So the same
+seed and worker count give the same trials.
+
+Resume. The study lives in Optuna's journal file storage beside the preset file
+(``casa.yaml`` -> ``casa.optuna.journal``; an append-only log, cheap to open, where an SQLite
+file costs SQLAlchemy's second of start-up). Ctrl-C marks the batch in flight FAIL (TPE ignores
+failed trials; a batch killed harder is marked so on the next start) and the next start asks
+that batch again, with the same sampler seed and history: a resumed search asks the trials an
+uninterrupted one would have. The study's user attributes hold the search's settings (space,
+objective, seed, start, data): a start with other settings is refused, one with a larger
+budget continues.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from sim.errors import UserError
+from sim.tune.space import Space
+
+STUDY_NAME = "robmot-tune"
+N_STARTUP = 10            # random trials before TPE models the results
+_WORST = -1e9             # what a non-finite objective counts as
+
+
+@dataclass(frozen=True)
+class SearchSpec:
+    space: Space
+    start: dict           # field values of the start configuration
+    objective: str
+    budget: int           # completed trials wanted in all (a resumed search counts old ones)
+    seed: int
+    settings: dict        # what else identifies the search (preset, fixed, data): JSON-able
+
+    def identity(self) -> dict:
+        return {"objective": self.objective, "seed": self.seed, "space": self.space.to_dict(),
+                "start": self.start, **self.settings}
+
+
+@dataclass(frozen=True)
+class Trial:
+    number: int           # Optuna's trial number (failed, interrupted trials take numbers too)
+    values: dict          # TrackerConfig field values
+    record: dict          # the objective's record: value, HOTA, ..., latency, fp, seconds
+    start: bool = False   # the start configuration
+
+    @property
+    def value(self) -> float:
+        return self.record["value"]
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    trials: tuple         # completed Trials, by number
+    best: Trial
+    start: Trial | None
+    ran: int              # trials completed in this start
+    resumed: int          # trials completed before it
+    workers: int
+    wall_s: float         # this start  [s]
+
+    @property
+    def trial_s(self) -> float:
+        """Median worker seconds per trial (this start's and the resumed ones)."""
+        return float(np.median([t.record["seconds"] for t in self.trials]))
+
+
+def db_path(out) -> Path:
+    """Where the study of preset file `out` is stored: FILE.yaml -> FILE.optuna.journal."""
+    out = Path(out)
+    stem = out.name[:-len(out.suffix)] if out.suffix else out.name
+    return out.with_name(stem + ".optuna.journal")
+
+
+def run_search(spec: SearchSpec, make_pool: Callable, db, progress=None) -> SearchOutcome:
+    """Run (or resume) the search until `spec.budget` trials are complete.
+
+    make_pool() -> a pool with .workers, .evaluate(list of values) and .close(interrupted);
+    called only when trials remain. progress(trial, best, done, budget) after each trial."""
+    import optuna
+    from optuna.trial import TrialState
+
+    if spec.budget < 1:
+        raise UserError(f"--budget {spec.budget}: expected at least 1 trial")
+    t0 = time.perf_counter()
+    db = Path(db)
+    db.parent.mkdir(parents=True, exist_ok=True)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    with _Lock(db), warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        study = _open(db, spec)
+        for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            study.tell(t.number, state=TrialState.FAIL)     # a batch killed in flight
+        done = _complete(study)
+        resumed = len(done)
+        if not done and not study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+            study.enqueue_trial(spec.space.params_of(spec.start), user_attrs={"start": True})
+        workers = 0
+        if len(done) < spec.budget:
+            pool = make_pool()
+            workers = pool.workers
+            interrupted = True
+            try:
+                _batches(study, spec, pool, done, progress)
+                interrupted = False
+            finally:
+                pool.close(interrupted=interrupted)
+        done = _complete(study)
+    best = max(done, key=lambda t: (t.value, -t.number))
+    start = next((t for t in done if t.start), None)
+    return SearchOutcome(tuple(done), best, start, len(done) - resumed, resumed, workers,
+                         time.perf_counter() - t0)
+
+
+def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
+    from optuna.trial import TrialState
+
+    dists = spec.space.distributions()
+    best = max(done, key=lambda t: (t.value, -t.number)) if done else None
+    while len(done) < spec.budget:
+        k = min(pool.workers, spec.budget - len(done))
+        study.sampler = _sampler(spec.seed, len(done))
+        asked = []
+        try:
+            for _ in range(k):
+                asked.append(study.ask(dists))
+            # the start trial scores the start values themselves (not rounded)
+            values = [{f: spec.start[f] for f in spec.space.fields} if t.user_attrs.get("start")
+                      else spec.space.values(t.params) for t in asked]
+            records = pool.evaluate(values)
+        except BaseException:
+            for t in asked:        # asked again on the next start (see the module docstring)
+                try:
+                    study.tell(t, state=TrialState.FAIL)
+                except Exception:  # noqa: BLE001 - marked on the next start instead
+                    pass
+            raise
+        for t, v, r in zip(asked, values, records):
+            value = r["value"]
+            r = {**r, "value": float(value) if value is not None and math.isfinite(value)
+                 else _WORST}
+            t.set_user_attr("values", v)
+            t.set_user_attr("record", r)
+            study.tell(t, r["value"])
+            trial = Trial(t.number, v, r, bool(t.user_attrs.get("start", False)))
+            done.append(trial)
+            if best is None or trial.value > best.value:
+                best = trial
+            if progress is not None:
+                progress(trial, best, len(done), spec.budget)
+
+
+def _sampler(seed: int, n_done: int):
+    import optuna
+
+    s = int(np.random.SeedSequence([seed, n_done]).generate_state(1)[0])
+    return optuna.samplers.TPESampler(seed=s, multivariate=True, constant_liar=True,
+                                      n_startup_trials=N_STARTUP)
+
+
+def _open(db: Path, spec: SearchSpec):
+    import optuna
+
+    from optuna.storages.journal import JournalFileBackend
+
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(db)))
+    ident = json.loads(json.dumps(spec.identity(), sort_keys=True, default=str))
+    names = optuna.study.get_all_study_names(storage)
+    if STUDY_NAME in names:
+        study = optuna.load_study(study_name=STUDY_NAME, storage=storage)
+        old = study.user_attrs.get("settings")
+        if old != ident:
+            diff = sorted(k for k in set(old or {}) | set(ident)
+                          if (old or {}).get(k) != ident.get(k))
+            raise UserError(f"{db}: holds a search with other settings ({', '.join(diff)} "
+                            "differ); delete it to start afresh, or choose another --out")
+        return study
+    study = optuna.create_study(storage=storage, study_name=STUDY_NAME, direction="maximize")
+    study.set_user_attr("settings", ident)
+    return study
+
+
+def _complete(study) -> list[Trial]:
+    from optuna.trial import TrialState
+
+    out = []
+    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        out.append(Trial(t.number, dict(t.user_attrs["values"]), dict(t.user_attrs["record"]),
+                         bool(t.user_attrs.get("start", False))))
+    return sorted(out, key=lambda t: t.number)
+
+
+class _Lock:
+    """FILE.optuna.search-lock, held while a search runs: two searches never share a study
+    (Optuna's own FILE.optuna.journal.lock only guards each write)."""
+
+    def __init__(self, db: Path):
+        self.path = db.with_suffix(".search-lock")
+
+    def __enter__(self):
+        import fcntl
+
+        self.fd = os.open(self.path, os.O_CREAT | os.O_RDWR, 0o644)
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(self.fd)
+            raise UserError(f"{self.path.with_suffix('.journal')}: another robmot tune is searching "
+                            "this study; wait for it or choose another --out") from None
+        return self
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+        os.close(self.fd)
