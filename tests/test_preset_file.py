@@ -86,3 +86,15 @@ def test_track_and_run_take_config(tmp_path, capsys):
     cfg = yaml.safe_load((tmp_path / "run" / "config.yaml").read_text())
     assert cfg["run"]["tracker_config"]["alpha_legit"] == 5.0
     assert cfg["scenario"]["tracker"]["preset"] == "casa"
+
+
+def test_a_study_sets_tracker_config_for_every_run(tmp_path):
+    from sim.study.spec import build_scenario, study_from_dict
+
+    p = write_preset_file(tmp_path / "p.yaml", "second", {"alpha_legit": 2.0})
+    study = study_from_dict({"name": "s", "scenarios": ["ghost_storm"],
+                             "grid": {"tracker.config": [str(p)]},
+                             "set": {"tracker.preset": None}})
+    (run,) = study.runs
+    s = build_scenario(study.scenario_files["ghost_storm"], run)
+    assert s.tracker_preset == "second" and s.tracker_config.alpha_legit == 2.0

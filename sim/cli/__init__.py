@@ -20,6 +20,8 @@ SUBCOMMANDS = {
     "reproduce": ("sim.cli.reproduce", "the paper's KITTI validation tables on the real detections"),
     "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
     "tune": ("sim.cli.tune", "fit a tracker's thresholds to a detector (Optuna, scored by eval)"),
+    "tune-online": ("sim.cli.tune_online", "tune online presets for the four KITTI detectors; "
+                    "reports/online_tuning"),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
     "study": ("sim.cli.study", "run a noise study (grid of runs) on a local pool or a Ray cluster"),

@@ -6,9 +6,9 @@
 
 The preset file holds ``preset:`` (the base), ``set:`` (the --config file's set, the --set
 fields, then the chosen values) and ``tuned:`` (objective and its value on the tuning data,
-the start's value, the data, budget, seed, workers, fixed fields, space, date, version,
-command). Paths are written as given, or relative to the current folder when they lie inside
-it.
+the start's value, the data, budget, seed, fixed fields, space, date, version, and the
+command, whose --workers the trials depend on). Paths are written as given, or relative to
+the current folder when they lie inside it.
 """
 from __future__ import annotations
 
@@ -201,7 +201,7 @@ def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, d
         "objective": req.objective, "value": round(best.value, 6),
         "start_value": round(outcome.start.value, 6) if outcome.start else None,
         "best_trial": best.number, "trials": len(outcome.trials), "budget": req.budget,
-        "seed": req.seed, "workers": outcome.workers or None,
+        "seed": req.seed,
         "data": {k: v for k, v in data.items() if v is not None},
         "fixed": dict(req.sets), "space": space.to_dict(),
         "metrics": {k: (round(v, 6) if isinstance(v, float) else v) for k, v in rec.items()

@@ -201,6 +201,35 @@ def _open(db: Path, spec: SearchSpec):
     return study
 
 
+def read_trials(db) -> list[Trial]:
+    """The completed trials stored in a search's journal (for reports)."""
+    import optuna
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(db)))
+    return _complete(optuna.load_study(study_name=STUDY_NAME, storage=storage))
+
+
+def search_seconds(db) -> float:
+    """How long a stored search has run, over all its starts: the length of the union of its
+    trials' [start, complete] intervals (pauses between starts do not count)."""
+    import optuna
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(db)))
+    spans = sorted((t.datetime_start.timestamp(), t.datetime_complete.timestamp())
+                   for t in optuna.load_study(study_name=STUDY_NAME, storage=storage).trials
+                   if t.datetime_start is not None and t.datetime_complete is not None)
+    total, end = 0.0, -math.inf
+    for a, b in spans:
+        if b > end:
+            total += b - max(a, end)
+            end = b
+    return total
+
+
 def _complete(study) -> list[Trial]:
     from optuna.trial import TrialState
 

@@ -152,6 +152,12 @@ class Space:
     def to_dict(self) -> dict:
         return {name: r.to_dict() for name, r in self.ranges.items()}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "Space":
+        """The inverse of to_dict (a preset file's tuned.space)."""
+        return cls({name: Range(float(r["low"]), float(r["high"]), bool(r.get("log")),
+                                bool(r.get("integer"))) for name, r in d.items()})
+
 
 # ----------------------------------------------------------------------------------------
 def inactive_reason(name: str, base) -> str | None:

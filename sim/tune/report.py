@@ -1,0 +1,281 @@
+"""The report of sim.tune.online: REPORT/README.md, its figures and the tuned preset files.
+
+Every number comes from WORK/results.json (the val and train-minus-val scores, the tuning
+times) and the four searches' journals (the trials, for the figures); the findings are worded
+from the numbers.
+"""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from statistics import median
+
+from sim.eval.reproduce import DETECTOR_NAMES, DETECTORS
+from sim.tune.online import RUNS, preset_path, sim_path
+
+SHOWN = {"robmot": "robmot (paper presets, online)", "tuned-online": "tuned online",
+         "robmot-code": "robmot-code (retrospective)",
+         "tuned-retrospective": "tuned thresholds, retrospective",
+         "tuned-sim": "tuned in simulation, online"}
+TARGET = 0.01          # within 1 HOTA point of robmot-code
+
+
+def _get(res, det, name, split="val") -> dict:
+    return next(r for r in res["scores"] if (r["detector"], r["name"], r["split"])
+                == (det, name, split))
+
+
+def _h(res, det, name, split="val", key="HOTA") -> float:
+    return _get(res, det, name, split)["summary"][key]
+
+
+def _pct(v) -> str:
+    return f"{100 * v:.2f}"
+
+
+def _d(a, b) -> str:
+    return f"{round(100 * (a - b), 2) + 0.0:+.2f}"
+
+
+def write_report(res: dict, work_dir: Path, report_dir: Path, command: str) -> Path:
+    from sim.io.files import write_atomic
+    from sim.io.preset_file import read_preset_file
+    from sim.tune.search import db_path, read_trials, search_seconds
+    from sim.tune.space import Space
+
+    report_dir.mkdir(parents=True, exist_ok=True)
+    (report_dir / "presets").mkdir(exist_ok=True)
+    files, trials, spaces, secs = {}, {}, {}, {}
+    for det in DETECTORS:
+        for key, src in ((det, preset_path(work_dir, det)), (f"{det}-sim", sim_path(work_dir, det))):
+            shutil.copyfile(src, report_dir / "presets" / src.name)
+            files[key] = read_preset_file(src)
+            trials[key] = read_trials(db_path(src))
+            spaces[key] = Space.from_dict(files[key].tuned["space"])
+            secs[key] = search_seconds(db_path(src))
+    figs = _figures(res, trials, spaces, report_dir)
+    md = "\n".join(_sections(res, files, trials, secs, figs, command)) + "\n"
+    write_atomic(report_dir / "README.md", md)
+    return report_dir / "README.md"
+
+
+# ----------------------------------------------------------------------------------------
+def _figures(res, trials, spaces, out: Path) -> dict:
+    from sim.tune.plots import search_figure, tradeoff_figure
+
+    figs = {"bars": _bars(res, out / "fig_val_hota.png").name,
+            "tradeoff": tradeoff_figure(
+                out / "fig_tradeoff.png", {DETECTOR_NAMES[d]: trials[d] for d in DETECTORS},
+                "HOTA", "FP boxes (evaluation)",
+                "Every trial on train-minus-val: HOTA against confirmation latency and FP "
+                "(square: the appendix preset, star: the tuned one)").name,
+            "sim": tradeoff_figure(
+                out / "fig_tradeoff_sim.png",
+                {DETECTOR_NAMES[d]: trials[f"{d}-sim"] for d in DETECTORS}, "HOTA",
+                "ghost frames reported",
+                "Every trial in simulation (parked_drift + dense_traffic, 3 seeds, the "
+                "detector's profile): mean HOTA against latency and ghost frames").name}
+    for det in DETECTORS:
+        figs[det] = search_figure(out / f"fig_fields_{det}.png", trials[det], spaces[det],
+                                  "HOTA", "FP boxes (evaluation)",
+                                  f"{DETECTOR_NAMES[det]}: HOTA on train-minus-val of each of "
+                                  f"{len(trials[det])} trials").name
+    return figs
+
+
+def _bars(res, path: Path) -> Path:
+    import numpy as np
+
+    from sim.tune.plots import COLOURS, _pyplot, _save
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8.5, 3.8))
+    x = np.arange(len(DETECTORS))
+    w = 0.8 / len(RUNS)
+    for i, name in enumerate(RUNS):
+        vals = [100 * _h(res, d, name) for d in DETECTORS]
+        ax.bar(x + (i - (len(RUNS) - 1) / 2) * w, vals, w, label=SHOWN[name],
+               color=COLOURS[i], hatch="//" if name == "tuned-retrospective" else None,
+               alpha=0.6 if name == "tuned-retrospective" else 1.0)
+    ax.set_xticks(x, [DETECTOR_NAMES[d] for d in DETECTORS])
+    ax.set_ylabel("HOTA on KITTI val [%]")
+    ax.set_ylim(50, 90)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    return _save(fig, plt, path, "Thresholds fitted on train-minus-val, scored on val "
+                 "(CasA without 0019)")
+
+
+# ----------------------------------------------------------------------------------------
+def _sections(res, files, trials, secs, figs, command) -> list[str]:
+    names = [DETECTOR_NAMES[d] for d in DETECTORS]
+    total_min = sum(secs.values()) / 60
+    space = files[DETECTORS[0]].tuned["space"]
+    L = ["# An online RobMOT as good as the retrospective one? `robmot tune` per detector", "",
+         f"Regenerate: `{command}` (the four searches take about {total_min:.0f} min on 2 "
+         "cores the first time; they are stored beside their preset files in the work folder, "
+         "`out/online_tuning/` by default, so a rerun only rescores and rewrites this folder, "
+         "about a minute).", "",
+         "The paper calls RobMOT online, but its KITTI numbers come from the authors' code, "
+         "which reports every frame of a track once it is confirmed, frames from before the "
+         "confirmation included — a choice an online tracker cannot make. Here the thresholds "
+         "of the paper's online formulation are fitted to each detector by `robmot tune` and "
+         "the result is scored against both.", "",
+         "## Conditions", "",
+         "- **Data and scoring** as in [`reports/kitti_real`](../kitti_real/README.md): the "
+         "vendored KITTI tracking training labels and four detectors' outputs, no ego poses, "
+         "`robmot eval` (TrackEval Kitti2DBox, Car, HOTA over its 19 thresholds); **val** = "
+         "0001 0006 0008 0010 0012 0013 0014 0015 0016 0018 0019, CasA without 0019 (absent "
+         "from its files).",
+         "- **Tuning** on **train-minus-val** only (0000 0002 0003 0004 0005 0007 0009 0011 0017 "
+         f"0020): `robmot tune --preset <det> --set output=online`, objective HOTA of the "
+         f"combined split, {res['budget']} trials (Optuna TPE, multivariate, seed 0, trial 0 = "
+         "the appendix preset), batches of 2 on 2 worker processes. The val split was scored "
+         "once, after the four searches had finished; no choice was made on it.",
+         "- **Searched**: every threshold the paper's validity mechanism uses — " + ", ".join(
+             f"`{k}`" for k in space) + " — in ranges drawn from the detector's score "
+         "distribution where a field is in score units (see `sim/tune/space.py`); fixed: "
+         "`output=online`, D_t, the filter, Hungarian association, the paper's validity "
+         "score s (a score ≤ `score_floor` counts as the floor; a floor of 1 is the code's "
+         "max(s, 1)).",
+         "- **FP is the real-data stand-in for ghost frames reported**: real detections carry "
+         "no ghost provenance, so the false-positive boxes of the evaluation (every reported "
+         "box no label matches at IoU 0.5) are the counterpart of the testbed's "
+         "`ghost_frames_reported`.",
+         "- **Latency**: frames from a label track's first evaluated frame to the first frame a "
+         "reported box matches it (mean over label tracks ever matched).", "",
+         f"![val HOTA]({figs['bars']})", ""]
+    # headline
+    L += ["## Headline: HOTA on KITTI val", "",
+          "| detector | " + " | ".join(SHOWN[n] for n in RUNS) + " | tuned − robmot-code | "
+          "tuned − robmot |", "|---|" + "---|" * (len(RUNS) + 2)]
+    for d in DETECTORS:
+        cells = [_pct(_h(res, d, n)) for n in RUNS]
+        gap = _h(res, d, "tuned-online") - _h(res, d, "robmot-code")
+        mark = " ✓" if gap >= -TARGET else ""
+        L.append(f"| {DETECTOR_NAMES[d]} | " + " | ".join(cells) + f" | **{_d(_h(res, d, 'tuned-online'), _h(res, d, 'robmot-code'))}**{mark} | "
+                 f"{_d(_h(res, d, 'tuned-online'), _h(res, d, 'robmot'))} |")
+    L += ["", "✓: within 1 HOTA point of `robmot-code` (the issue's target). The tuned online "
+          "presets are `robmot.config.PRESETS['<det>-online']` (`robmot track --preset "
+          "casa-online`), the same values as the files in [`presets/`](presets/).", ""]
+    # detail per run
+    L += ["## Every run", "", "| detector | split | run | HOTA | DetA | AssA | MOTA | IDF1 | "
+          "IDSW | FP | FN | latency [frames] | never reported |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for d in DETECTORS:
+        for split in ("val", "train-minus-val"):
+            for n in RUNS:
+                r = _get(res, d, n, split)
+                s = r["summary"]
+                L.append(f"| {DETECTOR_NAMES[d]} | {split} | {SHOWN[n]} | {_pct(s['HOTA'])} | "
+                         f"{_pct(s['DetA'])} | {_pct(s['AssA'])} | {_pct(s['MOTA'])} | "
+                         f"{_pct(s['IDF1'])} | {s['IDSW']} | {s['FP']} | {s['FN']} | "
+                         f"{r['latency']:.1f} | {r['never_reported']} of {r['label_tracks']} |")
+    L.append("")
+    # thresholds
+    L += ["## The thresholds", "", "Appendix preset → tuned (4 significant digits).", "",
+          "| field | " + " | ".join(names) + " |", "|---|" + "---|" * len(DETECTORS)]
+    from robmot.config import preset
+
+    for k in space:
+        cells = []
+        for d in DETECTORS:
+            a, b = getattr(preset(d), k), files[d].config.__getattribute__(k)
+            cells.append(f"{a:g} → **{b:g}**")
+        L.append(f"| `{k}` | " + " | ".join(cells) + " |")
+    L.append("")
+    # floor
+    L += ["## Where the floor is, and why", ""] + _floor(res, files, trials) + [""]
+    L += [f"![trade-off]({figs['tradeoff']})", ""]
+    # cost
+    L += ["## Tuning cost", "", f"{res['workers']} worker processes each.", "",
+          "| search | trials | time [min] | median per trial [s] | best trial | objective on "
+          "the tuning data: appendix → tuned |", "|---|---|---|---|---|---|"]
+    for key in [d for d in DETECTORS] + [f"{d}-sim" for d in DETECTORS]:
+        f = files[key].tuned
+        det = key.split("-")[0]
+        what = DETECTOR_NAMES[det] + (" (simulation)" if key.endswith("-sim") else "")
+        med = median(x.record["seconds"] for x in trials[key])
+        L.append(f"| {what} | {f['trials']} | {secs[key] / 60:.1f} | {med:.2f} | "
+                 f"{f['best_trial']} | {_pct(f['start_value'])} → {_pct(f['value'])} |")
+    L += ["", "Time: how long each search ran (the union of its trials' intervals, so a "
+          "search resumed later counts only its running time), on this 2-core machine shared "
+          "with other work; per trial: the worker's seconds to track and score (real: the ten "
+          "train-minus-val sequences + `KittiEvaluation.evaluate` without range bins, one "
+          "evaluation object per worker; simulation: six runs of the testbed).", ""]
+    # simulation
+    sc, n_seeds = ", ".join(res["sim"]["scenarios"]), res["sim"]["seeds"]
+    L += ["## Tuned in simulation, scored on real val", "",
+          f"`robmot tune --scenarios {','.join(res['sim']['scenarios'])} --seeds {n_seeds} "
+          "--profile <det> --preset <det> --set output=online`: the same start, fixed fields "
+          f"and searched fields, {res['sim_budget']} trials; a trial runs {sc} × {n_seeds} "
+          "seeds with the detector's noise profile (`sim.sensor.PROFILES`, fitted to these "
+          "detections' scores) and its objective is the mean HOTA of the runs. No label is "
+          "read: this is the path for a detector without labelled data. The profiles are "
+          "first fits (another issue refits them), so read this as a check of the path, not "
+          "as a sim-to-real result.", "",
+          "| detector | HOTA in simulation: appendix → tuned | val HOTA: robmot | tuned in "
+          "simulation | tuned on train-minus-val | " + " | ".join(f"`{k}`" for k in space)
+          + " |", "|---|---|---|---|---|" + "---|" * len(space)]
+    for d in DETECTORS:
+        f = files[f"{d}-sim"]
+        L.append(f"| {DETECTOR_NAMES[d]} | {_pct(f.tuned['start_value'])} → "
+                 f"{_pct(f.tuned['value'])} | {_pct(_h(res, d, 'robmot'))} | "
+                 f"**{_pct(_h(res, d, 'tuned-sim'))}** | {_pct(_h(res, d, 'tuned-online'))} | "
+                 + " | ".join(f"{getattr(f.config, k):g}" for k in space) + " |")
+    L += ["", f"![simulation trade-off]({figs['sim']})", "",
+          "In simulation the ghost axis is the testbed's own: frames in which a track made of "
+          "ghost detections (known from the detector model's provenance) is reported.", ""]
+    # per-field figures
+    L += ["## HOTA against each field", "",
+          "One dot per trial on train-minus-val; the axes span the searched range."]
+    for d in DETECTORS:
+        L += ["", f"### {DETECTOR_NAMES[d]}", "", f"![{DETECTOR_NAMES[d]}]({figs[d]})"]
+    L += ["", "## Redo one search", ""]
+    for d in DETECTORS:
+        L.append(f"- {DETECTOR_NAMES[d]}: `{files[d].tuned['command']}`")
+    return L
+
+
+def _floor(res, files, trials) -> list[str]:
+    """Sentences from the numbers: the gap to the code, what the retrospective output adds to
+    the tuned thresholds, latency and FP, how flat the top of the search is, and whether the
+    tuned α_legit still delays confirmation."""
+    out = []
+    for d in DETECTORS:
+        n = DETECTOR_NAMES[d]
+        on, code = _get(res, d, "tuned-online"), _get(res, d, "robmot-code")
+        retro, paper = _get(res, d, "tuned-retrospective"), _get(res, d, "robmot")
+        code_t = _get(res, d, "robmot-code", "train-minus-val")
+        h = lambda r: r["summary"]["HOTA"]  # noqa: E731
+        gap = h(on) - h(code)
+        cfg = files[d].config
+        ts = sorted(trials[d], key=lambda x: -x.value)
+        top = [x for x in ts if x.value >= ts[0].value - 0.005]
+        fast = [x for x in ts if x.record.get("latency") is not None
+                and x.record["latency"] <= code_t["latency"]]
+        s = (f"- **{n}**: tuned online {_pct(h(on))} against robmot-code {_pct(h(code))} "
+             f"({_d(h(on), h(code))}{', within the target' if gap >= -TARGET else ''}; the "
+             f"paper's online presets {_pct(h(paper))}). Online it reports a label track "
+             f"{on['latency']:.1f} frames after it appears (robmot-code {code['latency']:.1f}, "
+             f"the appendix preset online {paper['latency']:.1f}), with {on['summary']['FP']} FP "
+             f"boxes (robmot-code {code['summary']['FP']}). The same thresholds reported "
+             f"retrospectively score {_pct(h(retro))} ({_d(h(retro), h(on))}): what waiting "
+             "for confirmation still costs them.")
+        if cfg.alpha_legit < cfg.alpha_nconf:
+            s += (f" Its α_legit ({cfg.alpha_legit:g}) lies below α_nconf ({cfg.alpha_nconf:g}): "
+                  "a track born from a detection that passes the gate is confirmed at once, so "
+                  "the validity sum no longer delays anything; the gate's band (α_conf, α_nconf]"
+                  ", which only feeds confirmed tracks, and σ_est_certainty do the work.")
+        s += (f" On train-minus-val {len(top)} of {len(ts)} trials lie within 0.5 of the best "
+              f"({_pct(ts[0].value)}; robmot-code {_pct(h(code_t))})"
+              + (", a plateau rather than a peak" if len(top) >= 10 else ""))
+        if fast:
+            b = max(fast, key=lambda x: x.value)
+            s += (f"; the best trial as quick as robmot-code (latency ≤ {code_t['latency']:.1f}) "
+                  f"scores {_pct(b.value)} with {b.record['FP']} FP (robmot-code "
+                  f"{code_t['summary']['FP']}).")
+        else:
+            s += "; no trial was as quick as robmot-code."
+        out.append(s)
+    return out
