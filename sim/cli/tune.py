@@ -152,10 +152,17 @@ def _short(v) -> str:
     return str(v) if isinstance(v, int) else f"{v:.4g}"
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt      # SIGTERM ends a search as Ctrl-C does: batch marked, pool closed
+
+
 def run(args) -> int:
+    import signal
+
     from sim.tune.driver import tune
 
     req = request(args)
+    signal.signal(signal.SIGTERM, _interrupt)
     progress = None if args.quiet else (
         lambda t, b, n, total: print_trial(t, b, n, total, req.objective))
     try:

@@ -27,6 +27,9 @@ def add_arguments(p) -> None:
     p.add_argument("--budget", type=int, default=200, metavar="N", help="trials per detector")
     p.add_argument("--sim-budget", type=int, default=60, metavar="N",
                    help="trials per detector in simulation (default 60)")
+    p.add_argument("--check-budget", type=int, default=0, metavar="N",
+                   help="also resume a copy of each search to N trials: does a longer search "
+                        "move the result? (the shipped presets stay the --budget ones)")
     p.add_argument("--workers", type=int, default=2, metavar="N", help="processes (default 2)")
     p.add_argument("--quiet", action="store_true", help="no line per trial")
 
@@ -53,8 +56,9 @@ def run(args) -> int:
                                      ("work", args.work, "out/online_tuning"),
                                      ("budget", args.budget, BUDGET),
                                      ("sim-budget", args.sim_budget, SIM_BUDGET),
+                                     ("check-budget", args.check_budget, 0),
                                      ("workers", args.workers, 2)) if v != d)
     path = online_tuning(Path(args.work), Path(args.out), args.budget, args.workers, progress,
-                         cmd, sim_budget=args.sim_budget)
+                         cmd, sim_budget=args.sim_budget, check=args.check_budget)
     print(f"report: {path}", file=sys.stderr)
     return 0

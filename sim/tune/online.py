@@ -70,6 +70,33 @@ def sim_request(det: str, out_dir: Path, budget: int = SIM_BUDGET, workers: int 
                        command=command, figure=False)
 
 
+def check_path(out_dir: Path, det: str, budget: int) -> Path:
+    return Path(out_dir) / f"{det}-online-{budget}.yaml"
+
+
+def check_budget(out_dir: Path, budget: int, workers: int = 2, progress=None,
+                 detectors=DETECTORS) -> None:
+    """Does a longer search move the result? Each 200-trial search, copied, resumed to
+    `budget` trials (the same settings, so the same first trials); the shipped presets stay
+    the 200-trial ones."""
+    import dataclasses
+    import shutil
+
+    from sim.tune.driver import tune
+    from sim.tune.search import db_path
+
+    for det in detectors:
+        req = request(det, out_dir, BUDGET, workers)
+        out = check_path(out_dir, det, budget)
+        if not db_path(out).exists():
+            shutil.copyfile(db_path(req.out), db_path(out))
+        req = dataclasses.replace(req, out=out, budget=budget,
+                                  command=req.command.replace(
+                                      f"--out {req.out}", f"--budget {budget} --out {out}"))
+        tune(req, (lambda t, b, n, total, d=det: progress(f"{d}-{budget}", t, b, n, total))
+             if progress else None)
+
+
 def tune_all(out_dir: Path, budget: int = BUDGET, workers: int = 2, progress=None,
              detectors=DETECTORS, sim_budget: int = SIM_BUDGET) -> dict:
     """Step 1 for every detector, on real data and in simulation:
@@ -99,6 +126,7 @@ RUNS = {
     "tuned-online": "the tuned preset `<det>-online`, online",
     "robmot-code": "the authors' code choices: retrospective output, max(s, 1), greedy, "
                    "detection box",
+    "robmot-code-online": "the same code choices and appendix thresholds, online output",
     "tuned-retrospective": "the tuned thresholds with retrospective output (what waiting for "
                            "confirmation still costs them)",
     "tuned-sim": "thresholds tuned in simulation (no labels), online",
@@ -113,6 +141,8 @@ def run_config(det: str, name: str, tuned, sim):
         return preset(det)
     if name == "robmot-code":
         return preset(det, **VARIANTS["robmot-code"])
+    if name == "robmot-code-online":
+        return preset(det, **{**VARIANTS["robmot-code"], "output": "online"})
     if name == "tuned-online":
         return tuned
     if name == "tuned-sim":
@@ -145,7 +175,8 @@ def _score_job(det: str, name: str, split: str, config, tracks_root: str) -> dic
             "label_tracks": c.measures["label_tracks"], "sequences": len(seqs)}
 
 
-def score_all(work_dir: Path, workers: int = 2, detectors=DETECTORS) -> list[dict]:
+def score_all(work_dir: Path, workers: int = 2, check: int = 0,
+              detectors=DETECTORS) -> list[dict]:
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context
 
@@ -157,6 +188,9 @@ def score_all(work_dir: Path, workers: int = 2, detectors=DETECTORS) -> list[dic
         sim = read_preset_file(sim_path(work_dir, det)).config
         jobs += [(det, name, split, run_config(det, name, tuned, sim)) for name in RUNS
                  for split in SPLITS]
+        if check:
+            longer = read_preset_file(check_path(work_dir, det, check)).config
+            jobs += [(det, f"tuned-online-{check}", split, longer) for split in SPLITS]
     root = str(Path(work_dir) / "tracks")
     with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
         futs = [pool.submit(_score_job, *j, root) for j in jobs]
@@ -168,15 +202,19 @@ def score_all(work_dir: Path, workers: int = 2, detectors=DETECTORS) -> list[dic
 
 def online_tuning(work_dir: Path, report_dir: Path, budget: int = BUDGET, workers: int = 2,
                   progress=None, command: str = "robmot tune-online",
-                  sim_budget: int = SIM_BUDGET) -> Path:
-    """Steps 1-3; results in WORK/results.json, the report in REPORT/."""
+                  sim_budget: int = SIM_BUDGET, check: int = 0) -> Path:
+    """Steps 1-3 (and the budget check when `check` > budget); results in
+    WORK/results.json, the report in REPORT/."""
     work_dir, report_dir = Path(work_dir), Path(report_dir)
     times = tune_all(work_dir, budget, workers, progress, sim_budget=sim_budget)
+    if check > budget:
+        check_budget(work_dir, check, workers, progress)
     t0 = time.perf_counter()
-    scores = score_all(work_dir, workers)
+    scores = score_all(work_dir, workers, check if check > budget else 0)
     res = {"tuning": times, "scores": scores, "score_s": round(time.perf_counter() - t0, 1),
            "budget": budget, "sim_budget": sim_budget, "workers": workers,
-           "sim": {"scenarios": list(SIM_SCENARIOS), "seeds": SIM_SEEDS}}
+           "sim": {"scenarios": list(SIM_SCENARIOS), "seeds": SIM_SEEDS},
+           "check_budget": check if check > budget else None}
     (work_dir / "results.json").write_text(json.dumps(res, indent=1) + "\n")
     from sim.tune.report import write_report
 

@@ -15,6 +15,7 @@ from sim.tune.online import RUNS, preset_path, sim_path
 
 SHOWN = {"robmot": "robmot (paper presets, online)", "tuned-online": "tuned online",
          "robmot-code": "robmot-code (retrospective)",
+         "robmot-code-online": "robmot-code choices, online",
          "tuned-retrospective": "tuned thresholds, retrospective",
          "tuned-sim": "tuned in simulation, online"}
 TARGET = 0.01          # within 1 HOTA point of robmot-code
@@ -158,6 +159,7 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
     L += ["", "✓: within 1 HOTA point of `robmot-code` (the issue's target). The tuned online "
           "presets are `robmot.config.PRESETS['<det>-online']` (`robmot track --preset "
           "casa-online`), the same values as the files in [`presets/`](presets/).", ""]
+    L += ["## What it found", ""] + _findings(res, files) + [""]
     # detail per run
     L += ["## Every run", "", "| detector | split | run | HOTA | DetA | AssA | MOTA | IDF1 | "
           "IDSW | FP | FN | latency [frames] | never reported |",
@@ -187,6 +189,7 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
     # floor
     L += ["## Where the floor is, and why", ""] + _floor(res, files, trials) + [""]
     L += [f"![trade-off]({figs['tradeoff']})", ""]
+    L += _check(res)
     # cost
     L += ["## Tuning cost", "", f"{res['workers']} worker processes each.", "",
           "| search | trials | time [min] | median per trial [s] | best trial | objective on "
@@ -238,44 +241,117 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
 
 
 def _floor(res, files, trials) -> list[str]:
-    """Sentences from the numbers: the gap to the code, what the retrospective output adds to
-    the tuned thresholds, latency and FP, how flat the top of the search is, and whether the
-    tuned α_legit still delays confirmation."""
-    out = []
+    """Sentences from the numbers: per detector the gap to the code, latency and FP, what
+    retrospective output would add to the tuned thresholds, what the code's thresholds give
+    online, and the fastest trials' price in FP."""
+    h = lambda r: r["summary"]["HOTA"]  # noqa: E731
+    out = ["`robmot-code` gets its HOTA from two things together: a high α_legit that keeps "
+           "short-lived tracks — mostly false ones — out of the output altogether, and "
+           "retrospective output that hands back the frames the wait cost. Online the two pull "
+           "apart: wait for α_legit and the first frames of every track are lost; confirm at "
+           "once and the false tracks' frames are reported. The numbers, on val unless said:",
+           ""]
     for d in DETECTORS:
         n = DETECTOR_NAMES[d]
         on, code = _get(res, d, "tuned-online"), _get(res, d, "robmot-code")
-        retro, paper = _get(res, d, "tuned-retrospective"), _get(res, d, "robmot")
+        code_on, retro = _get(res, d, "robmot-code-online"), _get(res, d, "tuned-retrospective")
+        paper = _get(res, d, "robmot")
         code_t = _get(res, d, "robmot-code", "train-minus-val")
-        h = lambda r: r["summary"]["HOTA"]  # noqa: E731
         gap = h(on) - h(code)
         cfg = files[d].config
         ts = sorted(trials[d], key=lambda x: -x.value)
         top = [x for x in ts if x.value >= ts[0].value - 0.005]
-        fast = [x for x in ts if x.record.get("latency") is not None
-                and x.record["latency"] <= code_t["latency"]]
+        lat = [x for x in ts if x.record.get("latency") is not None]
+        fast = [x for x in lat if x.record["latency"] <= code_t["latency"]]
         s = (f"- **{n}**: tuned online {_pct(h(on))} against robmot-code {_pct(h(code))} "
-             f"({_d(h(on), h(code))}{', within the target' if gap >= -TARGET else ''}; the "
-             f"paper's online presets {_pct(h(paper))}). Online it reports a label track "
-             f"{on['latency']:.1f} frames after it appears (robmot-code {code['latency']:.1f}, "
-             f"the appendix preset online {paper['latency']:.1f}), with {on['summary']['FP']} FP "
-             f"boxes (robmot-code {code['summary']['FP']}). The same thresholds reported "
-             f"retrospectively score {_pct(h(retro))} ({_d(h(retro), h(on))}): what waiting "
-             "for confirmation still costs them.")
+             f"(**{_d(h(on), h(code))}**{', within the target' if gap >= -TARGET else ''}). "
+             f"The code's choices with its appendix thresholds but online output score "
+             f"{_pct(h(code_on))} (latency {code_on['latency']:.1f} frames) and the paper's "
+             f"presets online {_pct(h(paper))} ({paper['latency']:.1f} frames); the tuned "
+             f"thresholds wait {on['latency']:.1f} frames (robmot-code {code['latency']:.1f}) "
+             f"for {on['summary']['FP']} FP boxes (robmot-code {code['summary']['FP']}) and "
+             f"{on['summary']['FN']} FN ({code['summary']['FN']}), IDSW "
+             f"{on['summary']['IDSW']} ({code['summary']['IDSW']}). Reported retrospectively "
+             f"they would score {_pct(h(retro))} ({_d(h(retro), h(on))}).")
         if cfg.alpha_legit < cfg.alpha_nconf:
-            s += (f" Its α_legit ({cfg.alpha_legit:g}) lies below α_nconf ({cfg.alpha_nconf:g}): "
-                  "a track born from a detection that passes the gate is confirmed at once, so "
-                  "the validity sum no longer delays anything; the gate's band (α_conf, α_nconf]"
-                  ", which only feeds confirmed tracks, and σ_est_certainty do the work.")
-        s += (f" On train-minus-val {len(top)} of {len(ts)} trials lie within 0.5 of the best "
-              f"({_pct(ts[0].value)}; robmot-code {_pct(h(code_t))})"
-              + (", a plateau rather than a peak" if len(top) >= 10 else ""))
+            s += (f" Their α_legit ({cfg.alpha_legit:g}) is below α_nconf ({cfg.alpha_nconf:g}): "
+                  "a track born from a detection that passes the gate is confirmed at birth, "
+                  "so the validity sum delays nothing; what is left of the mechanism is the "
+                  "gate's band (α_conf, α_nconf), which only extends confirmed tracks, and "
+                  "σ_est_certainty, which ends them.")
+        s += (f" On train-minus-val, {len(top)} of {len(ts)} trials lie within 0.5 of the best "
+              f"({_pct(ts[0].value)}; robmot-code {_pct(h(code_t))})")
         if fast:
             b = max(fast, key=lambda x: x.value)
-            s += (f"; the best trial as quick as robmot-code (latency ≤ {code_t['latency']:.1f}) "
-                  f"scores {_pct(b.value)} with {b.record['FP']} FP (robmot-code "
-                  f"{code_t['summary']['FP']}).")
-        else:
-            s += "; no trial was as quick as robmot-code."
+            s += (f"; the best trial as quick as robmot-code (latency ≤ "
+                  f"{code_t['latency']:.1f}) scores {_pct(b.value)} and reports "
+                  f"{b.record['FP']} FP boxes (robmot-code {code_t['summary']['FP']}).")
+        elif lat:
+            q = min(lat, key=lambda x: x.record["latency"])
+            s += (f"; no trial was as quick as robmot-code ({code_t['latency']:.1f} frames): the "
+                  f"quickest waits {q.record['latency']:.1f} frames, scores {_pct(q.value)} and "
+                  f"reports {q.record['FP']} FP boxes (robmot-code {code_t['summary']['FP']}).")
         out.append(s)
     return out
+
+
+def _findings(res, files) -> list[str]:
+    h = lambda d, n: _h(res, d, n)  # noqa: E731
+    gaps = {d: h(d, "tuned-online") - h(d, "robmot-code") for d in DETECTORS}
+    hit = [DETECTOR_NAMES[d] for d in DETECTORS if gaps[d] >= -TARGET]
+    miss = [d for d in DETECTORS if gaps[d] < -TARGET]
+    gain = [h(d, "tuned-online") - h(d, "robmot") for d in DETECTORS]
+    birth = [DETECTOR_NAMES[d] for d in DETECTORS
+             if files[d].config.alpha_legit < files[d].config.alpha_nconf]
+    out = [f"- **Against robmot-code (retrospective)**: the tuned online tracker is within 1 "
+           f"HOTA point on {len(hit)} of {len(DETECTORS)} detectors"
+           + (f" ({', '.join(hit)})" if hit else "") + "; "
+           + ", ".join(f"{DETECTOR_NAMES[d]} {_d(h(d, 'tuned-online'), h(d, 'robmot-code'))}"
+                       for d in DETECTORS) + "."]
+    if miss:
+        out.append("  Where it is not (" + ", ".join(DETECTOR_NAMES[d] for d in miss) + "), "
+                   "the next section shows the floor: as quick as the code, an online tracker "
+                   "reports far more false boxes; as careful, it loses the first frames.")
+    out.append(f"- **Against the paper's presets online (`robmot`)**: {_span(gain)} HOTA, "
+               "from thresholds alone (same filter, association, validity formula and D_t).")
+    if birth:
+        out.append(f"- **What online wants**: on {len(birth)} of {len(DETECTORS)} detectors "
+                   f"({', '.join(birth)}) the tuned α_legit is below α_nconf, so a track is "
+                   "confirmed by the first detection that passes the gate: online, the "
+                   "validity sum is worth less than a two-level score gate (a high birth "
+                   "threshold α_nconf, a lower one α_conf for detections near confirmed tracks) "
+                   "and a longer cache (σ_est_certainty 15–35 m² against the appendix's 4).")
+    sim = [h(d, "tuned-sim") - h(d, "robmot") for d in DETECTORS]
+    worse = [DETECTOR_NAMES[d] for d, x in zip(DETECTORS, sim) if x < 0]
+    out.append(f"- **Tuned in simulation** (no labels): {_span(sim)} HOTA on val against the "
+               "paper's presets" + (f"; worse on {', '.join(worse)}, whose simulated detector "
+                                    "does not match the real one well enough"
+                                    if worse else "") + ".")
+    return out
+
+
+def _span(vals) -> str:
+    vals = [round(100 * v, 2) + 0.0 for v in vals]
+    lo, hi = min(vals), max(vals)
+    return f"{lo:+.2f}" if abs(hi - lo) < 1e-9 else f"{lo:+.2f} to {hi:+.2f}"
+
+
+def _check(res) -> list[str]:
+    n = res.get("check_budget")
+    if not n:
+        return []
+    L = [f"## Does a longer search move it? {n} trials", "",
+         f"Each search, copied and resumed from its {res['budget']} trials to {n} (same seed "
+         f"and settings, so the same first {res['budget']} trials). For information only: the "
+         f"shipped presets stay the {res['budget']}-trial ones, and nothing here was chosen on "
+         "val.", "",
+         f"| detector | train-minus-val: {res['budget']} trials | {n} trials | val: "
+         f"{res['budget']} trials | {n} trials | robmot-code on val |",
+         "|---|---|---|---|---|---|"]
+    for d in DETECTORS:
+        a, b = _h(res, d, "tuned-online", "train-minus-val"), \
+            _h(res, d, f"tuned-online-{n}", "train-minus-val")
+        c, e = _h(res, d, "tuned-online"), _h(res, d, f"tuned-online-{n}")
+        L.append(f"| {DETECTOR_NAMES[d]} | {_pct(a)} | {_pct(b)} ({_d(b, a)}) | {_pct(c)} | "
+                 f"{_pct(e)} ({_d(e, c)}) | {_pct(_h(res, d, 'robmot-code'))} |")
+    return L + [""]
