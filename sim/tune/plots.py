@@ -68,17 +68,34 @@ def search_figure(path, trials, space, objective: str, fp_label: str, title: str
     return _save(fig, plt, path, title)
 
 
-def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: str) -> Path:
-    """groups: label -> trials; HOTA against latency (left) and against FP (right)."""
+def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: str,
+                    refs: dict | None = None, ref_label: str = "") -> Path:
+    """groups: label -> trials; HOTA against latency (left) and against FP (right), zoomed on
+    the best trials (down to 8 points below the lowest group's best). refs: label ->
+    (latency, fp, value) of a reference run, drawn as a cross in the group's colour."""
+    import numpy as np
+
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.9), squeeze=False)
+    lo = min(max(t.value for t in ts) for ts in groups.values()) - 0.08
     for i, (label, trials) in enumerate(groups.items()):
         c = COLOURS[i % len(COLOURS)]
         _panel(axes[0][0], trials, lambda t: t.record.get("latency"),
                "confirmation latency [frames]", objective, c, label=label)
         _panel(axes[0][1], trials, lambda t: t.record.get("fp"), fp_label, objective, c,
                label=label)
-    _ylim(axes[0], [t for ts in groups.values() for t in ts])
+        if refs and label in refs:
+            lat, fp, v = refs[label]
+            for ax, x in ((axes[0][0], lat), (axes[0][1], fp)):
+                ax.scatter([x], [100 * v], marker="X", s=70, color=c, edgecolors="black",
+                           linewidths=0.7, zorder=4,
+                           label=ref_label if (i == 0 and ax is axes[0][0]) else None)
+    kept = [t for ts in groups.values() for t in ts if t.value >= lo]
+    for ax, key in ((axes[0][0], "latency"), (axes[0][1], "fp")):
+        xs = [t.record[key] for t in kept if t.record.get(key) is not None]
+        if xs:
+            ax.set_xlim(0, 1.05 * float(np.max(xs)))
+        ax.set_ylim(100 * lo, 100 * max(t.value for t in kept) + 0.8)
     axes[0][0].legend(fontsize=8, loc="lower right")
     return _save(fig, plt, path, title)
 

@@ -54,6 +54,13 @@ def write_report(res: dict, work_dir: Path, report_dir: Path, command: str) -> P
             trials[key] = read_trials(db_path(src))
             spaces[key] = Space.from_dict(files[key].tuned["space"])
             secs[key] = search_seconds(db_path(src))
+    extra = 0.0       # the budget check: its trials beyond the copied ones
+    if res.get("check_budget"):
+        from sim.tune.online import check_path
+
+        extra = sum(search_seconds(db_path(check_path(work_dir, d, res["check_budget"])))
+                    - secs[d] for d in DETECTORS)
+    res = {**res, "total_min": (sum(secs.values()) + extra) / 60}
     figs = _figures(res, trials, spaces, report_dir)
     md = "\n".join(_sections(res, files, trials, secs, figs, command)) + "\n"
     write_atomic(report_dir / "README.md", md)
@@ -68,8 +75,10 @@ def _figures(res, trials, spaces, out: Path) -> dict:
             "tradeoff": tradeoff_figure(
                 out / "fig_tradeoff.png", {DETECTOR_NAMES[d]: trials[d] for d in DETECTORS},
                 "HOTA", "FP boxes (evaluation)",
-                "Every trial on train-minus-val: HOTA against confirmation latency and FP "
-                "(square: the appendix preset, star: the tuned one)").name,
+                "Trials on train-minus-val: HOTA against confirmation latency and FP "
+                "(star: tuned, square: appendix preset online, cross: robmot-code)",
+                refs={DETECTOR_NAMES[d]: _ref(res, d) for d in DETECTORS},
+                ref_label="robmot-code (retrospective)").name,
             "sim": tradeoff_figure(
                 out / "fig_tradeoff_sim.png",
                 {DETECTOR_NAMES[d]: trials[f"{d}-sim"] for d in DETECTORS}, "HOTA",
@@ -84,13 +93,18 @@ def _figures(res, trials, spaces, out: Path) -> dict:
     return figs
 
 
+def _ref(res, det) -> tuple:
+    r = _get(res, det, "robmot-code", "train-minus-val")
+    return r["latency"], r["summary"]["FP"], r["summary"]["HOTA"]
+
+
 def _bars(res, path: Path) -> Path:
     import numpy as np
 
     from sim.tune.plots import COLOURS, _pyplot, _save
 
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8.5, 3.8))
+    fig, ax = plt.subplots(figsize=(8.5, 4.4))
     x = np.arange(len(DETECTORS))
     w = 0.8 / len(RUNS)
     for i, name in enumerate(RUNS):
@@ -102,7 +116,7 @@ def _bars(res, path: Path) -> Path:
     ax.set_ylabel("HOTA on KITTI val [%]")
     ax.set_ylim(50, 90)
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    ax.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.08))
     return _save(fig, plt, path, "Thresholds fitted on train-minus-val, scored on val "
                  "(CasA without 0019)")
 
@@ -110,13 +124,13 @@ def _bars(res, path: Path) -> Path:
 # ----------------------------------------------------------------------------------------
 def _sections(res, files, trials, secs, figs, command) -> list[str]:
     names = [DETECTOR_NAMES[d] for d in DETECTORS]
-    total_min = sum(secs.values()) / 60
+    total_min = res["total_min"]
     space = files[DETECTORS[0]].tuned["space"]
     L = ["# An online RobMOT as good as the retrospective one? `robmot tune` per detector", "",
-         f"Regenerate: `{command}` (the four searches take about {total_min:.0f} min on 2 "
-         "cores the first time; they are stored beside their preset files in the work folder, "
+         f"Regenerate: `{command}` (its searches took {total_min:.0f} min on 2 shared cores "
+         "the first time; they are stored beside their preset files in the work folder, "
          "`out/online_tuning/` by default, so a rerun only rescores and rewrites this folder, "
-         "about a minute).", "",
+         "under two minutes).", "",
          "The paper calls RobMOT online, but its KITTI numbers come from the authors' code, "
          "which reports every frame of a track once it is confirmed, frames from before the "
          "confirmation included — a choice an online tracker cannot make. Here the thresholds "
@@ -320,7 +334,9 @@ def _findings(res, files) -> list[str]:
                    "confirmed by the first detection that passes the gate: online, the "
                    "validity sum is worth less than a two-level score gate (a high birth "
                    "threshold α_nconf, a lower one α_conf for detections near confirmed tracks) "
-                   "and a longer cache (σ_est_certainty 15–35 m² against the appendix's 4).")
+                   "and a longer cache (σ_est_certainty "
+                   + _range([files[d].config.sigma_est_certainty for d in DETECTORS])
+                   + " m² against the appendix's 4).")
     sim = [h(d, "tuned-sim") - h(d, "robmot") for d in DETECTORS]
     worse = [DETECTOR_NAMES[d] for d, x in zip(DETECTORS, sim) if x < 0]
     out.append(f"- **Tuned in simulation** (no labels): {_span(sim)} HOTA on val against the "
@@ -328,6 +344,10 @@ def _findings(res, files) -> list[str]:
                                     "does not match the real one well enough"
                                     if worse else "") + ".")
     return out
+
+
+def _range(vals) -> str:
+    return f"{min(vals):.3g}–{max(vals):.3g}"
 
 
 def _span(vals) -> str:
@@ -354,4 +374,10 @@ def _check(res) -> list[str]:
         c, e = _h(res, d, "tuned-online"), _h(res, d, f"tuned-online-{n}")
         L.append(f"| {DETECTOR_NAMES[d]} | {_pct(a)} | {_pct(b)} ({_d(b, a)}) | {_pct(c)} | "
                  f"{_pct(e)} ({_d(e, c)}) | {_pct(_h(res, d, 'robmot-code'))} |")
+    moved = [_h(res, d, f"tuned-online-{n}", "train-minus-val")
+             - _h(res, d, "tuned-online", "train-minus-val") for d in DETECTORS]
+    L += ["", f"Doubling the budget moves the best HOTA on train-minus-val by {_span(moved)}"
+          + (f": the {res['budget']}-trial searches already sit on their plateau, so the gaps "
+             "to `robmot-code` above are not a matter of search effort."
+             if max(moved) < 0.005 else ": a longer search still finds better thresholds.")]
     return L + [""]
