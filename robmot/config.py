@@ -111,11 +111,29 @@ PRESETS: dict[str, dict] = {
                       dt_var_x=0.017221, dt_var_y=0.005901),
     "second":    dict(sigma=3.0, alpha_legit=10.0, alpha_nconf=-1.0, alpha_conf=-2.0,
                       dt_var_x=0.039156, dt_var_y=0.014357),
+    # Online presets, not the paper's: tuned by `robmot tune` on KITTI train-minus-val (HOTA,
+    # 200 trials, seed 0, 2 workers; start: the appendix preset, output=online fixed, D_t
+    # kept). Their val scores: reports/online_tuning. Redo one (or all four: robmot tune-online):
+    #   robmot tune --detections data/kitti/detections/casa --calib data/kitti/calib \
+    #       --preset casa --set output=online --workers 2 --out casa-online.yaml
+    "casa-online":      dict(sigma=3.671, alpha_legit=0.8314, alpha_nconf=0.9444,
+                             alpha_conf=0.05601, sigma_est_certainty=17.05, score_floor=0.3342,
+                             dt_var_x=0.034966, dt_var_y=0.019720, output="online"),
+    "pointrcnn-online": dict(sigma=4.636, alpha_legit=4.329, alpha_nconf=1.617,
+                             alpha_conf=0.6113, sigma_est_certainty=34.5, score_floor=0.0475,
+                             dt_var_x=0.030874, dt_var_y=0.009379, output="online"),
+    "pvrcnn-online":    dict(sigma=5.229, alpha_legit=1.007, alpha_nconf=1.416,
+                             alpha_conf=0.9823, sigma_est_certainty=24.23, score_floor=6.038,
+                             dt_var_x=0.036383, dt_var_y=0.013067, output="online"),
+    "second-online":    dict(sigma=3.073, alpha_legit=0.06576, alpha_nconf=0.0757,
+                             alpha_conf=-0.788, sigma_est_certainty=15.15, score_floor=0.01668,
+                             dt_var_x=0.039156, dt_var_y=0.014357, output="online"),
 }
 
 
 def preset(name: str, **overrides) -> TrackerConfig:
-    """The appendix-table configuration of detector `name`, with optional field overrides.
+    """The configuration of preset `name` (a detector's appendix-table row, or a tuned
+    `<detector>-online` one), with optional field overrides.
 
     The baseline score threshold defaults to the preset's α_nconf (the gate's own floor)."""
     try:
