@@ -12,7 +12,6 @@ the current folder when they lie inside it.
 """
 from __future__ import annotations
 
-import datetime
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -206,7 +205,9 @@ def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, d
         "fixed": dict(req.sets), "space": space.to_dict(),
         "metrics": {k: (round(v, 6) if isinstance(v, float) else v) for k, v in rec.items()
                     if k not in ("value", "seconds")},
-        "date": datetime.date.today().isoformat(), "robmot_version": _version(),
+        # when the search last completed a trial (a rerun with nothing to do keeps it)
+        "date": max(t.completed for t in outcome.trials)[:10] or None,
+        "robmot_version": _version(),
         "command": req.command or None,
     }
     header = (f"Tuned by robmot tune: {req.objective} {100 * best.value:.2f} on "

@@ -324,7 +324,7 @@ def _findings(res, files) -> list[str]:
                        for d in DETECTORS) + "."]
     if miss:
         out.append("  Where it is not (" + ", ".join(DETECTOR_NAMES[d] for d in miss) + "), "
-                   "the next section shows the floor: as quick as the code, an online tracker "
+                   "*Where the floor is* below shows why: as quick as the code, an online tracker "
                    "reports far more false boxes; as careful, it loses the first frames.")
     out.append(f"- **Against the paper's presets online (`robmot`)**: {_span(gain)} HOTA, "
                "from thresholds alone (same filter, association, validity formula and D_t).")
@@ -338,11 +338,13 @@ def _findings(res, files) -> list[str]:
                    + _range([files[d].config.sigma_est_certainty for d in DETECTORS])
                    + " m² against the appendix's 4).")
     sim = [h(d, "tuned-sim") - h(d, "robmot") for d in DETECTORS]
-    worse = [DETECTOR_NAMES[d] for d, x in zip(DETECTORS, sim) if x < 0]
+    worse = [d for d, x in zip(DETECTORS, sim) if x < 0]
     out.append(f"- **Tuned in simulation** (no labels): {_span(sim)} HOTA on val against the "
-               "paper's presets" + (f"; worse on {', '.join(worse)}, whose simulated detector "
-                                    "does not match the real one well enough"
-                                    if worse else "") + ".")
+               "paper's presets" + ("; worse on " + ", ".join(
+                   f"{DETECTOR_NAMES[d]} ({_get(res, d, 'tuned-sim')['summary']['FP']} FP boxes "
+                   f"against {_get(res, d, 'tuned-online')['summary']['FP']} tuned on real data)"
+                   for d in worse) + ": thresholds fitted to a simulated detector that does not "
+                   "match the real one well enough" if worse else "") + ".")
     return out
 
 

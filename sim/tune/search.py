@@ -25,6 +25,7 @@ budget continues.
 """
 from __future__ import annotations
 
+import datetime
 import json
 import math
 import os
@@ -64,6 +65,7 @@ class Trial:
     values: dict          # TrackerConfig field values
     record: dict          # the objective's record: value, HOTA, ..., latency, fp, seconds
     start: bool = False   # the start configuration
+    completed: str = ""   # when it completed (ISO date and time, from the storage)
 
     @property
     def value(self) -> float:
@@ -163,7 +165,8 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
             t.set_user_attr("values", v)
             t.set_user_attr("record", r)
             study.tell(t, r["value"])
-            trial = Trial(t.number, v, r, bool(t.user_attrs.get("start", False)))
+            trial = Trial(t.number, v, r, bool(t.user_attrs.get("start", False)),
+                          datetime.datetime.now().isoformat(timespec="seconds"))
             done.append(trial)
             if best is None or trial.value > best.value:
                 best = trial
@@ -235,8 +238,9 @@ def _complete(study) -> list[Trial]:
 
     out = []
     for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        done = t.datetime_complete.isoformat(timespec="seconds") if t.datetime_complete else ""
         out.append(Trial(t.number, dict(t.user_attrs["values"]), dict(t.user_attrs["record"]),
-                         bool(t.user_attrs.get("start", False))))
+                         bool(t.user_attrs.get("start", False)), done))
     return sorted(out, key=lambda t: t.number)
 
 
