@@ -125,12 +125,13 @@ def test_publish_replaces_a_published_report_and_the_committed_ones_are_marked(t
     (pub / "fig_gone.png").write_bytes(b"old figure")         # a figure of an earlier publish
     assert main(["report", str(study), "--publish", str(pub)]) == 0
     assert not (pub / "fig_gone.png").exists() and (pub / ".robmot-report").is_file()
+    from sim.io.outdir import REPORT, TUNED_REPORT, foreign_entries
+
     for folder in (REPO / "reports").iterdir():
         if folder.is_dir():
-            from sim.io.outdir import REPORT, foreign_entries
-
-            assert (folder / REPORT.marker).is_file(), folder
-            assert foreign_entries(folder, REPORT) == [], folder
+            kind = TUNED_REPORT if (folder / "presets").is_dir() else REPORT
+            assert (folder / kind.marker).is_file(), folder
+            assert foreign_entries(folder, kind) == [], folder
 
 
 # --------------------------------------------------------------------------------------------

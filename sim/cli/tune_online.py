@@ -58,6 +58,9 @@ def run(args) -> int:
                                      ("sim-budget", args.sim_budget, SIM_BUDGET),
                                      ("check-budget", args.check_budget, 0),
                                      ("workers", args.workers, 2)) if v != d)
+    from sim.io.outdir import TUNED_REPORT, check_target
+
+    check_target(Path(args.out), TUNED_REPORT, "--out")       # before the searches
     path = online_tuning(Path(args.work), Path(args.out), args.budget, args.workers, progress,
                          cmd, sim_budget=args.sim_budget, check=args.check_budget)
     print(f"report: {path}", file=sys.stderr)

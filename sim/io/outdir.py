@@ -49,6 +49,11 @@ TRACKS = FolderKind("track folder", ".robmot-tracks", ("[0-9][0-9][0-9][0-9]*.tx
 REPORT = FolderKind("published report", ".robmot-report", ("README.md", "fig_*.png"),
                     "written by `robmot report --publish` or `robmot reproduce`; README.md and "
                     "fig_*.png here are replaced as a whole by the next publish\n")
+# `robmot tune-online --out`: a published report that also ships its tuned preset files
+TUNED_REPORT = FolderKind("published report", ".robmot-report", ("README.md", "fig_*.png",
+                                                                 "presets"),
+                          "written by `robmot tune-online`; README.md, fig_*.png and presets/ "
+                          "here are replaced as a whole by the next one\n")
 # `robmot reproduce --tracks`: one track folder per detector and variant, and results.json
 REPRODUCE = FolderKind("reproduction folder", ".robmot-reproduce",
                        ("casa", "pointrcnn", "pvrcnn", "second", "results.json"),

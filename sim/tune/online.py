@@ -175,6 +175,17 @@ def _score_job(det: str, name: str, split: str, config, tracks_root: str) -> dic
             "label_tracks": c.measures["label_tracks"], "sequences": len(seqs)}
 
 
+def cpp_hota() -> dict:
+    """Val HOTA of the authors' C++ rows (data/kitti/reference/authors-cpp), which
+    `robmot track --tracker robmot-code` writes row for row (reports/kitti_real)."""
+    from sim.eval.kitti import KittiEvaluation
+    from sim.io import vendored
+
+    with KittiEvaluation(split="val") as ev:
+        return {d: ev.evaluate(vendored.reference("authors-cpp", d), val_sequences(d),
+                               by_range=False).combined.summary["HOTA"] for d in DETECTORS}
+
+
 def score_all(work_dir: Path, workers: int = 2, check: int = 0,
               detectors=DETECTORS) -> list[dict]:
     from concurrent.futures import ProcessPoolExecutor
@@ -211,7 +222,8 @@ def online_tuning(work_dir: Path, report_dir: Path, budget: int = BUDGET, worker
         check_budget(work_dir, check, workers, progress)
     t0 = time.perf_counter()
     scores = score_all(work_dir, workers, check if check > budget else 0)
-    res = {"tuning": times, "scores": scores, "score_s": round(time.perf_counter() - t0, 1),
+    res = {"tuning": times, "scores": scores, "cpp_hota": cpp_hota(),
+           "score_s": round(time.perf_counter() - t0, 1),
            "budget": budget, "sim_budget": sim_budget, "workers": workers,
            "sim": {"scenarios": list(SIM_SCENARIOS), "seeds": SIM_SEEDS},
            "check_budget": check if check > budget else None}

@@ -39,13 +39,21 @@ def _d(a, b) -> str:
 
 
 def write_report(res: dict, work_dir: Path, report_dir: Path, command: str) -> Path:
-    from sim.io.files import write_atomic
+    """report_dir/README.md, its figures and presets/, as a published report (replaced whole;
+    a folder that is not one is refused)."""
+    from sim.io.outdir import TUNED_REPORT, staged
+
+    with staged(report_dir, TUNED_REPORT, "--out") as tmp:
+        _write(res, work_dir, tmp, command)
+    return report_dir / "README.md"
+
+
+def _write(res: dict, work_dir: Path, report_dir: Path, command: str) -> None:
     from sim.io.preset_file import read_preset_file
     from sim.tune.search import db_path, read_trials, search_seconds
     from sim.tune.space import Space
 
-    report_dir.mkdir(parents=True, exist_ok=True)
-    (report_dir / "presets").mkdir(exist_ok=True)
+    (report_dir / "presets").mkdir()
     files, trials, spaces, secs = {}, {}, {}, {}
     for det in DETECTORS:
         for key, src in ((det, preset_path(work_dir, det)), (f"{det}-sim", sim_path(work_dir, det))):
@@ -63,8 +71,7 @@ def write_report(res: dict, work_dir: Path, report_dir: Path, command: str) -> P
     res = {**res, "total_min": (sum(secs.values()) + extra) / 60}
     figs = _figures(res, trials, spaces, report_dir)
     md = "\n".join(_sections(res, files, trials, secs, figs, command)) + "\n"
-    write_atomic(report_dir / "README.md", md)
-    return report_dir / "README.md"
+    (report_dir / "README.md").write_text(md, encoding="utf-8")
 
 
 # ----------------------------------------------------------------------------------------
@@ -173,6 +180,17 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
     L += ["", "✓: within 1 HOTA point of `robmot-code` (the issue's target). The tuned online "
           "presets are `robmot.config.PRESETS['<det>-online']` (`robmot track --preset "
           "casa-online`), the same values as the files in [`presets/`](presets/).", ""]
+    if res.get("cpp_hota"):
+        c = res["cpp_hota"]
+        L += ["Every run here is written as `robmot track` writes by default (the detector's own "
+              "2D box, every reported row), so `robmot-code` above is the code's tracker choices "
+              "with that writing. Written exactly as the authors' C++ writes (its projected 2D "
+              "boxes and output rule, `robmot track --tracker robmot-code`: the C++'s rows, "
+              "row for row, [`reports/kitti_real`](../kitti_real/README.md)) it scores " +
+              ", ".join(f"{DETECTOR_NAMES[d]} {_pct(c[d])}" for d in DETECTORS) +
+              "; against those the tuned online presets are " +
+              ", ".join(f"{_d(_h(res, d, 'tuned-online'), c[d])}" for d in DETECTORS) + ".",
+              ""]
     L += ["## What it found", ""] + _findings(res, files) + [""]
     # detail per run
     L += ["## Every run", "", "| detector | split | run | HOTA | DetA | AssA | MOTA | IDF1 | "
