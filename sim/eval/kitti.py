@@ -29,6 +29,7 @@ from __future__ import annotations
 import shutil
 import tempfile
 import warnings
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -176,6 +177,8 @@ class KittiEvaluation:
         files = label_sequences(self.labels_dir)
         self.sequences = resolve_split(split, list(files), str(self.labels_dir))
         self._tmp = Path(tempfile.mkdtemp(prefix="robmot-eval-"))
+        # removed by close(), or when the object is collected, or at interpreter exit
+        self._cleanup = weakref.finalize(self, shutil.rmtree, str(self._tmp), True)
         self._gt = self._tmp / "gt"
         (self._gt / "label_02").mkdir(parents=True)
         self.n_frames: dict[str, int] = {}
@@ -193,16 +196,13 @@ class KittiEvaluation:
 
     # -- lifetime ------------------------------------------------------------------------
     def close(self) -> None:
-        if getattr(self, "_tmp", None) is not None:
-            shutil.rmtree(self._tmp, ignore_errors=True)
+        if getattr(self, "_cleanup", None) is not None:
+            self._cleanup()
 
     def __enter__(self) -> "KittiEvaluation":
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
         self.close()
 
     # -- scoring -------------------------------------------------------------------------
