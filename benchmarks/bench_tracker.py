@@ -149,14 +149,15 @@ def time_end_to_end(folder: Path, config) -> float:
         shutil.rmtree(out, ignore_errors=True)
 
 
-def time_process(folder: Path, preset_name: str) -> float:
+def time_process(folder: Path, tracker_args: list[str]) -> float:
+    """One whole `robmot track FOLDER OUT <tracker_args>` subprocess [s]."""
     out = Path(tempfile.mkdtemp(prefix="robmot-bench-proc-"))
     code = "import sys; from sim.cli import main; sys.exit(main())"
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     try:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-c", code, "track", str(folder), str(out / "o"),
-                        "--preset", preset_name], check=True, capture_output=True, env=env)
+                        *tracker_args], check=True, capture_output=True, env=env)
         return time.perf_counter() - t0
     finally:
         shutil.rmtree(out, ignore_errors=True)
@@ -201,7 +202,7 @@ def machine() -> str:
 
 
 # ----------------------------------------------------------------------------------------
-def bench_workload(name, folder, config, preset_name, repeats, baseline_frames, process=True):
+def bench_workload(name, folder, config, tracker_args, repeats, baseline_frames, process=True):
     seqs = load_frames(folder)
     frames = sum(len(s) for s in seqs)
     boxes = sum(len(d) for s in seqs for d in s)
@@ -210,7 +211,7 @@ def bench_workload(name, folder, config, preset_name, repeats, baseline_frames, 
     arrays = load_arrays(folder)
     seq_t = statistics.median(time_sequence(arrays, config) for _ in range(repeats))
     e2e = statistics.median(time_end_to_end(folder, config) for _ in range(repeats))
-    proc = time_process(folder, preset_name) if process else float("nan")
+    proc = time_process(folder, tracker_args) if process else float("nan")
     sub = baseline_subset(seqs, baseline_frames)
     fp_n = sum(len(f) for f in sub)
     fp = fp_n / time_filterpy(sub, config)
@@ -232,10 +233,19 @@ def format_table(rows) -> str:
 
 
 def run_bench(quick=False, casa=None, frames=None, repeats=None, baseline_frames=None,
-              preset_name="casa", out=print) -> list[dict]:
+              preset_name="casa", out=print, config_file=None) -> list[dict]:
+    """`config_file`: a preset file (robmot tune's) timed instead of the named preset."""
     from robmot.config import preset
 
-    config = preset(preset_name)
+    if config_file is not None:
+        from sim.io.preset_file import read_preset_file
+
+        config = read_preset_file(config_file).config
+        tracker_args = ["--config", str(Path(config_file).resolve())]
+        preset_name = f"file {config_file}"
+    else:
+        config = preset(preset_name)
+        tracker_args = ["--preset", preset_name]
     n_dense = frames or (500 if quick else 5000)
     repeats = repeats or (1 if quick else 3)
     baseline_frames = baseline_frames or (200 if quick else 1000)
@@ -246,7 +256,7 @@ def run_bench(quick=False, casa=None, frames=None, repeats=None, baseline_frames
     tmp = Path(tempfile.mkdtemp(prefix="robmot-bench-"))
     try:
         write_dense_folder(tmp / "dense", n_dense)
-        rows.append(bench_workload("dense 15 cars + 40 low", tmp / "dense", config, preset_name,
+        rows.append(bench_workload("dense 15 cars + 40 low", tmp / "dense", config, tracker_args,
                                    repeats, baseline_frames))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -256,7 +266,7 @@ def run_bench(quick=False, casa=None, frames=None, repeats=None, baseline_frames
         tmp = Path(tempfile.mkdtemp(prefix="robmot-bench-"))
         try:   # timed on plain text, as the detectors write it (the vendored copy is gzipped)
             rows.append(bench_workload("CasA (real KITTI)", plain_copy(casa, tmp / "casa"),
-                                       config, preset_name, repeats, baseline_frames))
+                                       config, tracker_args, repeats, baseline_frames))
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
     else:

@@ -98,3 +98,12 @@ def test_a_study_sets_tracker_config_for_every_run(tmp_path):
     (run,) = study.runs
     s = build_scenario(study.scenario_files["ghost_storm"], run)
     assert s.tracker_preset == "second" and s.tracker_config.alpha_legit == 2.0
+
+
+def test_bench_takes_a_preset_file_and_refuses_a_bad_one(tmp_path, capsys):
+    from sim.cli import main
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("preset: nosuch\n")
+    assert main(["bench", "--quick", "--config", str(bad)]) == 2
+    assert "bad.yaml" in capsys.readouterr().err

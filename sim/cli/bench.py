@@ -38,6 +38,8 @@ def add_arguments(p) -> None:
     p.add_argument("--baseline-frames", type=int, metavar="N",
                    help="frames the filterpy baseline is timed on (default 1000)")
     p.add_argument("--preset", default="casa", help="tracker preset (default casa)")
+    p.add_argument("--config", metavar="FILE", default=None,
+                   help="time the configuration of a preset file (robmot tune's) instead")
     p.add_argument("--write-dense", metavar="DIR",
                    help="only write the dense load as KITTI detections DIR/0000.txt (--frames "
                    "frames, default 5000) and exit: to time `robmot track DIR OUT --preset casa`")
@@ -61,6 +63,10 @@ def run(args) -> int:
         _module().write_dense_folder(folder, args.frames or 5000)
         print(f"wrote {folder / '0000.txt'}: {args.frames or 5000} frames of the dense load")
         return 0
+    if args.config is not None:
+        from sim.io.preset_file import read_preset_file
+
+        read_preset_file(args.config)          # a bad file is one line before any timing
     _module().run_bench(args.quick, args.casa, args.frames, args.repeats, args.baseline_frames,
-                        args.preset)
+                        args.preset, config_file=args.config)
     return 0
