@@ -247,6 +247,9 @@ def test_failed_runs_are_reported_and_retried(tmp_path):
 # _releaseLock") and the study ran to its end with exit 0.
 CTRL_C_AT_FORK = """
 import os, signal, sys
+# as at a terminal: a shell starts background jobs (`make test &`) with SIGINT ignored, which
+# the child would inherit, and Python leaves an inherited SIG_IGN in place
+signal.signal(signal.SIGINT, signal.default_int_handler)
 fired = []
 def ctrl_c():
     if not fired:
