@@ -32,7 +32,8 @@ from robmot._kernels import source_key
 NAME = "_fast_aot"
 _KEY = source_key()
 
-_STATE = "i8[::1], f8[:,:,::1], f8[:,:,:,::1], f8[::1], f8[:,::1], f8[::1], f8[::1], b1[::1], i8[::1], f8[::1]"
+_STATE = ("i8[::1], f8[:,:,::1], f8[:,:,:,::1], f8[::1], f8[:,::1], f8[::1], f8[::1], b1[::1], "
+          "i8[::1], f8[::1]")
 _DETS = "f8[:,::1], f8[:,::1], f8[::1], f8[::1]"
 _TRACKS = "f8[:,::1], i8[:,::1], b1[:,::1]"      # packed: robmot.types.PACKED_COLUMNS
 STEP_SIG = f"Tuple(({_TRACKS}))({_STATE}, i8[::1], {_DETS}, f8[:,::1], f8[::1], i8[::1])"

@@ -447,7 +447,8 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
     if use_grid:
         keys, order, cx0, cx1, cy0, cy1, width = _build_grid(px, py, cell)
     else:
-        keys, order, cx0, cx1, cy0, cy1, width = np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 0, 0, 0, 1
+        keys, order, cx0, cx1, cy0, cy1, width = (np.zeros(0, np.int64), np.zeros(0, np.int64),
+                                                  0, 0, 0, 0, 1)
     grid = (keys, order, cx0, cx1, cy0, cy1, width, cell)
 
     # A. gate
@@ -662,7 +663,7 @@ def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx,
     frame's cost through the ahead-of-time module."""
     det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
     F = np.empty((n, 20))
-    I = np.empty((n, 2), np.int64)
+    I = np.empty((n, 2), np.int64)  # noqa: E741 - F, I, B: the float, int and bool blocks
     B = np.empty((n, 3), np.bool_)
     for i in range(n):
         matched = det_index[i] >= 0
@@ -748,7 +749,8 @@ def sequence_kernel(dxyz, dlwh, dyaw, dscore, dnoise, bounds, prm, flags):
         n = meta[0]
         det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
         if r + n > rows_i.shape[0]:
-            rows_i, rows_f, rows_b = _grow(rows_i, r + n), _grow(rows_f, r + n), _grow(rows_b, r + n)
+            rows_i, rows_f, rows_b = (_grow(rows_i, r + n), _grow(rows_f, r + n),
+                                      _grow(rows_b, r + n))
         for i in range(n):
             j = det_index[i]
             if j < 0 and not report_coasting:

@@ -17,10 +17,10 @@ from __future__ import annotations
 import hashlib
 import importlib
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -72,7 +72,7 @@ def kernels() -> Kernels:
             return Kernels(aot.step_kernel, aot.sequence_kernel, "aot")
         if mode == "aot":
             raise ImportError(f"ROBMOT_KERNELS=aot: {note}; build it with `python -m robmot._aot`")
-    from robmot import _fast     # needs numba
+    from robmot import _fast  # needs numba
     return Kernels(_fast.step_kernel, _fast.sequence_kernel, "jit", note)
 
 

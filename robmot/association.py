@@ -24,8 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robmot.assignment import (MAX_CANDIDATES, MAX_HUNGARIAN, greedy, solve_block,
-                               within)
+from robmot.assignment import MAX_CANDIDATES, MAX_HUNGARIAN, greedy, solve_block, within
 from robmot.spatial import associate_sparse
 
 _EMPTY = np.zeros(0, dtype=np.intp)

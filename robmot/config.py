@@ -92,18 +92,20 @@ class TrackerConfig:
         _check_choice(self, "bounds", ("paper", "code"))
         for name in ("sigma", "dt", "sigma_est_certainty", "score_floor"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"TrackerConfig.{name}: expected > 0, got {getattr(self, name)!r}")
+                raise ValueError(f"TrackerConfig.{name}: expected > 0, "
+                                 f"got {getattr(self, name)!r}")
         for name in ("dt_var_x", "dt_var_y", "dt_var_x_r2", "dt_var_y_r2", "r_var", "p0_pos",
                      "p0_vel", "p0_acc", "q_v", "q_a"):
             if not getattr(self, name) >= 0:
-                raise ValueError(f"TrackerConfig.{name}: expected >= 0, got {getattr(self, name)!r}")
+                raise ValueError(f"TrackerConfig.{name}: expected >= 0, "
+                                 f"got {getattr(self, name)!r}")
         if self.alpha_conf > self.alpha_nconf:
             raise ValueError("TrackerConfig: the gate needs alpha_conf <= alpha_nconf, got "
                              f"{self.alpha_conf} > {self.alpha_nconf}")
         if self.baseline_max_age < 0:
             raise ValueError("TrackerConfig.baseline_max_age: expected >= 0")
 
-    def replace(self, **changes) -> "TrackerConfig":
+    def replace(self, **changes) -> TrackerConfig:
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ValueError(f"TrackerConfig: unknown field(s) {sorted(unknown)}; "

@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 
-
 RIGID_TOL = 1e-3      # max |RᵀR − I| of a pose read from a file with a few decimals
 MAX_TRANSLATION = 1e7  # [m]
 

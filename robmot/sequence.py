@@ -17,9 +17,9 @@ import numpy as np
 
 from robmot.config import TrackerConfig
 from robmot.kalman import detection_noise
-from robmot.validity import is_reported
 from robmot.projection import check_pose, to_world
 from robmot.types import Detections
+from robmot.validity import is_reported
 
 # frames a sequence may have (the per-frame bounds and poses are built for every frame)
 MAX_FRAMES = 10_000_000
@@ -61,7 +61,7 @@ class TrackRows:
     def __len__(self) -> int:
         return self.frame.shape[0]
 
-    def take(self, mask) -> "TrackRows":
+    def take(self, mask) -> TrackRows:
         return TrackRows(**{k: getattr(self, k)[mask] for k in _ROW_ARRAYS})
 
     @property
@@ -169,4 +169,4 @@ def _step_frames(tracker, xyz, lwh, yaw, score, bounds, poses):
         return (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)),
                 np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(0, bool),
                 np.zeros(0, bool))
-    return tuple(np.concatenate(col) for col in zip(*out))
+    return tuple(np.concatenate(col) for col in zip(*out, strict=True))

@@ -154,7 +154,8 @@ class Tracker:
         xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
         noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
                  if self.config.dt_model == "range" else _NO_NOISE)
-        (F, I, B), t = self._fast.step(xyz, detections.lwh, yaw, detections.score, noise)
+        (F, I, B), t = self._fast.step(  # noqa: E741 - the float, int and bool blocks
+            xyz, detections.lwh, yaw, detections.score, noise)
         return Tracks.packed(F, I, B, t)
 
     # ------------------------------------------------------------------------------------

@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-
 # |value| beyond this is no box of this world (the filter's arithmetic stays finite under it)
 MAX_ABS = 1e7   # [m] for positions and sizes, native units for scores
 
@@ -20,7 +19,8 @@ def _f64(a, shape, name):
         arr = np.ascontiguousarray(a, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"Detections.{name}: expected numbers of shape {shape}") from None
-    if arr.ndim != len(shape) or any(s is not None and arr.shape[i] != s for i, s in enumerate(shape)):
+    if arr.ndim != len(shape) or any(s is not None and arr.shape[i] != s
+                                     for i, s in enumerate(shape)):
         raise ValueError(f"Detections.{name}: expected shape {shape}, got {arr.shape}")
     bad = ~(np.abs(arr) <= MAX_ABS)          # nan compares False: bad too
     if bad.any():
@@ -57,10 +57,10 @@ class Detections:
         return self.xyz.shape[0]
 
     @staticmethod
-    def empty() -> "Detections":
+    def empty() -> Detections:
         return Detections(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
 
-    def take(self, idx) -> "Detections":
+    def take(self, idx) -> Detections:
         return Detections(self.xyz[idx], self.lwh[idx], self.yaw[idx], self.score[idx])
 
 
@@ -105,7 +105,8 @@ class Tracks:
         return self.ids.shape[0]
 
     @classmethod
-    def packed(cls, F: np.ndarray, I: np.ndarray, B: np.ndarray, frame: int) -> "Tracks":
+    def packed(cls, F: np.ndarray, I: np.ndarray,  # noqa: E741 - floats, ints, bools
+               B: np.ndarray, frame: int) -> Tracks:
         """Tracks over three packed blocks (what the compiled backend returns, see
         PACKED_COLUMNS): each field is a view of its block's columns, made on first access,
         so a frame whose Tracks nobody reads costs no view at all."""
@@ -124,7 +125,7 @@ class Tracks:
         object.__setattr__(self, name, view)
         return view
 
-    def take(self, mask) -> "Tracks":
+    def take(self, mask) -> Tracks:
         kw = {k: getattr(self, k)[mask] for k in _TRACK_ARRAYS}
         return Tracks(frame=self.frame, **kw)
 
