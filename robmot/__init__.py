@@ -9,14 +9,20 @@
 
 numpy/scipy only; no simulator imports.
 """
+from typing import TYPE_CHECKING, Any
+
 from robmot.config import PRESETS, VARIANTS, TrackerConfig, preset
 from robmot.types import Detections, Tracks
+
+if TYPE_CHECKING:     # what __getattr__ imports on first use, as type checkers see it
+    from robmot.sequence import TrackRows, track_sequence
+    from robmot.tracker import Tracker
 
 __all__ = ["Tracker", "Detections", "Tracks", "TrackerConfig", "preset", "PRESETS", "VARIANTS",
            "track_sequence", "TrackRows"]
 
 
-def __getattr__(name):  # imported lazily so config-only users stay light
+def __getattr__(name: str) -> Any:  # imported lazily so config-only users stay light
     if name == "Tracker":
         from robmot.tracker import Tracker
         return Tracker

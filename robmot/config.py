@@ -6,7 +6,7 @@ explicit; the authors' C++ choices are switches (see docs/tracker.md).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Literal
+from typing import Any, Literal
 
 Association = Literal["hungarian", "greedy"]
 ValidityScore = Literal["paper", "code"]
@@ -80,7 +80,7 @@ class TrackerConfig:
                                        # (their prediction); the authors' code reports only
                                        # detected objects (processDetectedObjectsOnly = true)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _check_types(self)
         _check_choice(self, "association", ("hungarian", "greedy"))
         _check_choice(self, "hungarian_cost", ("clipped", "max_matches"))
@@ -105,18 +105,18 @@ class TrackerConfig:
         if self.baseline_max_age < 0:
             raise ValueError("TrackerConfig.baseline_max_age: expected >= 0")
 
-    def replace(self, **changes) -> TrackerConfig:
+    def replace(self, **changes: Any) -> TrackerConfig:
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ValueError(f"TrackerConfig: unknown field(s) {sorted(unknown)}; "
                              f"known: {[f.name for f in fields(self)]}")
         return replace(self, **changes)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
-def _check_types(cfg) -> None:
+def _check_types(cfg: TrackerConfig) -> None:
     """bool fields take only True/False (not "no"), int fields integers, float fields finite
     numbers; a wrong type is a ValueError naming the field, never a TypeError further on."""
     import math
@@ -138,7 +138,7 @@ def _check_types(cfg) -> None:
             raise ValueError(f"TrackerConfig.{f.name}: expected {want}, got {v!r}")
 
 
-def _check_choice(cfg, name, choices):
+def _check_choice(cfg: TrackerConfig, name: str, choices: tuple[str, ...]) -> None:
     if getattr(cfg, name) not in choices:
         raise ValueError(f"TrackerConfig.{name}: expected one of {list(choices)}, "
                          f"got {getattr(cfg, name)!r}")
@@ -146,7 +146,7 @@ def _check_choice(cfg, name, choices):
 
 # Paper appendix table (and the authors' code): σ (EclTh), α_legit (GhostRemTh),
 # α_nconf (ConfTh), α_conf (ConfThConfirmed), D_t = diag(XVar, YVar).
-PRESETS: dict[str, dict] = {
+PRESETS: dict[str, dict[str, float]] = {
     "casa":      dict(sigma=3.0, alpha_legit=25.0, alpha_nconf=0.0, alpha_conf=0.0,
                       dt_var_x=0.034966, dt_var_y=0.019720),
     "pointrcnn": dict(sigma=4.0, alpha_legit=35.0, alpha_nconf=0.0, alpha_conf=0.0,
@@ -160,7 +160,7 @@ PRESETS: dict[str, dict] = {
 }
 
 
-def preset(name: str, **overrides) -> TrackerConfig:
+def preset(name: str, **overrides: Any) -> TrackerConfig:
     """The appendix-table configuration of detector `name`, with optional field overrides.
 
     The baseline score threshold defaults to the preset's α_nconf (the gate's own floor)."""
@@ -168,12 +168,12 @@ def preset(name: str, **overrides) -> TrackerConfig:
         base = PRESETS[name]
     except KeyError:
         raise ValueError(f"unknown preset {name!r}; known: {sorted(PRESETS)}") from None
-    kw = dict(base, baseline_score_threshold=base["alpha_nconf"])
+    kw: dict[str, Any] = dict(base, baseline_score_threshold=base["alpha_nconf"])
     return TrackerConfig(**kw).replace(**overrides) if overrides else TrackerConfig(**kw)
 
 
 # Named variants the testbed uses: name -> overrides applied on top of a preset.
-VARIANTS: dict[str, dict] = {
+VARIANTS: dict[str, dict[str, bool | str]] = {
     "robmot": {},
     "robmot-no-dt": {"use_dt_noise": False},
     "robmot-no-validity": {"use_validity": False},

@@ -7,14 +7,18 @@ from +x.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robmot._typing import BoolArray, FloatArray, IntArray, Packed, Rows
 
 # |value| beyond this is no box of this world (the filter's arithmetic stays finite under it)
 MAX_ABS = 1e7   # [m] for positions and sizes, native units for scores
 
 
-def _f64(a, shape, name):
+def _f64(a: ArrayLike, shape: tuple[int | None, ...], name: str) -> FloatArray:
     try:
         arr = np.ascontiguousarray(a, dtype=np.float64)
     except (TypeError, ValueError):
@@ -40,12 +44,18 @@ class Detections:
     score (M,)  the detector's native score (may be negative)
     """
 
-    xyz: np.ndarray
-    lwh: np.ndarray
-    yaw: np.ndarray
-    score: np.ndarray
+    xyz: FloatArray
+    lwh: FloatArray
+    yaw: FloatArray
+    score: FloatArray
 
-    def __post_init__(self):
+    if TYPE_CHECKING:
+        # what the generated __init__ takes: anything numpy reads as numbers of the shapes
+        # above; __post_init__ checks and stores them as C-contiguous float64 arrays
+        def __init__(self, xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike,
+                     score: ArrayLike) -> None: ...
+
+    def __post_init__(self) -> None:
         xyz = _f64(self.xyz, (None, 3), "xyz")
         m = xyz.shape[0]
         object.__setattr__(self, "xyz", xyz)
@@ -54,13 +64,13 @@ class Detections:
         object.__setattr__(self, "score", _f64(self.score, (m,), "score"))
 
     def __len__(self) -> int:
-        return self.xyz.shape[0]
+        return int(self.xyz.shape[0])
 
     @staticmethod
     def empty() -> Detections:
         return Detections(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
 
-    def take(self, idx) -> Detections:
+    def take(self, idx: Rows) -> Detections:
         return Detections(self.xyz[idx], self.lwh[idx], self.yaw[idx], self.score[idx])
 
 
@@ -86,27 +96,27 @@ class Tracks:
     reported   (T,)   what an online tracker outputs this frame
     """
 
-    ids: np.ndarray
-    xyz: np.ndarray
-    xyz_pred: np.ndarray
-    lwh: np.ndarray
-    yaw: np.ndarray
-    velocity: np.ndarray
-    P_diag: np.ndarray
-    confirmed: np.ndarray
-    certainty: np.ndarray
-    matched: np.ndarray
-    det_index: np.ndarray
-    score: np.ndarray
-    reported: np.ndarray
+    ids: IntArray
+    xyz: FloatArray
+    xyz_pred: FloatArray
+    lwh: FloatArray
+    yaw: FloatArray
+    velocity: FloatArray
+    P_diag: FloatArray
+    confirmed: BoolArray
+    certainty: FloatArray
+    matched: BoolArray
+    det_index: IntArray
+    score: FloatArray
+    reported: BoolArray
     frame: int = field(default=0)
 
     def __len__(self) -> int:
-        return self.ids.shape[0]
+        return int(self.ids.shape[0])
 
     @classmethod
-    def packed(cls, F: np.ndarray, I: np.ndarray,  # noqa: E741 - floats, ints, bools
-               B: np.ndarray, frame: int) -> Tracks:
+    def packed(cls, F: FloatArray, I: IntArray,  # noqa: E741 - floats, ints, bools
+               B: BoolArray, frame: int) -> Tracks:
         """Tracks over three packed blocks (what the compiled backend returns, see
         PACKED_COLUMNS): each field is a view of its block's columns, made on first access,
         so a frame whose Tracks nobody reads costs no view at all."""
@@ -115,22 +125,22 @@ class Tracks:
         object.__setattr__(t, "frame", frame)
         return t
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> NDArray[Any]:
         # only for fields not yet made: a packed Tracks makes each view on first access
-        blocks = self.__dict__.get("_blocks")
+        blocks: Packed | None = self.__dict__.get("_blocks")
         if blocks is None or name not in PACKED_COLUMNS:
             raise AttributeError(name)
         block, cols = PACKED_COLUMNS[name]
-        view = blocks[block][:, cols]
+        view: NDArray[Any] = blocks[block][:, cols]
         object.__setattr__(self, name, view)
         return view
 
-    def take(self, mask) -> Tracks:
+    def take(self, mask: Rows) -> Tracks:
         kw = {k: getattr(self, k)[mask] for k in _TRACK_ARRAYS}
         return Tracks(frame=self.frame, **kw)
 
     @property
-    def coasting(self) -> np.ndarray:
+    def coasting(self) -> BoolArray:
         return ~self.matched
 
 
@@ -139,7 +149,7 @@ _TRACK_ARRAYS = ("ids", "xyz", "xyz_pred", "lwh", "yaw", "velocity", "P_diag", "
 
 # the compiled backend's packed Tracks: field -> (block, columns); blocks are floats (T,20),
 # ints (T,2), bools (T,3) (robmot/_fast.py `_snapshot` writes them in this layout)
-PACKED_COLUMNS = {
+PACKED_COLUMNS: dict[str, tuple[int, slice | int]] = {
     "xyz": (0, slice(0, 3)), "xyz_pred": (0, slice(3, 6)), "lwh": (0, slice(6, 9)),
     "yaw": (0, 9), "velocity": (0, slice(10, 12)), "P_diag": (0, slice(12, 18)),
     "certainty": (0, 18), "score": (0, 19),
