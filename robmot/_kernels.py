@@ -17,12 +17,43 @@ from __future__ import annotations
 import hashlib
 import importlib
 import os
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, Protocol, TypeAlias, cast
 
 import numpy as np
+from numpy.typing import NDArray
+
+from robmot._typing import BoolArray, FloatArray, IntArray, Packed
+
+if TYPE_CHECKING:
+    from robmot.config import TrackerConfig
+    from robmot.kalman import CAFilterBank
+
+# the track state the kernels read and write: ids, X, P, z, lwh, yaw, f, conf, last, score
+State: TypeAlias = tuple[IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                         FloatArray, BoolArray, IntArray, FloatArray]
+
+
+class StepKernel(Protocol):
+    """robmot/_fast.py `step_kernel`: one frame (state, meta, the detections, prm, flags)."""
+
+    def __call__(self, ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray,
+                 lwh: FloatArray, yaw: FloatArray, f: FloatArray, conf: BoolArray,
+                 last: IntArray, score: FloatArray, meta: IntArray, dxyz: FloatArray,
+                 dlwh: FloatArray, dyaw: FloatArray, dscore: FloatArray, dnoise: FloatArray,
+                 prm: FloatArray, flags: IntArray, /) -> Packed: ...
+
+
+class SequenceKernel(Protocol):
+    """robmot/_fast.py `sequence_kernel`: a whole sequence -> (rows_i, rows_f, rows_b, ids)."""
+
+    def __call__(self, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
+                 dscore: FloatArray, dnoise: FloatArray, bounds: IntArray, prm: FloatArray,
+                 flags: IntArray, /) -> tuple[IntArray, FloatArray, BoolArray, int]: ...
+
 
 _HERE = Path(__file__).resolve().parent
 # what the ahead-of-time module is built from: the kernels and the stage rules they compile
@@ -39,13 +70,13 @@ def source_key() -> int:
 
 @dataclass(frozen=True)
 class Kernels:
-    step: Callable
-    sequence: Callable
+    step: StepKernel
+    sequence: SequenceKernel
     origin: str          # "aot" or "jit"
     note: str = ""       # why the ahead-of-time module was not taken, when it was not
 
 
-def ahead_of_time():
+def ahead_of_time() -> tuple[ModuleType | None, str]:
     """(the ahead-of-time module, "") when it is built from the current sources, else
     (None, why not)."""
     try:
@@ -84,7 +115,7 @@ def available() -> bool:
     return True
 
 
-def parameters(config, kf):
+def parameters(config: TrackerConfig, kf: CAFilterBank) -> tuple[FloatArray, IntArray]:
     """(prm float64, flags int64): the configuration as the kernels read it (see _fast.py)."""
     from robmot.cache import certainty_limit
 
@@ -114,14 +145,18 @@ class FastBackend:
     passed here is C-contiguous with the kernel's dtype (Detections and to_world make
     theirs so; the state arrays are allocated here)."""
 
-    def __init__(self, config, kf):
+    cap: dict[str, NDArray[Any]]
+    args: State
+    meta: IntArray          # live tracks, next id, frame
+
+    def __init__(self, config: TrackerConfig, kf: CAFilterBank) -> None:
         self.prm, self.flags = parameters(config, kf)
         self._step = kernels().step
         self.reset()
 
     def reset(self, capacity: int = 64) -> None:
         self.cap = {name: np.zeros((capacity,) + shape, dtype) for name, shape, dtype in _STATE}
-        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
+        self.args = cast(State, tuple(self.cap[name] for name, _, _ in _STATE))
         self.meta = np.zeros(3, dtype=np.int64)     # live tracks, next id, frame
 
     def _grow(self, need: int) -> None:
@@ -133,12 +168,13 @@ class FastBackend:
             a = np.zeros((size,) + shape, dtype)
             a[:n] = self.cap[name][:n]
             self.cap[name] = a
-        self.args = tuple(self.cap[name] for name, _, _ in _STATE)
+        self.args = cast(State, tuple(self.cap[name] for name, _, _ in _STATE))
 
-    def view(self, name: str):
+    def view(self, name: str) -> NDArray[Any]:
         return self.cap[name][:int(self.meta[0])]
 
-    def step(self, xyz, lwh, yaw, score, noise):
+    def step(self, xyz: FloatArray, lwh: FloatArray, yaw: FloatArray, score: FloatArray,
+             noise: FloatArray) -> tuple[Packed, int]:
         """World-frame detections and their R + D_t (M,2) (an empty (0,2) with the constant
         D_t) → the frame's Tracks arrays packed in three blocks (robmot.types.PACKED_COLUMNS)
         and the frame number."""

@@ -24,21 +24,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from robmot._typing import BoolArray, FloatArray, IndexArray
 from robmot.assignment import MAX_CANDIDATES, MAX_HUNGARIAN, greedy, solve_block, within
 from robmot.spatial import associate_sparse
 
-_EMPTY = np.zeros(0, dtype=np.intp)
+_EMPTY: IndexArray = np.zeros(0, dtype=np.intp)
 # above this many detection × track pairs, candidate pairs come from a k-d tree and the
 # assignment runs per connected component (robmot/spatial.py): the same matches, near-linear
 _SPARSE_MIN_PAIRS = 40_000
 
 
-def pairwise_distance(det_xy: np.ndarray, trk_xy: np.ndarray) -> np.ndarray:
+def pairwise_distance(det_xy: FloatArray, trk_xy: FloatArray) -> FloatArray:
     return np.hypot(det_xy[:, 0:1] - trk_xy[:, 0], det_xy[:, 1:2] - trk_xy[:, 1])
 
 
-def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str = "hungarian",
-              cost: str = "clipped", bounds: str = "paper"):
+def associate(det_xy: FloatArray, trk_xy: FloatArray, sigma: float, method: str = "hungarian",
+              cost: str = "clipped", bounds: str = "paper") -> tuple[IndexArray, IndexArray]:
     """Matched (det_idx, trk_idx) index arrays, each pair within σ."""
     if det_xy.shape[0] == 0 or trk_xy.shape[0] == 0:
         return _EMPTY, _EMPTY
@@ -58,7 +59,7 @@ def associate(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, method: str 
     return rows[r], cols[c]
 
 
-def keep_nearest(D: np.ndarray, feasible: np.ndarray) -> np.ndarray:
+def keep_nearest(D: FloatArray, feasible: BoolArray) -> BoolArray:
     """`feasible` with each detection (row) left with at most MAX_CANDIDATES tracks: its
     nearest (ties: the lower track index)."""
     heavy = np.flatnonzero(feasible.sum(axis=1) > MAX_CANDIDATES)

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from robmot._typing import BoolArray, FloatArray
 
-def observational_gate(score: np.ndarray, det_xy: np.ndarray, confirmed_xy: np.ndarray,
+
+def observational_gate(score: FloatArray, det_xy: FloatArray, confirmed_xy: FloatArray,
                        alpha_conf: float, alpha_nconf: float, sigma: float,
-                       bounds: str = "paper") -> np.ndarray:
+                       bounds: str = "paper") -> BoolArray:
     """Boolean mask (M,) of the detections that pass."""
     code = bounds == "code"
     above = score >= alpha_conf if code else score > alpha_conf

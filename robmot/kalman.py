@@ -21,17 +21,25 @@ constant-acceleration blocks (dt⁵/20, dt⁴/8, dt³/6, dt³/3, dt²/2, dt).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robmot._typing import FloatArray
+
+if TYPE_CHECKING:
+    from robmot.config import TrackerConfig
 
 
-def transition(dt: float) -> np.ndarray:
+def transition(dt: float) -> FloatArray:
     """F for one axis, (p, v, a)."""
     return np.array([[1.0, dt, dt * dt / 2.0],
                      [0.0, 1.0, dt],
                      [0.0, 0.0, 1.0]])
 
 
-def process_noise(dt: float, q_v: float, q_a: float) -> np.ndarray:
+def process_noise(dt: float, q_v: float, q_a: float) -> FloatArray:
     """Q for one axis, (p, v, a)."""
     return np.array([
         [dt**5 / 20 * q_a + dt**3 / 3 * q_v, dt**4 / 8 * q_a + dt**2 / 2 * q_v, dt**3 / 6 * q_a],
@@ -40,7 +48,8 @@ def process_noise(dt: float, q_v: float, q_a: float) -> np.ndarray:
     ])
 
 
-def detection_noise(config, xyz_lidar: np.ndarray, heading) -> np.ndarray:
+def detection_noise(config: TrackerConfig, xyz_lidar: ArrayLike,
+                    heading: float | FloatArray) -> FloatArray:
     """(M,2) R + D_t(r) of each detection along the world x and y axes (dt_model="range").
 
     D_t(r) = diag(σx²(r), σy²(r)) lies along the LiDAR's axes, σ²(r) = dt_var + dt_var_r2·r²
@@ -69,7 +78,9 @@ def detection_noise(config, xyz_lidar: np.ndarray, heading) -> np.ndarray:
     return np.maximum(out, 1e-9)
 
 
-def full_matrices(dt: float, q_v: float, q_a: float):
+def full_matrices(
+        dt: float, q_v: float, q_a: float,
+) -> tuple[NDArray[np.floating[Any]], NDArray[np.floating[Any]], FloatArray]:
     """F (6×6), Q (6×6), H (2×6) in the (x, y, vx, vy, ax, ay) order, for reference filters."""
     F3, Q3 = transition(dt), process_noise(dt, q_v, q_a)
     F = np.kron(F3, np.eye(2))
@@ -83,7 +94,7 @@ class CAFilterBank:
     """The constant matrices of the filter; states and covariances live in the tracker."""
 
     def __init__(self, dt: float, q_v: float, q_a: float, p0: tuple[float, float, float],
-                 noise_var: tuple[float, float]):
+                 noise_var: tuple[float, float]) -> None:
         self.F = transition(dt)
         self.Ft = self.F.T.copy()
         self.Q = process_noise(dt, q_v, q_a)
@@ -91,7 +102,7 @@ class CAFilterBank:
         # R + D_t per axis (x, y): the innovation covariance's measurement part
         self.noise = np.asarray(noise_var, dtype=np.float64)
 
-    def init(self, z: np.ndarray):
+    def init(self, z: FloatArray) -> tuple[FloatArray, FloatArray]:
         """New tracks at observed positions z (n,2): zero velocity and acceleration."""
         n = z.shape[0]
         x = np.zeros((n, 2, 3))
@@ -99,11 +110,12 @@ class CAFilterBank:
         P = np.broadcast_to(self.P0, (n, 2, 3, 3)).copy()
         return x, P
 
-    def predict(self, x: np.ndarray, P: np.ndarray):
+    def predict(self, x: FloatArray, P: FloatArray) -> tuple[FloatArray, FloatArray]:
         # x = F x ;  P = F P Fᵀ + Q
         return x @ self.Ft, self.F @ P @ self.Ft + self.Q
 
-    def update(self, x: np.ndarray, P: np.ndarray, z: np.ndarray, noise=None):
+    def update(self, x: FloatArray, P: FloatArray, z: FloatArray,
+               noise: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         """Update tracks x (n,2,3), P (n,2,3,3) with observations z (n,2); `noise` (n,2) is
         each observation's R + D_t (dt_model="range"), else the constant pair."""
         # ỹ = z − H x

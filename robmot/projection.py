@@ -4,12 +4,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+from robmot._typing import FloatArray
 
 RIGID_TOL = 1e-3      # max |RᵀR − I| of a pose read from a file with a few decimals
 MAX_TRANSLATION = 1e7  # [m]
 
 
-def pose_problem(pose) -> str | None:
+def pose_problem(pose: ArrayLike) -> str | None:
     """Why a 4x4 LiDAR->world pose is not usable (shape, non-finite, not a rotation plus a
     translation within RIGID_TOL, translation beyond MAX_TRANSLATION), else None."""
     pose = np.asarray(pose)
@@ -30,7 +33,7 @@ def pose_problem(pose) -> str | None:
     return None
 
 
-def check_pose(pose, where: str = "ego_pose") -> np.ndarray:
+def check_pose(pose: ArrayLike, where: str = "ego_pose") -> FloatArray:
     """The pose as a float64 4x4 array; ValueError naming `where` when it is not usable."""
     try:
         arr = np.asarray(pose, dtype=np.float64)
@@ -42,7 +45,8 @@ def check_pose(pose, where: str = "ego_pose") -> np.ndarray:
     return arr
 
 
-def to_world(xyz: np.ndarray, yaw: np.ndarray, ego_pose: np.ndarray | None):
+def to_world(xyz: FloatArray, yaw: FloatArray,
+             ego_pose: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
     """Box centres and headings in the world frame. `ego_pose` None means identity."""
     if ego_pose is None:
         return xyz, yaw

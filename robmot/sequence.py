@@ -12,17 +12,28 @@ The numpy backend steps a numpy Tracker, the readable reference.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeAlias, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from robmot._typing import BoolArray, FloatArray, IntArray, Rows
 from robmot.config import TrackerConfig
 from robmot.kalman import detection_noise
 from robmot.projection import check_pose, to_world
 from robmot.types import Detections
 from robmot.validity import is_reported
 
+if TYPE_CHECKING:
+    from robmot.tracker import Tracker
+
 # frames a sequence may have (the per-frame bounds and poses are built for every frame)
 MAX_FRAMES = 10_000_000
+
+# the rows before the output mode: frame, ids, xyz, lwh, yaw, certainty, det_index (sorted
+# input rows), confirmed, matched
+_Columns: TypeAlias = tuple[IntArray, IntArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                            IntArray, BoolArray, BoolArray]
 
 _ROW_ARRAYS = ("frame", "ids", "xyz", "lwh", "yaw", "certainty", "det_index", "confirmed",
                "matched", "reported")
@@ -47,21 +58,21 @@ class TrackRows:
                       (online: confirmed by this frame; retrospective: ever confirmed)
     """
 
-    frame: np.ndarray
-    ids: np.ndarray
-    xyz: np.ndarray
-    lwh: np.ndarray
-    yaw: np.ndarray
-    certainty: np.ndarray
-    det_index: np.ndarray
-    confirmed: np.ndarray
-    matched: np.ndarray
-    reported: np.ndarray
+    frame: IntArray
+    ids: IntArray
+    xyz: FloatArray
+    lwh: FloatArray
+    yaw: FloatArray
+    certainty: FloatArray
+    det_index: IntArray
+    confirmed: BoolArray
+    matched: BoolArray
+    reported: BoolArray
 
     def __len__(self) -> int:
-        return self.frame.shape[0]
+        return int(self.frame.shape[0])
 
-    def take(self, mask) -> TrackRows:
+    def take(self, mask: Rows) -> TrackRows:
         return TrackRows(**{k: getattr(self, k)[mask] for k in _ROW_ARRAYS})
 
     @property
@@ -70,8 +81,10 @@ class TrackRows:
         return int(np.unique(self.ids).size)
 
 
-def track_sequence(frame, xyz, lwh, yaw, score, config: TrackerConfig | None = None,
-                   n_frames: int | None = None, ego_pose=None, backend: str = "auto") -> TrackRows:
+def track_sequence(frame: ArrayLike, xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike,
+                   score: ArrayLike, config: TrackerConfig | None = None,
+                   n_frames: int | None = None, ego_pose: ArrayLike | None = None,
+                   backend: str = "auto") -> TrackRows:
     """Track one sequence of K boxes from a fresh tracker.
 
     frame (K,) integer frame of each box, frames in any order; within a frame, the boxes'
@@ -142,7 +155,8 @@ def track_sequence(frame, xyz, lwh, yaw, score, config: TrackerConfig | None = N
     return TrackRows(frame_, ids, xyz_, lwh_, yaw_, cert, det, conf, matched, reported)
 
 
-def _sequence_kernel(tracker, xyz, lwh, yaw, score, noise, bounds):
+def _sequence_kernel(tracker: Tracker, xyz: FloatArray, lwh: FloatArray, yaw: FloatArray,
+                     score: FloatArray, noise: FloatArray, bounds: IntArray) -> _Columns:
     from robmot import _kernels
 
     prm, flags = _kernels.parameters(tracker.config, tracker.kf)
@@ -154,7 +168,8 @@ def _sequence_kernel(tracker, xyz, lwh, yaw, score, noise, bounds):
             rf[:, 6].copy(), rf[:, 7].copy(), ri[:, 2].copy(), rb[:, 0].copy(), rb[:, 1].copy())
 
 
-def _step_frames(tracker, xyz, lwh, yaw, score, bounds, poses):
+def _step_frames(tracker: Tracker, xyz: FloatArray, lwh: FloatArray, yaw: FloatArray,
+                 score: FloatArray, bounds: IntArray, poses: FloatArray | None) -> _Columns:
     """The reference: Tracker.step frame by frame, keeping the rows the kernel keeps."""
     coasting = tracker.config.report_coasting
     out = []
@@ -169,4 +184,4 @@ def _step_frames(tracker, xyz, lwh, yaw, score, bounds, poses):
         return (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)),
                 np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(0, bool),
                 np.zeros(0, bool))
-    return tuple(np.concatenate(col) for col in zip(*out, strict=True))
+    return cast(_Columns, tuple(np.concatenate(col) for col in zip(*out, strict=True)))

@@ -10,7 +10,9 @@ uniform grid inside numba; this is the scipy version the numpy backend uses at s
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
+from robmot._typing import FloatArray, IndexArray
 from robmot.assignment import MAX_CANDIDATES, greedy_pairs, solve_block, within
 
 # query a hair beyond σ, then keep the pairs whose np.hypot is ≤ σ: exactly the pairs the
@@ -18,7 +20,8 @@ from robmot.assignment import MAX_CANDIDATES, greedy_pairs, solve_block, within
 _MARGIN = 1.0 + 1e-9
 
 
-def candidate_pairs(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, bounds: str = "paper"):
+def candidate_pairs(det_xy: FloatArray, trk_xy: FloatArray, sigma: float,
+                    bounds: str = "paper") -> tuple[IndexArray, IndexArray, FloatArray]:
     """(det, trk, distance) of every pair with hypot ≤ σ (< σ with bounds="code"), sorted
     detection-major (then track), the order a row-major scan of the dense matrix visits them."""
     from scipy.spatial import cKDTree
@@ -44,19 +47,21 @@ def candidate_pairs(det_xy: np.ndarray, trk_xy: np.ndarray, sigma: float, bounds
     return d[order], t[order], dist[order]
 
 
-def components(d: np.ndarray, t: np.ndarray, n_det: int, n_trk: int) -> np.ndarray:
+def components(d: IndexArray, t: IndexArray, n_det: int, n_trk: int) -> NDArray[np.int32]:
     """Component label of each pair in the bipartite graph (detections, then tracks)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     n = n_det + n_trk
     g = coo_matrix((np.ones(d.size), (d, n_det + t)), shape=(n, n))
+    label: NDArray[np.int32]           # scipy's labels are int32
     _, label = connected_components(g, directed=False)
     return label[d]
 
 
-def associate_sparse(det_xy, trk_xy, sigma: float, method: str = "hungarian",
-                     cost: str = "clipped", bounds: str = "paper"):
+def associate_sparse(det_xy: FloatArray, trk_xy: FloatArray, sigma: float,
+                     method: str = "hungarian", cost: str = "clipped",
+                     bounds: str = "paper") -> tuple[IndexArray, IndexArray]:
     """robmot.association.associate on candidate pairs: the same matches, near-linear cost."""
     d, t, dist = candidate_pairs(det_xy, trk_xy, sigma, bounds)
     if d.size == 0:

@@ -15,9 +15,11 @@ All tracks live in a struct of arrays; the filter runs over all of them at once.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robmot._typing import BoolArray, FloatArray, IndexArray, IntArray, Pose
 from robmot.association import associate
 from robmot.cache import certainty_limit, too_old, uncertain
 from robmot.config import TrackerConfig
@@ -27,13 +29,31 @@ from robmot.projection import to_world
 from robmot.types import Detections, Tracks
 from robmot.validity import certainty_increment, effective_score, is_reported
 
+if TYPE_CHECKING:
+    from robmot._kernels import FastBackend
+
 _STATE_FIELDS = ("ids", "x", "P", "z", "lwh", "yaw", "f", "confirmed", "last", "score")
 
 
 class Tracker:
     """RobMOT on one sequence. `step` once per frame, in order; `reset` for a new sequence."""
 
-    def __init__(self, config: TrackerConfig | None = None, backend: str = "auto"):
+    # the track state, a struct of arrays (T tracks), and the frame `step` takes next; with
+    # the numba backend these are read from its capacity arrays (`__getattr__`)
+    frame: int
+    _next_id: int
+    ids: IntArray         # (T,)
+    x: FloatArray         # (T,2,3)
+    P: FloatArray         # (T,2,3,3)
+    z: FloatArray         # (T,)
+    lwh: FloatArray       # (T,3)
+    yaw: FloatArray       # (T,)
+    f: FloatArray         # (T,)
+    confirmed: BoolArray  # (T,)
+    last: IntArray        # (T,)
+    score: FloatArray     # (T,)
+
+    def __init__(self, config: TrackerConfig | None = None, backend: str = "auto") -> None:
         """`backend`: "numpy" (this file, the readable reference), "numba" (robmot/_fast.py,
         the same Tracks, compiled: ahead of time when robmot/_aot.py built it, else numba's
         JIT; see robmot/_kernels.py), or "auto" (numba when either is available). Not a
@@ -48,16 +68,16 @@ class Tracker:
             noise = (max(noise[0], 1e-9), max(noise[1], 1e-9))
         self.kf = CAFilterBank(c.dt, c.q_v, c.q_a, (c.p0_pos, c.p0_vel, c.p0_acc), noise)
         self.backend = _resolve_backend(backend)
-        self._fast = None
+        self._fast: FastBackend | None = None
         if self.backend == "numba":
             from robmot._kernels import FastBackend
 
             self._fast = FastBackend(c, self.kf)
         self.reset()
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> FloatArray | IntArray | BoolArray | int:
         # numba backend: the state fields are views of its capacity arrays
-        fast = self.__dict__.get("_fast")
+        fast: FastBackend | None = self.__dict__.get("_fast")
         if fast is not None:
             if name in _STATE_FIELDS:
                 return fast.view(name)
@@ -85,12 +105,15 @@ class Tracker:
         self.score = np.zeros(0)
 
     def __len__(self) -> int:
-        return self.ids.shape[0]
+        return int(self.ids.shape[0])
 
     # ------------------------------------------------------------------------------------
-    def step(self, detections: Detections, ego_pose: np.ndarray | None = None) -> Tracks:
-        if self._fast is not None:
-            return self._step_fast(detections, ego_pose)
+    def step(self, detections: Detections, ego_pose: Pose | None = None) -> Tracks:
+        """Track one frame: the detections in the LiDAR frame, `ego_pose` the 4×4 LiDAR→world
+        transform (None: identity). Returns every live track, in the world frame."""
+        fast = self._fast
+        if fast is not None:
+            return self._step_fast(fast, detections, ego_pose)
         c, t = self.config, self.frame
         xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
         score = detections.score
@@ -149,17 +172,19 @@ class Tracker:
         self.frame = t + 1
         return tracks
 
-    def _step_fast(self, detections, ego_pose) -> Tracks:
+    def _step_fast(self, fast: FastBackend, detections: Detections,
+                   ego_pose: Pose | None) -> Tracks:
         """The same pipeline in one compiled call (robmot/_fast.py)."""
         xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
         noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
                  if self.config.dt_model == "range" else _NO_NOISE)
-        (F, I, B), t = self._fast.step(  # noqa: E741 - the float, int and bool blocks
+        (F, I, B), t = fast.step(  # noqa: E741 - the float, int and bool blocks
             xyz, detections.lwh, yaw, detections.score, noise)
         return Tracks.packed(F, I, B, t)
 
     # ------------------------------------------------------------------------------------
-    def _birth(self, born, xyz, yaw, score, lwh, t):
+    def _birth(self, born: IndexArray, xyz: FloatArray, yaw: FloatArray, score: FloatArray,
+               lwh: FloatArray, t: int) -> None:
         c = self.config
         n = born.size
         x0, P0 = self.kf.init(xyz[born, :2])
@@ -182,11 +207,12 @@ class Tracker:
         self.last = np.concatenate([self.last, np.full(n, t, dtype=np.int64)])
         self.score = np.concatenate([self.score, score[born]])
 
-    def _keep(self, mask):
+    def _keep(self, mask: BoolArray) -> None:
         for name in _STATE_FIELDS:
             setattr(self, name, getattr(self, name)[mask])
 
-    def _snapshot(self, t, n_old, ti, di, born, x_prior, det_xyz) -> Tracks:
+    def _snapshot(self, t: int, n_old: int, ti: IndexArray, di: IndexArray, born: IndexArray,
+                  x_prior: FloatArray, det_xyz: FloatArray) -> Tracks:
         c = self.config
         T = self.ids.shape[0]
         matched = np.zeros(T, dtype=bool)
@@ -218,7 +244,7 @@ class Tracker:
 _NO_NOISE = np.zeros((0, 2))          # dt_model="constant": the kernels read the constant pair
 
 
-def _heading(ego_pose) -> float:
+def _heading(ego_pose: Pose | None) -> float:
     """The heading an ego pose adds, as to_world applies it: atan2(R10, R00) [rad]."""
     if ego_pose is None:
         return 0.0
