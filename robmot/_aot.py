@@ -23,11 +23,15 @@ import tempfile
 import time
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from numba.pycc import CC
 
 from robmot import _fast
 from robmot._kernels import source_key
+
+if TYPE_CHECKING:
+    from robmot._typing import BoolArray, FloatArray, IntArray, Packed
 
 NAME = "_fast_aot"
 _KEY = source_key()
@@ -46,24 +50,31 @@ cc.verbose = False
 
 
 @cc.export("step_kernel", STEP_SIG)
-def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-                dxyz, dlwh, dyaw, dscore, dnoise, prm, flags):
+def step_kernel(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+                yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray,
+                score: FloatArray, meta: IntArray, dxyz: FloatArray, dlwh: FloatArray,
+                dyaw: FloatArray, dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
+                flags: IntArray) -> Packed:
     return _fast.step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
                              dxyz, dlwh, dyaw, dscore, dnoise, prm, flags)
 
 
 @cc.export("sequence_kernel", SEQUENCE_SIG)
-def sequence_kernel(dxyz, dlwh, dyaw, dscore, dnoise, bounds, prm, flags):
+def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore: FloatArray,
+                    dnoise: FloatArray, bounds: IntArray, prm: FloatArray,
+                    flags: IntArray) -> tuple[IntArray, FloatArray, BoolArray, int]:
     return _fast.sequence_kernel(dxyz, dlwh, dyaw, dscore, dnoise, bounds, prm, flags)
 
 
 @cc.export("source_key", "i8()")
-def _source_key():
+def _source_key() -> int:
     return _KEY
 
 
 def target() -> Path:
-    return Path(_fast.__file__).resolve().parent / (NAME + sysconfig.get_config_var("EXT_SUFFIX"))
+    # sysconfig's values are Any to typeshed (EXT_SUFFIX is a str): the ignore
+    return Path(_fast.__file__).resolve().parent / (  # type: ignore[no-any-return]
+        NAME + sysconfig.get_config_var("EXT_SUFFIX"))
 
 
 def build(quiet: bool = False) -> Path:
@@ -84,7 +95,7 @@ def build(quiet: bool = False) -> Path:
     return out
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         out = build()

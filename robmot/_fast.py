@@ -27,11 +27,30 @@ when it was built from this very source, and this JIT otherwise.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from robmot import assignment, cache, validity
+
+if TYPE_CHECKING:
+    from typing import Any, TypeAlias, TypeVar
+
+    from numpy.typing import NDArray
+
+    from robmot._typing import AnyIntArray, BoolArray, FloatArray, IndexArray, IntArray, Packed
+
+    _S = TypeVar("_S", bound=np.generic)
+    # a count or an index: numba makes both an int64; to numpy's typing an element of an
+    # index array is a numpy integer
+    Int: TypeAlias = int | np.integer[Any]
+    # the uniform grid (`_build_grid`): cell keys sorted, the finite tracks in that order,
+    # cx0, cx1, cy0, cy1, width (cells along y), and the cell size
+    Grid: TypeAlias = tuple[IntArray, IntArray, int, int, int, int, int, float]
+    # `_observe`: n_old, ti, di, det_idx, det_matched, px, py
+    Observed: TypeAlias = tuple[int, IntArray, IntArray, IndexArray, BoolArray, FloatArray,
+                                FloatArray]
 
 # the stage modules' rules, compiled for one track at a time (their sources are part of the
 # ahead-of-time module's key, robmot/_kernels.py)
@@ -53,7 +72,9 @@ _MAX_HUNGARIAN = 200      # a component with more rows and more columns than thi
 
 # ---- assignment ----------------------------------------------------------------------------
 @njit(cache=True)
-def _augmenting_path(nc, cost, u, v, path, row4col, spc, i, SR, SC, remaining):
+def _augmenting_path(nc: int, cost: FloatArray, u: FloatArray, v: FloatArray, path: IntArray,
+                     row4col: IntArray, spc: FloatArray, i: Int, SR: BoolArray, SC: BoolArray,
+                     remaining: IntArray) -> tuple[int, float]:
     """One shortest augmenting path from free row i (scipy's rectangular_lsap.cpp)."""
     min_val = 0.0
     num_remaining = nc
@@ -91,7 +112,7 @@ def _augmenting_path(nc, cost, u, v, path, row4col, spc, i, SR, SC, remaining):
 
 
 @njit(cache=True)
-def lsap(cost):
+def lsap(cost: FloatArray) -> tuple[AnyIntArray, AnyIntArray]:
     """Minimum-cost assignment of a dense (nr, nc) matrix: (rows, cols), min(nr, nc) pairs,
     rows ascending. The algorithm of scipy.optimize.linear_sum_assignment."""
     transpose = cost.shape[1] < cost.shape[0]
@@ -134,7 +155,8 @@ def lsap(cost):
 
 # ---- candidate pairs -----------------------------------------------------------------------
 @njit(cache=True)
-def _build_grid(px, py, cell):
+def _build_grid(px: FloatArray, py: FloatArray,
+                cell: float) -> tuple[IntArray, IntArray, int, int, int, int, int]:
     """Finite tracks sorted by cell key; NaN/inf positions are never within σ of anything."""
     n = px.shape[0]
     ok = np.empty(n, np.int64)
@@ -159,7 +181,8 @@ def _build_grid(px, py, cell):
 
 
 @njit(cache=True)
-def _near(x, y, px, py, reach, grid, use_grid, buf):
+def _near(x: float, y: float, px: FloatArray, py: FloatArray, reach: float, grid: Grid,
+          use_grid: bool, buf: IntArray) -> int:
     """Tracks within `reach` in |Δx| and |Δy| of (x, y) (a superset of those within σ), in
     buf[:count], in no particular order."""
     count = 0
@@ -176,10 +199,13 @@ def _near(x, y, px, py, reach, grid, use_grid, buf):
         return 0
     cx = np.int64(math.floor(x / cell))
     cy = np.int64(math.floor(y / cell))
+    # max/min of a numpy and a Python integer (to numba both an int64) are a union of
+    # comparison protocols to typeshed: the three ignores
     lo_y, hi_y = max(cy - 1, cy0), min(cy + 1, cy1)
-    if lo_y > hi_y:
+    if lo_y > hi_y:  # type: ignore[operator]
         return 0
-    for gx in range(max(cx - 1, cx0), min(cx + 1, cx1) + 1):
+    for gx in range(max(cx - 1, cx0),  # type: ignore[call-overload]
+                    min(cx + 1, cx1) + 1):  # type: ignore[operator]
         base = (gx - cx0) * width - cy0
         for k in range(_lower_bound(keys, base + lo_y), _lower_bound(keys, base + hi_y + 1)):
             i = order[k]
@@ -190,7 +216,7 @@ def _near(x, y, px, py, reach, grid, use_grid, buf):
 
 
 @njit(cache=True)
-def _lower_bound(keys, v):
+def _lower_bound(keys: IntArray, v: Int) -> int:
     lo, hi = 0, keys.shape[0]
     while lo < hi:
         mid = (lo + hi) >> 1
@@ -202,7 +228,7 @@ def _lower_bound(keys, v):
 
 
 @njit(cache=True)
-def _grow(a, need):
+def _grow(a: NDArray[_S], need: Int) -> NDArray[_S]:
     """`a` itself when it has `need` rows, else a copy in at least twice the rows."""
     if need <= a.shape[0]:
         return a
@@ -212,7 +238,9 @@ def _grow(a, need):
 
 
 @njit(cache=True)
-def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid, strict):
+def _pairs(det_idx: IndexArray, dx: FloatArray, dy: FloatArray, px: FloatArray,
+           py: FloatArray, sigma: float, grid: Grid, use_grid: bool,
+           strict: bool) -> tuple[IntArray, IntArray, FloatArray]:
     """Candidate pairs (det, track, distance) with hypot ≤ σ (< σ when `strict`, the code's
     bounds), detection-major, tracks ascending within a detection: the order the numpy
     backend scans its matrix in."""
@@ -222,7 +250,7 @@ def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid, strict):
     pd = np.empty(cap, np.int64)
     pt = np.empty(cap, np.int64)
     pr = np.empty(cap)
-    m = 0
+    m: Int = 0
     for j in det_idx:
         cnt = _near(dx[j], dy[j], px, py, reach, grid, use_grid, buf)
         if m + cnt > pd.shape[0]:
@@ -244,7 +272,7 @@ def _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid, strict):
 
 
 @njit(cache=True)
-def _by_track(pt, pr, a, b):
+def _by_track(pt: IntArray, pr: FloatArray, a: Int, b: Int) -> None:
     """One detection's pairs a..b, tracks ascending: the order the numpy matrix is read in
     (one sort of at most _MAX_CANDIDATES pairs; sorting every candidate with an insertion
     sort was quadratic in a pile of boxes)."""
@@ -256,7 +284,7 @@ def _by_track(pt, pr, a, b):
 
 
 @njit(cache=True)
-def _keep_nearest(pt, pr, a, b):
+def _keep_nearest(pt: IntArray, pr: FloatArray, a: Int, b: Int) -> Int:
     """Of one detection's pairs a..b, keep the _MAX_CANDIDATES nearest (ties: the lower
     track index), in a..new end (returned); linear in b - a."""
     k = _MAX_CANDIDATES
@@ -277,7 +305,8 @@ def _keep_nearest(pt, pr, a, b):
 
 # ---- association ---------------------------------------------------------------------------
 @njit(cache=True)
-def _greedy(pd, pt, pr, M, T):
+def _greedy(pd: IntArray, pt: IntArray, pr: FloatArray, M: Int,
+            T: Int) -> tuple[IntArray, IntArray]:
     """Closest remaining pair first; a stable sort keeps detection-major order on ties."""
     used_d = np.zeros(M, np.bool_)
     used_t = np.zeros(T, np.bool_)
@@ -296,7 +325,7 @@ def _greedy(pd, pt, pr, M, T):
 
 
 @njit(cache=True)
-def _find(parent, a):
+def _find(parent: AnyIntArray, a: Int) -> Int:
     while parent[a] != a:
         parent[a] = parent[parent[a]]
         a = parent[a]
@@ -304,7 +333,7 @@ def _find(parent, a):
 
 
 @njit(cache=True)
-def _components(pd, pt, M, T):
+def _components(pd: IntArray, pt: IntArray, M: Int, T: Int) -> tuple[IntArray, IntArray]:
     """Pairs grouped by connected component of the bipartite det/track graph:
     (start offsets, pair indices), pair order kept inside each component."""
     parent = np.arange(M + T)
@@ -335,7 +364,7 @@ def _components(pd, pt, M, T):
 
 
 @njit(cache=True)
-def _sorted_unique(a):
+def _sorted_unique(a: IntArray) -> IntArray:
     """np.unique for the small index arrays of one component (numba's np.unique is slow)."""
     b = np.sort(a)
     m = 0
@@ -347,7 +376,8 @@ def _sorted_unique(a):
 
 
 @njit(cache=True)
-def _hungarian(pd, pt, pr, M, T, sigma, max_matches):
+def _hungarian(pd: IntArray, pt: IntArray, pr: FloatArray, M: Int, T: Int, sigma: float,
+               max_matches: bool) -> tuple[IntArray, IntArray]:
     """The global optimal assignment (infeasible pairs cost σ, or more than any feasible set
     with `max_matches`), solved one connected component at a time."""
     start, members = _components(pd, pt, M, T)
@@ -410,8 +440,11 @@ def _hungarian(pd, pt, pr, M, T, sigma, max_matches):
 #   baseline max age, hungarian max_matches, code bounds (score >= α_conf kept, distance < σ),
 #   range D_t (dnoise (M,2) holds each detection's R + D_t(r); else prm's noise x, y)
 @njit(cache=True)
-def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-                dxyz, dlwh, dyaw, dscore, dnoise, prm, flags):
+def step_kernel(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+                yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
+                meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
+                dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
+                flags: IntArray) -> Packed:
     """One frame: A-D, the frame's Tracks arrays (`_snapshot`), then C. predict and E. cache."""
     n_old, ti, di, det_idx, det_matched, px, py = _observe(
         ids, X, P, z, lwh, yaw, f, conf, last, score, meta, dxyz, dlwh, dyaw, dscore, dnoise,
@@ -423,8 +456,11 @@ def step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
 
 
 @njit(cache=True)
-def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-             dxyz, dlwh, dyaw, dscore, dnoise, prm, flags):
+def _observe(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+             yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
+             meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
+             dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
+             flags: IntArray) -> Observed:
     """A. gate, B. associate, C. update, D. validity and birth for frame meta[2]; the state
     arrays need room for meta[0] + len(dscore) tracks. Sets meta[0] to the tracks after birth
     and returns (n_old, ti, di, det_idx, det_matched, px, py): the matched (track, detection)
@@ -436,6 +472,7 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
     strict = flags[7] != 0
     range_noise = flags[8] != 0
     M = dscore.shape[0]
+    j: Int                  # a detection: from range(M), then from det_idx
     dx = dxyz[:, 0].copy()
     dy = dxyz[:, 1].copy()
 
@@ -510,7 +547,9 @@ def _observe(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
 
 
 @njit(cache=True)
-def _take_box(i, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore):
+def _take_box(i: Int, j: Int, t: Int, last: IntArray, z: FloatArray, lwh: FloatArray,
+              yaw: FloatArray, score: FloatArray, dxyz: FloatArray, dlwh: FloatArray,
+              dyaw: FloatArray, dscore: FloatArray) -> None:
     """Track i was associated with (or born from) detection j at frame t: z, size, yaw and
     score are the detection's (not filtered)."""
     last[i] = t
@@ -522,7 +561,8 @@ def _take_box(i, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore):
 
 
 @njit(cache=True)
-def _det_index(n, n_old, ti, di, det_idx, det_matched):
+def _det_index(n: Int, n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArray,
+               det_matched: BoolArray) -> IntArray:
     """Per track, the detection it was associated with or born from this frame, -1 coasting
     (births are tracks n_old.. in the order of the unmatched gated detections)."""
     det_index = np.full(n, -1, np.int64)
@@ -537,7 +577,10 @@ def _det_index(n, n_old, ti, di, det_idx, det_matched):
 
 
 @njit(cache=True)
-def _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags):
+def _predict_cache(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray,
+                   lwh: FloatArray, yaw: FloatArray, f: FloatArray, conf: BoolArray,
+                   last: IntArray, score: FloatArray, meta: IntArray, prm: FloatArray,
+                   flags: IntArray) -> None:
     """C. predict every track to t+1;  E. cache: drop on P_{t+1|t} (or on age, baseline)."""
     n, t = meta[0], meta[2]
     limit = prm[5]
@@ -560,7 +603,9 @@ def _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flag
 
 
 @njit(cache=True)
-def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_grid, strict):
+def _gate(keep: BoolArray, dscore: FloatArray, dx: FloatArray, dy: FloatArray, px: FloatArray,
+          py: FloatArray, conf: BoolArray, a_conf: float, a_nconf: float, sigma: float,
+          grid: Grid, use_grid: bool, strict: bool) -> None:
     """Algorithm 1: drop ≤ α_conf, pass ≥ α_nconf, between: pass within σ of a confirmed
     track (squared distance, as robmot/gate.py); `strict` (the code's bounds): drop < α_conf,
     within < σ."""
@@ -588,7 +633,8 @@ def _gate(keep, dscore, dx, dy, px, py, conf, a_conf, a_nconf, sigma, grid, use_
 
 
 @njit(cache=True)
-def _kf_update(X, P, i, zx, zy, noise_x, noise_y):
+def _kf_update(X: FloatArray, P: FloatArray, i: Int, zx: float, zy: float, noise_x: float,
+               noise_y: float) -> None:
     """Track i, both axes: S = P₀₀ + R + D_t, K = P[:,0] / S, x += K ỹ, P −= K (H P)."""
     for a in range(2):
         y = (zx if a == 0 else zy) - X[i, a, 0]
@@ -603,7 +649,7 @@ def _kf_update(X, P, i, zx, zy, noise_x, noise_y):
 
 
 @njit(cache=True)
-def _kf_predict(X, P, i, F, Q):
+def _kf_predict(X: FloatArray, P: FloatArray, i: Int, F: FloatArray, Q: FloatArray) -> None:
     """x = F x;  P = (F P) Fᵀ + Q, per axis, for track i.
 
     F = [[1, dt, dt²/2], [0, 1, dt], [0, 0, 1]]: its zero terms are left out and its unit
@@ -635,7 +681,9 @@ def _kf_predict(X, P, i, F, Q):
 
 
 @njit(cache=True)
-def _move(ids, X, P, z, lwh, yaw, f, conf, last, score, src, dst):
+def _move(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+          yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
+          src: Int, dst: Int) -> None:
     # element by element: numba's slice assignment costs more than these few copies
     ids[dst] = ids[src]
     for a in range(2):
@@ -654,8 +702,11 @@ def _move(ids, X, P, z, lwh, yaw, f, conf, last, score, src, dst):
 
 
 @njit(cache=True)
-def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx, det_matched,
-              px, py, dxyz, report_det, report_coasting):
+def _snapshot(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+              yaw: FloatArray, f: FloatArray, conf: BoolArray, score: FloatArray, n: Int,
+              n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArray,
+              det_matched: BoolArray, px: FloatArray, py: FloatArray, dxyz: FloatArray,
+              report_det: bool, report_coasting: bool) -> Packed:
     """The Tracks arrays of this frame (after update and birth, before predict), packed in
     three blocks (robmot.types.PACKED_COLUMNS): floats (n, 20) xyz, xyz_pred, lwh, yaw,
     velocity, P_diag, certainty, score; ints (n, 2) ids, det_index; bools (n, 3) confirmed,
@@ -703,7 +754,9 @@ def _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, n, n_old, ti, di, det_idx,
 
 # ---- the sequence --------------------------------------------------------------------------
 @njit(cache=True)
-def sequence_kernel(dxyz, dlwh, dyaw, dscore, dnoise, bounds, prm, flags):
+def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore: FloatArray,
+                    dnoise: FloatArray, bounds: IntArray, prm: FloatArray,
+                    flags: IntArray) -> tuple[IntArray, FloatArray, BoolArray, int]:
     """Every frame of one sequence in one call, from a fresh tracker.
 
     Frame t's (world-frame) detections are rows bounds[t]:bounds[t+1] (of dnoise too, with

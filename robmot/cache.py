@@ -7,7 +7,12 @@ paper's "4 meters" as a standard deviation is the `certainty_as="std"` switch). 
 """
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from typing import overload
+
+    from robmot._typing import AnyIntArray, BoolArray, FloatArray
 
 
 def certainty_limit(sigma_est: float, as_std: bool) -> float:
@@ -16,10 +21,18 @@ def certainty_limit(sigma_est: float, as_std: bool) -> float:
     return sigma_est * sigma_est if as_std else sigma_est
 
 
-def uncertain(P_xx, P_yy, limit: float):
+if TYPE_CHECKING:       # one track's P_xx, P_yy (robmot/_fast.py), every track's (tracker.py)
+    @overload
+    def uncertain(P_xx: float, P_yy: float, limit: float) -> bool: ...
+    @overload
+    def uncertain(P_xx: FloatArray, P_yy: FloatArray, limit: float) -> BoolArray: ...
+
+
+def uncertain(P_xx: float | FloatArray, P_yy: float | FloatArray,
+              limit: float) -> bool | BoolArray:
     """Drop when P_xx or P_yy exceeds the limit (scalar or array)."""
     return (P_xx > limit) | (P_yy > limit)
 
 
-def too_old(frames_unmatched: np.ndarray, max_age: int) -> np.ndarray:
+def too_old(frames_unmatched: AnyIntArray, max_age: int) -> BoolArray:
     return frames_unmatched >= max_age

@@ -20,21 +20,34 @@ written with operations that mean the same on a scalar and on an array.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+if TYPE_CHECKING:
+    from typing import TypeVar
 
-def effective_score(s, code: bool, score_floor: float):
+    from robmot._typing import BoolArray, FloatArray
+
+    # each rule takes scalars (robmot/_fast.py, one track) or arrays (robmot/tracker.py);
+    # numpy types a ufunc of Python floats as Any (it is a np.float64, a float): the
+    # `no-any-return` ignores below are that case
+    _F = TypeVar("_F", float, FloatArray)
+    _B = TypeVar("_B", bool, BoolArray)
+
+
+def effective_score(s: _F, code: bool, score_floor: float) -> _F:
     """s' = max(s, 1) with the code's rule, else max(s, score_floor) (scalar or array)."""
-    return np.maximum(s, 1.0 if code else score_floor)
+    return np.maximum(s, 1.0 if code else score_floor)  # type: ignore[no-any-return]
 
 
-def certainty_increment(s, d, code: bool = False, score_floor: float = 0.01):
+def certainty_increment(s: _F, d: _F, code: bool = False, score_floor: float = 0.01) -> _F:
     """f_t − f_k = s'·e^(−d) − d/s' for a score s after d frames of absence."""
     s = np.maximum(s, 1.0 if code else score_floor)     # s' = effective_score(s, ...)
-    return s * np.exp(-d) - d / s
+    return s * np.exp(-d) - d / s  # type: ignore[no-any-return]
 
 
-def is_reported(confirmed, matched, report_coasting: bool):
+def is_reported(confirmed: _B, matched: _B, report_coasting: bool) -> _B:
     """What an online tracker outputs this frame: a confirmed track when it was detected
     (or also when coasting, with report_coasting)."""
     return confirmed & (matched | report_coasting)
