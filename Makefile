@@ -1,19 +1,25 @@
-# Two entry points (README "Quick start"): `make demo` and `make test`.
+# Two entry points (README "Quick start"): `make demo` and `make test`; `make lint` for robmot/.
 PY      ?= python3.11
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
+LINT    := $(VENV)/.installed-lint
 KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
 KERNEL_SOURCES := robmot/_fast.py robmot/_aot.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py)
 
-.PHONY: setup kernels demo test bench clean
+.PHONY: setup kernels demo test lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q -c constraints.txt -e ".[test]"
 	@touch $(STAMP)
+
+# the lint group (ruff, mypy: pyproject.toml) on top of the same environment
+$(LINT): $(STAMP)
+	$(BIN)/pip install -q -c constraints.txt -e ".[test,lint]"
+	@touch $(LINT)
 
 # numba's JIT cache and the tracker's ahead-of-time module (README "Backends")
 $(KERNELS): $(STAMP) $(KERNEL_SOURCES)
@@ -38,8 +44,13 @@ test: $(KERNELS)
 	$(BIN)/python -m pytest
 	$(BIN)/python -m pytest -m slow || [ $$? -eq 5 ]
 
+# ruff and mypy --strict on the tracker library (their configuration: pyproject.toml)
+lint: $(LINT)
+	$(BIN)/ruff check
+	$(BIN)/mypy
+
 bench: $(KERNELS)
 	$(BIN)/robmot bench
 
 clean:
-	rm -rf $(VENV) out .pytest_cache
+	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache
