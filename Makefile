@@ -13,12 +13,12 @@ KERNEL_SOURCES := robmot/_fast.py robmot/_aot.py robmot/validity.py robmot/cache
 $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
 	$(PY) -m venv $(VENV)
-	$(BIN)/pip install -q -c constraints.txt -e ".[test]"
+	$(BIN)/pip install -q -c constraints.txt -e ".[all,test]"
 	@touch $(STAMP)
 
 # the lint group (ruff, mypy: pyproject.toml) on top of the same environment
 $(LINT): $(STAMP)
-	$(BIN)/pip install -q -c constraints.txt -e ".[test,lint]"
+	$(BIN)/pip install -q -c constraints.txt -e ".[all,test,lint]"
 	@touch $(LINT)
 
 # numba's JIT cache and the tracker's ahead-of-time module (README "Backends")
