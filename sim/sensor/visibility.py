@@ -12,6 +12,7 @@ Cost is O(E·b + N·b) for E occluder edges and N boxes spanning b bins each (a 
 ~20 bins at the default 0.25° resolution), not O(N²·rays): boxes only meet through the buffer.
 The kernel is compiled with numba (cached on disk after the first run). Heights are ignored:
 this is BEV occlusion, so a tall truck and a low car occlude alike.
+
 """
 from __future__ import annotations
 
@@ -78,11 +79,10 @@ def _slab(o, h, d, tnear, tfar):
 
 
 @numba.njit(cache=True)
-def _kernel(boxes, segs, cb, sb, in_fov, vis_out, fov_out):
+def _static_depth(segs, cb, sb):
+    """(n_bins,) distance to the nearest static occluder edge along each bin's ray."""
     n_bins = cb.shape[0]
-    step = 2.0 * math.pi / n_bins
     depth = np.full(n_bins, np.inf)
-    # 1. static occluder edges
     for e in range(segs.shape[0]):
         x0, y0, x1, y1 = segs[e, 0], segs[e, 1], segs[e, 2], segs[e, 3]
         a0 = math.atan2(y0, x0)
@@ -97,7 +97,15 @@ def _kernel(boxes, segs, cb, sb, in_fov, vis_out, fov_out):
             t = (x0 * ey - y0 * ex) / den          # cross(P0, e) / cross(d, e)
             if 0.0 < t < depth[b]:
                 depth[b] = t
-    # 2. vehicle boxes write their near faces; boxes around the sensor are skipped
+    return depth
+
+
+@numba.njit(cache=True)
+def _box_spans(boxes, cb, sb, depth):
+    """Each box's bin span (k0, k1; unwrapped indices), the sensor origin in the box's frame
+    (ox, oy) and whether the box surrounds the sensor; writes the boxes' near faces into
+    `depth` (boxes around the sensor are skipped)."""
+    n_bins = cb.shape[0]
     n = boxes.shape[0]
     k0s = np.zeros(n, np.int64)
     k1s = np.full(n, -1, np.int64)
@@ -118,14 +126,36 @@ def _kernel(boxes, segs, cb, sb, in_fov, vis_out, fov_out):
             t = _slab_depth(oxs[i], oys[i], hl, hw, c, s, cb[b], sb[b])
             if t < depth[b]:
                 depth[b] = t
-    # 3. each box: share of its bins where it is the nearest hit, and share inside the FOV
-    for i in range(n):
-        cx, cy, hl, hw = boxes[i, 0], boxes[i, 1], 0.5 * boxes[i, 2], 0.5 * boxes[i, 3]
+    return k0s, k1s, oxs, oys, inside
+
+
+@numba.njit(cache=True)
+def _narrow_or_inside(boxes, i, inside, depth, in_fov, vis_out, fov_out):
+    """A box around the sensor (visible), or narrower than one bin (judged by the bin of its
+    centre)."""
+    n_bins = depth.shape[0]
+    step = 2.0 * math.pi / n_bins
+    cx, cy = boxes[i, 0], boxes[i, 1]
+    b = int(math.floor((math.atan2(cy, cx) + math.pi) / step)) % n_bins
+    fov_out[i] = 1.0 if in_fov[b] else 0.0
+    if inside:
+        vis_out[i] = 1.0
+    else:
+        r = math.hypot(cx, cy) - 0.5 * max(boxes[i, 2], boxes[i, 3])
+        vis_out[i] = fov_out[i] if depth[b] >= r else 0.0
+
+
+@numba.njit(cache=True)
+def _kernel(boxes, segs, cb, sb, in_fov, vis_out, fov_out):
+    """BEV: a box is seen in a bin where it is the nearest hit (heights ignored)."""
+    n_bins = cb.shape[0]
+    depth = _static_depth(segs, cb, sb)
+    k0s, k1s, oxs, oys, inside = _box_spans(boxes, cb, sb, depth)
+    for i in range(boxes.shape[0]):
+        hl, hw = 0.5 * boxes[i, 2], 0.5 * boxes[i, 3]
         c, s = math.cos(boxes[i, 4]), math.sin(boxes[i, 4])
         if inside[i]:
-            b = int(math.floor((math.atan2(cy, cx) + math.pi) / step)) % n_bins
-            vis_out[i] = 1.0
-            fov_out[i] = 1.0 if in_fov[b] else 0.0
+            _narrow_or_inside(boxes, i, True, depth, in_fov, vis_out, fov_out)
             continue
         total, seen, infov = 0, 0, 0
         for k in range(k0s[i], k1s[i] + 1):
@@ -138,11 +168,8 @@ def _kernel(boxes, segs, cb, sb, in_fov, vis_out, fov_out):
                 infov += 1
                 if t <= depth[b] * (1.0 + _EPS) + _EPS:
                     seen += 1
-        if total == 0:  # narrower than one bin: judge by the bin of its centre
-            b = int(math.floor((math.atan2(cy, cx) + math.pi) / step)) % n_bins
-            r = math.hypot(cx, cy) - max(hl, hw)
-            fov_out[i] = 1.0 if in_fov[b] else 0.0
-            vis_out[i] = fov_out[i] if depth[b] >= r else 0.0
+        if total == 0:
+            _narrow_or_inside(boxes, i, False, depth, in_fov, vis_out, fov_out)
         else:
             vis_out[i] = seen / total
             fov_out[i] = infov / total
