@@ -11,9 +11,11 @@ import numpy as np
 
 from robmot.types import Detections
 
-# vehicle kinds (TruthFrame.kind)
-KINDS = ("car", "van", "truck", "bus", "parked", "motorcycle")
+# object kinds (TruthFrame.kind): vehicles, then road users that only occlude (a vehicle
+# detector never reports them and they are never evaluated: KITTI's Pedestrian, Cyclist, Misc)
+KINDS = ("car", "van", "truck", "bus", "parked", "motorcycle", "pedestrian", "cyclist", "other")
 KIND_CODE = {k: i for i, k in enumerate(KINDS)}
+N_VEHICLE_KINDS = 6   # KINDS[:6] are vehicles: detected and evaluated
 
 # detection origins (SensorFrame.origin)
 ORIGIN_TRUE, ORIGIN_GHOST, ORIGIN_CLUTTER, ORIGIN_DUPLICATE = 0, 1, 2, 3
@@ -29,7 +31,7 @@ class TruthFrame:
     lwh      (N,3) length, width, height [m]
     yaw      (N,)  heading [rad]
     velocity (N,2) [m/s]
-    kind     (N,)  int8 code into KINDS
+    kind     (N,)  int8 code into KINDS (codes >= N_VEHICLE_KINDS only occlude)
     ego_pose (4,4) LiDAR->world transform
     t        simulated time [s];  frame  step index
     """

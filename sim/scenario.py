@@ -3,7 +3,8 @@
     name: parked_drift
     description: what this scenario stresses
     seed: 0
-    duration: 30.0        # [s]   n_frames = round(duration / dt)
+    duration: 30.0        # [s]   n_frames = round(duration / dt); null: the source's own
+                          #       length (a recorded sequence: sim.truth.base.OWN_LENGTH)
     dt: 0.1               # [s]
     source: {name: scripted, ...}           # the source's own settings (sim/truth/base.py)
     occluders: [{kind: building, polygon: [[x, y], ...]}]   # static BEV polygons, world [m]
@@ -323,23 +324,32 @@ def _validate(data: dict, where: str) -> Scenario:
     f = Fields(data, where, "", _TOP_KEYS)
     name = f.string("name")
     dt = f.number("dt", 0.1, gt=0)
-    duration = f.number("duration", gt=0)
-    n_frames = int(round(duration / dt))
-    if n_frames < 1:
+    if "duration" not in f.d:
+        raise f.error("duration", "a value (required field is missing)")
+    duration = f.number("duration", None, gt=0)         # null = the source's own length
+    n_frames = None if duration is None else int(round(duration / dt))
+    if n_frames is not None and n_frames < 1:
         raise f.error("duration", f"at least one frame (duration >= dt = {dt} s)", duration)
     seed = f.number("seed", 0, lo=0, integer=True)
     source = f.mapping("source")
     source_name = Fields({"name": source.get("name")}, where, "source", ("name",)).string("name")
-    from sim.truth.base import SOURCES, get_source_factory
+    from sim.truth.base import OWN_LENGTH, SOURCES, get_source_factory
 
     if source_name not in SOURCES:
         raise ConfigError(where, "source.name", f"one of {sorted(SOURCES)}", source_name)
+    if n_frames is None and source_name not in OWN_LENGTH:
+        raise f.error("duration", f"a number of seconds > 0 (null, the source's own length, is "
+                                  f"only for {', '.join(sorted(OWN_LENGTH))})")
     settings = {k: v for k, v in source.items() if k != "name"}
     # the factory validates its own settings (cheap: simulators start only in frames())
-    get_source_factory(source_name)(copy.deepcopy(settings), where=where, seed=seed, dt=dt,
-                                    n_frames=n_frames)
+    src = get_source_factory(source_name)(copy.deepcopy(settings), where=where, seed=seed, dt=dt,
+                                          n_frames=n_frames)
+    if n_frames is None:
+        n_frames, duration = src.native_frames, round(src.native_frames * dt, 9)
+        if n_frames < 1:
+            raise f.error("duration", "a number of seconds: the source has no frames of its own")
     occluders = _occluders(f)
-    sensor, noise = _sensor_and_noise(f, where)
+    sensor, noise = _sensor_and_noise(f, where, src)
     tracker_name, preset_name, tracker_set, tracker_config = _tracker(f, where)
     if "dt" not in tracker_set:   # the filter's Δt is the scenario's frame interval
         tracker_config = tracker_config.replace(dt=dt)
@@ -363,14 +373,14 @@ def _occluders(f: Fields) -> tuple[Occluder, ...]:
     return tuple(out)
 
 
-def _sensor_and_noise(f: Fields, where: str):
+def _sensor_and_noise(f: Fields, where: str, source=None):
     sensor_d = f.mapping("sensor", {})
     noise_d = f.mapping("noise", {})
     try:
         from sim.sensor import noise_from_dict, sensor_from_dict
     except ImportError:   # the sensor package has not landed: keep the mappings as given
         return copy.deepcopy(sensor_d), copy.deepcopy(noise_d)
-    return sensor_from_dict(sensor_d, where), noise_from_dict(noise_d, where)
+    return sensor_from_dict(sensor_d, where, source), noise_from_dict(noise_d, where)
 
 
 def _tracker(f: Fields, where: str):

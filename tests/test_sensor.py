@@ -128,6 +128,52 @@ def test_visibility_matches_brute_force_ray_casting():
         assert np.mean(np.abs(v - ref)) < 0.02
 
 
+def _height_vis(xyz, lwh, segs=np.zeros((0, 4)), fov_deg=360.0, centre=0.0, heights=True):
+    from sim.sensor.visibility import sensor_frame_visibility
+
+    xyz, lwh = np.asarray(xyz, float), np.asarray(lwh, float)
+    return sensor_frame_visibility(xyz, lwh, np.zeros(len(xyz)), np.eye(4), segs, 1440, fov_deg,
+                                   centre, heights)[3]
+
+
+def test_height_occlusion_sees_a_cars_roof_over_a_car():
+    # LiDAR 1.73 m above the road (z = -1.73): two 1.5 m cars in a row, 10 and 20 m ahead.
+    # Elevations (z / depth) of the far car's near face (17.75 m): [-1.73, -0.23] / 17.75;
+    # the near car's near face (7.75 m) covers [-1.73, -0.23] / 7.75: the far car keeps the
+    # share above -0.23 / 7.75 of its extent.
+    z, h = -1.73 + 0.75, 1.5
+    v = _height_vis([[10, 0, z], [20, 0, z]], [CAR[:2] + (h,)] * 2)
+    lo, hi = -1.73 / 17.75, -0.23 / 17.75
+    want = (hi - (-0.23 / 7.75)) / (hi - lo)
+    assert v[0] == 1.0 and v[1] == pytest.approx(max(want, 0.0), abs=0.02)
+    assert 0.15 < v[1] < 0.25
+    # BEV: hidden; behind a 3.2 m truck: hidden either way
+    assert _height_vis([[10, 0, z], [20, 0, z]], [CAR[:2] + (h,)] * 2, heights=False)[1] == 0.0
+    assert _height_vis([[10, 0, -1.73 + 1.6], [25, 0, z]], [TRUCK, CAR[:2] + (h,)])[1] == 0.0
+
+
+def test_height_occlusion_is_bev_for_tall_boxes_and_walls():
+    rng = np.random.default_rng(5)
+    xy = []
+    while len(xy) < 20:
+        p = rng.uniform(-40, 40, 2)
+        if np.hypot(*p) > 6 and all(np.hypot(*(p - q)) > 6 for q in xy):
+            xy.append(p)
+    xyz = np.column_stack([xy, np.zeros(len(xy))])
+    tall = np.tile([4.5, 1.8, 1e4], (len(xy), 1))    # to the sky: heights cannot matter
+    wall = np.array([[10, -5, 12, -5], [12, -5, 12, 5], [12, 5, 10, 5], [10, 5, 10, -5]], float)
+    for segs in (np.zeros((0, 4)), wall):
+        for fov, centre in ((360.0, 0.0), (81.4, -0.5)):
+            np.testing.assert_allclose(_height_vis(xyz, tall, segs, fov, centre),
+                                       _height_vis(xyz, tall, segs, fov, centre, heights=False),
+                                       atol=1e-12)
+
+
+def test_fov_centre_turns_the_field_of_view():
+    vis = _height_vis([[20, 5, 0], [20, -5, 0]], [CAR] * 2, fov_deg=20.0, centre=14.0)
+    assert vis.tolist() == [1.0, 0.0]
+
+
 # --- sensor model: evaluable, frames -------------------------------------------------------
 
 def test_out_of_range_and_out_of_fov_not_evaluable():

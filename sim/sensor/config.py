@@ -31,8 +31,15 @@ class SensorConfig:
     """Ego-mounted LiDAR: what geometry lets it see and how likely it detects a vehicle."""
 
     range_max: float = 80.0        # detection / evaluation range from the sensor  [m]
-    fov_deg: float = 360.0         # horizontal field of view centred on LiDAR +x  [deg]
-                                   # (Velodyne 360; KITTI's camera-labelled region ~90)
+    fov_deg: float = 360.0         # horizontal field of view  [deg]
+                                   # (Velodyne 360; KITTI's camera-labelled region ~81)
+    fov_centre_deg: float = 0.0    # bearing of the FOV's centre, CCW from LiDAR +x  [deg]
+    view: str = "own"              # "own": the fields here; "source": fov_deg, fov_centre_deg
+                                   # and range_max as the truth source states them (kitti: the
+                                   # labelling camera's FOV and the labels' reach)
+    occlusion: str = "bev"         # "bev": heights ignored (every box occludes to the sky);
+                                   # "height": the LiDAR sees over lower boxes (sim/sensor/
+                                   # visibility.py)
     min_visible: float = 0.1       # evaluable needs visible fraction >= this  [0..1]
     n_bins: int = 1440             # angular bins of the BEV depth buffer over 360°  [count]
     p_max: float = 0.95            # detection probability, near and fully visible  [0..1]
@@ -44,6 +51,10 @@ class SensorConfig:
     def __post_init__(self):
         _need(self.range_max > 0, "range_max", "> 0 [m]", self.range_max)
         _need(0 < self.fov_deg <= 360, "fov_deg", "in (0, 360] [deg]", self.fov_deg)
+        _need(-180 <= self.fov_centre_deg <= 180, "fov_centre_deg", "in [-180, 180] [deg]",
+              self.fov_centre_deg)
+        _need(self.view in ("own", "source"), "view", "own or source", self.view)
+        _need(self.occlusion in ("bev", "height"), "occlusion", "bev or height", self.occlusion)
         _need(0 <= self.min_visible <= 1, "min_visible", "in [0, 1]", self.min_visible)
         _need(36 <= self.n_bins <= 100_000, "n_bins", "an integer in [36, 100000]", self.n_bins)
         _need(0 <= self.p_max <= 1, "p_max", "in [0, 1]", self.p_max)
@@ -175,9 +186,20 @@ def _from_dict(cls, d, where: str, prefix: str):
         raise ConfigError(where, f"{prefix}.{e.field}", e.expected, e.got) from None
 
 
-def sensor_from_dict(d: dict | None, where: str) -> SensorConfig:
-    """The scenario's `sensor:` mapping as a SensorConfig (missing fields take defaults)."""
-    return _from_dict(SensorConfig, d, where, "sensor")
+def sensor_from_dict(d: dict | None, where: str, source=None) -> SensorConfig:
+    """The scenario's `sensor:` mapping as a SensorConfig (missing fields take defaults).
+
+    With `view: source`, the truth source (its `sensor_view()`) gives fov_deg, fov_centre_deg
+    and range_max unless the mapping sets them."""
+    cfg = _from_dict(SensorConfig, d, where, "sensor")
+    if cfg.view == "source":
+        if not hasattr(source, "sensor_view"):
+            name = getattr(source, "name", "this source")
+            raise ConfigError(where, "sensor.view", f"own (the {name} source states no view "
+                                                    "of its own)", "source")
+        given = d or {}
+        cfg = _from_dict(SensorConfig, {**source.sensor_view(), **given}, where, "sensor")
+    return cfg
 
 
 def noise_from_dict(d: dict | None, where: str) -> NoiseConfig:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from robmot.types import Detections
-from sim.frames import ORIGIN_TRUE, SensorFrame, TruthFrame
+from sim.frames import N_VEHICLE_KINDS, ORIGIN_TRUE, SensorFrame, TruthFrame
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.noise import (GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Boxes, Clutter,
                              Duplicates, Ghosts, Jitter)
@@ -52,7 +52,7 @@ class SensorModel:
         lwh = np.asarray(truth.lwh, dtype=np.float64)
         xyz, yaw, r, vis, in_fov = sensor_frame_visibility(
             truth.xyz, lwh, truth.yaw, truth.ego_pose, self.segments, self.sensor.n_bins,
-            self.sensor.fov_deg)
+            self.sensor.fov_deg, self.sensor.fov_centre_deg, self.sensor.occlusion == "height")
         vis[r > self.sensor.range_max] = 0.0
         return xyz, lwh, yaw, r, vis, in_fov
 
@@ -60,9 +60,10 @@ class SensorModel:
         s, nz = self.sensor, self.noise
         xyz, lwh, yaw, r, vis, _ = self.geometry(truth)
         n = xyz.shape[0]
-        evaluable = (vis >= s.min_visible) & (vis > 0)   # vis is 0 beyond range_max
+        vehicle = np.asarray(truth.kind) < N_VEHICLE_KINDS    # the others only occlude
+        evaluable = (vis >= s.min_visible) & (vis > 0) & vehicle   # vis is 0 beyond range_max
         # 2.-4. draws for every vehicle, then keep the detected ones
-        p = detection_probability(r, vis, s) * (1.0 - nz.miss_rate)
+        p = detection_probability(r, vis, s) * (1.0 - nz.miss_rate) * vehicle
         hit = self._rng_detect.random(n) < p
         f = np.empty((n, 8))
         f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw

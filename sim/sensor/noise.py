@@ -130,7 +130,7 @@ def _place_in_view(u: np.ndarray, sensor: SensorConfig, r_min: float) -> np.ndar
     uniforms u (n,2)."""
     half = math.radians(sensor.fov_deg) / 2
     r = np.sqrt(r_min ** 2 + u[:, 0] * (sensor.range_max ** 2 - r_min ** 2))
-    th = (2 * u[:, 1] - 1) * half
+    th = (2 * u[:, 1] - 1) * half + math.radians(sensor.fov_centre_deg)
     return np.column_stack([r * np.cos(th), r * np.sin(th)])
 
 
@@ -198,6 +198,7 @@ class Ghosts:
         self.next_id = 0
         self.t_last: float | None = None
         self._half_fov = math.radians(sensor.fov_deg) / 2
+        self._fov_centre = math.radians(sensor.fov_centre_deg)
         self._true_q = np.asarray(profile.true_q, dtype=np.float64)
         self._births_left = np.zeros(0, np.int64)  # pre-drawn birth counts of the next frames
 
@@ -249,13 +250,14 @@ class Ghosts:
         sx, sy = sigma0(self.profile, cfg)
         lo, hi = cfg.ghost_score_band
         f, k = _ghost_boxes(s, np.ascontiguousarray(pose), n, shown, self.sensor.range_max,
-                            self._half_fov, sx * cfg.sigma_scale, sy * cfg.sigma_scale,
+                            self._half_fov, self._fov_centre, sx * cfg.sigma_scale, sy * cfg.sigma_scale,
                             cfg.sigma_range_k, lo, hi, self._true_q, _LEVELS)
         return Boxes.false(f, ORIGIN_GHOST, self.ids[k])
 
 
 @numba.njit(cache=True)
-def _ghost_boxes(s, pose, n, shown, range_max, half_fov, sx, sy, k, lo, hi, true_q, levels):
+def _ghost_boxes(s, pose, n, shown, range_max, half_fov, fov_centre, sx, sy, k, lo, hi, true_q,
+                 levels):
     """Sensor-frame boxes of the ghosts reported this frame (shown and in view), with the
     detector's position jitter and a wobbling score level; returns (f (M,8), ghost rows)."""
     ego_yaw = math.atan2(pose[1, 0], pose[0, 0])
@@ -269,7 +271,8 @@ def _ghost_boxes(s, pose, n, shown, range_max, half_fov, sx, sy, k, lo, hi, true
         y = pose[0, 1] * d0 + pose[1, 1] * d1 + pose[2, 1] * d2
         z = pose[0, 2] * d0 + pose[1, 2] * d1 + pose[2, 2] * d2
         r = math.hypot(x, y)
-        if not shown[g] or r > range_max or abs(math.atan2(y, x)) > half_fov:
+        off = (math.atan2(y, x) - fov_centre + math.pi) % (2.0 * math.pi) - math.pi
+        if not shown[g] or r > range_max or abs(off) > half_fov:
             continue
         grow = 1.0 + k * r
         f[c, X], f[c, Y], f[c, Z] = x + n[g, 1] * sx * grow, y + n[g, 2] * sy * grow, z

@@ -10,9 +10,16 @@ one half behind it about 0.5, and a box cut by the FOV edge keeps the part insid
 
 Cost is O(E·b + N·b) for E occluder edges and N boxes spanning b bins each (a car at 20 m spans
 ~20 bins at the default 0.25° resolution), not O(N²·rays): boxes only meet through the buffer.
-The kernel is compiled with numba (cached on disk after the first run). Heights are ignored:
-this is BEV occlusion, so a tall truck and a low car occlude alike.
+The kernel is compiled with numba (cached on disk after the first run). In BEV (`_kernel`)
+heights are ignored, so a tall truck and a low car occlude alike.
 
+With heights (`_kernel_height`, the sensor's `occlusion: height`), each bin keeps every box its
+ray meets, sorted by depth; a box's share in that bin is the part of its vertical extent, seen
+from the sensor as elevations z / depth, that the boxes in front do not cover. A LiDAR 1.73 m up
+sees the roof of a car behind a car, and a pedestrian hides only part of the car behind it, as
+on KITTI, where the BEV buffer called 1,100 of the 5,800 label boxes it judged hidden visible
+to the labeller (KITTI `occluded` 0 or 1); static occluders are walls to the sky. Cost is the
+same entries sorted once per frame: O(N·b log(N·b)).
 """
 from __future__ import annotations
 
@@ -176,8 +183,99 @@ def _kernel(boxes, segs, cb, sb, in_fov, vis_out, fov_out):
 
 
 @numba.njit(cache=True)
-def _sensor_frame_kernel(xyz, lwh, yaw, pose, segs_world, cb, sb, in_fov):
-    """World-frame truth boxes and occluder edges into the sensor frame, then visibility.
+def _kernel_height(boxes, zlo, zhi, segs, cb, sb, in_fov, vis_out, fov_out):
+    """With heights: in each bin, the part of a box's vertical extent not covered by the
+    boxes in front of it, as seen from the sensor (z in the sensor frame). Elevations are
+    compared as z / depth (the tangent of the elevation angle), so a nearer box hides the
+    elevations between its own bottom and top; static occluders hide everything behind them.
+    A box's visible fraction is the mean over its bins of that uncovered share (0 outside the
+    field of view)."""
+    n_bins = cb.shape[0]
+    depth = _static_depth(segs, cb, sb)
+    static = depth.copy()
+    k0s, k1s, oxs, oys, inside = _box_spans(boxes, cb, sb, depth)
+    n = boxes.shape[0]
+    # one entry per (box, bin) the box's outline hits: bin, depth, box
+    cap = 0
+    for i in range(n):
+        cap += max(k1s[i] - k0s[i] + 1, 0)
+    eb = np.empty(cap, np.int64)
+    ed = np.empty(cap)
+    ei = np.empty(cap, np.int64)
+    m = 0
+    for i in range(n):
+        hl, hw = 0.5 * boxes[i, 2], 0.5 * boxes[i, 3]
+        c, s = math.cos(boxes[i, 4]), math.sin(boxes[i, 4])
+        for k in range(k0s[i], k1s[i] + 1):
+            b = k % n_bins
+            t = _slab_depth(oxs[i], oys[i], hl, hw, c, s, cb[b], sb[b])
+            if t == np.inf:
+                continue
+            eb[m], ed[m], ei[m] = b, t, i
+            m += 1
+    key = eb[:m] * 1.0e5 + np.minimum(ed[:m], 9.0e4)
+    order = np.argsort(key)
+    total, seen, infov = np.zeros(n), np.zeros(n), np.zeros(n)
+    lo_q = np.empty(64)
+    hi_q = np.empty(64)
+    d_q = np.empty(64)
+    j = 0
+    while j < m:
+        b = eb[order[j]]
+        nq = 0                                   # boxes met so far along this bin's ray
+        while j < m and eb[order[j]] == b:
+            e = order[j]
+            i = ei[e]
+            d = max(ed[e], 0.05)
+            a0, a1 = zlo[i] / d, zhi[i] / d      # the box's elevations (tangents) here
+            total[i] += 1
+            if in_fov[b]:
+                infov[i] += 1
+                if ed[e] <= static[b] * (1.0 + _EPS) + _EPS:
+                    seen[i] += 1.0 - _covered(a0, a1, lo_q, hi_q, d_q, nq, ed[e])
+            if nq < 64:
+                lo_q[nq], hi_q[nq], d_q[nq] = a0, a1, ed[e]
+                nq += 1
+            j += 1
+    for i in range(n):
+        if inside[i] or total[i] == 0:
+            _narrow_or_inside(boxes, i, inside[i], depth, in_fov, vis_out, fov_out)
+        else:
+            vis_out[i] = seen[i] / total[i]
+            fov_out[i] = infov[i] / total[i]
+
+
+@numba.njit(cache=True)
+def _covered(a0, a1, lo_q, hi_q, d_q, nq, d):
+    """Share of [a0, a1] covered by the union of the intervals of the boxes strictly in
+    front (depth below d, beyond the tie tolerance)."""
+    if a1 <= a0:
+        return 0.0
+    # clip, then merge by increasing low end (few intervals: insertion order is fine)
+    idx = np.argsort(lo_q[:nq])
+    cov, cur_lo, cur_hi = 0.0, 0.0, 0.0
+    open_ = False
+    for q in idx:
+        if d_q[q] * (1.0 + _EPS) + _EPS >= d:    # not in front (or the box's own depth)
+            continue
+        lo, hi = max(lo_q[q], a0), min(hi_q[q], a1)
+        if hi <= lo:
+            continue
+        if not open_ or lo > cur_hi:
+            if open_:
+                cov += cur_hi - cur_lo
+            cur_lo, cur_hi, open_ = lo, hi, True
+        elif hi > cur_hi:
+            cur_hi = hi
+    if open_:
+        cov += cur_hi - cur_lo
+    return min(cov / (a1 - a0), 1.0)
+
+
+@numba.njit(cache=True)
+def _sensor_frame_kernel(xyz, lwh, yaw, pose, segs_world, cb, sb, in_fov, heights):
+    """World-frame truth boxes and occluder edges into the sensor frame, then visibility
+    (with the boxes' heights, `_kernel_height`, or in BEV, `_kernel`).
 
     Returns (xyz_s (N,3), yaw_s (N,), range (N,) BEV [m], visible (N,), in_fov (N,))."""
     n = xyz.shape[0]
@@ -202,26 +300,39 @@ def _sensor_frame_kernel(xyz, lwh, yaw, pose, segs_world, cb, sb, in_fov):
             segs[e, k + 1] = pose[0, 1] * d0 + pose[1, 1] * d1
     vis = np.empty(n)
     fov = np.empty(n)
-    _kernel(boxes, segs, cb, sb, in_fov, vis, fov)
+    if heights:
+        zlo = np.empty(n)
+        zhi = np.empty(n)
+        for i in range(n):
+            zlo[i] = xyz_s[i, 2] - 0.5 * lwh[i, 2]
+            zhi[i] = xyz_s[i, 2] + 0.5 * lwh[i, 2]
+        _kernel_height(boxes, zlo, zhi, segs, cb, sb, in_fov, vis, fov)
+    else:
+        _kernel(boxes, segs, cb, sb, in_fov, vis, fov)
     return xyz_s, yaw_s, r, vis, fov
 
 
 def sensor_frame_visibility(xyz, lwh, yaw, ego_pose, segments_world, n_bins: int = 1440,
-                            fov_deg: float = 360.0):
+                            fov_deg: float = 360.0, fov_centre_deg: float = 0.0,
+                            heights: bool = False):
     """Truth boxes (world) seen from the ego's LiDAR (4x4 LiDAR->world pose): returns
-    (xyz (N,3) and yaw (N,) in the LiDAR frame, BEV range (N,) [m], visible, in_fov)."""
+    (xyz (N,3) and yaw (N,) in the LiDAR frame, BEV range (N,) [m], visible, in_fov).
+    heights: the LiDAR sees over lower boxes (else BEV: every box occludes to the sky)."""
     f = np.float64
     return _sensor_frame_kernel(
         np.ascontiguousarray(xyz, f).reshape(-1, 3), np.ascontiguousarray(lwh, f).reshape(-1, 3),
         np.ascontiguousarray(yaw, f).reshape(-1), np.ascontiguousarray(ego_pose, f),
-        np.ascontiguousarray(segments_world, f).reshape(-1, 4), *_bins(int(n_bins), fov_deg))
+        np.ascontiguousarray(segments_world, f).reshape(-1, 4),
+        *_bins(int(n_bins), float(fov_deg), float(fov_centre_deg)), bool(heights))
 
 
 @functools.lru_cache(maxsize=16)
-def _bins(n_bins: int, fov_deg: float):
-    """cos, sin of the bin-centre angles and their in-FOV mask (cached: trig per bin)."""
+def _bins(n_bins: int, fov_deg: float, fov_centre_deg: float = 0.0):
+    """cos, sin of the bin-centre angles and their in-FOV mask (cached: trig per bin); the
+    field of view is fov_deg wide around the bearing fov_centre_deg (CCW from +x)."""
     ang = -math.pi + (np.arange(n_bins) + 0.5) * (2.0 * math.pi / n_bins)
-    return np.cos(ang), np.sin(ang), np.abs(ang) <= math.radians(fov_deg) / 2.0 + 1e-12
+    off = (ang - math.radians(fov_centre_deg) + math.pi) % (2.0 * math.pi) - math.pi
+    return np.cos(ang), np.sin(ang), np.abs(off) <= math.radians(fov_deg) / 2.0 + 1e-12
 
 
 def polygon_segments(polygons) -> np.ndarray:

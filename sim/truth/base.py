@@ -10,6 +10,7 @@ A source factory is registered by name and called as
     factory(settings: dict, *, where: str, seed: int, dt: float, n_frames: int) -> TruthSource
 where `settings` is the scenario's `source:` mapping minus `name`, and `where` is the
 scenario file's path for error messages (raise sim.errors.ConfigError(where, "source.<field>", ...)).
+A source named in OWN_LENGTH (a recorded sequence) also takes n_frames=None: its whole length.
 """
 from __future__ import annotations
 
@@ -38,7 +39,11 @@ SOURCES: dict[str, SourceFactory | str] = {
     "scripted": "sim.truth.scripted:make_source",
     "sumo": "sim.truth.sumo:make_source",
     "highway": "sim.truth.highway:make_source",
+    "kitti": "sim.truth.kitti:make_source",
 }
+# sources with a length of their own: a scenario's `duration: null` calls their factory with
+# n_frames=None, and the source's `native_frames` is the run's frame count
+OWN_LENGTH = {"kitti"}
 
 
 def register_source(name: str, factory: SourceFactory | str) -> None:

@@ -42,6 +42,10 @@ KIND_DEFAULTS: dict[str, tuple[tuple[float, float, float], str]] = {
     "truck":      ((12.0, 2.5, 3.6), "Truck"),
     "bus":        ((12.0, 2.55, 3.2), "Tram"),  # KITTI has no bus class; Tram is its long vehicle
     "motorcycle": ((2.2, 0.8, 1.5), "Misc"),
+    # occluders only: never detected, never evaluated
+    "pedestrian": ((0.8, 0.6, 1.75), "Pedestrian"),
+    "cyclist":    ((1.8, 0.6, 1.7), "Cyclist"),
+    "other":      ((2.5, 1.2, 1.5), "Misc"),
 }
 assert set(KIND_DEFAULTS) == set(KINDS)
 
