@@ -36,6 +36,7 @@ import yaml
 from robmot.types import Tracks
 from sim.errors import UserError
 from sim.frames import KINDS, SensorFrame, TruthFrame
+from sim.replay import replay_of
 from sim.scenario import Scenario, _plain
 
 SEQUENCE = "0000"
@@ -158,6 +159,9 @@ def run_scenario(scenario: Scenario, out_dir=None, tracker=None, *, use_cache: b
     occluders = all_occluders(scenario, truth)
     sensor_model = make_sensor(scenario, occluders)
     if tracks_from is not None:
+        if scenario.source_name == "kitti":
+            raise UserError("--tracks-from: a KITTI replay's truth is the label file; score "
+                            "another tool's tracks with `robmot eval DIR --split NNNN`")
         name, trk = "external", None
     else:
         name, trk = make_run_tracker(scenario, tracker)
@@ -181,12 +185,15 @@ def run_scenario(scenario: Scenario, out_dir=None, tracker=None, *, use_cache: b
 
     t1 = time.perf_counter()
     metrics = _metrics(truth.frames, sensor_frames, history, name, scenario.seed)
+    replay = replay_of(scenario)          # a KITTI replay: scored by robmot eval too
+    if replay is not None:
+        metrics["kitti"] = score_replay(replay, truth.frames, sensor_frames, history)
     timings["metrics"] = time.perf_counter() - t1
 
     config = run_config(scenario, name, trk, truth)
     if out_dir is not None:
         t1 = time.perf_counter()
-        write_run(out_dir, truth.frames, sensor_frames, history, metrics, config)
+        write_run(out_dir, truth.frames, sensor_frames, history, metrics, config, replay)
         timings["write"] = time.perf_counter() - t1
     timings["total"] = time.perf_counter() - t0
     return RunResult(scenario=scenario, tracker_name=name, truth=truth.frames,
@@ -235,7 +242,9 @@ def _check_out_dir(out_dir: Path) -> None:
                             "choose another folder")
 
 
-def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict) -> None:
+def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict,
+              replay=None) -> None:
+    """The run folder; a KITTI replay (sim.replay) is written as its sequence's files."""
     _check_out_dir(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = out_dir.parent / f".{out_dir.name}.tmp-{os.getpid()}"
@@ -245,10 +254,14 @@ def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict)
         for sub in ("truth", "detections", "detections_meta", "tracks"):
             (tmp / sub).mkdir(parents=True)
         poses = np.stack([f.ego_pose for f in truth])
-        write_truth(tmp / "truth" / f"{SEQUENCE}.txt", truth, sensor, poses)
-        write_detections(tmp / "detections" / f"{SEQUENCE}.txt",
-                         tmp / "detections_meta" / f"{SEQUENCE}.txt", sensor)
-        write_tracks(tmp / "tracks" / f"{SEQUENCE}.txt", tracks, poses)
+        seq = SEQUENCE if replay is None else replay.sequence
+        if replay is None:
+            write_truth(tmp / "truth" / f"{seq}.txt", truth, sensor, poses)
+        else:
+            replay.write_truth(tmp / "truth" / f"{seq}.txt")
+        write_detections(tmp / "detections" / f"{seq}.txt",
+                         tmp / "detections_meta" / f"{seq}.txt", sensor, replay)
+        write_tracks(tmp / "tracks" / f"{seq}.txt", tracks, poses, sensor, replay)
         (tmp / "metrics.json").write_text(
             json.dumps(metrics, indent=2, sort_keys=True, allow_nan=False) + "\n")
         (tmp / "config.yaml").write_text(
@@ -298,15 +311,18 @@ def write_truth(path: Path, truth, sensor, poses) -> None:
                  occluded=occlusion_level(_cat([s.visible for s in sensor])))
 
 
-def write_detections(path: Path, meta_path: Path, sensor) -> None:
+def write_detections(path: Path, meta_path: Path, sensor, replay=None) -> None:
     from sim.io.kitti import write_atomic
     from sim.io.kitti import write_detections as write_kitti_detections
 
     frame = _cat([np.full(len(s.detections), i, np.int64) for i, s in enumerate(sensor)],
                  dtype=np.int64)
     d = [s.detections for s in sensor]
-    write_kitti_detections(path, frame, _cat([x.xyz for x in d], (3,)), _cat([x.lwh for x in d], (3,)),
-                           _cat([x.yaw for x in d]), _cat([x.score for x in d]))
+    xyz, lwh, yaw = _cat([x.xyz for x in d], (3,)), _cat([x.lwh for x in d], (3,)), \
+        _cat([x.yaw for x in d])
+    cam = {} if replay is None else {"calib": replay.calib,
+                                     "bbox2d": replay.boxes2d(xyz, lwh, yaw)}
+    write_kitti_detections(path, frame, xyz, lwh, yaw, _cat([x.score for x in d]), **cam)
     cols = np.column_stack([frame, _cat([s.truth_id for s in sensor], dtype=np.int64),
                             _cat([s.origin for s in sensor], dtype=np.int64),
                             _cat([s.ghost_id for s in sensor], dtype=np.int64)]).astype(np.int64)
@@ -315,15 +331,42 @@ def write_detections(path: Path, meta_path: Path, sensor) -> None:
     write_atomic(meta_path, (header + body).encode())
 
 
-def write_tracks(path: Path, tracks, poses) -> None:
+def write_tracks(path: Path, tracks, poses, sensor=None, replay=None) -> None:
     from sim.io.kitti import write_tracking
 
     rep = [t.take(t.reported) for t in tracks]
     frame = _cat([np.full(len(r), i, np.int64) for i, r in enumerate(rep)], dtype=np.int64)
     score = _cat([r.certainty for r in rep])
-    write_tracking(path, frame, _cat([r.ids for r in rep], dtype=np.int64), "Car",
-                   _cat([r.xyz for r in rep], (3,)), _cat([r.lwh for r in rep], (3,)),
-                   _cat([r.yaw for r in rep]), score=np.nan_to_num(score), poses=poses)
+    xyz, lwh, yaw = _cat([r.xyz for r in rep], (3,)), _cat([r.lwh for r in rep], (3,)), \
+        _cat([r.yaw for r in rep])
+    cam = {} if replay is None else {"calib": replay.calib,
+                                     "bbox2d": _track_boxes2d(rep, sensor, replay)}
+    write_tracking(path, frame, _cat([r.ids for r in rep], dtype=np.int64), "Car", xyz, lwh, yaw,
+                   score=np.nan_to_num(score), poses=poses, **cam)
+
+
+def _track_boxes2d(rep, sensor, replay) -> np.ndarray:
+    """A replay's reported rows' 2D boxes as `robmot track` writes them by default: the
+    matched detection's own (projected) box; a coasting row's own box projected. The ego is
+    at the identity in a replay, so world = LiDAR frame."""
+    out = []
+    for r, s in zip(rep, sensor):
+        own = r.det_index >= 0
+        xyz, lwh, yaw = r.xyz.copy(), r.lwh.copy(), r.yaw.copy()
+        d = r.det_index[own]
+        xyz[own], lwh[own], yaw[own] = s.detections.xyz[d], s.detections.lwh[d], s.detections.yaw[d]
+        out.append(replay.boxes2d(xyz, lwh, yaw))
+    return _cat(out, (4,))
+
+
+def score_replay(replay, truth, sensor, tracks) -> dict:
+    """robmot eval of a replay's reported tracks (written to a temporary folder)."""
+    import tempfile
+
+    poses = np.stack([f.ego_pose for f in truth])
+    with tempfile.TemporaryDirectory(prefix="robmot-replay-") as tmp:
+        write_tracks(Path(tmp) / f"{replay.sequence}.txt", tracks, poses, sensor, replay)
+        return replay.evaluate(Path(tmp))
 
 
 # --------------------------------------------------------------------------------------------

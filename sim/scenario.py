@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -286,7 +287,8 @@ def parse_override(text: str):
                                               "e.g. noise.sigma_scale=2")
     key, raw = (s.strip() for s in text.split("=", 1))
     try:
-        value = yaml.safe_load(raw) if raw else None
+        # a number with leading zeros is a name (KITTI sequence 0012), not YAML 1.1's octal 10
+        value = raw if re.fullmatch(r"0\d+", raw) else yaml.safe_load(raw) if raw else None
     except yaml.YAMLError:
         raise ConfigError("--set", key, "a YAML value (number, true/false, string, [list])",
                           raw) from None

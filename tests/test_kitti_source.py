@@ -57,7 +57,8 @@ def test_camera_fov_from_p2_and_image_width():
     assert 81 < width < 82 and abs(centre) < 1
     view = src.sensor_view()
     assert view["range_max"] == 80.0 and view["fov_deg"] == pytest.approx(width, abs=1e-4)
-    assert source("0014").camera.image_size == (1224, 369)   # a narrower KITTI image
+    assert source("0014").camera.image_size == (1224, 370)   # a narrower KITTI image
+    assert source("0012").camera.image_size == (1242, 375)   # its labels stop at row 272
 
 
 def test_scenario_duration_null_is_the_sequence_length():

@@ -21,8 +21,8 @@ differences of a track's centre). Every real-KITTI figure of this project runs s
 
 The source also states what a KITTI labeller saw, for a sensor with `view: source`
 (sim/sensor/config.py): the left colour camera's horizontal field of view in the LiDAR frame,
-from P2 and the image width (the labels' right-most 2D box edge: KITTI images are 1224–1242 px
-wide), and the range of the farthest labelled vehicle.
+from P2 and the image width (KITTI's image size for the camera's focal length: the calibration
+files do not state it), and the range of the farthest labelled vehicle.
 """
 from __future__ import annotations
 
@@ -44,6 +44,10 @@ KITTI_KINDS = {"Car": "car", "Van": "van", "Truck": "truck", "Tram": "bus",
                "Pedestrian": "pedestrian", "Person_sitting": "pedestrian", "Person": "pedestrian",
                "Cyclist": "cyclist", "Misc": "other"}
 RANGE_STEP = 10.0   # [m] the stated range is the farthest labelled vehicle, rounded up to this
+# KITTI's image size per recording day, by the left colour camera's focal length P2[0,0]: the
+# calibration files do not state it (KITTI tracking images are 1224-1242 x 370-376 px)
+IMAGE_SIZES = {721.5377: (1242, 375), 707.0493: (1224, 370), 718.3351: (1238, 374),
+               718.856: (1241, 376)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,10 +97,7 @@ class KittiSource:
             raise UserError(f"{self.calib_file}: a KITTI replay needs the camera matrix P2")
         self.native_frames = self.labels.n_frames
         self.n_frames = self.native_frames if n_frames is None else n_frames
-        box = self.labels.bbox2d
-        size = (int(math.ceil(box[:, 2].max())), int(math.ceil(box[:, 3].max()))) if len(box) \
-            else (1242, 375)
-        self.camera = Camera(calib, size)
+        self.camera = Camera(calib, image_size(calib, self.labels.bbox2d))
         self.occluders: list[np.ndarray] = []
 
     # -- what the labeller saw -----------------------------------------------------------------
@@ -145,6 +146,19 @@ class KittiSource:
             yield TruthFrame(frame=f, t=round(f * DT, 10), ids=b["ids"][k].astype(np.int64),
                              xyz=b["xyz"][k], lwh=b["lwh"][k], yaw=b["yaw"][k],
                              velocity=b["velocity"][k], kind=b["kind"][k], ego_pose=pose.copy())
+
+
+def image_size(calib, label_boxes: np.ndarray) -> tuple[int, int]:
+    """(width, height) [px] of a sequence's images: KITTI's size for the camera's focal length,
+    else the labels' extent (their 2D boxes reach the last pixel row and column)."""
+    f = round(float(calib.P2[0, 0]), 4)
+    for focal, size in IMAGE_SIZES.items():
+        if abs(f - focal) < 1e-3:
+            return size
+    if not len(label_boxes):
+        return 1242, 375
+    return (int(math.floor(label_boxes[:, 2].max())) + 1,
+            int(math.floor(label_boxes[:, 3].max())) + 1)
 
 
 def _velocity(frame: np.ndarray, ids: np.ndarray, xy: np.ndarray) -> np.ndarray:

@@ -68,9 +68,10 @@ def run_occluders(result) -> list[np.ndarray]:
 
 def _check_same(run_dir: Path, result) -> None:
     """The re-simulation must reproduce the folder's reported tracks (else code or cache changed)."""
-    path = run_dir / "tracks" / "0000.txt"
-    if not path.is_file():
+    files = sorted((run_dir / "tracks").glob("*.txt"))   # 0000.txt, or a replay's NNNN.txt
+    if not files:
         return
+    path = files[0]
     lines = sum(1 for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#"))
     reported = sum(int(t.reported.sum()) for t in result.tracks)
     if lines != reported:

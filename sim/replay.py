@@ -1,0 +1,87 @@
+"""Run folders of KITTI replays (`source: {name: kitti}`): files a real detector's would be.
+
+A replay's run folder is a normal run folder (sim/runner.py) with three differences, so that
+`robmot track` and `robmot eval` treat it exactly as they treat a real detector's files:
+
+- files are named by the KITTI sequence (`truth/0001.txt`, `detections/0001.txt`,
+  `detections_meta/0001.txt`, `tracks/0001.txt`), not 0000;
+- boxes are written in the sequence's real camera coordinates (its calibration, not the
+  identity camera), each with its 2D box: the 3D box's 8 corners through P2, min / max, clipped
+  to the image (corners nearer than 0.1 m to the camera plane are moved onto that plane), as
+  the 3D detectors' own 2D boxes are made;
+- `truth/NNNN.txt` is the sequence's label file itself, DontCare regions and all, and
+  `metrics.json` gains `kitti`: the official KITTI evaluation (`robmot eval`, Car, 2D IoU) of
+  the run's tracks on that sequence, beside the testbed's own BEV metrics.
+
+    robmot run kitti_replay --seed 0 --out runs/r1
+    robmot track runs/r1/detections out/r1 --preset casa --calib data/kitti/calib
+    robmot eval out/r1 --split 0001
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+NEAR_PLANE = 0.1   # [m] corners closer to the camera plane are projected from this depth
+
+
+@dataclass(frozen=True, eq=False)
+class Replay:
+    """Where a replay's files go and how its boxes are written."""
+
+    sequence: str
+    labels_file: Path
+    calib_dir: Path
+    calib: object                 # sim.io.kitti.Calib with P2
+    image_size: tuple[int, int]   # (width, height) [px]
+
+    def boxes2d(self, xyz, lwh, yaw) -> np.ndarray:
+        """(K,4) x1 y1 x2 y2 [px] of LiDAR-frame boxes (centres), clipped to the image."""
+        return image_boxes(xyz, lwh, yaw, self.calib, self.image_size)
+
+    def write_truth(self, path: Path) -> None:
+        from sim.io.kitti import read_bytes, write_atomic
+
+        write_atomic(path, read_bytes(self.labels_file))
+
+    def evaluate(self, tracks_dir: Path) -> dict:
+        """robmot eval of a folder holding NNNN.txt for this sequence (combined scores)."""
+        from sim.eval.kitti import KittiEvaluation
+
+        with KittiEvaluation(self.labels_file.parent, self.sequence, self.calib_dir) as ev:
+            res = ev.evaluate(tracks_dir)
+        return {"scoring": "robmot eval (TrackEval Kitti2DBox, Car, 2D IoU)",
+                "sequence": self.sequence, **res.combined.to_dict()}
+
+
+def replay_of(scenario) -> Replay | None:
+    """The Replay of a scenario whose source is kitti, else None."""
+    if scenario.source_name != "kitti":
+        return None
+    from sim.truth.kitti import make_source
+
+    src = make_source(dict(scenario.source_settings), where=scenario.where, seed=scenario.seed,
+                      dt=scenario.dt, n_frames=scenario.n_frames)
+    return Replay(src.sequence, src.labels_file, src.calib_file.parent, src.camera.calib,
+                  src.camera.image_size)
+
+
+def image_boxes(xyz, lwh, yaw, calib, image_size) -> np.ndarray:
+    """(K,4) 2D boxes of LiDAR-frame boxes: corners through P2, min / max, clipped to
+    [0, width - 1] × [0, height - 1] (as KITTI's labels and the detectors' files are)."""
+    from sim.io.camera import box_corners_cam, project
+    from sim.io.kitti import lidar_to_cam
+
+    xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
+    if xyz.shape[0] == 0:
+        return np.zeros((0, 4))
+    loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib)
+    corners = box_corners_cam(loc, hwl, ry)
+    corners[..., 2] = np.maximum(corners[..., 2], NEAR_PLANE)
+    uv = project(corners, calib.P2)
+    lo, hi = uv.min(axis=1), uv.max(axis=1)
+    w, h = image_size[0] - 1.0, image_size[1] - 1.0
+    return np.column_stack([np.clip(lo[:, 0], 0, w), np.clip(lo[:, 1], 0, h),
+                            np.clip(hi[:, 0], 0, w), np.clip(hi[:, 1], 0, h)])
