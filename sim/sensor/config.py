@@ -40,6 +40,10 @@ class SensorConfig:
     occlusion: str = "bev"         # "bev": heights ignored (every box occludes to the sky);
                                    # "height": the LiDAR sees over lower boxes (sim/sensor/
                                    # visibility.py)
+    detect_hidden: bool = False    # detect boxes the geometry calls hidden at a fitted
+                                   # profile's rate for such labelled boxes: for replays, whose
+                                   # every labelled box the labeller saw; elsewhere hidden is
+                                   # hidden
     min_visible: float = 0.1       # evaluable needs visible fraction >= this  [0..1]
     n_bins: int = 1440             # angular bins of the BEV depth buffer over 360°  [count]
     p_max: float = 0.95            # detection probability, near and fully visible  [0..1]
@@ -69,32 +73,36 @@ class SensorConfig:
 
 @dataclass(frozen=True)
 class NoiseConfig:
-    """Noise layers over the perfect sensor, on one detector profile's native score scale."""
+    """Noise layers over the perfect sensor, on one detector profile's native score scale.
 
-    profile: str = "casa"               # one of PROFILES: casa|pointrcnn|pvrcnn|virconv|second
+    A field left null takes the profile's value: a fitted profile's (sim/sensor/fitted.py), or
+    for the older score-histogram profiles the fixed value in LEGACY_DEFAULTS."""
+
+    profile: str = "casa"               # a built-in name (PROFILES) or a profile file path
     # --- Gaussian box jitter (LiDAR-frame axes, as the paper measured D_t) ---------------
     sigma_scale: float = 1.0            # multiplies σx, σy (variance by sigma_scale²)  [x]
     sigma_x: float | None = None        # σ along LiDAR x at range 0; None: sqrt(D_t σx²)  [m]
     sigma_y: float | None = None        # σ along LiDAR y at range 0; None: sqrt(D_t σy²)  [m]
-    sigma_range_k: float = 0.0          # σ(r) = σ0·(1 + k·r); 0 = constant D_t (paper)  [1/m]
-    sigma_z: float = 0.05               # centre height jitter  [m]
-    size_sigma_rel: float = 0.03        # l, w, h jitter relative to the true size  [fraction]
-    yaw_sigma: float = 0.03             # heading jitter  [rad]
-    yaw_flip_prob: float = 0.0          # probability a box's heading is reported reversed
+    sigma_range_k: float = 0.0          # σ(r) = σ0·(1 + k·r) on top of the profile's  [1/m]
+    sigma_z: float | None = None        # centre height jitter  [m]
+    size_sigma_rel: float | None = None  # l, w, h jitter relative to the true size  [fraction]
+    yaw_sigma: float | None = None      # heading jitter  [rad]
+    yaw_flip_prob: float | None = None  # probability a box's heading is reported reversed
     # --- detection and score -------------------------------------------------------------
     miss_rate: float = 0.0              # extra miss probability on top of sensor p_det  [0..1]
-    score_visibility_slope: float = 1.5  # probit shift of the score level per unit visible
-                                         # fraction (half hidden: -0.75)  [probit]
+    score_visibility_slope: float | None = None  # probit shift of the score level per unit
+                                        # visible fraction (half hidden: −slope/2)  [probit]
     score_range_slope: float | None = None  # probit shift per metre; None: profile's fit [1/m]
     score_range_ref: float | None = None    # range of zero shift; None: profile's fit  [m]
-    # --- ghost tracks: intermittent low-moderate-score sequences where no vehicle is ------
-    ghost_birth_rate: float = 0.1       # new ghost sequences per frame (Poisson mean)  [1/frame]
-    ghost_lifetime: float = 12.0        # mean sequence length (geometric)  [frames]
-    ghost_min_lifetime: int = 4         # shortest sequence  [frames]
-    ghost_appear_prob: float = 0.6      # per-frame probability a live ghost is reported  [0..1]
+    # --- ghost tracks: intermittent false sequences where no vehicle is --------------------
+    ghost_birth_rate: float | None = None  # new ghost sequences per frame (Poisson)  [1/frame]
+    ghost_lifetime: float | None = None  # mean sequence length (min + geometric); None: the
+                                        # fitted length histogram  [frames]
+    ghost_min_lifetime: int | None = None  # shortest sequence (with ghost_lifetime)  [frames]
+    ghost_appear_prob: float | None = None  # a live ghost is reported in a frame  [0..1]
     ghost_speed_max: float = 1.0        # ghost speed ~ U(0, this), random heading  [m/s]
-    ghost_score_band: tuple[float, float] = (0.0, 0.4)  # levels of the profile's TRUE score
-                                        # table ghosts draw from (low to moderate)  [0..1]
+    ghost_score_band: tuple[float, float] | None = None  # levels of the ghost score table
+                                        # (older profiles: of the TRUE table)  [0..1]
     ghost_min_gap: float = 4.0          # births closer than this to a vehicle are dropped  [m]
     # --- single-frame clutter --------------------------------------------------------------
     clutter_rate: float | None = None   # false boxes per frame (Poisson mean); None: the
@@ -102,34 +110,54 @@ class NoiseConfig:
     clutter_score_band: tuple[float, float] = (0.0, 1.0)  # levels of the FALSE table  [0..1]
     false_min_range: float = 3.0        # ghosts and clutter are placed beyond this range  [m]
     # --- duplicate boxes near real vehicles -------------------------------------------------
-    duplicate_prob: float = 0.02        # probability a detection gets a duplicate  [0..1]
-    duplicate_offset: float = 0.6       # σ of the duplicate's BEV offset  [m]
-    duplicate_score_factor: float = 0.6  # duplicate score level = original level × this  [x]
+    duplicate_prob: float | None = None  # probability a detection gets a duplicate  [0..1]
+    duplicate_offset: float | None = None  # σ of the duplicate's BEV offset  [m]
+    duplicate_score_factor: float = 0.6  # older profiles: duplicate level = original × this
 
     def __post_init__(self):
         from sim.sensor.profiles import PROFILES
 
-        _need(self.profile in PROFILES, "profile", f"one of {'|'.join(PROFILES)}", self.profile)
+        _need(self.profile in PROFILES or str(self.profile).endswith((".yaml", ".yml")),
+              "profile", f"one of {'|'.join(PROFILES)} or a profile file (.yaml)", self.profile)
         for name in ("sigma_scale", "sigma_range_k", "sigma_z", "size_sigma_rel", "yaw_sigma",
                      "ghost_birth_rate", "ghost_speed_max", "ghost_min_gap", "false_min_range",
-                     "duplicate_offset", "duplicate_score_factor"):
-            _need(getattr(self, name) >= 0, name, ">= 0", getattr(self, name))
-        for name in ("sigma_x", "sigma_y", "clutter_rate", "score_range_ref"):
+                     "duplicate_offset", "duplicate_score_factor", "sigma_x", "sigma_y",
+                     "clutter_rate", "score_range_ref"):
             v = getattr(self, name)
-            _need(v is None or v >= 0, name, ">= 0 or null", v)
+            _need(v is None or v >= 0, name, ">= 0 (or null: the profile's)", v)
         for name in ("yaw_flip_prob", "miss_rate", "ghost_appear_prob", "duplicate_prob"):
             v = getattr(self, name)
-            _need(0 <= v <= 1, name, "a probability in [0, 1]", v)
-        _need(self.ghost_lifetime >= 1, "ghost_lifetime", ">= 1 [frames]", self.ghost_lifetime)
-        _need(1 <= self.ghost_min_lifetime <= self.ghost_lifetime, "ghost_min_lifetime",
-              f">= 1 and <= ghost_lifetime ({self.ghost_lifetime}) [frames]",
-              self.ghost_min_lifetime)
+            _need(v is None or 0 <= v <= 1, name, "a probability in [0, 1]", v)
+        if self.ghost_lifetime is not None:
+            _need(self.ghost_lifetime >= 1, "ghost_lifetime", ">= 1 [frames]",
+                  self.ghost_lifetime)
+        if self.ghost_min_lifetime is not None:
+            top = self.ghost_lifetime if self.ghost_lifetime is not None else \
+                LEGACY_DEFAULTS["ghost_lifetime"]
+            _need(1 <= self.ghost_min_lifetime <= top, "ghost_min_lifetime",
+                  f">= 1 and <= ghost_lifetime ({top}) [frames]", self.ghost_min_lifetime)
         for name in ("ghost_score_band", "clutter_score_band"):
-            lo, hi = getattr(self, name)
-            _need(0 <= lo <= hi <= 1, name, "[lo, hi] with 0 <= lo <= hi <= 1", [lo, hi])
+            band = getattr(self, name)
+            if band is not None:
+                lo, hi = band
+                _need(0 <= lo <= hi <= 1, name, "[lo, hi] with 0 <= lo <= hi <= 1", [lo, hi])
+
+    def legacy(self) -> "NoiseConfig":
+        """The values the older score-histogram profiles use where a field is null."""
+        from dataclasses import replace
+
+        missing = {k: v for k, v in LEGACY_DEFAULTS.items() if getattr(self, k) is None}
+        return replace(self, **missing) if missing else self
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+# what the older score-histogram profiles (sim/sensor/profiles.py) use for a null field
+LEGACY_DEFAULTS = dict(sigma_z=0.05, size_sigma_rel=0.03, yaw_sigma=0.03, yaw_flip_prob=0.0,
+                       score_visibility_slope=1.5, ghost_birth_rate=0.1, ghost_lifetime=12.0,
+                       ghost_min_lifetime=4, ghost_appear_prob=0.6, ghost_score_band=(0.0, 0.4),
+                       duplicate_prob=0.02, duplicate_offset=0.6)
 
 
 # ----------------------------------------------------------------------------------------
@@ -203,5 +231,46 @@ def sensor_from_dict(d: dict | None, where: str, source=None) -> SensorConfig:
 
 
 def noise_from_dict(d: dict | None, where: str) -> NoiseConfig:
-    """The scenario's `noise:` mapping as a NoiseConfig (missing fields take defaults)."""
-    return _from_dict(NoiseConfig, d, where, "noise")
+    """The scenario's `noise:` mapping as a NoiseConfig (missing fields take defaults).
+
+    A profile that is not a built-in name is a file: absolute, or relative to the current
+    folder, the scenario file's folder or the repository (tried in that order); it is read and
+    checked here, and kept as a path relative to the repository when it lies inside it."""
+    cfg = _from_dict(NoiseConfig, d, where, "noise")
+    from sim.sensor.profiles import PROFILES
+
+    if cfg.profile not in PROFILES:
+        from dataclasses import replace
+
+        from sim.sensor.fitted import read_profile
+
+        path = resolve_profile_path(cfg.profile, where)
+        read_profile(path)                      # one error naming the file and the field
+        cfg = replace(cfg, profile=_shown_path(path))
+    return cfg
+
+
+def resolve_profile_path(name: str, where: str = ""):
+    """The profile file `name` names (see noise_from_dict); ConfigError when none exists."""
+    from pathlib import Path
+
+    from sim.scenario import REPO_ROOT
+
+    p = Path(name)
+    tries = [p] if p.is_absolute() else [Path.cwd() / p] + \
+        ([Path(where).parent / p] if where and not where.startswith("<") else []) + \
+        [REPO_ROOT / p]
+    for t in tries:
+        if t.is_file():
+            return t.resolve()
+    raise ConfigError(where or "<noise>", "noise.profile", "a built-in profile name or an "
+                      f"existing profile file (tried {', '.join(str(t) for t in tries)})", name)
+
+
+def _shown_path(path) -> str:
+    from sim.scenario import REPO_ROOT
+
+    try:
+        return str(path.relative_to(REPO_ROOT.resolve()))
+    except ValueError:
+        return str(path)

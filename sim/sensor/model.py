@@ -19,9 +19,11 @@ import numpy as np
 from robmot.types import Detections
 from sim.frames import N_VEHICLE_KINDS, ORIGIN_TRUE, SensorFrame, TruthFrame
 from sim.sensor.config import NoiseConfig, SensorConfig
+from sim.sensor.detector import FittedDetector
+from sim.sensor.fitted import FittedProfile
 from sim.sensor.noise import (GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Boxes, Clutter,
                              Duplicates, Ghosts, Jitter)
-from sim.sensor.profiles import PROFILES
+from sim.sensor.profiles import get_profile
 from sim.sensor.scores import detection_probability, true_scores
 from sim.sensor.visibility import polygon_segments, sensor_frame_visibility
 
@@ -36,9 +38,14 @@ class SensorModel:
         if not isinstance(seed, np.random.SeedSequence):
             seed = np.random.SeedSequence(seed)
         self.sensor, self.noise = sensor, noise
-        self.profile = PROFILES[noise.profile]
+        self.profile = get_profile(noise.profile)
         self.segments = polygon_segments(occluders)  # world frame (E,4)
         rngs = dict(zip(STAGES, (np.random.default_rng(s) for s in seed.spawn(len(STAGES)))))
+        self.fitted = (FittedDetector(sensor, noise, self.profile, rngs)
+                       if isinstance(self.profile, FittedProfile) else None)
+        if self.fitted is not None:
+            return
+        noise = self.noise = noise.legacy()      # a score-histogram profile's fixed values
         self._rng_detect, self._rng_score = rngs["detect"], rngs["score"]
         self.jitter = Jitter(noise, self.profile, rngs["jitter"])
         self.duplicates = Duplicates(noise, self.profile, rngs["duplicate"])
@@ -58,10 +65,12 @@ class SensorModel:
 
     def observe(self, truth: TruthFrame) -> SensorFrame:
         s, nz = self.sensor, self.noise
-        xyz, lwh, yaw, r, vis, _ = self.geometry(truth)
+        xyz, lwh, yaw, r, vis, in_fov = self.geometry(truth)
         n = xyz.shape[0]
         vehicle = np.asarray(truth.kind) < N_VEHICLE_KINDS    # the others only occlude
         evaluable = (vis >= s.min_visible) & (vis > 0) & vehicle   # vis is 0 beyond range_max
+        if self.fitted is not None:
+            return _frame(self.fitted(truth, xyz, lwh, yaw, r, vis, in_fov), vis, evaluable)
         # 2.-4. draws for every vehicle, then keep the detected ones
         p = detection_probability(r, vis, s) * (1.0 - nz.miss_rate) * vehicle
         hit = self._rng_detect.random(n) < p

@@ -55,8 +55,15 @@ def sigma0(profile: DetectorProfile, cfg: NoiseConfig) -> tuple[float, float]:
     return sx, sy
 
 
-def xy_sigma(profile: DetectorProfile, cfg: NoiseConfig, r: np.ndarray) -> np.ndarray:
-    """(M,2) per-axis σ of the position jitter at range r [m]: σ0·scale·(1 + k·r)."""
+def xy_sigma(profile, cfg: NoiseConfig, r: np.ndarray) -> np.ndarray:
+    """(M,2) per-axis σ of the position jitter at range r [m]: σ0·scale·(1 + k·r) (a fitted
+    profile: its own range model, sim.sensor.detector.xy_sigma)."""
+    from sim.sensor.fitted import FittedProfile
+
+    if isinstance(profile, FittedProfile):
+        from sim.sensor.detector import xy_sigma as fitted_xy_sigma
+
+        return fitted_xy_sigma(profile, cfg, r)
     sx, sy = sigma0(profile, cfg)
     grow = cfg.sigma_scale * (1.0 + cfg.sigma_range_k * r)
     return grow[:, None] * np.array([sx, sy])
@@ -66,6 +73,7 @@ class Jitter:
     """Gaussian box jitter: per-axis position σ (D_t), size, yaw, optional heading flips."""
 
     def __init__(self, cfg: NoiseConfig, profile: DetectorProfile, rng: np.random.Generator):
+        cfg = cfg.legacy()
         self.cfg, self.profile, self.rng = cfg, profile, rng
         self._z_size_yaw = np.array([cfg.sigma_z, cfg.size_sigma_rel, cfg.size_sigma_rel,
                                      cfg.size_sigma_rel, cfg.yaw_sigma])
@@ -100,7 +108,7 @@ class Duplicates:
     """A second, lower-score box near a detected vehicle (keeps the vehicle's truth_id)."""
 
     def __init__(self, cfg: NoiseConfig, profile: DetectorProfile, rng: np.random.Generator):
-        self.cfg, self.profile, self.rng = cfg, profile, rng
+        self.cfg, self.profile, self.rng = cfg.legacy(), profile, rng
 
     def __call__(self, det: Boxes, level: np.ndarray) -> Boxes:
         cfg, m = self.cfg, det.f.shape[0]
@@ -146,6 +154,7 @@ class Clutter:
 
     def __init__(self, sensor: SensorConfig, cfg: NoiseConfig, profile: DetectorProfile,
                  rng: np.random.Generator):
+        cfg = cfg.legacy()
         self.sensor, self.cfg, self.profile, self.rng = sensor, cfg, profile, rng
         self.rate = profile.false_per_frame if cfg.clutter_rate is None else cfg.clutter_rate
         self._f = np.zeros((0, 8))
@@ -192,6 +201,7 @@ class Ghosts:
 
     def __init__(self, sensor: SensorConfig, cfg: NoiseConfig, profile: DetectorProfile,
                  rng: np.random.Generator):
+        cfg = cfg.legacy()
         self.sensor, self.cfg, self.profile, self.rng = sensor, cfg, profile, rng
         self.state = np.zeros((0, self._COLS))
         self.ids = np.zeros(0, np.int64)

@@ -245,3 +245,13 @@ def _build() -> dict[str, DetectorProfile]:
 
 
 PROFILES: dict[str, DetectorProfile] = _build()
+
+
+def get_profile(name: str):
+    """A built-in profile by name, or a fitted profile file (a path, sim.sensor.fitted)."""
+    if name in PROFILES:
+        return PROFILES[name]
+    from sim.sensor.config import resolve_profile_path
+    from sim.sensor.fitted import read_profile
+
+    return read_profile(resolve_profile_path(name))

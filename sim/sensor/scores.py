@@ -29,7 +29,7 @@ def score_shift(r: np.ndarray, visible: np.ndarray, profile: DetectorProfile,
     """Probit shift of a true detection's score level for range r [m] and visible fraction."""
     slope = profile.range_slope if cfg.score_range_slope is None else cfg.score_range_slope
     ref = profile.range_ref if cfg.score_range_ref is None else cfg.score_range_ref
-    return slope * (r - ref) + cfg.score_visibility_slope * (visible - 1.0)
+    return slope * (r - ref) + cfg.legacy().score_visibility_slope * (visible - 1.0)
 
 
 def true_scores(u0: np.ndarray, r: np.ndarray, visible: np.ndarray, profile: DetectorProfile,

@@ -1,0 +1,439 @@
+"""The simulated detector of a fitted profile (sim/sensor/fitted.py): truth geometry in,
+detections out, each stage with its own generator (SensorModel hands them over).
+
+Per frame, for the truth boxes in the LiDAR frame (range r, visible fraction v, x, y, kind):
+
+  detect     p = P[range bin, visible bin] (the hidden column where v = 0, only when the
+             sensor detects hidden boxes) · σ((crop_x − |x|) / crop_scale) · [|y| ≤ crop_y]
+             · kind factor · (1 − miss_rate); detected when Φ(w) < p, w a per-object latent
+             normal that persists (a vehicle missed now is likely missed next)
+  score      Q_true(Φ(z + β_r (r − r_ref) + β_v (v − 1))), z a per-object persistent latent
+  jitter     x, y += sqrt(a + b r²)·(1 + k r)·Q_x(Φ(e_x)), Q_x the fitted, heavy-tailed
+             quantile table of the standardised error of the box's class (how low its score
+             level is, how visible it is: low-score boxes are the badly placed ones); z, l, w, h
+             (relative), yaw likewise; the seven latents e are per-object, persistent and
+             correlated (a Gaussian copula); heading flips
+  duplicate  a second box near a detected vehicle, scores from their own table
+  ghosts     runs of false boxes: births, a length from the fitted histogram, inner frames
+             shown with the appear probability (never more than max_gap missing in a row), a
+             per-run AR(1) score level, static or slowly moving in the world
+  clutter    single false boxes, placed and scored from their own histograms and table
+
+Every stage draws its numbers for every truth vehicle (or every false box) whatever the
+others do, so changing one knob leaves the other stages' draws alone. A per-object latent
+follows a vehicle by its truth id across frames (`Latents`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import expit, ndtr, ndtri
+
+from sim.frames import KIND_CODE, N_VEHICLE_KINDS, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, \
+    ORIGIN_GHOST, ORIGIN_TRUE
+from sim.sensor.config import NoiseConfig, SensorConfig
+from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place
+from sim.sensor.noise import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Y, Z, Boxes, \
+    wrap_angle
+from sim.sensor.profiles import quantile
+
+SENSOR_HEIGHT = 1.73   # [m] KITTI's Velodyne above the road (ghosts' world height)
+
+
+class Latents:
+    """Per-object latent standard normals, K channels kept by id across frames: each the sum
+    of a slow and a fast AR(1) (sim.sensor.fitted.Persistence), the channels' innovations
+    correlated by `corr` (K × K; the stationary correlation of two channels is `corr` exactly
+    when they persist alike). A new object draws from the stationary distribution; after a gap
+    of g frames each AR(1) moves on by ρ^g."""
+
+    def __init__(self, persistence, corr=None):
+        self.k = len(persistence)
+        self.w = np.array([p.weight_slow for p in persistence])
+        self.rho = np.array([[p.rho_slow for p in persistence], [p.rho_fast for p in persistence]])
+        self.chol = None if corr is None else np.linalg.cholesky(np.asarray(corr, np.float64))
+        self.ids = np.zeros(0, np.int64)
+        self.state = np.zeros((0, 2, self.k))
+        self.last = np.zeros(0, np.int64)
+
+    def step(self, ids: np.ndarray, frame: int, eps: np.ndarray) -> np.ndarray:
+        """(N,K) latents of `ids` at `frame` from fresh standard normals eps (N, 2K)."""
+        ids = np.asarray(ids, np.int64)
+        n, k = ids.size, self.k
+        eps = eps.reshape(n, 2, k)
+        if self.chol is not None:
+            eps = eps @ self.chol.T
+        new = eps.copy()
+        if self.ids.size and n:
+            i = np.minimum(np.searchsorted(self.ids, ids), self.ids.size - 1)
+            known = self.ids[i] == ids
+            g = np.maximum(frame - self.last[i[known]], 1)[:, None, None]
+            r = self.rho[None] ** g
+            # s_t = ρ^g s_{t−g} + sqrt(1 − ρ^{2g}) ε, for the slow and the fast part
+            new[known] = r * self.state[i[known]] + np.sqrt(1.0 - r * r) * eps[known]
+        keep = ~np.isin(self.ids, ids)
+        self.ids = np.concatenate([self.ids[keep], ids])
+        self.state = np.concatenate([self.state[keep], new])
+        self.last = np.concatenate([self.last[keep], np.full(n, frame, np.int64)])
+        order = np.argsort(self.ids, kind="stable")
+        self.ids, self.state, self.last = self.ids[order], self.state[order], self.last[order]
+        # w = sqrt(weight)·slow + sqrt(1 − weight)·fast
+        return np.sqrt(self.w) * new[:, 0] + np.sqrt(1.0 - self.w) * new[:, 1]
+
+
+def detection_probability(prof: FittedProfile, sensor: SensorConfig, r, vis, in_fov, xyz,
+                          kind) -> np.ndarray:
+    """(N,) P(detected) of truth boxes (sensor frame) under a fitted profile."""
+    d = prof.detection
+    ri = np.clip(np.searchsorted(d.range_edges_m, r, side="right") - 1, 0, len(d.range_edges_m) - 1)
+    vi = np.clip(np.searchsorted(d.visible_edges, vis, side="right") - 1, 0,
+                 len(d.visible_edges) - 1)
+    p = np.asarray(d.p)[ri, vi]
+    hidden = (vis <= 0) & (in_fov > 0) & (r <= sensor.range_max)
+    p = np.where(vis > 0, p, np.where(hidden & sensor.detect_hidden,
+                                       np.asarray(d.p_hidden)[ri], 0.0))
+    p = p * expit((d.crop_x_m - np.abs(xyz[:, 0])) / d.crop_scale_m) \
+        * (np.abs(xyz[:, 1]) <= d.crop_y_m)
+    return p * kind_factors(prof)[np.asarray(kind, np.int64)]
+
+
+def true_scores(prof: FittedProfile, r, vis, level) -> np.ndarray:
+    """Native scores at probability levels `level` from each box's (range bin, visible class)
+    quantile table."""
+    ts = prof.true_scores
+    ri = np.clip(np.searchsorted(ts.range_edges_m, r, side="right") - 1, 0, len(ts.range_edges_m) - 1)
+    vi = np.clip(np.searchsorted(ts.visible_edges, vis, side="right") - 1, 0,
+                 len(ts.visible_edges) - 1)
+    out = np.empty(len(level))
+    for i in range(len(ts.range_edges_m)):
+        for j in range(len(ts.visible_edges)):
+            m = (ri == i) & (vi == j)
+            if m.any():
+                out[m] = quantile(ts.quantiles[i][j], level[m])
+    return out
+
+
+def kind_factors(prof: FittedProfile) -> np.ndarray:
+    """Detection factor per kind code: car, parked, motorcycle 1; van, truck, bus fitted;
+    the kinds that only occlude 0."""
+    f = np.zeros(max(KIND_CODE.values()) + 1)
+    f[:N_VEHICLE_KINDS] = 1.0
+    for k, v in prof.detection.kinds.items():
+        f[KIND_CODE[k]] = v
+    return f
+
+
+class FittedDetector:
+    """Stages 2-7 of SensorModel.observe for a fitted profile."""
+
+    def __init__(self, sensor: SensorConfig, noise: NoiseConfig, profile: FittedProfile, rngs):
+        self.sensor, self.cfg, self.prof = sensor, noise, profile
+        self.rng = rngs
+        loc = profile.localisation
+        self.det_latent = Latents([profile.detection.persistence])
+        self.score_latent = Latents([profile.true_scores.persistence])
+        self.jitter_latent = Latents([loc.persistence_xy] * 2 + [loc.persistence_z]
+                                     + [loc.persistence_size] * 3 + [loc.persistence_yaw],
+                                     loc.correlation)
+        self.ghosts = FittedGhosts(sensor, noise, profile, rngs["ghost"])
+        self.clutter = FittedClutter(sensor, noise, profile, rngs["clutter"])
+
+    def __call__(self, truth, xyz, lwh, yaw, r, vis, in_fov) -> list[Boxes]:
+        cfg, prof, n = self.cfg, self.prof, xyz.shape[0]
+        ids, frame = np.asarray(truth.ids, np.int64), int(truth.frame)
+        # 2. detect
+        p = detection_probability(prof, self.sensor, r, vis, in_fov, xyz, truth.kind) \
+            * (1.0 - cfg.miss_rate)
+        w = self.det_latent.step(ids, frame, self.rng["detect"].standard_normal((n, 2)))[:, 0]
+        hit = ndtr(w) < p
+        # 3. score
+        z = self.score_latent.step(ids, frame, self.rng["score"].standard_normal((n, 2)))[:, 0]
+        level = ndtr(z + self.score_shift(r, vis))
+        f = np.empty((n, 8))
+        f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw
+        f[:, SCORE] = true_scores(prof, r, vis, level)
+        # 4. jitter
+        f = self.jitter(f, r, vis, level, ids, frame)
+        k = np.flatnonzero(hit)
+        idc = np.empty((k.size, 3), np.int64)
+        idc[:, TRUTH_ID], idc[:, ORIGIN], idc[:, GHOST_ID] = ids[k], ORIGIN_TRUE, -1
+        true = Boxes(f[k], idc)
+        # 5.-7.
+        dup = self.duplicates(true)
+        pose = np.asarray(truth.ego_pose, np.float64)
+        ghosts = self.ghosts(frame, float(truth.t), pose,
+                             np.asarray(truth.xyz, np.float64)[:, :2])
+        return [true, dup, ghosts, self.clutter()]
+
+    def score_shift(self, r, vis):
+        """Extra probit shift of the score level the knobs ask for (none by default):
+        score_range_slope·(r − score_range_ref) + score_visibility_slope·(v − 1)."""
+        cfg = self.cfg
+        shift = np.zeros_like(r)
+        if cfg.score_range_slope is not None:
+            shift += cfg.score_range_slope * (r - (cfg.score_range_ref or 0.0))
+        if cfg.score_visibility_slope is not None:
+            shift += cfg.score_visibility_slope * (vis - 1.0)
+        return shift
+
+    def xy_sigma(self, r) -> np.ndarray:
+        """(N,2) σ of the position error at range r [m]."""
+        return xy_sigma(self.prof, self.cfg, r)
+
+    def jitter(self, f, r, vis, level, ids, frame):
+        """Errors from the fitted quantile tables of each box's class (its score level and
+        visible fraction) at the levels Φ(e) of the per-object latents (x, y, z, l, w, h, yaw),
+        x and y times σ(r); a knob that is set replaces its tables by a Gaussian of that σ
+        (sigma_z, size_sigma_rel, yaw_sigma)."""
+        cfg, loc, n = self.cfg, self.prof.localisation, f.shape[0]
+        rng = self.rng["jitter"]
+        e = self.jitter_latent.step(ids, frame, rng.standard_normal((n, 14)))
+        flip = rng.random(n) < (loc.yaw_flip_prob if cfg.yaw_flip_prob is None
+                                else cfg.yaw_flip_prob)
+        u = ndtr(e)
+        si = np.clip(np.searchsorted(loc.level_edges, level, side="right") - 1, 0,
+                     len(loc.level_edges) - 1)
+        vi = np.clip(np.searchsorted(loc.visible_edges, vis, side="right") - 1, 0,
+                     len(loc.visible_edges) - 1)
+        err = np.empty((n, 7))
+        for i in range(len(loc.level_edges)):
+            for j in range(len(loc.visible_edges)):
+                m = (si == i) & (vi == j)
+                if m.any():
+                    for k, ch in enumerate(ERROR_CHANNELS):
+                        err[m, k] = quantile(loc.tables[ch][i][j], u[m, k])
+        out = f.copy()
+        sig = self.xy_sigma(r)
+        out[:, X] += sig[:, 0] * err[:, 0]
+        out[:, Y] += sig[:, 1] * err[:, 1]
+        out[:, Z] += err[:, 2] if cfg.sigma_z is None else cfg.sigma_z * e[:, 2]
+        for j in range(3):
+            rel = err[:, 3 + j] if cfg.size_sigma_rel is None else cfg.size_sigma_rel * e[:, 3 + j]
+            out[:, L + j] = np.maximum(f[:, L + j] * (1.0 + rel), 0.1)
+        dyaw = err[:, 6] if cfg.yaw_sigma is None else cfg.yaw_sigma * e[:, 6]
+        out[:, YAW] = wrap_angle(f[:, YAW] + dyaw + np.where(flip, math.pi, 0.0))
+        return out
+
+    def duplicates(self, det: Boxes) -> Boxes:
+        cfg, dp, m = self.cfg, self.prof.duplicates, det.f.shape[0]
+        rng = self.rng["duplicate"]
+        u = rng.random((m, 2))
+        n = rng.standard_normal((m, 3))
+        prob = dp.prob if cfg.duplicate_prob is None else cfg.duplicate_prob
+        k = np.flatnonzero(u[:, 0] < prob)
+        f = det.f[k]
+        off = dp.offset_sigma_m if cfg.duplicate_offset is None else cfg.duplicate_offset
+        f[:, X:Z] += off * n[k, :2]
+        f[:, YAW] = wrap_angle(f[:, YAW] + 0.1 * n[k, 2])
+        f[:, SCORE] = quantile(dp.scores, u[k, 1])
+        i = det.i[k]
+        i[:, ORIGIN] = ORIGIN_DUPLICATE
+        return Boxes(f, i)
+
+
+def xy_sigma(prof: FittedProfile, cfg: NoiseConfig, r) -> np.ndarray:
+    """(N,2) σ per LiDAR axis at range r: sqrt(a + b r²) (a from sigma_x / sigma_y when set),
+    times sigma_scale·(1 + sigma_range_k·r)."""
+    loc = prof.localisation
+    r = np.asarray(r, dtype=np.float64)
+    ax = loc.var_x_m2 if cfg.sigma_x is None else cfg.sigma_x ** 2
+    ay = loc.var_y_m2 if cfg.sigma_y is None else cfg.sigma_y ** 2
+    grow = cfg.sigma_scale * (1.0 + cfg.sigma_range_k * r)
+    return np.column_stack([np.sqrt(ax + loc.var_x_r2 * r * r),
+                            np.sqrt(ay + loc.var_y_r2 * r * r)]) * grow[:, None]
+
+
+def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=None) -> tuple:
+    """(xy (n,2) sensor frame, z (n,), lwh (n,3), keep (n,)) of false boxes from uniforms
+    u (n,7) and normals (inside u[:, 4:] mapped through Φ⁻¹): range bin and position in it,
+    bearing bin and position in it over the sensor's field of view, size, height."""
+    redges = np.asarray(pl.range_edges_m)
+    rc = np.concatenate([[0.0], np.cumsum(pl.range_p)])
+    rb = np.clip(np.searchsorted(rc, u[:, 0] * rc[-1], side="right") - 1, 0, len(pl.range_p) - 1)
+    frac = (u[:, 0] * rc[-1] - rc[rb]) / np.maximum(np.asarray(pl.range_p)[rb], 1e-12)
+    r = redges[rb] + np.clip(frac, 0, 1) * (redges[rb + 1] - redges[rb])
+    bc = np.concatenate([[0.0], np.cumsum(pl.bearing_p)])
+    nb = len(pl.bearing_p)
+    bb = np.clip(np.searchsorted(bc, u[:, 1] * bc[-1], side="right") - 1, 0, nb - 1)
+    bfrac = (u[:, 1] * bc[-1] - bc[bb]) / np.maximum(np.asarray(pl.bearing_p)[bb], 1e-12)
+    share = (bb + np.clip(bfrac, 0, 1)) / nb                   # 0 = right edge, 1 = left
+    fov = math.radians(sensor.fov_deg)
+    th = math.radians(sensor.fov_centre_deg) - fov / 2 + share * fov
+    g = ndtri(np.clip(u[:, 2:6], 1e-12, 1 - 1e-12))
+    lwh = np.maximum(np.asarray(pl.size_mean_m) + np.asarray(pl.size_sd_m) * g[:, :3], 0.3)
+    z = pl.z_mean_m + pl.z_sd_m * g[:, 3]
+    xy = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    keep = (r <= sensor.range_max) & (r >= r_min)
+    if crop is not None:           # the detector's crop holds for its false boxes too
+        keep &= (np.abs(xy[:, 0]) <= crop.crop_x_m) & (np.abs(xy[:, 1]) <= crop.crop_y_m)
+    return xy, z, lwh, keep
+
+
+def _fov_scale(sensor: SensorConfig, prof: FittedProfile) -> float:
+    return sensor.fov_deg / prof.false_boxes.fov_deg
+
+
+class FittedClutter:
+    """Single-frame false boxes (drawn BLOCK frames at a time, handed out frame by frame)."""
+
+    BLOCK = 256
+
+    def __init__(self, sensor, cfg: NoiseConfig, prof: FittedProfile, rng):
+        self.sensor, self.cfg, self.prof, self.rng = sensor, cfg, prof, rng
+        fb = prof.false_boxes
+        self.rate = fb.clutter_per_frame * _fov_scale(sensor, prof) \
+            if cfg.clutter_rate is None else cfg.clutter_rate
+        self._boxes, self._off, self._next = np.zeros((0, 8)), np.zeros(1, np.int64), 0
+
+    def _refill(self):
+        rng, fb = self.rng, self.prof.false_boxes
+        counts = rng.poisson(self.rate, self.BLOCK)
+        n = int(counts.sum())
+        u = rng.random((n, 8))
+        xy, z, lwh, keep = place(u, fb.clutter_place, self.sensor, self.cfg.false_min_range,
+                                 self.prof.detection)
+        f = np.empty((n, 8))
+        f[:, X:Z], f[:, Z], f[:, L:YAW] = xy, z, lwh
+        f[:, YAW] = (2 * u[:, 6] - 1) * np.pi
+        lo, hi = self.cfg.clutter_score_band
+        f[:, SCORE] = quantile(fb.clutter_scores, lo + (hi - lo) * u[:, 7])
+        frame_of = np.repeat(np.arange(self.BLOCK), counts)
+        f, frame_of = f[keep], frame_of[keep]
+        self._boxes = f
+        self._off = np.searchsorted(frame_of, np.arange(self.BLOCK + 1))
+        self._next = 0
+
+    def __call__(self) -> Boxes:
+        if self._next >= self._off.size - 1:
+            self._refill()
+        a, b = self._off[self._next], self._off[self._next + 1]
+        self._next += 1
+        return Boxes.false(self._boxes[a:b], ORIGIN_CLUTTER)
+
+
+class FittedGhosts:
+    """Ghost runs: born in view (from the fitted place histograms), static or slowly moving in
+    the world, a length from the fitted histogram, first and last frames shown, inner ones
+    with the appear probability (at most max_gap missing in a row), an AR(1) score level."""
+
+    def __init__(self, sensor, cfg: NoiseConfig, prof: FittedProfile, rng):
+        self.sensor, self.cfg, self.prof, self.rng = sensor, cfg, prof, rng
+        fb = prof.false_boxes
+        self.rate = fb.ghost_births_per_frame * _fov_scale(sensor, prof) \
+            if cfg.ghost_birth_rate is None else cfg.ghost_birth_rate
+        self.appear = np.array([c.appear_prob if cfg.ghost_appear_prob is None
+                                else cfg.ghost_appear_prob for c in fb.ghost_classes])
+        self.pers = fb.ghost_persistence
+        # state: x, y, z (world), vx, vy, l, w, h, yaw (world), z_score, frames left, misses,
+        # length class, slow and fast parts of the score level
+        self.state = np.zeros((0, 15))
+        self.ids = np.zeros(0, np.int64)
+        self.next_id = 0
+        self.t_last = None
+        self._births = np.zeros(0, np.int64)
+        self._half = math.radians(sensor.fov_deg) / 2
+        self._centre = math.radians(sensor.fov_centre_deg)
+
+    def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
+        cfg, fb = self.cfg, self.prof.false_boxes
+        if cfg.ghost_lifetime is not None:   # the knob: min + geometric with this mean
+            lo = 2 if cfg.ghost_min_lifetime is None else cfg.ghost_min_lifetime
+            extra = np.floor(np.log1p(-u[:, 0]) / math.log1p(
+                -1.0 / (max(cfg.ghost_lifetime - lo, 0) + 1)))
+            return (lo + np.maximum(extra, 0)).astype(np.int64)
+        length = np.zeros(u.shape[0], np.int64)
+        for ci, gc in enumerate(fb.ghost_classes):
+            m = cls == ci
+            c = np.cumsum(gc.lengths)
+            k = np.minimum(np.searchsorted(c, u[m, 0] * c[-1], side="right"), len(c) - 1)
+            ln = 2 + k
+            tail = k == len(c) - 1
+            mean_extra = gc.tail_mean - (len(c) + 1)
+            if tail.any() and mean_extra > 0:
+                q = 1.0 / (mean_extra + 1.0)      # geometric on 0, 1, ... with that mean
+                ln[tail] += np.floor(np.log1p(-u[m][tail, 1]) / math.log1p(-q)).astype(np.int64)
+            length[m] = ln
+        return length
+
+    def _born(self, pose, truth_xy):
+        cfg, rng = self.cfg, self.rng
+        if self._births.size == 0:
+            self._births = rng.poisson(self.rate, FittedClutter.BLOCK)
+        n = int(self._births[0])
+        self._births = self._births[1:]
+        if n == 0:
+            return
+        u = rng.random((n, 12))
+        classes = self.prof.false_boxes.ghost_classes
+        share = np.cumsum([c.share for c in classes])
+        cls = np.minimum(np.searchsorted(share, u[:, 9] * share[-1], side="right"),
+                         len(classes) - 1)
+        xy_s, z_s, lwh = np.zeros((n, 2)), np.zeros(n), np.zeros((n, 3))
+        keep = np.zeros(n, bool)
+        for ci, gc in enumerate(classes):
+            m = cls == ci
+            if m.any():
+                xy_s[m], z_s[m], lwh[m], keep[m] = place(u[m, :8], gc.place, self.sensor,
+                                                         cfg.false_min_range, self.prof.detection)
+        xy = xy_s @ pose[:2, :2].T + pose[:2, 3]
+        if truth_xy.shape[0]:
+            d2 = ((xy[:, None] - truth_xy[None]) ** 2).sum(axis=2)
+            keep &= d2.min(axis=1) >= cfg.ghost_min_gap ** 2
+        speed, head = cfg.ghost_speed_max * u[:, 8], 2 * np.pi * ((u[:, 8] * 7919.0) % 1.0)
+        length = self._length(u[:, 10:12], cls)
+        slow, fast = ndtri(np.clip(u[:, 6:8], 1e-9, 1 - 1e-9)).T
+        w = self.pers.weight_slow
+        new = np.column_stack([xy, pose[2, 3] + z_s, speed * np.cos(head), speed * np.sin(head),
+                               lwh, head, math.sqrt(w) * slow + math.sqrt(1 - w) * fast, length,
+                               np.zeros(n), cls, slow, fast])[keep]
+        self.state = np.vstack([self.state, new])
+        self.ids = np.concatenate([self.ids, self.next_id + np.arange(new.shape[0])])
+        self.next_id += new.shape[0]
+
+    def __call__(self, frame: int, t: float, pose: np.ndarray, truth_xy: np.ndarray) -> Boxes:
+        cfg, fb = self.cfg, self.prof.false_boxes
+        dt = 0.0 if self.t_last is None else t - self.t_last
+        self.t_last = t
+        if self.state.shape[0]:
+            live = self.state[:, 10] > 0
+            self.state, self.ids = self.state[live], self.ids[live]
+            self.state[:, 0:2] += dt * self.state[:, 3:5]
+        n_old = self.state.shape[0]
+        self._born(pose, truth_xy)
+        s, m = self.state, self.state.shape[0]
+        if m == 0:
+            return Boxes.false(np.zeros((0, 8)), ORIGIN_GHOST, np.zeros(0, np.int64))
+        u = self.rng.random(m)
+        g = self.rng.standard_normal((m, 4))
+        first = np.arange(m) >= n_old
+        last = s[:, 10] <= 1
+        if n_old:   # the score level moves on: each part p = ρ p + sqrt(1 − ρ²) ε
+            p = self.pers
+            for col, rho, k in ((13, p.rho_slow, 0), (14, p.rho_fast, 3)):
+                s[:n_old, col] = rho * s[:n_old, col] + math.sqrt(1 - rho ** 2) * g[:n_old, k]
+            s[:n_old, 9] = math.sqrt(p.weight_slow) * s[:n_old, 13] + \
+                math.sqrt(1 - p.weight_slow) * s[:n_old, 14]
+        shown = first | last | (u < self.appear[s[:, 12].astype(np.int64)]) | \
+            (s[:, 11] >= fb.max_gap)
+        s[:, 11] = np.where(shown, 0, s[:, 11] + 1)
+        s[:, 10] -= 1
+        # world -> sensor, in view only
+        d = s[:, 0:3] - pose[:3, 3]
+        loc = d @ pose[:3, :3]
+        r = np.hypot(loc[:, 0], loc[:, 1])
+        off = (np.arctan2(loc[:, 1], loc[:, 0]) - self._centre + np.pi) % (2 * np.pi) - np.pi
+        k = np.flatnonzero(shown & (r <= self.sensor.range_max) & (np.abs(off) <= self._half))
+        sig = xy_sigma(self.prof, cfg, r[k])
+        f = np.empty((k.size, 8))
+        f[:, X] = loc[k, 0] + sig[:, 0] * g[k, 1]
+        f[:, Y] = loc[k, 1] + sig[:, 1] * g[k, 2]
+        f[:, Z] = loc[k, 2]
+        f[:, L:YAW] = s[k, 5:8]
+        f[:, YAW] = wrap_angle(s[k, 8] - math.atan2(pose[1, 0], pose[0, 0]))
+        lo, hi = (0.0, 1.0) if cfg.ghost_score_band is None else cfg.ghost_score_band
+        lv = lo + (hi - lo) * ndtr(s[k, 9])
+        for c, gc in enumerate(fb.ghost_classes):
+            m = s[k, 12] == c
+            f[m, SCORE] = quantile(gc.scores, lv[m])
+        return Boxes.false(f, ORIGIN_GHOST, self.ids[k])
