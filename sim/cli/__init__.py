@@ -19,6 +19,7 @@ SUBCOMMANDS = {
     "eval": ("sim.cli.eval", "score KITTI tracking results on the KITTI labels (TrackEval)"),
     "reproduce": ("sim.cli.reproduce", "the paper's KITTI validation tables on the real detections"),
     "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
+    "fit-profile": ("sim.cli.fit_profile", "fit a detector profile from labels and detections"),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
     "study": ("sim.cli.study", "run a noise study (grid of runs) on a local pool or a Ray cluster"),

@@ -1,0 +1,126 @@
+"""Fit a detector profile from KITTI labels and a real detector's files (never fit on val).
+
+  robmot fit-profile --labels data/kitti/label_02 --detections data/kitti/detections/casa \\
+      --out casa.yaml                                   # split train-minus-val by default
+  robmot run kitti_replay --set noise.profile=casa.yaml --out runs/casa-0001
+
+Detections are matched to the labelled vehicles (Car, Van, Truck, Tram) frame by frame as
+`robmot calibrate` matches them (Hungarian on BEV centre distance, pairs within --gate m), and the
+profile holds what a tracker is sensitive to: P(detected | range, visible fraction) with the
+detector's crop and a persistence, the true-positive score distribution by range and
+visibility, D_t and its range dependence, size and yaw noise, false boxes a frame with their
+place and scores, their persistence (ghost runs: births, lengths, appear probability),
+duplicates. The numbers, and where they came from, are written as readable YAML
+(sim/sensor/fitted.py describes every field; sim/eval/fit_profile.py every fit). Bad input —
+no matched pairs, a sequence of the split without detections, unreadable files — is one line,
+exit 2.
+"""
+from __future__ import annotations
+
+import sys
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--labels", metavar="DIR", help="folder of KITTI label files (required "
+                   "unless --derive-virconv)")
+    p.add_argument("--detections", metavar="DIR",
+                   help="folder of the detector's KITTI files, same sequence names")
+    p.add_argument("--derive-virconv", metavar="PVRCNN.yaml", default=None,
+                   help="instead of fitting: derive VirConv's profile from a PV-RCNN profile "
+                        "(VirConv has no detections here; see sim/eval/fit_profile.py)")
+    p.add_argument("--calib", metavar="DIR", default=None,
+                   help="KITTI calib folder with P2 (default: the vendored data/kitti/calib)")
+    p.add_argument("--split", default="train-minus-val", metavar="SPLIT",
+                   help="sequences to fit on: train-minus-val (default), training, val or a "
+                        "list 0000,0002 (validate on others than you fit on)")
+    p.add_argument("--out", required=True, metavar="FILE.yaml", help="profile file to write")
+    p.add_argument("--name", default=None, help="profile name (default: the detections folder's)")
+    p.add_argument("--gate", type=float, default=2.0, metavar="M",
+                   help="largest BEV centre distance of a matched pair [m] (default 2.0)")
+    p.add_argument("--link-gate", type=float, default=1.5, metavar="M",
+                   help="false boxes of consecutive frames within this are one run [m] "
+                        "(default 1.5)")
+    p.add_argument("--max-gap", type=int, default=2, metavar="N",
+                   help="frames a run may miss between two of its boxes (default 2)")
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from sim.errors import UserError
+    from sim.eval.fit_profile import fit_profile
+    from sim.sensor.fitted import write_profile
+
+    out = Path(args.out)
+    if out.suffix not in (".yaml", ".yml"):
+        raise UserError(f"{out}: --out expected a .yaml file")
+    if args.derive_virconv:
+        from sim.eval.fit_profile import derive_virconv
+        from sim.sensor.fitted import read_profile
+
+        prof = derive_virconv(read_profile(args.derive_virconv))
+        write_profile(out, prof)
+        print(f"derived 'virconv' from {args.derive_virconv} -> {out}")
+        return 0
+    if not args.labels or not args.detections:
+        raise UserError("--labels and --detections are required (or --derive-virconv FILE)")
+    command = "robmot fit-profile " + " ".join(_shown_args(sys.argv[2:] if len(sys.argv) > 2
+                                                            else []))
+    prof, rep = fit_profile(args.labels, args.detections, args.calib, args.split, args.name,
+                            args.gate, args.link_gate, args.max_gap, command=command.strip())
+    write_profile(out, prof)
+    print(summary(prof, rep["seconds"], out))
+    return 0
+
+
+def _shown_args(argv):
+    """The command line as given, with paths shown relative to the repository when inside."""
+    from pathlib import Path
+
+    from sim.scenario import REPO_ROOT
+
+    out = []
+    for a in argv:
+        p = Path(a)
+        if p.is_absolute():
+            try:
+                a = str(p.resolve().relative_to(REPO_ROOT.resolve()))
+            except ValueError:
+                a = p.name
+        out.append(a)
+    return out
+
+
+def summary(prof, seconds: float, out) -> str:
+    d, ts, loc, fb = prof.detection, prof.true_scores, prof.localisation, prof.false_boxes
+    from sim.sensor.profiles import quantile
+
+    near, far = (quantile(ts.quantiles[i][-1], [0.1, 0.5, 0.9]) for i in (1, 5))
+    return "\n".join([
+        f"fitted '{prof.name}' on {prof.source['frames']} frames "
+        f"({len(prof.source['sequences'])} sequences, split {prof.source['split']}) in "
+        f"{seconds:.1f} s -> {out}",
+        f"  true positives {ts.pairs}; scores q10/50/90 of visible cars at 10-20 m "
+        f"{near[0]:.2f} / {near[1]:.2f} / {near[2]:.2f}, at 50-60 m {far[0]:.2f} / {far[1]:.2f} "
+        f"/ {far[2]:.2f}; persistence {_pers(ts.persistence)}",
+        f"  detection: crop |x| < {d.crop_x_m:.1f} m (scale {d.crop_scale_m:.2f} m), "
+        f"|y| < {d.crop_y_m:.0f} m; van {d.kinds['van']:.2f}, truck {d.kinds['truck']:.2f}, "
+        f"tram {d.kinds['bus']:.2f}; persistence {_pers(d.persistence)}",
+        f"  D_t {loc.dt_var_x:.4f} / {loc.dt_var_y:.4f} m² (x / y; a + b r²: "
+        f"{loc.var_x_m2:.4f} + {loc.var_x_r2:.2e} r², {loc.var_y_m2:.4f} + {loc.var_y_r2:.2e} r²)",
+        f"  false boxes a frame: clutter {fb.clutter_per_frame:.2f}, ghost runs born "
+        f"{fb.ghost_births_per_frame:.2f} (longest class: mean length "
+        f"{_mean_length(fb.ghost_classes[-1]):.0f} frames), in DontCare "
+        f"{fb.dontcare_per_frame:.2f}; duplicates {prof.duplicates.prob:.3f} per detection"])
+
+
+def _pers(p) -> str:
+    return f"corr {p.acf(1):.2f} / {p.acf(10):.2f} at 1 / 10 frames"
+
+
+def _mean_length(c) -> float:
+    import numpy as np
+
+    lengths = np.arange(2, 2 + len(c.lengths), dtype=float)
+    lengths[-1] = c.tail_mean
+    return float(np.dot(c.lengths, lengths))
