@@ -20,6 +20,7 @@ SUBCOMMANDS = {
     "reproduce": ("sim.cli.reproduce", "the paper's KITTI validation tables on the real detections"),
     "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
     "fit-profile": ("sim.cli.fit_profile", "fit a detector profile from labels and detections"),
+    "sim-to-real": ("sim.cli.sim_to_real", "the simulated detector against the real one on KITTI val"),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
     "study": ("sim.cli.study", "run a noise study (grid of runs) on a local pool or a Ray cluster"),

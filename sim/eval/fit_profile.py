@@ -80,6 +80,8 @@ class Observations:
     l_lwh: list = field(default_factory=list)
     l_yaw: list = field(default_factory=list)
     l_det: list = field(default_factory=list)          # matched detection (global index) or -1
+    l_occ: list = field(default_factory=list)          # KITTI occluded / truncated of the label
+    l_trunc: list = field(default_factory=list)
     # detections
     d_seq: list = field(default_factory=list)
     d_frame: list = field(default_factory=list)
@@ -124,6 +126,8 @@ def collect(labels_dir, det_dir, calib_dir, sequences, gate: float = 2.0) -> Obs
         d_order = np.argsort(dets.frame, kind="stable")
         d_cut = np.searchsorted(dets.frame[d_order], np.arange(src.native_frames + 1))
         dc_frame = lab.frame[dc_rows]
+        key = lab.frame.astype(np.int64) * (1 << 32) + lab.track_id
+        korder = np.argsort(key, kind="stable")
         for tf in src.frames():
             f = tf.frame
             veh = np.flatnonzero(np.isin(tf.kind, _VEHICLE_CODES))
@@ -174,6 +178,9 @@ def collect(labels_dir, det_dir, calib_dir, sequences, gate: float = 2.0) -> Obs
             obs.l_lwh.append(tf.lwh[veh])
             obs.l_yaw.append(tf.yaw[veh])
             obs.l_det.append(l_det)
+            rows = korder[np.searchsorted(key[korder], f * (1 << 32) + tf.ids[veh])]
+            obs.l_occ.append(lab.occluded[rows])
+            obs.l_trunc.append(lab.truncated[rows])
             n_lab += veh.size
             n_det += di.size
         obs.frames += src.native_frames

@@ -1,0 +1,366 @@
+"""reports/sim_to_real: the simulated detector against the real one (sim.eval.sim_to_real).
+
+`write_report(results, visibility, out_dir, command)` writes README.md and two figures; every
+number comes from `results` (deterministic for given seeds), every verdict from TARGETS.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from sim.eval.sim_to_real import (METRICS, RECALL_BINS, RUN_LENGTH_BINS, TARGETS, VARIANTS,
+                                  mean_ci, verdicts)
+
+NAMES = {"casa": "CasA", "pointrcnn": "PointRCNN", "pvrcnn": "PV-RCNN", "second": "SECOND"}
+PCT = {"HOTA", "MOTA", "DetA", "AssA", "LocA"}
+
+
+def _fmt(x, nd=2) -> str:
+    return "–" if x is None or (isinstance(x, float) and np.isnan(x)) else f"{x:.{nd}f}"
+
+
+def _val(arm, variant, metric) -> float:
+    v = arm.scores[variant][metric]
+    return 100 * v if metric in PCT else v
+
+
+def _sim(entry, variant, metric) -> tuple[float, float]:
+    return mean_ci([_val(a, variant, metric) for a in entry["sim"]])
+
+
+def _bin_label(lo, hi) -> str:
+    return f"{lo:g}+ m" if hi == float("inf") else f"{lo:g}–{hi:g} m"
+
+
+def _run_label(a, b) -> str:
+    return f"{a}" if a == b else (f"{a}+" if b > 10 ** 6 else f"{a}–{b}")
+
+
+def write_report(results: dict, visibility: dict | None, out_dir, command: str) -> Path:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    dets = list(results["detectors"])
+    lines = ["# Sim-to-real: the simulated detector against the real one on KITTI val", "",
+             f"Regenerate: `{command}` (replays, tracking and scoring of every seed; a few "
+             "minutes on 2 cores). Every number below is deterministic for these seeds.", ""]
+    lines += _conditions(results)
+    lines += ["", "![HOTA, real vs replayed](fig_hota.png)", ""]
+    lines += _certificate(results)
+    lines += _recall_table(results)
+    lines += ["", "![recall by range, real vs replayed](fig_recall.png)", ""]
+    lines += _missed(results)
+    for det in dets:
+        lines += _detector_section(det, results["detectors"][det])
+    if visibility is not None:
+        lines += _visibility_section(visibility)
+    (out_dir / "README.md").write_text("\n".join(lines) + "\n")
+    _fig_hota(results, out_dir / "fig_hota.png")
+    _fig_recall(results, out_dir / "fig_recall.png")
+    return out_dir / "README.md"
+
+
+# ----------------------------------------------------------------------------------------
+
+def _conditions(results) -> list[str]:
+    any_det = next(iter(results["detectors"].values()))
+    return [
+        "## Conditions", "",
+        f"- **Fit on train-minus-val, compare on {results['split']}**: each detector's profile "
+        "(`data/profiles/<detector>.yaml`, `robmot fit-profile`) was fitted on "
+        f"{len(any_det['fit_sequences'])} sequences ({', '.join(any_det['fit_sequences'])}); "
+        "the validation refuses a profile fitted on any sequence it scores. Val = "
+        f"{', '.join(any_det['sequences'])} (CasA's files lack 0019: CasA is compared on the "
+        "other ten).",
+        "- **Replay**: the `kitti_replay` scenario — the truth is each val sequence's labels "
+        "(LiDAR frame, no ego poses), the sensor sees the labelling camera's field of view "
+        "with height-aware occlusion and detects boxes the geometry calls hidden at the "
+        "fitted rate (every labelled box was visible to the labeller) — once per seed "
+        f"(seeds 0–{results['seeds'] - 1}); its detections are KITTI files with projected 2D "
+        "boxes.",
+        "- **Scored exactly as the real files**: the same `robmot track` (the detector's "
+        "appendix preset; `robmot` = the paper online, `robmot-code` = the authors' code "
+        "choices and their writing) and `robmot eval` (TrackEval Kitti2DBox, Car), and the "
+        "detector statistics with `robmot fit-profile`'s own matching (Hungarian, BEV centre "
+        "≤ 2 m, Car/Van/Truck/Tram labels; a false box is matched to none and lies outside "
+        "DontCare regions).",
+        "- Simulated values: mean over seeds ± the 95 % interval (Student t). Targets: "
+        f"|ΔHOTA| ≤ {TARGETS['HOTA']:g} and |ΔMOTA| ≤ {TARGETS['MOTA']:g} points per detector "
+        f"and variant, recall per range bin within {TARGETS['recall']:g}.",
+        "- **In-sample check**: one replay of the profile's own fit sequences against the real "
+        "detector on them, to tell what the model misses from what val does differently."]
+
+
+def _certificate(results) -> list[str]:
+    out = ["", "## The certificate: tracker scores, real vs replayed", "",
+           "| detector | variant | HOTA real | HOTA sim | ΔHOTA | MOTA real | MOTA sim | ΔMOTA "
+           "| IDSW real / sim | MT real / sim | target |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for det, e in results["detectors"].items():
+        v = verdicts(e)
+        for var in VARIANTS:
+            hr, hm, hc, hok = v[(var, "HOTA")]
+            mr, mm, mc, mok = v[(var, "MOTA")]
+            idr, (idm, _) = _val(e["real"], var, "IDSW"), _sim(e, var, "IDSW")
+            mtr, (mtm, _) = _val(e["real"], var, "MT"), _sim(e, var, "MT")
+            tgt = "met" if hok and mok else "missed (" + ", ".join(
+                n for n, ok in (("HOTA", hok), ("MOTA", mok)) if not ok) + ")"
+            out.append(f"| {NAMES.get(det, det)} | `{var}` | {hr:.2f} | {hm:.2f} ± {hc:.2f} | "
+                       f"**{hm - hr:+.2f}** | {mr:.2f} | {mm:.2f} ± {mc:.2f} | **{mm - mr:+.2f}** "
+                       f"| {idr:.0f} / {idm:.1f} | {mtr:.0f} / {mtm:.1f} | {tgt} |")
+    out += ["", "Every score, real vs replayed (mean over seeds):", "",
+            "| detector | variant | " + " | ".join(METRICS) + " | confirmation latency [frames] |",
+            "|---|---|" + "---|" * (len(METRICS) + 1)]
+    for det, e in results["detectors"].items():
+        for var in VARIANTS:
+            real = [_fmt(_val(e["real"], var, m), 2 if m in PCT else 0) for m in METRICS]
+            sim = [_fmt(_sim(e, var, m)[0], 2 if m in PCT else 1) for m in METRICS]
+            lat_r = e["real"].scores[var]["confirm_latency_frames"]
+            lat_s = mean_ci([a.scores[var]["confirm_latency_frames"] for a in e["sim"]])[0]
+            out.append(f"| {NAMES.get(det, det)} | `{var}` | " + " | ".join(
+                f"{r} / {s}" for r, s in zip(real, sim)) + f" | {_fmt(lat_r, 1)} / "
+                f"{_fmt(lat_s, 1)} |")
+    return out
+
+
+def _recall_table(results) -> list[str]:
+    out = ["", "## Recall per range bin (Car labels, any score)", "",
+           "| detector | " + " | ".join(_bin_label(lo, hi) + " real / sim" for lo, hi in
+                                      RECALL_BINS) + " | within 0.05 |",
+           "|---|" + "---|" * (len(RECALL_BINS) + 1)]
+    for det, e in results["detectors"].items():
+        v = verdicts(e)
+        cells, ok = [], True
+        for b in range(len(RECALL_BINS)):
+            r, m, c, good = v[("recall", b)]
+            ok &= bool(good)
+            cells.append(f"{_fmt(r, 3)} / {_fmt(m, 3)} ± {_fmt(c, 3)}")
+        out.append(f"| {NAMES.get(det, det)} | " + " | ".join(cells) +
+                   f" | {'yes' if ok else 'no'} |")
+    return out
+
+
+def _missed(results) -> list[str]:
+    out = ["", "## Targets missed, and which statistic the model misses", ""]
+    any_missed = False
+    for det, e in results["detectors"].items():
+        v = verdicts(e)
+        for var in VARIANTS:
+            bad = [m for m in ("HOTA", "MOTA") if not v[(var, m)][3]]
+            if not bad:
+                continue
+            any_missed = True
+            d = {m: _sim(e, var, m)[0] - _val(e["real"], var, m) for m in METRICS}
+            parts = [f"{m} {d[m]:+.{2 if m in PCT else 0}f}" for m in
+                     ("DetA", "AssA", "LocA", "FN", "FP")]
+            fit = ""
+            if e.get("real_fit") is not None and e.get("sim_fit") is not None:
+                fh = 100 * (e["sim_fit"].scores[var]["HOTA"] - e["real_fit"].scores[var]["HOTA"])
+                fm = 100 * (e["sim_fit"].scores[var]["MOTA"] - e["real_fit"].scores[var]["MOTA"])
+                fit = f"; on its own fit sequences (one seed): ΔHOTA {fh:+.2f}, ΔMOTA {fm:+.2f}"
+            out.append(f"- **{NAMES.get(det, det)} `{var}`** misses {' and '.join(bad)} "
+                       f"(sim − real: " + ", ".join(parts) + fit + ").")
+    if not any_missed:
+        out.append("Every target is met.")
+        return out
+    out += ["", "What the numbers say the model misses (see the per-detector sections):", "",
+            *_why(results)]
+    return out
+
+
+def _why(results) -> list[str]:
+    det_items = list(results["detectors"].items())
+    loca = [np.mean([_sim(e, v, "LocA")[0] - _val(e["real"], v, "LocA") for v in VARIANTS])
+            for _, e in det_items]
+    near_real = [e["real"].stats["recall_by_range"][0] for _, e in det_items]
+    near_fit = [e["real_fit"].stats["recall_by_range"][0] if e.get("real_fit") else None
+                for _, e in det_items]
+    near_sim = [mean_ci([a.stats["recall_by_range"][0] for a in e["sim"]])[0]
+                for _, e in det_items]
+    fp = [(_sim(e, "robmot-code", "FP")[0], _val(e["real"], "robmot-code", "FP"))
+          for _, e in det_items]
+    names = [NAMES.get(d, d) for d, _ in det_items]
+    out = [
+        f"- **Localisation** (LocA {min(loca):+.2f} to {max(loca):+.2f} points, sim − real): "
+        "the replayed boxes sit a little worse on the image than the real ones. The profile "
+        "draws each error channel (x, y, z, l, w, h, yaw) from heavy-tailed tables chosen by "
+        "how low the box's score is for its range and visibility and how visible it is, "
+        "coupled by a Gaussian copula; a real detector's error also depends on which faces of "
+        "the car its LiDAR sees, which no per-class table holds. LocA enters HOTA at every "
+        "IoU threshold, so this is most of the HOTA gap of `robmot`, whose reported rows are "
+        "the detections' own boxes.",
+        "- **Val is not train-minus-val**: the real detectors' recall at 0–40 m is "
+        + ", ".join(f"{n} {_fmt(v, 3)} on val vs {_fmt(f, 3)} on the fit sequences"
+                    for n, v, f in zip(names, near_real, near_fit)) +
+        "; the replays, fitted on the latter, give " +
+        ", ".join(f"{n} {_fmt(s, 3)}" for n, s in zip(names, near_sim)) +
+        " on val. A miss rate two or three times the real one near the ego means as many more "
+        "gaps in a tracked car's life, which the online tracker does not report and may have "
+        "to confirm again (FN and AssA follow); a lower one the reverse. The in-sample "
+        "comparison (the per-detector tables' last two columns, and ΔHOTA / ΔMOTA on the fit "
+        "sequences above) separates this from what the model itself misses.",
+        "- **False tracks**: `robmot-code` FP real vs sim " +
+        ", ".join(f"{n} {r:.0f} / {s:.0f}" for n, (s, r) in zip(names, fp)) +
+        ". Most real ones are long, high-scoring runs of false boxes on unlabelled objects "
+        "outside DontCare regions; the profile's ghost classes (run length × mean score) "
+        "bring them back in number, but where such objects stand and how a tracker keeps them "
+        "depends on the scene, not on a histogram."]
+    return out
+
+
+def _detector_section(det, e) -> list[str]:
+    real, sims = e["real"].stats, [a.stats for a in e["sim"]]
+    fit = e.get("real_fit").stats if e.get("real_fit") else None
+    sim_fit = e.get("sim_fit").stats if e.get("sim_fit") else None
+
+    def sim(key, i=None):
+        vals = [s[key] if i is None else s[key][i] for s in sims]
+        return mean_ci(vals)
+
+    def row(label, key, i=None, nd=3):
+        r = real[key] if i is None else real[key][i]
+        m, c = sim(key, i)
+        cells = [label, _fmt(r, nd), f"{_fmt(m, nd)} ± {_fmt(c, nd)}"]
+        if fit is not None:
+            fr = fit[key] if i is None else fit[key][i]
+            fs = sim_fit[key] if i is None else sim_fit[key][i]
+            cells += [_fmt(fr, nd), _fmt(fs, nd)]
+        return "| " + " | ".join(cells) + " |"
+
+    head = "| statistic | real (val) | replayed (val) |" + \
+        (" real (fit sequences) | replayed (fit sequences, 1 seed) |" if fit else "")
+    out = ["", f"## {NAMES.get(det, det)}", "",
+           f"Profile `{e['profile']}`: {e['profile_source'].get('summary', '')}.", "",
+           head, "|---|---|---|" + ("---|---|" if fit else "")]
+    for b, (lo, hi) in enumerate(RECALL_BINS):
+        out.append(row(f"recall {_bin_label(lo, hi)}", "recall_by_range", b))
+    for k in range(4):
+        out.append(row(f"recall at KITTI occluded {k}", "recall_by_occlusion", k))
+    for i, q in enumerate(("q10", "q50", "q90")):
+        out.append(row(f"true-positive score {q}", "true_score_q", i, 2))
+    for i, q in enumerate(("q10", "q50", "q90")):
+        out.append(row(f"false-box score {q}", "false_score_q", i, 2))
+    out.append(row("false boxes a frame", "false_per_frame", None, 2))
+    out.append(row("false boxes a frame, score > 0", "false_per_frame_pos", None, 3))
+    out.append(row("boxes in DontCare regions a frame (not simulated)", "dontcare_per_frame",
+                   None, 2))
+    out.append(row("false-box runs a frame", "runs_per_frame", None, 2))
+    for i, (a, b) in enumerate(RUN_LENGTH_BINS):
+        out.append(row(f"share of runs {_run_label(a, b)} frames long", "run_lengths", i, 3))
+    out.append(row("D_t σx² [m²]", "dt_var", 0, 4))
+    out.append(row("D_t σy² [m²]", "dt_var", 1, 4))
+    return out
+
+
+def _visibility_section(vis) -> list[str]:
+    edges = vis["edges"]
+    labels = ["0 (hidden)"] + [f"{edges[i]:g}–{edges[i + 1]:g}" for i in range(1, len(edges) - 1)] \
+        + [f"{edges[-1]:g}–1"]
+    out = ["", "## Visibility against KITTI's labels", "",
+           f"Every label vehicle (Car, Van, Truck, Tram) of the 21 training sequences "
+           f"({vis['boxes']} boxes), its visible fraction by the sensor's geometry (the "
+           "labelling camera's view, other labelled objects — pedestrians and cyclists included "
+           "— as occluders) against KITTI's `occluded` (0 fully visible, 1 partly, 2 largely, "
+           "3 unknown). Rows: visible fraction; columns: `occluded` 0 / 1 / 2 / 3.", "",
+           "| visible fraction | BEV (heights ignored) | with heights (`occlusion: height`) |",
+           "|---|---|---|"]
+    for i, lab in enumerate(labels):
+        out.append(f"| {lab} | {' / '.join(map(str, vis['bev'][i]))} | "
+                   f"{' / '.join(map(str, vis['height'][i]))} |")
+    out += ["",
+            f"Rank correlation with −`occluded`: BEV {vis['bev_spearman']:.3f}, with heights "
+            f"{vis['height_spearman']:.3f}. Boxes KITTI calls fully visible that the geometry "
+            f"calls hidden: BEV {100 * vis['bev_visible_called_hidden']:.2f} %, with heights "
+            f"{100 * vis['height_visible_called_hidden']:.2f} %. Where they disagree: the BEV "
+            "buffer ignored heights, so every car behind a car was hidden although a LiDAR (and "
+            "the camera) 1.7 m up sees its roof and upper body; the fix (`occlusion: height`, "
+            "used by replays) keeps each box's vertical extent per bin. What neither can know: "
+            "occluders nobody labelled (trees, poles, walls, unlabelled parked cars) — most of "
+            "the boxes both call fully visible that KITTI calls partly occluded.", "",
+            "In-FOV fraction (the share of a box's bearings inside the camera's view) against "
+            "KITTI's `truncated` 0 / 1 / 2:", "", "| in-FOV fraction | truncated 0 / 1 / 2 |",
+            "|---|---|"]
+    for i, lab in enumerate(labels):
+        out.append(f"| {lab} | {' / '.join(map(str, vis['fov'][i]))} |")
+    out += ["", "KITTI truncation is the image's: near cars cut by the image's bottom edge are "
+            "truncated with every bearing in view (the geometry has no vertical field of view), "
+            "and a box's 2D projection is cut where its bearings are not. Truncated label boxes "
+            "are distractors in KITTI's evaluation, so they matter only through the tracker."]
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _fig_hota(results, path: Path) -> None:
+    plt = _pyplot()
+    dets = list(results["detectors"])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), dpi=100)
+    x = np.arange(len(dets))
+    for ax, metric in zip(axes, ("HOTA", "MOTA")):
+        for k, var in enumerate(VARIANTS):
+            real = [_val(results["detectors"][d]["real"], var, metric) for d in dets]
+            sim = [_sim(results["detectors"][d], var, metric) for d in dets]
+            off = (k - 0.5) * 0.4
+            ax.bar(x + off - 0.1, real, 0.2, color=("#1f77b4", "#d62728")[k],
+                   label=f"{var}, real")
+            ax.bar(x + off + 0.1, [m for m, _ in sim], 0.2, yerr=[c for _, c in sim],
+                   color=("#aec7e8", "#ff9896")[k], label=f"{var}, replayed", capsize=2)
+        ax.set_xticks(x, [NAMES.get(d, d) for d in dets])
+        ax.set_ylabel(f"{metric} on KITTI val [%]")
+        ax.set_ylim(40, 95)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2, loc="upper left")
+    fig.suptitle("Real detections vs their replays (profiles fitted on train-minus-val)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})
+    plt.close(fig)
+
+
+def _fig_recall(results, path: Path) -> None:
+    plt = _pyplot()
+    dets = list(results["detectors"])
+    fig, ax = plt.subplots(figsize=(7, 3.6), dpi=100)
+    x = np.arange(len(RECALL_BINS))
+    w = 0.8 / len(dets)
+    for i, d in enumerate(dets):
+        e = results["detectors"][d]
+        real = [e["real"].stats["recall_by_range"][b] for b in range(len(RECALL_BINS))]
+        sim = [mean_ci([a.stats["recall_by_range"][b] for a in e["sim"]])
+               for b in range(len(RECALL_BINS))]
+        pos = x + (i - len(dets) / 2 + 0.5) * w
+        ax.bar(pos, real, w * 0.45, color=f"C{i}", label=f"{NAMES.get(d, d)} real")
+        ax.bar(pos + w * 0.45, [m for m, _ in sim], w * 0.45, yerr=[c for _, c in sim],
+               color=f"C{i}", alpha=0.45, label=f"{NAMES.get(d, d)} replayed", capsize=2)
+    ax.set_xticks(x + w * 0.2, [_bin_label(lo, hi) for lo, hi in RECALL_BINS])
+    ax.set_ylabel("recall (Car labels)")
+    ax.set_ylim(0, 1.05)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=6, ncol=4, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})
+    plt.close(fig)
+
+
+def results_json(results: dict) -> str:
+    """The results as JSON (for out/sim_to_real/results.json)."""
+    def plain(x):
+        if hasattr(x, "scores"):
+            return {"scores": x.scores, "stats": x.stats}
+        if isinstance(x, dict):
+            return {k: plain(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [plain(v) for v in x]
+        return x
+
+    return json.dumps(plain(results), indent=1, sort_keys=True, default=float)
