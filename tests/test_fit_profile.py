@@ -71,9 +71,12 @@ def check_round_trip(want, got, *, far_cars: bool = True) -> None:
                 q0, q1 = (quantile(t.quantiles[i][j], [0.1, 0.5, 0.9]) for t in (ts0, ts1))
                 assert abs(q0[1] - q1[1]) <= 0.15 * (q0[2] - q0[0])
     l0, l1 = want.localisation, got.localisation
-    # D_t is a variance: the few largest errors carry it, and the refit gates them again at 2 m
+    # the simulation applies the tables' errors times error_scale (the labels' own error is
+    # not counted twice), so a refit sees errors that much smaller and, on them, a scale of 1.
+    # D_t is a variance: the few largest errors carry it, and the refit gates them at 2 m again
     for k in ("dt_var_x", "dt_var_y"):
-        assert getattr(l1, k) == pytest.approx(getattr(l0, k), rel=0.25)
+        assert getattr(l1, k) == pytest.approx(getattr(l0, k) * l0.error_scale ** 2, rel=0.25)
+    assert l1.error_scale == pytest.approx(1.0, abs=0.15)
     assert abs(l0.yaw_flip_prob - l1.yaw_flip_prob) <= 0.01
     f0, f1 = want.false_boxes, got.false_boxes
     # runs are re-linked from the simulated boxes: some clutter pairs up, some runs split

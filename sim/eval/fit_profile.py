@@ -82,6 +82,7 @@ class Observations:
     l_det: list = field(default_factory=list)          # matched detection (global index) or -1
     l_occ: list = field(default_factory=list)          # KITTI occluded / truncated of the label
     l_trunc: list = field(default_factory=list)
+    l_box2d: list = field(default_factory=list)        # the label's own 2D box [px]
     # detections
     d_seq: list = field(default_factory=list)
     d_frame: list = field(default_factory=list)
@@ -89,6 +90,7 @@ class Observations:
     d_lwh: list = field(default_factory=list)
     d_yaw: list = field(default_factory=list)
     d_score: list = field(default_factory=list)
+    d_box2d: list = field(default_factory=list)        # the detection's 2D box [px]
     d_class: list = field(default_factory=list)
     d_label: list = field(default_factory=list)        # matched / nearest matched label or -1
     d_bearing_share: list = field(default_factory=list)  # 0 right edge .. 1 left edge of FOV
@@ -181,6 +183,8 @@ def collect(labels_dir, det_dir, calib_dir, sequences, gate: float = 2.0) -> Obs
             rows = korder[np.searchsorted(key[korder], f * (1 << 32) + tf.ids[veh])]
             obs.l_occ.append(lab.occluded[rows])
             obs.l_trunc.append(lab.truncated[rows])
+            obs.l_box2d.append(lab.bbox2d[rows])
+            obs.d_box2d.append(dseq.bbox2d[di])
             n_lab += veh.size
             n_det += di.size
         obs.frames += src.native_frames
@@ -502,8 +506,12 @@ def fit_localisation(obs: Observations, level: np.ndarray) -> Localisation:
     dyaw = wrap_angle(obs.d_yaw[d] - obs.l_yaw[lab])
     flip = np.abs(dyaw) > math.pi / 2
     dy = np.clip(wrap_angle(np.where(flip, dyaw - math.pi, dyaw)), -math.pi / 2, math.pi / 2)
+    # lateral and heading errors as seen from the sensor: positive away from the x axis (a
+    # car on the left and one on the right show the LiDAR opposite sides)
+    side = np.where(obs.l_xyz[lab, 1] >= 0, 1.0, -1.0)
     raw = np.column_stack([res[:, 0] / np.sqrt(ax + bx * r * r),
-                           res[:, 1] / np.sqrt(ay + by * r * r), dz, rel, dy])   # (n, 7)
+                           side * res[:, 1] / np.sqrt(ay + by * r * r), dz, rel,
+                           side * dy])   # (n, 7)
     si = np.clip(np.searchsorted(ERROR_LEVEL_EDGES, level, side="right") - 1, 0,
                  len(ERROR_LEVEL_EDGES) - 1)
     vi = np.clip(np.searchsorted(ERROR_VISIBLE_EDGES, obs.l_v[lab], side="right") - 1, 0,
@@ -526,6 +534,7 @@ def fit_localisation(obs: Observations, level: np.ndarray) -> Localisation:
         tables[ch] = tuple(rows)
     ns[flip, 6] = np.nan
     corr = np.corrcoef(ns[~flip].T)
+    scale = _error_scale(obs, d, lab, tables, corr, si, vi, (ax, bx, ay, by), flip)
     seq, frame, ident = obs.l_seq[lab], obs.l_frame[lab], obs.l_id[lab]
     pers = {name: fit_persistence([ns[:, k] for k in ks], seq, frame, ident)
             for name, ks in (("xy", (0, 1)), ("z", (2,)), ("size", (3, 4, 5)), ("yaw", (6,)))}
@@ -540,10 +549,87 @@ def fit_localisation(obs: Observations, level: np.ndarray) -> Localisation:
         var_x_m2=ax, var_x_r2=bx, var_y_m2=ay, var_y_r2=by,
         dt_var_x=float(sq[:, 0].mean()), dt_var_y=float(sq[:, 1].mean()),
         level_edges=ERROR_LEVEL_EDGES, visible_edges=ERROR_VISIBLE_EDGES, tables=tables,
-        n=counts, yaw_flip_prob=float(flip.mean()),
+        n=counts, yaw_flip_prob=float(flip.mean()), error_scale=scale,
         correlation=tuple(tuple(round(float(x), 4) for x in row) for row in corr),
         persistence_xy=pers["xy"], persistence_z=pers["z"], persistence_size=pers["size"],
         persistence_yaw=pers["yaw"], summary=summary)
+
+
+def _error_scale(obs, d, lab, tables, corr, si, vi, var, flip, n_draws: int = 2) -> float:
+    """The factor on the tables' errors at which boxes drawn from them meet the labels' 2D boxes
+    as the real detections do (mean IoU over the true positives KITTI's evaluation counts).
+
+    The residuals are detection − label: they hold the label's own error too, which a replay
+    (truth = the labels) would count twice — once in its truth, once in the drawn error —
+    while the label's 2D box, drawn in the image, is nearer the car than its 3D box's
+    projection. Matching the real IoU against it takes the second count out."""
+    from scipy.optimize import brentq
+
+    from sim.io.kitti import read_calib
+    from sim.replay import image_boxes
+    from sim.truth.kitti import image_size
+
+    ok = (obs.l_trunc[lab] == 0) & (obs.l_occ[lab] <= 2) & (obs.d_score[d] > 0) & ~flip
+    if ok.sum() < 50:
+        return 1.0
+    dd, ll = d[ok], lab[ok]
+    calib, size = {}, {}
+    for s in np.unique(obs.l_seq[ll]):
+        c = read_calib(_calib_file(int(s)))
+        calib[s], size[s] = c, image_size(c, np.zeros((0, 4)))
+    real = _iou_rows(obs.d_box2d[dd], obs.l_box2d[ll])
+    chol = np.linalg.cholesky(corr)
+    rng = np.random.default_rng(0)
+    u = ndtr(rng.standard_normal((n_draws, ok.sum(), 7)) @ chol.T)
+    err = np.empty_like(u)
+    for i in range(len(ERROR_LEVEL_EDGES)):
+        for j in range(len(ERROR_VISIBLE_EDGES)):
+            m = (si[ok] == i) & (vi[ok] == j)
+            for k, ch in enumerate(ERROR_CHANNELS):
+                err[:, m, k] = np.interp(u[:, m, k], _LEV, tables[ch][i][j])
+    r = obs.l_r[ll]
+    ax, bx, ay, by = var
+    side = np.where(obs.l_xyz[ll, 1] >= 0, 1.0, -1.0)
+
+    def mean_iou(scale: float) -> float:
+        out = []
+        for n in range(n_draws):
+            xyz = obs.l_xyz[ll].copy()
+            xyz[:, 0] += scale * np.sqrt(ax + bx * r * r) * err[n, :, 0]
+            xyz[:, 1] += scale * side * np.sqrt(ay + by * r * r) * err[n, :, 1]
+            xyz[:, 2] += scale * err[n, :, 2]
+            lwh = obs.l_lwh[ll] * np.maximum(1 + scale * err[n, :, 3:6], 0.05)
+            yaw = obs.l_yaw[ll] + scale * side * err[n, :, 6]
+            box = np.zeros((ll.size, 4))
+            for s in calib:
+                m = obs.l_seq[ll] == s
+                box[m] = image_boxes(xyz[m], lwh[m], yaw[m], calib[s], size[s])
+            out.append(_iou_rows(box, obs.l_box2d[ll]).mean())
+        return float(np.mean(out))
+
+    target = float(real.mean())
+    lo, hi = 0.2, 1.5
+    if mean_iou(lo) <= target:
+        return lo
+    if mean_iou(hi) >= target:
+        return hi
+    return round(float(brentq(lambda x: mean_iou(x) - target, lo, hi, xtol=1e-3)), 4)
+
+
+def _calib_file(seq: int) -> Path:
+    from sim.io import vendored
+
+    return vendored.CALIB / f"{seq:04d}.txt"
+
+
+def _iou_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of 2D boxes a[i] and b[i]."""
+    iw = np.clip(np.minimum(a[:, 2], b[:, 2]) - np.maximum(a[:, 0], b[:, 0]), 0, None)
+    ih = np.clip(np.minimum(a[:, 3], b[:, 3]) - np.maximum(a[:, 1], b[:, 1]), 0, None)
+    inter = iw * ih
+    union = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1]) + (b[:, 2] - b[:, 0]) * \
+        (b[:, 3] - b[:, 1]) - inter
+    return inter / np.maximum(union, 1e-9)
 
 
 def _robust_sd(x) -> float:

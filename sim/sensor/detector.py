@@ -203,6 +203,10 @@ class FittedDetector:
                 if m.any():
                     for k, ch in enumerate(ERROR_CHANNELS):
                         err[m, k] = quantile(loc.tables[ch][i][j], u[m, k])
+        side = np.where(f[:, Y] >= 0, 1.0, -1.0)    # y and yaw errors are away from x
+        err *= loc.error_scale                      # the labels' own error, not twice
+        err[:, 1] *= side
+        err[:, 6] *= side
         out = f.copy()
         sig = self.xy_sigma(r)
         out[:, X] += sig[:, 0] * err[:, 0]

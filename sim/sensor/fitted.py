@@ -119,6 +119,10 @@ class Localisation:
                                 # truth − 1; yaw [rad] (flips excluded)
     n: tuple                    # (S, V) true positives behind each class
     yaw_flip_prob: float        # heading reported reversed (error > 90°)
+    error_scale: float          # the drawn errors are applied times this: the residuals
+                                # against labels hold the labels' own error too, which a
+                                # replay on those labels would count twice (fitted: boxes drawn
+                                # so meet the labels' 2D boxes as the real detections do)
     correlation: tuple          # 7 × 7 correlation of the latents (ERROR_CHANNELS order)
     persistence_xy: Persistence
     persistence_z: Persistence
@@ -472,6 +476,7 @@ def _localisation(f) -> Localisation:
         dt_var_x=f.number("dt_var_x", **nn), dt_var_y=f.number("dt_var_y", **nn),
         level_edges=ledges, visible_edges=vedges, tables=out, n=n,
         yaw_flip_prob=_prob(f, "yaw_flip_prob"),
+        error_scale=f.number("error_scale", gt=0, hi=2),
         correlation=tuple(tuple(float(x) for x in r) for r in corr),
         persistence_xy=_persistence(f, "persistence_xy"),
         persistence_z=_persistence(f, "persistence_z"),
