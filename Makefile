@@ -7,7 +7,7 @@ KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
 KERNEL_SOURCES := robmot/_fast.py robmot/_aot.py $(wildcard sim/sensor/*.py)
 
-.PHONY: setup kernels demo test bench clean
+.PHONY: setup kernels demo test bench profiles clean
 
 $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
@@ -40,6 +40,13 @@ test: $(KERNELS)
 
 bench: $(KERNELS)
 	$(BIN)/robmot bench
+
+# the detector profiles of data/profiles, fitted on train-minus-val (docs/sim_to_real.md)
+profiles: $(KERNELS)
+	for d in casa pointrcnn pvrcnn second; do \
+	    $(BIN)/robmot fit-profile --labels data/kitti/label_02 --detections data/kitti/detections/$$d \
+	        --out data/profiles/$$d.yaml || exit 1; done
+	$(BIN)/robmot fit-profile --derive-virconv data/profiles/pvrcnn.yaml --out data/profiles/virconv.yaml
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
