@@ -38,6 +38,10 @@ def _run_label(a, b) -> str:
     return f"{a}" if a == b else (f"{a}+" if b > 10 ** 6 else f"{a}–{b}")
 
 
+def _frames(a, b) -> str:
+    return "1 frame" if (a, b) == (1, 1) else f"{_run_label(a, b)} frames"
+
+
 def write_report(results: dict, visibility: dict | None, out_dir, command: str) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -247,7 +251,7 @@ def _detector_section(det, e) -> list[str]:
                    None, 2))
     out.append(row("false-box runs a frame", "runs_per_frame", None, 2))
     for i, (a, b) in enumerate(RUN_LENGTH_BINS):
-        out.append(row(f"share of runs {_run_label(a, b)} frames long", "run_lengths", i, 3))
+        out.append(row(f"share of runs {_frames(a, b)} long", "run_lengths", i, 3))
     out.append(row("D_t σx² [m²]", "dt_var", 0, 4))
     out.append(row("D_t σy² [m²]", "dt_var", 1, 4))
     return out
@@ -255,8 +259,8 @@ def _detector_section(det, e) -> list[str]:
 
 def _visibility_section(vis) -> list[str]:
     edges = vis["edges"]
-    labels = ["0 (hidden)"] + [f"{edges[i]:g}–{edges[i + 1]:g}" for i in range(1, len(edges) - 1)] \
-        + [f"{edges[-1]:g}–1"]
+    labels = ["0 (hidden)", f"(0, {edges[2]:g})"] + \
+        [f"{edges[i]:g}–{edges[i + 1]:g}" for i in range(2, len(edges) - 1)] + [f"{edges[-1]:g}–1"]
     out = ["", "## Visibility against KITTI's labels", "",
            f"Every label vehicle (Car, Van, Truck, Tram) of the 21 training sequences "
            f"({vis['boxes']} boxes), its visible fraction by the sensor's geometry (the "
@@ -268,16 +272,24 @@ def _visibility_section(vis) -> list[str]:
     for i, lab in enumerate(labels):
         out.append(f"| {lab} | {' / '.join(map(str, vis['bev'][i]))} | "
                    f"{' / '.join(map(str, vis['height'][i]))} |")
+    hid_b, hid_h = vis["bev"][0], vis["height"][0]
     out += ["",
-            f"Rank correlation with −`occluded`: BEV {vis['bev_spearman']:.3f}, with heights "
-            f"{vis['height_spearman']:.3f}. Boxes KITTI calls fully visible that the geometry "
-            f"calls hidden: BEV {100 * vis['bev_visible_called_hidden']:.2f} %, with heights "
-            f"{100 * vis['height_visible_called_hidden']:.2f} %. Where they disagree: the BEV "
-            "buffer ignored heights, so every car behind a car was hidden although a LiDAR (and "
-            "the camera) 1.7 m up sees its roof and upper body; the fix (`occlusion: height`, "
-            "used by replays) keeps each box's vertical extent per bin. What neither can know: "
-            "occluders nobody labelled (trees, poles, walls, unlabelled parked cars) — most of "
-            "the boxes both call fully visible that KITTI calls partly occluded.", "",
+            f"Where they disagree. BEV called {sum(hid_b)} boxes hidden, {hid_b[0] + hid_b[1]} of "
+            f"which KITTI's labeller saw fully or partly (`occluded` 0 or 1): every car behind a "
+            "car was hidden, although a LiDAR (and the camera) 1.7 m up sees its roof and upper "
+            f"body. With heights (`occlusion: height`, the fix) {sum(hid_h)} are hidden, "
+            f"{hid_h[0] + hid_h[1]} of them `occluded` 0 or 1, and the rest spread over the low "
+            "visible fractions, mostly as KITTI's `occluded` 2 (largely occluded). Boxes KITTI "
+            f"calls fully visible that the geometry calls hidden: BEV "
+            f"{100 * vis['bev_visible_called_hidden']:.2f} %, with heights "
+            f"{100 * vis['height_visible_called_hidden']:.2f} %. The rank correlation with "
+            f"−`occluded` does not rise (BEV {vis['bev_spearman']:.3f}, with heights "
+            f"{vis['height_spearman']:.3f}): KITTI's levels are coarse and the labeller's, and "
+            "what neither geometry can know are occluders nobody labelled (trees, poles, walls, "
+            "unlabelled parked cars) — most of the boxes both call fully visible that KITTI "
+            "calls partly occluded. The detection tables are fitted on this geometry's visible "
+            "fraction, not on KITTI's levels, so a replay and a scripted scene use the same "
+            "scale.", "",
             "In-FOV fraction (the share of a box's bearings inside the camera's view) against "
             "KITTI's `truncated` 0 / 1 / 2:", "", "| in-FOV fraction | truncated 0 / 1 / 2 |",
             "|---|---|"]
