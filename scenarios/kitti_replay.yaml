@@ -19,5 +19,5 @@ duration: null        # the sequence's own length
 dt: 0.1               # [s] KITTI's 10 Hz
 source: {name: kitti, sequence: "0001"}
 sensor: {view: source, occlusion: height, detect_hidden: true}
-noise: {profile: data/profiles/casa.yaml}   # fitted on train-minus-val (robmot fit-profile)
+noise: {profile: casa}   # the labelled fit of data/profiles/casa.yaml (train-minus-val)
 tracker: {name: robmot, preset: casa}

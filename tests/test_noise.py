@@ -1,5 +1,6 @@
-"""Noise layers: jitter variance vs D_t, range-dependent σ, misses, ghost sequences, clutter,
-duplicates, and independence of the layers' random streams."""
+"""Noise layers of the older score-histogram profiles ("<name>-em"): jitter variance vs D_t,
+range-dependent σ, misses, ghost sequences, clutter, duplicates, and independence of the
+layers' random streams (the fitted profiles' detector: tests/test_detector.py)."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,11 +8,13 @@ import pytest
 
 from sim.frames import KIND_CODE, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE
 from sim.frames import TruthFrame
-from sim.sensor import PROFILES, NoiseConfig, SensorConfig, SensorModel
+from sim.sensor import NoiseConfig, SensorConfig, SensorModel
+from sim.sensor.profiles import LEGACY_PROFILES
 from sim.sensor.noise import Jitter
 from sim.sensor.profiles import quantile
 
 QUIET = dict(ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.0)
+LEGACY = "casa-em"
 EMPTY_POSE = np.eye(4)
 
 
@@ -33,8 +36,9 @@ def frames(model, tf_fn, n):
 
 @pytest.mark.parametrize("name,scale", [("casa", 1.0), ("pvrcnn", 2.0), ("virconv", 0.5)])
 def test_jitter_variance_matches_dt_times_scale_squared(name, scale):
-    prof = PROFILES[name]
-    j = Jitter(NoiseConfig(profile=name, sigma_scale=scale), prof, np.random.default_rng(1))
+    prof = LEGACY_PROFILES[name]
+    j = Jitter(NoiseConfig(profile=f"{name}-em", sigma_scale=scale), prof,
+               np.random.default_rng(1))
     n = 200_000
     f = np.zeros((n, 8))
     f[:, 3:6] = [4.5, 1.8, 1.6]
@@ -47,8 +51,8 @@ def test_jitter_variance_matches_dt_times_scale_squared(name, scale):
 
 
 def test_range_dependent_sigma():
-    prof = PROFILES["second"]
-    j = Jitter(NoiseConfig(profile="second", sigma_range_k=0.02), prof, np.random.default_rng(2))
+    prof = LEGACY_PROFILES["second"]
+    j = Jitter(NoiseConfig(profile="second-em", sigma_range_k=0.02), prof, np.random.default_rng(2))
     n = 100_000
     f = np.zeros((n, 8))
     f[:, 3:6] = 1.0
@@ -61,7 +65,7 @@ def test_range_dependent_sigma():
 
 def test_size_and_yaw_jitter():
     cfg = NoiseConfig(size_sigma_rel=0.05, yaw_sigma=0.1, yaw_flip_prob=0.2)
-    j = Jitter(cfg, PROFILES["casa"], np.random.default_rng(3))
+    j = Jitter(cfg, LEGACY_PROFILES["casa"], np.random.default_rng(3))
     n = 100_000
     f = np.zeros((n, 8))
     f[:, 3:6] = [4.0, 2.0, 1.5]
@@ -75,12 +79,12 @@ def test_size_and_yaw_jitter():
 def test_model_jitter_of_static_car_matches_dt():
     """Through the whole model: a parked car 20 m ahead, 4,000 frames."""
     name = "pointrcnn"
-    m = SensorModel(SensorConfig(p_max=1.0), NoiseConfig(profile=name, **QUIET), [],
+    m = SensorModel(SensorConfig(p_max=1.0), NoiseConfig(profile=f"{name}-em", **QUIET), [],
                     np.random.SeedSequence(4))
     tf = truth([[20.0, 0.0]])
     xy = np.vstack([m.observe(tf).detections.xyz[:, :2] for _ in range(4000)])
     assert len(xy) > 3900  # p_det at 20 m is 0.996
-    p = PROFILES[name]
+    p = LEGACY_PROFILES[name]
     np.testing.assert_allclose(xy.var(axis=0), [p.dt_var_x, p.dt_var_y], rtol=0.1)
     np.testing.assert_allclose(xy.mean(axis=0), [20.0, 0.0], atol=0.02)
 
@@ -91,8 +95,8 @@ def test_miss_rate_scales_detections():
     tf = truth([[15, 0], [0, 15], [-15, 0], [0, -15]])
     rates = []
     for miss in (0.0, 0.5):
-        m = SensorModel(SensorConfig(p_max=1.0), NoiseConfig(miss_rate=miss, **QUIET), [],
-                        np.random.SeedSequence(5))
+        m = SensorModel(SensorConfig(p_max=1.0), NoiseConfig(profile=LEGACY, miss_rate=miss,
+                                                             **QUIET), [], np.random.SeedSequence(5))
         rates.append(np.mean([len(m.observe(tf).detections) for _ in range(1000)]) / 4)
     assert rates[0] == pytest.approx(1.0, abs=0.01)
     assert rates[1] == pytest.approx(0.5, abs=0.04)
@@ -101,7 +105,8 @@ def test_miss_rate_scales_detections():
 # --- ghosts -----------------------------------------------------------------------------------
 
 def _ghost_run(n_frames=3000, **kw):
-    cfg = NoiseConfig(clutter_rate=0.0, duplicate_prob=0.0, ghost_birth_rate=0.3, **kw)
+    cfg = NoiseConfig(profile=LEGACY, clutter_rate=0.0, duplicate_prob=0.0, ghost_birth_rate=0.3,
+                      **kw)
     m = SensorModel(SensorConfig(), cfg, [], np.random.SeedSequence(6))
     return frames(m, lambda k: truth(np.zeros((0, 2)), t=0.1 * k, frame=k), n_frames)
 
@@ -127,7 +132,7 @@ def test_ghost_sequences_last_several_frames_and_are_intermittent():
 
 def test_ghost_scores_low_to_moderate_and_places_static_or_slow():
     out = _ghost_run(n_frames=1500, ghost_speed_max=1.0)
-    prof = PROFILES["casa"]
+    prof = LEGACY_PROFILES["casa"]
     lo, hi = quantile(prof.true_q, 0.0), quantile(prof.true_q, 0.4)
     pos: dict[int, list] = {}
     for k, f in enumerate(out):
@@ -141,7 +146,7 @@ def test_ghost_scores_low_to_moderate_and_places_static_or_slow():
 
 
 def test_ghosts_are_not_born_on_vehicles_and_stay_in_view():
-    cfg = NoiseConfig(clutter_rate=0.0, duplicate_prob=0.0, ghost_birth_rate=2.0,
+    cfg = NoiseConfig(profile=LEGACY, clutter_rate=0.0, duplicate_prob=0.0, ghost_birth_rate=2.0,
                       ghost_min_gap=6.0, ghost_speed_max=0.0)
     m = SensorModel(SensorConfig(range_max=30.0, fov_deg=90.0), cfg, [],
                     np.random.SeedSequence(7))
@@ -160,7 +165,7 @@ def test_ghosts_are_not_born_on_vehicles_and_stay_in_view():
 
 
 def test_ghosts_stay_put_in_world_while_ego_drives():
-    cfg = NoiseConfig(clutter_rate=0.0, duplicate_prob=0.0, ghost_birth_rate=1.0,
+    cfg = NoiseConfig(profile=LEGACY, clutter_rate=0.0, duplicate_prob=0.0, ghost_birth_rate=1.0,
                       ghost_speed_max=0.0, ghost_lifetime=30.0, sigma_scale=0.0)
     m = SensorModel(SensorConfig(), cfg, [], np.random.SeedSequence(8))
     world: dict[int, list] = {}
@@ -177,7 +182,7 @@ def test_ghosts_stay_put_in_world_while_ego_drives():
 # --- clutter ----------------------------------------------------------------------------------
 
 def test_clutter_count_mean_is_rate_and_in_view():
-    cfg = NoiseConfig(ghost_birth_rate=0.0, duplicate_prob=0.0, clutter_rate=5.0)
+    cfg = NoiseConfig(profile=LEGACY, ghost_birth_rate=0.0, duplicate_prob=0.0, clutter_rate=5.0)
     m = SensorModel(SensorConfig(range_max=60.0, fov_deg=120.0), cfg, [],
                     np.random.SeedSequence(9))
     out = frames(m, lambda k: truth(np.zeros((0, 2)), t=0.1 * k), 3000)
@@ -196,16 +201,16 @@ def test_clutter_count_mean_is_rate_and_in_view():
 
 
 def test_default_clutter_rate_is_profiles_kitti_rate():
-    m = SensorModel(SensorConfig(), NoiseConfig(profile="second", ghost_birth_rate=0.0,
+    m = SensorModel(SensorConfig(), NoiseConfig(profile="second-em", ghost_birth_rate=0.0,
                                                 duplicate_prob=0.0), [], np.random.SeedSequence(1))
     counts = [len(m.observe(truth(np.zeros((0, 2)), t=0.1 * k)).detections) for k in range(2000)]
-    assert np.mean(counts) == pytest.approx(PROFILES["second"].false_per_frame, rel=0.05)
+    assert np.mean(counts) == pytest.approx(LEGACY_PROFILES["second"].false_per_frame, rel=0.05)
 
 
 # --- duplicates -------------------------------------------------------------------------------
 
 def test_duplicates_keep_truth_id_lower_score_and_small_offset():
-    cfg = NoiseConfig(ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.3,
+    cfg = NoiseConfig(profile=LEGACY, ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.3,
                       duplicate_offset=0.5)
     m = SensorModel(SensorConfig(p_max=1.0), cfg, [], np.random.SeedSequence(10))
     tf = truth([[15, 0], [0, 25], [-20, 0]])
@@ -230,7 +235,8 @@ def test_changing_clutter_or_ghosts_leaves_true_detections_unchanged():
     tf_xy = np.random.default_rng(0).uniform(-40, 40, (20, 2))
 
     def true_boxes(**kw):
-        m = SensorModel(SensorConfig(), NoiseConfig(**kw), [], np.random.SeedSequence(11))
+        m = SensorModel(SensorConfig(), NoiseConfig(profile=LEGACY, **kw), [],
+                        np.random.SeedSequence(11))
         out = []
         for k in range(50):
             f = m.observe(truth(tf_xy, t=0.1 * k, frame=k))

@@ -166,9 +166,14 @@ def test_own_tracker_object_and_oracle():
     assert r.tracker_name == "silent" and r.metrics["summary"]["FP"] == 0
     assert r.metrics["summary"]["FN"] == sum(int(f.evaluable.sum()) for f in r.sensor)
     cfg = oracle_config(s)
-    assert cfg.dt_var_x == pytest.approx(0.036383) and cfg.dt_var_y == pytest.approx(0.013067)
+    # the true jitter at range 0: the fitted profile's σ² times its error scale squared
+    from sim.sensor import PROFILES
+
+    loc = PROFILES["pvrcnn"].localisation
+    want_x, want_y = (v * loc.error_scale ** 2 for v in (loc.var_x_m2, loc.var_y_m2))
+    assert cfg.dt_var_x == pytest.approx(want_x) and cfg.dt_var_y == pytest.approx(want_y)
     s2 = s.with_overrides(["noise.sigma_scale=2"])
-    assert oracle_config(s2).dt_var_x == pytest.approx(4 * 0.036383)
+    assert oracle_config(s2).dt_var_x == pytest.approx(4 * want_x)
     o = run_scenario(s, tracker="oracle")
     assert o.tracker_name == "oracle" and o.metrics["summary"]["HOTA"] > 0.5
 

@@ -11,7 +11,7 @@ from sim.errors import ConfigError
 from sim.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
 from sim.sensor import (PROFILES, NoiseConfig, SensorConfig, SensorModel, detection_probability,
                         noise_from_dict, sensor_from_dict, visibility, visible_fraction)
-from sim.sensor.profiles import LEVELS, cdf, quantile
+from sim.sensor.profiles import LEGACY_PROFILES, LEVELS, cdf, quantile
 
 CAR, TRUCK = (4.5, 1.8, 1.6), (10.0, 2.5, 3.2)
 QUIET = dict(ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.0)
@@ -196,7 +196,7 @@ def test_hidden_vehicle_is_not_evaluable_and_not_detected():
 
 def test_detections_in_lidar_frame_from_ego_pose():
     noiseless = NoiseConfig(sigma_scale=0.0, sigma_z=0.0, size_sigma_rel=0.0, yaw_sigma=0.0,
-                            **QUIET)
+                            yaw_flip_prob=0.0, **QUIET)
     m = SensorModel(SensorConfig(p_max=1.0), noiseless, [], np.random.SeedSequence(0))
     pose = pose_xy_yaw(100.0, 50.0, math.pi / 2)  # ego looks along world +y
     f = m.observe(truth([[100, 70]], yaw=[math.pi / 2], pose=pose))  # 20 m ahead
@@ -229,7 +229,8 @@ def test_detection_probability_monotone_in_range_and_visibility():
 
 
 def test_detection_rate_falls_with_range_in_model():
-    m = SensorModel(SensorConfig(), NoiseConfig(**QUIET), [], np.random.SeedSequence(1))
+    m = SensorModel(SensorConfig(), NoiseConfig(profile="casa-em", **QUIET), [],
+                    np.random.SeedSequence(1))
     tf = truth([[0, 15], [0, -45], [75, 0]])  # far apart: no mutual occlusion
     counts = np.zeros(3)
     for _ in range(1000):
@@ -239,13 +240,13 @@ def test_detection_rate_falls_with_range_in_model():
     assert rate[0] == pytest.approx(0.95, abs=0.03)
 
 
-@pytest.mark.parametrize("name", list(PROFILES))
+@pytest.mark.parametrize("name", list(LEGACY_PROFILES))
 def test_scores_fall_with_range_and_occlusion(name):
     from sim.sensor.scores import true_scores
 
     rng = np.random.default_rng(0)
     u = rng.random(20000)
-    cfg, prof = NoiseConfig(profile=name), PROFILES[name]
+    cfg, prof = NoiseConfig(profile=f"{name}-em").legacy(), LEGACY_PROFILES[name]
     near, _ = true_scores(u, np.full_like(u, 10.0), np.ones_like(u), prof, cfg)
     far, _ = true_scores(u, np.full_like(u, 70.0), np.ones_like(u), prof, cfg)
     hidden, _ = true_scores(u, np.full_like(u, 10.0), np.full_like(u, 0.3), prof, cfg)
@@ -262,8 +263,8 @@ REAL = {"casa": (-3.68, 0.90), "pointrcnn": (3.29, 0.38), "pvrcnn": (1.59, 0.44)
 @pytest.mark.parametrize("name", list(REAL))
 def test_profile_mixture_reproduces_real_score_distribution(name):
     """True and false components, mixed at the fitted per-frame rates, give back the real
-    files' mean and negative share."""
-    p = PROFILES[name]
+    files' mean and negative share (the older, unlabelled "-em" profiles)."""
+    p = LEGACY_PROFILES[name]
     rng = np.random.default_rng(0)
     n_t = int(20000 * p.true_per_frame / (p.true_per_frame + p.false_per_frame))
     s = np.concatenate([quantile(p.true_q, rng.random(n_t)),
@@ -276,16 +277,20 @@ def test_profile_mixture_reproduces_real_score_distribution(name):
 def test_profiles_carry_paper_dt_and_sorted_quantiles():
     from robmot.config import PRESETS
 
-    assert set(PROFILES) == {"casa", "pointrcnn", "pvrcnn", "virconv", "second"}
-    for name, p in PROFILES.items():
+    from sim.sensor.fitted import FittedProfile
+
+    fitted = {"casa", "pointrcnn", "pvrcnn", "virconv", "second"}
+    assert set(PROFILES) == fitted | {f"{n}-em" for n in fitted}
+    assert all(isinstance(PROFILES[n], FittedProfile) for n in fitted)
+    for name, p in LEGACY_PROFILES.items():
         assert (p.dt_var_x, p.dt_var_y) == (PRESETS[name]["dt_var_x"], PRESETS[name]["dt_var_y"])
         assert np.all(np.diff(p.true_q) >= 0) and np.all(np.diff(p.false_q) >= 0)
         assert np.median(p.true_q) > np.median(p.false_q)
         assert p.range_slope < 0
     # quantile and cdf are inverse
     lv = np.array(LEVELS[1:-1])
-    np.testing.assert_allclose(cdf(PROFILES["casa"].true_q,
-                                   quantile(PROFILES["casa"].true_q, lv)), lv, atol=1e-6)
+    np.testing.assert_allclose(cdf(LEGACY_PROFILES["casa"].true_q,
+                                   quantile(LEGACY_PROFILES["casa"].true_q, lv)), lv, atol=1e-6)
 
 
 @pytest.mark.slow
@@ -297,8 +302,8 @@ def test_fit_reproduces_stored_constants_from_real_files():
     data = Path(__file__).resolve().parents[1] / "data" / "kitti" / "detections"
     s, r, n = load_kitti_scores(data / "pvrcnn")
     p = fit_profile("pvrcnn", s, r, n)
-    np.testing.assert_allclose(p.true_q, PROFILES["pvrcnn"].true_q, atol=1e-3)
-    assert p.range_slope == pytest.approx(PROFILES["pvrcnn"].range_slope, abs=1e-4)
+    np.testing.assert_allclose(p.true_q, LEGACY_PROFILES["pvrcnn"].true_q, atol=1e-3)
+    assert p.range_slope == pytest.approx(LEGACY_PROFILES["pvrcnn"].range_slope, abs=1e-4)
 
 
 # --- determinism ------------------------------------------------------------------------------

@@ -37,9 +37,9 @@ class SensorConfig:
     view: str = "own"              # "own": the fields here; "source": fov_deg, fov_centre_deg
                                    # and range_max as the truth source states them (kitti: the
                                    # labelling camera's FOV and the labels' reach)
-    occlusion: str = "bev"         # "bev": heights ignored (every box occludes to the sky);
-                                   # "height": the LiDAR sees over lower boxes (sim/sensor/
-                                   # visibility.py)
+    occlusion: str = "height"      # "height": the LiDAR sees over lower boxes (sim/sensor/
+                                   # visibility.py); "bev": heights ignored (every box
+                                   # occludes to the sky, the first testbed's model)
     detect_hidden: bool = False    # detect boxes the geometry calls hidden at a fitted
                                    # profile's rate for such labelled boxes: for replays, whose
                                    # every labelled box the labeller saw; elsewhere hidden is
@@ -78,7 +78,9 @@ class NoiseConfig:
     A field left null takes the profile's value: a fitted profile's (sim/sensor/fitted.py), or
     for the older score-histogram profiles the fixed value in LEGACY_DEFAULTS."""
 
-    profile: str = "casa"               # a built-in name (PROFILES) or a profile file path
+    profile: str = "casa"               # a built-in name (PROFILES: casa, pointrcnn, pvrcnn,
+                                        # virconv, second = the labelled fits; casa-em, ... =
+                                        # the older unlabelled ones) or a profile file path
     # --- Gaussian box jitter (LiDAR-frame axes, as the paper measured D_t) ---------------
     sigma_scale: float = 1.0            # multiplies σx, σy (variance by sigma_scale²)  [x]
     sigma_x: float | None = None        # σ along LiDAR x at range 0; None: sqrt(D_t σx²)  [m]

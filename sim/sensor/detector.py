@@ -248,10 +248,9 @@ def xy_sigma(prof: FittedProfile, cfg: NoiseConfig, r) -> np.ndarray:
                             np.sqrt(ay + loc.var_y_r2 * r * r)]) * grow[:, None]
 
 
-def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=None) -> tuple:
-    """(xy (n,2) sensor frame, z (n,), lwh (n,3), keep (n,)) of false boxes from uniforms
-    u (n,7) and normals (inside u[:, 4:] mapped through Φ⁻¹): range bin and position in it,
-    bearing bin and position in it over the sensor's field of view, size, height."""
+def _range_bearing(u: np.ndarray, pl: Place, sensor: SensorConfig) -> np.ndarray:
+    """(n,2) sensor-frame places from uniforms u (n,2): range bin and position in it, bearing
+    bin and position in it over the sensor's field of view (0 = its right edge, 1 = left)."""
     redges = np.asarray(pl.range_edges_m)
     rc = np.concatenate([[0.0], np.cumsum(pl.range_p)])
     rb = np.clip(np.searchsorted(rc, u[:, 0] * rc[-1], side="right") - 1, 0, len(pl.range_p) - 1)
@@ -261,16 +260,37 @@ def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=Non
     nb = len(pl.bearing_p)
     bb = np.clip(np.searchsorted(bc, u[:, 1] * bc[-1], side="right") - 1, 0, nb - 1)
     bfrac = (u[:, 1] * bc[-1] - bc[bb]) / np.maximum(np.asarray(pl.bearing_p)[bb], 1e-12)
-    share = (bb + np.clip(bfrac, 0, 1)) / nb                   # 0 = right edge, 1 = left
+    share = (bb + np.clip(bfrac, 0, 1)) / nb
     fov = math.radians(sensor.fov_deg)
     th = math.radians(sensor.fov_centre_deg) - fov / 2 + share * fov
+    return np.column_stack([r * np.cos(th), r * np.sin(th)])
+
+
+def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=None,
+          rng=None) -> tuple:
+    """(xy (n,2) sensor frame, z (n,), lwh (n,3), keep (n,)) of false boxes from uniforms
+    u (n,6+): place (`_range_bearing`), then size and height through Φ⁻¹. The detector's
+    crop holds for its false boxes too: range and bearing are drawn apart from each other, so
+    a place beyond the crop (far, near the axis) is drawn again from `rng` (up to 20 times;
+    the real false boxes it was fitted on all lie inside the crop)."""
+    xy = _range_bearing(u[:, :2], pl, sensor)
+
+    def inside(p):
+        return (np.abs(p[:, 0]) <= crop.crop_x_m) & (np.abs(p[:, 1]) <= crop.crop_y_m)
+
+    if crop is not None and rng is not None:
+        for _ in range(20):
+            out = np.flatnonzero(~inside(xy))
+            if out.size == 0:
+                break
+            xy[out] = _range_bearing(rng.random((out.size, 2)), pl, sensor)
     g = ndtri(np.clip(u[:, 2:6], 1e-12, 1 - 1e-12))
     lwh = np.maximum(np.asarray(pl.size_mean_m) + np.asarray(pl.size_sd_m) * g[:, :3], 0.3)
     z = pl.z_mean_m + pl.z_sd_m * g[:, 3]
-    xy = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    r = np.hypot(xy[:, 0], xy[:, 1])
     keep = (r <= sensor.range_max) & (r >= r_min)
-    if crop is not None:           # the detector's crop holds for its false boxes too
-        keep &= (np.abs(xy[:, 0]) <= crop.crop_x_m) & (np.abs(xy[:, 1]) <= crop.crop_y_m)
+    if crop is not None:
+        keep &= inside(xy)
     return xy, z, lwh, keep
 
 
@@ -296,7 +316,7 @@ class FittedClutter:
         n = int(counts.sum())
         u = rng.random((n, 8))
         xy, z, lwh, keep = place(u, fb.clutter_place, self.sensor, self.cfg.false_min_range,
-                                 self.prof.detection)
+                                 self.prof.detection, rng)
         f = np.empty((n, 8))
         f[:, X:Z], f[:, Z], f[:, L:YAW] = xy, z, lwh
         f[:, YAW] = (2 * u[:, 6] - 1) * np.pi
@@ -379,7 +399,8 @@ class FittedGhosts:
             m = cls == ci
             if m.any():
                 xy_s[m], z_s[m], lwh[m], keep[m] = place(u[m, :8], gc.place, self.sensor,
-                                                         cfg.false_min_range, self.prof.detection)
+                                                         cfg.false_min_range, self.prof.detection,
+                                                         rng)
         xy = xy_s @ pose[:2, :2].T + pose[:2, 3]
         if truth_xy.shape[0]:
             d2 = ((xy[:, None] - truth_xy[None]) ** 2).sum(axis=2)

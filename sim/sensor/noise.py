@@ -57,13 +57,13 @@ def sigma0(profile: DetectorProfile, cfg: NoiseConfig) -> tuple[float, float]:
 
 def xy_sigma(profile, cfg: NoiseConfig, r: np.ndarray) -> np.ndarray:
     """(M,2) per-axis σ of the position jitter at range r [m]: σ0·scale·(1 + k·r) (a fitted
-    profile: its own range model, sim.sensor.detector.xy_sigma)."""
+    profile: its range model times its error scale, the spread of what it draws)."""
     from sim.sensor.fitted import FittedProfile
 
     if isinstance(profile, FittedProfile):
         from sim.sensor.detector import xy_sigma as fitted_xy_sigma
 
-        return fitted_xy_sigma(profile, cfg, r)
+        return fitted_xy_sigma(profile, cfg, r) * profile.localisation.error_scale
     sx, sy = sigma0(profile, cfg)
     grow = cfg.sigma_scale * (1.0 + cfg.sigma_range_k * r)
     return grow[:, None] * np.array([sx, sy])

@@ -1,4 +1,8 @@
-"""Detector profiles: the native score distributions of five real LiDAR detectors.
+"""Detector profiles by name (PROFILES): the labelled fits of data/profiles (sim/sensor/
+fitted.py, `robmot fit-profile`), and the first testbed's unlabelled score-histogram profiles,
+kept for comparison under "<name>-em" — described below.
+
+The "-em" profiles: the native score distributions of five real LiDAR detectors.
 
 A real detector emits a high-score mode for true objects and a large low (often negative)
 score mass for false boxes. The KITTI files in ``data/kitti/detections/`` carry no
@@ -244,7 +248,55 @@ def _build() -> dict[str, DetectorProfile]:
     return out
 
 
-PROFILES: dict[str, DetectorProfile] = _build()
+# the first testbed's score-histogram profiles (above), kept for comparison as "<name>-em"
+LEGACY_PROFILES: dict[str, DetectorProfile] = _build()
+
+
+class _Profiles(dict):
+    """Built-in profiles by name, read on first use: the detectors' labelled fits
+    (data/profiles/<name>.yaml, `robmot fit-profile` on train-minus-val; VirConv derived from
+    PV-RCNN) and the older unlabelled score-histogram profiles as "<name>-em"."""
+
+    FITTED = ("casa", "pointrcnn", "pvrcnn", "virconv", "second")
+
+    def __init__(self):
+        super().__init__()
+        self._names = list(self.FITTED) + [f"{n}-em" for n in LEGACY_PROFILES]
+
+    def __contains__(self, name) -> bool:
+        return name in self._names
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def keys(self):
+        return list(self._names)
+
+    def items(self):
+        return [(n, self[n]) for n in self._names]
+
+    def values(self):
+        return [self[n] for n in self._names]
+
+    def __getitem__(self, name):
+        if name not in self._names:
+            raise KeyError(name)
+        if not dict.__contains__(self, name):
+            if name.endswith("-em"):
+                dict.__setitem__(self, name, LEGACY_PROFILES[name[:-3]])
+            else:
+                from sim.scenario import REPO_ROOT
+                from sim.sensor.fitted import read_profile
+
+                dict.__setitem__(self, name, read_profile(REPO_ROOT / "data" / "profiles"
+                                                          / f"{name}.yaml"))
+        return dict.__getitem__(self, name)
+
+
+PROFILES = _Profiles()
 
 
 def get_profile(name: str):
