@@ -471,13 +471,6 @@ def _quantile_table(s) -> tuple:
     return tuple(float(x) for x in np.maximum.accumulate(np.quantile(s, _LEV)))
 
 
-def _lag1(x, seq, frame, ident, mask) -> float:
-    i, j = _consecutive(seq, frame, ident, mask)
-    if i.size < 10 or np.std(x[i]) == 0 or np.std(x[j]) == 0:
-        return 0.0
-    return float(np.clip(np.corrcoef(x[i], x[j])[0, 1], 0.0, 0.99))
-
-
 # ----------------------------------------------------------------------------------------
 # localisation
 

@@ -38,9 +38,6 @@ from sim.sensor.noise import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Y, Z,
     wrap_angle
 from sim.sensor.profiles import quantile
 
-SENSOR_HEIGHT = 1.73   # [m] KITTI's Velodyne above the road (ghosts' world height)
-
-
 class Latents:
     """Per-object latent standard normals, K channels kept by id across frames: each the sum
     of a slow and a fast AR(1) (sim.sensor.fitted.Persistence), the channels' innovations

@@ -35,7 +35,6 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import ConfigError
 from sim.sensor.profiles import LEVELS
 
 FORMAT = "robmot-detector-profile/2"
