@@ -11,7 +11,7 @@ from sim.errors import ConfigError
 from sim.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
 from sim.sensor import (PROFILES, NoiseConfig, SensorConfig, SensorModel, detection_probability,
                         noise_from_dict, sensor_from_dict, visibility, visible_fraction)
-from sim.sensor.profiles import LEVELS, cdf, quantile
+from sim.sensor.profiles import LEGACY_PROFILES, LEVELS, cdf, quantile
 
 CAR, TRUCK = (4.5, 1.8, 1.6), (10.0, 2.5, 3.2)
 QUIET = dict(ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.0)
@@ -128,6 +128,52 @@ def test_visibility_matches_brute_force_ray_casting():
         assert np.mean(np.abs(v - ref)) < 0.02
 
 
+def _height_vis(xyz, lwh, segs=np.zeros((0, 4)), fov_deg=360.0, centre=0.0, heights=True):
+    from sim.sensor.visibility import sensor_frame_visibility
+
+    xyz, lwh = np.asarray(xyz, float), np.asarray(lwh, float)
+    return sensor_frame_visibility(xyz, lwh, np.zeros(len(xyz)), np.eye(4), segs, 1440, fov_deg,
+                                   centre, heights)[3]
+
+
+def test_height_occlusion_sees_a_cars_roof_over_a_car():
+    # LiDAR 1.73 m above the road (z = -1.73): two 1.5 m cars in a row, 10 and 20 m ahead.
+    # Elevations (z / depth) of the far car's near face (17.75 m): [-1.73, -0.23] / 17.75;
+    # the near car's near face (7.75 m) covers [-1.73, -0.23] / 7.75: the far car keeps the
+    # share above -0.23 / 7.75 of its extent.
+    z, h = -1.73 + 0.75, 1.5
+    v = _height_vis([[10, 0, z], [20, 0, z]], [CAR[:2] + (h,)] * 2)
+    lo, hi = -1.73 / 17.75, -0.23 / 17.75
+    want = (hi - (-0.23 / 7.75)) / (hi - lo)
+    assert v[0] == 1.0 and v[1] == pytest.approx(max(want, 0.0), abs=0.02)
+    assert 0.15 < v[1] < 0.25
+    # BEV: hidden; behind a 3.2 m truck: hidden either way
+    assert _height_vis([[10, 0, z], [20, 0, z]], [CAR[:2] + (h,)] * 2, heights=False)[1] == 0.0
+    assert _height_vis([[10, 0, -1.73 + 1.6], [25, 0, z]], [TRUCK, CAR[:2] + (h,)])[1] == 0.0
+
+
+def test_height_occlusion_is_bev_for_tall_boxes_and_walls():
+    rng = np.random.default_rng(5)
+    xy = []
+    while len(xy) < 20:
+        p = rng.uniform(-40, 40, 2)
+        if np.hypot(*p) > 6 and all(np.hypot(*(p - q)) > 6 for q in xy):
+            xy.append(p)
+    xyz = np.column_stack([xy, np.zeros(len(xy))])
+    tall = np.tile([4.5, 1.8, 1e4], (len(xy), 1))    # to the sky: heights cannot matter
+    wall = np.array([[10, -5, 12, -5], [12, -5, 12, 5], [12, 5, 10, 5], [10, 5, 10, -5]], float)
+    for segs in (np.zeros((0, 4)), wall):
+        for fov, centre in ((360.0, 0.0), (81.4, -0.5)):
+            np.testing.assert_allclose(_height_vis(xyz, tall, segs, fov, centre),
+                                       _height_vis(xyz, tall, segs, fov, centre, heights=False),
+                                       atol=1e-12)
+
+
+def test_fov_centre_turns_the_field_of_view():
+    vis = _height_vis([[20, 5, 0], [20, -5, 0]], [CAR] * 2, fov_deg=20.0, centre=14.0)
+    assert vis.tolist() == [1.0, 0.0]
+
+
 # --- sensor model: evaluable, frames -------------------------------------------------------
 
 def test_out_of_range_and_out_of_fov_not_evaluable():
@@ -150,7 +196,7 @@ def test_hidden_vehicle_is_not_evaluable_and_not_detected():
 
 def test_detections_in_lidar_frame_from_ego_pose():
     noiseless = NoiseConfig(sigma_scale=0.0, sigma_z=0.0, size_sigma_rel=0.0, yaw_sigma=0.0,
-                            **QUIET)
+                            yaw_flip_prob=0.0, **QUIET)
     m = SensorModel(SensorConfig(p_max=1.0), noiseless, [], np.random.SeedSequence(0))
     pose = pose_xy_yaw(100.0, 50.0, math.pi / 2)  # ego looks along world +y
     f = m.observe(truth([[100, 70]], yaw=[math.pi / 2], pose=pose))  # 20 m ahead
@@ -183,7 +229,8 @@ def test_detection_probability_monotone_in_range_and_visibility():
 
 
 def test_detection_rate_falls_with_range_in_model():
-    m = SensorModel(SensorConfig(), NoiseConfig(**QUIET), [], np.random.SeedSequence(1))
+    m = SensorModel(SensorConfig(), NoiseConfig(profile="casa-em", **QUIET), [],
+                    np.random.SeedSequence(1))
     tf = truth([[0, 15], [0, -45], [75, 0]])  # far apart: no mutual occlusion
     counts = np.zeros(3)
     for _ in range(1000):
@@ -193,13 +240,13 @@ def test_detection_rate_falls_with_range_in_model():
     assert rate[0] == pytest.approx(0.95, abs=0.03)
 
 
-@pytest.mark.parametrize("name", list(PROFILES))
+@pytest.mark.parametrize("name", list(LEGACY_PROFILES))
 def test_scores_fall_with_range_and_occlusion(name):
     from sim.sensor.scores import true_scores
 
     rng = np.random.default_rng(0)
     u = rng.random(20000)
-    cfg, prof = NoiseConfig(profile=name), PROFILES[name]
+    cfg, prof = NoiseConfig(profile=f"{name}-em").legacy(), LEGACY_PROFILES[name]
     near, _ = true_scores(u, np.full_like(u, 10.0), np.ones_like(u), prof, cfg)
     far, _ = true_scores(u, np.full_like(u, 70.0), np.ones_like(u), prof, cfg)
     hidden, _ = true_scores(u, np.full_like(u, 10.0), np.full_like(u, 0.3), prof, cfg)
@@ -216,8 +263,8 @@ REAL = {"casa": (-3.68, 0.90), "pointrcnn": (3.29, 0.38), "pvrcnn": (1.59, 0.44)
 @pytest.mark.parametrize("name", list(REAL))
 def test_profile_mixture_reproduces_real_score_distribution(name):
     """True and false components, mixed at the fitted per-frame rates, give back the real
-    files' mean and negative share."""
-    p = PROFILES[name]
+    files' mean and negative share (the older, unlabelled "-em" profiles)."""
+    p = LEGACY_PROFILES[name]
     rng = np.random.default_rng(0)
     n_t = int(20000 * p.true_per_frame / (p.true_per_frame + p.false_per_frame))
     s = np.concatenate([quantile(p.true_q, rng.random(n_t)),
@@ -230,16 +277,20 @@ def test_profile_mixture_reproduces_real_score_distribution(name):
 def test_profiles_carry_paper_dt_and_sorted_quantiles():
     from robmot.config import PRESETS
 
-    assert set(PROFILES) == {"casa", "pointrcnn", "pvrcnn", "virconv", "second"}
-    for name, p in PROFILES.items():
+    from sim.sensor.fitted import FittedProfile
+
+    fitted = {"casa", "pointrcnn", "pvrcnn", "virconv", "second"}
+    assert set(PROFILES) == fitted | {f"{n}-em" for n in fitted}
+    assert all(isinstance(PROFILES[n], FittedProfile) for n in fitted)
+    for name, p in LEGACY_PROFILES.items():
         assert (p.dt_var_x, p.dt_var_y) == (PRESETS[name]["dt_var_x"], PRESETS[name]["dt_var_y"])
         assert np.all(np.diff(p.true_q) >= 0) and np.all(np.diff(p.false_q) >= 0)
         assert np.median(p.true_q) > np.median(p.false_q)
         assert p.range_slope < 0
     # quantile and cdf are inverse
     lv = np.array(LEVELS[1:-1])
-    np.testing.assert_allclose(cdf(PROFILES["casa"].true_q,
-                                   quantile(PROFILES["casa"].true_q, lv)), lv, atol=1e-6)
+    np.testing.assert_allclose(cdf(LEGACY_PROFILES["casa"].true_q,
+                                   quantile(LEGACY_PROFILES["casa"].true_q, lv)), lv, atol=1e-6)
 
 
 @pytest.mark.slow
@@ -251,8 +302,8 @@ def test_fit_reproduces_stored_constants_from_real_files():
     data = Path(__file__).resolve().parents[1] / "data" / "kitti" / "detections"
     s, r, n = load_kitti_scores(data / "pvrcnn")
     p = fit_profile("pvrcnn", s, r, n)
-    np.testing.assert_allclose(p.true_q, PROFILES["pvrcnn"].true_q, atol=1e-3)
-    assert p.range_slope == pytest.approx(PROFILES["pvrcnn"].range_slope, abs=1e-4)
+    np.testing.assert_allclose(p.true_q, LEGACY_PROFILES["pvrcnn"].true_q, atol=1e-3)
+    assert p.range_slope == pytest.approx(LEGACY_PROFILES["pvrcnn"].range_slope, abs=1e-4)
 
 
 # --- determinism ------------------------------------------------------------------------------

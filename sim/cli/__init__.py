@@ -25,6 +25,8 @@ SUBCOMMANDS = {
     "tune": ("sim.cli.tune", "fit a tracker's thresholds to a detector (Optuna, scored by eval)"),
     "tune-online": ("sim.cli.tune_online", "tune online presets for the four KITTI detectors; "
                     "reports/online_tuning"),
+    "fit-profile": ("sim.cli.fit_profile", "fit a detector profile from labels and detections"),
+    "sim-to-real": ("sim.cli.sim_to_real", "the simulated detector against the real one on KITTI val"),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
     "study": ("sim.cli.study", "run a noise study (grid of runs) on a local pool or a Ray cluster"),
