@@ -95,10 +95,55 @@ def run(root: Path, workers: int | None = None, progress=None) -> dict:
                 runs.append(f.result())
                 if progress:
                     progress(i, len(futs), runs[-1])
-        res = {"fits": fits, "runs": runs, "wall_s": round(time.perf_counter() - t0, 1),
-               "workers": workers}
+        sim = simulate(tmp / "sim", workers)
+        res = {"fits": fits, "runs": runs, "sim": sim,
+               "wall_s": round(time.perf_counter() - t0, 1), "workers": workers}
         (tmp / "results.json").write_text(json.dumps(res, indent=1) + "\n")
     return res
+
+
+SIM_STUDY = "range_dt_occlusion"      # scenarios/studies/range_dt_occlusion.yaml
+SIM_METRICS = ("reid_rate", "drift_mean_m", "drift_at_reappearance_m")
+
+
+def simulate(out: Path, workers: int) -> list[dict]:
+    """The simulation half: the study (a parked car at 20/40/60 m hidden for ~14-54 frames,
+    seen through the labelled CasA profile, RobMOT with the constant or the range D_t, the
+    oracle); mean ± 95 % interval over seeds per distance, occlusion and tracker."""
+    import pyarrow.parquet as pq
+
+    from sim.report.occlusion import hidden_frames
+    from sim.report.stats import mean_ci
+    from sim.scenario import REPO_ROOT
+    from sim.study.driver import run_study
+    from sim.study.spec import load_study
+
+    study = load_study(REPO_ROOT / "scenarios" / "studies" / f"{SIM_STUDY}.yaml")
+    run_study(study, out, workers=workers, progress=False)
+    rows = pq.read_table(out / "results.parquet", use_threads=False).to_pylist()
+    cells: dict[tuple, list[dict]] = {}
+    for r in rows:
+        key = (r["source.actors.0.start"], r["source.actors.1.start"],
+               r["source.actors.1.stops.0.wait"], r["tracker"], r["tracker.set.dt_model"])
+        cells.setdefault(key, []).append(r)
+    out_rows, hidden = [], {}
+    for (car, van, wait, tracker, model), rs in sorted(cells.items()):
+        if tracker == "oracle" and model == "range":
+            continue                   # the oracle is told the true noise: one row is enough
+        import json as _json
+
+        car_xy = _json.loads(car)
+        if (car, wait) not in hidden:
+            ov = {"source.actors.0.start": car_xy, "source.actors.1.start": _json.loads(van),
+                  "source.actors.1.stops.0.wait": wait}
+            hidden[(car, wait)] = hidden_frames("occlusion_range", ov, 0).get(1, 0)
+        rec = {"range_m": float(car_xy[0]), "wait_s": wait, "hidden_frames": hidden[(car, wait)],
+               "tracker": tracker if tracker == "oracle" else f"robmot ({model} D_t)"}
+        for m in SIM_METRICS:
+            ci = mean_ci(r[m] for r in rs)
+            rec[m] = {"mean": ci.mean, "half": ci.half, "n": ci.n}
+        out_rows.append(rec)
+    return out_rows
 
 
 # ----------------------------------------------------------------------------------------
@@ -125,7 +170,7 @@ def _sections(res: dict, command: str, figs) -> list[str]:
 
     names = [DETECTOR_NAMES[d] for d in DETECTORS]
     L = ["# Range-adaptive D_t on real KITTI", "",
-         f"Regenerate: `{command}` (about two minutes on 2 cores; deterministic, so a rerun "
+         f"Regenerate: `{command}` (about three minutes on 2 cores; deterministic, so a rerun "
          "writes this file again byte for byte).", "",
          "The paper models the detector's localisation noise D_t as one constant per detector and "
          "names its dependence on range as a limitation. Here D_t is fitted to the KITTI labels by "
@@ -217,12 +262,15 @@ def _sections(res: dict, command: str, figs) -> list[str]:
             L.append(f"| `{t}` | {m} | " + " | ".join(cells) + " |")
     L += ["", "KITTI val has very few such gaps (label tracks that leave the evaluation for ten "
           "frames or more and come back), so this row says little either way.", ""]
-    L += ["## What it found", ""] + _findings(res) + ["",
-          "A reading, not a measurement: without ego poses every object moves in the sensor frame "
-          "with the ego's own motion, so a far object's track also follows that motion; a larger "
-          "D_t there makes the filter lean on its constant-acceleration prediction, which lags. "
-          "With real poses (not available here) the far objects that are parked or slow would "
-          "move little in the world frame, where the paper places its drift argument.", ""]
+    L += _sim_section(res)
+    L += ["## What it found", ""] + _findings(res) + [
+          "  A reading of the real-data result, not a measurement: without ego poses every "
+          "object moves in the sensor frame with the ego's own motion, so a far object's track "
+          "also follows that motion; a larger D_t there makes the filter lean on its "
+          "constant-acceleration prediction, which lags. With real poses (not available here) "
+          "parked or slow far objects would move little in the world frame, where the paper "
+          "places its drift argument — the simulation above is that case."] + _sim_findings(res) \
+        + [""]
     return L
 
 
@@ -252,6 +300,61 @@ def _findings(res: dict) -> list[str]:
         out.append(f"  Against the appendix constant: range-fit {_rng(ap)} HOTA overall; the "
                    f"constant refit alone {_rng(cf)}.")
     return out
+
+
+def _sim_section(res: dict) -> list[str]:
+    if not res.get("sim"):
+        return []
+    L = ["## Simulation: a distant occluded car", "",
+         f"`scenarios/studies/{SIM_STUDY}.yaml`: a car parked 20, 40 or 60 m ahead of a waiting "
+         "ego is hidden by a van that stops in front of it (hidden frames measured from the "
+         "sensor's evaluable mask), seen through the labelled CasA profile (fitted on "
+         "train-minus-val; its localisation noise grows with range as the real one does), "
+         "tracked by RobMOT with the CasA D_t of the first table — the constant refit or the "
+         "range model — and by the oracle (true association, told the true noise). Mean ± 95 % "
+         "interval over 8 seeds. Re-identification: the car is reported under its old id after "
+         "the occlusion; drift: the coasting prediction's BEV error while hidden [m]; at "
+         "reappearance: the prior's error when it is seen again [m].", "",
+         "| range | hidden frames | tracker | re-identified | drift [m] | at reappearance [m] |",
+         "|---|---|---|---|---|---|"]
+    for r in res["sim"]:
+        cells = []
+        for m in SIM_METRICS:
+            v = r[m]
+            if v["mean"] is None:
+                cells.append("–")
+            elif m == "reid_rate":
+                cells.append(f"{v['mean']:.0%}" + (f" ± {v['half']:.0%}" if v["half"] else ""))
+            else:
+                cells.append(f"{v['mean']:.2f}" + (f" ± {v['half']:.2f}" if v["half"] else ""))
+        L.append(f"| {r['range_m']:.0f} m | {r['hidden_frames']} | {r['tracker']} | "
+                 + " | ".join(cells) + " |")
+    return L + [""]
+
+
+def _sim_findings(res: dict) -> list[str]:
+    if not res.get("sim"):
+        return []
+    by = {(r["range_m"], r["wait_s"], r["tracker"]): r for r in res["sim"]}
+    lines = []
+    for rng in sorted({r["range_m"] for r in res["sim"]}):
+        d, reid = [], []
+        for (rr, w, t), r in by.items():
+            if rr != rng or t != "robmot (range D_t)":
+                continue
+            c = by[(rr, w, "robmot (constant D_t)")]
+            if r["drift_mean_m"]["mean"] is not None and c["drift_mean_m"]["mean"] is not None:
+                d.append(r["drift_mean_m"]["mean"] - c["drift_mean_m"]["mean"])
+            if r["reid_rate"]["mean"] is not None and c["reid_rate"]["mean"] is not None:
+                reid.append(r["reid_rate"]["mean"] - c["reid_rate"]["mean"])
+        if d:
+            lines.append(f"  at {rng:.0f} m: drift {min(d):+.2f} to {max(d):+.2f} m, "
+                         f"re-identification {min(reid):+.0%} to {max(reid):+.0%}")
+    return (["- **Simulation, a parked car hidden at 20, 40, 60 m** (range vs constant D_t, both "
+             "fitted; differences of the seed means over the three occlusion lengths; the "
+             "intervals of the table above are wide, 8 seeds): the range model changes the "
+             "coasting drift by a few centimetres either way — it neither mitigates nor worsens "
+             "drift of a distant hidden car measurably:"] + lines) if lines else []
 
 
 def _rng(vals) -> str:

@@ -56,7 +56,7 @@ TUNED_REPORT = FolderKind("published report", ".robmot-report", ("README.md", "f
                           "here are replaced as a whole by the next one\n")
 # `robmot reproduce --tracks`: one track folder per detector and variant, and results.json
 REPRODUCE = FolderKind("reproduction folder", ".robmot-reproduce",
-                       ("casa", "pointrcnn", "pvrcnn", "second", "results.json"),
+                       ("casa", "pointrcnn", "pvrcnn", "second", "sim", "results.json"),
                        "written by `robmot reproduce`; replaced as a whole by the next one\n")
 
 _TEMP_RE = re.compile(r"^\.(?P<name>.+)\.(?P<tag>tmp|old)-(?P<pid>\d+)(?:-[0-9a-f]+)?$")
