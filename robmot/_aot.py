@@ -1,4 +1,4 @@
-"""Build robmot/_fast.py's two entry points ahead of time into robmot/_fast_aot.*.so.
+"""Build robmot/_fast/'s two entry points ahead of time into robmot/_fast_aot.*.so.
 
     python -m robmot._aot            (`make setup` runs it; about a minute)
 
@@ -8,10 +8,11 @@ The ahead-of-time module (numba.pycc) is the same machine code behind a plain ex
 module: it imports in about a millisecond and needs no numba at run time.
 
 It is compiled for this machine's CPU (like numba's JIT cache, it is a local build product,
-not a portable wheel) and carries the hash of robmot/_fast.py and this file, so
-robmot/_kernels.py takes it only while both are unchanged and falls back to the JIT
-otherwise. Its entry points do not check argument dtypes or layouts: robmot/_kernels.py and
-robmot/sequence.py pass C-contiguous arrays of exactly the signatures below.
+not a portable wheel) and carries the hash of its sources (robmot/_fast/*.py, this file and
+the stage rules they compile: robmot/_kernels.py `_SOURCES`), so robmot/_kernels.py takes it
+only while they are unchanged and falls back to the JIT otherwise. Its entry points do not
+check argument dtypes or layouts: robmot/_kernels.py and robmot/sequence.py pass
+C-contiguous arrays of exactly the signatures below.
 """
 from __future__ import annotations
 
@@ -73,7 +74,7 @@ def _source_key() -> int:
 
 def target() -> Path:
     # sysconfig's values are Any to typeshed (EXT_SUFFIX is a str): the ignore
-    return Path(_fast.__file__).resolve().parent / (  # type: ignore[no-any-return]
+    return Path(_fast.__file__).resolve().parent.parent / (  # type: ignore[no-any-return]
         NAME + sysconfig.get_config_var("EXT_SUFFIX"))
 
 

@@ -1,13 +1,14 @@
 """Where the compiled tracker kernels come from, and the Python side of the compiled backend.
 
-The kernels are robmot/_fast.py's `step_kernel` (one frame) and `sequence_kernel` (a whole
-sequence). They come from one of two places, with the same machine code semantics:
+The kernels are robmot/_fast/frame.py's `step_kernel` (one frame) and `sequence_kernel` (a
+whole sequence). They come from one of two places, with the same machine code semantics:
 
   aot  robmot/_fast_aot.*.so, built ahead of time by `python -m robmot._aot` (`make setup`
        runs it): it loads in about a millisecond and needs no numba at run time. Taken only
-       when it was built from the current robmot/_fast.py and robmot/_aot.py (their hash is
-       compiled into it), so an edited kernel never runs stale machine code.
-  jit  numba's cached JIT of robmot/_fast.py: about 0.5 s of numba start-up per process
+       when it was built from the current kernel sources (`_SOURCES`: robmot/_fast/*.py,
+       robmot/_aot.py and the stage rules they compile; their hash is compiled into it), so
+       an edited kernel never runs stale machine code.
+  jit  numba's cached JIT of robmot/_fast/: about 0.5 s of numba start-up per process
        (numba's import and its registries, which import scipy.linalg), then the same speed.
 
 ROBMOT_KERNELS=auto (default: aot when fresh, else jit) | aot | jit forces one.
@@ -38,7 +39,7 @@ State: TypeAlias = tuple[IntArray, FloatArray, FloatArray, FloatArray, FloatArra
 
 
 class StepKernel(Protocol):
-    """robmot/_fast.py `step_kernel`: one frame (state, meta, the detections, prm, flags)."""
+    """robmot/_fast/frame.py `step_kernel`: one frame (state, meta, the detections, prm, flags)."""
 
     def __call__(self, ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray,
                  lwh: FloatArray, yaw: FloatArray, f: FloatArray, conf: BoolArray,
@@ -48,7 +49,8 @@ class StepKernel(Protocol):
 
 
 class SequenceKernel(Protocol):
-    """robmot/_fast.py `sequence_kernel`: a whole sequence -> (rows_i, rows_f, rows_b, ids)."""
+    """robmot/_fast/frame.py `sequence_kernel`: a whole sequence -> (rows_i, rows_f, rows_b,
+    ids)."""
 
     def __call__(self, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
                  dscore: FloatArray, dnoise: FloatArray, bounds: IntArray, prm: FloatArray,
@@ -56,14 +58,19 @@ class SequenceKernel(Protocol):
 
 
 _HERE = Path(__file__).resolve().parent
-# what the ahead-of-time module is built from: the kernels and the stage rules they compile
-_SOURCES = ("_fast.py", "_aot.py", "validity.py", "cache.py", "assignment.py")
+# what the ahead-of-time module is built from: the kernels (every file of robmot/_fast/), the
+# module that builds them and the stage rules they compile; Makefile KERNEL_SOURCES lists the
+# same files, so that an edit to any of them rebuilds
+_SOURCES = ("_fast/__init__.py", "_fast/assignment.py", "_fast/frame.py", "_fast/gate.py",
+            "_fast/kalman.py", "_fast/pairs.py", "_aot.py", "validity.py", "cache.py",
+            "assignment.py")
 
 
 def source_key() -> int:
     """63-bit hash of the sources the ahead-of-time module is built from."""
     h = hashlib.sha256()
     for name in _SOURCES:
+        h.update(name.encode() + b"\0")
         h.update((_HERE / name).read_bytes())
     return int(h.hexdigest()[:15], 16)
 
@@ -86,7 +93,7 @@ def ahead_of_time() -> tuple[ModuleType | None, str]:
     except ImportError as exc:           # built, but does not load here (another numpy ABI…)
         return None, f"robmot/_fast_aot does not load ({exc})"
     if aot.source_key() != source_key():
-        return None, "robmot/_fast_aot was built from another robmot/_fast.py or robmot/_aot.py"
+        return None, "robmot/_fast_aot was built from other kernel sources (robmot/_fast/...)"
     return aot, ""
 
 
@@ -116,7 +123,8 @@ def available() -> bool:
 
 
 def parameters(config: TrackerConfig, kf: CAFilterBank) -> tuple[FloatArray, IntArray]:
-    """(prm float64, flags int64): the configuration as the kernels read it (see _fast.py)."""
+    """(prm float64, flags int64): the configuration as the kernels read it (see
+    robmot/_fast/frame.py)."""
     from robmot.cache import certainty_limit
 
     c = config

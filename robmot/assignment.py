@@ -2,7 +2,7 @@
 may match (`within`: distance ≤ σ, or < σ as the authors' C++), what an infeasible pair costs
 (`infeasible_cost`), the optimal assignment of one block of candidates (`solve_block`) and the
 greedy one (`greedy`, `greedy_pairs`). `robmot.association` (dense) and `robmot.spatial`
-(k-d tree, per connected component) find the candidates and call these; robmot/_fast.py
+(k-d tree, per connected component) find the candidates and call these; robmot/_fast/
 compiles the same rules.
 
 The two bounds keep a pile of boxes (a detector bug emitting duplicates) from costing O(n³)

@@ -17,7 +17,7 @@ exactly σ is not matched either); unmatched detections start new tracks.
 
 Candidates come from the dense distance matrix, or from a k-d tree per connected component
 when the frame is large (robmot/spatial.py); the assignment of a block of candidates is
-robmot/assignment.py's, with its bounded cost for a pile of boxes (robmot/_fast.py has the
+robmot/assignment.py's, with its bounded cost for a pile of boxes (robmot/_fast/ has the
 same rules and bounds; tests/test_fast.py checks both backends).
 """
 from __future__ import annotations

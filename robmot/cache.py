@@ -21,7 +21,7 @@ def certainty_limit(sigma_est: float, as_std: bool) -> float:
     return sigma_est * sigma_est if as_std else sigma_est
 
 
-if TYPE_CHECKING:       # one track's P_xx, P_yy (robmot/_fast.py), every track's (tracker.py)
+if TYPE_CHECKING:       # one track's P_xx, P_yy (robmot/_fast/), every track's (tracker.py)
     @overload
     def uncertain(P_xx: float, P_yy: float, limit: float) -> bool: ...
     @overload

@@ -6,7 +6,7 @@
 
 The same tracks as stepping a `Tracker` frame by frame (tests/test_sequence.py checks it on
 both backends), but with the numba backend the whole sequence is one compiled call
-(`sequence_kernel` in robmot/_fast.py): no per-frame Python and no per-frame Tracks objects.
+(`sequence_kernel` in robmot/_fast/frame.py): no per-frame Python and no per-frame Tracks objects.
 The numpy backend steps a numpy Tracker, the readable reference.
 """
 from __future__ import annotations

@@ -4,7 +4,7 @@ All-pairs distances cost O(M·T); at a thousand objects a frame that dominates. 
 the tracks' predicted positions finds the pairs within σ in near-linear time, and the optimal
 assignment decomposes over the connected components of the bipartite candidate graph (no
 edge joins two components, so matching each alone gives the global optimum — the same set
-as one matrix whenever the optimum is unique). robmot/_fast.py does the same with a
+as one matrix whenever the optimum is unique). robmot/_fast/ does the same with a
 uniform grid inside numba; this is the scipy version the numpy backend uses at scale.
 """
 from __future__ import annotations

@@ -54,7 +54,7 @@ class Tracker:
     score: FloatArray     # (T,)
 
     def __init__(self, config: TrackerConfig | None = None, backend: str = "auto") -> None:
-        """`backend`: "numpy" (this file, the readable reference), "numba" (robmot/_fast.py,
+        """`backend`: "numpy" (this file, the readable reference), "numba" (robmot/_fast/,
         the same Tracks, compiled: ahead of time when robmot/_aot.py built it, else numba's
         JIT; see robmot/_kernels.py), or "auto" (numba when either is available). Not a
         config field: it changes the speed, not the algorithm."""
@@ -174,7 +174,7 @@ class Tracker:
 
     def _step_fast(self, fast: FastBackend, detections: Detections,
                    ego_pose: Pose | None) -> Tracks:
-        """The same pipeline in one compiled call (robmot/_fast.py)."""
+        """The same pipeline in one compiled call (robmot/_fast/)."""
         xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
         noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
                  if self.config.dt_model == "range" else _NO_NOISE)

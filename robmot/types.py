@@ -148,7 +148,7 @@ _TRACK_ARRAYS = ("ids", "xyz", "xyz_pred", "lwh", "yaw", "velocity", "P_diag", "
                  "certainty", "matched", "det_index", "score", "reported")
 
 # the compiled backend's packed Tracks: field -> (block, columns); blocks are floats (T,20),
-# ints (T,2), bools (T,3) (robmot/_fast.py `_snapshot` writes them in this layout)
+# ints (T,2), bools (T,3) (robmot/_fast/frame.py `_snapshot` writes them in this layout)
 PACKED_COLUMNS: dict[str, tuple[int, slice | int]] = {
     "xyz": (0, slice(0, 3)), "xyz_pred": (0, slice(3, 6)), "lwh": (0, slice(6, 9)),
     "yaw": (0, 9), "velocity": (0, slice(10, 12)), "P_diag": (0, slice(12, 18)),

@@ -15,7 +15,7 @@ Which tracks an online tracker reports (`is_reported`) is decided here too: the 
 ones, on the frames they are detected (or on every frame with report_coasting).
 
 These rules are the single specification: the numpy tracker calls them on arrays, and
-robmot/_fast.py compiles the same functions (numba) for one track at a time, so they are
+robmot/_fast/ compiles the same functions (numba) for one track at a time, so they are
 written with operations that mean the same on a scalar and on an array.
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 
     from robmot._typing import BoolArray, FloatArray
 
-    # each rule takes scalars (robmot/_fast.py, one track) or arrays (robmot/tracker.py);
+    # each rule takes scalars (robmot/_fast/, one track) or arrays (robmot/tracker.py);
     # numpy types a ufunc of Python floats as Any (it is a np.float64, a float): the
     # `no-any-return` ignores below are that case
     _F = TypeVar("_F", float, FloatArray)

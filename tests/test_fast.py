@@ -1,4 +1,4 @@
-"""The numba backend (robmot/_fast.py) gives the same Tracks as the numpy reference backend.
+"""The numba backend (robmot/_fast/) gives the same Tracks as the numpy reference backend.
 
 Same ids, positions, priors, covariances, certainty, confirmation, matches and reported flags
 to 1e-9 on long random streams (every preset × association × validity × D_t, with ego poses),
@@ -17,7 +17,7 @@ from robmot.association import associate
 from robmot.types import _TRACK_ARRAYS
 
 numba = pytest.importorskip("numba")
-from robmot import _fast  # noqa: E402
+from robmot._fast import assignment as fast_assignment, pairs as fast_pairs  # noqa: E402
 
 CASA = Path(__file__).resolve().parents[1] / "data" / "kitti" / "detections" / "casa"
 PRESETS = ["casa", "pointrcnn", "pvrcnn", "virconv", "second"]
@@ -95,7 +95,7 @@ def test_lsap_equals_scipy_on_random_matrices():
         cost = rng.uniform(0, 3, (nr, nc))
         if trial % 3 == 0:     # big-M infeasible entries, as the tracker builds them
             cost[rng.random((nr, nc)) < 0.5] = 4.0 * (min(nr, nc) + 1)
-        r, c = _fast.lsap(cost)
+        r, c = fast_assignment.lsap(cost)
         r0, c0 = linear_sum_assignment(cost)
         assert r.size == r0.size == min(nr, nc)
         assert cost[r, c].sum() == pytest.approx(cost[r0, c0].sum(), abs=1e-9)
@@ -108,7 +108,7 @@ def test_lsap_breaks_ties_as_scipy_does():
     for _ in range(2000):
         nr, nc = rng.integers(1, 8, size=2)
         cost = rng.integers(0, 3, (nr, nc)).astype(float)
-        r, c = _fast.lsap(cost)
+        r, c = fast_assignment.lsap(cost)
         r0, c0 = linear_sum_assignment(cost)
         np.testing.assert_array_equal(r, r0)
         np.testing.assert_array_equal(c, c0)
@@ -131,15 +131,15 @@ def test_component_association_equals_global(method, cost, bounds):
             det[: m // 2] += 1e-7 * np.arange(m // 2)[:, None]   # but no exact ties
         d0, t0 = associate(det, trk, sigma, method, cost, bounds)
         for use_grid in (False, True):
-            cell = sigma * _fast._MARGIN
-            grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
-            pd, pt, pr = _fast._pairs(np.arange(m), det[:, 0].copy(), det[:, 1].copy(),
+            cell = sigma * fast_pairs._MARGIN
+            grid = fast_pairs._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
+            pd, pt, pr = fast_pairs._pairs(np.arange(m), det[:, 0].copy(), det[:, 1].copy(),
                                       trk[:, 0].copy(), trk[:, 1].copy(), sigma, grid, use_grid,
                                       bounds == "code")
             if method == "greedy":
-                d1, t1 = _fast._greedy(pd, pt, pr, m, t)
+                d1, t1 = fast_assignment._greedy(pd, pt, pr, m, t)
             else:
-                d1, t1 = _fast._hungarian(pd, pt, pr, m, t, sigma, cost == "max_matches")
+                d1, t1 = fast_assignment._hungarian(pd, pt, pr, m, t, sigma, cost == "max_matches")
             assert sorted(zip(d0.tolist(), t0.tolist())) == sorted(zip(d1.tolist(), t1.tolist()))
 
 
@@ -180,11 +180,11 @@ def test_grid_finds_every_pair_within_sigma_on_cell_boundaries():
     sigma = 2.0
     trk = np.array([[0.0, 0.0], [2.0, 0.0], [-2.0, 2.0], [4.0, 4.0], [1.9999999, -2.0]])
     det = np.array([[0.0, 2.0], [2.0, 2.0], [0.0, -0.0], [6.0, 4.0], [-1.0e-12, 0.0]])
-    cell = sigma * _fast._MARGIN
-    grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
+    cell = sigma * fast_pairs._MARGIN
+    grid = fast_pairs._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
     n = {}
     for strict in (False, True):
-        got = _fast._pairs(np.arange(5), det[:, 0].copy(), det[:, 1].copy(), trk[:, 0].copy(),
+        got = fast_pairs._pairs(np.arange(5), det[:, 0].copy(), det[:, 1].copy(), trk[:, 0].copy(),
                            trk[:, 1].copy(), sigma, grid, True, strict)
         want = [(i, j) for i in range(5) for j in range(5)
                 if (math.hypot(*(det[i] - trk[j])) < sigma if strict
@@ -232,7 +232,7 @@ def test_same_tracks_with_range_dt_and_a_turning_ego(assoc):
 def test_same_tracks_when_dense_enough_for_the_grid():
     """Enough detections × tracks that the grid (not the scan) makes the candidate pairs."""
     frames = random_stream(7, frames=60, n_cars=120, n_clutter=80, span=120.0)
-    assert len(frames[0]) * 150 > _fast._BRUTE_MAX_PAIRS
+    assert len(frames[0]) * 150 > fast_pairs._BRUTE_MAX_PAIRS
     for assoc in ("hungarian", "greedy"):
         run_both(preset("virconv", association=assoc), frames, random_poses(7, len(frames)))
 
@@ -312,8 +312,8 @@ def test_backend_switch():
 def test_pile_bounds_are_the_same_in_both_backends():
     from robmot import assignment
 
-    assert assignment.MAX_CANDIDATES == _fast._MAX_CANDIDATES
-    assert assignment.MAX_HUNGARIAN == _fast._MAX_HUNGARIAN
+    assert assignment.MAX_CANDIDATES == fast_pairs._MAX_CANDIDATES
+    assert assignment.MAX_HUNGARIAN == fast_assignment._MAX_HUNGARIAN
 
 
 def _pile(rng, n, exact=False):
@@ -336,17 +336,17 @@ def test_pile_association_is_the_same_in_both_backends(method, cost, n):
         trk = np.r_[_pile(rng, n + 5, exact), det[n:] + rng.normal(0, 0.3, (30, 2))]
         d0, t0 = associate(det, trk, 3.0, method, cost)
         d1, t1 = associate_sparse(det, trk, 3.0, method, cost)
-        cell = 3.0 * _fast._MARGIN
-        grid = _fast._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
-        pd, pt, pr = _fast._pairs(np.arange(len(det)), det[:, 0].copy(), det[:, 1].copy(),
+        cell = 3.0 * fast_pairs._MARGIN
+        grid = fast_pairs._build_grid(trk[:, 0].copy(), trk[:, 1].copy(), cell) + (cell,)
+        pd, pt, pr = fast_pairs._pairs(np.arange(len(det)), det[:, 0].copy(), det[:, 1].copy(),
                                   trk[:, 0].copy(), trk[:, 1].copy(), 3.0, grid, True, False)
-        assert np.all(np.bincount(pd) <= _fast._MAX_CANDIDATES)
+        assert np.all(np.bincount(pd) <= fast_pairs._MAX_CANDIDATES)
         if method == "greedy":
-            d2, t2 = _fast._greedy(pd, pt, pr, len(det), len(trk))
+            d2, t2 = fast_assignment._greedy(pd, pt, pr, len(det), len(trk))
         else:
-            d2, t2 = _fast._hungarian(pd, pt, pr, len(det), len(trk), 3.0, cost == "max_matches")
+            d2, t2 = fast_assignment._hungarian(pd, pt, pr, len(det), len(trk), 3.0, cost == "max_matches")
         want = sorted(zip(d0.tolist(), t0.tolist()))
-        if method == "hungarian" and exact and n <= _fast._MAX_HUNGARIAN:
+        if method == "hungarian" and exact and n <= fast_assignment._MAX_HUNGARIAN:
             # exact ties: several optimal assignments; each must be optimal, not identical
             total = lambda d, t: np.hypot(*(det[d] - trk[t]).T).sum()   # noqa: E731
             for d, t in ((d1, t1), (d2, t2)):

@@ -7,6 +7,7 @@
   a stale one is never used.
 """
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -209,7 +210,7 @@ def test_a_stale_ahead_of_time_module_is_not_used(monkeypatch):
     _kernels.kernels.cache_clear()
     try:
         k = _kernels.kernels()
-        assert k.origin == "jit" and "another robmot/_fast.py" in k.note
+        assert k.origin == "jit" and "other kernel sources" in k.note
         monkeypatch.setenv("ROBMOT_KERNELS", "aot")
         _kernels.kernels.cache_clear()
         with pytest.raises(ImportError, match="python -m robmot._aot"):
@@ -241,3 +242,17 @@ def test_a_missing_or_broken_ahead_of_time_module_falls_back_to_the_jit(monkeypa
     finally:
         monkeypatch.undo()
         _kernels.kernels.cache_clear()
+
+
+def test_every_kernel_file_is_a_source_of_the_ahead_of_time_module():
+    """An edit to any file of robmot/_fast/ makes the ahead-of-time module stale (its key) and
+    rebuilds it (Makefile KERNEL_SOURCES)."""
+    root = Path(_kernels.__file__).resolve().parents[1]
+    files = {f"_fast/{p.name}" for p in (root / "robmot" / "_fast").glob("*.py")}
+    assert files <= set(_kernels._SOURCES)
+    assert all((root / "robmot" / name).is_file() for name in _kernels._SOURCES)
+    make = (root / "Makefile").read_text()
+    line = next(ln for ln in make.splitlines() if ln.startswith("KERNEL_SOURCES :="))
+    assert "$(wildcard robmot/_fast/*.py)" in line
+    for name in _kernels._SOURCES:
+        assert name.startswith("_fast/") or f"robmot/{name}" in line, name

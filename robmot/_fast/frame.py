@@ -1,0 +1,359 @@
+"""The frame kernel of the compiled backend: A–E for one frame, on the capacity arrays.
+
+Two entry points: `step_kernel` (one frame, for Tracker.step) and `sequence_kernel` (a whole
+sequence from a fresh tracker, for robmot.track_sequence); both run the frame as `_observe`
+(A gate, B associate, C update, D validity, and birth) then `_predict_cache` (C predict,
+E cache). Track state lives in preallocated capacity arrays that grow by doubling, in the
+same order as the numpy backend (survivors in order, births appended in detection order).
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+from robmot import cache, validity
+from robmot._fast.assignment import _greedy, _hungarian
+from robmot._fast.gate import _gate
+from robmot._fast.kalman import _kf_predict, _kf_update
+from robmot._fast.pairs import _BRUTE_MAX_PAIRS, _MARGIN, _build_grid, _grow, _pairs
+
+if TYPE_CHECKING:
+    from typing import Any, TypeAlias
+
+    from robmot._typing import BoolArray, FloatArray, IndexArray, IntArray, Packed
+
+    # a count or an index: numba makes both an int64; to numpy's typing an element of an
+    # index array is a numpy integer
+    Int: TypeAlias = int | np.integer[Any]
+    # `_observe`: n_old, ti, di, det_idx, det_matched, px, py
+    Observed: TypeAlias = tuple[int, IntArray, IntArray, IndexArray, BoolArray, FloatArray,
+                                FloatArray]
+
+# the stage modules' rules, compiled for one track at a time (their sources are part of the
+# ahead-of-time module's key, robmot/_kernels.py)
+_effective_score = njit(cache=True)(validity.effective_score)
+_certainty_increment = njit(cache=True)(validity.certainty_increment)
+_is_reported = njit(cache=True)(validity.is_reported)
+_uncertain = njit(cache=True)(cache.uncertain)
+
+
+# prm (float64): sigma, alpha_conf, alpha_nconf, alpha_legit, score_floor, certainty limit,
+#   baseline score threshold, noise x, noise y, p0 pos, p0 vel, p0 acc, F (9), Q (9)
+# flags (int64): use_validity, greedy, code score, report detection box, report coasting,
+#   baseline max age, hungarian max_matches, code bounds (score >= α_conf kept, distance < σ),
+#   range D_t (dnoise (M,2) holds each detection's R + D_t(r); else prm's noise x, y)
+@njit(cache=True)
+def step_kernel(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+                yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
+                meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
+                dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
+                flags: IntArray) -> Packed:
+    """One frame: A-D, the frame's Tracks arrays (`_snapshot`), then C. predict and E. cache."""
+    n_old, ti, di, det_idx, det_matched, px, py = _observe(
+        ids, X, P, z, lwh, yaw, f, conf, last, score, meta, dxyz, dlwh, dyaw, dscore, dnoise,
+        prm, flags)
+    out = _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, meta[0], n_old, ti, di, det_idx,
+                    det_matched, px, py, dxyz, flags[3] != 0, flags[4] != 0)
+    _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags)
+    return out
+
+
+@njit(cache=True)
+def _observe(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+             yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
+             meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
+             dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
+             flags: IntArray) -> Observed:
+    """A. gate, B. associate, C. update, D. validity and birth for frame meta[2]; the state
+    arrays need room for meta[0] + len(dscore) tracks. Sets meta[0] to the tracks after birth
+    and returns (n_old, ti, di, det_idx, det_matched, px, py): the matched (track, detection)
+    pairs, the gated detections, which of them matched, and the priors x_{t|t-1}."""
+    n, t = meta[0], meta[2]
+    sigma, a_conf, a_nconf, a_legit = prm[0], prm[1], prm[2], prm[3]
+    floor_s, base_thr = prm[4], prm[6]
+    use_validity, greedy, code_score = flags[0] != 0, flags[1] != 0, flags[2] != 0
+    strict = flags[7] != 0
+    range_noise = flags[8] != 0
+    M = dscore.shape[0]
+    j: Int                  # a detection: from range(M), then from det_idx
+    dx = dxyz[:, 0].copy()
+    dy = dxyz[:, 1].copy()
+
+    # x_{t|t-1} of every cached track
+    px = X[:n, 0, 0].copy()
+    py = X[:n, 1, 0].copy()
+    use_grid = M * n > _BRUTE_MAX_PAIRS
+    cell = sigma * _MARGIN
+    if use_grid:
+        keys, order, cx0, cx1, cy0, cy1, width = _build_grid(px, py, cell)
+    else:
+        keys, order, cx0, cx1, cy0, cy1, width = (np.zeros(0, np.int64), np.zeros(0, np.int64),
+                                                  0, 0, 0, 0, 1)
+    grid = (keys, order, cx0, cx1, cy0, cy1, width, cell)
+
+    # A. gate
+    keep = np.zeros(M, np.bool_)
+    if use_validity:
+        _gate(keep, dscore, dx, dy, px, py, conf[:n], a_conf, a_nconf, sigma, grid, use_grid,
+              strict)
+    else:
+        for j in range(M):
+            keep[j] = dscore[j] >= base_thr
+    det_idx = np.flatnonzero(keep)
+
+    # B. associate
+    pd, pt, pr = _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid, strict)
+    if greedy:
+        di, ti = _greedy(pd, pt, pr, M, n)
+    else:
+        di, ti = _hungarian(pd, pt, pr, M, n, sigma, flags[6] != 0)
+
+    # C. update the matched tracks;  D. validity
+    for k in range(ti.shape[0]):
+        i, j = ti[k], di[k]
+        if range_noise:
+            _kf_update(X, P, i, dx[j], dy[j], dnoise[j, 0], dnoise[j, 1])
+        else:
+            _kf_update(X, P, i, dx[j], dy[j], prm[7], prm[8])
+        if use_validity:
+            d = float(t - last[i] - 1)
+            f[i] += _certainty_increment(dscore[j], d, code_score, floor_s)
+            conf[i] |= f[i] > a_legit
+        _take_box(i, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore)
+
+    # birth: unmatched gated detections start tracks, in detection order
+    det_matched = np.zeros(M, np.bool_)
+    det_matched[di] = True
+    n_old = n
+    for j in det_idx:
+        if det_matched[j]:
+            continue
+        for a in range(2):
+            for r in range(3):
+                X[n, a, r] = 0.0
+                for q in range(3):
+                    P[n, a, r, q] = prm[9 + q] if r == q else 0.0
+        X[n, 0, 0] = dx[j]
+        X[n, 1, 0] = dy[j]
+        if use_validity:
+            f[n] = _effective_score(dscore[j], code_score, floor_s)
+            conf[n] = f[n] > a_legit
+        else:
+            f[n] = 0.0
+            conf[n] = True
+        ids[n] = meta[1]
+        meta[1] += 1
+        _take_box(n, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore)
+        n += 1
+    meta[0] = n
+    return n_old, ti, di, det_idx, det_matched, px, py
+
+
+@njit(cache=True)
+def _take_box(i: Int, j: Int, t: Int, last: IntArray, z: FloatArray, lwh: FloatArray,
+              yaw: FloatArray, score: FloatArray, dxyz: FloatArray, dlwh: FloatArray,
+              dyaw: FloatArray, dscore: FloatArray) -> None:
+    """Track i was associated with (or born from) detection j at frame t: z, size, yaw and
+    score are the detection's (not filtered)."""
+    last[i] = t
+    z[i] = dxyz[j, 2]
+    for q in range(3):
+        lwh[i, q] = dlwh[j, q]
+    yaw[i] = dyaw[j]
+    score[i] = dscore[j]
+
+
+@njit(cache=True)
+def _det_index(n: Int, n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArray,
+               det_matched: BoolArray) -> IntArray:
+    """Per track, the detection it was associated with or born from this frame, -1 coasting
+    (births are tracks n_old.. in the order of the unmatched gated detections)."""
+    det_index = np.full(n, -1, np.int64)
+    for k in range(ti.shape[0]):
+        det_index[ti[k]] = di[k]
+    i = n_old
+    for j in det_idx:
+        if not det_matched[j]:
+            det_index[i] = j
+            i += 1
+    return det_index
+
+
+@njit(cache=True)
+def _predict_cache(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray,
+                   lwh: FloatArray, yaw: FloatArray, f: FloatArray, conf: BoolArray,
+                   last: IntArray, score: FloatArray, meta: IntArray, prm: FloatArray,
+                   flags: IntArray) -> None:
+    """C. predict every track to t+1;  E. cache: drop on P_{t+1|t} (or on age, baseline)."""
+    n, t = meta[0], meta[2]
+    limit = prm[5]
+    F = prm[12:21].copy().reshape(3, 3)
+    Q = prm[21:30].copy().reshape(3, 3)
+    use_validity, max_age = flags[0] != 0, flags[5]
+    keep_n = 0
+    for i in range(n):
+        _kf_predict(X, P, i, F, Q)
+        if use_validity:
+            drop = _uncertain(P[i, 0, 0, 0], P[i, 1, 0, 0], limit)
+        else:
+            drop = t - last[i] >= max_age
+        if not drop:
+            if keep_n != i:
+                _move(ids, X, P, z, lwh, yaw, f, conf, last, score, i, keep_n)
+            keep_n += 1
+    meta[0] = keep_n
+    meta[2] = t + 1
+
+
+@njit(cache=True)
+def _move(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+          yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
+          src: Int, dst: Int) -> None:
+    # element by element: numba's slice assignment costs more than these few copies
+    ids[dst] = ids[src]
+    for a in range(2):
+        for r in range(3):
+            X[dst, a, r] = X[src, a, r]
+            for c in range(3):
+                P[dst, a, r, c] = P[src, a, r, c]
+    z[dst] = z[src]
+    for q in range(3):
+        lwh[dst, q] = lwh[src, q]
+    yaw[dst] = yaw[src]
+    f[dst] = f[src]
+    conf[dst] = conf[src]
+    last[dst] = last[src]
+    score[dst] = score[src]
+
+
+@njit(cache=True)
+def _snapshot(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
+              yaw: FloatArray, f: FloatArray, conf: BoolArray, score: FloatArray, n: Int,
+              n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArray,
+              det_matched: BoolArray, px: FloatArray, py: FloatArray, dxyz: FloatArray,
+              report_det: bool, report_coasting: bool) -> Packed:
+    """The Tracks arrays of this frame (after update and birth, before predict), packed in
+    three blocks (robmot.types.PACKED_COLUMNS): floats (n, 20) xyz, xyz_pred, lwh, yaw,
+    velocity, P_diag, certainty, score; ints (n, 2) ids, det_index; bools (n, 3) confirmed,
+    matched, reported. Three arrays to box instead of thirteen: that is most of a light
+    frame's cost through the ahead-of-time module."""
+    det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
+    F = np.empty((n, 20))
+    I = np.empty((n, 2), np.int64)  # noqa: E741 - F, I, B: the float, int and bool blocks
+    B = np.empty((n, 3), np.bool_)
+    for i in range(n):
+        matched = det_index[i] >= 0
+        if report_det and matched and i < n_old:
+            F[i, 0] = dxyz[det_index[i], 0]
+            F[i, 1] = dxyz[det_index[i], 1]
+            F[i, 2] = dxyz[det_index[i], 2]
+        else:
+            F[i, 0] = X[i, 0, 0]
+            F[i, 1] = X[i, 1, 0]
+            F[i, 2] = z[i]
+        if i < n_old:
+            F[i, 3] = px[i]
+            F[i, 4] = py[i]
+        else:
+            F[i, 3] = F[i, 0]
+            F[i, 4] = F[i, 1]
+        F[i, 5] = F[i, 2]
+        F[i, 6] = lwh[i, 0]
+        F[i, 7] = lwh[i, 1]
+        F[i, 8] = lwh[i, 2]
+        F[i, 9] = yaw[i]
+        F[i, 10] = X[i, 0, 1]
+        F[i, 11] = X[i, 1, 1]
+        for q in range(3):
+            F[i, 12 + 2 * q] = P[i, 0, q, q]
+            F[i, 13 + 2 * q] = P[i, 1, q, q]
+        F[i, 18] = f[i]
+        F[i, 19] = score[i] if matched else np.nan
+        I[i, 0] = ids[i]
+        I[i, 1] = det_index[i]
+        B[i, 0] = conf[i]
+        B[i, 1] = matched
+        B[i, 2] = _is_reported(conf[i], matched, report_coasting)
+    return F, I, B
+
+
+
+# ---- the sequence --------------------------------------------------------------------------
+@njit(cache=True)
+def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore: FloatArray,
+                    dnoise: FloatArray, bounds: IntArray, prm: FloatArray,
+                    flags: IntArray) -> tuple[IntArray, FloatArray, BoolArray, int]:
+    """Every frame of one sequence in one call, from a fresh tracker.
+
+    Frame t's (world-frame) detections are rows bounds[t]:bounds[t+1] (of dnoise too, with
+    the range D_t; else dnoise is empty). Each frame runs
+    `_observe` and `_predict_cache` exactly as `step_kernel` does, and instead of the frame's
+    Tracks arrays it appends one row per track detected this frame (per live track when
+    coasting tracks are reported), in the order the Tracks arrays have them:
+    rows_i (R,3) frame, track id, detection row (-1 when coasting);
+    rows_f (R,8) x y z l w h yaw f (the state, or the detection's xyz with report_box=detection);
+    rows_b (R,2) confirmed, matched.  Also returns the number of tracks started."""
+    report_det, report_coasting = flags[3] != 0, flags[4] != 0
+    range_noise = flags[8] != 0
+    cap = 64                              # track capacity, doubled as needed
+    ids = np.zeros(cap, np.int64)
+    X = np.zeros((cap, 2, 3))
+    P = np.zeros((cap, 2, 3, 3))
+    z = np.zeros(cap)
+    lwh = np.zeros((cap, 3))
+    yaw = np.zeros(cap)
+    f = np.zeros(cap)
+    conf = np.zeros(cap, np.bool_)
+    last = np.zeros(cap, np.int64)
+    score = np.zeros(cap)
+    meta = np.zeros(3, np.int64)
+    R = max(64, dscore.shape[0])          # without coasting rows: at most one per detection
+    rows_i = np.empty((R, 3), np.int64)
+    rows_f = np.empty((R, 8))
+    rows_b = np.empty((R, 2), np.bool_)
+    r = 0
+    for t in range(bounds.shape[0] - 1):
+        a, b = bounds[t], bounds[t + 1]
+        need = meta[0] + (b - a)
+        if need > cap:
+            ids, X, P, z = _grow(ids, need), _grow(X, need), _grow(P, need), _grow(z, need)
+            lwh, yaw, f = _grow(lwh, need), _grow(yaw, need), _grow(f, need)
+            conf, last, score = _grow(conf, need), _grow(last, need), _grow(score, need)
+            cap = ids.shape[0]
+        fxyz = dxyz[a:b]
+        fnoise = dnoise[a:b] if range_noise else dnoise
+        n_old, ti, di, det_idx, det_matched, px, py = _observe(
+            ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
+            fxyz, dlwh[a:b], dyaw[a:b], dscore[a:b], fnoise, prm, flags)
+        n = meta[0]
+        det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
+        if r + n > rows_i.shape[0]:
+            rows_i, rows_f, rows_b = (_grow(rows_i, r + n), _grow(rows_f, r + n),
+                                      _grow(rows_b, r + n))
+        for i in range(n):
+            j = det_index[i]
+            if j < 0 and not report_coasting:
+                continue
+            rows_i[r, 0] = t
+            rows_i[r, 1] = ids[i]
+            rows_i[r, 2] = a + j if j >= 0 else -1
+            if report_det and j >= 0 and i < n_old:
+                rows_f[r, 0] = fxyz[j, 0]
+                rows_f[r, 1] = fxyz[j, 1]
+                rows_f[r, 2] = fxyz[j, 2]
+            else:
+                rows_f[r, 0] = X[i, 0, 0]
+                rows_f[r, 1] = X[i, 1, 0]
+                rows_f[r, 2] = z[i]
+            for q in range(3):
+                rows_f[r, 3 + q] = lwh[i, q]
+            rows_f[r, 6] = yaw[i]
+            rows_f[r, 7] = f[i]
+            rows_b[r, 0] = conf[i]
+            rows_b[r, 1] = j >= 0
+            r += 1
+        _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags)
+    return rows_i[:r].copy(), rows_f[:r].copy(), rows_b[:r].copy(), meta[1]
+
