@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 LINT    := $(VENV)/.installed-lint
 KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
-KERNEL_SOURCES := $(wildcard robmot/_fast/*.py) robmot/_aot.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py)
+KERNEL_SOURCES := $(wildcard robmot/_fast/*.py) robmot/_aot.py robmot/params.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py)
 
 .PHONY: setup kernels demo test lint bench profiles clean
 

@@ -22,20 +22,17 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING, Any, Protocol, TypeAlias, cast
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from robmot._typing import BoolArray, FloatArray, IntArray, Packed
+from robmot.params import FRAME, LIVE, NEXT_ID, State, flatten, kernel_params
 
 if TYPE_CHECKING:
     from robmot.config import TrackerConfig
     from robmot.kalman import CAFilterBank
-
-# the track state the kernels read and write: ids, X, P, z, lwh, yaw, f, conf, last, score
-State: TypeAlias = tuple[IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
-                         FloatArray, BoolArray, IntArray, FloatArray]
 
 
 class StepKernel(Protocol):
@@ -62,8 +59,8 @@ _HERE = Path(__file__).resolve().parent
 # module that builds them and the stage rules they compile; Makefile KERNEL_SOURCES lists the
 # same files, so that an edit to any of them rebuilds
 _SOURCES = ("_fast/__init__.py", "_fast/assignment.py", "_fast/frame.py", "_fast/gate.py",
-            "_fast/kalman.py", "_fast/pairs.py", "_aot.py", "validity.py", "cache.py",
-            "assignment.py")
+            "_fast/kalman.py", "_fast/pairs.py", "_aot.py", "params.py", "validity.py",
+            "cache.py", "assignment.py")
 
 
 def source_key() -> int:
@@ -123,39 +120,29 @@ def available() -> bool:
 
 
 def parameters(config: TrackerConfig, kf: CAFilterBank) -> tuple[FloatArray, IntArray]:
-    """(prm float64, flags int64): the configuration as the kernels read it (see
-    robmot/_fast/frame.py)."""
-    from robmot.cache import certainty_limit
-
-    c = config
-    limit = certainty_limit(c.sigma_est_certainty, c.certainty_as == "std")
-    prm = np.concatenate([
-        [c.sigma, c.alpha_conf, c.alpha_nconf, c.alpha_legit, c.score_floor, limit,
-         c.baseline_score_threshold, kf.noise[0], kf.noise[1]],
-        np.diag(kf.P0), kf.F.ravel(), kf.Q.ravel()]).astype(np.float64)
-    flags = np.array([c.use_validity, c.association == "greedy", c.validity_score == "code",
-                      c.report_box == "detection", c.report_coasting, c.baseline_max_age,
-                      c.hungarian_cost == "max_matches", c.bounds == "code",
-                      c.dt_model == "range"], dtype=np.int64)
-    return prm, flags
+    """(prm float64, flags int64): the configuration's robmot.params.Params record, flattened
+    as the kernels' entry points take it."""
+    return flatten(kernel_params(config, kf))
 
 
-_STATE = (("ids", (), np.int64), ("x", (2, 3), np.float64), ("P", (2, 3, 3), np.float64),
-          ("z", (), np.float64), ("lwh", (3,), np.float64), ("yaw", (), np.float64),
-          ("f", (), np.float64), ("confirmed", (), np.bool_), ("last", (), np.int64),
-          ("score", (), np.float64))
+# the rows of each State array, and their dtype
+_STATE: dict[str, tuple[tuple[int, ...], type[np.generic]]] = {
+    "ids": ((), np.int64), "x": ((2, 3), np.float64), "P": ((2, 3, 3), np.float64),
+    "z": ((), np.float64), "lwh": ((3,), np.float64), "yaw": ((), np.float64),
+    "f": ((), np.float64), "confirmed": ((), np.bool_), "last": ((), np.int64),
+    "score": ((), np.float64)}
 
 
 class FastBackend:
-    """Capacity arrays for the track state and the per-frame call into `step_kernel`.
+    """Capacity arrays for the track state (robmot.params.State, its counters `meta`) and the
+    per-frame call into `step_kernel`.
 
     The ahead-of-time kernels do not check their arguments' dtype or layout: every array
     passed here is C-contiguous with the kernel's dtype (Detections and to_world make
     theirs so; the state arrays are allocated here)."""
 
-    cap: dict[str, NDArray[Any]]
-    args: State
-    meta: IntArray          # live tracks, next id, frame
+    state: State
+    meta: IntArray          # meta[LIVE] live tracks, meta[NEXT_ID] next id, meta[FRAME] frame
 
     def __init__(self, config: TrackerConfig, kf: CAFilterBank) -> None:
         self.prm, self.flags = parameters(config, kf)
@@ -163,32 +150,47 @@ class FastBackend:
         self.reset()
 
     def reset(self, capacity: int = 64) -> None:
-        self.cap = {name: np.zeros((capacity,) + shape, dtype) for name, shape, dtype in _STATE}
-        self.args = cast(State, tuple(self.cap[name] for name, _, _ in _STATE))
-        self.meta = np.zeros(3, dtype=np.int64)     # live tracks, next id, frame
+        self.state = State(**{name: np.zeros((capacity,) + shape, dtype)
+                              for name, (shape, dtype) in _STATE.items()})
+        self.meta = np.zeros(3, dtype=np.int64)
 
     def _grow(self, need: int) -> None:
-        size = self.args[0].shape[0]
+        size = self.state.ids.shape[0]
         while size < need:
             size *= 2
-        n = int(self.meta[0])
-        for name, shape, dtype in _STATE:
+        n = self.live
+        grown = {}
+        for name, (shape, dtype) in _STATE.items():
             a = np.zeros((size,) + shape, dtype)
-            a[:n] = self.cap[name][:n]
-            self.cap[name] = a
-        self.args = cast(State, tuple(self.cap[name] for name, _, _ in _STATE))
+            a[:n] = getattr(self.state, name)[:n]
+            grown[name] = a
+        self.state = State(**grown)
+
+    @property
+    def live(self) -> int:
+        return int(self.meta[LIVE])
+
+    @property
+    def frame(self) -> int:
+        return int(self.meta[FRAME])
+
+    @property
+    def next_id(self) -> int:
+        return int(self.meta[NEXT_ID])
 
     def view(self, name: str) -> NDArray[Any]:
-        return self.cap[name][:int(self.meta[0])]
+        """The live tracks' rows of State field `name`."""
+        a: NDArray[Any] = getattr(self.state, name)
+        return a[:self.live]
 
     def step(self, xyz: FloatArray, lwh: FloatArray, yaw: FloatArray, score: FloatArray,
              noise: FloatArray) -> tuple[Packed, int]:
         """World-frame detections and their R + D_t (M,2) (an empty (0,2) with the constant
         D_t) → the frame's Tracks arrays packed in three blocks (robmot.types.PACKED_COLUMNS)
         and the frame number."""
-        t = int(self.meta[2])
-        if self.meta[0] + score.shape[0] > self.args[0].shape[0]:
-            self._grow(int(self.meta[0]) + score.shape[0])
-        out = self._step(*self.args, self.meta, xyz, lwh, yaw, score, noise, self.prm,
+        t = int(self.meta[FRAME])
+        if self.meta[LIVE] + score.shape[0] > self.state.ids.shape[0]:
+            self._grow(int(self.meta[LIVE]) + score.shape[0])
+        out = self._step(*self.state, self.meta, xyz, lwh, yaw, score, noise, self.prm,
                          self.flags)
         return out, t

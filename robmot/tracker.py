@@ -82,9 +82,9 @@ class Tracker:
             if name in _STATE_FIELDS:
                 return fast.view(name)
             if name == "frame":
-                return int(fast.meta[2])
+                return fast.frame
             if name == "_next_id":
-                return int(fast.meta[1])
+                return fast.next_id
         raise AttributeError(name)
 
     def reset(self) -> None:

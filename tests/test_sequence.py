@@ -256,3 +256,26 @@ def test_every_kernel_file_is_a_source_of_the_ahead_of_time_module():
     assert "$(wildcard robmot/_fast/*.py)" in line
     for name in _kernels._SOURCES:
         assert name.startswith("_fast/") or f"robmot/{name}" in line, name
+
+
+@pytest.mark.parametrize("cfg", [
+    preset("casa"),
+    preset("second", use_validity=False, association="greedy", report_coasting=True,
+           baseline_max_age=7, hungarian_cost="max_matches", bounds="code", dt_model="range",
+           validity_score="code", report_box="detection", certainty_as="std", r_var=0.5),
+])
+def test_the_parameter_record_survives_the_flat_arguments(cfg):
+    """robmot.params.flatten (Python) and unflatten (the kernels' entry points) agree field by
+    field: the entry points' flat arguments carry the named record unchanged."""
+    from robmot._fast.frame import unflatten
+    from robmot.params import Params, flatten, kernel_params
+
+    p = kernel_params(cfg, Tracker(cfg, backend="numpy").kf)
+    q = unflatten(*flatten(p))
+    assert type(q) is Params and q._fields == p._fields
+    for name in Params._fields:
+        a, b = getattr(p, name), getattr(q, name)
+        np.testing.assert_array_equal(np.asarray(b), np.asarray(a), err_msg=name)
+        assert (np.asarray(a).dtype.kind == "f") == (np.asarray(b).dtype.kind == "f"), name
+    if cfg.association == "greedy":
+        assert q.greedy and q.range_noise and not q.use_validity and q.baseline_max_age == 7

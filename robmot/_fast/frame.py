@@ -5,6 +5,12 @@ sequence from a fresh tracker, for robmot.track_sequence); both run the frame as
 (A gate, B associate, C update, D validity, and birth) then `_predict_cache` (C predict,
 E cache). Track state lives in preallocated capacity arrays that grow by doubling, in the
 same order as the numpy backend (survivors in order, births appended in detection order).
+
+Inside, the kernels pass two named records (robmot/params.py): the track state `State` (ten
+arrays) with its counters `meta` (indexed by LIVE, NEXT_ID, FRAME), and the parameters
+`Params`. The entry points take them flattened to positional arguments, the state's ten
+arrays and `prm`, `flags` (robmot.params.flatten; `unflatten` here), which is what
+robmot/_aot.py compiles ahead of time with explicit signatures.
 """
 from __future__ import annotations
 
@@ -18,6 +24,7 @@ from robmot._fast.assignment import _greedy, _hungarian
 from robmot._fast.gate import _gate
 from robmot._fast.kalman import _kf_predict, _kf_update
 from robmot._fast.pairs import _BRUTE_MAX_PAIRS, _MARGIN, _build_grid, _grow, _pairs
+from robmot.params import FRAME, LIVE, NEXT_ID, Params, State
 
 if TYPE_CHECKING:
     from typing import Any, TypeAlias
@@ -39,43 +46,51 @@ _is_reported = njit(cache=True)(validity.is_reported)
 _uncertain = njit(cache=True)(cache.uncertain)
 
 
-# prm (float64): sigma, alpha_conf, alpha_nconf, alpha_legit, score_floor, certainty limit,
-#   baseline score threshold, noise x, noise y, p0 pos, p0 vel, p0 acc, F (9), Q (9)
-# flags (int64): use_validity, greedy, code score, report detection box, report coasting,
-#   baseline max age, hungarian max_matches, code bounds (score >= α_conf kept, distance < σ),
-#   range D_t (dnoise (M,2) holds each detection's R + D_t(r); else prm's noise x, y)
+# ---- the entry points' flat arguments --------------------------------------------------------
+@njit(cache=True)
+def unflatten(prm: FloatArray, flags: IntArray) -> Params:
+    """The Params record of robmot.params.flatten's (prm, flags), field by field."""
+    return Params(prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7], prm[8],
+                  prm[9], prm[10], prm[11], prm[12:21].reshape(3, 3),
+                  prm[21:30].reshape(3, 3), flags[0] != 0, flags[1] != 0,
+                  flags[2] != 0, flags[3] != 0, flags[4] != 0, flags[5], flags[6] != 0,
+                  flags[7] != 0, flags[8] != 0)
+
+
+# ---- the frame -----------------------------------------------------------------------------
 @njit(cache=True)
 def step_kernel(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
                 yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
                 meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
                 dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
                 flags: IntArray) -> Packed:
-    """One frame: A-D, the frame's Tracks arrays (`_snapshot`), then C. predict and E. cache."""
+    """One frame: A-D, the frame's Tracks arrays (`_snapshot`), then C. predict and E. cache.
+
+    The state's ten arrays (robmot.params.State, in its order) with room for meta[LIVE] +
+    len(dscore) tracks, its counters meta, the frame's world-frame detections (dnoise (M,2):
+    each one's R + D_t(r) with range_noise, else empty) and robmot.params.flatten's prm,
+    flags."""
+    s = State(ids, X, P, z, lwh, yaw, f, conf, last, score)
+    p = unflatten(prm, flags)
     n_old, ti, di, det_idx, det_matched, px, py = _observe(
-        ids, X, P, z, lwh, yaw, f, conf, last, score, meta, dxyz, dlwh, dyaw, dscore, dnoise,
-        prm, flags)
-    out = _snapshot(ids, X, P, z, lwh, yaw, f, conf, score, meta[0], n_old, ti, di, det_idx,
-                    det_matched, px, py, dxyz, flags[3] != 0, flags[4] != 0)
-    _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags)
+        s, meta, dxyz, dlwh, dyaw, dscore, dnoise, p)
+    out = _snapshot(s, meta[LIVE], n_old, ti, di, det_idx, det_matched, px, py, dxyz,
+                    p.report_detection, p.report_coasting)
+    _predict_cache(s, meta, p)
     return out
 
 
 @njit(cache=True)
-def _observe(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
-             yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
-             meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
-             dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
-             flags: IntArray) -> Observed:
-    """A. gate, B. associate, C. update, D. validity and birth for frame meta[2]; the state
-    arrays need room for meta[0] + len(dscore) tracks. Sets meta[0] to the tracks after birth
-    and returns (n_old, ti, di, det_idx, det_matched, px, py): the matched (track, detection)
-    pairs, the gated detections, which of them matched, and the priors x_{t|t-1}."""
-    n, t = meta[0], meta[2]
-    sigma, a_conf, a_nconf, a_legit = prm[0], prm[1], prm[2], prm[3]
-    floor_s, base_thr = prm[4], prm[6]
-    use_validity, greedy, code_score = flags[0] != 0, flags[1] != 0, flags[2] != 0
-    strict = flags[7] != 0
-    range_noise = flags[8] != 0
+def _observe(s: State, meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
+             dscore: FloatArray, dnoise: FloatArray, p: Params) -> Observed:
+    """A. gate, B. associate, C. update, D. validity and birth for frame meta[FRAME]; the state
+    arrays need room for meta[LIVE] + len(dscore) tracks. Sets meta[LIVE] to the tracks after
+    birth and returns (n_old, ti, di, det_idx, det_matched, px, py): the matched (track,
+    detection) pairs, the gated detections, which of them matched, and the priors x_{t|t-1}."""
+    ids, X, P, z, lwh, yaw, f, conf, last, score = s
+    n, t = meta[LIVE], meta[FRAME]
+    sigma, a_legit, code_score, floor_s = p.sigma, p.alpha_legit, p.code_score, p.score_floor
+    strict = p.code_bounds
     M = dscore.shape[0]
     j: Int                  # a detection: from range(M), then from det_idx
     dx = dxyz[:, 0].copy()
@@ -95,29 +110,29 @@ def _observe(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: Fl
 
     # A. gate
     keep = np.zeros(M, np.bool_)
-    if use_validity:
-        _gate(keep, dscore, dx, dy, px, py, conf[:n], a_conf, a_nconf, sigma, grid, use_grid,
-              strict)
+    if p.use_validity:
+        _gate(keep, dscore, dx, dy, px, py, conf[:n], p.alpha_conf, p.alpha_nconf, sigma, grid,
+              use_grid, strict)
     else:
         for j in range(M):
-            keep[j] = dscore[j] >= base_thr
+            keep[j] = dscore[j] >= p.baseline_score_threshold
     det_idx = np.flatnonzero(keep)
 
     # B. associate
     pd, pt, pr = _pairs(det_idx, dx, dy, px, py, sigma, grid, use_grid, strict)
-    if greedy:
+    if p.greedy:
         di, ti = _greedy(pd, pt, pr, M, n)
     else:
-        di, ti = _hungarian(pd, pt, pr, M, n, sigma, flags[6] != 0)
+        di, ti = _hungarian(pd, pt, pr, M, n, sigma, p.max_matches)
 
     # C. update the matched tracks;  D. validity
     for k in range(ti.shape[0]):
         i, j = ti[k], di[k]
-        if range_noise:
+        if p.range_noise:
             _kf_update(X, P, i, dx[j], dy[j], dnoise[j, 0], dnoise[j, 1])
         else:
-            _kf_update(X, P, i, dx[j], dy[j], prm[7], prm[8])
-        if use_validity:
+            _kf_update(X, P, i, dx[j], dy[j], p.noise_x, p.noise_y)
+        if p.use_validity:
             d = float(t - last[i] - 1)
             f[i] += _certainty_increment(dscore[j], d, code_score, floor_s)
             conf[i] |= f[i] > a_legit
@@ -134,20 +149,23 @@ def _observe(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: Fl
             for r in range(3):
                 X[n, a, r] = 0.0
                 for q in range(3):
-                    P[n, a, r, q] = prm[9 + q] if r == q else 0.0
+                    P[n, a, r, q] = 0.0
+            P[n, a, 0, 0] = p.p0_pos
+            P[n, a, 1, 1] = p.p0_vel
+            P[n, a, 2, 2] = p.p0_acc
         X[n, 0, 0] = dx[j]
         X[n, 1, 0] = dy[j]
-        if use_validity:
+        if p.use_validity:
             f[n] = _effective_score(dscore[j], code_score, floor_s)
             conf[n] = f[n] > a_legit
         else:
             f[n] = 0.0
             conf[n] = True
-        ids[n] = meta[1]
-        meta[1] += 1
+        ids[n] = meta[NEXT_ID]
+        meta[NEXT_ID] += 1
         _take_box(n, j, t, last, z, lwh, yaw, score, dxyz, dlwh, dyaw, dscore)
         n += 1
-    meta[0] = n
+    meta[LIVE] = n
     return n_old, ti, di, det_idx, det_matched, px, py
 
 
@@ -156,7 +174,9 @@ def _take_box(i: Int, j: Int, t: Int, last: IntArray, z: FloatArray, lwh: FloatA
               yaw: FloatArray, score: FloatArray, dxyz: FloatArray, dlwh: FloatArray,
               dyaw: FloatArray, dscore: FloatArray) -> None:
     """Track i was associated with (or born from) detection j at frame t: z, size, yaw and
-    score are the detection's (not filtered)."""
+    score are the detection's (not filtered). (The per-track helpers take the arrays they
+    write, not the State: a record's arrays taken out of it in a call per track cost their
+    reference counts each time.)"""
     last[i] = t
     z[i] = dxyz[j, 2]
     for q in range(3):
@@ -182,16 +202,12 @@ def _det_index(n: Int, n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArr
 
 
 @njit(cache=True)
-def _predict_cache(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray,
-                   lwh: FloatArray, yaw: FloatArray, f: FloatArray, conf: BoolArray,
-                   last: IntArray, score: FloatArray, meta: IntArray, prm: FloatArray,
-                   flags: IntArray) -> None:
+def _predict_cache(s: State, meta: IntArray, p: Params) -> None:
     """C. predict every track to t+1;  E. cache: drop on P_{t+1|t} (or on age, baseline)."""
-    n, t = meta[0], meta[2]
-    limit = prm[5]
-    F = prm[12:21].copy().reshape(3, 3)
-    Q = prm[21:30].copy().reshape(3, 3)
-    use_validity, max_age = flags[0] != 0, flags[5]
+    ids, X, P, z, lwh, yaw, f, conf, last, score = s
+    n, t = meta[LIVE], meta[FRAME]
+    F, Q = p.F, p.Q
+    use_validity, limit, max_age = p.use_validity, p.certainty_limit, p.baseline_max_age
     keep_n = 0
     for i in range(n):
         _kf_predict(X, P, i, F, Q)
@@ -203,8 +219,8 @@ def _predict_cache(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray,
             if keep_n != i:
                 _move(ids, X, P, z, lwh, yaw, f, conf, last, score, i, keep_n)
             keep_n += 1
-    meta[0] = keep_n
-    meta[2] = t + 1
+    meta[LIVE] = keep_n
+    meta[FRAME] = t + 1
 
 
 @njit(cache=True)
@@ -229,9 +245,7 @@ def _move(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: Float
 
 
 @njit(cache=True)
-def _snapshot(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
-              yaw: FloatArray, f: FloatArray, conf: BoolArray, score: FloatArray, n: Int,
-              n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArray,
+def _snapshot(s: State, n: Int, n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArray,
               det_matched: BoolArray, px: FloatArray, py: FloatArray, dxyz: FloatArray,
               report_det: bool, report_coasting: bool) -> Packed:
     """The Tracks arrays of this frame (after update and birth, before predict), packed in
@@ -239,6 +253,8 @@ def _snapshot(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: F
     velocity, P_diag, certainty, score; ints (n, 2) ids, det_index; bools (n, 3) confirmed,
     matched, reported. Three arrays to box instead of thirteen: that is most of a light
     frame's cost through the ahead-of-time module."""
+    ids, X, P, z, lwh, yaw, f, conf, score = s.ids, s.x, s.P, s.z, s.lwh, s.yaw, s.f, \
+        s.confirmed, s.score
     det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
     F = np.empty((n, 20))
     I = np.empty((n, 2), np.int64)  # noqa: E741 - F, I, B: the float, int and bool blocks
@@ -294,20 +310,13 @@ def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore
     coasting tracks are reported), in the order the Tracks arrays have them:
     rows_i (R,3) frame, track id, detection row (-1 when coasting);
     rows_f (R,8) x y z l w h yaw f (the state, or the detection's xyz with report_box=detection);
-    rows_b (R,2) confirmed, matched.  Also returns the number of tracks started."""
-    report_det, report_coasting = flags[3] != 0, flags[4] != 0
-    range_noise = flags[8] != 0
+    rows_b (R,2) confirmed, matched.  Also returns the number of tracks started. prm, flags:
+    robmot.params.flatten's."""
+    p = unflatten(prm, flags)
     cap = 64                              # track capacity, doubled as needed
-    ids = np.zeros(cap, np.int64)
-    X = np.zeros((cap, 2, 3))
-    P = np.zeros((cap, 2, 3, 3))
-    z = np.zeros(cap)
-    lwh = np.zeros((cap, 3))
-    yaw = np.zeros(cap)
-    f = np.zeros(cap)
-    conf = np.zeros(cap, np.bool_)
-    last = np.zeros(cap, np.int64)
-    score = np.zeros(cap)
+    s = State(np.zeros(cap, np.int64), np.zeros((cap, 2, 3)), np.zeros((cap, 2, 3, 3)),
+              np.zeros(cap), np.zeros((cap, 3)), np.zeros(cap), np.zeros(cap),
+              np.zeros(cap, np.bool_), np.zeros(cap, np.int64), np.zeros(cap))
     meta = np.zeros(3, np.int64)
     R = max(64, dscore.shape[0])          # without coasting rows: at most one per detection
     rows_i = np.empty((R, 3), np.int64)
@@ -316,30 +325,30 @@ def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore
     r = 0
     for t in range(bounds.shape[0] - 1):
         a, b = bounds[t], bounds[t + 1]
-        need = meta[0] + (b - a)
+        need = meta[LIVE] + (b - a)
         if need > cap:
-            ids, X, P, z = _grow(ids, need), _grow(X, need), _grow(P, need), _grow(z, need)
-            lwh, yaw, f = _grow(lwh, need), _grow(yaw, need), _grow(f, need)
-            conf, last, score = _grow(conf, need), _grow(last, need), _grow(score, need)
-            cap = ids.shape[0]
+            s = State(_grow(s.ids, need), _grow(s.x, need), _grow(s.P, need), _grow(s.z, need),
+                      _grow(s.lwh, need), _grow(s.yaw, need), _grow(s.f, need),
+                      _grow(s.confirmed, need), _grow(s.last, need), _grow(s.score, need))
+            cap = s.ids.shape[0]
         fxyz = dxyz[a:b]
-        fnoise = dnoise[a:b] if range_noise else dnoise
+        fnoise = dnoise[a:b] if p.range_noise else dnoise
         n_old, ti, di, det_idx, det_matched, px, py = _observe(
-            ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-            fxyz, dlwh[a:b], dyaw[a:b], dscore[a:b], fnoise, prm, flags)
-        n = meta[0]
+            s, meta, fxyz, dlwh[a:b], dyaw[a:b], dscore[a:b], fnoise, p)
+        n = meta[LIVE]
         det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
         if r + n > rows_i.shape[0]:
             rows_i, rows_f, rows_b = (_grow(rows_i, r + n), _grow(rows_f, r + n),
                                       _grow(rows_b, r + n))
+        ids, X, z, lwh, yaw, f, conf = s.ids, s.x, s.z, s.lwh, s.yaw, s.f, s.confirmed
         for i in range(n):
             j = det_index[i]
-            if j < 0 and not report_coasting:
+            if j < 0 and not p.report_coasting:
                 continue
             rows_i[r, 0] = t
             rows_i[r, 1] = ids[i]
             rows_i[r, 2] = a + j if j >= 0 else -1
-            if report_det and j >= 0 and i < n_old:
+            if p.report_detection and j >= 0 and i < n_old:
                 rows_f[r, 0] = fxyz[j, 0]
                 rows_f[r, 1] = fxyz[j, 1]
                 rows_f[r, 2] = fxyz[j, 2]
@@ -354,6 +363,5 @@ def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore
             rows_b[r, 0] = conf[i]
             rows_b[r, 1] = j >= 0
             r += 1
-        _predict_cache(ids, X, P, z, lwh, yaw, f, conf, last, score, meta, prm, flags)
-    return rows_i[:r].copy(), rows_f[:r].copy(), rows_b[:r].copy(), meta[1]
-
+        _predict_cache(s, meta, p)
+    return rows_i[:r].copy(), rows_f[:r].copy(), rows_b[:r].copy(), meta[NEXT_ID]
