@@ -306,6 +306,37 @@ def test_backend_switch():
     assert len(tr) == 0 and tr.frame == 0
 
 
+def test_one_interface_two_classes_one_factory():
+    """Tracker(config, backend) makes the backend's class; both are Trackers, with the same
+    state under the same names, and either class can be made directly."""
+    from robmot.params import State
+    from robmot.tracker import NumbaTracker, NumpyTracker, tracker_class
+
+    assert tracker_class("numpy") is NumpyTracker and tracker_class("numba") is NumbaTracker
+    assert tracker_class("auto") is NumbaTracker
+    frames = random_stream(3, frames=30)
+    a, b = Tracker(preset("casa"), backend="numpy"), NumbaTracker(preset("casa"))
+    assert type(a) is NumpyTracker and isinstance(a, Tracker) and isinstance(b, Tracker)
+    assert type(NumpyTracker(preset("casa"))) is NumpyTracker
+    for d in frames:
+        a.step(d)
+        b.step(d)
+    assert isinstance(a.state, State) and isinstance(b.state, State)
+    for name in State._fields:
+        x, y = getattr(a.state, name), getattr(b.state, name)
+        assert x.dtype == y.dtype and x.shape == y.shape and x.shape[0] == len(a), name
+        np.testing.assert_allclose(y, x, rtol=0, atol=1e-9, err_msg=name)
+        assert getattr(a, name) is getattr(a.state, name)
+    # the numpy step is composed of parts chosen once from the config
+    from robmot import components as c
+
+    assert (type(a.gate), type(a.confirmation), type(a.deleter)) == (
+        c.ObservationalGate, c.CertaintyScore, c.CovarianceDeleter)
+    base = Tracker(preset("casa", use_validity=False), backend="numpy")
+    assert (type(base.gate), type(base.confirmation), type(base.deleter)) == (
+        c.ScoreThreshold, c.ConfirmAll, c.MaxAgeDeleter)
+
+
 # --------------------------------------------------------------------------------------------
 # a pile of boxes (a detector emitting duplicates): bounded cost, both backends equal
 # --------------------------------------------------------------------------------------------
