@@ -58,11 +58,12 @@ def test_batched_equals_filterpy_over_long_stream_with_misses():
                 np.testing.assert_allclose(P6, refs[i].P, rtol=0, atol=1e-9)
 
 
-def test_tracker_states_equal_filterpy_per_track():
-    """Through the whole Tracker: well-separated cars, misses, D_t in S."""
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_tracker_states_equal_filterpy_per_track(backend):
+    """Through the whole Tracker, on both backends: well-separated cars, misses, D_t in S."""
     rng = np.random.default_rng(3)
     cfg = preset("casa", alpha_legit=1e9)   # never confirm: the filter alone is under test
-    tracker = Tracker(cfg)
+    tracker = Tracker(cfg, backend=backend)
     n = 6
     start = np.stack([np.arange(n) * 30.0, np.zeros(n)], axis=1)
     vel = np.stack([np.ones(n) * 3.0, rng.normal(0, 1, n)], axis=1)

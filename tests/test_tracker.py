@@ -13,6 +13,18 @@ from robmot.tracker import finalize_output
 from robmot.validity import certainty_increment
 
 
+@pytest.fixture(params=["numpy", "numba"])
+def backend(request):
+    """The hand-computed tests run on both backends: the numpy reference directly, and the
+    compiled one (robmot/_fast/)."""
+    if request.param == "numba":
+        from robmot import _kernels
+
+        if not _kernels.available():
+            pytest.skip("the numba kernels are not available")
+    return request.param
+
+
 def dets(xy, score, z=0.0):
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     m = xy.shape[0]
@@ -52,15 +64,15 @@ def test_nonpositive_score_uses_floor_in_paper_mode():
     assert got[1] == pytest.approx(0.01 * math.exp(-1) - 100.0)
 
 
-def test_confirmation_when_f_exceeds_alpha_legit():
+def test_confirmation_when_f_exceeds_alpha_legit(backend):
     # casa: α_legit = 25. Score 6 every frame: f = 6, 12, 18, 24, 30 → confirmed at frame 4
-    tr = Tracker(preset("casa"))
+    tr = Tracker(preset("casa"), backend=backend)
     conf = [bool(tr.step(dets([[10, 0]], [6.0])).confirmed[0]) for _ in range(6)]
     assert conf == [False, False, False, False, True, True]
 
 
-def test_gap_penalises_certainty():
-    tr = Tracker(preset("casa"))
+def test_gap_penalises_certainty(backend):
+    tr = Tracker(preset("casa"), backend=backend)
     tr.step(dets([[10, 0]], [6.0]))
     tr.step(Detections.empty())
     tr.step(Detections.empty())
@@ -68,8 +80,8 @@ def test_gap_penalises_certainty():
     assert out.certainty[0] == pytest.approx(6 + 6 * math.exp(-2) - 2 / 6)
 
 
-def test_confirmed_track_never_reverts_and_survives_coasting():
-    tr = Tracker(preset("casa"))
+def test_confirmed_track_never_reverts_and_survives_coasting(backend):
+    tr = Tracker(preset("casa"), backend=backend)
     for _ in range(5):
         tr.step(dets([[10, 0]], [9.0]))
     for _ in range(5):
@@ -158,9 +170,9 @@ def test_gate_distance_is_inclusive_at_sigma():
     assert got[0]
 
 
-def test_tracker_gate_uses_confirmed_tracks_only():
+def test_tracker_gate_uses_confirmed_tracks_only(backend):
     cfg = preset("second")          # α_conf −2, α_nconf −1, σ 3, α_legit 10
-    tr = Tracker(cfg)
+    tr = Tracker(cfg, backend=backend)
     tr.step(dets([[0, 0]], [-1.5]))  # middle band, nothing confirmed → dropped
     assert len(tr) == 0
     for _ in range(5):
@@ -201,8 +213,8 @@ def test_association_respects_sigma():
     assert d.size == 0 and t.size == 0
 
 
-def test_unmatched_detection_starts_track_and_ids_unique():
-    tr = Tracker(preset("casa"))
+def test_unmatched_detection_starts_track_and_ids_unique(backend):
+    tr = Tracker(preset("casa"), backend=backend)
     out = tr.step(dets([[0, 0], [10, 0]], [5, 5]))
     assert out.ids.tolist() == [0, 1]
     out = tr.step(dets([[0.1, 0], [10.1, 0], [30, 0]], [5, 5, 5]))
@@ -222,10 +234,10 @@ def _frames_until_uncertain(cfg):
             return n
 
 
-def test_unobserved_track_dropped_when_variance_exceeds_sigma_est():
+def test_unobserved_track_dropped_when_variance_exceeds_sigma_est(backend):
     cfg = preset("casa")
     n = _frames_until_uncertain(cfg)      # predictions after birth until P_xx > 4
-    tr = Tracker(cfg)
+    tr = Tracker(cfg, backend=backend)
     tr.step(dets([[0, 0]], [0.5]))
     alive = 1
     for _ in range(20):
@@ -238,18 +250,18 @@ def test_unobserved_track_dropped_when_variance_exceeds_sigma_est():
     assert len(tr) == 0
 
 
-def test_certainty_as_std_keeps_tracks_longer():
+def test_certainty_as_std_keeps_tracks_longer(backend):
     a = _frames_until_uncertain(preset("casa"))
-    tr = Tracker(preset("casa", certainty_as="std"))
+    tr = Tracker(preset("casa", certainty_as="std"), backend=backend)
     tr.step(dets([[0, 0]], [0.5]))
     for _ in range(a + 1):
         tr.step(Detections.empty())
     assert len(tr) == 1
 
 
-def test_baseline_max_age_and_score_threshold():
+def test_baseline_max_age_and_score_threshold(backend):
     cfg = preset("casa", use_validity=False, baseline_score_threshold=1.0, baseline_max_age=3)
-    tr = Tracker(cfg)
+    tr = Tracker(cfg, backend=backend)
     out = tr.step(dets([[0, 0], [20, 0]], [2.0, 0.5]))
     assert len(out) == 1 and out.reported.all()        # reported from birth, low score dropped
     for k in range(3):
@@ -259,20 +271,20 @@ def test_baseline_max_age_and_score_threshold():
 
 
 # ---- switches ----------------------------------------------------------------------------
-def test_report_box_detection_reports_the_detection():
-    tr = Tracker(preset("casa", report_box="detection"))
+def test_report_box_detection_reports_the_detection(backend):
+    tr = Tracker(preset("casa", report_box="detection"), backend=backend)
     tr.step(dets([[0, 0]], [9.0]))
     out = tr.step(dets([[0.3, 0.1]], [9.0], z=0.7))
     np.testing.assert_allclose(out.xyz[0], [0.3, 0.1, 0.7])
-    tr2 = Tracker(preset("casa"))
+    tr2 = Tracker(preset("casa"), backend=backend)
     tr2.step(dets([[0, 0]], [9.0]))
     out2 = tr2.step(dets([[0.3, 0.1]], [9.0]))
     assert not np.allclose(out2.xyz[0, :2], [0.3, 0.1])  # filtered lies between prior and z
 
 
-def test_no_dt_changes_the_gain():
-    a = Tracker(preset("casa"))
-    b = Tracker(preset("casa", use_dt_noise=False))
+def test_no_dt_changes_the_gain(backend):
+    a = Tracker(preset("casa"), backend=backend)
+    b = Tracker(preset("casa", use_dt_noise=False), backend=backend)
     for k in range(3):
         oa = a.step(dets([[k * 0.1, 0]], [9.0]))
         ob = b.step(dets([[k * 0.1, 0]], [9.0]))
@@ -280,21 +292,21 @@ def test_no_dt_changes_the_gain():
     assert ob.P_diag[0, 0] < oa.P_diag[0, 0]
 
 
-def test_retrospective_output_reports_frames_before_confirmation():
+def test_retrospective_output_reports_frames_before_confirmation(backend):
     cfg = preset("casa", output="retrospective")
-    tr = Tracker(cfg)
+    tr = Tracker(cfg, backend=backend)
     hist = [tr.step(dets([[0, 0]], [6.0])) for _ in range(6)]
     assert [bool(h.reported[0]) for h in hist] == [False] * 4 + [True] * 2   # online
     final = finalize_output(hist, cfg)
     assert all(bool(h.reported[0]) for h in final)
 
 
-def test_ego_pose_projects_to_world():
+def test_ego_pose_projects_to_world(backend):
     pose = np.eye(4)
     c, s = math.cos(math.pi / 2), math.sin(math.pi / 2)
     pose[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
     pose[:3, 3] = [100.0, 50.0, 1.7]
-    tr = Tracker(preset("casa"))
+    tr = Tracker(preset("casa"), backend=backend)
     out = tr.step(dets([[10, 0]], [5.0]), ego_pose=pose)
     np.testing.assert_allclose(out.xyz[0], [100.0, 60.0, 1.7], atol=1e-12)
     assert out.yaw[0] == pytest.approx(math.pi / 2)
@@ -324,12 +336,14 @@ frame_st = st.lists(
     st.tuples(st.floats(-60, 60), st.floats(-60, 60), st.floats(-12, 17)), max_size=25)
 
 
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
 @settings(max_examples=60, deadline=None)
 @given(st.lists(frame_st, min_size=1, max_size=30),
        st.sampled_from(["casa", "pointrcnn", "pvrcnn", "virconv", "second"]),
        st.sampled_from(["hungarian", "greedy"]), st.booleans(), st.booleans())
-def test_random_streams_invariants(frames, name, assoc, validity, dt_on):
-    tr = Tracker(preset(name, association=assoc, use_validity=validity, use_dt_noise=dt_on))
+def test_random_streams_invariants(backend, frames, name, assoc, validity, dt_on):
+    tr = Tracker(preset(name, association=assoc, use_validity=validity, use_dt_noise=dt_on),
+                 backend=backend)
     ever_confirmed = set()
     for fr in frames:
         xy = np.array([[a, b] for a, b, _ in fr], dtype=float).reshape(-1, 2)
