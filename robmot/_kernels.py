@@ -129,7 +129,7 @@ def parameters(config: TrackerConfig, kf: CAFilterBank) -> tuple[FloatArray, Int
 _STATE: dict[str, tuple[tuple[int, ...], type[np.generic]]] = {
     "ids": ((), np.int64), "x": ((2, 3), np.float64), "P": ((2, 3, 3), np.float64),
     "z": ((), np.float64), "lwh": ((3,), np.float64), "yaw": ((), np.float64),
-    "f": ((), np.float64), "confirmed": ((), np.bool_), "last": ((), np.int64),
+    "certainty": ((), np.float64), "confirmed": ((), np.bool_), "last": ((), np.int64),
     "score": ((), np.float64)}
 
 

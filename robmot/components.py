@@ -42,13 +42,14 @@ class Gate(Protocol):
 
 class Confirmation(Protocol):
     def birth(self, score: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """(f, confirmed) of tracks born from detections of these scores."""
+        """(certainty, confirmed) of tracks born from detections of these scores."""
         ...
 
-    def update(self, f: FloatArray, confirmed: BoolArray, last: IntArray, ti: IndexArray,
-               score: FloatArray, t: int) -> None:
+    def update(self, certainty: FloatArray, confirmed: BoolArray, last: IntArray,
+               ti: IndexArray, score: FloatArray, t: int) -> None:
         """Tracks ti were associated at frame t with detections of these scores: update
-        their f and confirmed in place (`last`: each track's previous frame, k)."""
+        their certainty score and confirmed in place (`last`: each track's previous frame,
+        k)."""
         ...
 
 
@@ -102,11 +103,11 @@ class CertaintyScore:
         conf0: BoolArray = f0 > self.alpha_legit
         return f0, conf0
 
-    def update(self, f: FloatArray, confirmed: BoolArray, last: IntArray, ti: IndexArray,
-               score: FloatArray, t: int) -> None:
+    def update(self, certainty: FloatArray, confirmed: BoolArray, last: IntArray,
+               ti: IndexArray, score: FloatArray, t: int) -> None:
         d = (t - last[ti] - 1).astype(np.float64)     # d = t − (k + 1) frames of absence
-        f[ti] += certainty_increment(score, d, self.code, self.score_floor)
-        confirmed[ti] |= f[ti] > self.alpha_legit
+        certainty[ti] += certainty_increment(score, d, self.code, self.score_floor)
+        confirmed[ti] |= certainty[ti] > self.alpha_legit
 
 
 class ConfirmAll:
@@ -116,8 +117,8 @@ class ConfirmAll:
         n = score.shape[0]
         return np.zeros(n), np.ones(n, dtype=bool)
 
-    def update(self, f: FloatArray, confirmed: BoolArray, last: IntArray, ti: IndexArray,
-               score: FloatArray, t: int) -> None:
+    def update(self, certainty: FloatArray, confirmed: BoolArray, last: IntArray,
+               ti: IndexArray, score: FloatArray, t: int) -> None:
         pass
 
 

@@ -38,7 +38,7 @@ class Params(NamedTuple):
     sigma: float                    # σ: BEV gate of association and the gate [m]
     alpha_conf: float               # α_conf: drop detections scored <= α_conf
     alpha_nconf: float              # α_nconf: pass detections scored >= α_nconf
-    alpha_legit: float              # α_legit: confirm once f_t > α_legit
+    alpha_legit: float              # α_legit: confirm once the certainty score f_t > α_legit
     score_floor: float              # the paper's s <= score_floor floor
     certainty_limit: float          # E: drop when P_xx or P_yy exceeds it (a variance)
     baseline_score_threshold: float  # validity off: keep detections scored >= this
@@ -49,7 +49,7 @@ class Params(NamedTuple):
     p0_acc: float
     F: FloatArray                   # (3,3) transition of one axis
     Q: FloatArray                   # (3,3) process noise of one axis
-    use_validity: bool              # D/E: validity score and cache; off: the baseline
+    use_validity: bool              # D/E: certainty score and covariance cache; off: baseline
     greedy: bool                    # B: greedy nearest neighbour, else Hungarian
     code_score: bool                # D: s' = max(s, 1) (the code), else max(s, score_floor)
     report_detection: bool          # a matched track reports its detection's box
@@ -102,7 +102,7 @@ class State(NamedTuple):
     z: FloatArray           # (cap,) z of the last associated detection
     lwh: FloatArray         # (cap,3) size of the last associated detection
     yaw: FloatArray         # (cap,) heading of the last associated detection
-    f: FloatArray           # (cap,) validity score f
+    certainty: FloatArray   # (cap,) certainty score f_t (D, the validity mechanism)
     confirmed: BoolArray    # (cap,) confirmed (never reverts)
     last: IntArray          # (cap,) k: frame of the last associated detection
     score: FloatArray       # (cap,) score of the last associated detection

@@ -50,7 +50,7 @@ class TrackRows:
     xyz        (R,3)  box centre, world frame [m] (the filtered state, or the detection's with
                       ``report_box="detection"``; the prediction x_{t|t-1} when coasting)
     lwh, yaw   (R,3), (R,)  size and heading of the last associated detection
-    certainty  (R,)   validity score f_t
+    certainty  (R,)   certainty score f_t (the trajectory validity mechanism, D)
     det_index  (R,)   row of the input arrays this track was associated with, -1 coasting
     confirmed  (R,)   confirmed by the validity mechanism by this frame
     matched    (R,)   associated this frame

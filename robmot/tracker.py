@@ -17,6 +17,7 @@ over all tracks at once) and `NumbaTracker` (robmot/_fast/, the same Tracks, com
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -44,8 +45,8 @@ class Tracker:
     `Tracker(config, backend)` makes a `NumpyTracker` or a `NumbaTracker` (`tracker_class`);
     both have this interface: `step`, `reset`, `len()`, `config`, `kf`, `backend`, `frame`
     (the frame `step` takes next) and the live tracks' state, `state` (robmot.params.State)
-    and its fields as attributes (`ids`, `x`, `P`, `z`, `lwh`, `yaw`, `f`, `confirmed`,
-    `last`, `score`)."""
+    and its fields as attributes (`ids`, `x`, `P`, `z`, `lwh`, `yaw`, `certainty`,
+    `confirmed`, `last`, `score`; `f` is a deprecated alias of `certainty`)."""
 
     backend: str            # "numpy" or "numba"
     config: TrackerConfig
@@ -92,7 +93,7 @@ class Tracker:
         return int(self.state.ids.shape[0])
 
     # the state's fields, read-only: ids (T,), x (T,2,3) per axis [p v a] predicted for
-    # `frame`, P (T,2,3,3), z (T,), lwh (T,3), yaw (T,), f (T,) the certainty score,
+    # `frame`, P (T,2,3,3), z (T,), lwh (T,3), yaw (T,), certainty (T,) the certainty score f_t,
     # confirmed (T,), last (T,) k: the frame of the last associated detection, score (T,)
     @property
     def ids(self) -> IntArray:
@@ -119,8 +120,16 @@ class Tracker:
         return self.state.yaw
 
     @property
+    def certainty(self) -> FloatArray:
+        """The certainty score f_t of each track (the trajectory validity mechanism, D)."""
+        return self.state.certainty
+
+    @property
     def f(self) -> FloatArray:
-        return self.state.f
+        """Deprecated alias of `certainty` (the certainty score f_t), kept for old code."""
+        warnings.warn("Tracker.f is deprecated; use Tracker.certainty (the certainty score "
+                      "f_t)", DeprecationWarning, stacklevel=2)
+        return self.state.certainty
 
     @property
     def confirmed(self) -> BoolArray:
@@ -166,7 +175,8 @@ class NumpyTracker(Tracker):
         self._next_id = 0
         self._state = State(ids=np.zeros(0, dtype=np.int64), x=np.zeros((0, 2, 3)),
                             P=np.zeros((0, 2, 3, 3)), z=np.zeros(0), lwh=np.zeros((0, 3)),
-                            yaw=np.zeros(0), f=np.zeros(0), confirmed=np.zeros(0, dtype=bool),
+                            yaw=np.zeros(0), certainty=np.zeros(0),
+                            confirmed=np.zeros(0, dtype=bool),
                             last=np.zeros(0, dtype=np.int64), score=np.zeros(0))
 
     @property
@@ -222,7 +232,7 @@ class NumpyTracker(Tracker):
                 noise = detection_noise(c, detections.xyz[di], _heading(ego_pose))
             s.x[ti], s.P[ti] = self.kf.update(s.x[ti], s.P[ti], xyz[di, :2], noise)
             # Step 4. validity: the certainty score and confirmation
-            self.confirmation.update(s.f, s.confirmed, s.last, ti, score[di], t)
+            self.confirmation.update(s.certainty, s.confirmed, s.last, ti, score[di], t)
             s.last[ti] = t
             s.z[ti] = xyz[di, 2]
             s.lwh[ti] = detections.lwh[di]
@@ -262,7 +272,8 @@ class NumpyTracker(Tracker):
             ids=np.concatenate([s.ids, np.arange(self._next_id, self._next_id + n)]),
             x=np.concatenate([s.x, x0]), P=np.concatenate([s.P, P0]),
             z=np.concatenate([s.z, xyz[born, 2]]), lwh=np.concatenate([s.lwh, lwh[born]]),
-            yaw=np.concatenate([s.yaw, yaw[born]]), f=np.concatenate([s.f, f0]),
+            yaw=np.concatenate([s.yaw, yaw[born]]),
+            certainty=np.concatenate([s.certainty, f0]),
             confirmed=np.concatenate([s.confirmed, conf0]),
             last=np.concatenate([s.last, np.full(n, t, dtype=np.int64)]),
             score=np.concatenate([s.score, score[born]]))
@@ -296,7 +307,7 @@ class NumpyTracker(Tracker):
         reported = is_reported(s.confirmed, matched, c.report_coasting)
         return Tracks(ids=s.ids.copy(), xyz=xyz, xyz_pred=xyz_pred, lwh=s.lwh.copy(),
                       yaw=s.yaw.copy(), velocity=s.x[:, :, 1].copy(), P_diag=P_diag,
-                      confirmed=s.confirmed.copy(), certainty=s.f.copy(),
+                      confirmed=s.confirmed.copy(), certainty=s.certainty.copy(),
                       matched=matched, det_index=det_index, score=score, reported=reported,
                       frame=t)
 

@@ -89,7 +89,7 @@ class Tracks:
     velocity   (T,2)  filtered (vx, vy) [m/s]
     P_diag     (T,6)  diagonal of the state covariance (x, y, vx, vy, ax, ay)
     confirmed  (T,)   validity mechanism has confirmed the track (never reverts)
-    certainty  (T,)   validity score f_t
+    certainty  (T,)   certainty score f_t (the trajectory validity mechanism, D)
     matched    (T,)   associated with a detection this frame (False = coasting)
     det_index  (T,)   index into this frame's input detections, -1 when coasting
     score      (T,)   score of the associated detection this frame (nan when coasting)

@@ -358,3 +358,12 @@ def test_random_streams_invariants(backend, frames, name, assoc, validity, dt_on
         assert (out.det_index[out.matched] >= 0).all()
         assert np.unique(out.det_index[out.matched]).size == out.matched.sum()
         assert (out.P_diag > 0).all()
+
+
+def test_f_is_a_deprecated_alias_of_the_certainty_score(backend):
+    tr = Tracker(preset("casa"), backend=backend)
+    out = tr.step(dets([[10, 0]], [6.0]))
+    assert tr.certainty[0] == 6.0 == out.certainty[0]          # f = s on the first frame
+    with pytest.warns(DeprecationWarning, match="Tracker.certainty"):
+        f = tr.f
+    np.testing.assert_array_equal(f, tr.certainty)

@@ -253,8 +253,8 @@ def _snapshot(s: State, n: Int, n_old: Int, ti: IntArray, di: IntArray, det_idx:
     velocity, P_diag, certainty, score; ints (n, 2) ids, det_index; bools (n, 3) confirmed,
     matched, reported. Three arrays to box instead of thirteen: that is most of a light
     frame's cost through the ahead-of-time module."""
-    ids, X, P, z, lwh, yaw, f, conf, score = s.ids, s.x, s.P, s.z, s.lwh, s.yaw, s.f, \
-        s.confirmed, s.score
+    ids, X, P, z, lwh, yaw, f, conf, score = s.ids, s.x, s.P, s.z, s.lwh, s.yaw, \
+        s.certainty, s.confirmed, s.score
     det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
     F = np.empty((n, 20))
     I = np.empty((n, 2), np.int64)  # noqa: E741 - F, I, B: the float, int and bool blocks
@@ -309,7 +309,8 @@ def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore
     Tracks arrays it appends one row per track detected this frame (per live track when
     coasting tracks are reported), in the order the Tracks arrays have them:
     rows_i (R,3) frame, track id, detection row (-1 when coasting);
-    rows_f (R,8) x y z l w h yaw f (the state, or the detection's xyz with report_box=detection);
+    rows_f (R,8) x y z l w h yaw certainty (the state, or the detection's xyz with
+    report_box=detection);
     rows_b (R,2) confirmed, matched.  Also returns the number of tracks started. prm, flags:
     robmot.params.flatten's."""
     p = unflatten(prm, flags)
@@ -328,7 +329,7 @@ def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore
         need = meta[LIVE] + (b - a)
         if need > cap:
             s = State(_grow(s.ids, need), _grow(s.x, need), _grow(s.P, need), _grow(s.z, need),
-                      _grow(s.lwh, need), _grow(s.yaw, need), _grow(s.f, need),
+                      _grow(s.lwh, need), _grow(s.yaw, need), _grow(s.certainty, need),
                       _grow(s.confirmed, need), _grow(s.last, need), _grow(s.score, need))
             cap = s.ids.shape[0]
         fxyz = dxyz[a:b]
@@ -340,7 +341,7 @@ def sequence_kernel(dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray, dscore
         if r + n > rows_i.shape[0]:
             rows_i, rows_f, rows_b = (_grow(rows_i, r + n), _grow(rows_f, r + n),
                                       _grow(rows_b, r + n))
-        ids, X, z, lwh, yaw, f, conf = s.ids, s.x, s.z, s.lwh, s.yaw, s.f, s.confirmed
+        ids, X, z, lwh, yaw, f, conf = s.ids, s.x, s.z, s.lwh, s.yaw, s.certainty, s.confirmed
         for i in range(n):
             j = det_index[i]
             if j < 0 and not p.report_coasting:
