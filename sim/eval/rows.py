@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robmot.assignment import greedy_pairs
 from sim.io.kitti import KittiSequence, read_sequence, sequence_files, sequence_name
 
 TOLERANCE = 2e-3       # [m] per camera-frame coordinate
@@ -188,18 +189,10 @@ def _pair_rows(fa, xa, fb, xb, tol):
     sure = ua & ub
     pa, pb = [ia[sure]], [ib[sure]]
     if not sure.all():          # the rest nearest first (rare: rows a tolerance apart)
-        used_a, used_b = set(), set()
-        ra, rb = [], []
         rest = np.flatnonzero(~sure)
-        for q in rest[np.argsort(err[rest], kind="stable")].tolist():
-            if ia[q] in used_a or ib[q] in used_b:
-                continue
-            used_a.add(ia[q])
-            used_b.add(ib[q])
-            ra.append(ia[q])
-            rb.append(ib[q])
-        pa.append(np.asarray(ra, dtype=np.intp))
-        pb.append(np.asarray(rb, dtype=np.intp))
+        ra, rb = greedy_pairs(ia[rest], ib[rest], err[rest])
+        pa.append(ra)
+        pb.append(rb)
     ia, ib = np.concatenate(pa), np.concatenate(pb)
     order = np.argsort(ib, kind="stable")
     return ia[order].astype(np.intp), ib[order].astype(np.intp)
