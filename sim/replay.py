@@ -42,7 +42,8 @@ class Replay:
         return image_boxes(xyz, lwh, yaw, self.calib, self.image_size)
 
     def write_truth(self, path: Path) -> None:
-        from sim.io.kitti import read_bytes, write_atomic
+        from sim.io.files import write_atomic
+        from sim.io.kitti import read_bytes
 
         write_atomic(path, read_bytes(self.labels_file))
 

@@ -224,6 +224,7 @@ def _args(**kw):
 
 
 def test_run_failure_during_the_write_leaves_the_old_run_folder(tmp_path, monkeypatch):
+    import sim.io.run_folder as run_folder
     import sim.runner as runner
     from sim.errors import UserError
     from sim.scenario import load_scenario
@@ -236,7 +237,7 @@ def test_run_failure_during_the_write_leaves_the_old_run_folder(tmp_path, monkey
     def full(*a, **kw):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(runner, "write_tracks", full)
+    monkeypatch.setattr(run_folder, "write_tracks", full)
     with pytest.raises(UserError, match="no space left"):
         runner.run_scenario(s.with_overrides(["seed=3"]), out_dir=out)
     assert snapshot(out) == before and hidden_leftovers(tmp_path) == []
@@ -572,12 +573,12 @@ def test_a_second_study_into_the_same_folder_is_refused(tmp_path, own_cache, cap
 
 SIGTERM_IN_WRITE = """
 import os, signal, sys
-import sim.runner as runner
-real = runner.write_tracks
+import sim.io.run_folder as run_folder
+real = run_folder.write_tracks
 def write_tracks(*a, **kw):
     real(*a, **kw)
     os.kill(os.getpid(), signal.SIGTERM)
-runner.write_tracks = write_tracks
+run_folder.write_tracks = write_tracks
 from sim.cli import main
 sys.exit(main())
 """

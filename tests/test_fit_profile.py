@@ -15,8 +15,9 @@ from sim.errors import ConfigError
 from sim.eval.fit_profile import bvn_cdf, fit_profile
 from sim.eval.splits import VAL
 from sim.io import vendored
+from sim.io.run_folder import write_detections
 from sim.replay import replay_of
-from sim.runner import all_occluders, load_scenario_truth, make_sensor, write_detections
+from sim.runner import all_occluders, load_scenario_truth, make_sensor
 from sim.scenario import REPO_ROOT, load_scenario
 from sim.sensor.detector import Latents
 from sim.sensor.fitted import Persistence, dump_profile, profile_from_dict, read_profile

@@ -484,7 +484,7 @@ def fit_localisation(obs: Observations, level: np.ndarray) -> Localisation:
     its score table, visible fraction), the copula's correlation and the errors' persistence
     (see the module docstring)."""
     from sim.cli.calibrate import _fit_variance
-    from sim.io.kitti import wrap_angle
+    from sim.geometry import wrap_angle
 
     d = np.flatnonzero(obs.d_class == TRUE)
     lab = obs.d_label[d]

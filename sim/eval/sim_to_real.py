@@ -128,7 +128,8 @@ def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation) -
 def replay_folder(profile: str, sequences, seed: int, out: Path) -> Path:
     """Replay `sequences` through a profile (the kitti_replay scenario) into KITTI files."""
     from sim.replay import replay_of
-    from sim.runner import all_occluders, load_scenario_truth, make_sensor, write_detections
+    from sim.io.run_folder import write_detections
+    from sim.runner import all_occluders, load_scenario_truth, make_sensor
     from sim.scenario import load_scenario
 
     if out.exists():

@@ -72,7 +72,7 @@ def load_results(study_dir) -> Results:
     import pyarrow.parquet as pq
 
     try:
-        table = pq.read_table(path, use_threads=False)   # see sim/io/kitti._parse_fast
+        table = pq.read_table(path, use_threads=False)   # see sim/io/kitti/parse._parse_fast
     except Exception as exc:   # pyarrow raises several types for a damaged file
         raise UserError(f"{path}: not a readable Parquet table ({exc})") from None
     if table.num_rows == 0:

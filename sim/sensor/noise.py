@@ -15,6 +15,7 @@ import numba
 import numpy as np
 
 from sim.frames import ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST
+from sim.geometry import wrap_angle_mod
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.profiles import LEVELS, DetectorProfile, quantile
 
@@ -42,10 +43,6 @@ class Boxes:
         if ghost_id is not None:
             i[:, GHOST_ID] = ghost_id
         return Boxes(f, i)
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 def sigma0(profile: DetectorProfile, cfg: NoiseConfig) -> tuple[float, float]:
@@ -118,7 +115,7 @@ class Duplicates:
         f = det.f[k]                                  # fancy index: a copy
         n = self.rng.standard_normal((k.size, 3))
         f[:, X:Z] += cfg.duplicate_offset * n[:, :2]
-        f[:, YAW] = wrap_angle(f[:, YAW] + 0.1 * n[:, 2])
+        f[:, YAW] = wrap_angle_mod(f[:, YAW] + 0.1 * n[:, 2])
         f[:, SCORE] = quantile(self.profile.true_q, level[k] * cfg.duplicate_score_factor)
         i = det.i[k]
         i[:, ORIGIN] = ORIGIN_DUPLICATE

@@ -32,6 +32,8 @@ import numpy as np
 _EPS = 1e-7
 
 
+# sim.geometry.wrap_angle_mod ([-pi, pi)), compiled. Kept in this file on purpose: numba's
+# on-disk cache of the kernels below does not notice an edit to a jitted callee in another file
 @numba.njit(cache=True)
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -98,9 +98,10 @@ def _init_local_worker(ctx: Context, driver_pid: int) -> None:
     driver.release_lock_in_child()
 
 
-def _die_with_parent(driver_pid: int) -> None:
+def _die_with_parent(driver_pid: int | None = None) -> None:
     """Linux: SIGTERM this worker when the driver dies, however it dies (SIGKILL too), so no
-    worker lives on holding the caller's pipes."""
+    worker lives on holding the caller's pipes. With `driver_pid`, also exit at once when the
+    driver died before this took effect (sim.tune.workers passes none)."""
     try:
         import ctypes
 
@@ -108,7 +109,7 @@ def _die_with_parent(driver_pid: int) -> None:
         libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)     # PR_SET_PDEATHSIG
     except (OSError, AttributeError):                    # not Linux: the driver's close()
         return
-    if os.getppid() != driver_pid:                      # it died before prctl took effect
+    if driver_pid is not None and os.getppid() != driver_pid:   # died before prctl took effect
         os._exit(1)
 
 
@@ -134,6 +135,23 @@ def default_workers() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:   # not Linux
         return os.cpu_count() or 1
+
+
+def init_ray(workers: int | None, address: str | None) -> bool:
+    """Start Ray unless it runs already; True when this call started it (the caller then
+    shuts it down). No address: a fresh local instance with `workers` CPUs (default: this
+    machine's), even if RAY_ADDRESS or `ray start` exists; an address: join that cluster."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    kw = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR",
+              configure_logging=True)
+    if address:
+        ray.init(address=address, **kw)
+    else:
+        ray.init(address="local", num_cpus=workers or default_workers(), **kw)
+    return True
 
 
 class _held:
@@ -214,14 +232,7 @@ class RayExecutor:
         import ray
 
         self._ray = ray
-        self._owns = not ray.is_initialized()
-        if self._owns:
-            kw = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR",
-                      configure_logging=True)
-            if address:
-                ray.init(address=address, **kw)
-            else:   # "local": a fresh instance even if RAY_ADDRESS or `ray start` exists
-                ray.init(address="local", num_cpus=workers or default_workers(), **kw)
+        self._owns = init_ray(workers, address)
         self.workers = int(ray.cluster_resources().get("CPU", workers or 1))
         self._ctx_ref = ray.put(ctx)
         self._task = ray.remote(num_cpus=1, max_retries=0)(run_chunk)

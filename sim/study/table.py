@@ -182,7 +182,7 @@ def read_table(out_dir):
     """DIR/results.parquet as a pyarrow Table (`.to_pylist()` for rows)."""
     import pyarrow.parquet as pq
 
-    return pq.read_table(Path(out_dir) / TABLE_FILE, use_threads=False)  # io/kitti._parse_fast
+    return pq.read_table(Path(out_dir) / TABLE_FILE, use_threads=False)  # io/kitti/parse._parse_fast
 
 
 def column_groups(table) -> dict:

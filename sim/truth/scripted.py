@@ -30,6 +30,7 @@ import numpy as np
 
 from sim.errors import ConfigError
 from sim.frames import KIND_CODE, KINDS, TruthFrame
+from sim.geometry import wrap_angle
 from sim.scenario import REQUIRED, Fields
 
 VERSION = "1"
@@ -375,7 +376,7 @@ class ScriptedSource:
             k = alive[:, f]
             yield TruthFrame(frame=f, t=float(t), ids=ids[k],
                              xyz=np.column_stack([xy[k, f], z[k]]), lwh=lwh[k],
-                             yaw=_wrap(yaw[k, f]), velocity=vel[k, f].copy(), kind=kind[k],
+                             yaw=wrap_angle(yaw[k, f]), velocity=vel[k, f].copy(), kind=kind[k],
                              ego_pose=poses[f])
 
     def ego_poses(self, ts: np.ndarray) -> np.ndarray:
@@ -402,12 +403,6 @@ def _motion_dict(m: Motion) -> dict:
     return {"path": m.path.tolist(), "at_end": m.at_end, "s0": m.s0, "offset": m.offset,
             "speed": m.speed, "accel": m.accel, "max_speed": m.max_speed,
             "stops": [vars(s) for s in m.stops], "lane_changes": [vars(c) for c in m.lane_changes]}
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-π, π] (as sim.io.kitti.wrap_angle)."""
-    w = np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
-    return np.where(w == -np.pi, np.pi, w)
 
 
 def make_source(settings: dict, *, where: str, seed: int, dt: float, n_frames: int) -> ScriptedSource:

@@ -19,15 +19,9 @@ import tempfile
 from pathlib import Path
 
 from sim.errors import UserError
+from sim.study.executors import _die_with_parent, default_workers, init_ray
 
 EXECUTORS = ("local", "ray")
-
-
-def default_workers() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:   # not Linux
-        return os.cpu_count() or 1
 
 
 class InProcess:
@@ -58,17 +52,6 @@ def _init_local(task, scratch: str) -> None:
     own = Path(tempfile.mkdtemp(prefix=f"w{os.getpid()}-", dir=scratch))
     tempfile.tempdir = str(own)        # KittiEvaluation's own temporary folders go here too
     _OBJECTIVE = task.make(own)
-
-
-def _die_with_parent() -> None:
-    """Linux: end this worker when the driver dies (killed, not Ctrl-C'd), not linger."""
-    try:
-        import ctypes
-
-        PR_SET_PDEATHSIG = 1
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):   # not Linux / no glibc: the driver's close ends us
-        pass
 
 
 def _local_call(values: dict) -> dict:
@@ -127,14 +110,7 @@ class RayPool:
         import ray
 
         self._ray = ray
-        self._owns = not ray.is_initialized()
-        if self._owns:
-            kw = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR",
-                      configure_logging=True)
-            if address:
-                ray.init(address=address, **kw)
-            else:   # a fresh local instance even if RAY_ADDRESS or `ray start` exists
-                ray.init(address="local", num_cpus=workers or default_workers(), **kw)
+        self._owns = init_ray(workers, address)
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.workers = min(workers, cpus) if (workers and address) else cpus
         task_ref = ray.put(task)

@@ -1,0 +1,73 @@
+"""What a KITTI tracking / detection file looks like: its name, compression, columns and the
+bounds every reader and writer here keeps (sim.io.kitti)."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from sim.errors import InputFormatError, UserError
+
+_BOX_COLS = ["truncated", "occluded", "alpha", "x1", "y1", "x2", "y2", "h", "w", "l",
+             "x", "y", "z", "rotation_y"]
+_FLOAT_COLS = _BOX_COLS + ["score"]
+_INT_RE = re.compile(r"^[+-]?\d+$")
+
+# Bounds every file read or written here keeps (what the writer writes, the reader reads):
+# frame numbers (a day at 10 Hz is 864,000 frames; the pose table is built per frame),
+# |value| of a box number, and of a score (a track's validity score f_t sums its detections'
+# scores over its frames, so it may grow past a detection's bound).
+MAX_FRAME = 999_999
+MAX_ABS = 1e7          # [m] positions and sizes, [px] 2D boxes, [rad] angles
+MAX_ABS_SCORE = 1e15
+
+
+def _limit(col: str) -> float:
+    return MAX_ABS_SCORE if col == "score" else MAX_ABS
+
+
+def _layout_columns(tracking: bool, has_score: bool) -> list[str]:
+    head = ["frame", "track_id", "type"] if tracking else ["frame", "type"]
+    return head + _BOX_COLS + (["score"] if has_score else [])
+
+
+def _layout_of(tokens: list[str], path, line: int) -> tuple[bool, bool]:
+    """(tracking layout?, has score?) from the first box line's tokens."""
+    n = len(tokens)
+    tracking = n >= 2 and bool(_INT_RE.match(tokens[1]))
+    if tracking and n in (17, 18):
+        return True, n == 18
+    if not tracking and n in (16, 17):
+        return False, n == 17
+    want = "17 or 18 (tracking layout)" if tracking else "16 or 17 (detection layout)"
+    raise InputFormatError(path, line, f"expected {want} columns, got {n}")
+
+
+
+# ----------------------------------------------------------------------------------------
+# files
+
+_SEQ_FILE_RE = re.compile(r"(\d{4,})\.txt(?:\.gz)?")
+
+
+def read_bytes(path, what: str = "") -> bytes:
+    """A file's bytes, gunzipped when its name ends in ``.gz``; one UserError when it cannot
+    be read or is not valid gzip."""
+    import gzip
+    import zlib
+
+    path = Path(path)
+    what = f" {what}" if what else ""
+    try:
+        data = path.read_bytes()
+        return gzip.decompress(data) if path.name.endswith(".gz") else data
+    except OSError as exc:     # gzip.BadGzipFile is an OSError
+        raise UserError(f"{path}: cannot read{what}: {exc.strerror or exc}") from None
+    except (EOFError, zlib.error) as exc:
+        raise UserError(f"{path}: cannot read{what}: truncated or corrupt gzip ({exc})") from None
+
+
+def sequence_name(path) -> str:
+    """'0001' for 0001.txt or 0001.txt.gz."""
+    m = _SEQ_FILE_RE.fullmatch(Path(path).name)
+    return m.group(1) if m else Path(path).stem
+

@@ -1,0 +1,144 @@
+"""Writing boxes as KITTI tracking / detection / label files, atomically (sim.io.kitti)."""
+from __future__ import annotations
+
+import numpy as np
+
+from sim.geometry import wrap_angle
+from sim.io.files import write_atomic
+from sim.io.kitti.calib import Calib, poses_for
+from sim.io.kitti.frames import lidar_to_cam, world_to_lidar
+from sim.io.kitti.layout import MAX_ABS, MAX_ABS_SCORE, MAX_FRAME
+
+
+def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None, bbox2d=None,
+                   calib: Calib | None = None, poses: np.ndarray | None = None,
+                   truncated=0, occluded=0, decimals: int = 6, point: str = "centre") -> None:
+    """Write boxes in the KITTI tracking layout (17 columns, 18 with score), atomically.
+
+    xyz (K,3) box centres (or the box `point`, see cam_to_lidar) and yaw (K,) in the LiDAR
+    frame, or in the world frame when `poses` (F,4,4 LiDAR->world, indexed by frame) is given;
+    lwh (K,3). type_names: one str or (K,). bbox2d (K,4) or None (written -1 -1 -1 -1).
+    alpha = ry - atan2(x, z)."""
+    frame = np.asarray(frame, dtype=np.int64)
+    k = frame.shape[0]
+    if k and not (0 <= frame.min() and frame.max() <= MAX_FRAME):
+        raise ValueError(f"KITTI writer: frame numbers must be 0 to {MAX_FRAME:,}")
+    xyz = np.asarray(xyz, dtype=np.float64).reshape(k, 3)
+    yaw = np.asarray(yaw, dtype=np.float64).reshape(k)
+    lwh = np.asarray(lwh, dtype=np.float64).reshape(k, 3)
+    if poses is not None:
+        xyz, yaw = world_to_lidar(xyz, yaw, poses_for(poses, frame, path))
+    loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib, point)
+    alpha = wrap_angle(ry - np.arctan2(loc[:, 0], loc[:, 2]))
+    bb = (np.full((k, 4), -1.0) if bbox2d is None
+          else np.asarray(bbox2d, dtype=np.float64).reshape(k, 4))
+    cols = [_ints(frame), _ints(np.broadcast_to(np.asarray(track_id, dtype=np.int64), (k,))),
+            _strs(type_names, k), _nums(truncated, k, decimals), _ints_or_nums(occluded, k),
+            _nums(alpha, k, decimals)]
+    cols += [_nums(bb[:, i], k, decimals) for i in range(4)]
+    cols += [_nums(hwl[:, i], k, decimals) for i in range(3)]
+    cols += [_nums(loc[:, i], k, decimals) for i in range(3)]
+    cols.append(_nums(ry, k, decimals))
+    if score is not None:
+        cols.append(_nums(score, k, decimals, MAX_ABS_SCORE))
+    write_atomic(path, _join_lines(cols, k))
+
+
+def write_detections(path, frame, xyz, lwh, yaw, score, bbox2d=None, calib=None, poses=None,
+                     type_names="Car", **kw) -> None:
+    """Detections in the 18-column tracking layout, track id -1 and a score."""
+    write_tracking(path, frame, -1, type_names, xyz, lwh, yaw, score=score, bbox2d=bbox2d,
+                   calib=calib, poses=poses, truncated=kw.pop("truncated", -1),
+                   occluded=kw.pop("occluded", -1), **kw)
+
+
+def write_labels(path, frame, track_id, type_names, xyz, lwh, yaw, bbox2d=None, calib=None,
+                 poses=None, **kw) -> None:
+    """Truth labels in the 17-column tracking layout (type may be 'DontCare')."""
+    write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None, bbox2d=bbox2d,
+                   calib=calib, poses=poses, **kw)
+
+
+# vectorised formatting: every column becomes an arrow string array, joined row-wise in C++
+# (arrays are built from numpy buffers: pa.array and Python scalars would import pandas)
+
+def _f64_array(x):
+    import pyarrow as pa
+
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    return pa.Array.from_buffers(pa.float64(), x.shape[0], [None, pa.py_buffer(x)])
+
+
+def _const_str(text: str, k: int):
+    import pyarrow as pa
+
+    b = text.encode()
+    offsets = np.arange(k + 1, dtype=np.int32) * len(b)
+    return pa.Array.from_buffers(pa.string(), k, [None, pa.py_buffer(offsets), pa.py_buffer(b * k)])
+
+
+def _str_array(names: list[str]):
+    import pyarrow as pa
+
+    enc = [n.encode() for n in names]
+    offsets = np.cumsum([0] + [len(e) for e in enc]).astype(np.int32)
+    return pa.Array.from_buffers(pa.string(), len(enc), [None, pa.py_buffer(offsets),
+                                                         pa.py_buffer(b"".join(enc))])
+
+
+def _ints(a):
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    x = np.ascontiguousarray(a, dtype=np.int64)
+    return pc.cast(pa.Array.from_buffers(pa.int64(), x.shape[0], [None, pa.py_buffer(x)]),
+                   pa.string())
+
+
+def _nums(a, k, decimals, limit=MAX_ABS):
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    arr = np.broadcast_to(np.asarray(a, dtype=np.float64), (k,))
+    # checked before rounding, which overflows to inf for |x| >~ 1.8e302; the bound is the
+    # reader's, so whatever is written here reads back
+    bad = ~(np.abs(arr) <= limit)
+    if bad.any():
+        raise ValueError(f"KITTI writer: refusing to write {arr[bad][0]!r} (nan, inf or "
+                         f"|value| > {limit:g})")
+    # round in numpy (the nearest double to a 6-decimal number prints as that number);
+    # + 0.0 turns the -0.0 rounding leaves into 0
+    return pc.cast(_f64_array(np.round(arr, decimals) + 0.0), pa.string())
+
+
+def _ints_or_nums(a, k):
+    arr = np.broadcast_to(np.asarray(a), (k,))
+    if np.issubdtype(arr.dtype, np.integer) or np.all(arr == np.round(arr)):
+        return _ints(arr.astype(np.int64))
+    return _nums(arr, k, 6)
+
+
+def _strs(a, k):
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    if isinstance(a, str):
+        a = np.full(k, a)
+    arr = np.asarray(a, dtype=str).reshape(k)
+    uniq, codes = np.unique(arr, return_inverse=True)
+    if any(" " in s or not s for s in uniq):
+        raise ValueError("KITTI writer: type names must be non-empty and without spaces")
+    codes = codes.astype(np.int32)
+    idx = pa.Array.from_buffers(pa.int32(), k, [None, pa.py_buffer(codes)])
+    return pc.cast(pa.DictionaryArray.from_arrays(idx, _str_array(list(uniq))), pa.string())
+
+
+def _join_lines(cols, k) -> bytes:
+    import pyarrow.compute as pc
+
+    if k == 0:
+        return b""
+    lines = pc.binary_join_element_wise(*cols, _const_str(" ", k))
+    lines = pc.binary_join_element_wise(lines, _const_str("", k), _const_str("\n", k))
+    offsets = np.frombuffer(lines.buffers()[1], dtype=np.int32)[lines.offset:lines.offset + k + 1]
+    return bytes(lines.buffers()[2])[offsets[0]:offsets[-1]]
