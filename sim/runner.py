@@ -118,11 +118,8 @@ def _progress(iterable, total: int, enabled: bool, desc: str):
 
 
 def _metrics(truth, sensor, tracks, tracker_name: str, seed: int) -> dict:
-    try:
-        from sim.metrics import evaluate
-    except ImportError:   # metrics package not there: a placeholder, said so in the file
-        return {"tracker": tracker_name, "seed": seed, "summary": None,
-                "note": "sim.metrics is not available in this build"}
+    from sim.metrics import evaluate
+
     return evaluate(truth, sensor, tracks, similarity="center", tracker_name=tracker_name,
                     seed=seed)
 

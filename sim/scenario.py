@@ -24,7 +24,6 @@ simulator starts only when its frames are read).
 from __future__ import annotations
 
 import copy
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,149 +33,14 @@ import numpy as np
 import yaml
 
 from sim.errors import ConfigError
+from sim.fields import Fields, _is_num, _type_name
 from sim.io.files import safe_load
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPO_ROOT / "scenarios"
-REQUIRED = object()
 # sizes bounded up front, so an absurd value is one error line, not a MemoryError minutes on
-MAX_NUMBER = 1e6          # |value| of any non-integer scenario number
 MAX_FRAMES = 100_000      # frames of one scenario (at 10 Hz: 2.8 hours)
 MAX_DURATION = 10_000.0   # [s]
-
-
-# --------------------------------------------------------------------------------------------
-# field readers shared by every config section (and by the scripted source)
-# --------------------------------------------------------------------------------------------
-def _type_name(v) -> str:
-    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean",
-            type(None): "nothing (null)"}.get(type(v), type(v).__name__)
-
-
-class Fields:
-    """Reads one mapping of a config file; every error names the file and the dotted field.
-
-    Unknown keys are rejected on construction, so a typo never silently becomes a default."""
-
-    def __init__(self, d, where: str, path: str, known):
-        self.where, self.path, self.known = where, path, tuple(known)
-        if d is None:
-            d = {}
-        if not isinstance(d, dict):
-            raise ConfigError(where, path or "<top level>", "a mapping", _type_name(d))
-        for k in d:
-            if k not in self.known:
-                raise ConfigError(where, self.name(str(k)),
-                                  f"a known field name (one of: {', '.join(sorted(self.known))})")
-        self.d = d
-
-    def name(self, key: str) -> str:
-        return f"{self.path}.{key}" if self.path else key
-
-    def has(self, key: str) -> bool:
-        return key in self.d and self.d[key] is not None
-
-    def error(self, key: str, expected: str, got=None) -> ConfigError:
-        return ConfigError(self.where, self.name(key), expected, got)
-
-    def raw(self, key: str, default=REQUIRED):
-        if key not in self.d or self.d[key] is None:
-            if default is REQUIRED:
-                raise ConfigError(self.where, self.name(key), "a value (required field is missing)")
-            return default
-        return self.d[key]
-
-    def number(self, key, default=REQUIRED, *, lo=None, hi=None, gt=None, integer=False):
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        what = "an integer" if integer else "a number"
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
-            raise self.error(key, what, v)
-        if not math.isfinite(v):
-            raise self.error(key, f"a finite {what[2:] if integer else 'number'}", v)
-        if not integer and abs(v) > MAX_NUMBER:
-            raise self.error(key, f"a number within ±{MAX_NUMBER:g}", v)
-        if gt is not None and not v > gt:
-            raise self.error(key, f"{what} > {gt}", v)
-        if lo is not None and v < lo:
-            raise self.error(key, f"{what} >= {lo}", v)
-        if hi is not None and v > hi:
-            raise self.error(key, f"{what} <= {hi}", v)
-        return int(v) if integer else float(v)
-
-    def string(self, key, default=REQUIRED, choices=None) -> str | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        if not isinstance(v, str):
-            raise self.error(key, "a string" if choices is None else f"one of {list(choices)}", v)
-        if choices is not None and v not in choices:
-            raise self.error(key, f"one of {list(choices)}", v)
-        return v
-
-    def boolean(self, key, default=REQUIRED) -> bool:
-        v = self.raw(key, default)
-        if not isinstance(v, bool):
-            raise self.error(key, "true or false", v)
-        return v
-
-    def mapping(self, key, default=REQUIRED) -> dict:
-        v = self.raw(key, default)
-        if not isinstance(v, dict):
-            raise self.error(key, "a mapping", _type_name(v))
-        return v
-
-    def items(self, key, default=REQUIRED) -> list:
-        v = self.raw(key, default)
-        if not isinstance(v, list):
-            raise self.error(key, "a list", _type_name(v))
-        return v
-
-    def sub(self, key, known, default=REQUIRED) -> "Fields":
-        return Fields(self.raw(key, default), self.where, self.name(key), known)
-
-    def vector(self, key, n: int, default=REQUIRED, *, positive=False) -> np.ndarray | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        expected = f"a list of {n} {'positive ' if positive else ''}numbers"
-        if not isinstance(v, (list, tuple)) or len(v) != n or not all(_is_num(x) for x in v):
-            raise self.error(key, expected, v)
-        a = np.asarray(v, dtype=np.float64)
-        if positive and not np.all(a > 0):
-            raise self.error(key, expected, v)
-        return a
-
-    def points(self, key, default=REQUIRED, *, min_len=2) -> np.ndarray | None:
-        v = self.raw(key, default)
-        if v is None:
-            return None
-        expected = f"a list of at least {min_len} [x, y] points (metres)"
-        if (not isinstance(v, list) or len(v) < min_len
-                or not all(isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_num(x) for x in p)
-                           for p in v)):
-            raise self.error(key, expected, v if not isinstance(v, list) or len(v) < 6 else f"{len(v)} items")
-        return np.asarray(v, dtype=np.float64)
-
-    def range2(self, key, default=REQUIRED, *, lo=None, hi=None) -> tuple[float, float]:
-        """[low, high] (or one number meaning low == high)."""
-        v = self.raw(key, default)
-        if _is_num(v):
-            v = [v, v]
-        ok = (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_num(x) for x in v)
-              and v[0] <= v[1] and (lo is None or v[0] >= lo) and (hi is None or v[1] <= hi))
-        if not ok:
-            bound = (f" >= {lo}" if lo is not None else "") + (f", high <= {hi}" if hi is not
-                                                               None else "")
-            raise self.error(key, f"a number or [low, high] with low <= high{bound}", v)
-        return float(v[0]), float(v[1])
-
-
-def _is_num(x) -> bool:
-    """A finite number within ±MAX_NUMBER (coordinates, lengths, speeds of a scenario)."""
-    return (isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-            and abs(x) <= MAX_NUMBER)
 
 
 # --------------------------------------------------------------------------------------------

@@ -83,11 +83,6 @@ def match_frame(truth_xy: np.ndarray, det_xy: np.ndarray, gate: float):
     return ti[ok], di[ok]
 
 
-def residuals(truth, dets, gate: float) -> np.ndarray:
-    """(N,2) truth - detection in x/y over all matched pairs of one sequence (LidarBoxes)."""
-    return matched_pairs(truth, dets, gate)[0]
-
-
 def matched_pairs(truth, dets, gate: float) -> tuple[np.ndarray, np.ndarray]:
     """((N,2) truth - detection in x/y, (N,2) truth x/y) over the matched pairs of one
     sequence (LidarBoxes, LiDAR frame)."""

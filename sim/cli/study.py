@@ -63,18 +63,12 @@ def run(args) -> int:
                         progress=not args.quiet)
     print(f"study {study.name}: {outcome.line()}", file=sys.stderr)
     if not args.no_report:
-        write_report_if_available(Path(args.out))
+        write_study_report(Path(args.out))
     return 1 if outcome.failed else 0
 
 
-def write_report_if_available(out_dir: Path) -> None:
-    try:
-        from sim.report import write_report
-    except ImportError as exc:
-        if exc.name not in ("sim.report", "sim"):
-            raise            # the report module exists but something it needs is broken
-        print("report: skipped (sim.report is not available in this build; "
-              f"run `robmot report {out_dir}` once it is)", file=sys.stderr)
-        return
+def write_study_report(out_dir: Path) -> None:
+    from sim.report import write_report
+
     path = write_report(out_dir)
     print(f"report: {path if path is not None else out_dir}", file=sys.stderr)

@@ -228,8 +228,6 @@ def _run_all(tracks_root: Path, workers, progress) -> dict:
         dts = [f.result() for f in cfuts]
     return {"runs": runs, "dt": dts, "wall_s": round(time.perf_counter() - t0, 1),
             "workers": workers, "scored": len(unique)}
-    return {"runs": runs, "dt": dts, "wall_s": round(time.perf_counter() - t0, 1),
-            "workers": workers}
 
 
 # ----------------------------------------------------------------------------------------

@@ -38,7 +38,8 @@ def read_preset_file(path) -> PresetFile:
     """Read and validate a preset file (see the module docstring)."""
     from robmot.config import PRESETS
     from sim.io.files import read_yaml_file
-    from sim.scenario import Fields, tracker_config
+    from sim.fields import Fields
+    from sim.scenario import tracker_config
 
     where = str(path)
     data, _ = read_yaml_file(path, "an existing preset file (YAML with preset: and set:)")

@@ -262,7 +262,7 @@ class _Map:
 
     def __init__(self, d, where: str, path: str):
         if not isinstance(d, dict):
-            from sim.scenario import _type_name
+            from sim.fields import _type_name
 
             raise ConfigError(where, path or "<top level>", "a mapping", _type_name(d))
         self.d, self.where, self.path = d, where, path

@@ -7,7 +7,6 @@ the one-line message; a metric undefined in the baseline is <skipped>.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 from sim.regress.baseline import Check
 from sim.regress.suite import SuiteResult

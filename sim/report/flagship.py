@@ -10,7 +10,7 @@ by seed. Paper values are in % (HOTA, MOTA) and counts (IDSW, MT) on KITTI valid
 from __future__ import annotations
 
 from sim.report.stats import Interval, mean_ci, paired_difference, per_seed
-from sim.report.tables import fmt, fmt_delta, label, markdown, scale
+from sim.report.tables import fmt, fmt_delta, label, markdown
 
 PROFILE_ORDER = ("virconv", "casa", "pointrcnn", "pvrcnn", "second")
 PROFILE_NAMES = {"virconv": "VirConv", "casa": "CasA", "pointrcnn": "PointRCNN",

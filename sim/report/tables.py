@@ -41,12 +41,6 @@ def _digits(metric: str) -> int:
     return 1
 
 
-def fmt_value(v, metric: str) -> str:
-    if v is None:
-        return "–"
-    return f"{v * scale(metric):.{_digits(metric)}f}"
-
-
 def fmt(iv: Interval | None, metric: str, show_n: bool = False, signed: bool = False) -> str:
     """'85.1 ± 1.2' (the mean and the 95 % half-width, in the metric's display unit);
     `signed` writes the mean with its sign, for differences."""

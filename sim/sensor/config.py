@@ -6,24 +6,10 @@ names the field and what was expected.
 """
 from __future__ import annotations
 
-import math
-import typing
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 from sim.errors import ConfigError
-
-
-class _Bad(ValueError):
-    """A field value outside its allowed range (raised by __post_init__)."""
-
-    def __init__(self, field: str, expected: str, got):
-        self.field, self.expected, self.got = field, expected, got
-        super().__init__(f"{field}: expected {expected}, got {got!r}")
-
-
-def _need(ok: bool, field: str, expected: str, got):
-    if not ok:
-        raise _Bad(field, expected, got)
+from sim.fields import config_from_dict, need
 
 
 @dataclass(frozen=True)
@@ -53,19 +39,19 @@ class SensorConfig:
     p_visible_scale: float = 0.07  # logistic width of the fall-off in visible fraction  [0..1]
 
     def __post_init__(self):
-        _need(self.range_max > 0, "range_max", "> 0 [m]", self.range_max)
-        _need(0 < self.fov_deg <= 360, "fov_deg", "in (0, 360] [deg]", self.fov_deg)
-        _need(-180 <= self.fov_centre_deg <= 180, "fov_centre_deg", "in [-180, 180] [deg]",
-              self.fov_centre_deg)
-        _need(self.view in ("own", "source"), "view", "own or source", self.view)
-        _need(self.occlusion in ("bev", "height"), "occlusion", "bev or height", self.occlusion)
-        _need(0 <= self.min_visible <= 1, "min_visible", "in [0, 1]", self.min_visible)
-        _need(36 <= self.n_bins <= 100_000, "n_bins", "an integer in [36, 100000]", self.n_bins)
-        _need(0 <= self.p_max <= 1, "p_max", "in [0, 1]", self.p_max)
-        _need(self.p_range_half > 0, "p_range_half", "> 0 [m]", self.p_range_half)
-        _need(self.p_range_scale > 0, "p_range_scale", "> 0 [m]", self.p_range_scale)
-        _need(0 <= self.p_visible_half <= 1, "p_visible_half", "in [0, 1]", self.p_visible_half)
-        _need(self.p_visible_scale > 0, "p_visible_scale", "> 0", self.p_visible_scale)
+        need(self.range_max > 0, "range_max", "> 0 [m]", self.range_max)
+        need(0 < self.fov_deg <= 360, "fov_deg", "in (0, 360] [deg]", self.fov_deg)
+        need(-180 <= self.fov_centre_deg <= 180, "fov_centre_deg", "in [-180, 180] [deg]",
+             self.fov_centre_deg)
+        need(self.view in ("own", "source"), "view", "own or source", self.view)
+        need(self.occlusion in ("bev", "height"), "occlusion", "bev or height", self.occlusion)
+        need(0 <= self.min_visible <= 1, "min_visible", "in [0, 1]", self.min_visible)
+        need(36 <= self.n_bins <= 100_000, "n_bins", "an integer in [36, 100000]", self.n_bins)
+        need(0 <= self.p_max <= 1, "p_max", "in [0, 1]", self.p_max)
+        need(self.p_range_half > 0, "p_range_half", "> 0 [m]", self.p_range_half)
+        need(self.p_range_scale > 0, "p_range_scale", "> 0 [m]", self.p_range_scale)
+        need(0 <= self.p_visible_half <= 1, "p_visible_half", "in [0, 1]", self.p_visible_half)
+        need(self.p_visible_scale > 0, "p_visible_scale", "> 0", self.p_visible_scale)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -119,30 +105,30 @@ class NoiseConfig:
     def __post_init__(self):
         from sim.sensor.profiles import PROFILES
 
-        _need(self.profile in PROFILES or str(self.profile).endswith((".yaml", ".yml")),
-              "profile", f"one of {'|'.join(PROFILES)} or a profile file (.yaml)", self.profile)
+        need(self.profile in PROFILES or str(self.profile).endswith((".yaml", ".yml")),
+             "profile", f"one of {'|'.join(PROFILES)} or a profile file (.yaml)", self.profile)
         for name in ("sigma_scale", "sigma_range_k", "sigma_z", "size_sigma_rel", "yaw_sigma",
                      "ghost_birth_rate", "ghost_speed_max", "ghost_min_gap", "false_min_range",
                      "duplicate_offset", "duplicate_score_factor", "sigma_x", "sigma_y",
                      "clutter_rate", "score_range_ref"):
             v = getattr(self, name)
-            _need(v is None or v >= 0, name, ">= 0 (or null: the profile's)", v)
+            need(v is None or v >= 0, name, ">= 0 (or null: the profile's)", v)
         for name in ("yaw_flip_prob", "miss_rate", "ghost_appear_prob", "duplicate_prob"):
             v = getattr(self, name)
-            _need(v is None or 0 <= v <= 1, name, "a probability in [0, 1]", v)
+            need(v is None or 0 <= v <= 1, name, "a probability in [0, 1]", v)
         if self.ghost_lifetime is not None:
-            _need(self.ghost_lifetime >= 1, "ghost_lifetime", ">= 1 [frames]",
-                  self.ghost_lifetime)
+            need(self.ghost_lifetime >= 1, "ghost_lifetime", ">= 1 [frames]",
+                 self.ghost_lifetime)
         if self.ghost_min_lifetime is not None:
             top = self.ghost_lifetime if self.ghost_lifetime is not None else \
                 LEGACY_DEFAULTS["ghost_lifetime"]
-            _need(1 <= self.ghost_min_lifetime <= top, "ghost_min_lifetime",
-                  f">= 1 and <= ghost_lifetime ({top}) [frames]", self.ghost_min_lifetime)
+            need(1 <= self.ghost_min_lifetime <= top, "ghost_min_lifetime",
+                 f">= 1 and <= ghost_lifetime ({top}) [frames]", self.ghost_min_lifetime)
         for name in ("ghost_score_band", "clutter_score_band"):
             band = getattr(self, name)
             if band is not None:
                 lo, hi = band
-                _need(0 <= lo <= hi <= 1, name, "[lo, hi] with 0 <= lo <= hi <= 1", [lo, hi])
+                need(0 <= lo <= hi <= 1, name, "[lo, hi] with 0 <= lo <= hi <= 1", [lo, hi])
 
     def legacy(self) -> "NoiseConfig":
         """The values the older score-histogram profiles use where a field is null."""
@@ -165,70 +151,19 @@ LEGACY_DEFAULTS = dict(sigma_z=0.05, size_sigma_rel=0.03, yaw_sigma=0.03, yaw_fl
 # ----------------------------------------------------------------------------------------
 # loaders
 
-def _coerce(value, hint, field: str, where: str):
-    """Check one YAML value against a field's type hint; return it in the field's type."""
-    args = typing.get_args(hint)
-    if type(None) in args:  # Optional[X]
-        if value is None:
-            return None
-        hint = next(a for a in args if a is not type(None))
-        args = typing.get_args(hint)
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value):
-            raise ConfigError(where, field, "a finite number", value)
-        return float(value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(where, field, "an integer", value)
-        return value
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(where, field, "true or false", value)
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise ConfigError(where, field, "a string", value)
-        return value
-    if typing.get_origin(hint) is tuple:
-        n = len(args)
-        if not isinstance(value, (list, tuple)) or len(value) != n:
-            raise ConfigError(where, field, f"a list of {n} numbers", value)
-        return tuple(_coerce(v, a, field, where) for v, a in zip(value, args))
-    raise TypeError(f"unsupported config type {hint!r} for {field}")  # programming error
-
-
-def _from_dict(cls, d, where: str, prefix: str):
-    if d is None:
-        d = {}
-    if not isinstance(d, dict):
-        raise ConfigError(where, prefix, "a mapping of fields", d)
-    hints = typing.get_type_hints(cls)
-    known = [f.name for f in fields(cls)]
-    kw = {}
-    for key, value in d.items():
-        if key not in hints:
-            raise ConfigError(where, f"{prefix}.{key}", f"one of the known fields {known}", key)
-        kw[key] = _coerce(value, hints[key], f"{prefix}.{key}", where)
-    try:
-        return cls(**kw)
-    except _Bad as e:
-        raise ConfigError(where, f"{prefix}.{e.field}", e.expected, e.got) from None
-
-
 def sensor_from_dict(d: dict | None, where: str, source=None) -> SensorConfig:
     """The scenario's `sensor:` mapping as a SensorConfig (missing fields take defaults).
 
     With `view: source`, the truth source (its `sensor_view()`) gives fov_deg, fov_centre_deg
     and range_max unless the mapping sets them."""
-    cfg = _from_dict(SensorConfig, d, where, "sensor")
+    cfg = config_from_dict(SensorConfig, d, where, "sensor")
     if cfg.view == "source":
         if not hasattr(source, "sensor_view"):
             name = getattr(source, "name", "this source")
             raise ConfigError(where, "sensor.view", f"own (the {name} source states no view "
                                                     "of its own)", "source")
         given = d or {}
-        cfg = _from_dict(SensorConfig, {**source.sensor_view(), **given}, where, "sensor")
+        cfg = config_from_dict(SensorConfig, {**source.sensor_view(), **given}, where, "sensor")
     return cfg
 
 
@@ -238,7 +173,7 @@ def noise_from_dict(d: dict | None, where: str) -> NoiseConfig:
     A profile that is not a built-in name is a file: absolute, or relative to the current
     folder, the scenario file's folder or the repository (tried in that order); it is read and
     checked here, and kept as a path relative to the repository when it lies inside it."""
-    cfg = _from_dict(NoiseConfig, d, where, "noise")
+    cfg = config_from_dict(NoiseConfig, d, where, "noise")
     from sim.sensor.profiles import PROFILES
 
     if cfg.profile not in PROFILES:

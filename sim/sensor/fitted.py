@@ -303,7 +303,7 @@ def read_profile(path) -> FittedProfile:
 
 
 def profile_from_dict(data, where: str) -> FittedProfile:
-    from sim.scenario import Fields
+    from sim.fields import Fields
 
     f = Fields(data, where, "", ("format", "name", "levels", "source", "detection",
                                  "true_scores", "localisation", "false_boxes", "duplicates"))
@@ -508,7 +508,7 @@ def _false_boxes(f) -> FalseBoxes:
 
 
 def _ghost_classes(f) -> tuple:
-    from sim.scenario import Fields
+    from sim.fields import Fields
 
     items = f.items("ghost_classes")
     if not items:

@@ -48,7 +48,8 @@ import yaml
 
 from sim.errors import ConfigError
 from sim.io.files import read_yaml_file
-from sim.scenario import REPO_ROOT, Fields, apply_override, resolve_path, scenario_from_dict
+from sim.fields import Fields
+from sim.scenario import REPO_ROOT, apply_override, resolve_path, scenario_from_dict
 
 _TOP_KEYS = ("name", "description", "scenarios", "trackers", "seeds", "grid", "list", "set",
              "couple")

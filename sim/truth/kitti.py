@@ -35,8 +35,8 @@ from typing import Iterator
 import numpy as np
 
 from sim.errors import ConfigError, UserError
+from sim.fields import Fields
 from sim.frames import KIND_CODE, TruthFrame
-from sim.scenario import Fields
 
 VERSION = "1"
 DT = 0.1            # [s] KITTI's 10 Hz

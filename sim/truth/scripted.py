@@ -29,9 +29,9 @@ from typing import Iterator
 import numpy as np
 
 from sim.errors import ConfigError
+from sim.fields import REQUIRED, Fields
 from sim.frames import KIND_CODE, KINDS, TruthFrame
 from sim.geometry import wrap_angle
-from sim.scenario import REQUIRED, Fields
 
 VERSION = "1"
 

@@ -22,7 +22,7 @@ import json
 import time
 from pathlib import Path
 
-from sim.eval.reproduce import DETECTOR_NAMES, DETECTORS, val_sequences
+from sim.eval.reproduce import DETECTORS, val_sequences
 
 BUDGET = 200
 SEED = 0
