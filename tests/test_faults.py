@@ -989,3 +989,39 @@ def test_kitti_reader_refuses_with_file_and_line_or_reads_bounded_values(tmp_pat
     for arr in (seq.xyz_cam, seq.hwl, seq.bbox2d, seq.rotation_y, seq.alpha):
         assert np.all(np.abs(arr) <= kitti.MAX_ABS)
     assert np.all(np.abs(seq.score) <= kitti.MAX_ABS_SCORE)
+
+
+# a lean install (`pip install robmot-testbed` without extras): a command that needs an extra
+# says which, in one line, exit 2 — not a ModuleNotFoundError traceback
+_WITHOUT = """
+import sys
+sys.modules[sys.argv[1]] = None          # `import <module>` now raises ModuleNotFoundError
+from sim.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+@pytest.mark.parametrize("module, extra, argv", [
+    ("trackeval", "testbed", ["eval", "data/kitti/label_02", "--split", "0001"]),
+    ("optuna", "testbed", ["tune", "--detections", "data/kitti/detections/casa", "--labels",
+                           "data/kitti/label_02", "--preset", "casa", "--split", "0000",
+                           "--budget", "1", "--out", "{tmp}/p.yaml"]),
+])
+def test_a_missing_extra_is_named_in_one_line(tmp_path, module, extra, argv):
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    r = subprocess.run([sys.executable, "-c", _WITHOUT, module, *argv], cwd=REPO,
+                       capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    line = r.stderr.strip().splitlines()
+    assert len(line) == 1 and "Traceback" not in r.stderr
+    assert f"package '{module}' of the '{extra}' extra" in line[0]
+    assert f".[{extra}]" in line[0]
+    assert not (tmp_path / "p.yaml").exists()
+
+
+def test_the_extra_of_a_module():
+    from sim.cli import _extra_of
+
+    assert _extra_of("trackeval.datasets") == "testbed"
+    assert _extra_of("rerun") == "rerun" and _extra_of("ray.util") == "ray"
+    assert _extra_of("numpy") is None and _extra_of(None) is None

@@ -68,6 +68,15 @@ def main(argv=None) -> int:
     except UserError as exc:
         print(f"robmot {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except ModuleNotFoundError as exc:   # a lean install: an extra this command needs is absent
+        extra = _extra_of(exc.name)
+        if extra is None:
+            raise
+        print(f"robmot {args.command}: error: this command needs the Python package "
+              f"{(exc.name or '').partition('.')[0]!r} of the {extra!r} extra, which is not installed: "
+              f"pip install -c constraints.txt -e '.[{extra}]' (`make setup` installs every "
+              "extra)", file=sys.stderr)
+        return 2
     except BrokenPipeError:       # `robmot ... | head`: the reader left; not an error of ours
         # what is still buffered would fail again at exit: send it to /dev/null (Python docs)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -85,6 +94,20 @@ def main(argv=None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+# top-level modules of the optional extras (pyproject.toml) -> the extra that installs them
+EXTRA_MODULES = {
+    **dict.fromkeys(("yaml", "tqdm", "matplotlib", "pyarrow", "trackeval", "libsumo", "sumolib",
+                     "traci", "sumo", "highway_env", "gymnasium", "optuna"), "testbed"),
+    "ray": "ray",
+    "rerun": "rerun",
+}
+
+
+def _extra_of(module: str | None) -> str | None:
+    """The extra that installs `module` (a dotted name counts by its top level), or None."""
+    return EXTRA_MODULES.get((module or "").partition(".")[0])
 
 
 def _raise_on_sigterm():

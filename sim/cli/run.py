@@ -82,8 +82,8 @@ def _rerun_logger(path):
     try:
         from sim.viz import record_run
     except (ImportError, AttributeError):
-        raise UserError("--rerun: the rerun visualiser (sim.viz.record_run) is not available "
-                        "in this build") from None
+        raise UserError("--rerun: recordings need the 'rerun' extra (rerun-sdk), which is not "
+                        "installed: pip install -c constraints.txt -e '.[rerun]'") from None
 
     def log(result, rrd):
         import yaml
