@@ -12,7 +12,7 @@ from sim.io import kitti
 from sim.io.camera import (IMAGE_SIZE, box_corners_cam, image_boxes, image_boxes_cam,
                            in_lidar_range, project, round_half_away)
 
-DATA = Path(__file__).parents[1] / "data" / "kitti"
+DATA = Path(__file__).parents[2] / "data" / "kitti"
 P_SIMPLE = np.array([[700.0, 0, 600, 0], [0, 700.0, 180, 0], [0, 0, 1, 0]])
 
 

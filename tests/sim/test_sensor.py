@@ -299,7 +299,7 @@ def test_fit_reproduces_stored_constants_from_real_files():
 
     from sim.sensor.profiles import fit_profile, load_kitti_scores
 
-    data = Path(__file__).resolve().parents[1] / "data" / "kitti" / "detections"
+    data = Path(__file__).resolve().parents[2] / "data" / "kitti" / "detections"
     s, r, n = load_kitti_scores(data / "pvrcnn")
     p = fit_profile("pvrcnn", s, r, n)
     np.testing.assert_allclose(p.true_q, LEGACY_PROFILES["pvrcnn"].true_q, atol=1e-3)

@@ -7,7 +7,7 @@ import pytest
 
 from sim.eval.reproduce import PEERS, VARIANTS, Job, jobs, run_job, val_sequences
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_jobs_cover_every_detector_variant_and_reference():

@@ -10,7 +10,7 @@ import pytest
 from robmot.config import PRESETS, preset
 from sim.io.preset_file import read_preset_file
 
-REPO = Path(__file__).parents[1]
+REPO = Path(__file__).parents[2]
 DETECTORS = ("casa", "pointrcnn", "pvrcnn", "second")
 
 

@@ -19,7 +19,7 @@ from sim.cli import main
 from sim.eval.rows import compare_folders
 from sim.io import kitti
 
-DATA = Path(__file__).parents[1] / "data" / "kitti"
+DATA = Path(__file__).parents[2] / "data" / "kitti"
 DETECTORS = ("casa", "pointrcnn", "pvrcnn", "second")
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # top-level packages robmot must never pull in (the testbed `sim` and its dependencies)
 HEAVY = ("sim", "trackeval", "libsumo", "traci", "sumolib", "highway_env", "gymnasium",

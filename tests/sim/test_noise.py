@@ -1,6 +1,6 @@
 """Noise layers of the older score-histogram profiles ("<name>-em"): jitter variance vs D_t,
 range-dependent σ, misses, ghost sequences, clutter, duplicates, and independence of the
-layers' random streams (the fitted profiles' detector: tests/test_detector.py)."""
+layers' random streams (the fitted profiles' detector: tests/sim/test_detector.py)."""
 from __future__ import annotations
 
 import numpy as np

@@ -11,7 +11,7 @@ from sim.cli import main
 from sim.errors import ConfigError
 from sim.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 NAMED = ("parked_drift", "prolonged_occlusion", "distant_objects", "ghost_storm", "dense_traffic")
 
 MINIMAL = """\

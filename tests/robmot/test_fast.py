@@ -19,7 +19,7 @@ from robmot.types import _TRACK_ARRAYS
 numba = pytest.importorskip("numba")
 from robmot import _fast  # noqa: E402
 
-CASA = Path(__file__).resolve().parents[1] / "data" / "kitti" / "detections" / "casa"
+CASA = Path(__file__).resolve().parents[2] / "data" / "kitti" / "detections" / "casa"
 PRESETS = ["casa", "pointrcnn", "pvrcnn", "virconv", "second"]
 
 

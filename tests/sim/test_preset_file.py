@@ -12,7 +12,7 @@ from sim.errors import ConfigError
 from sim.io.preset_file import read_preset_file, write_preset_file
 from sim.scenario import load_scenario
 
-REPO = Path(__file__).parents[1]
+REPO = Path(__file__).parents[2]
 SCENARIO = """\
 name: tiny
 duration: 1.0

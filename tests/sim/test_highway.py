@@ -15,7 +15,7 @@ from sim.truth.highway import make_source
 
 pytest.importorskip("highway_env")
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 TRUCK = ROOT / "scenarios" / "highway_truck_occlusion.yaml"
 
 

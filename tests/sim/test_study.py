@@ -22,7 +22,7 @@ from sim.study import column_groups, load_study, read_table, run_study, study_fr
 from sim.study.spec import build_scenario, run_id
 from sim.study.table import build_table, flatten_metrics
 
-REPO = Path(__file__).parents[1]
+REPO = Path(__file__).parents[2]
 SMOKE = REPO / "scenarios" / "studies" / "smoke.yaml"
 
 

@@ -20,7 +20,7 @@ import pytest
 from sim.cli import main
 from sim.io import kitti
 
-REPO = Path(__file__).parents[1]
+REPO = Path(__file__).parents[2]
 CASA = REPO / "data" / "kitti" / "detections" / "casa"
 
 

@@ -19,7 +19,7 @@ from sim.errors import UserError
 from sim.tune.driver import TuneRequest, tune
 from sim.tune.space import FRAC, ScoreStats, build_space
 
-REPO = Path(__file__).parents[1]
+REPO = Path(__file__).parents[2]
 KITTI = REPO / "data" / "kitti"
 SECOND = KITTI / "detections" / "second"
 SPLIT = "0003,0017"          # two short train-minus-val sequences (144 and 145 frames)

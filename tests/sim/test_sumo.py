@@ -16,7 +16,7 @@ from sim.truth.sumo import front_to_centre, make_source
 
 libsumo = pytest.importorskip("libsumo")
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 TOWN = ROOT / "scenarios" / "sumo_town_occlusion.yaml"
 CROSS = ROOT / "scenarios" / "sumo_intersection.yaml"
 

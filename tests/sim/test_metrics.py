@@ -461,5 +461,5 @@ def test_trackeval_is_imported_only_when_scoring():
 
     code = "import sys, sim.metrics; print('trackeval' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         cwd=str(__import__("pathlib").Path(__file__).parents[1]))
+                         cwd=str(__import__("pathlib").Path(__file__).parents[2]))
     assert out.stdout.strip() == "False"

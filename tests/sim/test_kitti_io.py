@@ -12,7 +12,7 @@ import pytest
 from sim.errors import InputFormatError, UserError
 from sim.io import kitti
 
-REPO = Path(__file__).parents[1]
+REPO = Path(__file__).parents[2]
 CASA = REPO / "data" / "kitti" / "detections" / "casa"
 
 # KITTI tracking calib of training sequence 0000 (R_rect, Tr_velo_cam): a real, slightly

@@ -13,7 +13,7 @@ from sim.cli import main
 from sim.io import kitti
 from sim.io.camera import image_boxes_cam, in_lidar_range
 
-REPO = Path(__file__).parents[1]
+REPO = Path(__file__).parents[2]
 CASA = REPO / "data" / "kitti" / "detections" / "casa"
 CALIB = REPO / "data" / "kitti" / "calib"
 from test_kitti_io import R_RECT, TR_VELO_CAM  # noqa: E402  (a real KITTI calibration)

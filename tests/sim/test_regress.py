@@ -20,7 +20,7 @@ from sim.regress.suite import run_suite
 
 pytest_plugins = ["pytester"]
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 TINY = {
     "name": "tiny",
     "seeds": [0, 1],
