@@ -13,12 +13,13 @@ exactly σ is not matched either); unmatched detections start new tracks.
   detection-major order. The C++ (ObjectAssociation::matchingByMatrix) takes Eigen 3.4's
   minCoeff of its column-major detection × track matrix, the first minimum track by track,
   i.e. track-major; on ties both lexicographic orders end in the same set of pairs
-  (tests/test_tracker.py checks ours against a port of the C++ loop on tie-heavy frames).
+  (tests/robmot/test_tracker.py checks ours against a port of the C++ loop on tie-heavy
+  frames).
 
 Candidates come from the dense distance matrix, or from a k-d tree per connected component
 when the frame is large (robmot/spatial.py); the assignment of a block of candidates is
 robmot/assignment.py's, with its bounded cost for a pile of boxes (robmot/_fast/ has the
-same rules and bounds; tests/test_fast.py checks both backends).
+same rules and bounds; tests/robmot/test_fast.py checks both backends).
 """
 from __future__ import annotations
 

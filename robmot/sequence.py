@@ -4,8 +4,8 @@
     rows = track_sequence(frame, xyz, lwh, yaw, score, preset("casa"))
     out = rows.take(rows.reported)          # what an online tracker outputs, frame by frame
 
-The same tracks as stepping a `Tracker` frame by frame (tests/test_sequence.py checks it on
-both backends), but with the numba backend the whole sequence is one compiled call
+The same tracks as stepping a `Tracker` frame by frame (tests/robmot/test_sequence.py checks
+it on both backends), but with the numba backend the whole sequence is one compiled call
 (`sequence_kernel` in robmot/_fast/frame.py): no per-frame Python and no per-frame Tracks objects.
 The numpy backend steps a numpy Tracker, the readable reference.
 """

@@ -1,8 +1,8 @@
 """The compiled backend: the same pipeline as robmot/tracker.py, as numba kernels.
 
 robmot/tracker.py (numpy) is the readable reference; this package computes the same Tracks
-(tests/test_fast.py checks it to 1e-9) without per-call numpy overhead. Its files mirror the
-stages:
+(tests/robmot/test_fast.py checks it to 1e-9) without per-call numpy overhead. Its files
+mirror the stages:
 
   frame.py       the frame kernel: `step_kernel` (one frame, for Tracker.step) and
                  `sequence_kernel` (a whole sequence from a fresh tracker, for

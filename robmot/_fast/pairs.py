@@ -35,7 +35,8 @@ if TYPE_CHECKING:
 _MARGIN = 1.0 + 1e-9
 _BRUTE_MAX_PAIRS = 4096   # below this many det × track pairs, scanning beats building a grid
 # a pile of boxes (a detector emitting duplicates) must not cost O(n³) a frame; no real scene
-# comes near either bound (robmot/assignment.py has the same two, tests/test_fast.py checks):
+# comes near either bound (robmot/assignment.py has the same two, tests/robmot/test_fast.py
+# checks):
 _MAX_CANDIDATES = 32      # candidate tracks a detection keeps: its nearest within σ
 
 
