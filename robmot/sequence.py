@@ -4,9 +4,9 @@
     rows = track_sequence(frame, xyz, lwh, yaw, score, preset("casa"))
     out = rows.take(rows.reported)          # what an online tracker outputs, frame by frame
 
-The same tracks as stepping a `Tracker` frame by frame (tests/test_sequence.py checks it on
-both backends), but with the numba backend the whole sequence is one compiled call
-(`sequence_kernel` in robmot/_fast.py): no per-frame Python and no per-frame Tracks objects.
+The same tracks as stepping a `Tracker` frame by frame (tests/robmot/test_sequence.py checks
+it on both backends), but with the numba backend the whole sequence is one compiled call
+(`sequence_kernel` in robmot/_fast/frame.py): no per-frame Python and no per-frame Tracks objects.
 The numpy backend steps a numpy Tracker, the readable reference.
 """
 from __future__ import annotations
@@ -50,7 +50,7 @@ class TrackRows:
     xyz        (R,3)  box centre, world frame [m] (the filtered state, or the detection's with
                       ``report_box="detection"``; the prediction x_{t|t-1} when coasting)
     lwh, yaw   (R,3), (R,)  size and heading of the last associated detection
-    certainty  (R,)   validity score f_t
+    certainty  (R,)   certainty score f_t (the trajectory validity mechanism, D)
     det_index  (R,)   row of the input arrays this track was associated with, -1 coasting
     confirmed  (R,)   confirmed by the validity mechanism by this frame
     matched    (R,)   associated this frame

@@ -89,7 +89,7 @@ class Tracks:
     velocity   (T,2)  filtered (vx, vy) [m/s]
     P_diag     (T,6)  diagonal of the state covariance (x, y, vx, vy, ax, ay)
     confirmed  (T,)   validity mechanism has confirmed the track (never reverts)
-    certainty  (T,)   validity score f_t
+    certainty  (T,)   certainty score f_t (the trajectory validity mechanism, D)
     matched    (T,)   associated with a detection this frame (False = coasting)
     det_index  (T,)   index into this frame's input detections, -1 when coasting
     score      (T,)   score of the associated detection this frame (nan when coasting)
@@ -148,7 +148,7 @@ _TRACK_ARRAYS = ("ids", "xyz", "xyz_pred", "lwh", "yaw", "velocity", "P_diag", "
                  "certainty", "matched", "det_index", "score", "reported")
 
 # the compiled backend's packed Tracks: field -> (block, columns); blocks are floats (T,20),
-# ints (T,2), bools (T,3) (robmot/_fast.py `_snapshot` writes them in this layout)
+# ints (T,2), bools (T,3) (robmot/_fast/frame.py `_snapshot` writes them in this layout)
 PACKED_COLUMNS: dict[str, tuple[int, slice | int]] = {
     "xyz": (0, slice(0, 3)), "xyz_pred": (0, slice(3, 6)), "lwh": (0, slice(6, 9)),
     "yaw": (0, 9), "velocity": (0, slice(10, 12)), "P_diag": (0, slice(12, 18)),
