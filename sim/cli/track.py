@@ -4,7 +4,7 @@ Reads every DET_DIR/NNNN.txt (18-column tracking layout with track id -1 and a s
 17-column detection layout with no track id, as the real detector outputs are), tracks each
 sequence with a fresh tracker, and writes OUT_DIR/NNNN.txt in the 18-column KITTI tracking
 layout: frame id Car 0 0 alpha x1 y1 x2 y2 h w l x y z rotation_y score; the score column is
-the track's validity score f_t. Every input file is parsed and checked before anything is
+the track's certainty score f_t. Every input file is parsed and checked before anything is
 written. OUT_DIR is built beside and swapped into place whole (a failure leaves it as it was);
 an existing OUT_DIR is replaced only when an earlier `robmot track` wrote it (its
 .robmot-tracks marker and nothing but NNNN.txt files), any other non-empty folder is refused.
@@ -37,7 +37,7 @@ FILE.yaml (a preset file, as `robmot tune` writes), --tracker variant, the switc
 --set field=value for any TrackerConfig field.
 Paper vs the authors' public C++ code, per switch:
   --no-dt              the paper adds D_t to S = H P H^T + R + D_t (default); off drops it
-  --no-validity        the paper's validity score and cache (default); off = the field's usual
+  --no-validity        the paper's certainty score and cache (default); off = the field's usual
                        baseline: score threshold + fixed max-age termination (CasTrack/AB3DMOT)
   --association        paper: hungarian (default); code: greedy nearest neighbour
   --validity-score     paper: s (default, s <= 0 floored at score_floor); code: max(s, 1)
@@ -82,7 +82,7 @@ def add_arguments(p) -> None:
     p.add_argument("--no-dt", action="store_true",
                    help="drop D_t from S (paper: S = H P H^T + R + D_t)")
     p.add_argument("--no-validity", action="store_true",
-                   help="replace the validity score and cache by score threshold + max-age")
+                   help="replace the certainty score and cache by score threshold + max-age")
     p.add_argument("--association", choices=("hungarian", "greedy"),
                    help="paper: hungarian (default); authors' code: greedy nearest neighbour")
     p.add_argument("--validity-score", choices=("paper", "code"),
@@ -265,7 +265,7 @@ def written_rows(rows, bbox2d, seq, boxes, calib, config, writing: Writing):
 
 
 def write_rows(path, rows, bbox2d, calib, poses, point: str = "centre") -> None:
-    """The rows in the KITTI tracking layout; the score column is the validity score f_t."""
+    """The rows in the KITTI tracking layout; the score column is the certainty score f_t."""
     from sim.io.kitti import write_tracking
 
     write_tracking(path, rows.frame, rows.ids, "Car", rows.xyz, rows.lwh, rows.yaw,
