@@ -193,15 +193,28 @@ def _why(results) -> list[str]:
     fp = [(_sim(e, "robmot-code", "FP")[0], _val(e["real"], "robmot-code", "FP"))
           for _, e in det_items]
     names = [NAMES.get(d, d) for d, _ in det_items]
+    parts = [{m: _sim(e, "robmot", m)[0] - _val(e["real"], "robmot", m)
+              for m in ("DetA", "AssA", "LocA")} for _, e in det_items]
+    largest = {}
+    for n, d in zip(names, parts):
+        largest.setdefault(max(d, key=lambda m: abs(d[m])), []).append(n)
+    loc_smallest = all(abs(d["LocA"]) <= min(abs(d["DetA"]), abs(d["AssA"])) for d in parts)
     out = [
         f"- **Localisation** (LocA {min(loca):+.2f} to {max(loca):+.2f} points, sim − real): "
         "the replayed boxes sit a little worse on the image than the real ones. The profile "
         "draws each error channel (x, y, z, l, w, h, yaw) from heavy-tailed tables chosen by "
         "how low the box's score is for its range and visibility and how visible it is, "
         "coupled by a Gaussian copula; a real detector's error also depends on which faces of "
-        "the car its LiDAR sees, which no per-class table holds. LocA enters HOTA at every "
-        "IoU threshold, so this is most of the HOTA gap of `robmot`, whose reported rows are "
-        "the detections' own boxes.",
+        "the car its LiDAR sees, which no per-class table holds. LocA itself is "
+        + ("the smallest" if loc_smallest else "only one") +
+        " part of the HOTA gap of `robmot` (sim − real DetA / AssA / LocA: " +
+        ", ".join(f"{n} {d['DetA']:+.2f} / {d['AssA']:+.2f} / {d['LocA']:+.2f}"
+                  for n, d in zip(names, parts)) +
+        "); the largest is " +
+        "; ".join(f"{m} for {', '.join(ns)}" for m, ns in largest.items()) +
+        ". The box quality reaches AssA through HOTA's strict IoU thresholds, and the rest of "
+        "the AssA gap is how often the replayed detections interrupt a track: "
+        "[assa_gap.md](assa_gap.md) measures both.",
         "- **Val is not train-minus-val**: the real detectors' recall at 0–40 m is "
         + ", ".join(f"{n} {_fmt(v, 3)} on val vs {_fmt(f, 3)} on the fit sequences"
                     for n, v, f in zip(names, near_real, near_fit)) +

@@ -142,10 +142,16 @@ class FittedDetector:
         # 2. detect
         p = detection_probability(prof, self.sensor, r, vis, in_fov, xyz, truth.kind) \
             * (1.0 - cfg.miss_rate)
-        w = self.det_latent.step(ids, frame, self.rng["detect"].standard_normal((n, 2)))[:, 0]
+        eps_w = self.rng["detect"].standard_normal((n, 2))
+        w = self.det_latent.step(ids, frame, eps_w)[:, 0]
         hit = ndtr(w) < p
-        # 3. score
-        z = self.score_latent.step(ids, frame, self.rng["score"].standard_normal((n, 2)))[:, 0]
+        # 3. score (its latent's innovations coupled to the detection latent's: a car near a
+        # miss scores low; c = 0 leaves the draws as they were)
+        eps_z = self.rng["score"].standard_normal((n, 2))
+        c = prof.detection.score_coupling
+        if c:
+            eps_z = -c * eps_w + math.sqrt(1.0 - c * c) * eps_z
+        z = self.score_latent.step(ids, frame, eps_z)[:, 0]
         level = ndtr(z + self.score_shift(r, vis))
         f = np.empty((n, 8))
         f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw

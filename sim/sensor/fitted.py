@@ -74,6 +74,10 @@ class Detection:
     crop_y_m: float             # and nothing beyond |y| > crop_y [m]
     kinds: dict                 # factor on P per other vehicle kind (van, truck, bus)
     persistence: Persistence    # of the latent deciding detection, frame to frame
+    score_coupling: float = 0.0  # c in [0, 1): the true-score latent's innovations are
+                                # −c·(the detection latent's) + sqrt(1 − c²)·own, so a car
+                                # near a miss also scores low (0: independent, the profiles
+                                # before reports/sim_to_real/assa_gap.md; written only when set)
 
 
 @dataclass(frozen=True)
@@ -217,6 +221,8 @@ class FittedProfile:
     def to_dict(self) -> dict:
         d = asdict(self)
         d.pop("path")
+        if not d["detection"]["score_coupling"]:
+            d["detection"].pop("score_coupling")     # files without it read as 0
         return {"format": FORMAT, **_plain(d)}
 
 
@@ -408,7 +414,8 @@ def _detection(f) -> Detection:
                      crop_x_m=f.number("crop_x_m", gt=0), crop_scale_m=f.number("crop_scale_m", gt=0),
                      crop_y_m=f.number("crop_y_m", gt=0),
                      kinds={k: float(kinds[k]) for k in KIND_FACTORS},
-                     persistence=_persistence(f, "persistence"))
+                     persistence=_persistence(f, "persistence"),
+                     score_coupling=f.number("score_coupling", 0.0, lo=0.0, hi=0.999))
 
 
 def _true_scores(f) -> TrueScores:

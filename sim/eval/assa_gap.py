@@ -1,0 +1,776 @@
+"""Why a replayed detector gives the online tracker a lower AssA than the real one: the
+measurements behind reports/sim_to_real/assa_gap.md.
+
+    python -m sim.eval.assa_gap --detectors casa pointrcnn --split fit val --seeds 5
+    python -m sim.eval.assa_gap --detectors casa --split fit val --seeds 5 --fit-coupling
+
+For one detections folder (a real detector's, or a replay written by
+`sim.eval.sim_to_real.replay_folder`) and the KITTI labels of the same sequences, `life`
+matches every labelled vehicle box to a detection per frame exactly as `robmot fit-profile` /
+`robmot calibrate` do (Hungarian, BEV centre <= 2 m; `sim.eval.fit_profile.collect`) and steps
+the RobMOT tracker (the detector's appendix preset, variant `robmot`) over the same boxes
+frame by frame, so each label box knows what became of its detection: missed, dropped by the
+observational gate, held by an unconfirmed track, or reported (confirmed and matched: what the
+online tracker outputs). `summarise` turns that into the statistics compared in the report
+(Car labels only):
+
+- outcome shares of the label boxes (missed / gated out / unconfirmed / reported);
+- fragmentation: tracks per label track, re-births and their cause (the label's previous
+  track was deleted by the cache, or still lived — confirmed or not — and the detection fell
+  outside its gate σ or lost the assignment), reported-id switches, confirmation latency,
+  tracks that never confirm;
+- misses: P(miss | detected the frame before), P(miss | missed the frame before), the run
+  lengths of consecutive misses inside a label track, and the runs of frames the tracker does
+  not see (missed or gated out);
+- true-positive scores: shares below the gate, next to a miss and elsewhere, and the lag-1/5/10
+  autocorrelation of each label track's normal scores (rank within the range bin, so range
+  does not make it);
+- position error: marginal variance of detection − label (x, y) against the variance of its
+  frame-to-frame difference (what the Kalman filter and the gate see), i.e. its lag-1
+  correlation; 2D IoU with the label's box and the error medians per channel, by range;
+- a BEV proxy of AssA (the HOTA association score with this matching: per reported label box
+  |TPA| / (|TPA| + |FNA| + |FPA|), averaged), per IoU threshold, and `swapped_iou`: the proxy
+  with one arm's tracking and the other arm's box quality (the label boxes are the same).
+
+`compare` adds `robmot track` + `robmot eval` (TrackEval) of both arms with HOTA's AssA / DetA
+per IoU threshold. `fit_score_coupling` fits the prototype profile field
+`detection.score_coupling` on a profile's own fit sequences (simulated moments; the tracker is
+not involved).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+OUTCOMES = ("missed", "gated", "unconfirmed", "reported")
+REBIRTH_CAUSES = ("deleted", "alive_unconfirmed_gate", "alive_unconfirmed_assoc",
+                  "alive_confirmed_gate", "alive_confirmed_assoc")
+MISS_RUN_BINS = ((1, 1), (2, 2), (3, 4), (5, 10), (11, 10 ** 9))
+LAGS = (1, 5, 10)
+SCORE_RANGE_EDGES = (0.0, 20.0, 40.0, 60.0)   # rank scores within these range bins [m]
+IOU_LEVELS = (0.5, 0.7, 0.8, 0.9)
+PROXY_ALPHAS = (0.5, 0.7, 0.8, 0.9)
+REPORT_RANGE_BINS = ((0.0, 20.0), (20.0, 40.0), (40.0, 60.0), (60.0, math.inf))
+
+
+@dataclass
+class Life:
+    """One row per labelled vehicle box (struct of arrays), in sequence and frame order."""
+
+    seq: np.ndarray          # sequence number
+    frame: np.ndarray
+    label: np.ndarray        # KITTI track id of the label
+    car: np.ndarray          # KITTI type Car
+    r: np.ndarray            # range [m]
+    det: np.ndarray          # matched detection (row of the sequence's file) or -1
+    score: np.ndarray        # its score (nan when missed)
+    err: np.ndarray          # (N,2) detection − label, LiDAR x/y [m] (nan when missed)
+    iou: np.ndarray          # 2D box IoU of the detection with the label (nan when missed)
+    err_box: np.ndarray      # (N,5) |z error| [m], |relative l, w, h error|, |yaw error| [rad]
+                             # (heading flips folded), nan when missed
+    track: np.ndarray        # id of the track holding the detection, -1 (missed or gated out)
+    born: np.ndarray         # that track was born on this detection
+    confirmed: np.ndarray    # that track is confirmed by this frame
+    reported: np.ndarray     # the online tracker outputs it this frame
+    cause: np.ndarray        # re-birth cause (index into REBIRTH_CAUSES) or -1
+    latency: np.ndarray      # frames from the track's birth to its confirmation, at the
+                             # confirming box (else -1)
+    track_rows: dict         # (seq, track id) -> reported rows of that track (any label)
+
+    def __len__(self) -> int:
+        return int(self.seq.shape[0])
+
+
+def tracker_config(detector: str, variant: str = "robmot", **overrides):
+    from robmot.config import VARIANTS, preset
+
+    return preset(detector, **VARIANTS[variant], **overrides)
+
+
+def life(det_dir, detector: str, sequences, labels=None, calib=None, config=None) -> Life:
+    """Label boxes of `sequences` matched to the detections of `det_dir`, and what the
+    tracker (default: the detector's preset, variant robmot) made of each."""
+    from robmot import Tracker
+    from robmot.types import Detections
+    from sim.eval.fit_profile import _file_of, collect
+    from sim.io import vendored
+    from sim.io.kitti import load_sequence
+
+    labels = labels or vendored.LABELS
+    calib = calib or vendored.CALIB
+    cfg = config or tracker_config(detector)
+    obs = collect(labels, det_dir, calib, sequences)
+    n = obs.l_seq.shape[0]
+    out = dict(track=np.full(n, -1, np.int64), born=np.zeros(n, bool),
+               confirmed=np.zeros(n, bool), reported=np.zeros(n, bool),
+               cause=np.full(n, -1, np.int64), latency=np.full(n, -1, np.int64),
+               det=np.full(n, -1, np.int64))
+    track_rows: dict = {}
+    for seq in sequences:
+        s = int(seq)
+        dsel = np.flatnonzero(obs.d_seq == s)            # this sequence's detections in obs
+        lsel = np.flatnonzero(obs.l_seq == s)
+        _, boxes, _ = load_sequence(_file_of(det_dir, seq, "detections"), calib)
+        order = np.argsort(boxes.frame, kind="stable")  # obs detection k <-> file row order[k]
+        n_frames = int(max(obs.l_frame[lsel].max(initial=-1),
+                           boxes.frame.max(initial=-1)) + 1)
+        cut = np.searchsorted(boxes.frame[order], np.arange(n_frames + 1))
+        lab_cut = np.searchsorted(obs.l_frame[lsel], np.arange(n_frames + 1))
+        tracker = Tracker(cfg)
+        prev: dict = {}          # label id -> the last track that held its detection
+        birth: dict = {}         # track id -> frame of birth
+        seen_confirmed: set = set()   # tracks whose confirmation was counted
+        for t in range(n_frames):
+            rows = order[cut[t]:cut[t + 1]]
+            tr = tracker.step(Detections(boxes.xyz[rows], boxes.lwh[rows], boxes.yaw[rows],
+                                         boxes.score[rows]))
+            ids, det_index = np.asarray(tr.ids), np.asarray(tr.det_index)
+            confirmed = np.asarray(tr.confirmed)
+            reported = np.asarray(tr.reported)
+            prior = np.asarray(tr.xyz_pred)[:, :2]
+            holder = np.full(rows.size, -1, np.int64)     # frame-local det -> track position
+            holder[det_index[det_index >= 0]] = np.flatnonzero(det_index >= 0)
+            new = set(int(i) for i in ids if int(i) not in birth)
+            for i in new:
+                birth[i] = t
+            for i in ids[reported]:
+                track_rows[(s, int(i))] = track_rows.get((s, int(i)), 0) + 1
+            for li in lsel[lab_cut[t]:lab_cut[t + 1]]:
+                g = obs.l_det[li]
+                if g < 0:
+                    continue
+                k = int(np.searchsorted(dsel, g))          # position within the sequence
+                local = k - cut[t]                         # its index in this frame
+                out["det"][li] = order[k]
+                p = holder[local]
+                if p < 0:
+                    continue                               # dropped by the gate
+                tid = int(ids[p])
+                out["track"][li] = tid
+                out["confirmed"][li] = confirmed[p]
+                out["reported"][li] = reported[p]
+                is_new = birth[tid] == t
+                out["born"][li] = is_new
+                lid = int(obs.l_id[li])
+                old = prev.get(lid)
+                if is_new and old is not None and old != tid:
+                    q = np.flatnonzero(ids == old)
+                    if q.size == 0:
+                        cause = "deleted"
+                    else:
+                        q = int(q[0])
+                        state = "confirmed" if confirmed[q] else "unconfirmed"
+                        dist = float(np.hypot(*(boxes.xyz[order[k], :2] - prior[q])))
+                        how = "gate" if dist > cfg.sigma else "assoc"
+                        cause = f"alive_{state}_{how}"
+                    out["cause"][li] = REBIRTH_CAUSES.index(cause)
+                if confirmed[p] and tid not in seen_confirmed:
+                    seen_confirmed.add(tid)
+                    out["latency"][li] = t - birth[tid]
+                prev[lid] = tid
+    d = obs.l_det
+    has = d >= 0
+    score = np.full(n, np.nan)
+    score[has] = obs.d_score[d[has]]
+    err = np.full((n, 2), np.nan)
+    err[has] = obs.d_xyz[d[has], :2] - obs.l_xyz[has, :2]
+    iou = np.full(n, np.nan)
+    iou[has] = box_iou(obs.d_box2d[d[has]], obs.l_box2d[has])
+    err_box = np.full((n, 5), np.nan)
+    err_box[has, 0] = np.abs(obs.d_xyz[d[has], 2] - obs.l_xyz[has, 2])
+    err_box[has, 1:4] = np.abs(obs.d_lwh[d[has]] / obs.l_lwh[has] - 1)
+    dyaw = np.mod(obs.d_yaw[d[has]] - obs.l_yaw[has] + np.pi / 2, np.pi) - np.pi / 2
+    err_box[has, 4] = np.abs(dyaw)
+    return Life(seq=obs.l_seq.astype(np.int64), frame=obs.l_frame.astype(np.int64),
+                label=obs.l_id.astype(np.int64), car=obs.l_kind == "Car", r=obs.l_r,
+                det=out["det"], score=score, err=err, iou=iou, err_box=err_box,
+                track=out["track"], born=out["born"],
+                confirmed=out["confirmed"], reported=out["reported"], cause=out["cause"],
+                latency=out["latency"], track_rows=track_rows)
+
+
+def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) IoU of 2D boxes a[i] and b[i] (x1, y1, x2, y2)."""
+    iw = np.clip(np.minimum(a[:, 2], b[:, 2]) - np.maximum(a[:, 0], b[:, 0]), 0, None)
+    ih = np.clip(np.minimum(a[:, 3], b[:, 3]) - np.maximum(a[:, 1], b[:, 1]), 0, None)
+    inter = iw * ih
+
+    def area(x):
+        return np.clip(x[:, 2] - x[:, 0], 0, None) * np.clip(x[:, 3] - x[:, 1], 0, None)
+
+    return inter / np.maximum(area(a) + area(b) - inter, 1e-9)
+
+
+# ----------------------------------------------------------------------------------------
+# statistics
+
+def _tracks_of(lf: Life, mask) -> list[np.ndarray]:
+    """Row indices of each label track (sequence, label id) among `mask`, in frame order."""
+    idx = np.flatnonzero(mask)
+    key = lf.seq[idx] * (1 << 32) + lf.label[idx]
+    o = np.lexsort((lf.frame[idx], key))
+    idx, key = idx[o], key[o]
+    cuts = np.flatnonzero(np.diff(key)) + 1
+    return np.split(idx, cuts) if idx.size else []
+
+
+def normal_scores(score, r, edges=SCORE_RANGE_EDGES) -> np.ndarray:
+    """Φ⁻¹ of each score's rank within its range bin (nan stays nan)."""
+    from scipy.stats import norm, rankdata
+
+    z = np.full(score.shape, np.nan)
+    b = np.searchsorted(np.asarray(edges), r, side="right") - 1
+    for k in range(len(edges)):
+        m = (b == k) & np.isfinite(score)
+        if m.sum() > 1:
+            z[m] = norm.ppf(rankdata(score[m]) / (m.sum() + 1))
+    return z
+
+
+def lag_corr(tracks, values, frame, lag: int) -> float | None:
+    """Pearson correlation of values[t], values[t + lag] within each track (both finite)."""
+    a, b = [], []
+    for rows in tracks:
+        v = values[rows]
+        f = frame[rows]
+        pos = {int(x): i for i, x in enumerate(f)}
+        for i, x in enumerate(f):
+            j = pos.get(int(x) + lag)
+            if j is not None and np.isfinite(v[i]) and np.isfinite(v[j]):
+                a.append(v[i])
+                b.append(v[j])
+    if len(a) < 3 or np.std(a) == 0 or np.std(b) == 0:
+        return None
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def summarise(lf: Life, config) -> dict:
+    """The report's statistics of one Life (Car labels)."""
+    car = lf.car
+    hit = lf.det >= 0
+    gated = hit & (lf.track < 0)
+    out: dict = {"label_boxes": int(car.sum())}
+    outcome = np.where(~hit, 0, np.where(gated, 1, np.where(~lf.reported, 2, 3)))
+    out["outcome"] = {name: float(np.mean(outcome[car] == k)) for k, name in enumerate(OUTCOMES)}
+    out["outcome_near"] = {name: float(np.mean(outcome[car & (lf.r < 40)] == k))
+                           for k, name in enumerate(OUTCOMES)}
+    tracks = _tracks_of(lf, car)
+    out["label_tracks"] = len(tracks)
+    # fragmentation
+    n_ids, n_rep_ids, switches, rebirths = [], [], 0, np.zeros(len(REBIRTH_CAUSES), int)
+    never = 0
+    for rows in tracks:
+        tid = lf.track[rows]
+        held = tid[tid >= 0]
+        n_ids.append(np.unique(held).size)
+        rep = tid[lf.reported[rows]]
+        n_rep_ids.append(np.unique(rep).size)
+        switches += int(np.sum(rep[1:] != rep[:-1]))
+        c = lf.cause[rows]
+        for k in c[c >= 0]:
+            rebirths[k] += 1
+        if held.size and not lf.reported[rows].any():
+            never += 1
+    n_ids, n_rep_ids = np.asarray(n_ids), np.asarray(n_rep_ids)
+    out["tracks_per_label_track"] = float(n_ids.mean()) if n_ids.size else None
+    out["reported_ids_per_label_track"] = float(n_rep_ids[n_rep_ids > 0].mean()) \
+        if (n_rep_ids > 0).any() else None
+    out["reported_id_switches"] = switches
+    out["rebirths"] = int(rebirths.sum())
+    out["rebirth_causes"] = {name: int(v) for name, v in zip(REBIRTH_CAUSES, rebirths)}
+    out["label_tracks_never_reported"] = never
+    lat = lf.latency[car & (lf.latency >= 0)]
+    out["confirm_latency_mean"] = float(lat.mean()) if lat.size else None
+    out["confirmations"] = int(lat.size)
+    # misses
+    n11 = n10 = n01 = n00 = 0
+    runs = []
+    for rows in tracks:
+        f = lf.frame[rows]
+        h = hit[rows]
+        consec = np.diff(f) == 1
+        a, b = h[:-1][consec], h[1:][consec]
+        n11 += int(np.sum(a & b))
+        n10 += int(np.sum(a & ~b))
+        n01 += int(np.sum(~a & b))
+        n00 += int(np.sum(~a & ~b))
+        # interior miss runs: between two detections of the label track
+        det_at = np.flatnonzero(h)
+        if det_at.size > 1:
+            gaps = np.diff(f[det_at]) - 1
+            runs += [int(g) for g in gaps if g > 0]
+    out["miss_rate"] = float(1 - hit[car].mean())
+    out["p_miss_after_hit"] = n10 / max(n11 + n10, 1)
+    out["p_miss_after_miss"] = n00 / max(n01 + n00, 1)
+    runs = np.asarray(runs, int)
+    out["interior_miss_runs"] = int(runs.size)
+    out["interior_miss_runs_per_1000_boxes"] = 1000 * runs.size / max(int(car.sum()), 1)
+    out["miss_run_share"] = [float(np.mean((runs >= a) & (runs <= b))) if runs.size else 0.0
+                             for a, b in MISS_RUN_BINS]
+    out["miss_run_mean"] = float(runs.mean()) if runs.size else 0.0
+    # interruptions of what the tracker sees: a frame whose detection is missed or gated out
+    seen = hit & ~gated
+    u_runs, n_ss, n_su = [], 0, 0
+    for rows in tracks:
+        f, v = lf.frame[rows], seen[rows]
+        c = np.diff(f) == 1
+        n_ss += int(np.sum(v[:-1][c] & v[1:][c]))
+        n_su += int(np.sum(v[:-1][c] & ~v[1:][c]))
+        at = np.flatnonzero(v)
+        if at.size > 1:
+            g = np.diff(f[at]) - 1
+            u_runs += [int(x) for x in g if x > 0]
+    u_runs = np.asarray(u_runs, int)
+    out["unseen_runs_per_1000_boxes"] = 1000 * u_runs.size / max(int(car.sum()), 1)
+    out["unseen_run_mean"] = float(u_runs.mean()) if u_runs.size else 0.0
+    out["p_unseen_after_seen"] = n_su / max(n_ss + n_su, 1)
+    # scores of true positives
+    s = lf.score[car & hit]
+    floor = config.score_floor if config.validity_score == "paper" else 1.0
+    out["tp_score_below_alpha_conf"] = float(np.mean(s <= config.alpha_conf))
+    out["tp_score_below_alpha_nconf"] = float(np.mean(s < config.alpha_nconf))
+    out["tp_score_below_1"] = float(np.mean(s < 1.0))
+    out["tp_score_below_floor"] = float(np.mean(s <= floor))
+    z = normal_scores(lf.score, lf.r)
+    out["score_acf"] = {str(k): lag_corr(tracks, z, lf.frame, k) for k in LAGS}
+    # score after a gap: the validity mechanism penalises a gap by d / s of the next score
+    after_gap = []
+    for rows in tracks:
+        h = hit[rows]
+        f = lf.frame[rows]
+        det_at = np.flatnonzero(h)
+        if det_at.size > 1:
+            gap = np.diff(f[det_at]) > 1
+            after_gap += list(lf.score[rows][det_at[1:][gap]])
+    after_gap = np.asarray(after_gap)
+    out["tp_score_after_gap_q50"] = float(np.median(after_gap)) if after_gap.size else None
+    out["tp_score_after_gap_below_1"] = float(np.mean(after_gap < 1)) if after_gap.size else None
+    near = near_miss(lf)
+    out["score_near_miss"] = float(np.mean(z[near])) if near.any() else None
+    out["tp_gated_near_miss"] = float(np.mean(lf.score[near] <= config.alpha_conf)) \
+        if near.any() else None
+    far = car & hit & ~near
+    out["tp_gated_elsewhere"] = float(np.mean(lf.score[far] <= config.alpha_conf)) \
+        if far.any() else None
+    # position error, marginal and frame to frame
+    e = lf.err[car & hit]
+    de = []
+    for rows in tracks:
+        f = lf.frame[rows]
+        er = lf.err[rows]
+        ok = (np.diff(f) == 1) & np.isfinite(er[1:, 0]) & np.isfinite(er[:-1, 0])
+        de.append((er[1:] - er[:-1])[ok])
+    de = np.concatenate(de) if de else np.zeros((0, 2))
+    out["err_var"] = [float(v) for v in np.var(e, axis=0)]
+    out["err_diff_var"] = [float(v) for v in np.var(de, axis=0)]
+    out["err_lag1_corr"] = [float(1 - dv / (2 * v)) if v > 0 else None
+                            for v, dv in zip(out["err_var"], out["err_diff_var"])]
+    out["err_diff_rms"] = float(np.sqrt(np.mean(np.sum(de ** 2, axis=1)))) if de.size else None
+    out["err_diff_over_1m"] = float(np.mean(np.hypot(*de.T) > 1.0)) if de.size else None
+    # 2D box quality of true positives (what HOTA's IoU thresholds see) and its persistence
+    iou = lf.iou[car & hit]
+    out["iou_mean"] = float(np.mean(iou)) if iou.size else None
+    out["iou_share_above"] = {str(a): float(np.mean(iou >= a)) for a in IOU_LEVELS}
+    out["iou_acf"] = {str(k): lag_corr(tracks, normal_scores(lf.iou, lf.r), lf.frame, k)
+                      for k in LAGS}
+    # how much of the spread of P(IoU >= 0.7) is between label tracks (persistent quality)
+    per = [np.nanmean(lf.iou[rows] >= 0.7) for rows in tracks
+           if np.isfinite(lf.iou[rows]).sum() >= 10]
+    p = float(np.mean(iou >= 0.7)) if iou.size else 0.0
+    out["iou70_between_track_var_share"] = float(np.var(per) / (p * (1 - p))) \
+        if per and 0 < p < 1 else None
+    # box quality by range: what the error model's range dependence gives
+    out["by_range"] = {}
+    for lo, hi in REPORT_RANGE_BINS:
+        m = car & hit & (lf.r >= lo) & (lf.r < hi)
+        out["by_range"][f"{lo:g}"] = None if not m.any() else {
+            "iou_mean": float(np.mean(lf.iou[m])), "iou_ge_0.9": float(np.mean(lf.iou[m] >= 0.9)),
+            "med_abs_xy": [float(v) for v in np.median(np.abs(lf.err[m]), axis=0)],
+            "med_abs_box": [float(v) for v in np.median(lf.err_box[m], axis=0)]}
+    out["assa_proxy"] = assa_proxy(lf)
+    pooled = pooled_iou(lf)
+    out["assa_proxy_by_alpha"] = {f"{a:.1f}": assa_proxy(lf, a) for a in PROXY_ALPHAS}
+    out["assa_proxy_pooled_iou"] = {f"{a:.1f}": assa_proxy(lf, a, pooled) for a in PROXY_ALPHAS}
+    return out
+
+
+def assa_proxy(lf: Life, alpha: float | None = None, iou=None) -> float | None:
+    """HOTA's association score with this matching at one threshold: mean over reported Car
+    label boxes (with 2D IoU >= alpha, when given) of |TPA| / (|TPA| + |FNA| + |FPA|) of their
+    (label track, track) pair. `iou` replaces lf.iou (a counterfactual)."""
+    car = lf.car
+    iou = lf.iou if iou is None else iou
+    gt_key = lf.seq * (1 << 32) + lf.label
+    gt_n: dict = {}
+    for k in gt_key[car]:
+        gt_n[int(k)] = gt_n.get(int(k), 0) + 1
+    ok = car & lf.reported
+    if alpha is not None:
+        ok &= iou >= alpha
+    rep = np.flatnonzero(ok)
+    if rep.size == 0:
+        return None
+    pair: dict = {}
+    for i in rep:
+        key = (int(gt_key[i]), int(lf.seq[i]), int(lf.track[i]))
+        pair[key] = pair.get(key, 0) + 1
+    total = 0.0
+    for (g, s, t), tpa in pair.items():
+        a = tpa / (gt_n[g] + lf.track_rows[(s, t)] - tpa)
+        total += tpa * a
+    return total / rep.size
+
+
+def pooled_iou(lf: Life, seed: int = 0) -> np.ndarray:
+    """lf.iou with the true positives' IoUs permuted across label tracks within each range bin
+    (10 m) and KITTI sequence-independent: the marginal by range kept, each label track's own
+    level of box quality (its between-track spread) removed."""
+    rng = np.random.default_rng(seed)
+    out = lf.iou.copy()
+    b = np.floor(lf.r / 10.0).astype(np.int64)
+    for k in np.unique(b):
+        m = np.flatnonzero((b == k) & np.isfinite(out) & lf.car)
+        out[m] = out[rng.permutation(m)]
+    return out
+
+
+def hota_scores(det_dir, detector: str, sequences, work, config=None) -> dict:
+    """`robmot track` (variant robmot, the detector's preset) and `robmot eval` of a detections
+    folder, as sim.eval.sim_to_real scores it, with HOTA's AssA, DetA and LocA per IoU
+    threshold α (TrackEval's 19 thresholds 0.05 .. 0.95) beside the summary."""
+    import shutil
+    import warnings
+
+    import sim.eval.kitti as kitti
+    from sim.cli.track import Writing, track_folder
+    from sim.io import vendored
+
+    cfg = config or tracker_config(detector)
+    tracks = Path(work)
+    if tracks.exists():
+        shutil.rmtree(tracks)
+    track_folder(det_dir, tracks, cfg, vendored.CALIB, None, Writing(), sequences=sequences)
+    seen: list = []
+    original = kitti._summary
+
+    def keep(raw):
+        seen.append(raw)
+        return original(raw)
+
+    kitti._summary = keep
+    try:
+        with kitti.KittiEvaluation(None, ",".join(sequences), None) as ev, \
+                warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = ev.evaluate(tracks, by_range=False)
+    finally:
+        kitti._summary = original
+    h = seen[-1]["HOTA"]              # the combined sequences' raw result comes last
+    out = {k: float(res.combined.summary[k]) for k in ("HOTA", "DetA", "AssA", "LocA", "AssRe",
+                                                       "AssPr", "MOTA", "IDSW")}
+    out["by_alpha"] = {k: [float(v) for v in h[k]] for k in ("HOTA", "DetA", "AssA", "AssRe",
+                                                             "AssPr", "LocA")}
+    return out
+
+
+ALPHAS = tuple(np.arange(0.05, 0.99, 0.05))
+
+
+# ----------------------------------------------------------------------------------------
+# the comparison: real vs replayed, on the same sequences
+
+def compare(detector: str, split: str = "fit", seed: int = 0, work="out/assa_gap",
+            profile=None, profile_overrides=None) -> dict:
+    """{'real': summary, 'sim': summary} on the profile's fit sequences (split="fit") or on
+    the val sequences the detector has files for (split="val"), one replay seed."""
+    from sim.eval.sim_to_real import _has, replay_folder
+    from sim.eval.splits import label_sequences, resolve_split
+    from sim.io import vendored
+    from sim.scenario import REPO_ROOT
+    from sim.sensor.fitted import read_profile
+
+    path = Path(profile) if profile else REPO_ROOT / "data" / "profiles" / f"{detector}.yaml"
+    prof = read_profile(path)
+    if split == "fit":
+        seqs = list(prof.source.get("sequences", []))
+    else:
+        seqs = resolve_split(split, list(label_sequences(vendored.LABELS)), str(vendored.LABELS))
+    real_dir = vendored.detections(detector)
+    seqs = [s for s in seqs if _has(real_dir, s)]
+    cfg = tracker_config(detector)
+    base = Path(work) / detector / f"{split}-seed{seed}"
+    sim_dir = replay_folder(str(path), seqs, seed, base / "det")
+    out = {"detector": detector, "split": split, "seed": seed, "sequences": seqs,
+           "profile": path.name}
+    lives = {}
+    for arm, folder in (("real", real_dir), ("sim", sim_dir)):
+        lives[arm] = life(folder, detector, seqs, config=cfg)
+        out[arm] = summarise(lives[arm], cfg)
+        out[arm]["tracker"] = hota_scores(folder, detector, seqs, base / f"tracks-{arm}", cfg)
+    out["swapped_iou"] = swapped_iou(lives["real"], lives["sim"])
+    return out
+
+
+def swapped_iou(real: Life, sim: Life) -> dict:
+    """The AssA proxy per IoU threshold with one arm's tracking (which label boxes are
+    reported, under which track) and the other arm's box quality (each label box's 2D IoU,
+    where the other arm detected it): separates what the tracker made of the detections from
+    how well the boxes sit."""
+    if not (np.array_equal(real.seq, sim.seq) and np.array_equal(real.frame, sim.frame)
+            and np.array_equal(real.label, sim.label)):
+        raise ValueError("swapped_iou: the two arms hold different label boxes")
+
+    def donor(own, other):
+        return np.where(np.isfinite(other), other, own)
+
+    return {"sim_tracking_real_iou": {f"{a:.1f}": assa_proxy(sim, a, donor(sim.iou, real.iou))
+                                      for a in PROXY_ALPHAS},
+            "real_tracking_sim_iou": {f"{a:.1f}": assa_proxy(real, a, donor(real.iou, sim.iou))
+                                      for a in PROXY_ALPHAS}}
+
+
+def _alpha(key, a):
+    i = int(round(a / 0.05)) - 1
+    return lambda s: 100 * s["tracker"]["by_alpha"][key][i]
+
+
+ROWS = (
+    *((f"robmot eval {k}", (lambda k: lambda s: 100 * s["tracker"][k])(k), "{:.2f}")
+      for k in ("HOTA", "DetA", "AssA", "AssRe", "AssPr", "LocA")),
+    *((f"AssA at α = {a:.2f}", _alpha("AssA", a), "{:.2f}")
+      for a in (0.1, 0.3, 0.5, 0.7, 0.8, 0.9)),
+    *((f"DetA at α = {a:.2f}", _alpha("DetA", a), "{:.2f}") for a in (0.1, 0.5, 0.8)),
+    ("label boxes (Car)", lambda s: s["label_boxes"], "{:d}"),
+    ("missed", lambda s: s["outcome"]["missed"], "{:.3f}"),
+    ("gated out", lambda s: s["outcome"]["gated"], "{:.3f}"),
+    ("held by an unconfirmed track", lambda s: s["outcome"]["unconfirmed"], "{:.3f}"),
+    ("reported", lambda s: s["outcome"]["reported"], "{:.3f}"),
+    ("reported, < 40 m", lambda s: s["outcome_near"]["reported"], "{:.3f}"),
+    ("AssA proxy (BEV matching, any IoU)", lambda s: 100 * s["assa_proxy"], "{:.2f}"),
+    *((f"AssA proxy, IoU >= {a}", (lambda a: lambda s: 100 * s["assa_proxy_by_alpha"][a])(a),
+       "{:.2f}") for a in (f"{x:.1f}" for x in PROXY_ALPHAS)),
+    *((f"… IoUs pooled across label tracks, IoU >= {a}",
+       (lambda a: lambda s: 100 * s["assa_proxy_pooled_iou"][a])(a), "{:.2f}")
+      for a in (f"{x:.1f}" for x in PROXY_ALPHAS)),
+    ("label tracks", lambda s: s["label_tracks"], "{:d}"),
+    ("tracks per label track", lambda s: s["tracks_per_label_track"], "{:.2f}"),
+    ("reported ids per reported label track", lambda s: s["reported_ids_per_label_track"],
+     "{:.2f}"),
+    ("reported-id switches", lambda s: s["reported_id_switches"], "{:d}"),
+    ("label tracks never reported", lambda s: s["label_tracks_never_reported"], "{:d}"),
+    ("re-births", lambda s: s["rebirths"], "{:d}"),
+    *((f"… {c.replace('_', ' ')}", (lambda c: lambda s: s["rebirth_causes"][c])(c), "{:d}")
+      for c in REBIRTH_CAUSES),
+    ("confirmations", lambda s: s["confirmations"], "{:d}"),
+    ("confirmation latency [frames]", lambda s: s["confirm_latency_mean"], "{:.2f}"),
+    ("miss rate", lambda s: s["miss_rate"], "{:.4f}"),
+    ("P(miss | detected before)", lambda s: s["p_miss_after_hit"], "{:.4f}"),
+    ("P(miss | missed before)", lambda s: s["p_miss_after_miss"], "{:.3f}"),
+    ("interior miss runs / 1000 boxes", lambda s: s["interior_miss_runs_per_1000_boxes"],
+     "{:.2f}"),
+    ("interior miss run: mean length", lambda s: s["miss_run_mean"], "{:.2f}"),
+    *((f"interior miss runs {a}{'' if a == b else '+' if b > 99 else f'–{b}'} frames",
+       (lambda i: lambda s: s["miss_run_share"][i])(i), "{:.3f}")
+      for i, (a, b) in enumerate(MISS_RUN_BINS)),
+    ("unseen (missed or gated out) runs / 1000 boxes",
+     lambda s: s["unseen_runs_per_1000_boxes"], "{:.2f}"),
+    ("unseen run: mean length", lambda s: s["unseen_run_mean"], "{:.2f}"),
+    ("P(unseen | seen before)", lambda s: s["p_unseen_after_seen"], "{:.4f}"),
+    ("TP score <= α_conf (gate drop)", lambda s: s["tp_score_below_alpha_conf"], "{:.4f}"),
+    ("… next to a miss (frame before or after)", lambda s: s["tp_gated_near_miss"], "{:.3f}"),
+    ("… elsewhere", lambda s: s["tp_gated_elsewhere"], "{:.3f}"),
+    ("TP normal score next to a miss: mean", lambda s: s["score_near_miss"], "{:.3f}"),
+    ("TP score < 1", lambda s: s["tp_score_below_1"], "{:.4f}"),
+    ("TP score after a gap: median", lambda s: s["tp_score_after_gap_q50"], "{:.2f}"),
+    ("TP score after a gap < 1", lambda s: s["tp_score_after_gap_below_1"], "{:.3f}"),
+    *((f"TP normal-score autocorrelation, lag {k}", (lambda k: lambda s: s["score_acf"][k])(k),
+       "{:.3f}") for k in map(str, LAGS)),
+    ("TP 2D IoU: mean", lambda s: s["iou_mean"], "{:.3f}"),
+    *((f"TP 2D IoU >= {a}", (lambda a: lambda s: s["iou_share_above"][a])(a), "{:.3f}")
+      for a in map(str, IOU_LEVELS)),
+    *((f"TP 2D IoU normal-score autocorrelation, lag {k}",
+       (lambda k: lambda s: s["iou_acf"][k])(k), "{:.3f}") for k in map(str, LAGS)),
+    ("P(IoU >= 0.7): between-label-track variance share",
+     lambda s: s["iou70_between_track_var_share"], "{:.3f}"),
+    *((f"TP 2D IoU mean / share >= 0.9, {lo:g}{'+' if hi == math.inf else f'–{hi:g}'} m",
+       (lambda k: lambda s: [s["by_range"][k]["iou_mean"], s["by_range"][k]["iou_ge_0.9"]]
+        if s["by_range"][k] else None)(f"{lo:g}"), "{:.3f}") for lo, hi in REPORT_RANGE_BINS),
+    *((f"median abs error x, y [m] / z [m] / l, w, h [rel] / yaw [rad], "
+       f"{lo:g}{'+' if hi == math.inf else f'–{hi:g}'} m",
+       (lambda k: lambda s: s["by_range"][k]["med_abs_xy"] + s["by_range"][k]["med_abs_box"]
+        if s["by_range"][k] else None)(f"{lo:g}"), "{:.3f}") for lo, hi in REPORT_RANGE_BINS),
+    ("error var x / y [m²]", lambda s: s["err_var"], "{:.4f}"),
+    ("frame-to-frame error diff var x / y [m²]", lambda s: s["err_diff_var"], "{:.4f}"),
+    ("error lag-1 correlation x / y", lambda s: s["err_lag1_corr"], "{:.3f}"),
+    ("frame-to-frame error diff RMS [m]", lambda s: s["err_diff_rms"], "{:.3f}"),
+    ("frame-to-frame error diff > 1 m", lambda s: s["err_diff_over_1m"], "{:.4f}"),
+)
+
+
+def _fmt(v, f) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, (list, tuple)):
+        return " / ".join(_fmt(x, f) for x in v)
+    if isinstance(v, float) and math.isnan(v):
+        return "–"
+    if f == "{:d}" and isinstance(v, float):
+        return f"{v:.1f}"          # a mean over seeds
+    return f.format(v)
+
+
+def table(results: list[dict]) -> str:
+    """Markdown: one row per statistic, real / sim per comparison; then the swapped-IoU
+    decomposition of the AssA proxy."""
+    head = " | ".join(f"{r['detector']} {r['split']} real | sim" for r in results)
+    lines = [f"| statistic | {head} |", "|---|" + "---|---|" * len(results)]
+    for name, get, f in ROWS:
+        cells = []
+        for r in results:
+            cells += [_fmt(get(r["real"]), f), _fmt(get(r["sim"]), f)]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", "AssA proxy by IoU threshold, tracking × box quality (real tracking, real IoU "
+              "/ real tracking, sim IoU / sim tracking, real IoU / sim tracking, sim IoU):", "",
+              "| detector | split | IoU >= | real/real | real/sim | sim/real | sim/sim |",
+              "|---|---|---|---|---|---|---|"]
+    for r in results:
+        for a in (f"{x:.1f}" for x in PROXY_ALPHAS):
+            v = (r["real"]["assa_proxy_by_alpha"][a], r["swapped_iou"]["real_tracking_sim_iou"][a],
+                 r["swapped_iou"]["sim_tracking_real_iou"][a], r["sim"]["assa_proxy_by_alpha"][a])
+            lines.append(f"| {r['detector']} | {r['split']} | {a} | " +
+                         " | ".join(_fmt(None if x is None else 100 * x, "{:.2f}") for x in v) +
+                         " |")
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------------------
+# the prototype: detection.score_coupling, fitted on the profile's own fit sequences
+
+def near_miss(lf: Life) -> np.ndarray:
+    """Car label boxes that were detected while their label track was missed the frame
+    before or the frame after."""
+    hit = lf.det >= 0
+    out = np.zeros(len(lf), bool)
+    for rows in _tracks_of(lf, lf.car):
+        f, h = lf.frame[rows], hit[rows]
+        before = np.zeros(len(rows), bool)
+        after = np.zeros(len(rows), bool)
+        c = np.diff(f) == 1
+        before[1:] = c & ~h[:-1]
+        after[:-1] = c & ~h[1:]
+        out[rows] = h & (before | after)
+    return out
+
+
+def score_near_miss(lf: Life) -> float | None:
+    """Mean normal score (rank within the range bin) of the true positives of Car label tracks
+    that were missed the frame before or the frame after: how low a detector scores a car
+    it is about to lose or has just found again (0: no relation)."""
+    near = near_miss(lf)
+    return float(np.mean(normal_scores(lf.score, lf.r)[near])) if near.any() else None
+
+
+def with_coupling(profile_path, c: float, out_path) -> Path:
+    """A copy of a profile file with detection.score_coupling = c."""
+    from dataclasses import replace
+
+    from sim.sensor.fitted import read_profile, write_profile
+
+    prof = read_profile(profile_path)
+    prof = replace(prof, detection=replace(prof.detection, score_coupling=float(c)))
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    write_profile(out_path, prof)
+    return out_path
+
+
+def fit_score_coupling(detector: str, grid=(0.0, 0.5, 0.8, 0.95, 0.99), seed: int = 100,
+                       work="out/assa_gap") -> dict:
+    """detection.score_coupling by simulated moments on the profile's fit sequences
+    (train-minus-val): the c at which a replay (seed `seed`, not an evaluation seed) scores the
+    true positives next to a miss as low as the real detector does (`score_near_miss`),
+    interpolated linearly on `grid`. The tracker is not involved."""
+    from sim.eval.sim_to_real import _has, replay_folder
+    from sim.io import vendored
+    from sim.scenario import REPO_ROOT
+    from sim.sensor.fitted import read_profile
+
+    path = REPO_ROOT / "data" / "profiles" / f"{detector}.yaml"
+    seqs = [s for s in read_profile(path).source.get("sequences", [])
+            if _has(vendored.detections(detector), s)]
+    target = score_near_miss(life(vendored.detections(detector), detector, seqs))
+    curve = []
+    for c in grid:
+        prof = with_coupling(path, c, Path(work) / "coupling" / f"{detector}-c{c:g}.yaml")
+        folder = replay_folder(str(prof), seqs, seed,
+                               Path(work) / "coupling" / f"{detector}-c{c:g}")
+        curve.append(score_near_miss(life(folder, detector, seqs)))
+    x, y = np.asarray(grid, float), np.asarray(curve, float)
+    order = np.argsort(-y)                          # the statistic falls as c grows
+    c = float(np.interp(target, y[order][::-1], x[order][::-1])) if np.isfinite(target) else 0.0
+    return {"detector": detector, "target": target, "grid": list(grid), "curve": curve,
+            "score_coupling": round(c, 3)}
+
+
+def mean_tree(items: list):
+    """The element-wise mean of equally shaped nested dicts / lists of numbers (None where any
+    is None; other leaves from the first)."""
+    first = items[0]
+    if isinstance(first, dict):
+        return {k: mean_tree([x[k] for x in items]) for k in first}
+    if isinstance(first, list) and first and all(isinstance(v, (int, float, type(None), list,
+                                                                dict)) for v in first):
+        return [mean_tree([x[i] for x in items]) for i in range(len(first))]
+    if isinstance(first, (int, float)) and not isinstance(first, bool):
+        if any(x is None for x in items):
+            return None
+        m = float(np.mean(items))
+        return int(round(m)) if isinstance(first, int) and all(x == first for x in items) else m
+    return first
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sim.eval.assa_gap", description=__doc__.split(
+        "\n\n")[0])
+    ap.add_argument("--detectors", nargs="+", default=["casa", "pointrcnn"])
+    ap.add_argument("--split", nargs="+", default=["fit"], choices=["fit", "val"])
+    ap.add_argument("--seeds", type=int, default=1, help="replay seeds 0..N-1; the tables show "
+                    "the simulated side's mean over them (default 1)")
+    ap.add_argument("--profile-dir", default=None, help="folder of <detector>.yaml profiles "
+                    "(default: data/profiles)")
+    ap.add_argument("--out", default="out/assa_gap", help="replays and results.json go here")
+    ap.add_argument("--fit-coupling", action="store_true", help="fit detection.score_coupling "
+                    "on each detector's fit sequences and compare with the coupled profiles "
+                    "(written to OUT/coupling/<detector>.yaml) instead of data/profiles")
+    a = ap.parse_args(argv)
+    if a.fit_coupling:
+        from sim.scenario import REPO_ROOT
+
+        a.profile_dir = str(Path(a.out) / "coupling")
+        for det in a.detectors:
+            fit = fit_score_coupling(det, work=a.out)
+            print(json.dumps(fit), file=sys.stderr)
+            with_coupling(REPO_ROOT / "data" / "profiles" / f"{det}.yaml", fit["score_coupling"],
+                          Path(a.profile_dir) / f"{det}.yaml")
+    res = []
+    for det in a.detectors:
+        for split in a.split:
+            prof = Path(a.profile_dir) / f"{det}.yaml" if a.profile_dir else None
+            runs = [compare(det, split, k, a.out, prof) for k in range(a.seeds)]
+            res.append(mean_tree(runs) if len(runs) > 1 else runs[0])
+            res[-1]["seeds"] = a.seeds
+            print(f"{det} {split}: done", file=sys.stderr)
+    Path(a.out).mkdir(parents=True, exist_ok=True)
+    (Path(a.out) / "results.json").write_text(json.dumps(res, indent=1))
+    print(table(res))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

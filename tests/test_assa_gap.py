@@ -1,0 +1,146 @@
+"""sim.eval.assa_gap: the label-box life (match, gate, track, report) on detections made from
+the labels themselves, the statistics' building blocks, the AssA proxy and its swap, and the
+prototype profile field detection.score_coupling (absent = 0 = the draws as before)."""
+from __future__ import annotations
+
+import gzip
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from sim.eval import assa_gap as ag
+from sim.io import vendored
+from sim.scenario import REPO_ROOT
+
+SEQ = "0012"            # 78 val frames, a few cars
+VEHICLES = ("Car", "Van", "Truck", "Tram")
+
+
+@pytest.fixture(autouse=True)
+def _own_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("ROBMOT_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+def _label_detections(folder, drop=None, score: float = 10.0):
+    """The sequence's vehicle labels written as a detector's file (frame type trunc occ alpha
+    bbox hwl xyz ry score); `drop(frame, track_id)` removes boxes."""
+    folder.mkdir(parents=True, exist_ok=True)
+    lines = []
+    with gzip.open(vendored.LABELS / f"{SEQ}.txt.gz", "rt") as fh:
+        for line in fh:
+            p = line.split()
+            if p[2] not in VEHICLES or (drop and drop(int(p[0]), int(p[1]))):
+                continue
+            lines.append(" ".join([p[0], p[2], "0", "0", *p[5:17], f"{score}"]))
+    (folder / f"{SEQ}.txt").write_text("\n".join(lines) + "\n")
+    return folder
+
+
+def test_perfect_detections_are_matched_exactly_and_reported_once_confirmed(tmp_path):
+    cfg = ag.tracker_config("casa")
+    lf = ag.life(_label_detections(tmp_path / "det"), "casa", [SEQ], config=cfg)
+    car = lf.car
+    assert car.sum() > 100 and np.all(lf.det[car] >= 0)
+    assert np.allclose(lf.err[car], 0, atol=1e-3) and np.allclose(lf.iou[car], 1, atol=1e-3)
+    s = ag.summarise(lf, cfg)
+    assert sum(s["outcome"].values()) == pytest.approx(1.0)
+    assert s["outcome"]["missed"] == 0 and s["outcome"]["gated"] == 0
+    # a score of 10 confirms on the third frame (f = 10, 20, 30 > α_legit = 25): two frames
+    # unconfirmed per track
+    assert s["confirm_latency_mean"] == pytest.approx(2.0)
+    assert s["rebirths"] == 0 and s["reported_id_switches"] == 0
+    assert s["tracks_per_label_track"] == pytest.approx(1.0)
+    assert s["miss_rate"] == 0 and s["interior_miss_runs"] == 0
+    assert s["tp_score_below_alpha_conf"] == 0
+    assert s["err_diff_rms"] == pytest.approx(0, abs=1e-3)
+    assert 0.8 < s["assa_proxy"] <= 1.0
+    # the swap of an arm with itself is the arm's own proxy
+    sw = ag.swapped_iou(lf, lf)
+    for a, v in s["assa_proxy_by_alpha"].items():
+        assert sw["sim_tracking_real_iou"][a] == pytest.approx(v)
+
+
+def test_a_miss_run_is_counted_and_a_long_one_rebirths_the_track(tmp_path):
+    cfg = ag.tracker_config("casa")
+    full = ag.life(_label_detections(tmp_path / "full"), "casa", [SEQ], config=cfg)
+    rows = ag._tracks_of(full, full.car)
+    longest = max(rows, key=len)
+    tid = int(full.label[longest[0]])
+    f0 = int(full.frame[longest[len(longest) // 2]])
+    gap = range(f0, f0 + 30)          # long enough for the cache to drop the track
+    lf = ag.life(_label_detections(tmp_path / "gap", drop=lambda f, t: t == tid and f in gap),
+                 "casa", [SEQ], config=cfg)
+    s = ag.summarise(lf, cfg)
+    assert s["interior_miss_runs"] == 1 and s["miss_run_share"][-1] == 1.0
+    assert s["p_miss_after_miss"] == pytest.approx(29 / 30)
+    assert s["rebirths"] == 1 and s["rebirth_causes"]["deleted"] == 1
+    assert s["tracks_per_label_track"] > 1.0
+    assert s["assa_proxy"] < ag.summarise(full, cfg)["assa_proxy"]
+
+
+def test_building_blocks():
+    a = np.array([[0, 0, 10, 10], [0, 0, 10, 10]], float)
+    b = np.array([[0, 0, 10, 10], [5, 0, 15, 10]], float)
+    assert ag.box_iou(a, b) == pytest.approx([1.0, 1 / 3])
+    z = ag.normal_scores(np.array([1.0, 2.0, 3.0, np.nan, 5.0, 6.0]),
+                         np.array([5.0, 5.0, 5.0, 5.0, 50.0, 50.0]))
+    assert np.isnan(z[3]) and z[0] < z[1] < z[2] and z[1] == pytest.approx(0.0)
+    assert z[4] < 0 < z[5]                       # ranked within its own range bin
+    frame = np.arange(200)
+    x = np.cumsum(np.random.default_rng(0).standard_normal(200))
+    tracks = [np.arange(200)]
+    assert ag.lag_corr(tracks, x, frame, 1) > 0.8
+    assert ag.lag_corr(tracks, np.random.default_rng(1).standard_normal(200), frame, 1) < 0.3
+
+
+def test_score_coupling_defaults_to_zero_and_round_trips(tmp_path):
+    from sim.errors import UserError
+    from sim.sensor.fitted import dump_profile, profile_from_dict, read_profile
+
+    import yaml
+
+    path = REPO_ROOT / "data" / "profiles" / "casa.yaml"
+    prof = read_profile(path)
+    assert prof.detection.score_coupling == 0.0
+    assert "score_coupling" not in dump_profile(prof)      # files stay as they were
+    c = ag.with_coupling(path, 0.7, tmp_path / "c.yaml")
+    back = read_profile(c)
+    assert back.detection.score_coupling == 0.7
+    assert replace(back, path="") == replace(prof, detection=replace(prof.detection,
+                                                                     score_coupling=0.7), path="")
+    d = yaml.safe_load(c.read_text())
+    d["detection"]["score_coupling"] = 1.5
+    with pytest.raises(UserError, match="score_coupling"):
+        profile_from_dict(d, "x.yaml")
+
+
+@pytest.mark.slow
+def test_coupling_lowers_the_scores_next_to_a_miss(tmp_path):
+    from sim.eval.sim_to_real import replay_folder
+
+    path = REPO_ROOT / "data" / "profiles" / "pointrcnn.yaml"
+    seqs = ["0012", "0014", "0015"]
+    got = {}
+    for c in (0.0, 0.95):
+        prof = ag.with_coupling(path, c, tmp_path / f"p{c}.yaml")
+        folder = replay_folder(str(prof), seqs, 0, tmp_path / f"r{c}")
+        got[c] = ag.score_near_miss(ag.life(folder, "pointrcnn", seqs))
+    assert got[0.95] < got[0.0] - 0.2
+
+
+def test_the_sim_to_real_report_names_the_largest_part_of_the_gap():
+    from sim.eval.sim_to_real import Arm
+    from sim.report.sim_to_real import _why
+
+    def arm(det, ass, loc):
+        s = {"HOTA": 0.7, "MOTA": 0.7, "DetA": det, "AssA": ass, "LocA": loc, "FP": 10.0}
+        return Arm({"robmot": dict(s), "robmot-code": dict(s)},
+                   {"recall_by_range": [0.99, 0.9, 0.6]})
+
+    e = {"real": arm(0.70, 0.80, 0.90), "sim": [arm(0.66, 0.74, 0.89), arm(0.66, 0.74, 0.89)],
+         "real_fit": arm(0.7, 0.8, 0.9)}
+    text = " ".join(_why({"detectors": {"casa": e}}))
+    assert "most of the HOTA gap" not in text
+    assert "LocA itself is the smallest part" in text
+    assert "CasA -4.00 / -6.00 / -1.00" in text and "the largest is AssA for CasA" in text
