@@ -1,6 +1,7 @@
 """sim.eval.assa_gap: the label-box life (match, gate, track, report) on detections made from
 the labels themselves, the statistics' building blocks, the AssA proxy and its swap, and the
-prototype profile field detection.score_coupling (absent = 0 = the draws as before)."""
+prototype profile fields detection.score_coupling / score_from_margin (absent = 0 = the draws
+as before)."""
 from __future__ import annotations
 
 import gzip
@@ -55,6 +56,10 @@ def test_perfect_detections_are_matched_exactly_and_reported_once_confirmed(tmp_
     assert s["tp_score_below_alpha_conf"] == 0
     assert s["err_diff_rms"] == pytest.approx(0, abs=1e-3)
     assert 0.8 < s["assa_proxy"] <= 1.0
+    # every track starts on its label's first box, and most are reported nearly whole
+    assert s["first_track_born_before_label"] == 0
+    assert s["label_tracks_over_90pct_reported"] >= 0.5 * s["label_tracks"]
+    assert s["unreported_before_first_report"] == pytest.approx(s["outcome"]["unconfirmed"])
     # the swap of an arm with itself is the arm's own proxy
     sw = ag.swapped_iou(lf, lf)
     for a, v in s["assa_proxy_by_alpha"].items():
@@ -113,6 +118,14 @@ def test_score_coupling_defaults_to_zero_and_round_trips(tmp_path):
     d["detection"]["score_coupling"] = 1.5
     with pytest.raises(UserError, match="score_coupling"):
         profile_from_dict(d, "x.yaml")
+    assert prof.detection.score_from_margin == 0.0
+    assert "score_from_margin" not in dump_profile(prof)
+    m = read_profile(ag.with_coupling(path, 0.5, tmp_path / "m.yaml", "score_from_margin"))
+    assert m.detection.score_from_margin == 0.5 and m.detection.score_coupling == 0.0
+    d = yaml.safe_load((tmp_path / "m.yaml").read_text())
+    d["detection"]["score_from_margin"] = -0.1
+    with pytest.raises(UserError, match="score_from_margin"):
+        profile_from_dict(d, "x.yaml")
 
 
 @pytest.mark.slow
@@ -122,11 +135,19 @@ def test_coupling_lowers_the_scores_next_to_a_miss(tmp_path):
     path = REPO_ROOT / "data" / "profiles" / "pointrcnn.yaml"
     seqs = ["0012", "0014", "0015"]
     got = {}
-    for c in (0.0, 0.95):
-        prof = ag.with_coupling(path, c, tmp_path / f"p{c}.yaml")
-        folder = replay_folder(str(prof), seqs, 0, tmp_path / f"r{c}")
-        got[c] = ag.score_near_miss(ag.life(folder, "pointrcnn", seqs))
-    assert got[0.95] < got[0.0] - 0.2
+    for field, c in (("score_coupling", 0.0), ("score_coupling", 0.95),
+                     ("score_from_margin", 1.0)):
+        prof = ag.with_coupling(path, c, tmp_path / f"p{field}{c}.yaml", field)
+        folder = replay_folder(str(prof), seqs, 0, tmp_path / f"r{field}{c}")
+        lf = ag.life(folder, "pointrcnn", seqs)
+        got[field, c] = ag.score_near_miss(lf)
+        if field == "score_from_margin":       # the scores' marginal is kept
+            base = ag.life(tmp_path / "rscore_coupling0.0", "pointrcnn", seqs)
+            q = [np.nanquantile(x.score[x.car & (x.det >= 0)], [0.25, 0.5, 0.75])
+                 for x in (lf, base)]
+            assert np.allclose(q[0], q[1], rtol=0.15, atol=0.5)
+    assert got["score_coupling", 0.95] < got["score_coupling", 0.0] - 0.2
+    assert got["score_from_margin", 1.0] < got["score_coupling", 0.0] - 0.3
 
 
 def test_the_sim_to_real_report_names_the_largest_part_of_the_gap():

@@ -76,6 +76,7 @@ class Life:
                              # (heading flips folded), nan when missed
     track: np.ndarray        # id of the track holding the detection, -1 (missed or gated out)
     born: np.ndarray         # that track was born on this detection
+    track_birth: np.ndarray  # the frame that track was born in (-1 without a track)
     confirmed: np.ndarray    # that track is confirmed by this frame
     reported: np.ndarray     # the online tracker outputs it this frame
     cause: np.ndarray        # re-birth cause (index into REBIRTH_CAUSES) or -1
@@ -110,7 +111,7 @@ def life(det_dir, detector: str, sequences, labels=None, calib=None, config=None
     out = dict(track=np.full(n, -1, np.int64), born=np.zeros(n, bool),
                confirmed=np.zeros(n, bool), reported=np.zeros(n, bool),
                cause=np.full(n, -1, np.int64), latency=np.full(n, -1, np.int64),
-               det=np.full(n, -1, np.int64))
+               det=np.full(n, -1, np.int64), track_birth=np.full(n, -1, np.int64))
     track_rows: dict = {}
     for seq in sequences:
         s = int(seq)
@@ -156,6 +157,7 @@ def life(det_dir, detector: str, sequences, labels=None, calib=None, config=None
                 out["confirmed"][li] = confirmed[p]
                 out["reported"][li] = reported[p]
                 is_new = birth[tid] == t
+                out["track_birth"][li] = birth[tid]
                 out["born"][li] = is_new
                 lid = int(obs.l_id[li])
                 old = prev.get(lid)
@@ -190,7 +192,7 @@ def life(det_dir, detector: str, sequences, labels=None, calib=None, config=None
     return Life(seq=obs.l_seq.astype(np.int64), frame=obs.l_frame.astype(np.int64),
                 label=obs.l_id.astype(np.int64), car=obs.l_kind == "Car", r=obs.l_r,
                 det=out["det"], score=score, err=err, iou=iou, err_box=err_box,
-                track=out["track"], born=out["born"],
+                track=out["track"], born=out["born"], track_birth=out["track_birth"],
                 confirmed=out["confirmed"], reported=out["reported"], cause=out["cause"],
                 latency=out["latency"], track_rows=track_rows)
 
@@ -285,6 +287,22 @@ def summarise(lf: Life, config) -> dict:
     out["rebirths"] = int(rebirths.sum())
     out["rebirth_causes"] = {name: int(v) for name, v in zip(REBIRTH_CAUSES, rebirths)}
     out["label_tracks_never_reported"] = never
+    # the start of a label track: how soon it is first reported, and whether the track that
+    # reports it was already there (born on detections before the label track begins)
+    first_rep, head = [], []
+    for rows in tracks:
+        rep = np.flatnonzero(lf.reported[rows])
+        first_rep.append(rep[0] if rep.size else len(rows))
+        held = np.flatnonzero(lf.track[rows] >= 0)
+        if held.size:
+            head.append(int(lf.frame[rows[0]] - lf.track_birth[rows[held[0]]]))
+    first_rep, head = np.asarray(first_rep), np.asarray(head)
+    out["frames_to_first_report_median"] = float(np.median(first_rep)) if first_rep.size else None
+    out["first_report_within_4"] = float(np.mean(first_rep <= 4)) if first_rep.size else None
+    out["unreported_before_first_report"] = float(first_rep.sum() / max(int(car.sum()), 1))
+    out["first_track_born_before_label"] = float(np.mean(head > 0)) if head.size else None
+    out["label_tracks_over_90pct_reported"] = int(sum(lf.reported[r].mean() > 0.9
+                                                      for r in tracks))
     lat = lf.latency[car & (lf.latency >= 0)]
     out["confirm_latency_mean"] = float(lat.mean()) if lat.size else None
     out["confirmations"] = int(lat.size)
@@ -567,6 +585,15 @@ ROWS = (
     ("re-births", lambda s: s["rebirths"], "{:d}"),
     *((f"… {c.replace('_', ' ')}", (lambda c: lambda s: s["rebirth_causes"][c])(c), "{:d}")
       for c in REBIRTH_CAUSES),
+    ("label tracks more than 90 % reported", lambda s: s["label_tracks_over_90pct_reported"],
+     "{:d}"),
+    ("frames from a label track's start to its first report: median",
+     lambda s: s["frames_to_first_report_median"], "{:.1f}"),
+    ("… share within 4 frames", lambda s: s["first_report_within_4"], "{:.3f}"),
+    ("label boxes before their track's first report (share)",
+     lambda s: s["unreported_before_first_report"], "{:.3f}"),
+    ("label track's first track born before the label track starts",
+     lambda s: s["first_track_born_before_label"], "{:.3f}"),
     ("confirmations", lambda s: s["confirmations"], "{:d}"),
     ("confirmation latency [frames]", lambda s: s["confirm_latency_mean"], "{:.2f}"),
     ("miss rate", lambda s: s["miss_rate"], "{:.4f}"),
@@ -676,23 +703,46 @@ def score_near_miss(lf: Life) -> float | None:
     return float(np.mean(normal_scores(lf.score, lf.r)[near])) if near.any() else None
 
 
-def with_coupling(profile_path, c: float, out_path) -> Path:
-    """A copy of a profile file with detection.score_coupling = c."""
+COUPLING_FIELDS = ("score_coupling", "score_from_margin")
+COUPLING_GRIDS = {"score_coupling": (0.0, 0.5, 0.8, 0.95, 0.99),
+                  "score_from_margin": (0.0, 0.25, 0.5, 0.75, 1.0)}
+
+
+def with_coupling(profile_path, c: float, out_path, field: str = "score_coupling") -> Path:
+    """A copy of a profile file with detection.<field> = c (a COUPLING_FIELDS name)."""
     from dataclasses import replace
 
     from sim.sensor.fitted import read_profile, write_profile
 
     prof = read_profile(profile_path)
-    prof = replace(prof, detection=replace(prof.detection, score_coupling=float(c)))
+    prof = replace(prof, detection=replace(prof.detection, **{field: float(c)}))
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     write_profile(out_path, prof)
     return out_path
 
 
-def fit_score_coupling(detector: str, grid=(0.0, 0.5, 0.8, 0.95, 0.99), seed: int = 100,
-                       work="out/assa_gap") -> dict:
-    """detection.score_coupling by simulated moments on the profile's fit sequences
+def slow_only(profile_path, out_path) -> Path:
+    """A diagnostic copy of a profile (not a model): the detection and true-score persistences
+    without their fast AR(1) part (weight_slow = 1), everything else as fitted."""
+    from dataclasses import replace
+
+    from sim.sensor.fitted import read_profile, write_profile
+
+    prof = read_profile(profile_path)
+    d, t = prof.detection, prof.true_scores
+    prof = replace(prof, detection=replace(d, persistence=replace(d.persistence, weight_slow=1.0)),
+                   true_scores=replace(t, persistence=replace(t.persistence, weight_slow=1.0)))
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    write_profile(out_path, prof)
+    return out_path
+
+
+def fit_score_coupling(detector: str, grid=None, seed: int = 100, work="out/assa_gap",
+                       field: str = "score_coupling") -> dict:
+    """detection.<field> (score_coupling or score_from_margin) by simulated moments on the
+    profile's fit sequences
     (train-minus-val): the c at which a replay (seed `seed`, not an evaluation seed) scores the
     true positives next to a miss as low as the real detector does (`score_near_miss`),
     interpolated linearly on `grid`. The tracker is not involved."""
@@ -705,17 +755,18 @@ def fit_score_coupling(detector: str, grid=(0.0, 0.5, 0.8, 0.95, 0.99), seed: in
     seqs = [s for s in read_profile(path).source.get("sequences", [])
             if _has(vendored.detections(detector), s)]
     target = score_near_miss(life(vendored.detections(detector), detector, seqs))
+    grid = COUPLING_GRIDS[field] if grid is None else grid
     curve = []
     for c in grid:
-        prof = with_coupling(path, c, Path(work) / "coupling" / f"{detector}-c{c:g}.yaml")
-        folder = replay_folder(str(prof), seqs, seed,
-                               Path(work) / "coupling" / f"{detector}-c{c:g}")
+        tag = f"{detector}-{field}{c:g}"
+        prof = with_coupling(path, c, Path(work) / "coupling" / f"{tag}.yaml", field)
+        folder = replay_folder(str(prof), seqs, seed, Path(work) / "coupling" / tag)
         curve.append(score_near_miss(life(folder, detector, seqs)))
     x, y = np.asarray(grid, float), np.asarray(curve, float)
     order = np.argsort(-y)                          # the statistic falls as c grows
     c = float(np.interp(target, y[order][::-1], x[order][::-1])) if np.isfinite(target) else 0.0
-    return {"detector": detector, "target": target, "grid": list(grid), "curve": curve,
-            "score_coupling": round(c, 3)}
+    return {"detector": detector, "field": field, "target": target, "grid": list(grid),
+            "curve": curve, "value": round(c, 3)}
 
 
 def mean_tree(items: list):
@@ -745,19 +796,30 @@ def main(argv=None) -> int:
     ap.add_argument("--profile-dir", default=None, help="folder of <detector>.yaml profiles "
                     "(default: data/profiles)")
     ap.add_argument("--out", default="out/assa_gap", help="replays and results.json go here")
-    ap.add_argument("--fit-coupling", action="store_true", help="fit detection.score_coupling "
-                    "on each detector's fit sequences and compare with the coupled profiles "
-                    "(written to OUT/coupling/<detector>.yaml) instead of data/profiles")
+    ap.add_argument("--fit-coupling", nargs="?", const="score_coupling", choices=COUPLING_FIELDS,
+                    help="fit detection.score_coupling (or score_from_margin) on each "
+                    "detector's fit sequences and compare with the coupled profiles (written to "
+                    "OUT/coupling/<detector>.yaml) instead of data/profiles")
+    ap.add_argument("--slow-only", action="store_true", help="diagnostic: compare with copies "
+                    "of the profiles whose detection and score persistences lack their fast part "
+                    "(written to OUT/slow_only/<detector>.yaml)")
     a = ap.parse_args(argv)
+    if a.slow_only:
+        from sim.scenario import REPO_ROOT
+
+        a.profile_dir = str(Path(a.out) / "slow_only")
+        for det in a.detectors:
+            slow_only(REPO_ROOT / "data" / "profiles" / f"{det}.yaml",
+                      Path(a.profile_dir) / f"{det}.yaml")
     if a.fit_coupling:
         from sim.scenario import REPO_ROOT
 
         a.profile_dir = str(Path(a.out) / "coupling")
         for det in a.detectors:
-            fit = fit_score_coupling(det, work=a.out)
+            fit = fit_score_coupling(det, work=a.out, field=a.fit_coupling)
             print(json.dumps(fit), file=sys.stderr)
-            with_coupling(REPO_ROOT / "data" / "profiles" / f"{det}.yaml", fit["score_coupling"],
-                          Path(a.profile_dir) / f"{det}.yaml")
+            with_coupling(REPO_ROOT / "data" / "profiles" / f"{det}.yaml", fit["value"],
+                          Path(a.profile_dir) / f"{det}.yaml", a.fit_coupling)
     res = []
     for det in a.detectors:
         for split in a.split:

@@ -212,9 +212,10 @@ def _why(results) -> list[str]:
                   for n, d in zip(names, parts)) +
         "); the largest is " +
         "; ".join(f"{m} for {', '.join(ns)}" for m, ns in largest.items()) +
-        ". The box quality reaches AssA through HOTA's strict IoU thresholds, and the rest of "
-        "the AssA gap is how often the replayed detections interrupt a track: "
-        "[assa_gap.md](assa_gap.md) measures both.",
+        ". The box quality reaches AssA through HOTA's strict IoU thresholds; the rest of the "
+        "AssA gap is how the replay's tracks begin (the real detector is already tracking half "
+        "the cars when their labels start, a replay's truth starts with the label) and, less, "
+        "how often they are interrupted: [assa_gap.md](assa_gap.md) measures them.",
         "- **Val is not train-minus-val**: the real detectors' recall at 0–40 m is "
         + ", ".join(f"{n} {_fmt(v, 3)} on val vs {_fmt(f, 3)} on the fit sequences"
                     for n, v, f in zip(names, near_real, near_fit)) +

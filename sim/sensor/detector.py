@@ -152,6 +152,10 @@ class FittedDetector:
         if c:
             eps_z = -c * eps_w + math.sqrt(1.0 - c * c) * eps_z
         z = self.score_latent.step(ids, frame, eps_z)[:, 0]
+        lam = prof.detection.score_from_margin
+        if lam:     # the score from the detection margin: uniform given detected
+            u = np.clip(1.0 - ndtr(w) / np.maximum(p, 1e-12), 1e-9, 1.0 - 1e-9)
+            z = math.sqrt(lam) * ndtri(u) + math.sqrt(1.0 - lam) * z
         level = ndtr(z + self.score_shift(r, vis))
         f = np.empty((n, 8))
         f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw

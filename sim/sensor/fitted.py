@@ -78,6 +78,10 @@ class Detection:
                                 # −c·(the detection latent's) + sqrt(1 − c²)·own, so a car
                                 # near a miss also scores low (0: independent, the profiles
                                 # before reports/sim_to_real/assa_gap.md; written only when set)
+    score_from_margin: float = 0.0  # λ in [0, 1]: the true-score latent is
+                                # sqrt(λ)·Φ⁻¹(1 − Φ(w)/p) + sqrt(1 − λ)·(its own), w the
+                                # detection latent, p the box's P(detected): a car close to
+                                # being missed scores lowest (0: as before; written only when set)
 
 
 @dataclass(frozen=True)
@@ -221,8 +225,9 @@ class FittedProfile:
     def to_dict(self) -> dict:
         d = asdict(self)
         d.pop("path")
-        if not d["detection"]["score_coupling"]:
-            d["detection"].pop("score_coupling")     # files without it read as 0
+        for key in ("score_coupling", "score_from_margin"):
+            if not d["detection"][key]:
+                d["detection"].pop(key)              # files without it read as 0
         return {"format": FORMAT, **_plain(d)}
 
 
@@ -415,7 +420,8 @@ def _detection(f) -> Detection:
                      crop_y_m=f.number("crop_y_m", gt=0),
                      kinds={k: float(kinds[k]) for k in KIND_FACTORS},
                      persistence=_persistence(f, "persistence"),
-                     score_coupling=f.number("score_coupling", 0.0, lo=0.0, hi=0.999))
+                     score_coupling=f.number("score_coupling", 0.0, lo=0.0, hi=0.999),
+                     score_from_margin=f.number("score_from_margin", 0.0, lo=0.0, hi=1.0))
 
 
 def _true_scores(f) -> TrueScores:
