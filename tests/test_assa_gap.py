@@ -23,18 +23,18 @@ def _own_cache(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("ROBMOT_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
 
 
-def _label_detections(folder, drop=None, score: float = 10.0):
+def _label_detections(folder, drop=None, score: float = 10.0, seq: str = SEQ):
     """The sequence's vehicle labels written as a detector's file (frame type trunc occ alpha
     bbox hwl xyz ry score); `drop(frame, track_id)` removes boxes."""
     folder.mkdir(parents=True, exist_ok=True)
     lines = []
-    with gzip.open(vendored.LABELS / f"{SEQ}.txt.gz", "rt") as fh:
+    with gzip.open(vendored.LABELS / f"{seq}.txt.gz", "rt") as fh:
         for line in fh:
             p = line.split()
             if p[2] not in VEHICLES or (drop and drop(int(p[0]), int(p[1]))):
                 continue
             lines.append(" ".join([p[0], p[2], "0", "0", *p[5:17], f"{score}"]))
-    (folder / f"{SEQ}.txt").write_text("\n".join(lines) + "\n")
+    (folder / f"{seq}.txt").write_text("\n".join(lines) + "\n")
     return folder
 
 
@@ -165,3 +165,18 @@ def test_the_sim_to_real_report_names_the_largest_part_of_the_gap():
     assert "most of the HOTA gap" not in text
     assert "LocA itself is the smallest part" in text
     assert "CasA -4.00 / -6.00 / -1.00" in text and "the largest is AssA for CasA" in text
+
+
+def test_a_head_start_gives_label_tracks_a_running_track(tmp_path):
+    cfg = ag.tracker_config("casa")
+    seq = "0014"                  # 106 frames; 11 of its 14 Car label tracks start later
+    src = _label_detections(tmp_path / "det", seq=seq)
+    plain = ag.summarise(ag.life(src, "casa", [seq], config=cfg), cfg)
+    cf = ag.with_head_start(src, tmp_path / "head", [seq], heads=[6], score=10.0)
+    lf = ag.life(cf, "casa", [seq], config=cfg)
+    s = ag.summarise(lf, cfg)
+    assert plain["first_track_born_before_label"] == 0
+    assert s["first_track_born_before_label"] > 0.3
+    assert s["outcome"]["reported"] > plain["outcome"]["reported"]
+    hs = ag.head_starts(lf)
+    assert hs.max() <= 6 and (hs > 0).mean() == pytest.approx(s["first_track_born_before_label"])

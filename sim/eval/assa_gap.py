@@ -739,6 +739,105 @@ def slow_only(profile_path, out_path) -> Path:
     return out_path
 
 
+def head_starts(lf: Life) -> np.ndarray:
+    """Per Car label track: frames by which the first track holding its detection was born
+    before the label track's first frame (0: none)."""
+    out = []
+    for rows in _tracks_of(lf, lf.car):
+        h = np.flatnonzero(lf.track[rows] >= 0)
+        out.append(int(lf.frame[rows[0]] - lf.track_birth[rows[h[0]]]) if h.size else 0)
+    return np.maximum(np.asarray(out, np.int64), 0)
+
+
+def with_head_start(src, dst, sequences, heads, score: float, seed: int = 0,
+                    labels=None) -> Path:
+    """A counterfactual (not a model): the detections of `src` plus, before each Car label
+    track, a head start of h frames drawn from `heads` (e.g. the real detector's `head_starts`
+    on the same sequences): boxes extrapolated backwards from the label's first two frames at
+    constant velocity (2D box likewise, clipped), all with `score`, written to `dst`."""
+    import gzip
+
+    from sim.eval.fit_profile import _file_of
+    from sim.io import vendored
+
+    rng = np.random.default_rng(seed)
+    dst = Path(dst)
+    dst.mkdir(parents=True, exist_ok=True)
+    heads = np.asarray(heads, np.int64)
+    for seq in sequences:
+        path = Path(labels or vendored.LABELS) / f"{seq}.txt.gz"
+        opener = gzip.open if path.exists() else open
+        path = path if path.exists() else path.with_suffix("")
+        with opener(path, "rt") as fh:
+            rows = [ln.split() for ln in fh if ln.split()[2:3] == ["Car"]]
+        tracks: dict = {}
+        for r in rows:
+            tracks.setdefault(int(r[1]), []).append(r)
+        src_file = _file_of(src, seq, "detections")
+        opener = gzip.open if str(src_file).endswith(".gz") else open
+        with opener(src_file, "rt") as fh:
+            text = [ln.rstrip("\n") for ln in fh if ln.strip()]
+        with_id = len(text[0].split()) == 18 if text else True
+        extra = []
+        for tid in sorted(tracks):
+            track = sorted(tracks[tid], key=lambda r: int(r[0]))
+            h = int(rng.choice(heads)) if heads.size else 0
+            f0 = int(track[0][0])
+            if h <= 0 or len(track) < 2 or int(track[1][0]) != f0 + 1:
+                continue
+            a = np.array(track[0][6:17], float)
+            v = np.array(track[1][6:17], float) - a
+            v[4:7] = 0.0                                  # h, w, l stay
+            for k in range(1, min(h, f0) + 1):
+                x = a - k * v
+                x[0:4] = np.clip(x[0:4], 0, None)
+                if x[2] - x[0] < 2 or x[3] - x[1] < 2:
+                    break
+                head = f"{f0 - k} -1 Car -1 -1" if with_id else f"{f0 - k} Car -1 -1"
+                extra.append(f"{head} {track[0][5]} " + " ".join(f"{u:.4f}" for u in x)
+                             + f" {score:g}")
+        out = sorted(text + extra, key=lambda ln: int(ln.split()[0]))
+        (dst / f"{seq}.txt").write_text("\n".join(out) + "\n")
+    return dst
+
+
+def head_start_counterfactual(detector: str, seeds=(0, 1, 2), work="out/assa_gap") -> list:
+    """In-sample: the replay's tracker scores with and without the real detector's head starts
+    (`with_head_start`, score = the real true positives' median), per seed."""
+    from sim.eval.sim_to_real import _has, replay_folder
+    from sim.io import vendored
+    from sim.scenario import REPO_ROOT
+    from sim.sensor.fitted import read_profile
+
+    path = REPO_ROOT / "data" / "profiles" / f"{detector}.yaml"
+    seqs = [s for s in read_profile(path).source.get("sequences", [])
+            if _has(vendored.detections(detector), s)]
+    cfg = tracker_config(detector)
+    real = life(vendored.detections(detector), detector, seqs, config=cfg)
+    heads = head_starts(real)
+    score = float(np.nanmedian(real.score[real.car & (real.det >= 0)]))
+    base = Path(work) / "head_start" / detector
+    out = []
+    for seed in seeds:
+        rep = replay_folder(str(path), seqs, seed, base / f"replay-{seed}")
+        cf = with_head_start(rep, base / f"with-head-{seed}", seqs, heads, score, 1000 + seed)
+        row = {"seed": seed}
+        for name, folder in (("replay", rep), ("with_head_start", cf)):
+            lf = life(folder, detector, seqs, config=cfg)
+            sm = summarise(lf, cfg)
+            row[name] = {"tracker": hota_scores(folder, detector, seqs,
+                                                base / f"tracks-{name}-{seed}", cfg),
+                         "first_track_born_before_label": sm["first_track_born_before_label"],
+                         "label_tracks_over_90pct_reported":
+                             sm["label_tracks_over_90pct_reported"]}
+        out.append(row)
+    real_scores = hota_scores(vendored.detections(detector), detector, seqs,
+                              base / "tracks-real", cfg)
+    return [{"real": real_scores, "real_head_share": float(np.mean(heads > 0)),
+             "real_head_median": float(np.median(heads[heads > 0])) if (heads > 0).any()
+             else 0.0}] + out
+
+
 def fit_score_coupling(detector: str, grid=None, seed: int = 100, work="out/assa_gap",
                        field: str = "score_coupling") -> dict:
     """detection.<field> (score_coupling or score_from_margin) by simulated moments on the
@@ -803,7 +902,28 @@ def main(argv=None) -> int:
     ap.add_argument("--slow-only", action="store_true", help="diagnostic: compare with copies "
                     "of the profiles whose detection and score persistences lack their fast part "
                     "(written to OUT/slow_only/<detector>.yaml)")
+    ap.add_argument("--head-start", action="store_true", help="counterfactual, in-sample: the "
+                    "replays with and without the real detector's head starts before the label "
+                    "tracks (seeds 0..N-1), tracker scores only")
     a = ap.parse_args(argv)
+    if a.head_start:
+        for det in a.detectors:
+            res = head_start_counterfactual(det, range(a.seeds), a.out)
+            r0 = res[0]
+            print(f"{det}: real HOTA {100 * r0['real']['HOTA']:.2f} AssA "
+                  f"{100 * r0['real']['AssA']:.2f}; real head starts: share "
+                  f"{r0['real_head_share']:.3f}, median {r0['real_head_median']:.0f} frames")
+            for row in res[1:]:
+                cells = [f"{k} HOTA {100 * row[k]['tracker']['HOTA']:.2f} AssA "
+                         f"{100 * row[k]['tracker']['AssA']:.2f} DetA "
+                         f"{100 * row[k]['tracker']['DetA']:.2f} (born before "
+                         f"{row[k]['first_track_born_before_label']:.3f}, >90 % reported "
+                         f"{row[k]['label_tracks_over_90pct_reported']})"
+                         for k in ("replay", "with_head_start")]
+                print(f"  seed {row['seed']}: " + "; ".join(cells))
+            Path(a.out).mkdir(parents=True, exist_ok=True)
+            (Path(a.out) / f"head_start_{det}.json").write_text(json.dumps(res, indent=1))
+        return 0
     if a.slow_only:
         from sim.scenario import REPO_ROOT
 
