@@ -1,5 +1,5 @@
 """Why a replayed detector gives the online tracker a lower AssA than the real one: the
-measurements behind reports/sim_to_real/assa_gap.md.
+measurements behind docs/sim_to_real_gap.md.
 
     python -m sim.eval.assa_gap --detectors casa pointrcnn --split fit val --seeds 5
     python -m sim.eval.assa_gap --detectors casa --split fit val --seeds 5 --fit-coupling

@@ -215,7 +215,7 @@ def _why(results) -> list[str]:
         ". The box quality reaches AssA through HOTA's strict IoU thresholds; the rest of the "
         "AssA gap is how the replay's tracks begin (the real detector is already tracking half "
         "the cars when their labels start, a replay's truth starts with the label) and, less, "
-        "how often they are interrupted: [assa_gap.md](assa_gap.md) measures them.",
+        "how often they are interrupted: [docs/sim_to_real_gap.md](../../docs/sim_to_real_gap.md) measures them.",
         "- **Val is not train-minus-val**: the real detectors' recall at 0–40 m is "
         + ", ".join(f"{n} {_fmt(v, 3)} on val vs {_fmt(f, 3)} on the fit sequences"
                     for n, v, f in zip(names, near_real, near_fit)) +

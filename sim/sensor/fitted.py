@@ -77,7 +77,7 @@ class Detection:
     score_coupling: float = 0.0  # c in [0, 1): the true-score latent's innovations are
                                 # −c·(the detection latent's) + sqrt(1 − c²)·own, so a car
                                 # near a miss also scores low (0: independent, the profiles
-                                # before reports/sim_to_real/assa_gap.md; written only when set)
+                                # before docs/sim_to_real_gap.md; written only when set)
     score_from_margin: float = 0.0  # λ in [0, 1]: the true-score latent is
                                 # sqrt(λ)·Φ⁻¹(1 − Φ(w)/p) + sqrt(1 − λ)·(its own), w the
                                 # detection latent, p the box's P(detected): a car close to
