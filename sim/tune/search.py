@@ -19,16 +19,22 @@ Resume. The study lives in Optuna's journal file storage beside the preset file
 file costs SQLAlchemy's second of start-up). Ctrl-C marks the batch in flight FAIL (TPE ignores
 failed trials; a batch killed harder is marked so on the next start) and the next start asks
 that batch again, with the same sampler seed and history: a resumed search asks the trials an
-uninterrupted one would have. The study's user attributes hold the search's settings (space,
+uninterrupted one would have. Every write to the journal runs with Ctrl-C and SIGTERM held
+until it is done (`_uninterrupted`): an interrupt inside Optuna's journal lock would leave the
+lock file behind (every later write waits out its 30 s grace period) and, in Optuna 5.0's
+`JournalFileOpenLock.release`, turn the KeyboardInterrupt into a FileNotFoundError. The study's user attributes hold the search's settings (space,
 objective, seed, start, data): a start with other settings is refused, one with a larger
 budget continues.
 """
 from __future__ import annotations
 
+import contextlib
 import datetime
 import json
 import math
 import os
+import signal
+import threading
 import time
 import warnings
 from dataclasses import dataclass
@@ -111,13 +117,14 @@ def run_search(spec: SearchSpec, make_pool: Callable, db, progress=None) -> Sear
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with _Lock(db), warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        study = _open(db, spec)
-        for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-            study.tell(t.number, state=TrialState.FAIL)     # a batch killed in flight
-        done = _complete(study)
-        resumed = len(done)
-        if not done and not study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
-            study.enqueue_trial(spec.space.params_of(spec.start), user_attrs={"start": True})
+        with _uninterrupted():
+            study = _open(db, spec)
+            for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+                study.tell(t.number, state=TrialState.FAIL)     # a batch killed in flight
+            done = _complete(study)
+            resumed = len(done)
+            if not done and not study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+                study.enqueue_trial(spec.space.params_of(spec.start), user_attrs={"start": True})
         workers = 0
         if len(done) < spec.budget:
             pool = make_pool()
@@ -146,7 +153,8 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
         asked = []
         try:
             for _ in range(k):
-                asked.append(study.ask(dists))
+                with _uninterrupted():
+                    asked.append(study.ask(dists))
             # the start trial scores the start values themselves (not rounded)
             values = [{f: spec.start[f] for f in spec.space.fields} if t.user_attrs.get("start")
                       else spec.space.values(t.params) for t in asked]
@@ -154,7 +162,8 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
         except BaseException:
             for t in asked:        # asked again on the next start (see the module docstring)
                 try:
-                    study.tell(t, state=TrialState.FAIL)
+                    with _uninterrupted():
+                        study.tell(t, state=TrialState.FAIL)
                 except Exception:  # noqa: BLE001 - marked on the next start instead
                     pass
             raise
@@ -162,9 +171,10 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
             value = r["value"]
             r = {**r, "value": float(value) if value is not None and math.isfinite(value)
                  else _WORST}
-            t.set_user_attr("values", v)
-            t.set_user_attr("record", r)
-            study.tell(t, r["value"])
+            with _uninterrupted():
+                t.set_user_attr("values", v)
+                t.set_user_attr("record", r)
+                study.tell(t, r["value"])
             trial = Trial(t.number, v, r, bool(t.user_attrs.get("start", False)),
                           datetime.datetime.now().isoformat(timespec="seconds"))
             done.append(trial)
@@ -172,6 +182,26 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
                 best = trial
             if progress is not None:
                 progress(trial, best, len(done), spec.budget)
+
+
+@contextlib.contextmanager
+def _uninterrupted():
+    """Hold SIGINT and SIGTERM while the block runs (a write to the journal), then deliver
+    the first one that came to the handler it would have reached. Only the main thread
+    receives signals; elsewhere this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    kinds = (signal.SIGINT, signal.SIGTERM)
+    before = {k: signal.signal(k, lambda signum, frame: held.append(signum)) for k in kinds}
+    try:
+        yield
+    finally:
+        for k, handler in before.items():
+            signal.signal(k, signal.SIG_DFL if handler is None else handler)
+        if held:
+            signal.raise_signal(held[0])       # now, to the handler restored above
 
 
 def _sampler(seed: int, n_done: int):

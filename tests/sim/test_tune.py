@@ -5,6 +5,7 @@ exit 2)."""
 from __future__ import annotations
 
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -266,3 +267,56 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, extra, message):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not (tmp_path / "x.yaml").exists() and not (tmp_path / "x.optuna.journal").exists()
+
+
+def test_ctrl_c_inside_a_journal_write_waits_for_it_and_leaves_no_lock(tmp_path, monkeypatch):
+    """The race behind an exit 2 seen under load: Ctrl-C while Optuna holds its journal lock.
+    Forced here: SIGINT arrives inside the lock's release (before its rename). Unguarded,
+    Optuna 5.0 raises FileNotFoundError instead of KeyboardInterrupt and leaves the lock;
+    `_uninterrupted` lets the write finish, then raises the KeyboardInterrupt."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)   # as in a foreground shell
+    try:
+        _journal_write_interrupted(tmp_path, monkeypatch)
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _journal_write_interrupted(tmp_path, monkeypatch):
+    import optuna
+    import optuna.storages.journal._file as journal_file
+    from optuna.storages.journal import JournalFileBackend
+
+    from sim.tune.search import _uninterrupted
+
+    db = tmp_path / "s.optuna.journal"
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(db)))
+    study = optuna.create_study(storage=storage, study_name="s")
+    real_rename = os.rename
+
+    def rename_after_ctrl_c(src, dst):
+        if str(src).endswith(journal_file.LOCK_FILE_SUFFIX):
+            signal.raise_signal(signal.SIGINT)
+        real_rename(src, dst)
+
+    monkeypatch.setattr(journal_file.os, "rename", rename_after_ctrl_c)
+    with pytest.raises(FileNotFoundError):          # what Optuna does unguarded
+        study.enqueue_trial({})
+    monkeypatch.setattr(journal_file.os, "rename", real_rename)
+    Path(str(db) + journal_file.LOCK_FILE_SUFFIX).unlink()    # the lock it left behind
+    monkeypatch.setattr(journal_file.os, "rename", rename_after_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        with _uninterrupted():
+            study.enqueue_trial({})
+    monkeypatch.setattr(journal_file.os, "rename", real_rename)
+    assert not Path(str(db) + journal_file.LOCK_FILE_SUFFIX).exists()
+    assert len(study.get_trials()) == 2             # both writes reached the journal
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_uninterrupted_without_a_signal_changes_nothing():
+    from sim.tune.search import _uninterrupted
+
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    with _uninterrupted():
+        x = 1
+    assert x == 1 and (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
