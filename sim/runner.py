@@ -63,9 +63,28 @@ def truth_seed(seed: int) -> int:
 def load_scenario_truth(scenario: Scenario, use_cache: bool = True):
     from sim.truth.cache import load_truth
 
-    return load_truth(scenario.source_name, scenario.source_settings, where=scenario.where,
+    return load_truth(scenario.source_name, source_settings(scenario), where=scenario.where,
                       seed=truth_seed(scenario.seed), dt=scenario.dt, n_frames=scenario.n_frames,
                       use_cache=use_cache)
+
+
+def source_settings(scenario: Scenario) -> dict:
+    """The truth source's settings: the scenario's, and for a KITTI replay the detector
+    profile's head_start section when it has one (sim/truth/kitti.py; a profile without it,
+    or a scenario that sets source.head_start itself, leaves them as they are)."""
+    settings = scenario.source_settings
+    if scenario.source_name != "kitti" or "head_start" in settings:
+        return settings
+    from dataclasses import asdict
+
+    from sim.sensor.profiles import get_profile
+
+    hs = getattr(get_profile(scenario.noise.profile), "head_start", None)
+    if hs is None:
+        return settings
+    from sim.sensor.fitted import _plain
+
+    return {**settings, "head_start": _plain(asdict(hs))}
 
 
 def all_occluders(scenario: Scenario, truth) -> list[np.ndarray]:

@@ -781,3 +781,24 @@ duplicates:
   scores: [-7.9326, -7.26361, -6.94157, -6.54714, -6.14726, -5.82233, -5.52101, -5.27452, -5.03325, -4.856,
     -4.65284, -4.4784, -4.29268, -4.16705, -4.01205, -3.84926, -3.69802, -3.53629, -3.36372, -3.16372,
     -2.93561, -2.57335, -1.92621, -1.30306, -0.138962, 0.347646, 1.7866]
+# --- head_start: the detector reports a car before its label track begins: share and length [frames] per range bin of the label's first box
+head_start:
+  range_edges_m: [0.0, 20.0, 40.0, 60.0]
+  share: [0.555556, 0.790541, 0.558824, 0.139535]
+  n: [18, 148, 102, 86]
+  lengths:
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 7.25, 9.0, 10.0, 12.0, 13.0,
+    15.0, 18.0, 21.5, 32.75, 43.375, 52.65, 65.475, 84.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 5.0, 6.2, 7.0, 8.0, 9.0, 11.0, 12.2, 14.0,
+    15.8, 17.6, 21.0, 35.4, 42.1, 52.0, 65.44, 84.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 3.0, 3.0, 4.6, 5.0, 6.0, 6.0, 6.8, 7.0, 8.0, 10.0, 12.0,
+    14.6, 18.2, 21.4, 24.2, 35.8, 52.68, 58.84, 65.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 7.25, 9.0, 10.0, 12.0, 13.0,
+    15.0, 18.0, 21.5, 32.75, 43.375, 52.65, 65.475, 84.0]
+  n_heads: [10, 117, 57, 12]
+  max_frames: 84
+  min_heads: 20
+  method: 'fitted by robmot fit-profile on the profile''s own sequences (source.sequences), Car label
+    tracks not beginning in frame 0: the RobMOT tracker (preset casa, variant robmot) stepped over the
+    detections; a head start is the frames by which the track holding the label''s first held detection
+    was born before the label''s first frame (sim.eval.assa_gap.head_starts)'

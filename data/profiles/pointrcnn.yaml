@@ -770,3 +770,24 @@ duplicates:
   scores: [-2.1878, -2.13008, -2.07236, -1.96589, -1.92141, -1.85783, -1.75947, -1.70688, -1.53903, -1.39613,
     -1.30161, -1.1924, -1.07112, -0.90865, -0.8102, -0.63006, -0.394345, -0.18735, 0.27435, 0.55096, 0.810405,
     1.3895, 2.56032, 2.83474, 3.32094, 3.47477, 3.6286]
+# --- head_start: the detector reports a car before its label track begins: share and length [frames] per range bin of the label's first box
+head_start:
+  range_edges_m: [0.0, 20.0, 40.0, 60.0]
+  share: [0.555556, 0.709459, 0.607843, 0.209302]
+  n: [18, 148, 102, 86]
+  lengths:
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 11.0, 12.0, 15.0,
+    17.0, 19.0, 22.0, 36.3, 51.15, 60.26, 80.09, 83.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.4, 6.0, 7.0, 8.0, 9.2, 10.0, 11.6, 13.0, 16.0,
+    17.0, 19.0, 21.0, 34.8, 45.6, 58.8, 70.52, 83.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.05, 2.0, 2.0, 3.0, 3.0, 4.0, 5.0, 6.0, 6.0, 7.0, 8.0, 9.6, 11.3, 14.1, 15.0,
+    18.0, 18.0, 21.9, 26.85, 37.75, 46.12, 48.56, 51.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 11.0, 12.0, 15.0,
+    17.0, 19.0, 22.0, 36.3, 51.15, 60.26, 80.09, 83.0]
+  n_heads: [10, 105, 62, 18]
+  max_frames: 83
+  min_heads: 20
+  method: 'fitted by robmot fit-profile on the profile''s own sequences (source.sequences), Car label
+    tracks not beginning in frame 0: the RobMOT tracker (preset pointrcnn, variant robmot) stepped over
+    the detections; a head start is the frames by which the track holding the label''s first held detection
+    was born before the label''s first frame (sim.eval.assa_gap.head_starts)'

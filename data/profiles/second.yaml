@@ -780,3 +780,24 @@ duplicates:
   scores: [-2.1969, -2.19631, -2.19552, -2.19142, -2.1766, -2.13562, -2.1162, -2.09228, -2.0208, -1.99346,
     -1.96502, -1.924, -1.88894, -1.8034, -1.7555, -1.68726, -1.6068, -1.53788, -1.4242, -1.31352, -1.16008,
     -0.89184, -0.6467, -0.3933, -0.21652, 0.010608, 0.7068]
+# --- head_start: the detector reports a car before its label track begins: share and length [frames] per range bin of the label's first box
+head_start:
+  range_edges_m: [0.0, 20.0, 40.0, 60.0]
+  share: [0.555556, 0.817568, 0.656863, 0.0930233]
+  n: [18, 148, 102, 86]
+  lengths:
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.75, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.25, 13.0, 15.0,
+    18.0, 21.0, 24.0, 32.25, 42.875, 59.6, 83.4, 95.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 17.0,
+    18.0, 21.0, 26.0, 34.0, 43.0, 77.6, 88.4, 95.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.1, 4.0, 5.0, 5.0, 6.0, 7.0, 9.9, 10.2, 13.0,
+    15.0, 17.1, 21.4, 24.0, 25.0, 31.12, 37.06, 43.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.75, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.25, 13.0, 15.0,
+    18.0, 21.0, 24.0, 32.25, 42.875, 59.6, 83.4, 95.0]
+  n_heads: [10, 121, 67, 8]
+  max_frames: 95
+  min_heads: 20
+  method: 'fitted by robmot fit-profile on the profile''s own sequences (source.sequences), Car label
+    tracks not beginning in frame 0: the RobMOT tracker (preset second, variant robmot) stepped over the
+    detections; a head start is the frames by which the track holding the label''s first held detection
+    was born before the label''s first frame (sim.eval.assa_gap.head_starts)'

@@ -769,3 +769,24 @@ duplicates:
   scores: [-2.1954, -2.17127, -2.14769, -2.10841, -2.0757, -1.98796, -1.88836, -1.77612, -1.67142, -1.5905,
     -1.43841, -1.36022, -1.26718, -1.19965, -0.978935, -0.81742, -0.697425, -0.57128, -0.38595, 0.0426,
     0.24801, 0.73706, 0.905725, 1.12983, 1.60681, 1.66581, 1.7039]
+# --- head_start: the detector reports a car before its label track begins: share and length [frames] per range bin of the label's first box
+head_start:
+  range_edges_m: [0.0, 20.0, 40.0, 60.0]
+  share: [0.5, 0.777027, 0.460784, 0.0465116]
+  n: [18, 148, 102, 86]
+  lengths:
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 11.0, 11.8, 14.0,
+    15.0, 17.9, 21.6, 30.3, 40.3, 47.3, 55.29, 84.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.1, 2.0, 3.0, 3.0, 4.0, 5.6, 7.0, 8.0, 8.0, 9.0, 11.0, 12.0, 14.0,
+    15.2, 17.0, 21.6, 30.9, 39.3, 49.6, 65.19, 84.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.2, 2.0, 2.8, 3.0, 3.4, 4.0, 5.0, 6.3, 7.0, 7.9, 10.2, 11.5,
+    13.8, 15.2, 18.0, 22.5, 24.0, 33.72, 37.86, 42.0]
+  - [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 11.0, 11.8, 14.0,
+    15.0, 17.9, 21.6, 30.3, 40.3, 47.3, 55.29, 84.0]
+  n_heads: [9, 115, 47, 4]
+  max_frames: 84
+  min_heads: 20
+  method: 'fitted by robmot fit-profile on the profile''s own sequences (source.sequences), Car label
+    tracks not beginning in frame 0: the RobMOT tracker (preset pvrcnn, variant robmot) stepped over the
+    detections; a head start is the frames by which the track holding the label''s first held detection
+    was born before the label''s first frame (sim.eval.assa_gap.head_starts)'

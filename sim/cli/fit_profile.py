@@ -10,7 +10,8 @@ profile holds what a tracker is sensitive to: P(detected | range, visible fracti
 detector's crop and a persistence, the true-positive score distribution by range and
 visibility, D_t and its range dependence, size and yaw noise, false boxes a frame with their
 place and scores, their persistence (ghost runs: births, lengths, appear probability),
-duplicates. The numbers, and where they came from, are written as readable YAML
+duplicates, and the detector's head start before a label track begins (the share of Car label
+tracks the tracker already holds when their label starts, and its length, by range). The numbers, and where they came from, are written as readable YAML
 (sim/sensor/fitted.py describes every field; sim/eval/fit_profile.py every fit). Bad input —
 no matched pairs, a sequence of the split without detections, unreadable files — is one line,
 exit 2.
@@ -42,6 +43,9 @@ def add_arguments(p) -> None:
                         "(default 1.5)")
     p.add_argument("--max-gap", type=int, default=2, metavar="N",
                    help="frames a run may miss between two of its boxes (default 2)")
+    p.add_argument("--head-start-preset", default=None, metavar="PRESET",
+                   help="tracker preset the head start is linked with (default: the profile's "
+                        "name when it names a preset, e.g. casa; 'none': no head_start section)")
 
 
 def run(args) -> int:
@@ -67,7 +71,9 @@ def run(args) -> int:
     command = "robmot fit-profile " + " ".join(_shown_args(sys.argv[2:] if len(sys.argv) > 2
                                                             else []))
     prof, rep = fit_profile(args.labels, args.detections, args.calib, args.split, args.name,
-                            args.gate, args.link_gate, args.max_gap, command=command.strip())
+                            args.gate, args.link_gate, args.max_gap, command=command.strip(),
+                            head_start_preset=False if args.head_start_preset == "none"
+                            else args.head_start_preset)
     write_profile(out, prof)
     print(summary(prof, rep["seconds"], out))
     return 0
@@ -111,7 +117,25 @@ def summary(prof, seconds: float, out) -> str:
         f"  false boxes a frame: clutter {fb.clutter_per_frame:.2f}, ghost runs born "
         f"{fb.ghost_births_per_frame:.2f} (longest class: mean length "
         f"{_mean_length(fb.ghost_classes[-1]):.0f} frames), in DontCare "
-        f"{fb.dontcare_per_frame:.2f}; duplicates {prof.duplicates.prob:.3f} per detection"])
+        f"{fb.dontcare_per_frame:.2f}; duplicates {prof.duplicates.prob:.3f} per detection"]
+        + ([_head(prof.head_start)] if prof.head_start is not None else []))
+
+
+def _head(hs) -> str:
+    import numpy as np
+
+    n, k = sum(hs.n), sum(hs.n_heads)
+    bins = ", ".join(f"{lo:g}+ m {s:.2f}" for lo, s in zip(hs.range_edges_m, hs.share))
+    med = ", ".join(f"{float(np.interp(0.5, _levels(), t)):g}" for t in hs.lengths)
+    return (f"  head start: {k} of {n} Car label tracks ({k / max(n, 1):.2f}; by range of the "
+            f"label's first box {bins}), median length by bin {med} frames, cap "
+            f"{hs.max_frames}")
+
+
+def _levels():
+    from sim.sensor.profiles import LEVELS
+
+    return LEVELS
 
 
 def _pers(p) -> str:

@@ -35,6 +35,15 @@ Fits, each by maximum likelihood unless stated:
   (sim.cli.calibrate's maximum-likelihood fit), the paper's pooled D_t, lag-1 correlations.
 - False boxes: rates, run-length histogram, appear probability (boxes over frames inside runs),
   score tables and lag-1 correlation, range / bearing histograms, sizes.
+- Head start (`head_start_of`, `fit_head_start`), linked as sim.eval.assa_gap links it: the
+  RobMOT tracker (the detector's preset, variant robmot) is stepped over the real detections,
+  and a Car label track has a head start of h frames when the track holding its first held
+  detection was born h > 0 frames before the label's first frame (on unlabelled boxes of the
+  car before KITTI's label begins). Per range bin of the label's first box (HEAD_START_EDGES):
+  the share of label tracks with one and the lengths' quantile table (a bin with fewer than
+  HEAD_START_MIN head starts takes the pooled table), capped at the longest seen. Label tracks
+  that begin in frame 0 cannot show one and are left out. Only for a profile named after a
+  tracker preset (casa, pointrcnn, pvrcnn, second); others get no head_start section.
 """
 from __future__ import annotations
 
@@ -680,6 +689,62 @@ def link_runs(seq, frame, xy, gate: float, max_gap: int) -> np.ndarray:
     return run
 
 
+HEAD_START_EDGES = (0.0, 20.0, 40.0, 60.0)   # [m] lower edges, range of the label's first box
+HEAD_START_MIN = 20                           # head starts for a bin's own length table
+
+
+def head_start_of(det_dir, sequences, labels_dir, calib_dir, preset: str):
+    """Per Car label track that does not begin in frame 0: (range of its first box [m], head
+    start [frames], 0 for none). Linked as sim.eval.assa_gap links them: the tracker (the
+    preset, variant robmot) is stepped over the detections, and the head start is the number
+    of frames by which the track holding the label's first held detection was born before
+    the label's first frame."""
+    from sim.eval import assa_gap as ag
+
+    lf = ag.life(det_dir, preset, sequences, labels=Path(labels_dir), calib=Path(calib_dir),
+                 config=ag.tracker_config(preset))
+    r0, head = [], []
+    for rows in ag._tracks_of(lf, lf.car):
+        f0 = int(lf.frame[rows[0]])
+        if f0 == 0:
+            continue                      # a label track from frame 0 cannot show one
+        held = np.flatnonzero(lf.track[rows] >= 0)
+        h = f0 - int(lf.track_birth[rows[held[0]]]) if held.size else 0
+        r0.append(float(lf.r[rows[0]]))
+        head.append(max(h, 0))
+    return np.asarray(r0, float), np.asarray(head, np.int64)
+
+
+def fit_head_start(r0, head, preset: str, edges=HEAD_START_EDGES,
+                   min_heads: int = HEAD_START_MIN):
+    """The profile's head_start section (see the module docstring) from `head_start_of`."""
+    from sim.sensor.fitted import HeadStart
+
+    r0, head = np.asarray(r0, float), np.asarray(head, np.int64)
+    k = np.clip(np.searchsorted(np.asarray(edges), r0, side="right") - 1, 0, len(edges) - 1)
+    has = head > 0
+    pooled = tuple(float(x) for x in np.quantile(head[has], _LEV)) if has.any() \
+        else tuple([1.0] * len(_LEV))
+    share, n, n_heads, tables = [], [], [], []
+    for b in range(len(edges)):
+        m = k == b
+        hb = head[m & has]
+        n.append(int(m.sum()))
+        n_heads.append(int(hb.size))
+        share.append(float(hb.size / m.sum()) if m.any() else 0.0)
+        tables.append(tuple(float(x) for x in np.quantile(hb, _LEV)) if hb.size >= min_heads
+                      else pooled)
+    return HeadStart(
+        range_edges_m=tuple(float(e) for e in edges), share=tuple(share), n=tuple(n),
+        lengths=tuple(tables), n_heads=tuple(n_heads),
+        max_frames=int(head.max()) if has.any() else 1, min_heads=int(min_heads),
+        method=f"fitted by robmot fit-profile on the profile's own sequences (source.sequences), "
+               f"Car label tracks not beginning in frame 0: the RobMOT tracker (preset "
+               f"{preset}, variant robmot) stepped over the detections; a head start is the "
+               f"frames by which the track holding the label's first held detection was born "
+               f"before the label's first frame (sim.eval.assa_gap.head_starts)")
+
+
 GHOST_LENGTH_BANDS = (2, 4, 11, 31)     # [frames] lower edges of run-length bands
 GHOST_SCORE_BANDS = (0.0, 0.5, 0.9)      # bands of a run's mean-score rank in its length band
 
@@ -785,8 +850,11 @@ def fit_duplicates(obs: Observations) -> Duplicates:
 
 def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-val",
                 name: str | None = None, gate: float = 2.0, link_gate: float = 1.5,
-                max_gap: int = 2, command: str = "") -> tuple[FittedProfile, dict]:
-    """(profile, report) fitted on the split's sequences (a split name or a list)."""
+                max_gap: int = 2, command: str = "", head_start_preset=None
+                ) -> tuple[FittedProfile, dict]:
+    """(profile, report) fitted on the split's sequences (a split name or a list).
+    `head_start_preset`: the tracker preset the head start is linked with (None: the
+    profile's name when it names a preset, else no head_start section; False: none)."""
     from sim.eval.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.io.kitti import sequence_files, sequence_name
@@ -820,6 +888,15 @@ def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-v
                                                     obs.l_id[lab]),
                         pairs=n_true)
     false_boxes, runs = fit_false_boxes(obs, link_gate, max_gap)
+    head_start = None
+    preset = name or Path(det_dir).name
+    if head_start_preset is not False:
+        preset = head_start_preset or preset
+        from robmot.config import PRESETS
+
+        if preset in PRESETS:     # a detector the tracker has a preset for (casa, pointrcnn..)
+            head_start = fit_head_start(*head_start_of(det_dir, seqs, labels_dir, calib_dir,
+                                                       preset), preset)
     counts = {c: int((obs.d_class == k).sum()) for c, k in
               (("true", TRUE), ("other_vehicle", OTHER), ("duplicate", DUPLICATE),
                ("dontcare", DONTCARE), ("false", FALSE))}
@@ -835,7 +912,8 @@ def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-v
         "false_runs": {"runs": runs["runs"], "ghost_runs": runs["ghost_runs"]}}
     prof = FittedProfile(name=name or Path(det_dir).name, source=source, detection=detection,
                          true_scores=scores, localisation=fit_localisation(obs, ndtr(zs)),
-                         false_boxes=false_boxes, duplicates=fit_duplicates(obs))
+                         false_boxes=false_boxes, duplicates=fit_duplicates(obs),
+                         head_start=head_start)
     report = {"seconds": time.perf_counter() - t0, "obs": obs, "runs": runs}
     return prof, report
 

@@ -23,6 +23,12 @@ the same profile drives a KITTI replay and a scripted, SUMO or highway-env scene
                 histograms, bearing as a fraction of the field of view), their box sizes; rates
                 are per frame of a `fov_deg` view and scale with the simulated sensor's.
 ``duplicates``  a second detection of a detected vehicle: probability, offset, scores.
+``head_start``  (optional) the detector's head start before a KITTI label track begins: per
+                range bin of the label's first box, the share of Car label tracks whose car the
+                detector already reports before its label starts (the tracker already holds a
+                track on it, born on the unlabelled boxes), and quantile tables of that run's length [frames],
+                capped at `max_frames`. A KITTI replay (sim/truth/kitti.py) extends a label
+                track backwards by a drawn head start; a profile without the section has none.
 
 `validate` checks every field (present, numeric, in range, tables the right shape and
 monotone) and names the file and the field of the first problem.
@@ -187,6 +193,23 @@ class Duplicates:
 
 
 @dataclass(frozen=True)
+class HeadStart:
+    """The detector reports a car before its KITTI label track begins (fitted on the profile's
+    own label tracks; reports/sim_to_real/assa_gap.md, section 2)."""
+
+    range_edges_m: tuple        # lower edges of the bins of the label's first-box range [m];
+                                # the last bin is open
+    share: tuple                # (R,) P(a Car label track has a head start | range bin)
+    n: tuple                    # (R,) label tracks behind each share (those not starting at 0)
+    lengths: tuple              # (R, len(LEVELS)) quantiles of the head start's length [frames]
+                                # given one (a bin with fewer than `min_heads` takes the pooled)
+    n_heads: tuple              # (R,) head starts in each bin
+    max_frames: int             # a drawn length is rounded, then capped at this [frames]
+    min_heads: int              # fewer head starts in a bin: its length table is the pooled one
+    method: str                 # how it was measured (where the numbers came from)
+
+
+@dataclass(frozen=True)
 class FittedProfile:
     name: str
     source: dict                # where the numbers came from
@@ -195,6 +218,7 @@ class FittedProfile:
     localisation: Localisation
     false_boxes: FalseBoxes
     duplicates: Duplicates
+    head_start: HeadStart | None = None   # absent: a replay's car exists from its first label
     path: str = ""              # the file it was read from
 
     # what the rest of the testbed reads of any profile
@@ -228,6 +252,8 @@ class FittedProfile:
         for key in ("score_coupling", "score_from_margin"):
             if not d["detection"][key]:
                 d["detection"].pop(key)              # files without it read as 0
+        if d["head_start"] is None:
+            d.pop("head_start")                          # files without it: no head start
         return {"format": FORMAT, **_plain(d)}
 
 
@@ -255,6 +281,8 @@ _COMMENTS = {
     "false_boxes": "detections matched to no labelled vehicle, outside DontCare regions: "
                    "clutter and ghost runs",
     "duplicates": "second boxes of a detected vehicle",
+    "head_start": "the detector reports a car before its label track begins: share and length "
+                  "[frames] per range bin of the label's first box",
 }
 
 
@@ -268,7 +296,9 @@ def dump_profile(profile: FittedProfile) -> str:
            f"levels: {yaml.safe_dump(list(LEVELS), default_flow_style=True, width=1000).strip()}"
            "   # probability levels of every quantile table"]
     for key in ("source", "detection", "true_scores", "localisation", "false_boxes",
-                "duplicates"):
+                "duplicates", "head_start"):
+        if key not in d:
+            continue
         out.append(f"# --- {key}: {_COMMENTS[key]}")
         out.append(yaml.safe_dump({key: _rounded(d[key])}, sort_keys=False, width=100,
                                   default_flow_style=None).rstrip())
@@ -317,7 +347,8 @@ def profile_from_dict(data, where: str) -> FittedProfile:
     from sim.fields import Fields
 
     f = Fields(data, where, "", ("format", "name", "levels", "source", "detection",
-                                 "true_scores", "localisation", "false_boxes", "duplicates"))
+                                 "true_scores", "localisation", "false_boxes", "duplicates",
+                                 "head_start"))
     fmt = f.string("format")
     if fmt != FORMAT:
         raise f.error("format", FORMAT, fmt)
@@ -332,6 +363,7 @@ def profile_from_dict(data, where: str) -> FittedProfile:
         localisation=_localisation(f.sub("localisation", _names(Localisation))),
         false_boxes=_false_boxes(f.sub("false_boxes", _names(FalseBoxes))),
         duplicates=_duplicates(f.sub("duplicates", _names(Duplicates))),
+        head_start=head_start_from(f, "head_start") if f.has("head_start") else None,
         path=where)
     return prof
 
@@ -542,3 +574,45 @@ def _ghost_classes(f) -> tuple:
 def _duplicates(f) -> Duplicates:
     return Duplicates(prob=_prob(f, "prob"), offset_sigma_m=f.number("offset_sigma_m", lo=0),
                       scores=_quantiles(f, "scores"))
+
+
+def head_start_from(f, key: str) -> HeadStart:
+    """The `key` section of Fields f as a HeadStart; one error naming the file and the field."""
+    g = f.sub(key, _names(HeadStart))
+    redges = _table(g, "range_edges_m", lo=0.0, increasing=True)
+    if redges[0] != 0.0:
+        raise g.error("range_edges_m", "lower edges starting at 0", list(redges))
+    n_bins = len(redges)
+    share = _table(g, "share", n_bins, lo=0.0, hi=1.0)
+    n, n_heads = (_counts(g, key, n_bins) for key in ("n", "n_heads"))
+    max_frames = g.number("max_frames", lo=1, hi=10_000, integer=True)
+    rows = g.items("lengths")
+    if len(rows) != n_bins:
+        raise g.error("lengths", f"{n_bins} rows (one per range bin)", f"{len(rows)} rows")
+    lengths = tuple(_checked(g, f"lengths[{i}]", row, len(LEVELS), lo=1.0, hi=float(max_frames),
+                             monotone=True) for i, row in enumerate(rows))
+    return HeadStart(range_edges_m=redges, share=share, n=n, lengths=lengths, n_heads=n_heads,
+                     max_frames=max_frames, min_heads=g.number("min_heads", lo=1, integer=True),
+                     method=g.string("method"))
+
+
+def _counts(f, key, n) -> tuple:
+    v = _table(f, key, n, lo=0.0)
+    if any(x != int(x) for x in v):
+        raise f.error(key, f"a list of {n} counts (integers >= 0)", list(v))
+    return tuple(int(x) for x in v)
+
+
+def draw_head_starts(hs: HeadStart, r0: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Head start [frames] of label tracks whose first box is at range r0 [m], from uniforms
+    u (K, 2): a head start when u[:, 0] < share of its range bin, its length the bin's
+    quantile at u[:, 1], rounded and capped at max_frames (0: none)."""
+    r0 = np.asarray(r0, dtype=np.float64).reshape(-1)
+    k = np.clip(np.searchsorted(np.asarray(hs.range_edges_m), r0, side="right") - 1, 0,
+                len(hs.range_edges_m) - 1)
+    out = np.zeros(r0.size, np.int64)
+    for i in range(r0.size):
+        if u[i, 0] < hs.share[k[i]]:
+            h = float(np.interp(u[i, 1], LEVELS, hs.lengths[k[i]]))
+            out[i] = int(min(max(round(h), 1), hs.max_frames))
+    return out

@@ -23,6 +23,18 @@ The source also states what a KITTI labeller saw, for a sensor with `view: sourc
 (sim/sensor/config.py): the left colour camera's horizontal field of view in the LiDAR frame,
 from P2 and the image width (KITTI's image size for the camera's focal length: the calibration
 files do not state it), and the range of the farthest labelled vehicle.
+
+**Head start** (`head_start`: the detector profile's section of that name, which the runner
+passes from the scenario's `noise.profile`; sim/sensor/fitted.py). A real detector already
+reports about half of the cars before their KITTI label track begins. With a head start, each
+Car label track draws (from the truth seed's own stream, SeedSequence([seed, HEAD_START_STREAM]),
+in track-id order, two uniforms per track) whether it has one and its length h by the range of
+its first box, and exists h frames earlier (not before frame 0): the first box's size, height
+and heading, its centre moved back at the first box's velocity (constant velocity from the
+label's first frames). These frames are truth the sensor sees, not labels: the run folder's
+truth file is still the label file, so the evaluation scores KITTI's labels only, as it
+scores the real detector, whose early boxes are unlabelled too. Without `head_start` the
+truth is the labels, exactly.
 """
 from __future__ import annotations
 
@@ -39,6 +51,7 @@ from sim.fields import Fields
 from sim.frames import KIND_CODE, TruthFrame
 
 VERSION = "1"
+HEAD_START_STREAM = 0x48454144   # the head start's own stream of the truth seed ("HEAD")
 DT = 0.1            # [s] KITTI's 10 Hz
 KITTI_KINDS = {"Car": "car", "Van": "van", "Truck": "truck", "Tram": "bus",
                "Pedestrian": "pedestrian", "Person_sitting": "pedestrian", "Person": "pedestrian",
@@ -79,7 +92,8 @@ class KittiSource:
 
     name = "kitti"
 
-    def __init__(self, sequence: str, labels: Path, calib_dir: Path, n_frames: int | None):
+    def __init__(self, sequence: str, labels: Path, calib_dir: Path, n_frames: int | None,
+                 head_start=None, seed: int = 0):
         from sim.io.kitti import read_calib, read_sequence, sequence_files
 
         self.sequence = sequence
@@ -99,6 +113,8 @@ class KittiSource:
         self.n_frames = self.native_frames if n_frames is None else n_frames
         self.camera = Camera(calib, image_size(calib, self.labels.bbox2d))
         self.occluders: list[np.ndarray] = []
+        self.head_start = head_start        # sim.sensor.fitted.HeadStart or None
+        self.seed = seed
 
     # -- what the labeller saw -----------------------------------------------------------------
     def sensor_view(self) -> dict:
@@ -114,9 +130,15 @@ class KittiSource:
 
     def resolved_settings(self) -> dict:
         width, centre = self.camera.fov()
-        return {"sequence": self.sequence, "labels_file": self.labels_file.name,
-                "frames": self.native_frames, "image_size": list(self.camera.image_size),
-                "camera_fov_deg": round(width, 4), "camera_fov_centre_deg": round(centre, 4)}
+        out = {"sequence": self.sequence, "labels_file": self.labels_file.name,
+               "frames": self.native_frames, "image_size": list(self.camera.image_size),
+               "camera_fov_deg": round(width, 4), "camera_fov_centre_deg": round(centre, 4)}
+        if self.head_start is not None:
+            heads = self._truth_boxes()["head_starts"]
+            out["head_start"] = {"car_label_tracks": int(heads.size),
+                                 "with_head_start": int((heads > 0).sum()),
+                                 "frames_added": int(heads.sum())}
+        return out
 
     # -- frames --------------------------------------------------------------------------------
     def _boxes(self) -> dict:
@@ -135,8 +157,45 @@ class KittiSource:
                                             self._cache["xyz"][:, :2])
         return self._cache
 
-    def frames(self) -> Iterator[TruthFrame]:
+    def _truth_boxes(self) -> dict:
+        """The label boxes, plus the head-start boxes before each Car label track when the
+        source has a head start (the module docstring)."""
+        if self.head_start is None:
+            return self._boxes()
+        if hasattr(self, "_truth_cache"):
+            return self._truth_cache
+        from sim.sensor.fitted import draw_head_starts
+
         b = self._boxes()
+        car = np.flatnonzero(b["kind"] == KIND_CODE["car"])
+        tids = np.unique(b["ids"][car])
+        first = np.empty(tids.size, np.int64)
+        for j, tid in enumerate(tids):        # the first label box of each Car track
+            rows = car[b["ids"][car] == tid]
+            first[j] = rows[np.argmin(b["frame"][rows])]
+        rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), HEAD_START_STREAM]))
+        u = rng.random((tids.size, 2))
+        f0 = b["frame"][first].astype(np.int64)
+        heads = np.minimum(draw_head_starts(self.head_start,
+                                            np.hypot(b["xyz"][first, 0], b["xyz"][first, 1]), u),
+                           f0)
+        parts = {k: [v] for k, v in b.items()}
+        for j in np.flatnonzero(heads > 0):
+            i, k = first[j], np.arange(1, heads[j] + 1)
+            v = b["velocity"][i]
+            step = np.column_stack([v[0] * DT * k, v[1] * DT * k, np.zeros(k.size)])
+            new = {"frame": f0[j] - k, "ids": np.full(k.size, b["ids"][i]),
+                   "xyz": b["xyz"][i] - step, "lwh": np.repeat(b["lwh"][i:i + 1], k.size, 0),
+                   "yaw": np.full(k.size, b["yaw"][i]), "kind": np.full(k.size, b["kind"][i]),
+                   "velocity": np.repeat(v[None], k.size, 0)}
+            for key, val in new.items():
+                parts[key].append(val.astype(b[key].dtype))
+        self._truth_cache = {k: np.concatenate(v) for k, v in parts.items()}
+        self._truth_cache["head_starts"] = heads
+        return self._truth_cache
+
+    def frames(self) -> Iterator[TruthFrame]:
+        b = self._truth_boxes()
         order = np.lexsort((b["ids"], b["frame"]))      # by frame, then id
         fr = b["frame"][order]
         cut = np.searchsorted(fr, np.arange(self.n_frames + 1))
@@ -193,7 +252,7 @@ def make_source(settings: dict, *, where: str, seed: int, dt: float,
     own length (a scenario's `duration: null`)."""
     from sim.io import vendored
 
-    f = Fields(settings, where, "source", ("sequence", "labels", "calib"))
+    f = Fields(settings, where, "source", ("sequence", "labels", "calib", "head_start"))
     seq = f.raw("sequence")
     if isinstance(seq, int) and not isinstance(seq, bool) and seq >= 0:
         seq = f"{seq:04d}"
@@ -205,8 +264,13 @@ def make_source(settings: dict, *, where: str, seed: int, dt: float,
     base = Path(where).parent if where and not where.startswith("<") else Path(".")
     labels = _folder(f, "labels", vendored.LABELS, base)
     calib = _folder(f, "calib", vendored.CALIB, base)
+    head_start = None
+    if f.has("head_start"):         # the detector profile's section (sim.runner passes it)
+        from sim.sensor.fitted import head_start_from
+
+        head_start = head_start_from(f, "head_start")
     try:
-        src = KittiSource(seq, labels, calib, n_frames)
+        src = KittiSource(seq, labels, calib, n_frames, head_start=head_start, seed=seed)
     except UserError as exc:      # a missing or malformed label / calibration file
         raise ConfigError(where, "source.sequence", f"a sequence with readable labels and "
                           f"calibration ({exc})", seq) from None
