@@ -1,0 +1,240 @@
+"""The detector's head start before a KITTI label track begins: fitted by `robmot fit-profile`
+into the profile's optional head_start section (sim/eval/fit_profile.py, sim/sensor/fitted.py)
+and drawn by the kitti truth source of a replay (sim/truth/kitti.py), which extends a Car label
+track backwards without writing those frames into the run's truth file. A profile without the
+section replays exactly as before."""
+from __future__ import annotations
+
+import gzip
+import hashlib
+
+import numpy as np
+import pytest
+import yaml
+
+from sim.cli import main
+from sim.errors import ConfigError
+from sim.eval.fit_profile import fit_head_start, head_start_of
+from sim.frames import KIND_CODE
+from sim.io import vendored
+from sim.scenario import REPO_ROOT
+from sim.sensor.fitted import draw_head_starts, read_profile
+from sim.truth.kitti import make_source
+
+SEQ = "0014"                # 106 frames; most of its Car label tracks start after frame 0
+VEHICLES = ("Car", "Van", "Truck", "Tram")
+PROFILES = REPO_ROOT / "data" / "profiles"
+
+
+@pytest.fixture(autouse=True)
+def _own_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("ROBMOT_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+def _label_rows(seq=SEQ):
+    with gzip.open(vendored.LABELS / f"{seq}.txt.gz", "rt") as fh:
+        return [ln.split() for ln in fh if ln.split()[2:3] and ln.split()[2] in VEHICLES]
+
+
+def _detections(folder, heads: dict, seq=SEQ):
+    """The labels as a detector's file (score 10), plus `heads[track id]` boxes at the label's
+    first box in the frames just before that Car label track begins (unlabelled boxes)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = _label_rows(seq)
+    lines = [" ".join([p[0], p[2], "0", "0", *p[5:17], "10"]) for p in rows]
+    for tid, h in heads.items():
+        first = min((p for p in rows if int(p[1]) == tid), key=lambda p: int(p[0]))
+        for k in range(1, h + 1):
+            lines.append(" ".join([str(int(first[0]) - k), "Car", "0", "0", *first[5:17], "10"]))
+    lines.sort(key=lambda ln: int(ln.split()[0]))
+    (folder / f"{seq}.txt").write_text("\n".join(lines) + "\n")
+    return folder
+
+
+def _car_starts(seq=SEQ) -> dict:
+    starts: dict = {}
+    for p in _label_rows(seq):
+        if p[2] == "Car":
+            starts[int(p[1])] = min(starts.get(int(p[1]), 10 ** 9), int(p[0]))
+    return starts
+
+
+def test_the_fit_finds_the_hand_made_head_starts(tmp_path):
+    starts = _car_starts()
+    late = sorted(t for t, f0 in starts.items() if f0 >= 8)
+    assert len(late) >= 3
+    heads = {late[0]: 3, late[1]: 6}
+    r0, head = head_start_of(_detections(tmp_path / "det", heads), [SEQ], vendored.LABELS,
+                             vendored.CALIB, "casa")
+    n_later = sum(f0 > 0 for f0 in starts.values())
+    assert head.size == n_later                    # label tracks from frame 0 are left out
+    assert sorted(head[head > 0].tolist()) == [3, 6]
+    hs = fit_head_start(r0, head, "casa")
+    assert sum(hs.n) == n_later and sum(hs.n_heads) == 2
+    k = np.clip(np.searchsorted(hs.range_edges_m, r0, side="right") - 1, 0, None)
+    for b in range(len(hs.range_edges_m)):
+        m = k == b
+        want = (head[m] > 0).sum() / m.sum() if m.any() else 0.0
+        assert hs.share[b] == pytest.approx(want)
+    # fewer than min_heads head starts in every bin: each takes the pooled table of {3, 6}
+    for table in hs.lengths:
+        assert table[0] == 3 and table[-1] == 6 and np.interp(0.5, hs_levels(), table) == 4.5
+    assert hs.max_frames == 6
+    # without any extra boxes there is no head start
+    _, none = head_start_of(_detections(tmp_path / "plain", {}), [SEQ], vendored.LABELS,
+                            vendored.CALIB, "casa")
+    assert (none == 0).all()
+
+
+def hs_levels():
+    from sim.sensor.profiles import LEVELS
+
+    return LEVELS
+
+
+def test_committed_profiles_have_a_fitted_head_start():
+    for name in ("casa", "pointrcnn", "pvrcnn", "second"):
+        hs = read_profile(PROFILES / f"{name}.yaml").head_start
+        assert hs is not None and 0.2 < sum(hs.n_heads) / sum(hs.n) < 0.8
+        assert f"preset {name}," in hs.method
+
+
+def _profile(tmp_path, name: str, edit=None):
+    d = yaml.safe_load((PROFILES / "casa.yaml").read_text())
+    if edit:
+        edit(d)
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(d, sort_keys=False))
+    return path
+
+
+def _without(d):
+    d.pop("head_start")
+
+
+def _always(h):
+    def edit(d):
+        hs = d["head_start"]
+        hs["share"] = [1.0] * len(hs["share"])
+        hs["lengths"] = [[float(h)] * len(row) for row in hs["lengths"]]
+    return edit
+
+
+def _replay_digest(profile, tmp_path, seq="0012", seed=0) -> str:
+    from sim.eval.sim_to_real import replay_folder
+
+    out = replay_folder(str(profile), [seq], seed, tmp_path / f"r-{profile.stem}-{seed}")
+    h = hashlib.sha256()
+    for f in sorted(out.rglob("*.txt")):
+        h.update(f.relative_to(out).as_posix().encode() + f.read_bytes())
+    return h.hexdigest()
+
+
+# the replay of val sequence 0012, seed 0, through data/profiles/casa.yaml before the head start
+# existed (computed with the code of the commit before it): a profile without head_start must
+# still give exactly these files
+BEFORE_0012_SEED0 = "a4ad96608eff11bcb8c6bcca9005e8b48a4e3216c9d23c282060d875885d7c6b"
+
+
+def test_without_head_start_the_replay_is_as_before(tmp_path):
+    plain = _profile(tmp_path, "plain", _without)
+    digest = _replay_digest(plain, tmp_path)
+    assert digest == BEFORE_0012_SEED0
+
+    def never(d):
+        d["head_start"]["share"] = [0.0] * len(d["head_start"]["share"])
+    assert _replay_digest(_profile(tmp_path, "never", never), tmp_path) == digest
+    # and its truth is the labels, with no head_start in the resolved settings
+    from sim.runner import load_scenario_truth
+    from sim.scenario import load_scenario
+
+    sc = load_scenario("kitti_replay", ["source.sequence=0012", f"noise.profile={plain}"])
+    truth = load_scenario_truth(sc, use_cache=False)
+    labels = list(make_source({"sequence": "0012"}, where="<t>", seed=0, dt=0.1,
+                              n_frames=None).frames())
+    assert "head_start" not in truth.resolved_settings
+    for a, b in zip(truth.frames, labels):
+        assert np.array_equal(a.ids, b.ids) and np.array_equal(a.xyz, b.xyz)
+
+
+def test_a_head_start_extends_truth_backwards_but_not_the_truth_file(tmp_path):
+    from sim.runner import load_scenario_truth
+    from sim.scenario import load_scenario
+
+    prof = _profile(tmp_path, "always5", _always(5))
+    sc = load_scenario("kitti_replay", [f"source.sequence={SEQ}", f"noise.profile={prof}"])
+    truth = load_scenario_truth(sc, use_cache=False)
+    starts = _car_starts()
+    labels = {f.frame: f for f in make_source({"sequence": SEQ}, where="<t>", seed=0, dt=0.1,
+                                              n_frames=None).frames()}
+    for tid, f0 in starts.items():
+        frames = [f.frame for f in truth.frames if tid in f.ids]
+        assert frames[0] == max(f0 - 5, 0)              # 5 frames earlier, never before 0
+        if f0 >= 5:
+            lab = labels[f0]
+            i = int(np.flatnonzero(lab.ids == tid)[0])
+            early = truth.frames[f0 - 5]
+            j = int(np.flatnonzero(early.ids == tid)[0])
+            # constant velocity backwards from the first box, its size and heading
+            np.testing.assert_allclose(early.xyz[j, :2], lab.xyz[i, :2] - 0.5 * lab.velocity[i],
+                                       atol=1e-9)
+            assert np.array_equal(early.lwh[j], lab.lwh[i]) and early.yaw[j] == lab.yaw[i]
+            assert early.kind[j] == KIND_CODE["car"]
+    hs = truth.resolved_settings["head_start"]
+    assert hs["car_label_tracks"] == len(starts)
+    assert hs["with_head_start"] == sum(f0 > 0 for f0 in starts.values())
+    # the run folder: the truth file is still the label file; the sensor saw the early boxes
+    out = tmp_path / "run"
+    assert main(["run", "kitti_replay", "--out", str(out), "--set", f"source.sequence={SEQ}",
+                 "--set", f"noise.profile={prof}", "--quiet"]) == 0
+    with gzip.open(vendored.LABELS / f"{SEQ}.txt.gz", "rb") as fh:
+        assert (out / "truth" / f"{SEQ}.txt").read_bytes() == fh.read()
+    meta = np.loadtxt(out / "detections_meta" / f"{SEQ}.txt", ndmin=2)
+    early = 0
+    for tid, f0 in starts.items():
+        early += int(np.sum((meta[:, 0] < f0) & (meta[:, 1] == tid)))
+    assert early > 0
+
+
+def test_head_starts_are_seeded_and_drawn_by_range():
+    hs = read_profile(PROFILES / "casa.yaml").head_start
+
+    def heads(seed):
+        src = make_source({"sequence": SEQ, "head_start": _plain(hs)}, where="<t>", seed=seed,
+                          dt=0.1, n_frames=None)
+        list(src.frames())
+        return src.resolved_settings()["head_start"]
+    assert heads(3) == heads(3)
+    u = np.array([[0.0, 0.5], [0.999, 0.5], [0.0, 1.0]])
+    got = draw_head_starts(hs, np.array([30.0, 30.0, 30.0]), u)
+    assert got[0] == round(np.interp(0.5, hs_levels(), hs.lengths[1])) and got[1] == 0
+    assert got[2] == min(round(hs.lengths[1][-1]), hs.max_frames)
+
+
+def _plain(hs):
+    from dataclasses import asdict
+
+    from sim.sensor.fitted import _plain as plain
+
+    return plain(asdict(hs))
+
+
+@pytest.mark.parametrize("edit, field", [
+    (lambda h: h.update(share=[0.5, 1.5, 0.2, 0.1]), "head_start.share"),
+    (lambda h: h.update(share=[0.5, 0.2]), "head_start.share"),
+    (lambda h: h["lengths"][1].reverse(), "head_start.lengths[1]"),
+    (lambda h: h["lengths"].pop(), "head_start.lengths"),
+    (lambda h: h.update(max_frames=0), "head_start.max_frames"),
+    (lambda h: h.update(n=[1.5, 2, 3, 4]), "head_start.n"),
+    (lambda h: h.update(range_edges_m=[5.0, 20.0, 40.0, 60.0]), "head_start.range_edges_m"),
+    (lambda h: h.pop("method"), "head_start.method"),
+    (lambda h: h.update(speed=3), "head_start.speed"),
+])
+def test_bad_head_start_is_one_error_naming_the_field(edit, field, tmp_path, capsys):
+    bad = _profile(tmp_path, "bad", lambda d: edit(d["head_start"]))
+    with pytest.raises(ConfigError) as e:
+        read_profile(bad)
+    assert e.value.field == field and str(bad) in str(e.value)
+    assert main(["run", "kitti_replay", "--out", str(tmp_path / "r"), "--set",
+                 f"noise.profile={bad}"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
