@@ -196,7 +196,8 @@ def validate(detectors=("casa", "pointrcnn", "pvrcnn", "second"), seeds: int = 5
         results["detectors"][det] = {
             "sequences": have, "fit_sequences": fit_seqs,
             "profile": str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT)
-            else path.name, "profile_source": prof.source, "sim": [None] * seeds}
+            else path.name, "profile_source": prof.source, "sim": [None] * seeds,
+            "head_start": prof.head_start is not None}
         jobs += [(det, "real", str(path), have, work)]
         jobs += [(det, f"seed{k}", str(path), have, work) for k in range(seeds)]
         if in_sample and fit_seqs:

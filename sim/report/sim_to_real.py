@@ -90,7 +90,7 @@ def _conditions(results) -> list[str]:
         "with height-aware occlusion and detects boxes the geometry calls hidden at the "
         "fitted rate (every labelled box was visible to the labeller) — once per seed "
         f"(seeds 0–{results['seeds'] - 1}); its detections are KITTI files with projected 2D "
-        "boxes.",
+        "boxes." + _head_start_condition(results),
         "- **Scored exactly as the real files**: the same `robmot track` (the detector's "
         "appendix preset; `robmot` = the paper online, `robmot-code` = the authors' code "
         "choices and their writing) and `robmot eval` (TrackEval Kitti2DBox, Car), and the "
@@ -181,6 +181,17 @@ def _missed(results) -> list[str]:
     return out
 
 
+def _head_start_condition(results) -> str:
+    with_hs = [NAMES.get(d, d) for d, e in results["detectors"].items() if e.get("head_start")]
+    if not with_hs:
+        return ""
+    return (" Where the profile has a `head_start` section (" + ", ".join(with_hs) + "), each "
+            "Car label track begins a drawn head start earlier (the share and length fitted on "
+            "the fit sequences, by range of the label's first box; the label's first box moved "
+            "back at its velocity): frames the sensor sees, not labels, so they are scored as "
+            "the real detector's unlabelled early boxes are (docs/sim_to_real.md).")
+
+
 def _why(results) -> list[str]:
     det_items = list(results["detectors"].items())
     loca = [np.mean([_sim(e, v, "LocA")[0] - _val(e["real"], v, "LocA") for v in VARIANTS])
@@ -214,8 +225,13 @@ def _why(results) -> list[str]:
         "; ".join(f"{m} for {', '.join(ns)}" for m, ns in largest.items()) +
         ". The box quality reaches AssA through HOTA's strict IoU thresholds; the rest of the "
         "AssA gap is how the replay's tracks begin (the real detector is already tracking half "
-        "the cars when their labels start, a replay's truth starts with the label) and, less, "
-        "how often they are interrupted: [docs/sim_to_real_gap.md](../../docs/sim_to_real_gap.md) measures them.",
+        "the cars when their labels start; " + (
+            "the replay's car exists a fitted head start before its label, the profile's "
+            "`head_start`, but its early boxes are drawn by the sensor model, with its misses "
+            "and scores" if any(e.get("head_start") for _, e in det_items) else
+            "a replay's truth starts with the label") + ") and, less, "
+        "how often they are interrupted: [docs/sim_to_real_gap.md](../../docs/sim_to_real_gap.md) "
+        "measures them.",
         "- **Val is not train-minus-val**: the real detectors' recall at 0–40 m is "
         + ", ".join(f"{n} {_fmt(v, 3)} on val vs {_fmt(f, 3)} on the fit sequences"
                     for n, v, f in zip(names, near_real, near_fit)) +
@@ -231,7 +247,12 @@ def _why(results) -> list[str]:
         ". Most real ones are long, high-scoring runs of false boxes on unlabelled objects "
         "outside DontCare regions; the profile's ghost classes (run length × mean score) "
         "bring them back in number, but where such objects stand and how a tracker keeps them "
-        "depends on the scene, not on a histogram."]
+        "depends on the scene, not on a histogram." + (
+            " With a head start, a replayed car's boxes before its label are false boxes for "
+            "the evaluation and the detector statistics, as the real detector's are; but the "
+            "profile's ghost classes were fitted with the real head-start boxes among the false "
+            "runs, so the replay draws such boxes twice (as ghosts and as the head start)."
+            if any(e.get("head_start") for _, e in det_items) else "")]
     return out
 
 
