@@ -86,9 +86,24 @@ def check_round_trip(want, got, *, far_cars: bool = True) -> None:
     assert abs(want.duplicates.prob - got.duplicates.prob) <= 0.015
 
 
+def without_head_start(name: str, tmp_path: Path) -> Path:
+    """The profile without its head_start section. The round trip is of the sections fitted
+    from matched boxes: a head start adds unlabelled truth (cars before their label tracks),
+    which the refit's geometry (the labels) does not hold and which changes every other draw
+    of the replay (with it, the seed-7 van factor refits to 0.75 against 0.93; seeds 8-10 give
+    0.89-0.96). The head start's own fit is tested in tests/sim/test_head_start.py."""
+    import yaml
+
+    d = yaml.safe_load((PROFILES / f"{name}.yaml").read_text())
+    d.pop("head_start", None)
+    out = tmp_path / f"{name}-no-head-start.yaml"
+    out.write_text(yaml.safe_dump(d, sort_keys=False))
+    return out
+
+
 def test_simulate_then_fit_gives_the_profile_back(tmp_path):
     want = read_profile(PROFILES / "pointrcnn.yaml")
-    dets = simulate(PROFILES / "pointrcnn.yaml", ROUND_TRIP, tmp_path / "sim")
+    dets = simulate(without_head_start("pointrcnn", tmp_path), ROUND_TRIP, tmp_path / "sim")
     got, _ = fit_profile(vendored.LABELS, dets, None, ",".join(ROUND_TRIP), "pointrcnn")
     check_round_trip(want, got)
 
@@ -99,7 +114,7 @@ def test_round_trip_on_train_minus_val(name, tmp_path):
     from sim.eval.splits import TRAIN_MINUS_VAL
 
     want = read_profile(PROFILES / f"{name}.yaml")
-    dets = simulate(PROFILES / f"{name}.yaml", TRAIN_MINUS_VAL, tmp_path / "sim")
+    dets = simulate(without_head_start(name, tmp_path), TRAIN_MINUS_VAL, tmp_path / "sim")
     got, _ = fit_profile(vendored.LABELS, dets, None, "train-minus-val", name)
     check_round_trip(want, got)
 
