@@ -195,7 +195,7 @@ class Duplicates:
 @dataclass(frozen=True)
 class HeadStart:
     """The detector reports a car before its KITTI label track begins (fitted on the profile's
-    own label tracks; reports/sim_to_real/assa_gap.md, section 2)."""
+    own label tracks; docs/sim_to_real_gap.md, section 2)."""
 
     range_edges_m: tuple        # lower edges of the bins of the label's first-box range [m];
                                 # the last bin is open
