@@ -47,7 +47,7 @@ def check_pose(pose: ArrayLike, where: str = "ego_pose") -> FloatArray:
 
 def to_world(xyz: FloatArray, yaw: FloatArray,
              ego_pose: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
-    """Box centres and headings in the world frame, headings wrapped to [−π, π). `ego_pose`
+    """Box centres and headings in the world frame, headings wrapped to (−π, π]. `ego_pose`
     None means identity."""
     if ego_pose is None:
         return xyz, yaw
@@ -55,6 +55,7 @@ def to_world(xyz: FloatArray, yaw: FloatArray,
     R = ego_pose[:3, :3]
     xyz_w = xyz @ R.T + ego_pose[:3, 3]
     yaw_w = yaw + math.atan2(R[1, 0], R[0, 0])
-    # wrap to [−π, π): a heading of exactly π comes out as −π (floor(1) = 1)
+    # wrap to (−π, π], the testbed's convention: the floor form gives [−π, π), so −π -> π
     yaw_w = yaw_w - 2.0 * np.pi * np.floor((yaw_w + np.pi) / (2.0 * np.pi))
+    yaw_w = np.where(yaw_w == -np.pi, np.pi, yaw_w)
     return xyz_w, yaw_w

@@ -32,7 +32,7 @@ from scipy.special import expit, ndtr, ndtri
 
 from sim.frames import KIND_CODE, N_VEHICLE_KINDS, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, \
     ORIGIN_GHOST, ORIGIN_TRUE
-from sim.geometry import wrap_angle_mod
+from sim.geometry import wrap_angle
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place
 from sim.sensor.noise import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Y, Z, Boxes
@@ -223,7 +223,7 @@ class FittedDetector:
             rel = err[:, 3 + j] if cfg.size_sigma_rel is None else cfg.size_sigma_rel * e[:, 3 + j]
             out[:, L + j] = np.maximum(f[:, L + j] * (1.0 + rel), 0.1)
         dyaw = err[:, 6] if cfg.yaw_sigma is None else cfg.yaw_sigma * e[:, 6]
-        out[:, YAW] = wrap_angle_mod(f[:, YAW] + dyaw + np.where(flip, math.pi, 0.0))
+        out[:, YAW] = wrap_angle(f[:, YAW] + dyaw + np.where(flip, math.pi, 0.0))
         return out
 
     def duplicates(self, det: Boxes) -> Boxes:
@@ -236,7 +236,7 @@ class FittedDetector:
         f = det.f[k]
         off = dp.offset_sigma_m if cfg.duplicate_offset is None else cfg.duplicate_offset
         f[:, X:Z] += off * n[k, :2]
-        f[:, YAW] = wrap_angle_mod(f[:, YAW] + 0.1 * n[k, 2])
+        f[:, YAW] = wrap_angle(f[:, YAW] + 0.1 * n[k, 2])
         f[:, SCORE] = quantile(dp.scores, u[k, 1])
         i = det.i[k]
         i[:, ORIGIN] = ORIGIN_DUPLICATE
@@ -454,7 +454,7 @@ class FittedGhosts:
         d = s[:, 0:3] - pose[:3, 3]
         loc = d @ pose[:3, :3]
         r = np.hypot(loc[:, 0], loc[:, 1])
-        off = wrap_angle_mod(np.arctan2(loc[:, 1], loc[:, 0]) - self._centre)
+        off = wrap_angle(np.arctan2(loc[:, 1], loc[:, 0]) - self._centre)
         k = np.flatnonzero(shown & (r <= self.sensor.range_max) & (np.abs(off) <= self._half))
         sig = xy_sigma(self.prof, cfg, r[k])
         f = np.empty((k.size, 8))
@@ -462,7 +462,7 @@ class FittedGhosts:
         f[:, Y] = loc[k, 1] + sig[:, 1] * g[k, 2]
         f[:, Z] = loc[k, 2]
         f[:, L:YAW] = s[k, 5:8]
-        f[:, YAW] = wrap_angle_mod(s[k, 8] - math.atan2(pose[1, 0], pose[0, 0]))
+        f[:, YAW] = wrap_angle(s[k, 8] - math.atan2(pose[1, 0], pose[0, 0]))
         lo, hi = (0.0, 1.0) if cfg.ghost_score_band is None else cfg.ghost_score_band
         lv = lo + (hi - lo) * ndtr(s[k, 9])
         for c, gc in enumerate(fb.ghost_classes):

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from sim.frames import ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST
-from sim.geometry import wrap_angle_mod
+from sim.geometry import wrap_angle
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.profiles import LEVELS, DetectorProfile, quantile
 
@@ -115,7 +115,7 @@ class Duplicates:
         f = det.f[k]                                  # fancy index: a copy
         n = self.rng.standard_normal((k.size, 3))
         f[:, X:Z] += cfg.duplicate_offset * n[:, :2]
-        f[:, YAW] = wrap_angle_mod(f[:, YAW] + 0.1 * n[:, 2])
+        f[:, YAW] = wrap_angle(f[:, YAW] + 0.1 * n[:, 2])
         f[:, SCORE] = quantile(self.profile.true_q, level[k] * cfg.duplicate_score_factor)
         i = det.i[k]
         i[:, ORIGIN] = ORIGIN_DUPLICATE

@@ -32,11 +32,12 @@ import numpy as np
 _EPS = 1e-7
 
 
-# sim.geometry.wrap_angle_mod ([-pi, pi)), compiled. Kept in this file on purpose: numba's
+# sim.geometry.wrap_angle ((-pi, pi]), compiled. Kept in this file on purpose: numba's
 # on-disk cache of the kernels below does not notice an edit to a jitted callee in another file
 @numba.njit(cache=True)
 def _wrap(a):
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    w = (a + math.pi) % (2.0 * math.pi) - math.pi
+    return math.pi if w == -math.pi else w
 
 
 @numba.njit(cache=True)

@@ -46,7 +46,7 @@ import numpy as np
 
 from sim.errors import ConfigError, UserError
 from sim.frames import KIND_CODE, TruthFrame
-from sim.geometry import wrap_angle_mod
+from sim.geometry import wrap_angle
 
 SOURCE_VERSION = "2"  # bump when the same settings + seed give other truth (2: velocity with slip)
 
@@ -347,13 +347,13 @@ class HighwaySource:
         return TruthFrame(
             frame=k, t=k * self.dt,
             ids=st[:, 0].astype(np.int64), xyz=xyz, lwh=st[:, 2:5].copy(),
-            yaw=wrap_angle_mod(-heading), velocity=vel, kind=st[:, 1].astype(np.int8),
+            yaw=wrap_angle(-heading), velocity=vel, kind=st[:, 1].astype(np.int8),
             ego_pose=self._ego_pose(),
         )
 
     def _ego_pose(self) -> np.ndarray:
         e = self._ego
-        yaw = wrap_angle_mod(-float(e.heading))
+        yaw = wrap_angle(-float(e.heading))
         c, s = math.cos(yaw), math.sin(yaw)
         T = np.eye(4)
         T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]

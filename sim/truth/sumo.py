@@ -44,7 +44,7 @@ import numpy as np
 
 from sim.errors import ConfigError, UserError
 from sim.frames import KIND_CODE, KINDS, TruthFrame
-from sim.geometry import wrap_angle_mod
+from sim.geometry import wrap_angle
 
 SOURCE_VERSION = "2"  # bump when the same settings + seed give other truth (2: rows by id)
 
@@ -437,7 +437,7 @@ def front_to_centre(front: np.ndarray, angle_deg: np.ndarray, length: np.ndarray
                     height: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """SUMO front bumper (N,3) + angle [deg, clockwise from north] -> box centre (N,3), yaw [rad CCW from +x]."""
     yaw = np.radians(90.0 - angle_deg)
-    yaw = wrap_angle_mod(yaw)
+    yaw = wrap_angle(yaw)
     xyz = front.copy()
     xyz[:, 0] -= 0.5 * length * np.cos(yaw)
     xyz[:, 1] -= 0.5 * length * np.sin(yaw)

@@ -66,10 +66,10 @@ def longest_run(flags) -> tuple[int, int]:
 
 def test_front_to_centre_by_hand():
     front = np.array([[10.0, 0.0, 0.0], [0.0, 10.0, 1.0], [-5.0, 2.0, 0.0]])
-    # SUMO: 90 = east, 0 = north, 270 = west (degrees clockwise from north)
+    # SUMO: 90 = east, 0 = north, 270 = west (degrees clockwise from north); west is π, the testbed wraps to (−π, π]
     xyz, yaw = front_to_centre(front, np.array([90.0, 0.0, 270.0]), np.array([4.0, 6.0, 12.0]),
                                np.array([1.5, 2.0, 3.8]))
-    np.testing.assert_allclose(yaw, [0.0, math.pi / 2, -math.pi], atol=1e-12)
+    np.testing.assert_allclose(yaw, [0.0, math.pi / 2, math.pi], atol=1e-12)
     np.testing.assert_allclose(xyz, [[8.0, 0.0, 0.75], [0.0, 7.0, 2.0], [1.0, 2.0, 1.9]], atol=1e-9)
 
 
