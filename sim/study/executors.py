@@ -98,6 +98,18 @@ def _init_local_worker(ctx: Context, driver_pid: int) -> None:
     driver.release_lock_in_child()
 
 
+def kill_workers(pool) -> None:
+    """Cancel a ProcessPoolExecutor's queued work and SIGKILL its workers (the caller then
+    shuts it down). SIGKILL, not SIGTERM: a worker forked a moment ago may not have replaced
+    the signal handlers it inherited yet and would survive a SIGTERM, and the shutdown would
+    then wait for it forever. (ProcessPoolExecutor has no public terminate: its process table
+    is private.)"""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.kill()
+
+
 def _die_with_parent(driver_pid: int | None = None) -> None:
     """Linux: SIGTERM this worker when the driver dies, however it dies (SIGKILL too), so no
     worker lives on holding the caller's pipes. With `driver_pid`, also exit at once when the
@@ -209,16 +221,9 @@ class LocalExecutor:
     def close(self, interrupted: bool = False) -> None:
         if interrupted:
             # stop now: drop queued chunks and end the workers busy with one (their runs
-            # have no record yet, so a rerun does them again)
-            # (ProcessPoolExecutor has no public terminate: its process table is private)
-            procs = list((getattr(self._pool, "_processes", None) or {}).values())
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            for p in procs:
-                # SIGKILL, not SIGTERM: a worker forked a moment ago may not have replaced
-                # the signal handlers it inherited yet, and would survive a SIGTERM (the
-                # shutdown below then waits for it forever); a killed run has no record
-                # and its temp folder is swept on the next start
-                p.kill()
+            # have no record yet, so a rerun does them again; a killed run's temp folder is
+            # swept on the next start)
+            kill_workers(self._pool)
         self._pool.shutdown(wait=True)
 
 

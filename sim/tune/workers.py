@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 from sim.errors import UserError
-from sim.study.executors import _die_with_parent, default_workers, init_ray
+from sim.study.executors import _die_with_parent, default_workers, init_ray, kill_workers
 
 EXECUTORS = ("local", "ray")
 
@@ -80,11 +80,7 @@ class LocalPool:
 
     def close(self, interrupted: bool = False) -> None:
         if interrupted:
-            # ProcessPoolExecutor has no public terminate: its process table is private
-            procs = list((getattr(self._pool, "_processes", None) or {}).values())
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            for p in procs:
-                p.terminate()
+            kill_workers(self._pool)      # a trial in flight is asked again on the next start
         self._pool.shutdown(wait=True)
         shutil.rmtree(self._scratch, ignore_errors=True)
 
