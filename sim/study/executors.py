@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -166,23 +167,28 @@ def init_ray(workers: int | None, address: str | None) -> bool:
     return True
 
 
-class _held:
-    """Hold SIGINT and SIGTERM while the pool forks. A Ctrl-C that lands inside fork's
-    at-fork handlers was raised there and swallowed ('Exception ignored in _releaseLock'),
-    and the study then ran to its end with exit 0. Here a stop signal only sets a flag
-    (Python runs signal handlers in the main thread, whichever thread the signal reached;
-    blocking it with a signal mask would miss other threads, pyarrow's among them) and is
-    raised through the usual handler once the block ends, in the driver's own code. Forked
-    workers start with this handler and replace it first thing (_init_local_worker)."""
+class held_signals:
+    """Hold SIGINT and SIGTERM while the block runs, then deliver the first that came to the
+    handler it would have reached. Used where a stop must not land: while the pool forks (a
+    Ctrl-C inside fork's at-fork handlers was raised there and swallowed, 'Exception ignored
+    in _releaseLock', and the study then ran to its end with exit 0) and while `robmot tune`
+    writes its Optuna journal (sim.tune.search). A stop signal only sets a flag (Python runs
+    signal handlers in the main thread, whichever thread the signal reached; blocking it with
+    a signal mask would miss other threads, pyarrow's among them) and is raised through the
+    usual handler once the block ends, in the caller's own code. Forked workers start with
+    this handler and replace it first thing (_init_local_worker). Outside the main thread,
+    which never receives signals, it does nothing."""
 
     def __enter__(self):
         self._caught: list[int] = []
-        self._old = {sig: signal.signal(sig, lambda signum, frame: self._caught.append(signum))
-                     for sig in _STOP_SIGNALS}
+        self._old = {}
+        if threading.current_thread() is threading.main_thread():
+            self._old = {sig: signal.signal(sig, lambda signum, frame: self._caught.append(signum))
+                         for sig in _STOP_SIGNALS}
 
     def __exit__(self, *exc):
         for sig, handler in self._old.items():
-            signal.signal(sig, handler)
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
         if self._caught:
             signal.raise_signal(self._caught[0])
         return False
@@ -200,7 +206,7 @@ class LocalExecutor:
 
         self.workers = workers
         method = "fork" if "fork" in mp.get_all_start_methods() else None
-        with _held():
+        with held_signals():
             self._pool = ProcessPoolExecutor(max_workers=workers,
                                              mp_context=mp.get_context(method),
                                              initializer=_init_local_worker,
@@ -209,7 +215,7 @@ class LocalExecutor:
     def imap(self, kind: str, work: list[list]) -> Iterator[list]:
         from concurrent.futures import as_completed
 
-        with _held():         # submit forks the workers
+        with held_signals():         # submit forks the workers
             futures = {self._pool.submit(_local_call, kind, c): c for c in work}
         for fut in as_completed(futures):
             try:

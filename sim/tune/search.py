@@ -20,7 +20,7 @@ file costs SQLAlchemy's second of start-up). Ctrl-C marks the batch in flight FA
 failed trials; a batch killed harder is marked so on the next start) and the next start asks
 that batch again, with the same sampler seed and history: a resumed search asks the trials an
 uninterrupted one would have. Every write to the journal runs with Ctrl-C and SIGTERM held
-until it is done (`_uninterrupted`): an interrupt inside Optuna's journal lock would leave the
+until it is done (`sim.study.executors.held_signals`): an interrupt inside Optuna's journal lock would leave the
 lock file behind (every later write waits out its 30 s grace period) and, in Optuna 5.0's
 `JournalFileOpenLock.release`, turn the KeyboardInterrupt into a FileNotFoundError. The study's user attributes hold the search's settings (space,
 objective, seed, start, data): a start with other settings is refused, one with a larger
@@ -28,13 +28,10 @@ budget continues.
 """
 from __future__ import annotations
 
-import contextlib
 import datetime
 import json
 import math
 import os
-import signal
-import threading
 import time
 import warnings
 from dataclasses import dataclass
@@ -44,6 +41,7 @@ from typing import Callable
 import numpy as np
 
 from sim.errors import UserError
+from sim.study.executors import held_signals
 from sim.tune.space import Space
 
 STUDY_NAME = "robmot-tune"
@@ -117,7 +115,7 @@ def run_search(spec: SearchSpec, make_pool: Callable, db, progress=None) -> Sear
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with _Lock(db), warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        with _uninterrupted():
+        with held_signals():
             study = _open(db, spec)
             for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
                 study.tell(t.number, state=TrialState.FAIL)     # a batch killed in flight
@@ -153,7 +151,7 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
         asked = []
         try:
             for _ in range(k):
-                with _uninterrupted():
+                with held_signals():
                     asked.append(study.ask(dists))
             # the start trial scores the start values themselves (not rounded)
             values = [{f: spec.start[f] for f in spec.space.fields} if t.user_attrs.get("start")
@@ -162,7 +160,7 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
         except BaseException:
             for t in asked:        # asked again on the next start (see the module docstring)
                 try:
-                    with _uninterrupted():
+                    with held_signals():
                         study.tell(t, state=TrialState.FAIL)
                 except Exception:  # noqa: BLE001 - marked on the next start instead
                     pass
@@ -171,7 +169,7 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
             value = r["value"]
             r = {**r, "value": float(value) if value is not None and math.isfinite(value)
                  else _WORST}
-            with _uninterrupted():
+            with held_signals():
                 t.set_user_attr("values", v)
                 t.set_user_attr("record", r)
                 study.tell(t, r["value"])
@@ -182,26 +180,6 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress) -> None:
                 best = trial
             if progress is not None:
                 progress(trial, best, len(done), spec.budget)
-
-
-@contextlib.contextmanager
-def _uninterrupted():
-    """Hold SIGINT and SIGTERM while the block runs (a write to the journal), then deliver
-    the first one that came to the handler it would have reached. Only the main thread
-    receives signals; elsewhere this does nothing."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    held: list[int] = []
-    kinds = (signal.SIGINT, signal.SIGTERM)
-    before = {k: signal.signal(k, lambda signum, frame: held.append(signum)) for k in kinds}
-    try:
-        yield
-    finally:
-        for k, handler in before.items():
-            signal.signal(k, signal.SIG_DFL if handler is None else handler)
-        if held:
-            signal.raise_signal(held[0])       # now, to the handler restored above
 
 
 def _sampler(seed: int, n_done: int):

@@ -273,7 +273,7 @@ def test_ctrl_c_inside_a_journal_write_waits_for_it_and_leaves_no_lock(tmp_path,
     """The race behind an exit 2 seen under load: Ctrl-C while Optuna holds its journal lock.
     Forced here: SIGINT arrives inside the lock's release (before its rename). Unguarded,
     Optuna 5.0 raises FileNotFoundError instead of KeyboardInterrupt and leaves the lock;
-    `_uninterrupted` lets the write finish, then raises the KeyboardInterrupt."""
+    `held_signals` (what run_search wraps its journal writes in) lets the write finish, then raises the KeyboardInterrupt."""
     old = signal.signal(signal.SIGINT, signal.default_int_handler)   # as in a foreground shell
     try:
         _journal_write_interrupted(tmp_path, monkeypatch)
@@ -286,7 +286,7 @@ def _journal_write_interrupted(tmp_path, monkeypatch):
     import optuna.storages.journal._file as journal_file
     from optuna.storages.journal import JournalFileBackend
 
-    from sim.tune.search import _uninterrupted
+    from sim.study.executors import held_signals
 
     db = tmp_path / "s.optuna.journal"
     storage = optuna.storages.JournalStorage(JournalFileBackend(str(db)))
@@ -305,7 +305,7 @@ def _journal_write_interrupted(tmp_path, monkeypatch):
     Path(str(db) + journal_file.LOCK_FILE_SUFFIX).unlink()    # the lock it left behind
     monkeypatch.setattr(journal_file.os, "rename", rename_after_ctrl_c)
     with pytest.raises(KeyboardInterrupt):
-        with _uninterrupted():
+        with held_signals():
             study.enqueue_trial({})
     monkeypatch.setattr(journal_file.os, "rename", real_rename)
     assert not Path(str(db) + journal_file.LOCK_FILE_SUFFIX).exists()
@@ -313,10 +313,10 @@ def _journal_write_interrupted(tmp_path, monkeypatch):
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
-def test_uninterrupted_without_a_signal_changes_nothing():
-    from sim.tune.search import _uninterrupted
+def test_held_signals_without_a_signal_changes_nothing():
+    from sim.study.executors import held_signals
 
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
-    with _uninterrupted():
+    with held_signals():
         x = 1
     assert x == 1 and (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
