@@ -114,6 +114,11 @@ def summary(prof, seconds: float, out) -> str:
         f"tram {d.kinds['bus']:.2f}; persistence {_pers(d.persistence)}",
         f"  D_t {loc.dt_var_x:.4f} / {loc.dt_var_y:.4f} m² (x / y; a + b r²: "
         f"{loc.var_x_m2:.4f} + {loc.var_x_r2:.2e} r², {loc.var_y_m2:.4f} + {loc.var_y_r2:.2e} r²)",
+        f"  error scale {loc.error_scale:.3f}" + (
+            " (by range of the label box: " + ", ".join(
+                f"{lo:g}+ m {s:.2f}" for lo, s in zip(loc.error_scale_range_edges_m,
+                                                      loc.error_scale_by_range)) + ")"
+            if loc.error_scale_by_range else ""),
         f"  false boxes a frame: clutter {fb.clutter_per_frame:.2f}, ghost runs born "
         f"{fb.ghost_births_per_frame:.2f} (longest class: mean length "
         f"{_mean_length(fb.ghost_classes[-1]):.0f} frames), in DontCare "

@@ -14,7 +14,9 @@ pairs within `gate` metres. Then every detection is one of
                 evaluation; counted, not simulated)
     false       the rest: linked frame to frame into runs (Hungarian on BEV distance from the
                 run's last box, within `link_gate` metres, up to `max_gap` frames missing);
-                one-box runs are clutter, longer runs ghosts
+                one-box runs are clutter, longer runs ghosts; when the profile has a
+                head_start section, runs that lead into a Car label track's first box
+                (`head_start_runs`) are left out: the head start draws them
 
 and every label box of those classes is detected (it has a match) or not. The label boxes'
 range, visible fraction and crop position come from the testbed's own geometry — the truth as
@@ -536,44 +538,182 @@ def fit_localisation(obs: Observations, level: np.ndarray) -> Localisation:
         tables[ch] = tuple(rows)
     ns[flip, 6] = np.nan
     corr = np.corrcoef(ns[~flip].T)
-    scale = _error_scale(obs, d, lab, tables, corr, si, vi, (ax, bx, ay, by), flip)
     seq, frame, ident = obs.l_seq[lab], obs.l_frame[lab], obs.l_id[lab]
     pers = {name: fit_persistence([ns[:, k] for k in ks], seq, frame, ident)
             for name, ks in (("xy", (0, 1)), ("z", (2,)), ("size", (3, 4, 5)), ("yaw", (6,)))}
+    kappa, pers_v, vol_fit = fit_volatility(ns, seq, frame, ident,
+                                            [pers[g] for g in CHANNEL_GROUPS], corr)
+    scale = _error_scale(obs, d, lab, tables, corr, si, vi, (ax, bx, ay, by), flip,
+                         kappa=kappa)
     summary = {"bias_x_m": float(bias[0]), "bias_y_m": float(bias[1]),
                "bias_z_m": float(dz.mean()), "sigma_z_m": float(dz.std()),
                "size_bias": [float(x) for x in rel.mean(axis=0)],
                "size_sigma": [float(x) for x in rel.std(axis=0)],
                "yaw_sigma_rad": float(np.sqrt(np.mean(dy[~flip] ** 2))),
                "robust_sigma_x_m": float(_robust_sd(res_xy[:, 0])),
-               "robust_sigma_y_m": float(_robust_sd(res_xy[:, 1]))}
+               "robust_sigma_y_m": float(_robust_sd(res_xy[:, 1])),
+               "error_scale_boxes": list(scale["n"]),
+               "mean_iou_real_by_range": list(scale["real_iou"]),
+               "mean_iou_drawn_by_range": list(scale["drawn_iou"]),
+               **vol_fit}
     return Localisation(
         var_x_m2=ax, var_x_r2=bx, var_y_m2=ay, var_y_r2=by,
         dt_var_x=float(sq[:, 0].mean()), dt_var_y=float(sq[:, 1].mean()),
         level_edges=ERROR_LEVEL_EDGES, visible_edges=ERROR_VISIBLE_EDGES, tables=tables,
-        n=counts, yaw_flip_prob=float(flip.mean()), error_scale=scale,
+        n=counts, yaw_flip_prob=float(flip.mean()), error_scale=scale["pooled"],
+        error_scale_range_edges_m=scale["edges"] if scale["by_range"] else (),
+        error_scale_by_range=scale["by_range"],
         correlation=tuple(tuple(round(float(x), 4) for x in row) for row in corr),
         persistence_xy=pers["xy"], persistence_z=pers["z"], persistence_size=pers["size"],
-        persistence_yaw=pers["yaw"], summary=summary)
+        persistence_yaw=pers["yaw"], summary=summary, volatility=kappa,
+        persistence_volatility=pers_v)
 
 
-def _error_scale(obs, d, lab, tables, corr, si, vi, var, flip, n_draws: int = 2) -> float:
-    """The factor on the tables' errors at which boxes drawn from them meet the labels' 2D boxes
-    as the real detections do (mean IoU over the true positives KITTI's evaluation counts).
+CHANNEL_GROUPS = ("xy", "xy", "z", "size", "size", "size", "yaw")   # persistence per channel
+VOL_LAGS = (1, 2, 5, 10, 20)     # [frames] lags of the magnitudes' autocorrelation
+VOL_DRAWS = 10000
+
+
+def _magnitude_moments(ns, pairs_of) -> np.ndarray:
+    """The moments `fit_volatility` matches: corr(|n_t|, |n_t+lag|) per channel and lag
+    (pairs_of(channel, lag) -> index pairs), then the lag-0 correlations of the channels'
+    magnitudes (upper triangle)."""
+    k = ns.shape[1]
+    out = []
+    for lag in VOL_LAGS:
+        for c in range(k):
+            i, j = pairs_of(c, lag)
+            out.append(np.corrcoef(np.abs(ns[i, c]), np.abs(ns[j, c]))[0, 1] if i.size >= 10
+                       else np.nan)
+    ok = np.all(np.isfinite(ns), axis=1)
+    m = np.corrcoef(np.abs(ns[ok]).T)
+    out += list(m[np.triu_indices(k, 1)])
+    return np.asarray(out)
+
+
+def fit_volatility(ns, seq, frame, ident, persistence, corr):
+    """(κ, persistence of v, summary) of Localisation.volatility: the real errors' normal
+    scores (within their class tables) are more alike in size from frame to frame, and across
+    channels, than the signed copula gives (CasA: |x| lag-1 correlation 0.58 where a Gaussian
+    of its signed 0.74 gives about 0.50; |yaw| 0.52 for a signed 0.52). The model's moments —
+    corr(|n_t|, |n_t+lag|) per channel at VOL_LAGS and the lag-0 correlations of the channels'
+    magnitudes, n the normal score Φ⁻¹(volatile_cdf(exp(κ v) e, κ)) clipped as the data's —
+    are drawn (common random numbers, the channels' own persistence and copula) and matched to
+    the data's by least squares over κ and v's AR(1) ρ."""
+    from scipy.optimize import minimize
+
+    from sim.sensor.fitted import volatile_cdf
+
+    def pairs_of(c, lag):
+        return _consecutive(seq, frame, ident, np.isfinite(ns[:, c]), lag)
+
+    real = _magnitude_moments(ns, pairs_of)
+    ok = np.isfinite(real)
+    k = ns.shape[1]
+    rng = np.random.default_rng(0)
+    chol = np.linalg.cholesky(np.asarray(corr, float))
+    z0 = rng.standard_normal((VOL_DRAWS, k)) @ chol.T
+    zn = rng.standard_normal((VOL_DRAWS, k)) @ chol.T
+    v0, vn = rng.standard_normal(VOL_DRAWS), rng.standard_normal(VOL_DRAWS)
+    acf = np.array([[p.acf(lag) for p in persistence] for lag in VOL_LAGS])   # (lags, k)
+    clip = float(ndtri(0.995))
+
+    def model(th) -> np.ndarray:
+        kappa, rho = float(th[0]), float(th[1])
+
+        def score(z, v):
+            return np.clip(ndtri(np.clip(volatile_cdf(np.exp(kappa * v)[:, None] * z, kappa),
+                                         1e-12, 1 - 1e-12)), -clip, clip)
+        n0 = score(z0, v0)
+        out = []
+        for li, lag in enumerate(VOL_LAGS):
+            a = acf[li][None, :]
+            z1 = a * z0 + np.sqrt(1 - a * a) * zn
+            r = rho ** lag
+            n1 = score(z1, r * v0 + math.sqrt(1 - r * r) * vn)
+            for c in range(k):
+                out.append(np.corrcoef(np.abs(n0[:, c]), np.abs(n1[:, c]))[0, 1])
+        m = np.corrcoef(np.abs(n0).T)
+        return np.asarray(out + list(m[np.triu_indices(k, 1)]))
+
+    def loss(th) -> float:
+        if not (0.0 <= th[0] <= 1.5 and 0.0 <= th[1] <= 0.999):
+            return 1e9
+        return float(np.sum((model(th) - real)[ok] ** 2))
+
+    grid = [(kk, rr) for kk in (0.05, 0.25, 0.5) for rr in (0.9, 0.99)]
+    start = min(grid, key=loss)
+    best = minimize(loss, np.asarray(start, float), method="Nelder-Mead",
+                    options={"xatol": 5e-3, "fatol": 1e-6, "maxiter": 40})
+    kappa, rho = (round(float(x), 4) for x in best.x)
+    if kappa < 0.02:
+        kappa = 0.0
+    fitted = model((kappa, rho))
+    nl = len(VOL_LAGS) * k
+    summary = {"magnitude_lag1_real": [round(float(x), 3) for x in real[:k]],
+               "magnitude_lag1_drawn": [round(float(x), 3) for x in fitted[:k]],
+               "magnitude_cross_mean_real": round(float(np.nanmean(real[nl:])), 3),
+               "magnitude_cross_mean_drawn": round(float(np.mean(fitted[nl:])), 3)}
+    return kappa, Persistence(weight_slow=1.0, rho_slow=rho, rho_fast=0.0) if kappa else STILL, \
+        summary
+
+
+def _iou_at(obs, ll, err, var, calib, size, scale) -> np.ndarray:
+    """(n_draws, len(ll)) 2D IoU with the labels' own boxes of the label boxes `ll` moved by
+    the drawn errors `err` (n_draws, len(ll), 7) times `scale` (a number or one per box)."""
+    from sim.replay import image_boxes
+
+    scale = np.broadcast_to(np.asarray(scale, float), (ll.size,))
+    r = obs.l_r[ll]
+    ax, bx, ay, by = var
+    side = np.where(obs.l_xyz[ll, 1] >= 0, 1.0, -1.0)
+    out = np.empty(err.shape[:2])
+    for n in range(err.shape[0]):
+        e = err[n] * scale[:, None]
+        xyz = obs.l_xyz[ll].copy()
+        xyz[:, 0] += np.sqrt(ax + bx * r * r) * e[:, 0]
+        xyz[:, 1] += side * np.sqrt(ay + by * r * r) * e[:, 1]
+        xyz[:, 2] += e[:, 2]
+        lwh = obs.l_lwh[ll] * np.maximum(1 + e[:, 3:6], 0.05)
+        yaw = obs.l_yaw[ll] + side * e[:, 6]
+        box = np.zeros((ll.size, 4))
+        for s in calib:
+            m = obs.l_seq[ll] == s
+            box[m] = image_boxes(xyz[m], lwh[m], yaw[m], calib[s], size[s])
+        out[n] = _iou_rows(box, obs.l_box2d[ll])
+    return out
+
+
+ERROR_SCALE_RANGE_EDGES = (0.0, 20.0, 40.0, 60.0)   # [m] lower edges: error_scale by range
+ERROR_SCALE_MIN = 100                               # boxes for a bin's own scale
+ERROR_SCALE_BOUNDS = (0.2, 3.0)
+
+
+def _error_scale(obs, d, lab, tables, corr, si, vi, var, flip, n_draws: int = 2,
+                 edges=ERROR_SCALE_RANGE_EDGES, kappa: float = 0.0) -> dict:
+    """The factor on the tables' errors at which boxes drawn from them meet the labels' 2D
+    boxes as the real detections do (mean IoU over the true positives KITTI's evaluation
+    counts; the mean IoU is the integral of the share of boxes above each IoU threshold):
+    `pooled` over all of them, and `by_range` per range bin of `edges` (of the label box; a bin
+    with fewer than ERROR_SCALE_MIN boxes takes the pooled one), with each bin's box count `n`,
+    real mean IoU and drawn mean IoU at its scale.
 
     The residuals are detection − label: they hold the label's own error too, which a replay
     (truth = the labels) would count twice — once in its truth, once in the drawn error —
     while the label's 2D box, drawn in the image, is nearer the car than its 3D box's
-    projection. Matching the real IoU against it takes the second count out."""
+    projection. Matching the real IoU against it takes the second count out. Per range bin,
+    because a real detector's box sits better on a near car's image and worse on a far one's
+    than the tables' range model (σ(r) for x and y, none for the rest) gives."""
     from scipy.optimize import brentq
 
     from sim.io.kitti import read_calib
-    from sim.replay import image_boxes
     from sim.truth.kitti import image_size
 
     ok = (obs.l_trunc[lab] == 0) & (obs.l_occ[lab] <= 2) & (obs.d_score[d] > 0) & ~flip
+    nb = len(edges)
     if ok.sum() < 50:
-        return 1.0
+        return {"pooled": 1.0, "by_range": (), "edges": tuple(edges), "n": (),
+                "real_iou": (), "drawn_iou": ()}
     dd, ll = d[ok], lab[ok]
     calib, size = {}, {}
     for s in np.unique(obs.l_seq[ll]):
@@ -582,40 +722,47 @@ def _error_scale(obs, d, lab, tables, corr, si, vi, var, flip, n_draws: int = 2)
     real = _iou_rows(obs.d_box2d[dd], obs.l_box2d[ll])
     chol = np.linalg.cholesky(corr)
     rng = np.random.default_rng(0)
-    u = ndtr(rng.standard_normal((n_draws, ok.sum(), 7)) @ chol.T)
+    e = rng.standard_normal((n_draws, ok.sum(), 7)) @ chol.T
+    if kappa > 0:       # the latents' shared per-object scale (Localisation.volatility)
+        from sim.sensor.fitted import volatile_cdf
+
+        v = rng.standard_normal((n_draws, ok.sum(), 1))
+        u = volatile_cdf(np.exp(kappa * v) * e, kappa)
+    else:
+        u = ndtr(e)
     err = np.empty_like(u)
     for i in range(len(ERROR_LEVEL_EDGES)):
         for j in range(len(ERROR_VISIBLE_EDGES)):
             m = (si[ok] == i) & (vi[ok] == j)
             for k, ch in enumerate(ERROR_CHANNELS):
                 err[:, m, k] = np.interp(u[:, m, k], _LEV, tables[ch][i][j])
-    r = obs.l_r[ll]
-    ax, bx, ay, by = var
-    side = np.where(obs.l_xyz[ll, 1] >= 0, 1.0, -1.0)
+    b = np.clip(np.searchsorted(np.asarray(edges), obs.l_r[ll], side="right") - 1, 0, nb - 1)
+    lo, hi = ERROR_SCALE_BOUNDS
 
-    def mean_iou(scale: float) -> float:
-        out = []
-        for n in range(n_draws):
-            xyz = obs.l_xyz[ll].copy()
-            xyz[:, 0] += scale * np.sqrt(ax + bx * r * r) * err[n, :, 0]
-            xyz[:, 1] += scale * side * np.sqrt(ay + by * r * r) * err[n, :, 1]
-            xyz[:, 2] += scale * err[n, :, 2]
-            lwh = obs.l_lwh[ll] * np.maximum(1 + scale * err[n, :, 3:6], 0.05)
-            yaw = obs.l_yaw[ll] + scale * side * err[n, :, 6]
-            box = np.zeros((ll.size, 4))
-            for s in calib:
-                m = obs.l_seq[ll] == s
-                box[m] = image_boxes(xyz[m], lwh[m], yaw[m], calib[s], size[s])
-            out.append(_iou_rows(box, obs.l_box2d[ll]).mean())
-        return float(np.mean(out))
+    def solve(m) -> float:
+        target = float(real[m].mean())
 
-    target = float(real.mean())
-    lo, hi = 0.2, 1.5
-    if mean_iou(lo) <= target:
-        return lo
-    if mean_iou(hi) >= target:
-        return hi
-    return round(float(brentq(lambda x: mean_iou(x) - target, lo, hi, xtol=1e-3)), 4)
+        def gap(x):
+            return float(_iou_at(obs, ll[m], err[:, m], var, calib, size, x).mean()) - target
+        if gap(lo) <= 0:
+            return lo
+        if gap(hi) >= 0:
+            return hi
+        return round(float(brentq(gap, lo, hi, xtol=1e-3)), 4)
+
+    pooled = solve(np.ones(ll.size, bool))
+    scales, n = [], []
+    for k in range(nb):
+        m = b == k
+        n.append(int(m.sum()))
+        scales.append(solve(m) if m.sum() >= ERROR_SCALE_MIN else pooled)
+    drawn = _iou_at(obs, ll, err, var, calib, size, np.asarray(scales)[b]).mean(axis=0)
+    return {"pooled": pooled, "by_range": tuple(scales), "edges": tuple(float(e) for e in edges),
+            "n": tuple(n),
+            "real_iou": tuple(round(float(real[b == k].mean()), 4) if n[k] else 0.0
+                              for k in range(nb)),
+            "drawn_iou": tuple(round(float(drawn[b == k].mean()), 4) if n[k] else 0.0
+                               for k in range(nb))}
 
 
 def _calib_file(seq: int) -> Path:
@@ -765,10 +912,68 @@ def _place(idx, obs: Observations) -> Place:
                  z_mean_m=float(obs.d_xyz[idx, 2].mean()), z_sd_m=float(obs.d_xyz[idx, 2].std()))
 
 
-def fit_false_boxes(obs: Observations, link_gate: float, max_gap: int):
+def head_start_runs(obs: Observations, fb: np.ndarray, run: np.ndarray, link_gate: float,
+                    max_gap: int) -> np.ndarray:
+    """Per false run (ids of `run`, the runs of the false boxes `fb`): it is the head start of
+    a Car label track — its last box at most max_gap + 1 frames before the first frame f0 > 0
+    of the track's label, and, moved on at the run's last displacement per frame, within
+    `link_gate` [m] of the label's first box. Such boxes are the real car seen before KITTI
+    labels it: a replay draws them from the car itself (the profile's head_start), so they are
+    no false boxes of the profile. Each label start takes its nearest candidate run."""
+    n_runs = int(run.max()) + 1 if run.size else 0
+    out = np.zeros(n_runs, bool)
+    if not n_runs:
+        return out
+    car = np.flatnonzero(obs.l_kind == "Car")
+    key = obs.l_seq[car].astype(np.int64) * (1 << 32) + obs.l_id[car].astype(np.int64)
+    order = np.lexsort((obs.l_frame[car], key))
+    k_o = key[order]
+    first = car[order[np.r_[True, k_o[1:] != k_o[:-1]]]]
+    first = first[obs.l_frame[first] > 0]
+    # each run's last box and its last displacement per frame
+    o = np.lexsort((obs.d_frame[fb], run))
+    r_o, i_o = run[o], fb[o]
+    end = np.flatnonzero(np.r_[r_o[1:] != r_o[:-1], True])
+    last = i_o[end]
+    prev_ok = (end > 0) & (np.r_[-1, r_o][end] == r_o[end])
+    prev = np.where(prev_ok, i_o[np.maximum(end - 1, 0)], last)
+    dt = np.maximum(obs.d_frame[last] - obs.d_frame[prev], 1)
+    vel = (obs.d_xyz[last, :2] - obs.d_xyz[prev, :2]) / dt[:, None]
+    rid = r_o[end]
+    by_seq: dict = {}
+    for j, i in enumerate(last):
+        by_seq.setdefault(int(obs.d_seq[i]), []).append(j)
+    for li in first:
+        cand = by_seq.get(int(obs.l_seq[li]))
+        if not cand:
+            continue
+        cand = np.asarray(cand)
+        gap = obs.l_frame[li] - obs.d_frame[last[cand]]
+        ok = (gap >= 1) & (gap <= max_gap + 1) & ~out[rid[cand]]
+        if not ok.any():
+            continue
+        c = cand[ok]
+        pred = obs.d_xyz[last[c], :2] + vel[c] * gap[ok][:, None]
+        dist = np.linalg.norm(pred - obs.l_xy[li], axis=1)
+        if dist.min() <= link_gate:
+            out[rid[c[np.argmin(dist)]]] = True
+    return out
+
+
+def fit_false_boxes(obs: Observations, link_gate: float, max_gap: int,
+                    exclude_head_start: bool = False):
+    """The false_boxes section; with `exclude_head_start`, the runs `head_start_runs` finds
+    are left out of every statistic (the profile's head_start draws them)."""
     fb = np.flatnonzero(obs.d_class == FALSE)
     nf = max(obs.frames, 1)
     run = link_runs(obs.d_seq[fb], obs.d_frame[fb], obs.d_xyz[fb, :2], link_gate, max_gap)
+    n_head_runs = n_head_boxes = 0
+    if exclude_head_start and run.size:
+        head = head_start_runs(obs, fb, run, link_gate, max_gap)
+        keep = ~head[run]
+        n_head_runs, n_head_boxes = int(head.sum()), int((~keep).sum())
+        fb, run = fb[keep], run[keep]
+        run = np.unique(run, return_inverse=True)[1].astype(np.int64)
     n_runs = int(run.max()) + 1 if run.size else 0
     first = np.full(n_runs, np.iinfo(np.int64).max)
     last = np.full(n_runs, -1)
@@ -830,7 +1035,8 @@ def fit_false_boxes(obs: Observations, link_gate: float, max_gap: int):
         ghost_persistence=rho_g,
         dontcare_per_frame=float((obs.d_class == DONTCARE).sum() / nf))
     return out, {"runs": n_runs, "ghost_runs": int(g_runs.size), "false_boxes": int(fb.size),
-                 "run_length": length, "run_count": count}
+                 "run_length": length, "run_count": count, "head_start_runs": n_head_runs,
+                 "head_start_boxes": n_head_boxes}
 
 
 def fit_duplicates(obs: Observations) -> Duplicates:
@@ -887,7 +1093,6 @@ def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-v
                         persistence=fit_persistence([zs], obs.l_seq[lab], obs.l_frame[lab],
                                                     obs.l_id[lab]),
                         pairs=n_true)
-    false_boxes, runs = fit_false_boxes(obs, link_gate, max_gap)
     head_start = None
     preset = name or Path(det_dir).name
     if head_start_preset is not False:
@@ -897,6 +1102,8 @@ def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-v
         if preset in PRESETS:     # a detector the tracker has a preset for (casa, pointrcnn..)
             head_start = fit_head_start(*head_start_of(det_dir, seqs, labels_dir, calib_dir,
                                                        preset), preset)
+    false_boxes, runs = fit_false_boxes(obs, link_gate, max_gap,
+                                        exclude_head_start=head_start is not None)
     counts = {c: int((obs.d_class == k).sum()) for c, k in
               (("true", TRUE), ("other_vehicle", OTHER), ("duplicate", DUPLICATE),
                ("dontcare", DONTCARE), ("false", FALSE))}
@@ -909,7 +1116,10 @@ def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-v
         "detections_by_class": counts, "match_gate_m": gate,
         "truth_classes": list(VEHICLE_TYPES),
         "geometry": "sim.truth.kitti + sensor view: source, occlusion: height, 1440 bins",
-        "false_runs": {"runs": runs["runs"], "ghost_runs": runs["ghost_runs"]}}
+        "false_runs": {"runs": runs["runs"], "ghost_runs": runs["ghost_runs"],
+                       **({"head_start_runs_left_out": runs["head_start_runs"],
+                           "head_start_boxes_left_out": runs["head_start_boxes"]}
+                          if head_start is not None else {})}}
     prof = FittedProfile(name=name or Path(det_dir).name, source=source, detection=detection,
                          true_scores=scores, localisation=fit_localisation(obs, ndtr(zs)),
                          false_boxes=false_boxes, duplicates=fit_duplicates(obs),

@@ -211,12 +211,14 @@ def _why(results) -> list[str]:
         largest.setdefault(max(d, key=lambda m: abs(d[m])), []).append(n)
     loc_smallest = all(abs(d["LocA"]) <= min(abs(d["DetA"]), abs(d["AssA"])) for d in parts)
     out = [
-        f"- **Localisation** (LocA {min(loca):+.2f} to {max(loca):+.2f} points, sim − real): "
-        "the replayed boxes sit a little worse on the image than the real ones. The profile "
-        "draws each error channel (x, y, z, l, w, h, yaw) from heavy-tailed tables chosen by "
-        "how low the box's score is for its range and visibility and how visible it is, "
-        "coupled by a Gaussian copula; a real detector's error also depends on which faces of "
-        "the car its LiDAR sees, which no per-class table holds. LocA itself is "
+        f"- **Localisation** (LocA {min(loca):+.2f} to {max(loca):+.2f} points, sim − real). "
+        "The profile draws each error channel (x, y, z, l, w, h, yaw) from heavy-tailed tables "
+        "chosen by how low the box's score is for its range and visibility and how visible it "
+        "is, coupled by a Gaussian copula, with a per-object scale the channels share (a car "
+        "placed badly stays placed badly) and a factor per range bin fitted so the drawn boxes "
+        "meet the labels' 2D boxes with the real boxes' mean IoU; a real detector's error also "
+        "depends on which faces of the car its LiDAR sees, which no per-class table holds. "
+        "LocA itself is "
         + ("the smallest" if loc_smallest else "only one") +
         " part of the HOTA gap of `robmot` (sim − real DetA / AssA / LocA: " +
         ", ".join(f"{n} {d['DetA']:+.2f} / {d['AssA']:+.2f} / {d['LocA']:+.2f}"
@@ -249,9 +251,9 @@ def _why(results) -> list[str]:
         "bring them back in number, but where such objects stand and how a tracker keeps them "
         "depends on the scene, not on a histogram." + (
             " With a head start, a replayed car's boxes before its label are false boxes for "
-            "the evaluation and the detector statistics, as the real detector's are; but the "
-            "profile's ghost classes were fitted with the real head-start boxes among the false "
-            "runs, so the replay draws such boxes twice (as ghosts and as the head start)."
+            "the evaluation and the detector statistics, as the real detector's are; the "
+            "profile's ghost classes were fitted without the real runs that lead into a label "
+            "track's first box (the head start draws those), so they are not drawn twice."
             if any(e.get("head_start") for _, e in det_items) else "")]
     return out
 

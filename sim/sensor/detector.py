@@ -34,7 +34,7 @@ from sim.frames import KIND_CODE, N_VEHICLE_KINDS, ORIGIN_CLUTTER, ORIGIN_DUPLIC
     ORIGIN_GHOST, ORIGIN_TRUE
 from sim.geometry import wrap_angle
 from sim.sensor.config import NoiseConfig, SensorConfig
-from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place
+from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
 from sim.sensor.noise import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Y, Z, Boxes
 from sim.sensor.profiles import quantile
 
@@ -133,6 +133,7 @@ class FittedDetector:
         self.jitter_latent = Latents([loc.persistence_xy] * 2 + [loc.persistence_z]
                                      + [loc.persistence_size] * 3 + [loc.persistence_yaw],
                                      loc.correlation)
+        self.vol_latent = Latents([loc.persistence_volatility])
         self.ghosts = FittedGhosts(sensor, noise, profile, rngs["ghost"])
         self.clutter = FittedClutter(sensor, noise, profile, rngs["clutter"])
 
@@ -198,7 +199,11 @@ class FittedDetector:
         e = self.jitter_latent.step(ids, frame, rng.standard_normal((n, 14)))
         flip = rng.random(n) < (loc.yaw_flip_prob if cfg.yaw_flip_prob is None
                                 else cfg.yaw_flip_prob)
-        u = ndtr(e)
+        if loc.volatility > 0:          # a per-object scale shared by the seven latents
+            v = self.vol_latent.step(ids, frame, self.rng["volatility"].standard_normal((n, 2)))
+            u = volatile_cdf(np.exp(loc.volatility * v[:, :1]) * e[:, :7], loc.volatility)
+        else:
+            u = ndtr(e[:, :7])
         si = np.clip(np.searchsorted(loc.level_edges, level, side="right") - 1, 0,
                      len(loc.level_edges) - 1)
         vi = np.clip(np.searchsorted(loc.visible_edges, vis, side="right") - 1, 0,
@@ -211,7 +216,7 @@ class FittedDetector:
                     for k, ch in enumerate(ERROR_CHANNELS):
                         err[m, k] = quantile(loc.tables[ch][i][j], u[m, k])
         side = np.where(f[:, Y] >= 0, 1.0, -1.0)    # y and yaw errors are away from x
-        err *= loc.error_scale                      # the labels' own error, not twice
+        err *= loc.scale_at(r)[:, None]             # the labels' own error, not twice
         err[:, 1] *= side
         err[:, 6] *= side
         out = f.copy()

@@ -66,6 +66,27 @@ class Persistence:
 
 STILL = Persistence(0.0, 0.0, 0.0)   # independent from frame to frame
 
+_GH = np.polynomial.hermite_e.hermegauss(48)          # nodes and weights for N(0, 1)
+_GH_W = _GH[1] / _GH[1].sum()
+_VOL_GRID = np.linspace(-40.0, 40.0, 8001)
+_VOL_CDF: dict = {}
+
+
+def volatile_cdf(x, kappa: float) -> np.ndarray:
+    """F(x) = E_v[Φ(x·exp(−κ v))], v ~ N(0, 1): the CDF of exp(κ v)·e for independent standard
+    normals v and e (tabulated per κ, interpolated; κ = 0 is Φ)."""
+    from scipy.special import ndtr
+
+    x = np.asarray(x, float)
+    if kappa <= 0:
+        return ndtr(x)
+    k = round(float(kappa), 6)
+    if k not in _VOL_CDF:
+        if len(_VOL_CDF) > 64:
+            _VOL_CDF.clear()
+        _VOL_CDF[k] = ndtr(_VOL_GRID[:, None] * np.exp(-k * _GH[0])[None, :]) @ _GH_W
+    return np.interp(x, _VOL_GRID, _VOL_CDF[k])
+
 
 @dataclass(frozen=True)
 class Detection:
@@ -142,6 +163,27 @@ class Localisation:
     persistence_size: Persistence
     persistence_yaw: Persistence
     summary: dict               # means and spreads, for reading (the tables are what is used)
+    error_scale_range_edges_m: tuple = ()   # lower edges [m] of the range bins of
+    error_scale_by_range: tuple = ()        # error_scale per bin, in place of the pooled one
+                                # (fitted as error_scale is, per range bin of the label box: a
+                                # real detector's box sits better on a near car's image and
+                                # worse on a far one's than the tables' range model gives);
+                                # empty: error_scale at every range
+    volatility: float = 0.0     # κ >= 0: the seven latents share a per-object scale
+                                # exp(κ·v), v a persistent latent normal, and enter the tables
+                                # at volatile_cdf(exp(κ v)·e, κ) (still uniform: the tables
+                                # stay exact): a car the detector places badly it keeps placing
+                                # badly, in every channel (0: Φ(e), the profiles before)
+    persistence_volatility: Persistence = STILL   # of v
+
+    def scale_at(self, r) -> np.ndarray:
+        """The factor on the drawn errors of boxes at range r [m] (an array)."""
+        r = np.asarray(r, float)
+        if not self.error_scale_by_range:
+            return np.full(r.shape, self.error_scale)
+        k = np.clip(np.searchsorted(self.error_scale_range_edges_m, r, side="right") - 1, 0,
+                    len(self.error_scale_by_range) - 1)
+        return np.asarray(self.error_scale_by_range, float)[k]
 
 
 @dataclass(frozen=True)
@@ -252,6 +294,12 @@ class FittedProfile:
         for key in ("score_coupling", "score_from_margin"):
             if not d["detection"][key]:
                 d["detection"].pop(key)              # files without it read as 0
+        if not d["localisation"]["volatility"]:
+            for key in ("volatility", "persistence_volatility"):
+                d["localisation"].pop(key)           # files without it: κ = 0
+        if not d["localisation"]["error_scale_by_range"]:
+            for key in ("error_scale_range_edges_m", "error_scale_by_range"):
+                d["localisation"].pop(key)           # files without it: error_scale
         if d["head_start"] is None:
             d.pop("head_start")                          # files without it: no head start
         return {"format": FORMAT, **_plain(d)}
@@ -484,6 +532,22 @@ def _type_name(v) -> str:
     return f"{len(v)} entries" if isinstance(v, list) else type(v).__name__
 
 
+def _scale_by_range(f) -> dict:
+    """The optional error_scale_range_edges_m / error_scale_by_range pair, checked."""
+    has = [f.has(k) for k in ("error_scale_range_edges_m", "error_scale_by_range")]
+    if not any(has):
+        return {}
+    if not all(has):
+        missing = "error_scale_by_range" if has[0] else "error_scale_range_edges_m"
+        raise f.error(missing, "both error_scale_range_edges_m and error_scale_by_range, "
+                      "or neither")
+    edges = _table(f, "error_scale_range_edges_m", lo=0.0, increasing=True)
+    if edges[0] != 0.0:
+        raise f.error("error_scale_range_edges_m", "lower edges starting at 0")
+    scales = _table(f, "error_scale_by_range", len(edges), lo=0.0, hi=5.0, positive=True)
+    return {"error_scale_range_edges_m": edges, "error_scale_by_range": scales}
+
+
 def _localisation(f) -> Localisation:
     nn = dict(lo=0.0)
     ledges = _table(f, "level_edges", lo=0.0, hi=1.0, increasing=True)
@@ -520,12 +584,16 @@ def _localisation(f) -> Localisation:
         dt_var_x=f.number("dt_var_x", **nn), dt_var_y=f.number("dt_var_y", **nn),
         level_edges=ledges, visible_edges=vedges, tables=out, n=n,
         yaw_flip_prob=_prob(f, "yaw_flip_prob"),
-        error_scale=f.number("error_scale", gt=0, hi=2),
+        error_scale=f.number("error_scale", gt=0, hi=5),
+        **_scale_by_range(f),
         correlation=tuple(tuple(float(x) for x in r) for r in corr),
         persistence_xy=_persistence(f, "persistence_xy"),
         persistence_z=_persistence(f, "persistence_z"),
         persistence_size=_persistence(f, "persistence_size"),
         persistence_yaw=_persistence(f, "persistence_yaw"),
+        volatility=f.number("volatility", 0.0, lo=0.0, hi=3.0),
+        persistence_volatility=_persistence(f, "persistence_volatility")
+        if f.has("persistence_volatility") else STILL,
         summary=f.mapping("summary", {}))
 
 

@@ -27,7 +27,8 @@ from sim.sensor.profiles import get_profile
 from sim.sensor.scores import detection_probability, true_scores
 from sim.sensor.visibility import polygon_segments, sensor_frame_visibility
 
-STAGES = ("detect", "score", "jitter", "duplicate", "ghost", "clutter")
+STAGES = ("detect", "score", "jitter", "duplicate", "ghost", "clutter", "volatility")
+# (a new stage goes last: SeedSequence.spawn keeps the earlier stages' streams as they were)
 
 
 class SensorModel:

@@ -60,7 +60,7 @@ def xy_sigma(profile, cfg: NoiseConfig, r: np.ndarray) -> np.ndarray:
     if isinstance(profile, FittedProfile):
         from sim.sensor.detector import xy_sigma as fitted_xy_sigma
 
-        return fitted_xy_sigma(profile, cfg, r) * profile.localisation.error_scale
+        return fitted_xy_sigma(profile, cfg, r) * profile.localisation.scale_at(r)[:, None]
     sx, sy = sigma0(profile, cfg)
     grow = cfg.sigma_scale * (1.0 + cfg.sigma_range_k * r)
     return grow[:, None] * np.array([sx, sy])

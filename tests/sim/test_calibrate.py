@@ -115,21 +115,41 @@ def test_cli_errors(tmp_path, capsys):
 
 
 def test_recovers_the_simulated_detectors_dt_from_a_run_folder(tmp_path):
-    """Testbed → KITTI run folder → calibrate: the casa profile's jitter is D_t of the preset."""
+    """Testbed → KITTI run folder → calibrate: the estimate is the variance of the position
+    errors the run's true detections carry (computed here from the sensor frames, in the LiDAR
+    frame), and of the size of the real CasA's D_t that the preset holds."""
     from robmot import preset
+    from sim.frames import KIND_CODE, ORIGIN_TRUE
     from sim.runner import run_scenario
     from sim.scenario import load_scenario
 
     out = tmp_path / "run"
-    run_scenario(load_scenario("parked_drift", ["noise.clutter_rate=0", "noise.ghost_birth_rate=0",
-                                                "noise.duplicate_prob=0"]), out_dir=out)
+    r = run_scenario(load_scenario("parked_drift", ["noise.clutter_rate=0",
+                                                    "noise.ghost_birth_rate=0",
+                                                    "noise.duplicate_prob=0"]), out_dir=out)
     est, _ = calibrate_folders(out / "truth", out / "detections")
-    want = preset("casa")
     n = est.pairs
     assert n > 1000
-    # sample variance of n Gaussian draws: standard error σ²·√(2/n); allow 4 of them
+    res = []
+    for tf, sf in zip(r.truth, r.sensor, strict=True):
+        cars = sf.evaluable & np.isin(tf.kind, (KIND_CODE["car"], KIND_CODE["parked"]))
+        m = (sf.origin == ORIGIN_TRUE) & np.isin(sf.truth_id, tf.ids[cars])     # "Car" rows
+        rows = np.searchsorted(tf.ids, sf.truth_id[m]) if np.all(np.diff(tf.ids) > 0) else \
+            np.array([int(np.flatnonzero(tf.ids == i)[0]) for i in sf.truth_id[m]])
+        inv = np.linalg.inv(tf.ego_pose)
+        truth = tf.xyz[rows] @ inv[:3, :3].T + inv[:3, 3]
+        res.append(truth[:, :2] - sf.detections.xyz[m, :2])
+    res = np.concatenate(res)
+    res = res[np.hypot(res[:, 0], res[:, 1]) <= 2.0]        # calibrate's 2 m matching gate
+    direct = ((res - res.mean(axis=0)) ** 2).mean(axis=0)
+    assert res.shape[0] == n
+    for got, var in zip((est.var_x, est.var_y), direct):
+        assert got == pytest.approx(var, rel=1e-6)
+    # the profile's errors are heavy-tailed and persist per car, so a few parked cars' sample
+    # variance is far from a Gaussian's √(2/n) spread: only the size is the preset's
+    want = preset("casa")
     for got, var in ((est.var_x, want.dt_var_x), (est.var_y, want.dt_var_y)):
-        assert abs(got - var) < 4 * var * math.sqrt(2 / n)
+        assert var / 2 < got < 2 * var
 
 
 # --- D_t by range -------------------------------------------------------------------------

@@ -133,7 +133,8 @@ def test_jitter_knobs_and_error_scale():
     f = exact.observe(truth([[20, 0]]))
     np.testing.assert_allclose(f.detections.xyz[0], [20, 0, -1.73 + 0.75], atol=1e-12)
     np.testing.assert_allclose(f.detections.lwh[0], [4.5, 1.8, 1.5], atol=1e-12)
-    # a static car: the spread of x is about error_scale · σ(r) (the tables' spread is ~1)
+    # a static car: the spread of x is about the error scale at its range · σ(r) (the tables'
+    # spread is ~1)
     m = model(**QUIET, seed=4)
     xs = []
     for k in range(3000):       # new ids each frame: independent draws, not one persistent car
@@ -142,7 +143,8 @@ def test_jitter_knobs_and_error_scale():
         g = m.observe(tf)
         xs += list(g.detections.xyz[g.origin == ORIGIN_TRUE, 0])
     loc = PROFILES["pvrcnn"].localisation
-    want = loc.error_scale * np.sqrt(loc.var_x_m2 + loc.var_x_r2 * 400)
+    assert loc.error_scale_by_range      # the committed profiles have a scale per range bin
+    want = loc.scale_at(np.array([20.0]))[0] * np.sqrt(loc.var_x_m2 + loc.var_x_r2 * 400)
     assert np.std(xs) == pytest.approx(want, rel=0.3)
 
 

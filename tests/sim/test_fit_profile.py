@@ -72,12 +72,32 @@ def check_round_trip(want, got, *, far_cars: bool = True) -> None:
                 q0, q1 = (quantile(t.quantiles[i][j], [0.1, 0.5, 0.9]) for t in (ts0, ts1))
                 assert abs(q0[1] - q1[1]) <= 0.15 * (q0[2] - q0[0])
     l0, l1 = want.localisation, got.localisation
-    # the simulation applies the tables' errors times error_scale (the labels' own error is
-    # not counted twice), so a refit sees errors that much smaller and, on them, a scale of 1.
-    # D_t is a variance: the few largest errors carry it, and the refit gates them at 2 m again
+    # the simulation applies the tables' errors times the error scale (the labels' own error
+    # is not counted twice), so a refit sees errors that much smaller. D_t is a variance: the
+    # few largest errors carry it, and the refit gates them at 2 m again. With a scale per
+    # range bin the refit's D_t lies between the profile's times the smallest and the largest
+    # squared scale (the far bins' large errors are the ones the 2 m gate cuts: CasA refits
+    # 0.029 against 0.040 · 0.52² .. 1.72²)
     for k in ("dt_var_x", "dt_var_y"):
-        assert getattr(l1, k) == pytest.approx(getattr(l0, k) * l0.error_scale ** 2, rel=0.25)
-    assert l1.error_scale == pytest.approx(1.0, abs=0.15)
+        if l0.error_scale_by_range:
+            s = np.asarray(l0.error_scale_by_range)
+            assert getattr(l0, k) * s.min() ** 2 * 0.8 <= getattr(l1, k) <= \
+                getattr(l0, k) * s.max() ** 2
+        else:
+            assert getattr(l1, k) == pytest.approx(getattr(l0, k) * l0.error_scale ** 2,
+                                                   rel=0.25)
+    if l0.error_scale_by_range:
+        # the simulated boxes meet the labels' 2D boxes, range bin by range bin, as the real
+        # detections the profile was fitted on do (what the scales were fitted to): within 0.02
+        # in bins of >= 1000 boxes, 0.04 in bins of >= 100 (a car keeps its error scale for
+        # life, `volatility`: a bin of a few far cars is a few draws)
+        real, sim = (np.array(x.summary["mean_iou_real_by_range"]) for x in (l0, l1))
+        n = np.array(l1.summary["error_scale_boxes"])
+        assert (n >= 100).sum() >= 3
+        tol = np.where(n >= 1000, 0.02, 0.04)
+        assert np.all((np.abs(real - sim) <= tol)[n >= 100]), (real, sim, n)
+    else:
+        assert l1.error_scale == pytest.approx(1.0, abs=0.15)
     assert abs(l0.yaw_flip_prob - l1.yaw_flip_prob) <= 0.01
     f0, f1 = want.false_boxes, got.false_boxes
     # runs are re-linked from the simulated boxes: some clutter pairs up, some runs split
@@ -228,6 +248,13 @@ def test_fit_profile_bad_input_is_one_line_exit_2(args, message, tmp_path, capsy
     (lambda d: d["false_boxes"]["ghost_classes"][0].update(share=0.9),
      "false_boxes.ghost_classes"),
     (lambda d: d.update(format="robmot-detector-profile/1"), "format"),
+    (lambda d: d["localisation"].pop("error_scale_range_edges_m"),
+     "localisation.error_scale_range_edges_m"),
+    (lambda d: d["localisation"]["error_scale_by_range"].__setitem__(1, -0.5),
+     "localisation.error_scale_by_range"),
+    (lambda d: d["localisation"]["error_scale_by_range"].pop(), "localisation.error_scale_by_range"),
+    (lambda d: d["localisation"]["error_scale_range_edges_m"].__setitem__(0, 5.0),
+     "localisation.error_scale_range_edges_m"),
 ])
 def test_bad_profile_is_one_error_naming_the_field(edit, field, tmp_path, capsys):
     d = yaml.safe_load((PROFILES / "second.yaml").read_text())

@@ -130,10 +130,12 @@ def _replay_digest(profile, tmp_path, seq="0012", seed=0) -> str:
     return h.hexdigest()
 
 
-# the replay of val sequence 0012, seed 0, through data/profiles/casa.yaml before the head start
-# existed (computed with the code of the commit before it): a profile without head_start must
-# still give exactly these files
-BEFORE_0012_SEED0 = "a4ad96608eff11bcb8c6bcca9005e8b48a4e3216c9d23c282060d875885d7c6b"
+# the replay of val sequence 0012, seed 0, through data/profiles/casa.yaml without its
+# head_start section: first computed with the code of the commit before the head start existed
+# (a profile without head_start must still give exactly these files), recomputed whenever the
+# committed profile is refitted (last: head-start runs left out of the false boxes, error scale
+# per range bin, the latents' shared per-object scale)
+BEFORE_0012_SEED0 = "86e0ea25b0e567cfa89125bc4da5192bc85b20e5e349cbd824f98154cdfec43a"
 
 
 def test_without_head_start_the_replay_is_as_before(tmp_path):

@@ -300,7 +300,9 @@ def test_testbed_fixture_runs_and_asserts(testbed):
     assert isinstance(testbed, Testbed)
     s = testbed.run("ghost_storm", tracker="robmot", seed=1, duration=4)
     assert s == testbed.run("ghost_storm", seed=1, overrides=["duration=4"])
-    assert s != testbed.run("ghost_storm", seed=1, duration=4, noise__ghost_birth_rate=3.0)
+    # an override reaches the run (misses: the fitted SECOND profile's ghosts seldom make a
+    # track in 4 s, so a ghost knob may leave the summary as it was)
+    assert s != testbed.run("ghost_storm", seed=1, duration=4, noise__miss_rate=0.3)
     assert_metrics(s, HOTA=(">=", 0.0), FP=("<=", s["FP"]))
     with pytest.raises(AssertionError, match=r"HOTA = .*expected > 2.*NOPE: not in the summary"):
         assert_metrics(s, HOTA=(">", 2), NOPE=("==", 1))

@@ -171,11 +171,13 @@ def test_own_tracker_object_and_oracle():
     assert r.tracker_name == "silent" and r.metrics["summary"]["FP"] == 0
     assert r.metrics["summary"]["FN"] == sum(int(f.evaluable.sum()) for f in r.sensor)
     cfg = oracle_config(s)
-    # the true jitter at range 0: the fitted profile's σ² times its error scale squared
+    # the true jitter at range 0: the fitted profile's σ² times its error scale there squared
     from sim.sensor import PROFILES
 
     loc = PROFILES["pvrcnn"].localisation
-    want_x, want_y = (v * loc.error_scale ** 2 for v in (loc.var_x_m2, loc.var_y_m2))
+    s0 = loc.scale_at(np.zeros(1))[0]
+    assert s0 == loc.error_scale_by_range[0]
+    want_x, want_y = (v * s0 ** 2 for v in (loc.var_x_m2, loc.var_y_m2))
     assert cfg.dt_var_x == pytest.approx(want_x) and cfg.dt_var_y == pytest.approx(want_y)
     s2 = s.with_overrides(["noise.sigma_scale=2"])
     assert oracle_config(s2).dt_var_x == pytest.approx(4 * want_x)
