@@ -149,7 +149,7 @@ def replay_folder(profile: str, sequences, seed: int, out: Path) -> Path:
 # the validation
 
 def _job(args) -> tuple:
-    """One arm: (detector, name, Arm). name: "real", "seed<k>", "real-fit" or "sim-fit"."""
+    """One arm: (detector, name, Arm). name: "real", "seed<k>", "real-fit" or "sim-fit<k>"."""
     det, name, profile, seqs, work = args
     from sim.eval.kitti import KittiEvaluation
     from sim.io import vendored
@@ -158,7 +158,7 @@ def _job(args) -> tuple:
         if name.startswith("real"):
             folder = vendored.detections(det)
         else:
-            seed = 0 if name == "sim-fit" else int(name[4:])
+            seed = int(name[7:]) if name.startswith("sim-fit") else int(name[4:])
             folder = replay_folder(profile, seqs, seed, work / det / name / "det")
         arm = Arm(track_and_score(folder, det, seqs, work / det / name, ev),
                   detector_stats(folder, seqs))
@@ -169,7 +169,8 @@ def validate(detectors=("casa", "pointrcnn", "pvrcnn", "second"), seeds: int = 5
              profiles=None, work="out/sim_to_real", split: str = "val", sequences=None,
              in_sample: bool = True, workers: int | None = None, progress=None) -> dict:
     """Real vs replayed, per detector: {"detectors": {det: {"real": Arm, "sim": [Arm per
-    seed], "real_fit", "sim_fit": Arm on the profile's own fit sequences (one seed), ...}}}."""
+    seed], "real_fit": Arm and "sim_fit": [Arm per seed] on the profile's own fit sequences
+    (in-sample: as many seeds as on val), ...}}}."""
     from concurrent.futures import ProcessPoolExecutor
 
     from sim.eval.splits import label_sequences, resolve_split
@@ -202,14 +203,17 @@ def validate(detectors=("casa", "pointrcnn", "pvrcnn", "second"), seeds: int = 5
         jobs += [(det, f"seed{k}", str(path), have, work) for k in range(seeds)]
         if in_sample and fit_seqs:
             fit_have = [s for s in fit_seqs if _has(vendored.detections(det), s)]
-            jobs += [(det, "real-fit", str(path), fit_have, work),
-                     (det, "sim-fit", str(path), fit_have, work)]
+            results["detectors"][det]["sim_fit"] = [None] * seeds
+            jobs += [(det, "real-fit", str(path), fit_have, work)]
+            jobs += [(det, f"sim-fit{k}", str(path), fit_have, work) for k in range(seeds)]
     n = workers or 2
     runner = map if n <= 1 else ProcessPoolExecutor(n).map
     for det, name, arm in runner(_job, jobs):
         entry = results["detectors"][det]
         if name.startswith("seed"):
             entry["sim"][int(name[4:])] = arm
+        elif name.startswith("sim-fit"):
+            entry["sim_fit"][int(name[7:])] = arm
         else:
             entry[name.replace("-", "_")] = arm
         if progress:

@@ -30,6 +30,43 @@ def _sim(entry, variant, metric) -> tuple[float, float]:
     return mean_ci([_val(a, variant, metric) for a in entry["sim"]])
 
 
+def _in_sample_table(results) -> list[str]:
+    """The certificate's targets on the profiles' own fit sequences (what the model misses,
+    without val's difference from them)."""
+    items = [(d, e) for d, e in results["detectors"].items()
+             if e.get("real_fit") is not None and _fit_arms(e)]
+    if not items:
+        return []
+    n = min(len(_fit_arms(e)) for _, e in items)
+    out = ["", f"The same on each profile's own fit sequences (in-sample, {_seeds(n)}; sim − real, "
+           "± the 95 % interval):", "",
+           "| detector | variant | HOTA real | ΔHOTA | MOTA real | ΔMOTA | targets |",
+           "|---|---|---|---|---|---|---|"]
+    for det, e in items:
+        for var in VARIANTS:
+            cells, ok = [], True
+            for m in ("HOTA", "MOTA"):
+                r = 100 * e["real_fit"].scores[var][m]
+                d, c = mean_ci([100 * a.scores[var][m] - r for a in _fit_arms(e)])
+                ok &= abs(d) <= TARGETS[m]
+                cells += [f"{r:.2f}", f"{d:+.2f} ± {c:.2f}"]
+            out.append(f"| {NAMES.get(det, det)} | `{var}` | " + " | ".join(cells) +
+                       f" | {'met' if ok else 'missed'} |")
+    return out
+
+
+def _fit_arms(entry) -> list:
+    """The in-sample replays (a list; one Arm in results written before they had seeds)."""
+    f = entry.get("sim_fit")
+    if f is None:
+        return []
+    return [a for a in (f if isinstance(f, list) else [f]) if a is not None]
+
+
+def _seeds(n: int) -> str:
+    return f"{n} seed{'s' if n != 1 else ''}"
+
+
 def _bin_label(lo, hi) -> str:
     return f"{lo:g}+ m" if hi == float("inf") else f"{lo:g}–{hi:g} m"
 
@@ -100,8 +137,9 @@ def _conditions(results) -> list[str]:
         "- Simulated values: mean over seeds ± the 95 % interval (Student t). Targets: "
         f"|ΔHOTA| ≤ {TARGETS['HOTA']:g} and |ΔMOTA| ≤ {TARGETS['MOTA']:g} points per detector "
         f"and variant, recall per range bin within {TARGETS['recall']:g}.",
-        "- **In-sample check**: one replay of the profile's own fit sequences against the real "
-        "detector on them, to tell what the model misses from what val does differently."]
+        "- **In-sample check**: replays of the profile's own fit sequences (the same seeds) "
+        "against the real detector on them, to tell what the model misses from what val does "
+        "differently."]
 
 
 def _certificate(results) -> list[str]:
@@ -121,6 +159,7 @@ def _certificate(results) -> list[str]:
             out.append(f"| {NAMES.get(det, det)} | `{var}` | {hr:.2f} | {hm:.2f} ± {hc:.2f} | "
                        f"**{hm - hr:+.2f}** | {mr:.2f} | {mm:.2f} ± {mc:.2f} | **{mm - mr:+.2f}** "
                        f"| {idr:.0f} / {idm:.1f} | {mtr:.0f} / {mtm:.1f} | {tgt} |")
+    out += _in_sample_table(results)
     out += ["", "Every score, real vs replayed (mean over seeds):", "",
             "| detector | variant | " + " | ".join(METRICS) + " | confirmation latency [frames] |",
             "|---|---|" + "---|" * (len(METRICS) + 1)]
@@ -167,10 +206,21 @@ def _missed(results) -> list[str]:
             parts = [f"{m} {d[m]:+.{2 if m in PCT else 0}f}" for m in
                      ("DetA", "AssA", "LocA", "FN", "FP")]
             fit = ""
-            if e.get("real_fit") is not None and e.get("sim_fit") is not None:
-                fh = 100 * (e["sim_fit"].scores[var]["HOTA"] - e["real_fit"].scores[var]["HOTA"])
-                fm = 100 * (e["sim_fit"].scores[var]["MOTA"] - e["real_fit"].scores[var]["MOTA"])
-                fit = f"; on its own fit sequences (one seed): ΔHOTA {fh:+.2f}, ΔMOTA {fm:+.2f}"
+            if e.get("real_fit") is not None and _fit_arms(e):
+                fa = _fit_arms(e)
+                fh, fhc = mean_ci([100 * (a.scores[var]["HOTA"] - e["real_fit"].scores[var]["HOTA"])
+                                   for a in fa])
+                fm, fmc = mean_ci([100 * (a.scores[var]["MOTA"] - e["real_fit"].scores[var]["MOTA"])
+                                   for a in fa])
+                fit = (f"; on its own fit sequences ({_seeds(len(fa))}): ΔHOTA {fh:+.2f} ± "
+                       f"{fhc:.2f}, ΔMOTA {fm:+.2f} ± {fmc:.2f}")
+            hr = _val(e["real"], var, "HOTA")
+            per_seed = [_val(a, var, "HOTA") for a in e["sim"]]
+            inside = min(per_seed) <= hr <= max(per_seed)
+            hm, hc = _sim(e, var, "HOTA")
+            fit += (f"; the real HOTA lies {'inside' if abs(hm - hr) <= hc else 'outside'} the "
+                    f"replays' 95 % interval and {'inside' if inside else 'outside'} their "
+                    f"per-seed range {min(per_seed):.2f}–{max(per_seed):.2f}")
             out.append(f"- **{NAMES.get(det, det)} `{var}`** misses {' and '.join(bad)} "
                        f"(sim − real: " + ", ".join(parts) + fit + ").")
     if not any_missed:
@@ -261,10 +311,12 @@ def _why(results) -> list[str]:
 def _detector_section(det, e) -> list[str]:
     real, sims = e["real"].stats, [a.stats for a in e["sim"]]
     fit = e.get("real_fit").stats if e.get("real_fit") else None
-    sim_fit = e.get("sim_fit").stats if e.get("sim_fit") else None
+    fit_sims = [a.stats for a in _fit_arms(e)]
+    if not fit_sims:
+        fit = None
 
-    def sim(key, i=None):
-        vals = [s[key] if i is None else s[key][i] for s in sims]
+    def sim(key, i=None, arms=None):
+        vals = [s[key] if i is None else s[key][i] for s in (sims if arms is None else arms)]
         return mean_ci(vals)
 
     def row(label, key, i=None, nd=3):
@@ -273,12 +325,13 @@ def _detector_section(det, e) -> list[str]:
         cells = [label, _fmt(r, nd), f"{_fmt(m, nd)} ± {_fmt(c, nd)}"]
         if fit is not None:
             fr = fit[key] if i is None else fit[key][i]
-            fs = sim_fit[key] if i is None else sim_fit[key][i]
-            cells += [_fmt(fr, nd), _fmt(fs, nd)]
+            fm, fc = sim(key, i, fit_sims)
+            cells += [_fmt(fr, nd), f"{_fmt(fm, nd)} ± {_fmt(fc, nd)}"]
         return "| " + " | ".join(cells) + " |"
 
     head = "| statistic | real (val) | replayed (val) |" + \
-        (" real (fit sequences) | replayed (fit sequences, 1 seed) |" if fit else "")
+        (f" real (fit sequences) | replayed (fit sequences, {_seeds(len(fit_sims))}) |"
+         if fit else "")
     out = ["", f"## {NAMES.get(det, det)}", "",
            f"Profile `{e['profile']}`: {e['profile_source'].get('summary', '')}.", "",
            head, "|---|---|---|" + ("---|---|" if fit else "")]

@@ -15,8 +15,12 @@ the same profile drives a KITTI replay and a scripted, SUMO or highway-env scene
                 class, drawn at a per-object persistent level.
 ``localisation`` detection − truth: bias and variance a + b·r² per LiDAR axis (D_t and its range
                 dependence; `dt_var_x/y` are the paper's pooled variances), height, relative size
-                and yaw errors, heading flips, and the persistence of position and size errors.
-``false_boxes`` detections matched to no labelled vehicle and outside DontCare regions:
+                and yaw errors, heading flips, and the persistence of position and size errors;
+                the factor on the drawn errors (`error_scale`, optionally per range bin:
+                `error_scale_by_range`) and a per-object scale the channels share
+                (`volatility`, optional).
+``false_boxes`` detections matched to no labelled vehicle and outside DontCare regions (with a
+                head_start section: nor leading into a label track's first box):
                 single-frame clutter and ghost runs (false boxes linked frame to frame within
                 `link_gate_m`, up to `max_gap` frames missing): births a frame, run lengths,
                 appear probability, score tables, where they are (range and bearing

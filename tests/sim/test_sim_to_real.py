@@ -65,3 +65,47 @@ def test_replays_are_scored_as_real_files_and_reruns_are_identical(tmp_path):
                     "## Visibility against KITTI's labels"):
         assert heading in text
     assert (tmp_path / "report" / "fig_hota.png").stat().st_size > 1000
+
+
+def test_a_missed_target_says_whether_the_seeds_cover_the_real_value():
+    from sim.eval.sim_to_real import METRICS, VARIANTS, Arm
+    from sim.report.sim_to_real import _missed
+
+    def arm(hota):
+        s = {m: 0.5 for m in METRICS} | {"HOTA": hota, "MOTA": 0.7}
+        return Arm({v: dict(s) for v in VARIANTS}, {"recall_by_range": [0.99, 0.9, 0.6]})
+
+    real = arm(0.60)
+    # a spread-out replay: mean 0.635 (+3.5 points), the real value inside the seeds' range
+    wide = {"real": real, "sim": [arm(h) for h in (0.58, 0.62, 0.66, 0.68)],
+            "real_fit": arm(0.55), "sim_fit": [arm(0.56), arm(0.58)]}
+    text = " ".join(_missed({"detectors": {"second": wide}}))
+    assert "misses HOTA" in text and "on its own fit sequences (2 seeds): ΔHOTA +2.00" in text
+    assert "inside the replays' 95 % interval and inside their per-seed range 58.00–68.00" \
+        in text
+    # a tight one: outside both
+    tight = {"real": real, "sim": [arm(0.64), arm(0.641), arm(0.639)]}
+    text = " ".join(_missed({"detectors": {"second": tight}}))
+    assert "outside the replays' 95 % interval and outside their per-seed range" in text
+    assert "on its own fit sequences" not in text
+
+
+def test_the_in_sample_table_gives_the_targets_on_the_fit_sequences():
+    from sim.eval.sim_to_real import METRICS, VARIANTS, Arm
+    from sim.report.sim_to_real import _in_sample_table
+
+    def arm(hota, mota=0.7):
+        s = {m: 0.5 for m in METRICS} | {"HOTA": hota, "MOTA": mota}
+        return Arm({v: dict(s) for v in VARIANTS}, {})
+
+    near = {"real": arm(0.6), "sim": [arm(0.6)], "real_fit": arm(0.55),
+            "sim_fit": [arm(0.56, 0.69), arm(0.555, 0.71), arm(0.565, 0.70)]}
+    far = {"real": arm(0.6), "sim": [arm(0.6)], "real_fit": arm(0.55),
+           "sim_fit": [arm(0.58), arm(0.59), arm(0.60)]}
+    rows = _in_sample_table({"detectors": {"casa": near, "second": far}})
+    assert "in-sample, 3 seeds" in rows[1]
+    assert rows[-3].startswith("| CasA | `robmot-code` | 55.00 | +1.00 ± 1.24 | 70.00 | +0.00")
+    assert rows[-3].endswith("| met |")
+    assert rows[-1].startswith("| SECOND | `robmot-code` | 55.00 | +4.00 ± 2.48 |")
+    assert rows[-1].endswith("| missed |")
+    assert _in_sample_table({"detectors": {"casa": {"real": arm(0.6), "sim": []}}}) == []
