@@ -305,6 +305,25 @@ def _why(results) -> list[str]:
             "profile's ghost classes were fitted without the real runs that lead into a label "
             "track's first box (the head start draws those), so they are not drawn twice."
             if any(e.get("head_start") for _, e in det_items) else "")]
+    spread = []
+    for det, e in det_items:
+        v = verdicts(e)
+        for var in VARIANTS:
+            if v[(var, "HOTA")][3]:
+                continue
+            hr = _val(e["real"], var, "HOTA")
+            per_seed = [_val(a, var, "HOTA") for a in e["sim"]]
+            if min(per_seed) <= hr <= max(per_seed):
+                spread.append(f"{NAMES.get(det, det)} `{var}` (real {hr:.2f}, replays "
+                              f"{min(per_seed):.2f}–{max(per_seed):.2f})")
+    if spread:
+        out.append(
+            "- **The tracker's own spread**: for " + ", ".join(spread) + " the real HOTA lies "
+            "inside the range of the replays' seeds. A preset that confirms many cars near its "
+            "threshold turns small differences of the draw into large ones of the score, so one "
+            "real run is one draw of about that spread; its miss says the replays' mean differs, "
+            "not that the real run is unlike a replay. Which tracks tip over, and why, is in "
+            "[docs/sim_to_real.md](../../docs/sim_to_real.md) (\"After the head start\").")
     return out
 
 

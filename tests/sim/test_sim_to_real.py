@@ -109,3 +109,19 @@ def test_the_in_sample_table_gives_the_targets_on_the_fit_sequences():
     assert rows[-1].startswith("| SECOND | `robmot-code` | 55.00 | +4.00 ± 2.48 |")
     assert rows[-1].endswith("| missed |")
     assert _in_sample_table({"detectors": {"casa": {"real": arm(0.6), "sim": []}}}) == []
+
+
+def test_a_miss_inside_the_seeds_range_is_named_as_the_trackers_spread():
+    from sim.eval.sim_to_real import METRICS, VARIANTS, Arm
+    from sim.report.sim_to_real import _why
+
+    def arm(hota):
+        s = {m: 0.5 for m in METRICS} | {"HOTA": hota, "MOTA": 0.7, "FP": 10.0}
+        return Arm({v: dict(s) for v in VARIANTS}, {"recall_by_range": [0.99, 0.9, 0.6]})
+
+    wide = {"real": arm(0.60), "sim": [arm(h) for h in (0.58, 0.62, 0.66, 0.68)]}
+    text = " ".join(_why({"detectors": {"second": wide}}))
+    assert "The tracker's own spread**: for SECOND `robmot` (real 60.00, replays 58.00–68.00)" \
+        in text
+    tight = {"real": arm(0.60), "sim": [arm(0.64), arm(0.641), arm(0.639)]}
+    assert "own spread" not in " ".join(_why({"detectors": {"second": tight}}))
