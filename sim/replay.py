@@ -9,7 +9,8 @@ A replay's run folder is a normal run folder (sim/runner.py) with three differen
   identity camera), each with its 2D box: the 3D box's 8 corners through P2, min / max, clipped
   to the image (corners nearer than 0.1 m to the camera plane are moved onto that plane), as
   the 3D detectors' own 2D boxes are made;
-- `truth/NNNN.txt` is the sequence's label file itself, DontCare regions and all, and
+- `truth/NNNN.txt` is the sequence's label file itself, DontCare regions and all (plus, with
+  a head start the labels cover, a DontCare row over each of its boxes: sim/truth/kitti.py), and
   `metrics.json` gains `kitti`: the official KITTI evaluation (`robmot eval`, Car, 2D IoU) of
   the run's tracks on that sequence, beside the testbed's own BEV metrics.
 
@@ -36,23 +37,50 @@ class Replay:
     calib_dir: Path
     calib: object                 # sim.io.kitti.Calib with P2
     image_size: tuple[int, int]   # (width, height) [px]
+    dontcare: tuple = ()          # (frame, x1, y1, x2, y2) rows the truth file adds
 
     def boxes2d(self, xyz, lwh, yaw) -> np.ndarray:
         """(K,4) x1 y1 x2 y2 [px] of LiDAR-frame boxes (centres), clipped to the image."""
         return image_boxes(xyz, lwh, yaw, self.calib, self.image_size)
 
-    def write_truth(self, path: Path) -> None:
-        from sim.io.files import write_atomic
+    def truth_text(self) -> str:
+        """The truth file: the label file, with the `dontcare` rows merged in by frame."""
         from sim.io.kitti import read_bytes
 
-        write_atomic(path, read_bytes(self.labels_file))
+        text = read_bytes(self.labels_file).decode()
+        if not self.dontcare:
+            return text
+        lines = [ln for ln in text.splitlines() if ln.strip()]
+        rows = [(int(ln.split(maxsplit=1)[0]), ln) for ln in lines]
+        rows += [(int(f), f"{int(f)} -1 DontCare -1 -1 -10 {x1:.2f} {y1:.2f} {x2:.2f} {y2:.2f} "
+                          "-1 -1 -1 -1000 -1000 -1000 -10")
+                 for f, x1, y1, x2, y2 in self.dontcare]
+        rows.sort(key=lambda r: r[0])            # stable: the labels' own order within a frame
+        return "\n".join(ln for _, ln in rows) + "\n"
+
+    def write_truth(self, path: Path) -> None:
+        from sim.io.files import write_atomic
+
+        if not self.dontcare:
+            from sim.io.kitti import read_bytes
+
+            write_atomic(path, read_bytes(self.labels_file))
+            return
+        write_atomic(path, self.truth_text().encode())
 
     def evaluate(self, tracks_dir: Path) -> dict:
         """robmot eval of a folder holding NNNN.txt for this sequence (combined scores)."""
+        import tempfile
+
         from sim.eval.kitti import KittiEvaluation
 
-        with KittiEvaluation(self.labels_file.parent, self.sequence, self.calib_dir) as ev:
-            res = ev.evaluate(tracks_dir)
+        with tempfile.TemporaryDirectory(prefix="robmot-replay-") as tmp:
+            labels = self.labels_file.parent
+            if self.dontcare:                   # scored against the truth file as written
+                labels = Path(tmp)
+                self.write_truth(labels / f"{self.sequence}.txt")
+            with KittiEvaluation(labels, self.sequence, self.calib_dir) as ev:
+                res = ev.evaluate(tracks_dir)
         return {"scoring": "robmot eval (TrackEval Kitti2DBox, Car, 2D IoU)",
                 "sequence": self.sequence, **res.combined.to_dict()}
 
@@ -61,12 +89,20 @@ def replay_of(scenario) -> Replay | None:
     """The Replay of a scenario whose source is kitti, else None."""
     if scenario.source_name != "kitti":
         return None
+    from sim.runner import source_settings, truth_seed
     from sim.truth.kitti import make_source
 
-    src = make_source(dict(scenario.source_settings), where=scenario.where, seed=scenario.seed,
-                      dt=scenario.dt, n_frames=scenario.n_frames)
+    src = make_source(dict(source_settings(scenario)), where=scenario.where,
+                      seed=truth_seed(scenario.seed), dt=scenario.dt, n_frames=scenario.n_frames)
+    dc = src.dontcare_head_starts()
+    rows: tuple = ()
+    if dc["frame"].size:
+        box = image_boxes(dc["xyz"], dc["lwh"], dc["yaw"], src.camera.calib, src.camera.image_size)
+        ok = (box[:, 2] > box[:, 0]) & (box[:, 3] > box[:, 1])     # in the image
+        rows = tuple((int(f), *map(float, b)) for f, b in zip(dc["frame"][ok], box[ok],
+                                                               strict=True))
     return Replay(src.sequence, src.labels_file, src.calib_file.parent, src.camera.calib,
-                  src.camera.image_size)
+                  src.camera.image_size, rows)
 
 
 def image_boxes(xyz, lwh, yaw, calib, image_size) -> np.ndarray:

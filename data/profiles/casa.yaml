@@ -810,4 +810,7 @@ head_start:
   method: 'fitted by robmot fit-profile on the profile''s own sequences (source.sequences), Car label
     tracks not beginning in frame 0: the RobMOT tracker (preset casa, variant robmot) stepped over the
     detections; a head start is the frames by which the track holding the label''s first held detection
-    was born before the label''s first frame (sim.eval.assa_gap.head_starts)'
+    was born before the label''s first frame (sim.eval.assa_gap.head_starts); dontcare_share: head_start_dontcare,
+    the share of a head start''s first 3 pre-label frames whose nearest detection lies in a DontCare region,
+    averaged'
+  dontcare_share: 0.5096

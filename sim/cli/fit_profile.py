@@ -134,7 +134,7 @@ def _head(hs) -> str:
     med = ", ".join(f"{float(np.interp(0.5, _levels(), t)):g}" for t in hs.lengths)
     return (f"  head start: {k} of {n} Car label tracks ({k / max(n, 1):.2f}; by range of the "
             f"label's first box {bins}), median length by bin {med} frames, cap "
-            f"{hs.max_frames}")
+            f"{hs.max_frames}; covered by DontCare {hs.dontcare_share:.2f}")
 
 
 def _levels():

@@ -458,7 +458,7 @@ def pooled_iou(lf: Life, seed: int = 0) -> np.ndarray:
     return out
 
 
-def hota_scores(det_dir, detector: str, sequences, work, config=None) -> dict:
+def hota_scores(det_dir, detector: str, sequences, work, config=None, labels=None) -> dict:
     """`robmot track` (variant robmot, the detector's preset) and `robmot eval` of a detections
     folder, as sim.eval.sim_to_real scores it, with HOTA's AssA, DetA and LocA per IoU
     threshold α (TrackEval's 19 thresholds 0.05 .. 0.95) beside the summary."""
@@ -483,7 +483,7 @@ def hota_scores(det_dir, detector: str, sequences, work, config=None) -> dict:
 
     kitti._summary = keep
     try:
-        with kitti.KittiEvaluation(None, ",".join(sequences), None) as ev, \
+        with kitti.KittiEvaluation(labels, ",".join(sequences), None) as ev, \
                 warnings.catch_warnings():
             warnings.simplefilter("ignore")
             res = ev.evaluate(tracks, by_range=False)
@@ -528,9 +528,11 @@ def compare(detector: str, split: str = "fit", seed: int = 0, work="out/assa_gap
            "profile": path.name}
     lives = {}
     for arm, folder in (("real", real_dir), ("sim", sim_dir)):
-        lives[arm] = life(folder, detector, seqs, config=cfg)
+        labels = sim_dir / "labels" if arm == "sim" else None    # the replay's own truth
+        lives[arm] = life(folder, detector, seqs, labels=labels, config=cfg)
         out[arm] = summarise(lives[arm], cfg)
-        out[arm]["tracker"] = hota_scores(folder, detector, seqs, base / f"tracks-{arm}", cfg)
+        out[arm]["tracker"] = hota_scores(folder, detector, seqs, base / f"tracks-{arm}", cfg,
+                                          labels=labels)
     out["swapped_iou"] = swapped_iou(lives["real"], lives["sim"])
     return out
 

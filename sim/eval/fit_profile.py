@@ -840,7 +840,8 @@ HEAD_START_EDGES = (0.0, 20.0, 40.0, 60.0)   # [m] lower edges, range of the lab
 HEAD_START_MIN = 20                           # head starts for a bin's own length table
 
 
-def head_start_of(det_dir, sequences, labels_dir, calib_dir, preset: str):
+def head_start_of(det_dir, sequences, labels_dir, calib_dir, preset: str,
+                  return_where: bool = False):
     """Per Car label track that does not begin in frame 0: (range of its first box [m], head
     start [frames], 0 for none). Linked as sim.eval.assa_gap links them: the tracker (the
     preset, variant robmot) is stepped over the detections, and the head start is the number
@@ -850,7 +851,7 @@ def head_start_of(det_dir, sequences, labels_dir, calib_dir, preset: str):
 
     lf = ag.life(det_dir, preset, sequences, labels=Path(labels_dir), calib=Path(calib_dir),
                  config=ag.tracker_config(preset))
-    r0, head = [], []
+    r0, head, where = [], [], []
     for rows in ag._tracks_of(lf, lf.car):
         f0 = int(lf.frame[rows[0]])
         if f0 == 0:
@@ -859,11 +860,44 @@ def head_start_of(det_dir, sequences, labels_dir, calib_dir, preset: str):
         h = f0 - int(lf.track_birth[rows[held[0]]]) if held.size else 0
         r0.append(float(lf.r[rows[0]]))
         head.append(max(h, 0))
+        where.append((int(lf.seq[rows[0]]), int(lf.label[rows[0]]), f0))
+    if return_where:
+        return np.asarray(r0, float), np.asarray(head, np.int64), where
     return np.asarray(r0, float), np.asarray(head, np.int64)
 
 
+HEAD_START_DC_FRAMES = 3      # pre-label frames whose nearest box says if DontCare covers it
+
+
+def head_start_dontcare(obs: Observations, head, where, frames: int = HEAD_START_DC_FRAMES,
+                        gate: float = 2.0) -> tuple[float, int]:
+    """(share, head starts behind it): per head start (head > 0; `where` = (sequence, label
+    id, first frame f0) as head_start_of gives them), the share of its first `frames`
+    pre-label frames whose detection nearest the label's first box (within gate + 0.5 m per
+    frame back) lies in a DontCare region; averaged over the head starts with such a box."""
+    shares = []
+    for h, (s, ident, f0) in zip(head, where, strict=True):
+        if h <= 0:
+            continue
+        li = np.flatnonzero((obs.l_seq == s) & (obs.l_id == ident) & (obs.l_frame == f0))
+        if not li.size:
+            continue
+        cls = []
+        for k in range(1, min(int(h), frames) + 1):
+            idx = np.flatnonzero((obs.d_seq == s) & (obs.d_frame == f0 - k))
+            if not idx.size:
+                continue
+            d = np.linalg.norm(obs.d_xyz[idx, :2] - obs.l_xy[li[0]], axis=1)
+            j = int(np.argmin(d))
+            if d[j] <= gate + 0.5 * k:
+                cls.append(obs.d_class[idx[j]] == DONTCARE)
+        if cls:
+            shares.append(float(np.mean(cls)))
+    return (float(np.mean(shares)) if shares else 0.0), len(shares)
+
+
 def fit_head_start(r0, head, preset: str, edges=HEAD_START_EDGES,
-                   min_heads: int = HEAD_START_MIN):
+                   min_heads: int = HEAD_START_MIN, dontcare_share: float = 0.0):
     """The profile's head_start section (see the module docstring) from `head_start_of`."""
     from sim.sensor.fitted import HeadStart
 
@@ -889,7 +923,10 @@ def fit_head_start(r0, head, preset: str, edges=HEAD_START_EDGES,
                f"Car label tracks not beginning in frame 0: the RobMOT tracker (preset "
                f"{preset}, variant robmot) stepped over the detections; a head start is the "
                f"frames by which the track holding the label's first held detection was born "
-               f"before the label's first frame (sim.eval.assa_gap.head_starts)")
+               f"before the label's first frame (sim.eval.assa_gap.head_starts); "
+               f"dontcare_share: head_start_dontcare, the share of a head start's first "
+               f"{HEAD_START_DC_FRAMES} pre-label frames whose nearest detection lies in a "
+               f"DontCare region, averaged", dontcare_share=round(float(dontcare_share), 4))
 
 
 GHOST_LENGTH_BANDS = (2, 4, 11, 31)     # [frames] lower edges of run-length bands
@@ -1100,8 +1137,10 @@ def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-v
         from robmot.config import PRESETS
 
         if preset in PRESETS:     # a detector the tracker has a preset for (casa, pointrcnn..)
-            head_start = fit_head_start(*head_start_of(det_dir, seqs, labels_dir, calib_dir,
-                                                       preset), preset)
+            r0, head, where = head_start_of(det_dir, seqs, labels_dir, calib_dir, preset,
+                                            return_where=True)
+            head_start = fit_head_start(r0, head, preset,
+                                        dontcare_share=head_start_dontcare(obs, head, where)[0])
     false_boxes, runs = fit_false_boxes(obs, link_gate, max_gap,
                                         exclude_head_start=head_start is not None)
     counts = {c: int((obs.d_class == k).sum()) for c, k in

@@ -126,7 +126,9 @@ def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation) -
 
 
 def replay_folder(profile: str, sequences, seed: int, out: Path) -> Path:
-    """Replay `sequences` through a profile (the kitti_replay scenario) into KITTI files."""
+    """Replay `sequences` through a profile (the kitti_replay scenario) into KITTI files: the
+    detections in `out`, the truth each replay is scored against in `out/labels` (the label
+    files, with a DontCare row over each head-start box the labels cover: sim/replay.py)."""
     from sim.replay import replay_of
     from sim.io.run_folder import write_detections
     from sim.runner import all_occluders, load_scenario_truth, make_sensor
@@ -135,13 +137,16 @@ def replay_folder(profile: str, sequences, seed: int, out: Path) -> Path:
     if out.exists():
         shutil.rmtree(out)
     (out / "meta").mkdir(parents=True)
+    (out / "labels").mkdir()
     for seq in sequences:
         sc = load_scenario("kitti_replay", [f"source.sequence={seq}", f"noise.profile={profile}",
                                             f"seed={seed}"])
         truth = load_scenario_truth(sc)
         sensor = make_sensor(sc, all_occluders(sc, truth))
         frames = [sensor.observe(tf) for tf in truth.frames]
-        write_detections(out / f"{seq}.txt", out / "meta" / f"{seq}.txt", frames, replay_of(sc))
+        replay = replay_of(sc)
+        write_detections(out / f"{seq}.txt", out / "meta" / f"{seq}.txt", frames, replay)
+        replay.write_truth(out / "labels" / f"{seq}.txt")
     return out
 
 
@@ -154,14 +159,15 @@ def _job(args) -> tuple:
     from sim.eval.kitti import KittiEvaluation
     from sim.io import vendored
 
-    with KittiEvaluation(None, ",".join(seqs), None) as ev:
-        if name.startswith("real"):
-            folder = vendored.detections(det)
-        else:
-            seed = int(name[7:]) if name.startswith("sim-fit") else int(name[4:])
-            folder = replay_folder(profile, seqs, seed, work / det / name / "det")
+    if name.startswith("real"):
+        folder, labels = vendored.detections(det), None
+    else:
+        seed = int(name[7:]) if name.startswith("sim-fit") else int(name[4:])
+        folder = replay_folder(profile, seqs, seed, work / det / name / "det")
+        labels = folder / "labels"              # the replay's truth, as it was written
+    with KittiEvaluation(labels, ",".join(seqs), None) as ev:
         arm = Arm(track_and_score(folder, det, seqs, work / det / name, ev),
-                  detector_stats(folder, seqs))
+                  detector_stats(folder, seqs, labels=labels))
     return det, name, arm
 
 

@@ -214,11 +214,12 @@ def _missed(results) -> list[str]:
                                    for a in fa])
                 fit = (f"; on its own fit sequences ({_seeds(len(fa))}): ΔHOTA {fh:+.2f} ± "
                        f"{fhc:.2f}, ΔMOTA {fm:+.2f} ± {fmc:.2f}")
-            hr = _val(e["real"], var, "HOTA")
-            per_seed = [_val(a, var, "HOTA") for a in e["sim"]]
+            m0 = bad[0]                           # the first missed metric
+            hr = _val(e["real"], var, m0)
+            per_seed = [_val(a, var, m0) for a in e["sim"]]
             inside = min(per_seed) <= hr <= max(per_seed)
-            hm, hc = _sim(e, var, "HOTA")
-            fit += (f"; the real HOTA lies {'inside' if abs(hm - hr) <= hc else 'outside'} the "
+            hm, hc = _sim(e, var, m0)
+            fit += (f"; the real {m0} lies {'inside' if abs(hm - hr) <= hc else 'outside'} the "
                     f"replays' 95 % interval and {'inside' if inside else 'outside'} their "
                     f"per-seed range {min(per_seed):.2f}–{max(per_seed):.2f}")
             out.append(f"- **{NAMES.get(det, det)} `{var}`** misses {' and '.join(bad)} "

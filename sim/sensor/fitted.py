@@ -253,6 +253,10 @@ class HeadStart:
     max_frames: int             # a drawn length is rounded, then capped at this [frames]
     min_heads: int              # fewer head starts in a bin: its length table is the pooled one
     method: str                 # how it was measured (where the numbers came from)
+    dontcare_share: float = 0.0  # P(the labels cover a head start with DontCare regions): the
+                                # real labeller often marked a car DontCare before labelling it,
+                                # so the real detector's early boxes of it are not scored; a
+                                # replay writes such a head start's boxes as DontCare rows
 
 
 @dataclass(frozen=True)
@@ -665,7 +669,8 @@ def head_start_from(f, key: str) -> HeadStart:
                              monotone=True) for i, row in enumerate(rows))
     return HeadStart(range_edges_m=redges, share=share, n=n, lengths=lengths, n_heads=n_heads,
                      max_frames=max_frames, min_heads=g.number("min_heads", lo=1, integer=True),
-                     method=g.string("method"))
+                     method=g.string("method"),
+                     dontcare_share=g.number("dontcare_share", 0.0, lo=0.0, hi=1.0))
 
 
 def _counts(f, key, n) -> tuple:

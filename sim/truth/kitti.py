@@ -33,8 +33,12 @@ its first box, and exists h frames earlier (not before frame 0): the first box's
 and heading, its centre moved back at the first box's velocity (constant velocity from the
 label's first frames). These frames are truth the sensor sees, not labels: the run folder's
 truth file is still the label file, so the evaluation scores KITTI's labels only, as it
-scores the real detector, whose early boxes are unlabelled too. Without `head_start` the
-truth is the labels, exactly.
+scores the real detector, whose early boxes are unlabelled too. The real labeller often
+marked such a car DontCare before labelling it (about half of CasA's head starts): with the
+head start's `dontcare_share`, a head start is so covered with that probability (its own
+stream, SeedSequence([seed, HEAD_START_STREAM, DONTCARE_STREAM]), one uniform per track), and
+a replay's truth file adds a DontCare row over each of its boxes (sim/replay.py), so those
+early boxes are not scored either. Without `head_start` the truth is the labels, exactly.
 """
 from __future__ import annotations
 
@@ -52,6 +56,7 @@ from sim.frames import KIND_CODE, TruthFrame
 
 VERSION = "1"
 HEAD_START_STREAM = 0x48454144   # the head start's own stream of the truth seed ("HEAD")
+DONTCARE_STREAM = 0x4443         # its DontCare cover's, below it ("DC")
 DT = 0.1            # [s] KITTI's 10 Hz
 KITTI_KINDS = {"Car": "car", "Van": "van", "Truck": "truck", "Tram": "bus",
                "Pedestrian": "pedestrian", "Person_sitting": "pedestrian", "Person": "pedestrian",
@@ -137,7 +142,9 @@ class KittiSource:
             heads = self._truth_boxes()["head_starts"]
             out["head_start"] = {"car_label_tracks": int(heads.size),
                                  "with_head_start": int((heads > 0).sum()),
-                                 "frames_added": int(heads.sum())}
+                                 "frames_added": int(heads.sum()),
+                                 "covered_by_dontcare": int(
+                                     len(self._truth_boxes()["head_start_dontcare"]))}
         return out
 
     # -- frames --------------------------------------------------------------------------------
@@ -192,7 +199,31 @@ class KittiSource:
                 parts[key].append(val.astype(b[key].dtype))
         self._truth_cache = {k: np.concatenate(v) for k, v in parts.items()}
         self._truth_cache["head_starts"] = heads
+        # which head starts the labels cover with DontCare regions (their own stream: the
+        # draws above stay as they were)
+        dc_rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), HEAD_START_STREAM,
+                                                               DONTCARE_STREAM]))
+        dc = (dc_rng.random(tids.size) < getattr(self.head_start, "dontcare_share", 0.0)) & \
+            (heads > 0)
+        self._truth_cache["head_start_dontcare"] = b["ids"][first[dc]]
         return self._truth_cache
+
+    def dontcare_head_starts(self) -> dict:
+        """The head-start boxes (frame, xyz, lwh, yaw; LiDAR frame) of the Car label tracks
+        whose head start the replay's truth covers with DontCare regions (HeadStart.
+        dontcare_share); empty without a head start."""
+        b = self._truth_boxes()
+        empty = {"frame": np.zeros(0, np.int64), "xyz": np.zeros((0, 3)), "lwh": np.zeros((0, 3)),
+                 "yaw": np.zeros(0)}
+        if self.head_start is None or not len(b.get("head_start_dontcare", ())):
+            return empty
+        lab = self._boxes()
+        first = {int(i): int(lab["frame"][lab["ids"] == i].min())
+                 for i in b["head_start_dontcare"]}
+        m = np.array([int(i) in first and f < first[int(i)]
+                      for i, f in zip(b["ids"], b["frame"], strict=True)], bool)
+        return {"frame": b["frame"][m].astype(np.int64), "xyz": b["xyz"][m], "lwh": b["lwh"][m],
+                "yaw": b["yaw"][m]}
 
     def frames(self) -> Iterator[TruthFrame]:
         b = self._truth_boxes()

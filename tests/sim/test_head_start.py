@@ -112,11 +112,12 @@ def _without(d):
     d.pop("head_start")
 
 
-def _always(h):
+def _always(h, dontcare: float = 0.0):
     def edit(d):
         hs = d["head_start"]
         hs["share"] = [1.0] * len(hs["share"])
         hs["lengths"] = [[float(h)] * len(row) for row in hs["lengths"]]
+        hs["dontcare_share"] = dontcare
     return edit
 
 
@@ -126,7 +127,8 @@ def _replay_digest(profile, tmp_path, seq="0012", seed=0) -> str:
     out = replay_folder(str(profile), [seq], seed, tmp_path / f"r-{profile.stem}-{seed}")
     h = hashlib.sha256()
     for f in sorted(out.rglob("*.txt")):
-        h.update(f.relative_to(out).as_posix().encode() + f.read_bytes())
+        if f.parent.name != "labels":           # the detections and their meta only
+            h.update(f.relative_to(out).as_posix().encode() + f.read_bytes())
     return h.hexdigest()
 
 
@@ -240,3 +242,75 @@ def test_bad_head_start_is_one_error_naming_the_field(edit, field, tmp_path, cap
     assert main(["run", "kitti_replay", "--out", str(tmp_path / "r"), "--set",
                  f"noise.profile={bad}"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_a_head_start_the_labels_cover_is_written_as_dontcare(tmp_path):
+    """dontcare_share: the replay's truth file adds a DontCare row over each box of a covered
+    head start (its 2D box, in the image), before the label begins; the detections are drawn
+    exactly as without it (its own stream), and the run is scored against that truth file."""
+    from sim.eval.sim_to_real import replay_folder
+    from sim.io.kitti import read_sequence
+    from sim.replay import image_boxes
+
+    covered = _profile(tmp_path, "covered", _always(5, dontcare=1.0))
+    open_ = _profile(tmp_path, "open", _always(5, dontcare=0.0))
+    a = replay_folder(str(covered), [SEQ], 0, tmp_path / "a")
+    b = replay_folder(str(open_), [SEQ], 0, tmp_path / "b")
+    assert (a / f"{SEQ}.txt").read_bytes() == (b / f"{SEQ}.txt").read_bytes()
+    with gzip.open(vendored.LABELS / f"{SEQ}.txt.gz", "rb") as fh:
+        labels = fh.read()
+    assert (b / "labels" / f"{SEQ}.txt").read_bytes() == labels      # nothing covered
+    lab, got = read_sequence(vendored.LABELS / f"{SEQ}.txt.gz"), \
+        read_sequence(a / "labels" / f"{SEQ}.txt")
+    n_dc = int((lab.type == "DontCare").sum())
+    extra = np.flatnonzero(got.type == "DontCare")
+    starts = _car_starts()
+    want = sum(min(5, f0) for f0 in starts.values())       # 5 frames each, never before 0
+    assert 0 < extra.size - n_dc <= want
+    assert len(got) - len(lab) == extra.size - n_dc        # only DontCare rows were added
+    assert np.all(np.diff(got.frame) >= 0)                  # merged by frame
+    # each added row is the projected box of a head-start car in a frame before its label
+    from sim.runner import load_scenario_truth
+    from sim.scenario import load_scenario
+    from sim.truth.kitti import KittiSource
+
+    sc = load_scenario("kitti_replay", [f"source.sequence={SEQ}", f"noise.profile={covered}"])
+    truth = {f.frame: f for f in load_scenario_truth(sc, use_cache=False).frames}
+    src = KittiSource(SEQ, vendored.LABELS, vendored.CALIB, None)
+    old = {(int(f), tuple(np.round(bx, 2))) for f, bx in zip(lab.frame, lab.bbox2d,
+                                                              strict=True)}
+    added = [(int(f), bx) for f, bx, t in zip(got.frame, got.bbox2d, got.type, strict=True)
+             if t == "DontCare" and (int(f), tuple(np.round(bx, 2))) not in old]
+    assert len(added) == extra.size - n_dc
+    for f, bx in added:
+        tf = truth[f]
+        early = [i for i, tid in enumerate(tf.ids) if tid in starts and f < starts[tid]]
+        boxes = image_boxes(tf.xyz[early], tf.lwh[early], tf.yaw[early], src.camera.calib,
+                            src.camera.image_size)
+        assert np.min(np.abs(boxes - bx).max(axis=1)) < 0.01
+    # robmot run scores the replay against its truth file: the covered early boxes are ignored
+    out = tmp_path / "run"
+    assert main(["run", "kitti_replay", "--out", str(out), "--set", f"source.sequence={SEQ}",
+                 "--set", f"noise.profile={covered}", "--quiet"]) == 0
+    assert (out / "truth" / f"{SEQ}.txt").read_bytes() == \
+        (a / "labels" / f"{SEQ}.txt").read_bytes()
+
+
+def test_the_fitted_dontcare_share_of_the_head_starts():
+    from sim.eval.fit_profile import DONTCARE, FALSE, Observations, head_start_dontcare
+
+    obs = Observations()
+    # one label track (sequence 1, id 7) beginning in frame 5 at x = 20 m
+    for k, v in dict(l_seq=[1], l_id=[7], l_frame=[5], l_xy=[[20.0, 0.0]]).items():
+        setattr(obs, k, np.asarray(v))
+    # its nearest boxes 1, 2, 3 frames before: DontCare, false, DontCare; a far one ignored
+    obs.d_seq = np.array([1, 1, 1, 1])
+    obs.d_frame = np.array([4, 3, 2, 4])
+    obs.d_xyz = np.array([[20.3, 0, 0], [20.9, 0, 0], [21.5, 0, 0], [40.0, 0, 0]])
+    obs.d_class = np.array([DONTCARE, FALSE, DONTCARE, FALSE])
+    share, n = head_start_dontcare(obs, np.array([4]), [(1, 7, 5)])
+    assert n == 1 and share == pytest.approx(2 / 3)
+    # no head start, or no box near it: not counted
+    assert head_start_dontcare(obs, np.array([0]), [(1, 7, 5)]) == (0.0, 0)
+    for name in ("casa", "pointrcnn", "pvrcnn", "second"):
+        assert 0.3 < read_profile(PROFILES / f"{name}.yaml").head_start.dontcare_share < 0.7
