@@ -12,7 +12,8 @@ A replay's run folder is a normal run folder (sim/runner.py) with three differen
 - `truth/NNNN.txt` is the sequence's label file itself, DontCare regions and all (plus, with
   a head start the labels cover, a DontCare row over each of its boxes: sim/truth/kitti.py), and
   `metrics.json` gains `kitti`: the official KITTI evaluation (`robmot eval`, Car, 2D IoU) of
-  the run's tracks on that sequence, beside the testbed's own BEV metrics.
+  the run's tracks on that sequence, beside the testbed's own BEV metrics (which, as the
+  truth file, score the label boxes only: a head start's boxes are DontCare there).
 
     robmot run kitti_replay --seed 0 --out runs/r1
     robmot track runs/r1/detections out/r1 --preset casa --calib data/kitti/calib
@@ -42,6 +43,30 @@ class Replay:
     def boxes2d(self, xyz, lwh, yaw) -> np.ndarray:
         """(K,4) x1 y1 x2 y2 [px] of LiDAR-frame boxes (centres), clipped to the image."""
         return image_boxes(xyz, lwh, yaw, self.calib, self.image_size)
+
+    def labels_only(self, tf, sf):
+        """The sensor frame with the truth boxes that are no label rows of frame tf.frame (a
+        head start's: sim/truth/kitti.py) made not evaluable, as DontCare: the testbed's own
+        metrics then score the labels only, as the truth file and robmot eval do."""
+        from dataclasses import replace
+
+        labelled = self._labelled()
+        keep = np.array([(int(tf.frame), int(i)) in labelled for i in tf.ids], bool)
+        if keep.all() or not len(keep):
+            return sf
+        return replace(sf, evaluable=sf.evaluable & keep)
+
+    def _labelled(self) -> set:
+        cached = self.__dict__.get("_labelled_rows")
+        if cached is None:
+            from sim.io.kitti import read_sequence
+
+            lab = read_sequence(self.labels_file)
+            rows = lab.type != "DontCare"
+            cached = {(int(f), int(i)) for f, i in zip(lab.frame[rows], lab.track_id[rows],
+                                                       strict=True)}
+            object.__setattr__(self, "_labelled_rows", cached)
+        return cached
 
     def truth_text(self) -> str:
         """The truth file: the label file, with the `dontcare` rows merged in by frame."""

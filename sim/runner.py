@@ -190,8 +190,11 @@ def run_scenario(scenario: Scenario, out_dir=None, tracker=None, *, use_cache: b
     timings["sensor"], timings["tracker"] = t_sensor, t_track + time.perf_counter() - t1
 
     t1 = time.perf_counter()
-    metrics = _metrics(truth.frames, sensor_frames, history, name, scenario.seed)
     replay = replay_of(scenario)          # a KITTI replay: scored by robmot eval too
+    if replay is not None:                # a head start's boxes are no labels: not evaluated
+        sensor_frames = [replay.labels_only(tf, sf) for tf, sf in
+                         zip(truth.frames, sensor_frames, strict=True)]
+    metrics = _metrics(truth.frames, sensor_frames, history, name, scenario.seed)
     if replay is not None:
         metrics["kitti"] = score_replay(replay, truth.frames, sensor_frames, history)
     timings["metrics"] = time.perf_counter() - t1

@@ -314,3 +314,27 @@ def test_the_fitted_dontcare_share_of_the_head_starts():
     assert head_start_dontcare(obs, np.array([0]), [(1, 7, 5)]) == (0.0, 0)
     for name in ("casa", "pointrcnn", "pvrcnn", "second"):
         assert 0.3 < read_profile(PROFILES / f"{name}.yaml").head_start.dontcare_share < 0.7
+
+
+def test_the_testbed_metrics_of_a_replay_score_the_labels_only(tmp_path):
+    """A head start's boxes are truth the sensor sees but no labels: the run's own (BEV)
+    metrics treat them as DontCare, as the truth file and robmot eval do."""
+    from sim.io.kitti import read_sequence
+    from sim.runner import run_scenario
+    from sim.scenario import load_scenario
+
+    prof = _profile(tmp_path, "always5", _always(5))
+    r = run_scenario(load_scenario("kitti_replay", [f"source.sequence={SEQ}",
+                                                    f"noise.profile={prof}"]))
+    lab = read_sequence(vendored.LABELS / f"{SEQ}.txt.gz")
+    labelled = {(int(f), int(i)) for f, i, t in zip(lab.frame, lab.track_id, lab.type,
+                                                     strict=True) if t != "DontCare"}
+    early = evaluable_early = evaluable_labels = 0
+    for tf, sf in zip(r.truth, r.sensor, strict=True):
+        is_label = np.array([(tf.frame, int(i)) in labelled for i in tf.ids], bool)
+        early += int((~is_label).sum())
+        evaluable_early += int((sf.evaluable & ~is_label).sum())
+        evaluable_labels += int((sf.evaluable & is_label).sum())
+    assert early > 0 and evaluable_early == 0 and evaluable_labels > 300
+    # the metrics' truth count is the evaluable label boxes
+    assert r.metrics["summary"]["FN"] + r.metrics["summary"]["TP"] == evaluable_labels
