@@ -39,6 +39,7 @@ class Replay:
     calib: object                 # sim.io.kitti.Calib with P2
     image_size: tuple[int, int]   # (width, height) [px]
     dontcare: tuple = ()          # (frame, x1, y1, x2, y2) rows the truth file adds
+    labelled: frozenset = frozenset()   # (frame, track id) of the label file's vehicle rows
 
     def boxes2d(self, xyz, lwh, yaw) -> np.ndarray:
         """(K,4) x1 y1 x2 y2 [px] of LiDAR-frame boxes (centres), clipped to the image."""
@@ -50,23 +51,10 @@ class Replay:
         metrics then score the labels only, as the truth file and robmot eval do."""
         from dataclasses import replace
 
-        labelled = self._labelled()
-        keep = np.array([(int(tf.frame), int(i)) in labelled for i in tf.ids], bool)
+        keep = np.array([(int(tf.frame), int(i)) in self.labelled for i in tf.ids], bool)
         if keep.all() or not len(keep):
             return sf
         return replace(sf, evaluable=sf.evaluable & keep)
-
-    def _labelled(self) -> set:
-        cached = self.__dict__.get("_labelled_rows")
-        if cached is None:
-            from sim.io.kitti import read_sequence
-
-            lab = read_sequence(self.labels_file)
-            rows = lab.type != "DontCare"
-            cached = {(int(f), int(i)) for f, i in zip(lab.frame[rows], lab.track_id[rows],
-                                                       strict=True)}
-            object.__setattr__(self, "_labelled_rows", cached)
-        return cached
 
     def truth_text(self) -> str:
         """The truth file: the label file, with the `dontcare` rows merged in by frame."""
@@ -126,8 +114,12 @@ def replay_of(scenario) -> Replay | None:
         ok = (box[:, 2] > box[:, 0]) & (box[:, 3] > box[:, 1])     # in the image
         rows = tuple((int(f), *map(float, b)) for f, b in zip(dc["frame"][ok], box[ok],
                                                                strict=True))
+    lab = src.labels
+    rows_lab = lab.type != "DontCare"
+    labelled = frozenset(zip(lab.frame[rows_lab].tolist(), lab.track_id[rows_lab].tolist(),
+                             strict=True))
     return Replay(src.sequence, src.labels_file, src.calib_file.parent, src.camera.calib,
-                  src.camera.image_size, rows)
+                  src.camera.image_size, rows, labelled)
 
 
 def image_boxes(xyz, lwh, yaw, calib, image_size) -> np.ndarray:

@@ -55,6 +55,12 @@ def _in_sample_table(results) -> list[str]:
     return out
 
 
+def _seed_range(entry, variant, metric) -> tuple[float, float]:
+    """(lowest, highest) value of a metric over the replays' seeds."""
+    per_seed = [_val(a, variant, metric) for a in entry["sim"]]
+    return min(per_seed), max(per_seed)
+
+
 def _fit_arms(entry) -> list:
     """The in-sample replays (a list; one Arm in results written before they had seeds)."""
     f = entry.get("sim_fit")
@@ -216,12 +222,11 @@ def _missed(results) -> list[str]:
                        f"{fhc:.2f}, ΔMOTA {fm:+.2f} ± {fmc:.2f}")
             m0 = bad[0]                           # the first missed metric
             hr = _val(e["real"], var, m0)
-            per_seed = [_val(a, var, m0) for a in e["sim"]]
-            inside = min(per_seed) <= hr <= max(per_seed)
+            lo, hi = _seed_range(e, var, m0)
             hm, hc = _sim(e, var, m0)
             fit += (f"; the real {m0} lies {'inside' if abs(hm - hr) <= hc else 'outside'} the "
-                    f"replays' 95 % interval and {'inside' if inside else 'outside'} their "
-                    f"per-seed range {min(per_seed):.2f}–{max(per_seed):.2f}")
+                    f"replays' 95 % interval and {'inside' if lo <= hr <= hi else 'outside'} "
+                    f"their per-seed range {lo:.2f}–{hi:.2f}")
             out.append(f"- **{NAMES.get(det, det)} `{var}`** misses {' and '.join(bad)} "
                        f"(sim − real: " + ", ".join(parts) + fit + ").")
     if not any_missed:
@@ -313,10 +318,10 @@ def _why(results) -> list[str]:
             if v[(var, "HOTA")][3]:
                 continue
             hr = _val(e["real"], var, "HOTA")
-            per_seed = [_val(a, var, "HOTA") for a in e["sim"]]
-            if min(per_seed) <= hr <= max(per_seed):
+            lo, hi = _seed_range(e, var, "HOTA")
+            if lo <= hr <= hi:
                 spread.append(f"{NAMES.get(det, det)} `{var}` (real {hr:.2f}, replays "
-                              f"{min(per_seed):.2f}–{max(per_seed):.2f})")
+                              f"{lo:.2f}–{hi:.2f})")
     if spread:
         out.append(
             "- **The tracker's own spread**: for " + ", ".join(spread) + " the real HOTA lies "

@@ -143,8 +143,8 @@ class KittiSource:
             out["head_start"] = {"car_label_tracks": int(heads.size),
                                  "with_head_start": int((heads > 0).sum()),
                                  "frames_added": int(heads.sum()),
-                                 "covered_by_dontcare": int(
-                                     len(self._truth_boxes()["head_start_dontcare"]))}
+                                 "covered_by_dontcare":
+                                     self._truth_boxes()["head_starts_covered"]}
         return out
 
     # -- frames --------------------------------------------------------------------------------
@@ -186,7 +186,14 @@ class KittiSource:
         heads = np.minimum(draw_head_starts(self.head_start,
                                             np.hypot(b["xyz"][first, 0], b["xyz"][first, 1]), u),
                            f0)
+        # which head starts the labels cover with DontCare regions (their own stream: the
+        # draws above stay as they were)
+        dc_rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), HEAD_START_STREAM,
+                                                               DONTCARE_STREAM]))
+        dc = (dc_rng.random(tids.size) < getattr(self.head_start, "dontcare_share", 0.0)) & \
+            (heads > 0)
         parts = {k: [v] for k, v in b.items()}
+        covered = [np.zeros(b["frame"].size, bool)]     # per box: a covered head start's
         for j in np.flatnonzero(heads > 0):
             i, k = first[j], np.arange(1, heads[j] + 1)
             v = b["velocity"][i]
@@ -197,15 +204,11 @@ class KittiSource:
                    "velocity": np.repeat(v[None], k.size, 0)}
             for key, val in new.items():
                 parts[key].append(val.astype(b[key].dtype))
+            covered.append(np.full(k.size, dc[j]))
         self._truth_cache = {k: np.concatenate(v) for k, v in parts.items()}
         self._truth_cache["head_starts"] = heads
-        # which head starts the labels cover with DontCare regions (their own stream: the
-        # draws above stay as they were)
-        dc_rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), HEAD_START_STREAM,
-                                                               DONTCARE_STREAM]))
-        dc = (dc_rng.random(tids.size) < getattr(self.head_start, "dontcare_share", 0.0)) & \
-            (heads > 0)
-        self._truth_cache["head_start_dontcare"] = b["ids"][first[dc]]
+        self._truth_cache["head_starts_covered"] = int(dc.sum())
+        self._truth_cache["covered"] = np.concatenate(covered)
         return self._truth_cache
 
     def dontcare_head_starts(self) -> dict:
@@ -213,15 +216,7 @@ class KittiSource:
         whose head start the replay's truth covers with DontCare regions (HeadStart.
         dontcare_share); empty without a head start."""
         b = self._truth_boxes()
-        empty = {"frame": np.zeros(0, np.int64), "xyz": np.zeros((0, 3)), "lwh": np.zeros((0, 3)),
-                 "yaw": np.zeros(0)}
-        if self.head_start is None or not len(b.get("head_start_dontcare", ())):
-            return empty
-        lab = self._boxes()
-        first = {int(i): int(lab["frame"][lab["ids"] == i].min())
-                 for i in b["head_start_dontcare"]}
-        m = np.array([int(i) in first and f < first[int(i)]
-                      for i, f in zip(b["ids"], b["frame"], strict=True)], bool)
+        m = b["covered"] if "covered" in b else np.zeros(b["frame"].size, bool)
         return {"frame": b["frame"][m].astype(np.int64), "xyz": b["xyz"][m], "lwh": b["lwh"][m],
                 "yaw": b["yaw"][m]}
 

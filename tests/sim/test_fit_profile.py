@@ -256,17 +256,13 @@ def test_fit_profile_bad_input_is_one_line_exit_2(args, message, tmp_path, capsy
     (lambda d: d["localisation"]["error_scale_range_edges_m"].__setitem__(0, 5.0),
      "localisation.error_scale_range_edges_m"),
 ])
-def test_bad_profile_is_one_error_naming_the_field(edit, field, tmp_path, capsys):
+def test_bad_profile_is_one_error_naming_the_field(edit, field, tmp_path,
+                                                   assert_profile_refused):
     d = yaml.safe_load((PROFILES / "second.yaml").read_text())
     edit(d)
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(d))
-    with pytest.raises(ConfigError) as e:
-        read_profile(bad)
-    assert e.value.field == field and str(bad) in str(e.value)
-    assert main(["run", "kitti_replay", "--out", str(tmp_path / "r"), "--set",
-                 f"noise.profile={bad}"]) == 2
-    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert_profile_refused(bad, field)
 
 
 def test_unknown_profile_name_or_file(tmp_path):

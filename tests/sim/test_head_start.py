@@ -13,7 +13,6 @@ import pytest
 import yaml
 
 from sim.cli import main
-from sim.errors import ConfigError
 from sim.eval.fit_profile import fit_head_start, head_start_of
 from sim.frames import KIND_CODE
 from sim.io import vendored
@@ -234,14 +233,9 @@ def _plain(hs):
     (lambda h: h.pop("method"), "head_start.method"),
     (lambda h: h.update(speed=3), "head_start.speed"),
 ])
-def test_bad_head_start_is_one_error_naming_the_field(edit, field, tmp_path, capsys):
-    bad = _profile(tmp_path, "bad", lambda d: edit(d["head_start"]))
-    with pytest.raises(ConfigError) as e:
-        read_profile(bad)
-    assert e.value.field == field and str(bad) in str(e.value)
-    assert main(["run", "kitti_replay", "--out", str(tmp_path / "r"), "--set",
-                 f"noise.profile={bad}"]) == 2
-    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+def test_bad_head_start_is_one_error_naming_the_field(edit, field, tmp_path,
+                                                      assert_profile_refused):
+    assert_profile_refused(_profile(tmp_path, "bad", lambda d: edit(d["head_start"])), field)
 
 
 def test_a_head_start_the_labels_cover_is_written_as_dontcare(tmp_path):
