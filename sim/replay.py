@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-NEAR_PLANE = 0.1   # [m] corners closer to the camera plane are projected from this depth
+from sim.io.camera import kitti_image_boxes
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +43,7 @@ class Replay:
 
     def boxes2d(self, xyz, lwh, yaw) -> np.ndarray:
         """(K,4) x1 y1 x2 y2 [px] of LiDAR-frame boxes (centres), clipped to the image."""
-        return image_boxes(xyz, lwh, yaw, self.calib, self.image_size)
+        return kitti_image_boxes(xyz, lwh, yaw, self.calib, self.image_size)
 
     def labels_only(self, tf, sf):
         """The sensor frame with the truth boxes that are no label rows of frame tf.frame (a
@@ -110,7 +110,8 @@ def replay_of(scenario) -> Replay | None:
     dc = src.dontcare_head_starts()
     rows: tuple = ()
     if dc["frame"].size:
-        box = image_boxes(dc["xyz"], dc["lwh"], dc["yaw"], src.camera.calib, src.camera.image_size)
+        box = kitti_image_boxes(dc["xyz"], dc["lwh"], dc["yaw"], src.camera.calib,
+                                src.camera.image_size)
         ok = (box[:, 2] > box[:, 0]) & (box[:, 3] > box[:, 1])     # in the image
         rows = tuple((int(f), *map(float, b)) for f, b in zip(dc["frame"][ok], box[ok],
                                                                strict=True))
@@ -122,20 +123,5 @@ def replay_of(scenario) -> Replay | None:
                   src.camera.image_size, rows, labelled)
 
 
-def image_boxes(xyz, lwh, yaw, calib, image_size) -> np.ndarray:
-    """(K,4) 2D boxes of LiDAR-frame boxes: corners through P2, min / max, clipped to
-    [0, width - 1] × [0, height - 1] (as KITTI's labels and the detectors' files are)."""
-    from sim.io.camera import box_corners_cam, project
-    from sim.io.kitti import lidar_to_cam
-
-    xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
-    if xyz.shape[0] == 0:
-        return np.zeros((0, 4))
-    loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib)
-    corners = box_corners_cam(loc, hwl, ry)
-    corners[..., 2] = np.maximum(corners[..., 2], NEAR_PLANE)
-    uv = project(corners, calib.P2)
-    lo, hi = uv.min(axis=1), uv.max(axis=1)
-    w, h = image_size[0] - 1.0, image_size[1] - 1.0
-    return np.column_stack([np.clip(lo[:, 0], 0, w), np.clip(lo[:, 1], 0, h),
-                            np.clip(hi[:, 0], 0, w), np.clip(hi[:, 1], 0, h)])
+# the older name of sim.io.camera.kitti_image_boxes (sim.replay.image_boxes), for older imports
+image_boxes = kitti_image_boxes

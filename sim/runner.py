@@ -26,9 +26,10 @@ import numpy as np
 from robmot.types import Tracks
 from sim.errors import UserError
 from sim.frames import SensorFrame, TruthFrame
+from sim.io.files import plain as _plain
 from sim.io.run_folder import SEQUENCE, write_run, write_tracks
 from sim.replay import replay_of
-from sim.scenario import Scenario, _plain
+from sim.scenario import Scenario
 
 N_STREAMS = 3  # SeedSequence children: truth source, sensor + noise, tracker
 
@@ -83,8 +84,6 @@ def source_settings(scenario: Scenario) -> dict:
     hs = getattr(get_profile(scenario.noise.profile), "head_start", None)
     if hs is None:
         return settings
-    from sim.sensor.fitted import _plain
-
     return {**settings, "head_start": _plain(asdict(hs))}
 
 

@@ -24,18 +24,25 @@ simulator starts only when its frames are read).
 from __future__ import annotations
 
 import copy
-import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, is_dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
+from robmot.config import PRESETS
 from sim.errors import ConfigError, UserError
-from sim.fields import MAX_NUMBER, MAX_SEED, Fields, _is_num, _type_name
-from sim.io.files import safe_load
+from sim.fields import MAX_SEED, Fields, _type_name
+from sim.io.files import plain, read_yaml_file, safe_load
+from sim.io.preset_file import read_preset_file, resolve_config_path
+from sim.trackers import check_settings, entry, uses_robmot_config
+from sim.trackers.overrides import tracker_config
+from sim.truth.base import OWN_LENGTH, SOURCES, get_source_factory
+
+__all__ = ["Scenario", "Occluder", "load_scenario", "scenario_from_dict", "parse_override",
+           "apply_override", "resolve_path", "tracker_config", "REPO_ROOT", "SCENARIO_DIR"]
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPO_ROOT / "scenarios"
@@ -104,8 +111,6 @@ class Scenario:
     def robmot_tracker(self) -> bool:
         """The tracker takes RobMOT's TrackerConfig (a built-in); else `tracker_set` holds
         its own settings."""
-        from sim.trackers import uses_robmot_config
-
         return uses_robmot_config(self.tracker_name)
 
     def _config_file(self) -> dict:
@@ -115,26 +120,11 @@ class Scenario:
 
 
 def _config_dict(cfg) -> dict:
-    from dataclasses import asdict, is_dataclass
-
     if hasattr(cfg, "to_dict"):
-        return _plain(cfg.to_dict())
+        return plain(cfg.to_dict())
     if is_dataclass(cfg):
-        return _plain(asdict(cfg))
-    return _plain(cfg)
-
-
-def _plain(x):
-    """Plain YAML-safe values (tuples -> lists, numpy -> python)."""
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _plain(x.tolist())
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
+        return plain(asdict(cfg))
+    return plain(cfg)
 
 
 def resolve_path(path_or_name) -> Path:
@@ -148,8 +138,6 @@ def resolve_path(path_or_name) -> Path:
 def load_scenario(path_or_name, overrides=()) -> Scenario:
     """Read, override and validate a scenario file (see the module docstring)."""
     path = resolve_path(path_or_name)
-    from sim.io.files import read_yaml_file
-
     known = ", ".join(sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))) or "none"
     data, _ = read_yaml_file(path, f"an existing scenario file (named scenarios: {known})")
     return scenario_from_dict(data, where=str(path), overrides=overrides)
@@ -231,8 +219,6 @@ def _validate(data: dict, where: str) -> Scenario:
     seed = f.number("seed", 0, lo=0, hi=MAX_SEED, integer=True)
     source = f.mapping("source")
     source_name = Fields({"name": source.get("name")}, where, "source", ("name",)).string("name")
-    from sim.truth.base import OWN_LENGTH, SOURCES, get_source_factory
-
     if source_name not in SOURCES:
         raise ConfigError(where, "source.name", f"one of {sorted(SOURCES)}", source_name)
     if n_frames is None and source_name not in OWN_LENGTH:
@@ -278,12 +264,10 @@ def _occluders(f: Fields) -> tuple[Occluder, ...]:
 def _check_false_boxes_per_run(noise, n_frames: int, where: str) -> None:
     """The false boxes the noise fields ask for over the whole run, against what a run holds
     (sim.sensor.config.MAX_FALSE_PER_RUN); a frame's bound is NoiseConfig's own."""
-    try:
-        from sim.sensor.config import MAX_FALSE_PER_RUN, false_boxes_per_frame
-    except ImportError:
-        return
-    if not hasattr(noise, "clutter_rate"):
-        return
+    # imported where used, as the sensor below: start-up time (sim.sensor loads numba and
+    # scipy, ~2 s, which a command that reads no scenario does not pay)
+    from sim.sensor.config import MAX_FALSE_PER_RUN, false_boxes_per_frame
+
     for name, per_frame in false_boxes_per_frame(noise).items():
         if per_frame * n_frames > MAX_FALSE_PER_RUN:
             raise ConfigError(where, f"noise.{name}", f"at most {MAX_FALSE_PER_RUN:,} false "
@@ -293,12 +277,11 @@ def _check_false_boxes_per_run(noise, n_frames: int, where: str) -> None:
 
 
 def _sensor_and_noise(f: Fields, where: str, source=None):
+    # imported where used: start-up time, as in _check_false_boxes_per_run
+    from sim.sensor import noise_from_dict, sensor_from_dict
+
     sensor_d = f.mapping("sensor", {})
     noise_d = f.mapping("noise", {})
-    try:
-        from sim.sensor import noise_from_dict, sensor_from_dict
-    except ImportError:   # the sensor package has not landed: keep the mappings as given
-        return copy.deepcopy(sensor_d), copy.deepcopy(noise_d)
     return sensor_from_dict(sensor_d, where, source), noise_from_dict(noise_d, where)
 
 
@@ -306,10 +289,6 @@ def _tracker(f: Fields, where: str):
     """(name, preset, set, TrackerConfig). A built-in tracker's `set` holds TrackerConfig fields
     on top of the preset (or preset file); any other tracker's `set` is its own settings, the
     factory's keyword arguments, checked against its signature (sim.trackers.protocol)."""
-    from robmot.config import PRESETS
-
-    from sim.trackers import check_settings, entry
-
     g = f.sub("tracker", _TRACKER_KEYS, default={})
     name = g.string("name", "robmot")
     try:
@@ -339,58 +318,9 @@ def _tracker(f: Fields, where: str):
 
 
 def _preset_file(g: Fields, where: str):
-    from sim.io.preset_file import read_preset_file, resolve_config_path
-
     value = g.string("config")
     base_dir = Path(where).parent if not where.startswith("<") else None
     try:
         return read_preset_file(resolve_config_path(value, base_dir))
     except ConfigError as exc:
         raise g.error("config", f"a valid preset file ({exc})", value) from None
-
-
-# a number YAML 1.1 (PyYAML) reads as a string: an exponent without a dot or sign (1e-3, 5E3)
-_YAML11_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
-
-
-def tracker_config(preset_name: str, changes: dict, where: str, *, prefix: str = "tracker.set",
-                   base=None):
-    """(base or robmot.preset(preset)).replace(**changes); robmot's errors become
-    ConfigErrors naming `prefix`.field."""
-    from dataclasses import fields as dc_fields
-
-    from robmot.config import TrackerConfig, preset
-
-    types = {fl.name: fl.type for fl in dc_fields(TrackerConfig)}
-    base = preset(preset_name) if base is None else base
-    changes = dict(changes)
-    for k, v in changes.items():
-        if k not in types:
-            raise ConfigError(where, f"{prefix}.{k}",
-                              f"a TrackerConfig field (one of: {', '.join(sorted(types))})")
-        want = type(getattr(base, k))
-        if want is float and isinstance(v, str) and _YAML11_FLOAT.fullmatch(v.strip()):
-            v = changes[k] = float(v)     # YAML 1.1 reads 1e-3 (no dot) as a string
-        if want is bool:
-            ok, expected = isinstance(v, bool), "true or false"
-        elif want is str:
-            ok, expected = isinstance(v, str), "a string"
-        else:
-            number = isinstance(v, (int, float)) and not isinstance(v, bool) and (
-                want is float or isinstance(v, int))
-            expected = "a number" if want is float else "an integer"
-            if number and not _is_num(v) and math.isfinite(v):
-                expected += f" within ±{MAX_NUMBER:g}"      # the reason, not the type
-            ok = number and _is_num(v)
-        if not ok:
-            raise ConfigError(where, f"{prefix}.{k}", expected, v)
-    try:
-        return base.replace(**{k: (float(v) if type(getattr(base, k)) is float else v)
-                               for k, v in changes.items()})
-    except ValueError as exc:
-        msg = str(exc)
-        bad = next((k for k in changes if f".{k}" in msg or f"{k}" in msg.split(":")[0]),
-                   next(iter(changes), "?"))
-        expected = msg.split(": ", 1)[-1]
-        expected = expected[len("expected "):] if expected.startswith("expected ") else expected
-        raise ConfigError(where, f"{prefix}.{bad}", expected) from None

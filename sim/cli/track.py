@@ -60,7 +60,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -82,9 +82,7 @@ from sim.kitti.track import (  # noqa: F401  (the library; re-exported for older
     _maker,
     Summary,
     track_folder)
-
-
-
+from sim.trackers.overrides import parse_sets
 
 
 # ----------------------------------------------------------------------------------------
@@ -164,42 +162,6 @@ def build_config(args):
         return preset(args.preset, **changes)
     except (TypeError, ValueError) as exc:
         raise UserError(f"tracker configuration: {exc}") from None
-
-
-def parse_sets(items) -> dict:
-    """'field=value' strings -> typed overrides, typed by the TrackerConfig field's default."""
-    from robmot.config import TrackerConfig
-
-    defaults = {f.name: f.default for f in fields(TrackerConfig)}
-    out = {}
-    for item in items:
-        name, sep, raw = item.partition("=")
-        name, raw = name.strip(), raw.strip()
-        if not sep or not name:
-            raise UserError(f"--set {item!r}: expected FIELD=VALUE")
-        if name not in defaults:
-            raise UserError(f"--set {name}: unknown TrackerConfig field; known: "
-                            f"{', '.join(defaults)}")
-        out[name] = _typed(name, raw, defaults[name])
-    return out
-
-
-def _typed(name, raw, default):
-    if isinstance(default, bool):
-        low = raw.lower()
-        if low in ("true", "yes", "on", "1"):
-            return True
-        if low in ("false", "no", "off", "0"):
-            return False
-        raise UserError(f"--set {name}: expected true or false, got {raw!r}")
-    if isinstance(default, (int, float)):
-        kind = type(default)
-        try:
-            return kind(raw) if kind is float else int(raw)
-        except ValueError:
-            raise UserError(f"--set {name}: expected {'a number' if kind is float else 'an integer'}"
-                            f", got {raw!r}") from None
-    return raw
 
 
 def add_arguments(p) -> None:

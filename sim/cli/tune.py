@@ -104,7 +104,7 @@ def add_arguments(p) -> None:
 
 def request(args):
     """The parsed arguments as a TuneRequest (checked for what needs no data)."""
-    from sim.cli.track import parse_sets
+    from sim.trackers.overrides import parse_sets
     from sim.errors import UserError
     from sim.tune.driver import TuneRequest, check_request
     from sim.tune.space import parse_ranges

@@ -37,6 +37,7 @@ from sim.io.kitti import Calib, lidar_to_cam
 
 IMAGE_SIZE: tuple[int, int] = (1242, 375)    # (width, height) [px], as the C++ hard-codes it
 LIDAR_RANGE: tuple[float, float] = (120.0, 120.0)  # 0 < x < 120, |y| < 120 [m] (insideFOVCam)
+NEAR_PLANE = 0.1   # [m] kitti_image_boxes projects corners nearer the camera plane from here
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,6 +126,24 @@ def image_boxes(xyz, lwh, yaw, calib: Calib, image_size=IMAGE_SIZE,
         raise ValueError(f"image_boxes: P2: {problem}")
     loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib, point=point)
     return image_boxes_cam(loc, hwl, ry, calib.P2, image_size)
+
+
+def kitti_image_boxes(xyz, lwh, yaw, calib: Calib, image_size) -> np.ndarray:
+    """(K,4) 2D boxes of LiDAR-frame boxes (centres) as KITTI's labels and the 3D detectors'
+    files carry them (a KITTI replay writes these, sim/replay.py): corners through P2, those
+    nearer than NEAR_PLANE to the camera plane moved onto it, min / max, not rounded, clipped
+    to [0, width - 1] × [0, height - 1]. (`image_boxes` is the authors' C++ rule instead.)"""
+    xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
+    if xyz.shape[0] == 0:
+        return np.zeros((0, 4))
+    loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib)
+    corners = box_corners_cam(loc, hwl, ry)
+    corners[..., 2] = np.maximum(corners[..., 2], NEAR_PLANE)
+    uv = project(corners, calib.P2)
+    lo, hi = uv.min(axis=1), uv.max(axis=1)
+    w, h = image_size[0] - 1.0, image_size[1] - 1.0
+    return np.column_stack([np.clip(lo[:, 0], 0, w), np.clip(lo[:, 1], 0, h),
+                            np.clip(hi[:, 0], 0, w), np.clip(hi[:, 1], 0, h)])
 
 
 def in_lidar_range(xyz, limits=LIDAR_RANGE) -> np.ndarray:

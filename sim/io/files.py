@@ -1,4 +1,5 @@
-"""Small file helpers every stage shares: atomic writes and YAML files with clear errors."""
+"""Small file helpers every stage shares: atomic writes, YAML files with clear errors, and
+plain values to write."""
 from __future__ import annotations
 
 import os
@@ -6,7 +7,22 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
 from sim.errors import ConfigError
+
+
+def plain(x):
+    """Plain YAML-safe values (tuples -> lists, numpy -> python, mapping keys -> str)."""
+    if isinstance(x, dict):
+        return {str(k): plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return plain(x.tolist())
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
 
 
 def _current_umask() -> int:

@@ -21,6 +21,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import yaml
+
+from robmot.config import PRESETS
+from sim.fields import Fields
+from sim.io.files import plain, read_yaml_file, write_atomic
+from sim.trackers.overrides import tracker_config
+
 TOP_KEYS = ("preset", "set", "tuned", "description")
 
 
@@ -36,11 +43,6 @@ class PresetFile:
 
 def read_preset_file(path) -> PresetFile:
     """Read and validate a preset file (see the module docstring)."""
-    from robmot.config import PRESETS
-    from sim.io.files import read_yaml_file
-    from sim.fields import Fields
-    from sim.scenario import tracker_config
-
     where = str(path)
     data, _ = read_yaml_file(path, "an existing preset file (YAML with preset: and set:)")
     f = Fields(data, where, "", TOP_KEYS)
@@ -63,16 +65,11 @@ def resolve_config_path(value, base_dir: Path | None) -> Path:
 def write_preset_file(path, preset: str, changes: dict, tuned: dict | None = None,
                       header: str = "", description: str = "") -> Path:
     """Write a preset file atomically; reading it back gives preset(preset).replace(**changes)."""
-    import yaml
-
-    from sim.io.files import write_atomic
-    from sim.scenario import _plain
-
-    doc: dict = {"preset": preset, "set": _plain(dict(changes))}
+    doc: dict = {"preset": preset, "set": plain(dict(changes))}
     if description:
         doc["description"] = description
     if tuned is not None:
-        doc["tuned"] = _plain(tuned)
+        doc["tuned"] = plain(tuned)
     lines = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
     text = lines + yaml.safe_dump(doc, sort_keys=False, width=100, default_flow_style=None,
                                   allow_unicode=True)

@@ -45,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.io.files import plain
 from sim.sensor.profiles import LEVELS
 
 FORMAT = "robmot-detector-profile/2"
@@ -313,17 +314,7 @@ class FittedProfile:
                 d["localisation"].pop(key)           # files without it: error_scale
         if d["head_start"] is None:
             d.pop("head_start")                          # files without it: no head start
-        return {"format": FORMAT, **_plain(d)}
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
+        return {"format": FORMAT, **plain(d)}
 
 
 # ----------------------------------------------------------------------------------------

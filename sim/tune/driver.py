@@ -336,6 +336,6 @@ def _version() -> str | None:
 
 
 def _plain(d: dict) -> dict:
-    from sim.scenario import _plain as plain
+    from sim.io.files import plain
 
     return plain(dict(d))

@@ -217,7 +217,7 @@ def test_head_starts_are_seeded_and_drawn_by_range():
 def _plain(hs):
     from dataclasses import asdict
 
-    from sim.sensor.fitted import _plain as plain
+    from sim.io.files import plain
 
     return plain(asdict(hs))
 
@@ -243,8 +243,8 @@ def test_a_head_start_the_labels_cover_is_written_as_dontcare(tmp_path):
     head start (its 2D box, in the image), before the label begins; the detections are drawn
     exactly as without it (its own stream), and the run is scored against that truth file."""
     from sim.eval.sim_to_real import replay_folder
+    from sim.io.camera import kitti_image_boxes as image_boxes
     from sim.io.kitti import read_sequence
-    from sim.replay import image_boxes
 
     covered = _profile(tmp_path, "covered", _always(5, dontcare=1.0))
     open_ = _profile(tmp_path, "open", _always(5, dontcare=0.0))

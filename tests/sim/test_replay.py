@@ -12,8 +12,8 @@ import pytest
 from sim.cli import main
 from sim.eval.kitti import evaluate_folder
 from sim.io import vendored
+from sim.io.camera import kitti_image_boxes
 from sim.io.kitti import load_sequence, read_bytes, read_sequence
-from sim.replay import image_boxes
 from sim.runner import run_scenario
 from sim.scenario import load_scenario
 
@@ -52,7 +52,7 @@ def test_replay_detections_are_in_the_real_camera_frame_with_projected_boxes(rep
     np.testing.assert_allclose(boxes.xyz, sim, atol=2e-5)          # 6 decimals, through calib
     lwh = np.concatenate([f.detections.lwh for f in r.sensor])
     yaw = np.concatenate([f.detections.yaw for f in r.sensor])
-    np.testing.assert_allclose(seq.bbox2d, image_boxes(sim, lwh, yaw, calib, (1242, 375)),
+    np.testing.assert_allclose(seq.bbox2d, kitti_image_boxes(sim, lwh, yaw, calib, (1242, 375)),
                                atol=2e-6)
     assert np.all(seq.bbox2d[:, 2] <= 1241) and np.all(seq.bbox2d[:, 0] >= 0)
     assert np.all(seq.bbox2d[:, 2] >= seq.bbox2d[:, 0])
@@ -61,7 +61,7 @@ def test_replay_detections_are_in_the_real_camera_frame_with_projected_boxes(rep
 def test_a_car_projects_where_its_label_box_is():
     lab, boxes, calib = load_sequence(vendored.LABELS / "0001.txt.gz", vendored.CALIB)
     car = np.flatnonzero((lab.type == "Car") & (lab.truncated == 0) & (lab.occluded == 0))[:50]
-    got = image_boxes(boxes.xyz[car], boxes.lwh[car], boxes.yaw[car], calib, (1242, 375))
+    got = kitti_image_boxes(boxes.xyz[car], boxes.lwh[car], boxes.yaw[car], calib, (1242, 375))
     # KITTI's own 2D boxes are drawn by hand around the pixels: a few px off the 3D box's hull
     assert np.median(np.abs(got - lab.bbox2d[car])) < 4.0
 
