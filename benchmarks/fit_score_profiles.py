@@ -4,7 +4,8 @@
     .venv/bin/python benchmarks/fit_score_profiles.py --check [DATA_DIR]
 
 DATA_DIR defaults to data/kitti/detections (vendored in the repository).
-Paste the printed constants into sim/sensor/profiles.py (`_FITTED`).
+Paste the printed constants into sim/sensor/em/profiles.py (`_FITTED`): the retired "-em"
+profiles (sim/sensor/em says why).
 
 --check instead runs the sensor model on a KITTI-like scene (90° FOV, cars 5-70 m ahead, the
 profile's default clutter) and prints the simulated score distribution beside the real one.
@@ -18,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from sim.sensor.profiles import fit_profile, load_kitti_scores  # noqa: E402
+from sim.sensor.em.profiles import fit_profile, load_kitti_scores  # noqa: E402
 
 
 def check(data: Path) -> None:

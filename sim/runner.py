@@ -101,10 +101,9 @@ def make_sensor(scenario: Scenario, occluders: list[np.ndarray]):
 def oracle_config(scenario: Scenario):
     """The scenario's tracker config with D_t set to the true jitter variances (σ at range 0:
     with a range-dependent σ the oracle gets its near-range value)."""
-    from sim.sensor.noise import xy_sigma
-    from sim.sensor.profiles import get_profile
+    from sim.sensor.profiles import jitter_sigma
 
-    sx, sy = xy_sigma(get_profile(scenario.noise.profile), scenario.noise, np.zeros(1))[0]
+    sx, sy = jitter_sigma(scenario.noise, np.zeros(1))[0]
     return scenario.tracker_config.replace(dt_var_x=float(sx**2), dt_var_y=float(sy**2))
 
 

@@ -1,15 +1,22 @@
-"""Typed, frozen configs of the sensor model and the noise layers, and their YAML loaders.
+"""Typed, frozen configs of the sensor model and the noise layers.
 
-`sensor_from_dict` / `noise_from_dict` turn a scenario's `sensor:` / `noise:` mapping into a
-config, rejecting unknown fields, wrong types and out-of-range values with a ConfigError that
-names the field and what was expected.
+`sensor_from_dict` turns a scenario's `sensor:` mapping into a SensorConfig
+(`sim.sensor.profiles.noise_from_dict` its `noise:` mapping into a NoiseConfig, reading the
+profile file it names), rejecting unknown fields, wrong types and out-of-range values with a
+ConfigError that names the field and what was expected.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from sim.errors import ConfigError
 from sim.fields import config_from_dict, need
+
+# The built-in profiles' names (sim.sensor.profiles.PROFILES holds the profiles): the labelled
+# fits of data/profiles, then the retired score-histogram profiles (sim/sensor/em) as
+# "<name>-em".
+FITTED_PROFILES = ("casa", "pointrcnn", "pvrcnn", "virconv", "second")
+PROFILE_NAMES = FITTED_PROFILES + tuple(f"{n}-em" for n in FITTED_PROFILES)
 
 # What a run can hold of false boxes (clutter and ghosts), said up front instead of an out-of-
 # memory kill or an ArrowCapacityError. A frame: 5,000 expected false boxes, a pile the
@@ -54,6 +61,8 @@ class SensorConfig:
                                    # hidden
     min_visible: float = 0.1       # evaluable needs visible fraction >= this  [0..1]
     n_bins: int = 1440             # angular bins of the BEV depth buffer over 360°  [count]
+    # the detection logistic of the retired "-em" profiles (sim/sensor/em/scores.py); a fitted
+    # profile has its own table and leaves these unread
     p_max: float = 0.95            # detection probability, near and fully visible  [0..1]
     p_range_half: float = 65.0     # range where p_det falls to p_max/2  [m]
     p_range_scale: float = 8.0     # logistic width of the fall-off in range  [m]
@@ -84,7 +93,8 @@ class NoiseConfig:
     """Noise layers over the perfect sensor, on one detector profile's native score scale.
 
     A field left null takes the profile's value: a fitted profile's (sim/sensor/fitted.py), or
-    for the older score-histogram profiles the fixed value in LEGACY_DEFAULTS."""
+    for the retired score-histogram profiles (sim/sensor/em) the fixed value in
+    LEGACY_DEFAULTS."""
 
     profile: str = "casa"               # a built-in name (PROFILES: casa, pointrcnn, pvrcnn,
                                         # virconv, second = the labelled fits; casa-em, ... =
@@ -125,10 +135,9 @@ class NoiseConfig:
     duplicate_score_factor: float = 0.6  # older profiles: duplicate level = original × this
 
     def __post_init__(self):
-        from sim.sensor.profiles import PROFILES
-
-        need(self.profile in PROFILES or str(self.profile).endswith((".yaml", ".yml")),
-             "profile", f"one of {'|'.join(PROFILES)} or a profile file (.yaml)", self.profile)
+        need(self.profile in PROFILE_NAMES or str(self.profile).endswith((".yaml", ".yml")),
+             "profile", f"one of {'|'.join(PROFILE_NAMES)} or a profile file (.yaml)",
+             self.profile)
         for name in ("sigma_scale", "sigma_range_k", "sigma_z", "size_sigma_rel", "yaw_sigma",
                      "ghost_birth_rate", "ghost_speed_max", "ghost_min_gap", "false_min_range",
                      "duplicate_offset", "duplicate_score_factor", "sigma_x", "sigma_y",
@@ -160,8 +169,6 @@ class NoiseConfig:
 
     def legacy(self) -> "NoiseConfig":
         """The values the older score-histogram profiles use where a field is null."""
-        from dataclasses import replace
-
         missing = {k: v for k, v in LEGACY_DEFAULTS.items() if getattr(self, k) is None}
         return replace(self, **missing) if missing else self
 
@@ -169,7 +176,8 @@ class NoiseConfig:
         return asdict(self)
 
 
-# what the older score-histogram profiles (sim/sensor/profiles.py) use for a null field
+# what the retired score-histogram profiles (sim/sensor/em) use for a null field (the
+# bounds above read ghost_lifetime's for any profile)
 LEGACY_DEFAULTS = dict(sigma_z=0.05, size_sigma_rel=0.03, yaw_sigma=0.03, yaw_flip_prob=0.0,
                        score_visibility_slope=1.5, ghost_birth_rate=0.1, ghost_lifetime=12.0,
                        ghost_min_lifetime=4, ghost_appear_prob=0.6, ghost_score_band=(0.0, 0.4),
@@ -193,49 +201,3 @@ def sensor_from_dict(d: dict | None, where: str, source=None) -> SensorConfig:
         given = d or {}
         cfg = config_from_dict(SensorConfig, {**source.sensor_view(), **given}, where, "sensor")
     return cfg
-
-
-def noise_from_dict(d: dict | None, where: str) -> NoiseConfig:
-    """The scenario's `noise:` mapping as a NoiseConfig (missing fields take defaults).
-
-    A profile that is not a built-in name is a file: absolute, or relative to the current
-    folder, the scenario file's folder or the repository (tried in that order); it is read and
-    checked here, and kept as a path relative to the repository when it lies inside it."""
-    cfg = config_from_dict(NoiseConfig, d, where, "noise")
-    from sim.sensor.profiles import PROFILES
-
-    if cfg.profile not in PROFILES:
-        from dataclasses import replace
-
-        from sim.sensor.fitted import read_profile
-
-        path = resolve_profile_path(cfg.profile, where)
-        read_profile(path)                      # one error naming the file and the field
-        cfg = replace(cfg, profile=_shown_path(path))
-    return cfg
-
-
-def resolve_profile_path(name: str, where: str = ""):
-    """The profile file `name` names (see noise_from_dict); ConfigError when none exists."""
-    from pathlib import Path
-
-    from sim.scenario import REPO_ROOT
-
-    p = Path(name)
-    tries = [p] if p.is_absolute() else [Path.cwd() / p] + \
-        ([Path(where).parent / p] if where and not where.startswith("<") else []) + \
-        [REPO_ROOT / p]
-    for t in tries:
-        if t.is_file():
-            return t.resolve()
-    raise ConfigError(where or "<noise>", "noise.profile", "a built-in profile name or an "
-                      f"existing profile file (tried {', '.join(str(t) for t in tries)})", name)
-
-
-def _shown_path(path) -> str:
-    from sim.scenario import REPO_ROOT
-
-    try:
-        return str(path.relative_to(REPO_ROOT.resolve()))
-    except ValueError:
-        return str(path)

@@ -33,10 +33,11 @@ from scipy.special import expit, ndtr, ndtri
 from sim.frames import KIND_CODE, N_VEHICLE_KINDS, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, \
     ORIGIN_GHOST, ORIGIN_TRUE
 from sim.geometry import wrap_angle
+from sim.sensor.boxes import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Y, Z, Boxes
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
-from sim.sensor.noise import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Y, Z, Boxes
-from sim.sensor.profiles import quantile
+from sim.sensor.tables import quantile
+
 
 class Latents:
     """Per-object latent standard normals, K channels kept by id across frames: each the sum
@@ -125,7 +126,7 @@ class FittedDetector:
     """Stages 2-7 of SensorModel.observe for a fitted profile."""
 
     def __init__(self, sensor: SensorConfig, noise: NoiseConfig, profile: FittedProfile, rngs):
-        self.sensor, self.cfg, self.prof = sensor, noise, profile
+        self.sensor, self.noise, self.profile = sensor, noise, profile
         self.rng = rngs
         loc = profile.localisation
         self.det_latent = Latents([profile.detection.persistence])
@@ -138,7 +139,7 @@ class FittedDetector:
         self.clutter = FittedClutter(sensor, noise, profile, rngs["clutter"])
 
     def __call__(self, truth, xyz, lwh, yaw, r, vis, in_fov) -> list[Boxes]:
-        cfg, prof, n = self.cfg, self.prof, xyz.shape[0]
+        cfg, prof, n = self.noise, self.profile, xyz.shape[0]
         ids, frame = np.asarray(truth.ids, np.int64), int(truth.frame)
         # 2. detect
         p = detection_probability(prof, self.sensor, r, vis, in_fov, xyz, truth.kind) \
@@ -177,7 +178,7 @@ class FittedDetector:
     def score_shift(self, r, vis):
         """Extra probit shift of the score level the knobs ask for (none by default):
         score_range_slope·(r − score_range_ref) + score_visibility_slope·(v − 1)."""
-        cfg = self.cfg
+        cfg = self.noise
         shift = np.zeros_like(r)
         if cfg.score_range_slope is not None:
             shift += cfg.score_range_slope * (r - (cfg.score_range_ref or 0.0))
@@ -187,14 +188,14 @@ class FittedDetector:
 
     def xy_sigma(self, r) -> np.ndarray:
         """(N,2) σ of the position error at range r [m]."""
-        return xy_sigma(self.prof, self.cfg, r)
+        return xy_sigma(self.profile, self.noise, r)
 
     def jitter(self, f, r, vis, level, ids, frame):
         """Errors from the fitted quantile tables of each box's class (its score level and
         visible fraction) at the levels Φ(e) of the per-object latents (x, y, z, l, w, h, yaw),
         x and y times σ(r); a knob that is set replaces its tables by a Gaussian of that σ
         (sigma_z, size_sigma_rel, yaw_sigma)."""
-        cfg, loc, n = self.cfg, self.prof.localisation, f.shape[0]
+        cfg, loc, n = self.noise, self.profile.localisation, f.shape[0]
         rng = self.rng["jitter"]
         e = self.jitter_latent.step(ids, frame, rng.standard_normal((n, 14)))
         flip = rng.random(n) < (loc.yaw_flip_prob if cfg.yaw_flip_prob is None
@@ -232,7 +233,7 @@ class FittedDetector:
         return out
 
     def duplicates(self, det: Boxes) -> Boxes:
-        cfg, dp, m = self.cfg, self.prof.duplicates, det.f.shape[0]
+        cfg, dp, m = self.noise, self.profile.duplicates, det.f.shape[0]
         rng = self.rng["duplicate"]
         u = rng.random((m, 2))
         n = rng.standard_normal((m, 3))

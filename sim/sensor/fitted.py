@@ -44,9 +44,13 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+import yaml
+from scipy.special import ndtr
 
-from sim.io.files import plain
-from sim.sensor.profiles import LEVELS
+from sim.fields import Fields
+from sim.io.files import plain, read_yaml_file, write_atomic
+from sim.sensor.config import MAX_FALSE_PER_FRAME
+from sim.sensor.tables import LEVELS
 
 FORMAT = "robmot-detector-profile/2"
 # The resource bound on a profile's per-frame false-box rates (a Poisson mean: 1e6 would be a
@@ -83,8 +87,6 @@ _VOL_CDF: dict = {}
 def volatile_cdf(x, kappa: float) -> np.ndarray:
     """F(x) = E_v[Φ(x·exp(−κ v))], v ~ N(0, 1): the CDF of exp(κ v)·e for independent standard
     normals v and e (tabulated per κ, interpolated; κ = 0 is Φ)."""
-    from scipy.special import ndtr
-
     x = np.asarray(x, float)
     if kappa <= 0:
         return ndtr(x)
@@ -338,8 +340,6 @@ _COMMENTS = {
 
 def dump_profile(profile: FittedProfile) -> str:
     """The profile as YAML text: one commented block per section, lists on one line."""
-    import yaml
-
     d = profile.to_dict()
     out = [f"# robmot detector profile '{profile.name}' (sim/sensor/fitted.py explains every "
            "field)", f"format: {FORMAT}", f"name: {profile.name}",
@@ -366,8 +366,6 @@ def _rounded(x):
 
 
 def write_profile(path, profile: FittedProfile) -> None:
-    from sim.io.files import write_atomic
-
     write_atomic(path, dump_profile(profile))
 
 
@@ -376,8 +374,6 @@ _CACHE: dict = {}
 
 def read_profile(path) -> FittedProfile:
     """A profile file, validated (cached by path and modification time)."""
-    from sim.io.files import read_yaml_file
-
     p = Path(path)
     try:
         key = (str(p.resolve()), p.stat().st_mtime_ns)
@@ -394,8 +390,6 @@ def read_profile(path) -> FittedProfile:
 
 
 def profile_from_dict(data, where: str) -> FittedProfile:
-    from sim.fields import Fields
-
     f = Fields(data, where, "", ("format", "name", "levels", "source", "detection",
                                  "true_scores", "localisation", "false_boxes", "duplicates",
                                  "head_start"))
@@ -610,8 +604,6 @@ def _place(f) -> Place:
 
 
 def _false_boxes(f) -> FalseBoxes:
-    from sim.sensor.config import MAX_FALSE_PER_FRAME
-
     births = f.number("ghost_births_per_frame", lo=0)
     if births * 2 > MAX_FALSE_PER_FRAME:      # a ghost run lasts 2 frames or more
         raise f.error("ghost_births_per_frame", f"at most {MAX_FALSE_PER_FRAME // 2:,} (a ghost "
@@ -630,8 +622,6 @@ def _false_boxes(f) -> FalseBoxes:
 
 
 def _ghost_classes(f) -> tuple:
-    from sim.fields import Fields
-
     items = f.items("ghost_classes")
     if not items:
         raise f.error("ghost_classes", "a list of at least one ghost class")

@@ -3,28 +3,20 @@
 Per frame, in order (each stage has its own Generator from one SeedSequence):
   1. geometry   truth boxes and occluders into the ego's LiDAR frame; range, visible fraction
                 (occlusion + FOV truncation, `visibility`), evaluable mask
-  2. detect     Bernoulli(p_det(range, visible) · (1 − miss_rate))
-  3. score      native score of each true detection from the profile's true-score table
-  4. jitter     Gaussian position (D_t), size and yaw noise
-  5. duplicate  occasional second box near a detected vehicle
-  6. ghosts     persistent intermittent false sequences (stateful across frames)
-  7. clutter    single-frame false boxes
-Stages 2–4 draw numbers for every truth vehicle, detected or not, so the noise a vehicle gets
-does not depend on the settings of other stages.
+  2.-7.         the profile's detector (sim/sensor/detector.py; an "-em" profile: the retired
+                sim/sensor/em/detector.py): detect, score, jitter, duplicates, ghosts, clutter
+The detector draws its numbers for every truth vehicle, detected or not, so the noise a
+vehicle gets does not depend on the settings of other stages.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from robmot.types import Detections
-from sim.frames import N_VEHICLE_KINDS, ORIGIN_TRUE, SensorFrame, TruthFrame
+from sim.frames import N_VEHICLE_KINDS, SensorFrame, TruthFrame
+from sim.sensor.boxes import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Boxes
 from sim.sensor.config import NoiseConfig, SensorConfig
-from sim.sensor.detector import FittedDetector
-from sim.sensor.fitted import FittedProfile
-from sim.sensor.noise import (GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Boxes, Clutter,
-                             Duplicates, Ghosts, Jitter)
-from sim.sensor.profiles import get_profile
-from sim.sensor.scores import detection_probability, true_scores
+from sim.sensor.profiles import make_detector
 from sim.sensor.visibility import polygon_segments, sensor_frame_visibility
 
 STAGES = ("detect", "score", "jitter", "duplicate", "ghost", "clutter", "volatility")
@@ -38,20 +30,12 @@ class SensorModel:
                  seed: np.random.SeedSequence | int = 0):
         if not isinstance(seed, np.random.SeedSequence):
             seed = np.random.SeedSequence(seed)
-        self.sensor, self.noise = sensor, noise
-        self.profile = get_profile(noise.profile)
         self.segments = polygon_segments(occluders)  # world frame (E,4)
         rngs = dict(zip(STAGES, (np.random.default_rng(s) for s in seed.spawn(len(STAGES)))))
-        self.fitted = (FittedDetector(sensor, noise, self.profile, rngs)
-                       if isinstance(self.profile, FittedProfile) else None)
-        if self.fitted is not None:
-            return
-        noise = self.noise = noise.legacy()      # a score-histogram profile's fixed values
-        self._rng_detect, self._rng_score = rngs["detect"], rngs["score"]
-        self.jitter = Jitter(noise, self.profile, rngs["jitter"])
-        self.duplicates = Duplicates(noise, self.profile, rngs["duplicate"])
-        self.ghosts = Ghosts(sensor, noise, self.profile, rngs["ghost"])
-        self.clutter = Clutter(sensor, noise, self.profile, rngs["clutter"])
+        self.detector = make_detector(sensor, noise, rngs)
+        # the noise config as the detector reads it (an "-em" profile's has its fixed values)
+        self.sensor, self.noise = sensor, self.detector.noise
+        self.profile = self.detector.profile
 
     # -- 1. geometry ----------------------------------------------------------------------
     def geometry(self, truth: TruthFrame):
@@ -65,30 +49,12 @@ class SensorModel:
         return xyz, lwh, yaw, r, vis, in_fov
 
     def observe(self, truth: TruthFrame) -> SensorFrame:
-        s, nz = self.sensor, self.noise
         xyz, lwh, yaw, r, vis, in_fov = self.geometry(truth)
-        n = xyz.shape[0]
         vehicle = np.asarray(truth.kind) < N_VEHICLE_KINDS    # the others only occlude
-        evaluable = (vis >= s.min_visible) & (vis > 0) & vehicle   # vis is 0 beyond range_max
-        if self.fitted is not None:
-            return _frame(self.fitted(truth, xyz, lwh, yaw, r, vis, in_fov), vis, evaluable,
-                          truth.frame)
-        # 2.-4. draws for every vehicle, then keep the detected ones
-        p = detection_probability(r, vis, s) * (1.0 - nz.miss_rate) * vehicle
-        hit = self._rng_detect.random(n) < p
-        f = np.empty((n, 8))
-        f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw
-        f[:, SCORE], level = true_scores(self._rng_score.random(n), r, vis, self.profile, nz)
-        f = self.jitter(f, r)
-        k = np.flatnonzero(hit)
-        ids = np.empty((k.size, 3), np.int64)
-        ids[:, TRUTH_ID], ids[:, ORIGIN], ids[:, GHOST_ID] = truth.ids[k], ORIGIN_TRUE, -1
-        true = Boxes(f[k], ids)
-        # 5.-7. duplicates, ghosts, clutter
-        dup = self.duplicates(true, level[k])
-        pose = np.asarray(truth.ego_pose, np.float64)
-        ghosts = self.ghosts(float(truth.t), pose, np.asarray(truth.xyz, np.float64)[:, :2])
-        return _frame([true, dup, ghosts, self.clutter()], vis, evaluable, truth.frame)
+        # vis is 0 beyond range_max
+        evaluable = (vis >= self.sensor.min_visible) & (vis > 0) & vehicle
+        return _frame(self.detector(truth, xyz, lwh, yaw, r, vis, in_fov), vis, evaluable,
+                      truth.frame)
 
 
 def _frame(parts: list[Boxes], vis: np.ndarray, evaluable: np.ndarray,

@@ -86,7 +86,7 @@ def test_the_fit_finds_the_hand_made_head_starts(tmp_path):
 
 
 def hs_levels():
-    from sim.sensor.profiles import LEVELS
+    from sim.sensor.tables import LEVELS
 
     return LEVELS
 

@@ -1,5 +1,6 @@
-"""Sensor model: BEV visibility geometry, FOV/range, detection probability, scores, configs,
-determinism. Hand-made scenes with hand-computed expectations."""
+"""Sensor model: BEV visibility geometry, FOV/range, profiles by name, configs, determinism.
+Hand-made scenes with hand-computed expectations (the fitted profiles' detector:
+tests/sim/test_detector.py; the retired "-em" model: tests/sim/test_sensor_em.py)."""
 from __future__ import annotations
 
 import math
@@ -9,9 +10,18 @@ import pytest
 
 from sim.errors import ConfigError
 from sim.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
-from sim.sensor import (PROFILES, NoiseConfig, SensorConfig, SensorModel, detection_probability,
-                        noise_from_dict, sensor_from_dict, visibility, visible_fraction)
-from sim.sensor.profiles import LEGACY_PROFILES, LEVELS, cdf, quantile
+from sim.sensor import (
+    PROFILES,
+    NoiseConfig,
+    SensorConfig,
+    SensorModel,
+    noise_from_dict,
+    sensor_from_dict,
+    visibility,
+    visible_fraction,
+)
+from sim.sensor.em.profiles import LEGACY_PROFILES
+from sim.sensor.tables import LEVELS, cdf, quantile
 
 CAR, TRUCK = (4.5, 1.8, 1.6), (10.0, 2.5, 3.2)
 QUIET = dict(ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.0)
@@ -214,69 +224,8 @@ def test_occluder_polygon_hides_car_in_model():
     assert f.visible[1] == 1.0 and f.evaluable[1]
 
 
-# --- detection probability and scores ------------------------------------------------------
-
-def test_detection_probability_monotone_in_range_and_visibility():
-    cfg = SensorConfig()
-    r = np.linspace(0, 80, 200)
-    p = detection_probability(r, np.ones_like(r), cfg)
-    assert np.all(np.diff(p) < 0) and p[0] > 0.9 and p[-1] < 0.3
-    v = np.linspace(0.01, 1, 100)
-    pv = detection_probability(np.full_like(v, 20.0), v, cfg)
-    assert np.all(np.diff(pv) > 0)
-    assert detection_probability(np.array([20.0, 81.0]), np.array([0.0, 1.0]), cfg).tolist() \
-        == [0.0, 0.0]
-
-
-def test_detection_rate_falls_with_range_in_model():
-    m = SensorModel(SensorConfig(), NoiseConfig(profile="casa-em", **QUIET), [],
-                    np.random.SeedSequence(1))
-    tf = truth([[0, 15], [0, -45], [75, 0]])  # far apart: no mutual occlusion
-    counts = np.zeros(3)
-    for _ in range(1000):
-        counts += np.isin([100, 101, 102], m.observe(tf).truth_id)
-    rate = counts / 1000
-    assert rate[0] > rate[1] > rate[2]
-    assert rate[0] == pytest.approx(0.95, abs=0.03)
-
-
-@pytest.mark.parametrize("name", list(LEGACY_PROFILES))
-def test_scores_fall_with_range_and_occlusion(name):
-    from sim.sensor.scores import true_scores
-
-    rng = np.random.default_rng(0)
-    u = rng.random(20000)
-    cfg, prof = NoiseConfig(profile=f"{name}-em").legacy(), LEGACY_PROFILES[name]
-    near, _ = true_scores(u, np.full_like(u, 10.0), np.ones_like(u), prof, cfg)
-    far, _ = true_scores(u, np.full_like(u, 70.0), np.ones_like(u), prof, cfg)
-    hidden, _ = true_scores(u, np.full_like(u, 10.0), np.full_like(u, 0.3), prof, cfg)
-    assert np.all(far <= near) and np.mean(far) < np.mean(near) - 0.3
-    assert np.mean(hidden) < np.mean(near) - 0.3
-    assert near.min() >= prof.score_min and near.max() <= prof.score_max
-
-
-# the real files' statistics (all boxes): mean score and share of negative scores
-REAL = {"casa": (-3.68, 0.90), "pointrcnn": (3.29, 0.38), "pvrcnn": (1.59, 0.44),
-        "second": (-0.45, 0.65)}
-
-
-@pytest.mark.parametrize("name", list(REAL))
-def test_profile_mixture_reproduces_real_score_distribution(name):
-    """True and false components, mixed at the fitted per-frame rates, give back the real
-    files' mean and negative share (the older, unlabelled "-em" profiles)."""
-    p = LEGACY_PROFILES[name]
-    rng = np.random.default_rng(0)
-    n_t = int(20000 * p.true_per_frame / (p.true_per_frame + p.false_per_frame))
-    s = np.concatenate([quantile(p.true_q, rng.random(n_t)),
-                        quantile(p.false_q, rng.random(20000 - n_t))])
-    mean, neg = REAL[name]
-    assert s.mean() == pytest.approx(mean, abs=0.25)
-    assert (s < 0).mean() == pytest.approx(neg, abs=0.04)
-
-
 def test_profiles_carry_paper_dt_and_sorted_quantiles():
     from robmot.config import PRESETS
-
     from sim.sensor.fitted import FittedProfile
 
     fitted = {"casa", "pointrcnn", "pvrcnn", "virconv", "second"}
@@ -291,19 +240,6 @@ def test_profiles_carry_paper_dt_and_sorted_quantiles():
     lv = np.array(LEVELS[1:-1])
     np.testing.assert_allclose(cdf(LEGACY_PROFILES["casa"].true_q,
                                    quantile(LEGACY_PROFILES["casa"].true_q, lv)), lv, atol=1e-6)
-
-
-@pytest.mark.slow
-def test_fit_reproduces_stored_constants_from_real_files():
-    from pathlib import Path
-
-    from sim.sensor.profiles import fit_profile, load_kitti_scores
-
-    data = Path(__file__).resolve().parents[2] / "data" / "kitti" / "detections"
-    s, r, n = load_kitti_scores(data / "pvrcnn")
-    p = fit_profile("pvrcnn", s, r, n)
-    np.testing.assert_allclose(p.true_q, LEGACY_PROFILES["pvrcnn"].true_q, atol=1e-3)
-    assert p.range_slope == pytest.approx(LEGACY_PROFILES["pvrcnn"].range_slope, abs=1e-4)
 
 
 # --- determinism ------------------------------------------------------------------------------

@@ -1,17 +1,27 @@
-"""Noise layers of the older score-histogram profiles ("<name>-em"): jitter variance vs D_t,
-range-dependent σ, misses, ghost sequences, clutter, duplicates, and independence of the
-layers' random streams (the fitted profiles' detector: tests/sim/test_detector.py)."""
+"""The retired model of the older score-histogram profiles ("<name>-em", sim/sensor/em): its
+logistic detection probability and scores, jitter variance vs D_t, range-dependent σ, misses,
+ghost sequences, clutter, duplicates, independence of the layers' random streams, and its EM
+fit (the fitted profiles' detector: tests/sim/test_detector.py)."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sim.frames import KIND_CODE, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE
-from sim.frames import TruthFrame
+from sim.frames import (
+    KIND_CODE,
+    ORIGIN_CLUTTER,
+    ORIGIN_DUPLICATE,
+    ORIGIN_GHOST,
+    ORIGIN_TRUE,
+    TruthFrame,
+)
 from sim.sensor import NoiseConfig, SensorConfig, SensorModel
-from sim.sensor.profiles import LEGACY_PROFILES
-from sim.sensor.noise import Jitter
-from sim.sensor.profiles import quantile
+from sim.sensor.em.noise import Jitter
+from sim.sensor.em.profiles import LEGACY_PROFILES, fit_profile, load_kitti_scores
+from sim.sensor.em.scores import detection_probability, true_scores
+from sim.sensor.tables import quantile
 
 QUIET = dict(ghost_birth_rate=0.0, clutter_rate=0.0, duplicate_prob=0.0)
 LEGACY = "casa-em"
@@ -249,3 +259,91 @@ def test_changing_clutter_or_ghosts_leaves_true_detections_unchanged():
     a = true_boxes(clutter_rate=0.0, ghost_birth_rate=0.0)
     b = true_boxes(clutter_rate=20.0, ghost_birth_rate=2.0, duplicate_prob=0.5)
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+# --- detection probability and scores ------------------------------------------------------
+
+def test_detection_probability_monotone_in_range_and_visibility():
+    cfg = SensorConfig()
+    r = np.linspace(0, 80, 200)
+    p = detection_probability(r, np.ones_like(r), cfg)
+    assert np.all(np.diff(p) < 0) and p[0] > 0.9 and p[-1] < 0.3
+    v = np.linspace(0.01, 1, 100)
+    pv = detection_probability(np.full_like(v, 20.0), v, cfg)
+    assert np.all(np.diff(pv) > 0)
+    assert detection_probability(np.array([20.0, 81.0]), np.array([0.0, 1.0]), cfg).tolist() \
+        == [0.0, 0.0]
+
+
+def test_detection_rate_falls_with_range_in_model():
+    m = SensorModel(SensorConfig(), NoiseConfig(profile="casa-em", **QUIET), [],
+                    np.random.SeedSequence(1))
+    tf = truth([[0, 15], [0, -45], [75, 0]])  # far apart: no mutual occlusion
+    counts = np.zeros(3)
+    for _ in range(1000):
+        counts += np.isin([100, 101, 102], m.observe(tf).truth_id)
+    rate = counts / 1000
+    assert rate[0] > rate[1] > rate[2]
+    assert rate[0] == pytest.approx(0.95, abs=0.03)
+
+
+@pytest.mark.parametrize("name", list(LEGACY_PROFILES))
+def test_scores_fall_with_range_and_occlusion(name):
+    rng = np.random.default_rng(0)
+    u = rng.random(20000)
+    cfg, prof = NoiseConfig(profile=f"{name}-em").legacy(), LEGACY_PROFILES[name]
+    near, _ = true_scores(u, np.full_like(u, 10.0), np.ones_like(u), prof, cfg)
+    far, _ = true_scores(u, np.full_like(u, 70.0), np.ones_like(u), prof, cfg)
+    hidden, _ = true_scores(u, np.full_like(u, 10.0), np.full_like(u, 0.3), prof, cfg)
+    assert np.all(far <= near) and np.mean(far) < np.mean(near) - 0.3
+    assert np.mean(hidden) < np.mean(near) - 0.3
+    assert near.min() >= prof.score_min and near.max() <= prof.score_max
+
+
+# the real files' statistics (all boxes): mean score and share of negative scores
+REAL = {"casa": (-3.68, 0.90), "pointrcnn": (3.29, 0.38), "pvrcnn": (1.59, 0.44),
+        "second": (-0.45, 0.65)}
+
+
+@pytest.mark.parametrize("name", list(REAL))
+def test_profile_mixture_reproduces_real_score_distribution(name):
+    """True and false components, mixed at the fitted per-frame rates, give back the real
+    files' mean and negative share (the older, unlabelled "-em" profiles)."""
+    p = LEGACY_PROFILES[name]
+    rng = np.random.default_rng(0)
+    n_t = int(20000 * p.true_per_frame / (p.true_per_frame + p.false_per_frame))
+    s = np.concatenate([quantile(p.true_q, rng.random(n_t)),
+                        quantile(p.false_q, rng.random(20000 - n_t))])
+    mean, neg = REAL[name]
+    assert s.mean() == pytest.approx(mean, abs=0.25)
+    assert (s < 0).mean() == pytest.approx(neg, abs=0.04)
+
+
+@pytest.mark.slow
+def test_fit_reproduces_stored_constants_from_real_files():
+    data = Path(__file__).resolve().parents[2] / "data" / "kitti" / "detections"
+    s, r, n = load_kitti_scores(data / "pvrcnn")
+    p = fit_profile("pvrcnn", s, r, n)
+    np.testing.assert_allclose(p.true_q, LEGACY_PROFILES["pvrcnn"].true_q, atol=1e-3)
+    assert p.range_slope == pytest.approx(LEGACY_PROFILES["pvrcnn"].range_slope, abs=1e-4)
+
+
+def test_the_live_model_loads_the_retired_one_only_when_an_em_profile_is_named():
+    """sim/sensor/em stays out of the live path: a fitted profile's run never imports it, an
+    "-em" name does, and the names the package gave before still resolve."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np\n"
+            "from sim.sensor import NoiseConfig, SensorConfig, SensorModel\n"
+            "SensorModel(SensorConfig(), NoiseConfig(profile='casa'))\n"
+            "print(any(m.startswith('sim.sensor.em') for m in sys.modules))\n"
+            "m = SensorModel(SensorConfig(), NoiseConfig(profile='casa-em'))\n"
+            "print(type(m.detector).__module__, m.noise.ghost_lifetime)\n"
+            "import sim.sensor as s\n"
+            "print(s.detection_probability.__module__, s.DetectorProfile.__module__)\n")
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root, env={"PYTHONPATH": str(root)}, check=True).stdout.split()
+    assert out == ["False", "sim.sensor.em.detector", "12.0", "sim.sensor.em.scores",
+                   "sim.sensor.em.profiles"]

@@ -1,4 +1,5 @@
-"""Detection probability and native-scale scores, conditioned on range and visibility.
+"""RETIRED model (sim/sensor/em): detection probability and native-scale scores of an "-em"
+profile, conditioned on range and visibility.
 
 p_det(r, v) = p_max · σ((r_half − r) / r_scale) · σ((v − v_half) / v_scale), 0 when v = 0 or
 r > range_max: a logistic fall-off in range and in visible fraction (σ the logistic function).
@@ -14,7 +15,8 @@ import numpy as np
 from scipy.special import expit
 
 from sim.sensor.config import NoiseConfig, SensorConfig
-from sim.sensor.profiles import DetectorProfile, quantile, true_level
+from sim.sensor.em.profiles import DetectorProfile, true_level
+from sim.sensor.tables import quantile
 
 
 def detection_probability(r: np.ndarray, visible: np.ndarray, cfg: SensorConfig) -> np.ndarray:

@@ -1,48 +1,27 @@
-"""Noise layers over the perfect sensor. Each is a small stage with its own Generator.
+"""RETIRED model (sim/sensor/em): the noise layers of an "-em" profile over the perfect sensor.
+Each is a small stage with its own Generator, passing boxes as sim.sensor.boxes.Boxes.
 
-Boxes travel between layers as a `Boxes` pair of blocks in the sensor (LiDAR) frame: one float
-block (x, y, z, l, w, h, yaw, score) and one int block (truth_id, origin, ghost_id), so joining
-the layers' outputs is two concatenations. Every layer draws its numbers from its own generator,
-so changing one layer's settings (say, the clutter rate) leaves the draws of the others (the
-jitter of real vehicles) untouched: sweeps over one noise knob compare like with like.
+Every layer draws its numbers from its own generator, so changing one layer's settings (say,
+the clutter rate) leaves the draws of the others (the jitter of real vehicles) untouched:
+sweeps over one noise knob compare like with like.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from sim.frames import ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST
 from sim.geometry import wrap_angle
+from sim.sensor.boxes import H, L, ORIGIN, SCORE, YAW, W, X, Y, Z, Boxes
 from sim.sensor.config import NoiseConfig, SensorConfig
-from sim.sensor.profiles import LEVELS, DetectorProfile, quantile
+from sim.sensor.em.profiles import DetectorProfile
+from sim.sensor.tables import LEVELS, quantile
 
 SENSOR_HEIGHT = 1.73  # KITTI Velodyne mount height above the road; places false boxes  [m]
 _CAR_LWH = np.array([4.0, 1.7, 1.55])  # mean false-box size (KITTI car)  [m]
 _CAR_LWH_SD = np.array([0.35, 0.1, 0.1])  # [m]
-
-# columns of Boxes.f and Boxes.i
-X, Y, Z, L, W, H, YAW, SCORE = range(8)
-TRUTH_ID, ORIGIN, GHOST_ID = range(3)
-
-
-@dataclass(eq=False)
-class Boxes:
-    """M boxes in the sensor frame: f (M,8) x y z l w h yaw score [m, rad, native score];
-    i (M,3) truth_id (-1 for false boxes), origin (ORIGIN_*), ghost_id (-1 unless a ghost)."""
-
-    f: np.ndarray
-    i: np.ndarray
-
-    @staticmethod
-    def false(f: np.ndarray, origin: int, ghost_id: np.ndarray | None = None) -> "Boxes":
-        i = np.full((f.shape[0], 3), -1, np.int64)
-        i[:, ORIGIN] = origin
-        if ghost_id is not None:
-            i[:, GHOST_ID] = ghost_id
-        return Boxes(f, i)
 
 
 def sigma0(profile: DetectorProfile, cfg: NoiseConfig) -> tuple[float, float]:
@@ -52,15 +31,8 @@ def sigma0(profile: DetectorProfile, cfg: NoiseConfig) -> tuple[float, float]:
     return sx, sy
 
 
-def xy_sigma(profile, cfg: NoiseConfig, r: np.ndarray) -> np.ndarray:
-    """(M,2) per-axis σ of the position jitter at range r [m]: σ0·scale·(1 + k·r) (a fitted
-    profile: its range model times its error scale, the spread of what it draws)."""
-    from sim.sensor.fitted import FittedProfile
-
-    if isinstance(profile, FittedProfile):
-        from sim.sensor.detector import xy_sigma as fitted_xy_sigma
-
-        return fitted_xy_sigma(profile, cfg, r) * profile.localisation.scale_at(r)[:, None]
+def position_sigma(profile: DetectorProfile, cfg: NoiseConfig, r: np.ndarray) -> np.ndarray:
+    """(M,2) per-axis σ of the position jitter at range r [m]: σ0·scale·(1 + k·r)."""
     sx, sy = sigma0(profile, cfg)
     grow = cfg.sigma_scale * (1.0 + cfg.sigma_range_k * r)
     return grow[:, None] * np.array([sx, sy])
