@@ -26,9 +26,10 @@ import numpy as np
 from robmot.types import Tracks
 from sim.errors import UserError
 from sim.frames import SensorFrame, TruthFrame
+from sim.io.files import plain as _plain
 from sim.io.run_folder import SEQUENCE, write_run, write_tracks
 from sim.replay import replay_of
-from sim.scenario import Scenario, _plain
+from sim.scenario import Scenario
 
 N_STREAMS = 3  # SeedSequence children: truth source, sensor + noise, tracker
 
@@ -83,8 +84,6 @@ def source_settings(scenario: Scenario) -> dict:
     hs = getattr(get_profile(scenario.noise.profile), "head_start", None)
     if hs is None:
         return settings
-    from sim.sensor.fitted import _plain
-
     return {**settings, "head_start": _plain(asdict(hs))}
 
 
@@ -102,10 +101,9 @@ def make_sensor(scenario: Scenario, occluders: list[np.ndarray]):
 def oracle_config(scenario: Scenario):
     """The scenario's tracker config with D_t set to the true jitter variances (σ at range 0:
     with a range-dependent σ the oracle gets its near-range value)."""
-    from sim.sensor.noise import xy_sigma
-    from sim.sensor.profiles import get_profile
+    from sim.sensor.profiles import jitter_sigma
 
-    sx, sy = xy_sigma(get_profile(scenario.noise.profile), scenario.noise, np.zeros(1))[0]
+    sx, sy = jitter_sigma(scenario.noise, np.zeros(1))[0]
     return scenario.tracker_config.replace(dt_var_x=float(sx**2), dt_var_y=float(sy**2))
 
 
