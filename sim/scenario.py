@@ -33,12 +33,11 @@ from typing import Any
 import numpy as np
 import yaml
 
+from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re-exported)
 from sim.errors import ConfigError, UserError
 from sim.fields import MAX_NUMBER, MAX_SEED, Fields, _is_num, _type_name
 from sim.io.files import safe_load
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-SCENARIO_DIR = REPO_ROOT / "scenarios"
 # sizes bounded up front, so an absurd value is one error line, not a MemoryError minutes on
 MAX_FRAMES = 100_000      # frames of one scenario (at 10 Hz: 2.8 hours)
 MAX_DURATION = 10_000.0   # [s]

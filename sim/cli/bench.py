@@ -14,9 +14,10 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+from sim.base.paths import BENCH_DIR
 from sim.errors import UserError
 
-_BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_tracker.py"
+_BENCH = BENCH_DIR / "bench_tracker.py"
 
 
 def _module():
@@ -96,8 +97,8 @@ def run(args) -> int:
 
 
 def _run_other(args) -> int:
+    from sim.base.paths import REPO_ROOT
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
-    from sim.scenario import REPO_ROOT
 
     check_tracker(args.tracker)
     settings = parse_tracker_set(args.tracker_set)

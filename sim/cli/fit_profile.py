@@ -92,7 +92,7 @@ def _shown_args(argv):
     """The command line as given, with paths shown relative to the repository when inside."""
     from pathlib import Path
 
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     out = []
     for a in argv:

@@ -47,7 +47,7 @@ def add_arguments(p) -> None:
 
 
 def resolve_study(arg: str) -> Path:
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     p = Path(arg)
     # a bare name is a study in scenarios/studies/ unless a FILE of that name is here

@@ -507,10 +507,10 @@ def compare(detector: str, split: str = "fit", seed: int = 0, work="out/assa_gap
             profile=None, profile_overrides=None) -> dict:
     """{'real': summary, 'sim': summary} on the profile's fit sequences (split="fit") or on
     the val sequences the detector has files for (split="val"), one replay seed."""
+    from sim.base.paths import REPO_ROOT
     from sim.eval.sim_to_real import _has, replay_folder
     from sim.eval.splits import label_sequences, resolve_split
     from sim.io import vendored
-    from sim.scenario import REPO_ROOT
     from sim.sensor.fitted import read_profile
 
     path = Path(profile) if profile else REPO_ROOT / "data" / "profiles" / f"{detector}.yaml"
@@ -806,9 +806,9 @@ def with_head_start(src, dst, sequences, heads, score: float, seed: int = 0,
 def head_start_counterfactual(detector: str, seeds=(0, 1, 2), work="out/assa_gap") -> list:
     """In-sample: the replay's tracker scores with and without the real detector's head starts
     (`with_head_start`, score = the real true positives' median), per seed."""
+    from sim.base.paths import REPO_ROOT
     from sim.eval.sim_to_real import _has, replay_folder
     from sim.io import vendored
-    from sim.scenario import REPO_ROOT
     from sim.sensor.fitted import read_profile
 
     path = REPO_ROOT / "data" / "profiles" / f"{detector}.yaml"
@@ -847,9 +847,9 @@ def fit_score_coupling(detector: str, grid=None, seed: int = 100, work="out/assa
     (train-minus-val): the c at which a replay (seed `seed`, not an evaluation seed) scores the
     true positives next to a miss as low as the real detector does (`score_near_miss`),
     interpolated linearly on `grid`. The tracker is not involved."""
+    from sim.base.paths import REPO_ROOT
     from sim.eval.sim_to_real import _has, replay_folder
     from sim.io import vendored
-    from sim.scenario import REPO_ROOT
     from sim.sensor.fitted import read_profile
 
     path = REPO_ROOT / "data" / "profiles" / f"{detector}.yaml"
@@ -927,14 +927,14 @@ def main(argv=None) -> int:
             (Path(a.out) / f"head_start_{det}.json").write_text(json.dumps(res, indent=1))
         return 0
     if a.slow_only:
-        from sim.scenario import REPO_ROOT
+        from sim.base.paths import REPO_ROOT
 
         a.profile_dir = str(Path(a.out) / "slow_only")
         for det in a.detectors:
             slow_only(REPO_ROOT / "data" / "profiles" / f"{det}.yaml",
                       Path(a.profile_dir) / f"{det}.yaml")
     if a.fit_coupling:
-        from sim.scenario import REPO_ROOT
+        from sim.base.paths import REPO_ROOT
 
         a.profile_dir = str(Path(a.out) / "coupling")
         for det in a.detectors:

@@ -1168,7 +1168,7 @@ def fit_profile(labels_dir, det_dir, calib_dir=None, split: str = "train-minus-v
 
 
 def _shown(p) -> str:
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     p = Path(p).resolve()
     try:

@@ -152,8 +152,8 @@ def replay_job(detector: str, seed: int, root: str, trackers=TRACKERS, sequences
 
 def study_results(name: str, out: Path, workers: int, study_file=None):
     """Run one study (resumable, sim.study) into `out`; its results table (sim.report.data)."""
+    from sim.base.paths import REPO_ROOT
     from sim.report.data import load_results
-    from sim.scenario import REPO_ROOT
     from sim.study.driver import run_study
     from sim.study.spec import load_study
 

@@ -111,9 +111,9 @@ def simulate(out: Path, workers: int) -> list[dict]:
     oracle); mean ± 95 % interval over seeds per distance, occlusion and tracker."""
     import pyarrow.parquet as pq
 
+    from sim.base.paths import REPO_ROOT
     from sim.report.occlusion import hidden_frames
     from sim.report.stats import mean_ci
-    from sim.scenario import REPO_ROOT
     from sim.study.driver import run_study
     from sim.study.spec import load_study
 

@@ -178,10 +178,10 @@ def validate(detectors=("casa", "pointrcnn", "pvrcnn", "second"), seeds: int = 5
     """Real vs replayed, per detector: {"detectors": {det: {"real": Arm, "sim": [Arm per
     seed], "real_fit": Arm and "sim_fit": [Arm per seed] on the profile's own fit sequences
     (in-sample: as many seeds as on val), ...}}}."""
+    from sim.base.paths import REPO_ROOT
     from sim.eval.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.pool import worker_pool
-    from sim.scenario import REPO_ROOT
     from sim.sensor.fitted import read_profile
 
     profiles = Path(profiles) if profiles is not None else REPO_ROOT / "data" / "profiles"

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-KITTI = Path(__file__).resolve().parents[2] / "data" / "kitti"
+from sim.base.paths import KITTI_DIR
+
+KITTI = KITTI_DIR
 LABELS = KITTI / "label_02"
 CALIB = KITTI / "calib"
 DETECTIONS = KITTI / "detections"

@@ -99,7 +99,7 @@ def regress(tracker="robmot", *, suite=None, baseline=None, cases=(), workers: i
 
 def display_path(p) -> str:
     """Repository-relative when inside the repository (never this machine's absolute path)."""
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     p = Path(p)
     try:

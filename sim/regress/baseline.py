@@ -121,7 +121,7 @@ def _r(x):
 
 
 def _rel_scenario(scen: str) -> str:
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     p = Path(scen)
     try:

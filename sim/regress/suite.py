@@ -25,10 +25,10 @@ from pathlib import Path
 
 import yaml
 
+from sim.base.paths import REPO_ROOT
 from sim.errors import ConfigError
 from sim.fields import Fields
 from sim.io.files import safe_load
-from sim.scenario import REPO_ROOT
 
 SUITE_DIR = REPO_ROOT / "scenarios" / "regress"
 DEFAULT_SUITE = SUITE_DIR / "suite.yaml"

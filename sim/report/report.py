@@ -98,7 +98,7 @@ def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -
 def _shown(p: Path) -> str:
     """A path as it may appear in a committed file: relative to the repository when inside
     it, else as the user gave it if relative, else only its name."""
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     try:
         return str(p.resolve().relative_to(REPO_ROOT))
@@ -107,7 +107,7 @@ def _shown(p: Path) -> str:
 
 
 def publish_command(res: Results, pub: Path) -> str:
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     stem = res.study
     study_file = REPO_ROOT / "scenarios" / "studies" / f"{stem}.yaml"

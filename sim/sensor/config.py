@@ -219,7 +219,7 @@ def resolve_profile_path(name: str, where: str = ""):
     """The profile file `name` names (see noise_from_dict); ConfigError when none exists."""
     from pathlib import Path
 
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     p = Path(name)
     tries = [p] if p.is_absolute() else [Path.cwd() / p] + \
@@ -233,7 +233,7 @@ def resolve_profile_path(name: str, where: str = ""):
 
 
 def _shown_path(path) -> str:
-    from sim.scenario import REPO_ROOT
+    from sim.base.paths import REPO_ROOT
 
     try:
         return str(path.relative_to(REPO_ROOT.resolve()))

@@ -288,7 +288,7 @@ class _Profiles(dict):
             if name.endswith("-em"):
                 dict.__setitem__(self, name, LEGACY_PROFILES[name[:-3]])
             else:
-                from sim.scenario import REPO_ROOT
+                from sim.base.paths import REPO_ROOT
                 from sim.sensor.fitted import read_profile
 
                 dict.__setitem__(self, name, read_profile(REPO_ROOT / "data" / "profiles"

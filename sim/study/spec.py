@@ -49,10 +49,11 @@ from typing import Any
 
 import yaml
 
+from sim.base.paths import REPO_ROOT
 from sim.errors import ConfigError
 from sim.io.files import read_yaml_file
 from sim.fields import MAX_SEED, Fields
-from sim.scenario import REPO_ROOT, apply_override, resolve_path, scenario_from_dict
+from sim.scenario import apply_override, resolve_path, scenario_from_dict
 
 _TOP_KEYS = ("name", "description", "scenarios", "trackers", "seeds", "grid", "list", "set",
              "couple")

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.base.paths import REPO_ROOT
 from sim.frames import TruthFrame
 from sim.truth.base import get_source_factory
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
 FORMAT = "1"   # bump when the file layout changes
 
 

@@ -42,6 +42,7 @@ from typing import Iterator
 
 import numpy as np
 
+from sim.base.paths import REPO_ROOT
 from sim.errors import ConfigError, UserError
 from sim.frames import KIND_CODE, KINDS, TruthFrame
 from sim.geometry import wrap_angle
@@ -184,7 +185,7 @@ def binary(where: str, name: str) -> Path:
 
 def cache_root() -> Path:
     env = os.environ.get("ROBMOT_CACHE")
-    return Path(env) if env else Path(__file__).resolve().parents[2] / ".cache"
+    return Path(env) if env else REPO_ROOT / ".cache"
 
 
 def _sumo_env(where: str) -> dict:

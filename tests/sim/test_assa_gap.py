@@ -10,9 +10,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from sim.base.paths import REPO_ROOT
 from sim.eval import assa_gap as ag
 from sim.io import vendored
-from sim.scenario import REPO_ROOT
 
 SEQ = "0012"            # 78 val frames, a few cars
 VEHICLES = ("Car", "Van", "Truck", "Tram")

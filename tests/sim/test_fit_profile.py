@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from sim.base.paths import REPO_ROOT
 from sim.cli import main
 from sim.errors import ConfigError
 from sim.eval.fit_profile import bvn_cdf, fit_profile
@@ -18,7 +19,7 @@ from sim.io import vendored
 from sim.io.run_folder import write_detections
 from sim.replay import replay_of
 from sim.runner import all_occluders, load_scenario_truth, make_sensor
-from sim.scenario import REPO_ROOT, load_scenario
+from sim.scenario import load_scenario
 from sim.sensor.detector import Latents
 from sim.sensor.fitted import Persistence, dump_profile, profile_from_dict, read_profile
 from sim.sensor.profiles import quantile
