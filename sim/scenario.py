@@ -33,6 +33,7 @@ import numpy as np
 import yaml
 
 from robmot.config import PRESETS
+from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re-exported)
 from sim.errors import ConfigError, UserError
 from sim.fields import MAX_SEED, Fields, _type_name
 from sim.io.files import plain, read_yaml_file, safe_load
@@ -44,8 +45,6 @@ from sim.truth.base import OWN_LENGTH, SOURCES, get_source_factory
 __all__ = ["Scenario", "Occluder", "load_scenario", "scenario_from_dict", "parse_override",
            "apply_override", "resolve_path", "tracker_config", "REPO_ROOT", "SCENARIO_DIR"]
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-SCENARIO_DIR = REPO_ROOT / "scenarios"
 # sizes bounded up front, so an absurd value is one error line, not a MemoryError minutes on
 MAX_FRAMES = 100_000      # frames of one scenario (at 10 Hz: 2.8 hours)
 MAX_DURATION = 10_000.0   # [s]

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.base.paths import REPO_ROOT
 from sim.errors import ConfigError
 from sim.fields import config_from_dict
 from sim.sensor.config import FITTED_PROFILES, PROFILE_NAMES, NoiseConfig, SensorConfig
@@ -73,8 +74,6 @@ class _Profiles(dict):
             if _is_em(name):
                 dict.__setitem__(self, name, _em("profiles").LEGACY_PROFILES[name[:-3]])
             else:
-                # REPO_ROOT is imported where used (its home moves to sim/base/paths.py)
-                from sim.scenario import REPO_ROOT
 
                 dict.__setitem__(self, name, read_profile(REPO_ROOT / "data" / "profiles"
                                                           / f"{name}.yaml"))
@@ -129,9 +128,6 @@ def noise_from_dict(d: dict | None, where: str) -> NoiseConfig:
 
 def resolve_profile_path(name: str, where: str = ""):
     """The profile file `name` names (see noise_from_dict); ConfigError when none exists."""
-    # REPO_ROOT is imported where used (its home moves to sim/base/paths.py)
-    from sim.scenario import REPO_ROOT
-
     p = Path(name)
     tries = [p] if p.is_absolute() else [Path.cwd() / p] + \
         ([Path(where).parent / p] if where and not where.startswith("<") else []) + \
@@ -144,9 +140,6 @@ def resolve_profile_path(name: str, where: str = ""):
 
 
 def _shown_path(path) -> str:
-    # REPO_ROOT is imported where used (its home moves to sim/base/paths.py)
-    from sim.scenario import REPO_ROOT
-
     try:
         return str(path.relative_to(REPO_ROOT.resolve()))
     except ValueError:
