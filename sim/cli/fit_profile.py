@@ -12,7 +12,7 @@ visibility, D_t and its range dependence, size and yaw noise, false boxes a fram
 place and scores, their persistence (ghost runs: births, lengths, appear probability),
 duplicates, and the detector's head start before a label track begins (the share of Car label
 tracks the tracker already holds when their label starts, and its length, by range). The numbers, and where they came from, are written as readable YAML
-(sim/sensor/fitted.py describes every field; sim/eval/fit_profile.py every fit). Bad input —
+(sim/sensor/fitted.py describes every field; sim/fit/ every fit). Bad input —
 no matched pairs, a sequence of the split without detections, unreadable files — is one line,
 exit 2.
 """
@@ -28,7 +28,7 @@ def add_arguments(p) -> None:
                    help="folder of the detector's KITTI files, same sequence names")
     p.add_argument("--derive-virconv", metavar="PVRCNN.yaml", default=None,
                    help="instead of fitting: derive VirConv's profile from a PV-RCNN profile "
-                        "(VirConv has no detections here; see sim/eval/fit_profile.py)")
+                        "(VirConv has no detections here; see sim/fit/profile.py)")
     p.add_argument("--calib", metavar="DIR", default=None,
                    help="KITTI calib folder with P2 (default: the vendored data/kitti/calib)")
     p.add_argument("--split", default="train-minus-val", metavar="SPLIT",
@@ -52,7 +52,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from sim.errors import UserError
-    from sim.eval.fit_profile import fit_profile
+    from sim.fit.profile import fit_profile
     from sim.sensor.fitted import write_profile
 
     out = Path(args.out)
@@ -63,7 +63,7 @@ def run(args) -> int:
     check_output_file(out, "--out")      # a folder or an unwritable place: before the fit
     check_distinct({"--out": out}, {"--derive-virconv": args.derive_virconv})
     if args.derive_virconv:
-        from sim.eval.fit_profile import derive_virconv
+        from sim.fit.profile import derive_virconv
         from sim.sensor.fitted import read_profile
 
         pv = read_profile(args.derive_virconv)

@@ -54,7 +54,8 @@ class Arm:
 
 def detector_stats(det_dir, sequences, labels=None, calib=None, link_gate: float = 1.5,
                    max_gap: int = 2) -> dict:
-    from sim.eval.fit_profile import DONTCARE, FALSE, TRUE, collect, link_runs
+    from sim.fit.false_boxes import link_runs
+    from sim.fit.observations import DONTCARE, FALSE, TRUE, collect
     from sim.io import vendored
 
     obs = collect(labels or vendored.LABELS, det_dir, calib or vendored.CALIB, sequences)

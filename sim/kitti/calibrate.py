@@ -1,183 +1,29 @@
-"""The detector's noise D_t from truth and detections, as a library (`robmot calibrate`,
-sim/cli/calibrate.py, is the command; the profile fit and the reproductions call it): boxes
-matched to the truth frame by frame (match_frame, matched_pairs), the residuals' variances
-(estimate), per range bin with the fitted sigma^2(r) = a + b r^2 (estimate_by_range), and whole
-folders (calibrate_folders).
+"""The detector's noise D_t from truth and detections over whole folders, as a library
+(`robmot calibrate`, sim/cli/calibrate.py, is the command; the reproductions call it):
+calibrate_folders. The matching (match_frame, matched_pairs) is sim.fit.match's and the
+estimates (estimate, estimate_by_range, fit_variance) are sim.fit.dt's, re-exported here.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 from pathlib import Path
 
 import numpy as np
 
 from sim.errors import UserError
+from sim.eval.splits import resolve_split
+from sim.fit.dt import RANGE_EDGES_M, NoiseEstimate, RangeNoise, estimate, estimate_by_range
+from sim.fit.dt import fit_variance as _fit_variance
+from sim.fit.match import match_frame, matched_pairs
+from sim.io.kitti import LidarBoxes, load_sequence, sequence_files, sequence_name
+from sim.truth.kitti import KITTI_KINDS
 
-
-@dataclass(frozen=True)
-class NoiseEstimate:
-    """Per-axis mean and population variance of truth - detection over matched pairs."""
-
-    mu_x: float
-    mu_y: float
-    var_x: float     # sigma_x^2 [m^2] -> dt_var_x
-    var_y: float     # sigma_y^2 [m^2] -> dt_var_y
-    pairs: int
-
-    def fragment(self, note: str = "") -> str:
-        lines = [f"# D_t per the paper's eq. process_noise_eq over {self.pairs} matched pairs"
-                 f"{note}; mu is truth - detection [m]",
-                 f"dt_var_x: {self.var_x:.6f}",
-                 f"dt_var_y: {self.var_y:.6f}",
-                 f"# mu_x: {self.mu_x:.6f}",
-                 f"# mu_y: {self.mu_y:.6f}",
-                 f"# pairs: {self.pairs}"]
-        return "\n".join(lines)
-
-
-def match_frame(truth_xy: np.ndarray, det_xy: np.ndarray, gate: float):
-    """Hungarian assignment on BEV distance; (truth_idx, det_idx) of pairs within the gate."""
-    from scipy.optimize import linear_sum_assignment
-
-    if truth_xy.shape[0] == 0 or det_xy.shape[0] == 0:
-        return np.zeros(0, np.intp), np.zeros(0, np.intp)
-    d = np.linalg.norm(truth_xy[:, None, :] - det_xy[None, :, :], axis=2)
-    # pairs beyond the gate cost more than any feasible set, so they are taken only when
-    # nothing else is left, and then dropped
-    cost = np.where(d <= gate, d, gate * (1 + d.shape[0] + d.shape[1]) + d)
-    ti, di = linear_sum_assignment(cost)
-    ok = d[ti, di] <= gate
-    return ti[ok], di[ok]
-
-
-def matched_pairs(truth, dets, gate: float) -> tuple[np.ndarray, np.ndarray]:
-    """((N,2) truth - detection in x/y, (N,2) truth x/y) over the matched pairs of one
-    sequence (LidarBoxes, LiDAR frame)."""
-    out, where = [], []
-    t_order, d_order = np.argsort(truth.frame, kind="stable"), np.argsort(dets.frame, kind="stable")
-    t_fr, d_fr = truth.frame[t_order], dets.frame[d_order]
-    t_xy, d_xy = truth.xyz[t_order, :2], dets.xyz[d_order, :2]
-    for f in np.intersect1d(t_fr, d_fr):
-        ta, tb = np.searchsorted(t_fr, [f, f + 1])
-        da, db = np.searchsorted(d_fr, [f, f + 1])
-        ti, di = match_frame(t_xy[ta:tb], d_xy[da:db], gate)
-        out.append(t_xy[ta:tb][ti] - d_xy[da:db][di])
-        where.append(t_xy[ta:tb][ti])
-    if not out:
-        return np.zeros((0, 2)), np.zeros((0, 2))
-    return np.concatenate(out), np.concatenate(where)
-
-
-# range bins of --by-range [m]: 10 m wide to 60 m, then 60-80 and beyond
-RANGE_EDGES_M = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 80.0)
-
-
-@dataclass(frozen=True)
-class RangeNoise:
-    """D_t by range: per-bin population variances along the LiDAR x (forward) and y (lateral)
-    axes, and the fitted model sigma^2(r) = a + b * r^2 per axis (r = BEV range of the truth
-    box [m]; maximum likelihood of Gaussian residuals, a, b >= 0)."""
-
-    edges: tuple        # lower bin edges [m]; the last bin is open
-    pairs: tuple        # matched pairs per bin
-    var_x: tuple        # per-bin variance along x [m^2] (None where a bin has < 2 pairs)
-    var_y: tuple
-    a_x: float          # [m^2]
-    b_x: float          # [m^2 / m^2]
-    a_y: float
-    b_y: float
-    total: int
-
-    def model(self, r):
-        r2 = np.asarray(r, dtype=float) ** 2
-        return self.a_x + self.b_x * r2, self.a_y + self.b_y * r2
-
-    def bin_label(self, i: int) -> str:
-        lo = self.edges[i]
-        return f"{lo:g}-{self.edges[i + 1]:g}" if i + 1 < len(self.edges) else f"{lo:g}+"
-
-    def table(self) -> str:
-        """Per bin: pairs, measured and modelled variances, measured / model."""
-        mids = [(self.edges[i] + self.edges[i + 1]) / 2 if i + 1 < len(self.edges)
-                else self.edges[i] + 10.0 for i in range(len(self.edges))]
-        lines = ["# range [m]   pairs   var_x  model_x  ratio   var_y  model_y  ratio   "
-                 "(model at the bin centre)"]
-        for i, mid in enumerate(mids):
-            mx, my = self.model(mid)
-            vx, vy = self.var_x[i], self.var_y[i]
-            if vx is None:
-                lines.append(f"# {self.bin_label(i):10s} {self.pairs[i]:7d}   (too few pairs)")
-                continue
-            lines.append(f"# {self.bin_label(i):10s} {self.pairs[i]:7d}  {vx:.4f}  {mx:.4f}  "
-                         f"{vx / mx:5.2f}  {vy:.4f}  {my:.4f}  {vy / my:5.2f}")
-        return "\n".join(lines)
-
-    def fragment(self, note: str = "") -> str:
-        return "\n".join([
-            f"# D_t by range over {self.total} matched pairs{note}: sigma^2(r) = a + b r^2 per "
-            "LiDAR axis (x forward, y lateral), r = BEV range [m]",
-            self.table(),
-            "dt_model: range",
-            f"dt_var_x: {self.a_x:.6f}",
-            f"dt_var_x_r2: {self.b_x:.3e}",
-            f"dt_var_y: {self.a_y:.6f}",
-            f"dt_var_y_r2: {self.b_y:.3e}"])
-
-
-def estimate_by_range(res: np.ndarray, xy: np.ndarray, edges=RANGE_EDGES_M) -> RangeNoise:
-    """Per-bin variances and the a + b r^2 fit of truth - detection residuals `res` (N,2) of
-    truth boxes at LiDAR-frame positions `xy` (N,2)."""
-    if res.shape[0] < 2:
-        raise UserError("no detection matched a truth box within the gate: nothing to estimate")
-    r = np.hypot(xy[:, 0], xy[:, 1])
-    b = np.searchsorted(np.asarray(edges), r, side="right") - 1
-    pairs, vx, vy = [], [], []
-    for i in range(len(edges)):
-        e = res[b == i]
-        pairs.append(int(e.shape[0]))
-        v = ((e - e.mean(axis=0)) ** 2).mean(axis=0) if e.shape[0] >= 2 else (None, None)
-        vx.append(None if v[0] is None else float(v[0]))
-        vy.append(None if v[1] is None else float(v[1]))
-    sq = (res - res.mean(axis=0)) ** 2
-    (ax, bx), (ay, by) = (_fit_variance(r, sq[:, k]) for k in (0, 1))
-    return RangeNoise(tuple(edges), tuple(pairs), tuple(vx), tuple(vy), ax, bx, ay, by,
-                      int(res.shape[0]))
-
-
-def _fit_variance(r: np.ndarray, sq: np.ndarray) -> tuple[float, float]:
-    """(a, b) of v(r) = a + b r^2 by maximum likelihood of zero-mean Gaussian residuals with
-    squared values `sq` (least squares would let the many near boxes' small variances be
-    swamped by the far ones'); started from the least-squares fit, a, b >= 0."""
-    from scipy.optimize import minimize, nnls
-
-    r2 = r ** 2
-    (a0, b0), _ = nnls(np.column_stack([np.ones_like(r), r2]), sq)
-    v_floor = 1e-8
-
-    def nll(p):                     # p = log a, log b
-        v = np.exp(p[0]) + np.exp(p[1]) * r2 + v_floor
-        return 0.5 * np.sum(np.log(v) + sq / v)
-
-    start = np.log([max(a0, 1e-6), max(b0, 1e-9)])
-    best = minimize(nll, start, method="Nelder-Mead",
-                    options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000})
-    a, b = np.exp(best.x)
-    return float(a), float(b)
-
-
-def estimate(res: np.ndarray) -> NoiseEstimate:
-    """The paper's mu and population sigma^2 per axis."""
-    n = res.shape[0]
-    if n == 0:
-        raise UserError("no detection matched a truth box within the gate: nothing to estimate")
-    mu = res.mean(axis=0)
-    var = ((res - mu) ** 2).mean(axis=0)       # 1/N, not 1/(N-1): the paper's equation
-    return NoiseEstimate(float(mu[0]), float(mu[1]), float(var[0]), float(var[1]), n)
+# the names' older home (sim.cli.calibrate re-exports them from here)
+__all__ = ["RANGE_EDGES_M", "NoiseEstimate", "RangeNoise", "_fit_variance", "calibrate_folders",
+           "estimate", "estimate_by_range", "match_frame", "matched_pairs"]
 
 
 def _select(boxes, types: set[str], min_score):
-    from sim.io.kitti import LidarBoxes
-
     keep = np.isin(boxes.type, list(types))
     if min_score is not None:
         keep &= ~(boxes.score < min_score)
@@ -191,11 +37,6 @@ def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car"
     """Estimate over every sequence present in both folders (and in `split`, a split name or
     list as `robmot eval --split` takes, when given); returns (estimate, sequences) — a
     NoiseEstimate, or with by_range a RangeNoise."""
-    import math
-
-    from sim.io.kitti import load_sequence, sequence_files, sequence_name
-    from sim.truth.kitti import KITTI_KINDS
-
     if not (gate > 0 and math.isfinite(gate)):
         raise UserError(f"--gate: expected a finite distance > 0 m, got {gate}")
     if min_score is not None and not math.isfinite(min_score):
@@ -210,9 +51,8 @@ def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car"
     det_files = {sequence_name(p): p for p in sequence_files(det_dir, "detections")}
     common = sorted(set(truth_files) & set(det_files))
     if split is not None:
-        from sim.eval.splits import resolve_split
-
-        common = [c for c in common if c in resolve_split(split, list(truth_files), str(truth_dir))]
+        common = [c for c in common
+                  if c in resolve_split(split, list(truth_files), str(truth_dir))]
     if not common:
         raise UserError(f"{truth_dir} and {det_dir}: no sequence NNNN.txt in both folders")
     types = set(types)

@@ -12,7 +12,8 @@ import yaml
 
 from sim.cli import main
 from sim.errors import ConfigError
-from sim.eval.fit_profile import bvn_cdf, fit_profile
+from sim.fit.detection import bvn_cdf
+from sim.fit.profile import fit_profile
 from sim.eval.splits import VAL
 from sim.io import vendored
 from sim.io.run_folder import write_detections

@@ -1,5 +1,5 @@
 """The detector's head start before a KITTI label track begins: fitted by `robmot fit-profile`
-into the profile's optional head_start section (sim/eval/fit_profile.py, sim/sensor/fitted.py)
+into the profile's optional head_start section (sim/fit/head_start.py, sim/sensor/fitted.py)
 and drawn by the kitti truth source of a replay (sim/truth/kitti.py), which extends a Car label
 track backwards without writing those frames into the run's truth file. A profile without the
 section replays exactly as before."""
@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from sim.cli import main
-from sim.eval.fit_profile import fit_head_start, head_start_of
+from sim.fit.head_start import fit_head_start, head_start_of
 from sim.frames import KIND_CODE
 from sim.io import vendored
 from sim.scenario import REPO_ROOT
@@ -291,7 +291,8 @@ def test_a_head_start_the_labels_cover_is_written_as_dontcare(tmp_path):
 
 
 def test_the_fitted_dontcare_share_of_the_head_starts():
-    from sim.eval.fit_profile import DONTCARE, FALSE, Observations, head_start_dontcare
+    from sim.fit.head_start import head_start_dontcare
+    from sim.fit.observations import DONTCARE, FALSE, Observations
 
     obs = Observations()
     # one label track (sequence 1, id 7) beginning in frame 5 at x = 20 m

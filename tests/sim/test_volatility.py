@@ -11,7 +11,7 @@ import yaml
 from scipy.special import ndtr, ndtri
 
 from sim.errors import ConfigError
-from sim.eval.fit_profile import VOL_LAGS, fit_volatility
+from sim.fit.volatility import VOL_LAGS, fit_volatility
 from sim.scenario import REPO_ROOT
 from sim.sensor.fitted import STILL, Persistence, read_profile, volatile_cdf
 
