@@ -19,15 +19,33 @@
 """
 from __future__ import annotations
 
+import fnmatch
+import os
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import yaml
+from tqdm import tqdm
+
 from sim.errors import UserError
-from sim.study.executors import EXECUTORS, Context, chunk_size, chunks, make_executor
-from sim.study.table import (ERRORS_DIR, TABLE_FILE, build_table, read_records, write_atomic,
-                             write_record, write_table)
+from sim.io.files import safe_load
+from sim.io.outdir import STUDY, STUDY_REPORT, claim_folder, start_files
+from sim.study.executors import EXECUTORS, Context, chunk_size, chunks, execute_run, make_executor
+
+# release_lock_in_child: re-exported (its home was here)
+from sim.study.lock import LOCK_FILE, lock, release_lock_in_child, unlock  # noqa: F401
+from sim.study.spec import truth_identity
+from sim.study.table import (
+    ERRORS_DIR,
+    TABLE_FILE,
+    build_table,
+    read_records,
+    write_atomic,
+    write_record,
+    write_table,
+)
 
 
 @dataclass(frozen=True)
@@ -70,7 +88,7 @@ def run_study(study, out_dir, *, executor: str = "local", workers: int | None = 
         _claim_folder(study, out_dir)
         return _run_claimed(study, out_dir, executor, workers, address, keep_runs, progress, t0)
     finally:
-        _unlock()
+        unlock()
 
 
 def _run_claimed(study, out_dir: Path, executor, workers, address, keep_runs, progress,
@@ -134,8 +152,6 @@ def _prime(todo: list, ctx: Context, out_dir: Path) -> list:
     start are compiled once (forked workers inherit them, others read numba's disk cache)
     instead of once per worker at the same time. A failure is left to the executor to
     report."""
-    from sim.study.executors import execute_run
-
     try:
         write_record(out_dir, execute_run(todo[0], ctx))
     except Exception:
@@ -143,65 +159,20 @@ def _prime(todo: list, ctx: Context, out_dir: Path) -> list:
     return todo[1:]
 
 
-LOCK_FILE = ".robmot-study.lock"
-_LOCK_FD: int | None = None
-
-
-def _lock(out_dir: Path) -> None:
-    """Hold an exclusive lock on DIR for this start: a second study started into the same
-    folder is refused (both would run every run). The kernel drops it when we exit."""
-    import fcntl
-    import os
-
-    global _LOCK_FD
-    path = out_dir / LOCK_FILE
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
-        os.close(fd)
-        raise UserError(f"{out_dir}: another `robmot study` (pid {holder}) is running into "
-                        "this folder; wait for it to finish or choose another --out") from None
-    os.ftruncate(fd, 0)
-    os.write(fd, f"{os.getpid()}\n".encode())
-    _LOCK_FD = fd
-
-
-def _unlock() -> None:
-    import os
-
-    global _LOCK_FD
-    if _LOCK_FD is not None:
-        os.close(_LOCK_FD)
-        _LOCK_FD = None
-
-
-def release_lock_in_child() -> None:
-    """A forked worker closes its copy of the lock's descriptor (the driver keeps it)."""
-    _unlock()
-
-
 def _claim_folder(study, out_dir: Path) -> None:
     """A study folder is one with the .robmot-study marker (sim.io.outdir.claim_folder), or
     a new or empty one; holding a study.yaml does not make a folder a study's."""
-    from sim.io.outdir import STUDY, STUDY_REPORT, claim_folder, start_files
-
     marker = out_dir / "study.yaml"
     fresh = not out_dir.is_dir() or not any(out_dir.iterdir())
     claim_folder(out_dir, STUDY, "--out", legacy=_earlier_study_folder)
     if fresh:
         start_files(out_dir, STUDY_REPORT)
-    _lock(out_dir)
+    lock(out_dir)
     for sub in ("results.d", ERRORS_DIR, "runs"):
         if (out_dir / sub).exists() and not (out_dir / sub).is_dir():
             raise UserError(f"{out_dir / sub}: expected a folder of the study (a file is "
                             "there); move it away")
     if marker.is_file():
-        import yaml
-
-        from sim.io.files import safe_load
-
         try:
             old = (safe_load(marker.read_text(encoding="utf-8")) or {}).get("name")
         except (OSError, UnicodeDecodeError, yaml.YAMLError, AttributeError):
@@ -220,8 +191,6 @@ def _earlier_study_folder(out_dir: Path) -> bool:
     """A study folder written before the .robmot-study marker: its study.yaml and at least
     one result (results.d/*.json or results.parquet), and nothing but a study's own names
     (results.d/ holding records only); study.yaml beside other files is not enough."""
-    import fnmatch
-
     names = {p.name: p for p in out_dir.iterdir()}
     if "study.yaml" not in names or not names["study.yaml"].is_file():
         return False
@@ -239,16 +208,12 @@ def _earlier_study_folder(out_dir: Path) -> bool:
 def _forwarded_env(executor: str, address: str | None) -> dict:
     """Workers on this machine share the driver's truth cache folder (a remote node's own
     default applies there: this machine's path means nothing on it)."""
-    import os
-
     if executor == "ray" and address:
         return {}
     return {k: os.environ[k] for k in ("ROBMOT_CACHE",) if k in os.environ}
 
 
 def _bar(progress: bool, **kw):
-    from tqdm import tqdm
-
     return tqdm(file=sys.stderr, disable=not progress, dynamic_ncols=True, **kw)
 
 
@@ -257,8 +222,6 @@ def _warm(study, todo, ex, progress: bool) -> float:
     the run itself to report)."""
     t0 = time.perf_counter()
     groups: dict[str, object] = {}
-    from sim.study.spec import truth_identity
-
     for run in todo:
         groups.setdefault(truth_identity(study, run), run)
     reps = list(groups.values())

@@ -13,14 +13,21 @@ fills its own machine's cache, the other nodes simulate each truth once on first
 from __future__ import annotations
 
 import os
-import signal
 import time
 import traceback
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
 
-from sim.pool import held_signals, kill_workers, process_pool  # noqa: F401 (held_signals: re-exported)
+from sim.errors import UserError
+
+# held_signals: re-exported (sim.tune and the tests import it from here)
+from sim.pool import held_signals, kill_workers, process_pool  # noqa: F401
+from sim.runner import load_scenario_truth, run_scenario
+from sim.study.lock import release_lock_in_child
+from sim.study.spec import build_scenario
+from sim.study.table import flatten_metrics
 
 EXECUTORS = ("local", "ray")
 
@@ -37,10 +44,6 @@ class Context:
 # --------------------------------------------------------------------------------------------
 def execute_run(run, ctx: Context) -> dict:
     """Run one study run; its record (sim.study.table) without touching the study folder."""
-    from sim.runner import run_scenario
-    from sim.study.spec import build_scenario
-    from sim.study.table import flatten_metrics
-
     scenario = build_scenario(ctx.scenario_files[run.scenario_key], run)
     out_dir = Path(ctx.keep_runs_dir) / run.run_id if ctx.keep_runs_dir else None
     t0 = time.perf_counter()
@@ -57,9 +60,6 @@ def execute_run(run, ctx: Context) -> dict:
 
 def warm_truth(run, ctx: Context) -> dict:
     """Simulate (or find in the cache) the truth a run needs."""
-    from sim.runner import load_scenario_truth
-    from sim.study.spec import build_scenario
-
     t0 = time.perf_counter()
     truth = load_scenario_truth(build_scenario(ctx.scenario_files[run.scenario_key], run))
     return {"run_id": run.run_id, "cache_hit": truth.cache_hit,
@@ -94,9 +94,7 @@ def _init_local_worker(ctx: Context) -> None:
     global _CTX
     _CTX = ctx
     os.environ.update(ctx.env)
-    from sim.study import driver
-
-    driver.release_lock_in_child()
+    release_lock_in_child()
 
 
 def _local_call(kind: str, chunk: list):
@@ -127,7 +125,7 @@ def init_ray(workers: int | None, address: str | None) -> bool:
     """Start Ray unless it runs already; True when this call started it (the caller then
     shuts it down). No address: a fresh local instance with `workers` CPUs (default: this
     machine's), even if RAY_ADDRESS or `ray start` exists; an address: join that cluster."""
-    import ray
+    import ray  # optional dependency (the `ray` extra), imported only when used
 
     if ray.is_initialized():
         return False
@@ -152,8 +150,6 @@ class LocalExecutor:
             self._pool = process_pool(workers, _init_local_worker, (ctx,))
 
     def imap(self, kind: str, work: list[list]) -> Iterator[list]:
-        from concurrent.futures import as_completed
-
         with held_signals():         # submit forks the workers
             futures = {self._pool.submit(_local_call, kind, c): c for c in work}
         for fut in as_completed(futures):
@@ -179,7 +175,7 @@ class RayExecutor:
     name = "ray"
 
     def __init__(self, ctx: Context, workers: int | None, address: str | None = None):
-        import ray
+        import ray  # optional dependency (the `ray` extra), imported only when used
 
         self._ray = ray
         self._owns = init_ray(workers, address)
@@ -217,15 +213,12 @@ class RayExecutor:
 def make_executor(name: str, ctx: Context, workers: int | None = None, address: str | None = None):
     if name == "local":
         if address:
-            from sim.errors import UserError
             raise UserError("--address needs --executor ray")
         return LocalExecutor(ctx, workers or default_workers())
     if name == "ray":
         try:
-            import ray  # noqa: F401
+            import ray  # noqa: F401  (optional dependency: is it installed?)
         except ImportError:
-            from sim.errors import UserError
             raise UserError("--executor ray: the ray package is not installed") from None
         return RayExecutor(ctx, workers, address)
-    from sim.errors import UserError
     raise UserError(f"unknown executor {name!r}; known: {', '.join(EXECUTORS)}")

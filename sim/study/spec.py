@@ -49,10 +49,12 @@ from typing import Any
 
 import yaml
 
-from sim.errors import ConfigError
-from sim.io.files import read_yaml_file
+from sim.errors import ConfigError, UserError
 from sim.fields import MAX_SEED, Fields
-from sim.scenario import REPO_ROOT, apply_override, resolve_path, scenario_from_dict
+from sim.io.files import read_yaml_file
+from sim.scenario import REPO_ROOT, apply_override, load_scenario, resolve_path, scenario_from_dict
+from sim.trackers import TRACKERS, uses_robmot_config
+from sim.trackers import entry as tracker_entry
 
 _TOP_KEYS = ("name", "description", "scenarios", "trackers", "seeds", "grid", "list", "set",
              "couple")
@@ -141,8 +143,6 @@ def study_from_dict(data, *, where: str = "<study>", text: str | None = None,
 
 
 def _scenario_files(f: Fields, base_dir: Path | None) -> dict[str, ScenarioFile]:
-    from sim.scenario import load_scenario
-
     entries = f.items("scenarios")
     if not entries:
         raise f.error("scenarios", "a non-empty list of scenario names or files")
@@ -165,9 +165,6 @@ def _scenario_files(f: Fields, base_dir: Path | None) -> dict[str, ScenarioFile]
 
 
 def _trackers(f: Fields) -> list[str | None]:
-    from sim.errors import UserError
-    from sim.trackers import entry
-
     if not f.has("trackers"):
         return [None]                      # each scenario's own tracker.name
     names = f.items("trackers")
@@ -175,7 +172,7 @@ def _trackers(f: Fields) -> list[str | None]:
         raise f.error("trackers", "a non-empty list of tracker names")
     for i, t in enumerate(names):
         try:
-            entry(t)
+            tracker_entry(t)
         except UserError as exc:
             raise ConfigError(f.where, f"trackers[{i}]", f"a tracker that loads ({exc})",
                               t) from None
@@ -302,8 +299,6 @@ def _coupled(point, couples):
 # expansion
 # --------------------------------------------------------------------------------------------
 def _expand(f, study_name, files, trackers, seeds, points, param_keys) -> list[Run]:
-    from sim.trackers import TRACKERS, uses_robmot_config
-
     order = {k: i for i, k in enumerate(param_keys)}
     runs, seen = [], {}
     # a point is validated with each tracker's kind: tracker.set holds TrackerConfig fields

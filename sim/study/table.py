@@ -131,7 +131,7 @@ def record_problem(rec, run_id: str) -> str | None:
 # --------------------------------------------------------------------------------------------
 def build_table(study, records: dict[str, dict]):
     """The study's table from its records (runs without a record are left out)."""
-    import pyarrow as pa
+    import pyarrow as pa  # start-up time: ~0.7 s to import, only the table needs it
 
     rows = [records[r.run_id] for r in study.runs if r.run_id in records]
     params = list(study.param_keys)
@@ -174,7 +174,7 @@ def unavailable_reasons(table) -> dict[str, dict[str, str]]:
 
 def _column(values: list, all_null):
     """One typed column: bool, int64, float64 (int + float), string, else JSON text."""
-    import pyarrow as pa
+    import pyarrow as pa  # start-up time: pyarrow costs ~0.7 s to import, only the table needs it
 
     present = [v for v in values if v is not None]
     if not present:
@@ -192,7 +192,7 @@ def _column(values: list, all_null):
 
 
 def write_table(table, path: Path) -> None:
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # start-up time (see build_table)
 
     with atomic_file(path) as fh:
         pq.write_table(table, fh)
@@ -200,7 +200,7 @@ def write_table(table, path: Path) -> None:
 
 def read_table(out_dir):
     """DIR/results.parquet as a pyarrow Table (`.to_pylist()` for rows)."""
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # start-up time (see build_table)
 
     return pq.read_table(Path(out_dir) / TABLE_FILE, use_threads=False)  # io/kitti/parse._parse_fast
 
