@@ -32,7 +32,7 @@ from robmot import _fast
 from robmot._kernels import source_key
 
 if TYPE_CHECKING:
-    from robmot._typing import BoolArray, FloatArray, IntArray, Packed
+    from robmot._typing import BoolArray, FloatArray, IntArray
 
 NAME = "_fast_aot"
 _KEY = source_key()
@@ -41,7 +41,7 @@ _STATE = ("i8[::1], f8[:,:,::1], f8[:,:,:,::1], f8[::1], f8[:,::1], f8[::1], f8[
           "i8[::1], f8[::1]")
 _DETS = "f8[:,::1], f8[:,::1], f8[::1], f8[::1]"
 _TRACKS = "f8[:,::1], i8[:,::1], b1[:,::1]"      # packed: robmot.types.PACKED_COLUMNS
-STEP_SIG = f"Tuple(({_TRACKS}))({_STATE}, i8[::1], {_DETS}, f8[:,::1], f8[::1], i8[::1])"
+STEP_SIG = f"i8({_STATE}, i8[::1], {_DETS}, f8[:,::1], f8[::1], i8[::1], {_TRACKS})"
 SEQUENCE_SIG = (f"Tuple((i8[:,::1], f8[:,::1], b1[:,::1], i8))({_DETS}, f8[:,::1], i8[::1], "
                 "f8[::1], i8[::1])")
 
@@ -55,9 +55,9 @@ def step_kernel(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh:
                 yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray,
                 score: FloatArray, meta: IntArray, dxyz: FloatArray, dlwh: FloatArray,
                 dyaw: FloatArray, dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
-                flags: IntArray) -> Packed:
+                flags: IntArray, outF: FloatArray, outI: IntArray, outB: BoolArray) -> int:
     return _fast.step_kernel(ids, X, P, z, lwh, yaw, f, conf, last, score, meta,
-                             dxyz, dlwh, dyaw, dscore, dnoise, prm, flags)
+                             dxyz, dlwh, dyaw, dscore, dnoise, prm, flags, outF, outI, outB)
 
 
 @cc.export("sequence_kernel", SEQUENCE_SIG)

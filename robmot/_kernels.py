@@ -27,8 +27,9 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from robmot._typing import BoolArray, FloatArray, IntArray, Packed
-from robmot.params import FRAME, LIVE, NEXT_ID, State, flatten, kernel_params
+from robmot._typing import BoolArray, FloatArray, IntArray
+from robmot.params import FRAME, LIVE, NEXT_ID, OUT, State, flatten, kernel_params
+from robmot.types import Tracks
 
 if TYPE_CHECKING:
     from robmot.config import TrackerConfig
@@ -36,13 +37,15 @@ if TYPE_CHECKING:
 
 
 class StepKernel(Protocol):
-    """robmot/_fast/frame.py `step_kernel`: one frame (state, meta, the detections, prm, flags)."""
+    """robmot/_fast/frame.py `step_kernel`: one frame (state, meta, the detections, prm, flags,
+    the three Tracks blocks it writes) -> the rows written."""
 
     def __call__(self, ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray,
                  lwh: FloatArray, yaw: FloatArray, f: FloatArray, conf: BoolArray,
                  last: IntArray, score: FloatArray, meta: IntArray, dxyz: FloatArray,
                  dlwh: FloatArray, dyaw: FloatArray, dscore: FloatArray, dnoise: FloatArray,
-                 prm: FloatArray, flags: IntArray, /) -> Packed: ...
+                 prm: FloatArray, flags: IntArray, outF: FloatArray, outI: IntArray,
+                 outB: BoolArray, /) -> int: ...
 
 
 class SequenceKernel(Protocol):
@@ -133,16 +136,25 @@ _STATE: dict[str, tuple[tuple[int, ...], type[np.generic]]] = {
     "score": ((), np.float64)}
 
 
+# rows of the output blocks successive frames' Tracks are written to (a new set once full)
+BLOCK_ROWS = 512
+
+
 class FastBackend:
     """Capacity arrays for the track state (robmot.params.State, its counters `meta`) and the
     per-frame call into `step_kernel`.
 
+    Each frame's Tracks are rows of three output blocks (floats, ints, bools; robmot.types
+    PACKED_COLUMNS) that successive frames share, BLOCK_ROWS rows at a time: a call allocates
+    nothing and boxes no array (the kernel writes from row meta[OUT] on and returns the
+    count). The rows a Tracks covers are never written again; its views are made when read.
+
     The ahead-of-time kernels do not check their arguments' dtype or layout: every array
     passed here is C-contiguous with the kernel's dtype (Detections and to_world make
-    theirs so; the state arrays are allocated here)."""
+    theirs so; the state arrays and the output blocks are allocated here)."""
 
     state: State
-    meta: IntArray          # meta[LIVE] live tracks, meta[NEXT_ID] next id, meta[FRAME] frame
+    meta: IntArray    # meta[LIVE] live tracks, [NEXT_ID] next id, [FRAME] frame, [OUT] out row
 
     def __init__(self, config: TrackerConfig, kf: CAFilterBank) -> None:
         self.prm, self.flags = parameters(config, kf)
@@ -152,7 +164,27 @@ class FastBackend:
     def reset(self, capacity: int = 64) -> None:
         self.state = State(**{name: np.zeros((capacity,) + shape, dtype)
                               for name, (shape, dtype) in _STATE.items()})
-        self.meta = np.zeros(3, dtype=np.int64)
+        self.meta = np.zeros(4, dtype=np.int64)
+        self._cap = capacity
+        # per call, kept as Python values so that a frame reads no numpy scalar: the kernel's
+        # first eleven arguments, the frame the next step is (= meta[FRAME], which only the
+        # kernel advances, once a call) and a bound on the live tracks (the rows the last
+        # frame wrote: its live tracks before E. cache dropped any)
+        self._args = (*self.state, self.meta)
+        self._t = 0
+        self._bound = 0
+        self._new_blocks(0)
+
+    def _new_blocks(self, rows: int) -> None:
+        """Fresh output blocks with room for `rows` rows at least (the old ones stay with the
+        Tracks that view them)."""
+        size = max(BLOCK_ROWS, rows)
+        self._blocks = (np.empty((size, 20)), np.empty((size, 2), np.int64),
+                        np.empty((size, 3), np.bool_))
+        self._block_rows = size
+        self._pos = 0                  # = meta[OUT]
+        self.meta[OUT] = 0
+        self._tail = (self.prm, self.flags, *self._blocks)    # the kernel's last five arguments
 
     def _grow(self, need: int) -> None:
         size = self.state.ids.shape[0]
@@ -165,6 +197,8 @@ class FastBackend:
             a[:n] = getattr(self.state, name)[:n]
             grown[name] = a
         self.state = State(**grown)
+        self._cap = size
+        self._args = (*self.state, self.meta)
 
     @property
     def live(self) -> int:
@@ -184,13 +218,20 @@ class FastBackend:
         return a[:self.live]
 
     def step(self, xyz: FloatArray, lwh: FloatArray, yaw: FloatArray, score: FloatArray,
-             noise: FloatArray) -> tuple[Packed, int]:
-        """World-frame detections and their R + D_t (M,2) (an empty (0,2) with the constant
-        D_t) → the frame's Tracks arrays packed in three blocks (robmot.types.PACKED_COLUMNS)
-        and the frame number."""
-        t = int(self.meta[FRAME])
-        if self.meta[LIVE] + score.shape[0] > self.state.ids.shape[0]:
-            self._grow(int(self.meta[LIVE]) + score.shape[0])
-        out = self._step(*self.state, self.meta, xyz, lwh, yaw, score, noise, self.prm,
-                         self.flags)
-        return out, t
+             noise: FloatArray) -> Tracks:
+        """World-frame detections (headings in any range: the kernel wraps them) and their
+        R + D_t (M,2) (an empty (0,2) with the constant D_t) → the frame's Tracks."""
+        m = score.shape[0]
+        rows = self._bound + m          # at most: the live tracks and a birth per detection
+        if rows > self._cap:
+            self._grow(int(self.meta[LIVE]) + m)
+        pos = self._pos
+        if pos + rows > self._block_rows:
+            self._new_blocks(rows)
+            pos = 0
+        n = self._step(*self._args, xyz, lwh, yaw, score, noise, *self._tail)
+        t = self._t
+        self._t = t + 1
+        self._bound = n
+        self._pos = pos + n
+        return Tracks.packed(*self._blocks, t, slice(pos, pos + n))

@@ -25,10 +25,11 @@ if TYPE_CHECKING:
     from robmot.config import TrackerConfig
     from robmot.kalman import CAFilterBank
 
-# meta (int64, 3): the counters of the track state
+# meta (int64, 4): the counters of the track state (the sequence kernel uses the first three)
 LIVE = 0        # live tracks: rows 0..LIVE-1 of the state arrays
 NEXT_ID = 1     # the id the next new track gets
 FRAME = 2       # the frame the next step is (t)
+OUT = 3         # step_kernel: the row of the output blocks the next frame's Tracks start at
 
 
 class Params(NamedTuple):

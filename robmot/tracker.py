@@ -345,13 +345,14 @@ class NumbaTracker(Tracker):
         return self._fast.live
 
     def step(self, detections: Detections, ego_pose: Pose | None = None) -> Tracks:
-        """NumpyTracker.step's Steps 1–8 in one compiled call (robmot/_fast/frame.py)."""
-        xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
+        """NumpyTracker.step's Steps 1–8 in one compiled call (robmot/_fast/frame.py, which
+        also wraps the headings as to_world does)."""
+        xyz, yaw = detections.xyz, detections.yaw
+        if ego_pose is not None:
+            xyz, yaw = to_world(xyz, yaw, ego_pose)
         noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
                  if self._range_noise else _NO_NOISE)
-        (F, I, B), t = self._fast.step(  # noqa: E741 - the float, int and bool blocks
-            xyz, detections.lwh, yaw, detections.score, noise)
-        return Tracks.packed(F, I, B, t)
+        return self._fast.step(xyz, detections.lwh, yaw, detections.score, noise)
 
 
 def _rows(s: State, rows: slice | BoolArray) -> State:

@@ -116,24 +116,31 @@ class Tracks:
 
     @classmethod
     def packed(cls, F: FloatArray, I: IntArray,  # noqa: E741 - floats, ints, bools
-               B: BoolArray, frame: int) -> Tracks:
-        """Tracks over three packed blocks (what the compiled backend returns, see
-        PACKED_COLUMNS): each field is a view of its block's columns, made on first access,
-        so a frame whose Tracks nobody reads costs no view at all."""
+               B: BoolArray, frame: int, rows: slice | None = None) -> Tracks:
+        """Tracks over rows `rows` (None: all) of three packed blocks (what the compiled
+        backend writes, see PACKED_COLUMNS): each field is a view of its block's columns,
+        made on first access, so a frame whose Tracks nobody reads costs no view at all."""
         t = object.__new__(cls)
-        object.__setattr__(t, "_blocks", (F, I, B))
-        object.__setattr__(t, "frame", frame)
+        d = t.__dict__           # a frozen dataclass: set through __dict__, not setattr
+        d["_blocks"] = (F, I, B)
+        d["_rows"] = slice(None) if rows is None else rows
+        d["frame"] = frame
         return t
 
     def __getattr__(self, name: str) -> NDArray[Any]:
         # only for fields not yet made: a packed Tracks makes each view on first access
-        blocks: Packed | None = self.__dict__.get("_blocks")
+        d = self.__dict__
+        blocks: Packed | None = d.get("_blocks")
         if blocks is None or name not in PACKED_COLUMNS:
             raise AttributeError(name)
         block, cols = PACKED_COLUMNS[name]
-        view: NDArray[Any] = blocks[block][:, cols]
-        object.__setattr__(self, name, view)
+        view: NDArray[Any] = blocks[block][d["_rows"], cols]
+        d[name] = view
         return view
+
+    def __getstate__(self) -> dict[str, Any]:
+        # a packed Tracks pickles (and copies) its own rows, not the blocks it shares
+        return {**{k: getattr(self, k) for k in _TRACK_ARRAYS}, "frame": self.frame}
 
     def take(self, mask: Rows) -> Tracks:
         kw = {k: getattr(self, k)[mask] for k in _TRACK_ARRAYS}

@@ -24,12 +24,12 @@ from robmot._fast.assignment import _greedy, _hungarian
 from robmot._fast.gate import _gate
 from robmot._fast.kalman import _kf_predict, _kf_update
 from robmot._fast.pairs import _BRUTE_MAX_PAIRS, _MARGIN, _build_grid, _grow, _pairs
-from robmot.params import FRAME, LIVE, NEXT_ID, Params, State
+from robmot.params import FRAME, LIVE, NEXT_ID, OUT, Params, State
 
 if TYPE_CHECKING:
     from typing import Any, TypeAlias
 
-    from robmot._typing import BoolArray, FloatArray, IndexArray, IntArray, Packed
+    from robmot._typing import BoolArray, FloatArray, IndexArray, IntArray
 
     # a count or an index: numba makes both an int64; to numpy's typing an element of an
     # index array is a numpy integer
@@ -62,21 +62,50 @@ def unflatten(prm: FloatArray, flags: IntArray) -> Params:
 def step_kernel(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: FloatArray,
                 yaw: FloatArray, f: FloatArray, conf: BoolArray, last: IntArray, score: FloatArray,
                 meta: IntArray, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
-                dscore: FloatArray, dnoise: FloatArray, prm: FloatArray,
-                flags: IntArray) -> Packed:
+                dscore: FloatArray, dnoise: FloatArray, prm: FloatArray, flags: IntArray,
+                outF: FloatArray, outI: IntArray, outB: BoolArray) -> int:
     """One frame: A-D, the frame's Tracks arrays (`_snapshot`), then C. predict and E. cache.
 
     The state's ten arrays (robmot.params.State, in its order) with room for meta[LIVE] +
-    len(dscore) tracks, its counters meta, the frame's world-frame detections (dnoise (M,2):
-    each one's R + D_t(r) with range_noise, else empty) and robmot.params.flatten's prm,
-    flags."""
+    len(dscore) tracks, its counters meta, the frame's world-frame detections (dyaw in any
+    range: wrapped here as robmot.projection.wrap_angle does; dnoise (M,2): each one's
+    R + D_t(r) with range_noise, else empty), robmot.params.flatten's prm, flags, and the
+    three blocks the frame's Tracks arrays are written to (robmot.types.PACKED_COLUMNS): rows
+    meta[OUT] onwards, with room for meta[LIVE] + len(dscore) of them. Returns the number of
+    rows written (the tracks after update and birth) and advances meta[OUT] past them.
+
+    The blocks come in from the caller, who hands the same ones to successive frames, and
+    only a count goes out: an array made here and returned costs ~4 µs to box through the
+    ahead-of-time module (numba.pycc), most of a light frame's time, and one allocated per
+    frame by the caller ~0.3 µs; unboxing one passed in costs ~0.1 µs."""
     s = State(ids, X, P, z, lwh, yaw, f, conf, last, score)
     p = unflatten(prm, flags)
     n_old, ti, di, det_idx, det_matched, px, py = _observe(
-        s, meta, dxyz, dlwh, dyaw, dscore, dnoise, p)
-    out = _snapshot(s, meta[LIVE], n_old, ti, di, det_idx, det_matched, px, py, dxyz,
-                    p.report_detection, p.report_coasting)
+        s, meta, dxyz, dlwh, _wrapped(dyaw), dscore, dnoise, p)
+    n, r0 = meta[LIVE], meta[OUT]
+    _snapshot(s, n, n_old, ti, di, det_idx, det_matched, px, py, dxyz,
+              p.report_detection, p.report_coasting, outF[r0:], outI[r0:], outB[r0:])
+    meta[OUT] = r0 + n
     _predict_cache(s, meta, p)
+    return int(n)
+
+
+@njit(cache=True)
+def _wrapped(yaw: FloatArray) -> FloatArray:
+    """robmot.projection.wrap_angle, compiled: the headings themselves when every one is in
+    (−π, π] already, else all of them wrapped (the same operations in the same order, so the
+    same bits)."""
+    inside = True
+    for j in range(yaw.shape[0]):
+        if not (yaw[j] > -np.pi and yaw[j] <= np.pi):
+            inside = False
+            break
+    if inside:
+        return yaw
+    out = np.empty_like(yaw)
+    for j in range(yaw.shape[0]):
+        w = yaw[j] - 2.0 * np.pi * np.floor((yaw[j] + np.pi) / (2.0 * np.pi))
+        out[j] = np.pi if w == -np.pi else w
     return out
 
 
@@ -247,18 +276,15 @@ def _move(ids: IntArray, X: FloatArray, P: FloatArray, z: FloatArray, lwh: Float
 @njit(cache=True)
 def _snapshot(s: State, n: Int, n_old: Int, ti: IntArray, di: IntArray, det_idx: IndexArray,
               det_matched: BoolArray, px: FloatArray, py: FloatArray, dxyz: FloatArray,
-              report_det: bool, report_coasting: bool) -> Packed:
+              report_det: bool, report_coasting: bool, F: FloatArray, I: IntArray,  # noqa: E741
+              B: BoolArray) -> None:
     """The Tracks arrays of this frame (after update and birth, before predict), packed in
-    three blocks (robmot.types.PACKED_COLUMNS): floats (n, 20) xyz, xyz_pred, lwh, yaw,
-    velocity, P_diag, certainty, score; ints (n, 2) ids, det_index; bools (n, 3) confirmed,
-    matched, reported. Three arrays to box instead of thirteen: that is most of a light
-    frame's cost through the ahead-of-time module."""
+    the first n rows of three blocks (robmot.types.PACKED_COLUMNS): floats (·, 20) xyz,
+    xyz_pred, lwh, yaw, velocity, P_diag, certainty, score; ints (·, 2) ids, det_index; bools
+    (·, 3) confirmed, matched, reported."""
     ids, X, P, z, lwh, yaw, f, conf, score = s.ids, s.x, s.P, s.z, s.lwh, s.yaw, \
         s.certainty, s.confirmed, s.score
     det_index = _det_index(n, n_old, ti, di, det_idx, det_matched)
-    F = np.empty((n, 20))
-    I = np.empty((n, 2), np.int64)  # noqa: E741 - F, I, B: the float, int and bool blocks
-    B = np.empty((n, 3), np.bool_)
     for i in range(n):
         matched = det_index[i] >= 0
         if report_det and matched and i < n_old:
@@ -292,7 +318,6 @@ def _snapshot(s: State, n: Int, n_old: Int, ti: IntArray, di: IntArray, det_idx:
         B[i, 0] = conf[i]
         B[i, 1] = matched
         B[i, 2] = _is_reported(conf[i], matched, report_coasting)
-    return F, I, B
 
 
 

@@ -244,6 +244,49 @@ def test_same_tracks_with_empty_frames_and_capacity_growth():
     run_both(preset("casa"), frames)
 
 
+def test_headings_out_of_range_are_wrapped_as_the_reference_wraps_them_bit_for_bit():
+    """The compiled step wraps headings itself (robmot/_fast/frame.py `_wrapped`): the same
+    bits as robmot.projection.wrap_angle, all or nothing per frame, with and without a pose."""
+    inside = [0.1, -3.0, np.pi, 2.5]
+    outside = [7.0, -7.0, np.pi, -np.pi, 0.0, 3 * np.pi, 1e6, -np.pi + 1e-15, np.pi - 1e-15]
+    frames = []
+    for yaw in (inside, outside, inside, [-np.pi], []):
+        m = len(yaw)
+        xy = np.c_[np.arange(m) * 10.0, np.zeros(m)]
+        frames.append(Detections(np.c_[xy, np.zeros(m)], np.ones((m, 3)), yaw, np.full(m, 5.0)))
+    for poses in (None, random_poses(3, len(frames))):
+        a, b = Tracker(preset("casa"), backend="numpy"), Tracker(preset("casa"), backend="numba")
+        for k, d in enumerate(frames):
+            pose = None if poses is None else poses[k]
+            ta, tb = a.step(d, pose), b.step(d, pose)
+            assert ta.yaw.tobytes() == tb.yaw.tobytes(), (k, ta.yaw, tb.yaw)
+            assert np.all((tb.yaw > -np.pi) & (tb.yaw <= np.pi))
+    assert np.array_equal(frames[1].yaw, outside)          # the input is not changed
+
+
+def test_a_history_of_tracks_keeps_its_values_and_pickles_its_own_rows():
+    """Successive frames' Tracks share output blocks (robmot._kernels.BLOCK_ROWS rows, then
+    fresh ones): a kept Tracks never changes, also across blocks, and pickles only its rows."""
+    import pickle
+
+    from robmot._kernels import BLOCK_ROWS
+
+    frames = random_stream(5, frames=120, n_cars=40, n_clutter=10)
+    a, b = Tracker(preset("casa"), backend="numpy"), Tracker(preset("casa"), backend="numba")
+    ha = [a.step(d) for d in frames]
+    hb = [b.step(d) for d in frames]
+    assert sum(len(t) for t in hb) > 3 * BLOCK_ROWS          # several sets of blocks
+    for k, (ta, tb) in enumerate(zip(ha, hb)):
+        assert_same_tracks(ta, tb, f"frame {k}, read after the run")
+    t = hb[60]
+    back = pickle.loads(pickle.dumps(t))
+    assert_same_tracks(t, back, "pickled")
+    assert len(pickle.dumps(t)) < 2000 + 250 * len(t)         # its rows, not a block's
+    b.reset()
+    assert_same_tracks(ha[0], b.step(frames[0]), "after reset")
+    assert_same_tracks(ha[60], t, "frame 60 after reset")
+
+
 def _casa_sequences(k):
     files = sorted(CASA.glob("[0-9][0-9][0-9][0-9].txt.gz"))[:k]
     seqs = []

@@ -14,6 +14,7 @@ import pytest
 
 from robmot import Detections, Tracker, TrackRows, preset, track_sequence
 from robmot.tracker import finalize_output
+from robmot.types import _TRACK_ARRAYS
 
 pytest.importorskip("numba")
 from robmot import _fast, _kernels  # noqa: E402
@@ -197,11 +198,11 @@ def test_ahead_of_time_kernels_equal_the_jit():
         assert fa._step is aot.step_kernel
         for d in frames:
             nz = detection_noise(cfg, d.xyz, 0.0) if rng_noise else np.zeros((0, 2))
-            (oa, ta), (ob, tb) = fa.step(d.xyz, d.lwh, d.yaw, d.score, nz), \
+            ta, tb = fa.step(d.xyz, d.lwh, d.yaw, d.score, nz), \
                 fb.step(d.xyz, d.lwh, d.yaw, d.score, nz)
-            assert ta == tb
-            for x, y in zip(oa, ob):
-                np.testing.assert_array_equal(x, y)
+            assert ta.frame == tb.frame
+            for name in _TRACK_ARRAYS:
+                np.testing.assert_array_equal(getattr(ta, name), getattr(tb, name))
 
 
 def test_a_stale_ahead_of_time_module_is_not_used(monkeypatch):
