@@ -33,8 +33,29 @@ def pose_problem(pose: ArrayLike) -> str | None:
     return None
 
 
+def _surely_usable(p: list[list[float]]) -> bool:
+    """True only for a 4x4 pose (nested lists of floats) that `pose_problem` accepts: its
+    checks in plain Python floats, a few µs where numpy spends ~40 on a 4x4 (once a frame).
+    The rigidity test keeps a margin (numpy sums RᵀR in another order): a pose near a bound,
+    or anything unusual, is left to `pose_problem`, which decides and says why."""
+    (a, b, c, tx), (d, e, f, ty), (g, h, i, tz), (l0, l1, l2, l3) = p
+    if not math.isfinite(a + b + c + tx + d + e + f + ty + g + h + i + tz + l0 + l1 + l2 + l3):
+        return False          # a nan or an inf among them (or finite ones that overflow)
+    err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0),
+              abs(c * c + f * f + i * i - 1.0), abs(a * b + d * e + g * h),
+              abs(a * c + d * f + g * i), abs(b * c + e * f + h * i))
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    tol = RIGID_TOL
+    return (err <= tol - 1e-9 and det > 0.5       # RᵀR = I within tol: det is ±1 ± 0.003
+            and max(abs(tx), abs(ty), abs(tz)) <= MAX_TRANSLATION
+            and abs(l0) <= tol and abs(l1) <= tol and abs(l2) <= tol and abs(l3 - 1.0) <= tol)
+
+
 def check_pose(pose: ArrayLike, where: str = "ego_pose") -> FloatArray:
     """The pose as a float64 4x4 array; ValueError naming `where` when it is not usable."""
+    if (type(pose) is np.ndarray and pose.dtype == np.float64 and pose.shape == (4, 4)
+            and _surely_usable(pose.tolist())):
+        return pose           # what np.asarray(pose, dtype=np.float64) returns for it
     try:
         arr = np.asarray(pose, dtype=np.float64)
     except (TypeError, ValueError):
@@ -59,9 +80,16 @@ def to_world(xyz: FloatArray, yaw: FloatArray,
              ego_pose: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
     """Box centres and headings in the world frame, headings wrapped to (−π, π]. `ego_pose`
     None is exactly the identity: the same values as np.eye(4) (headings wrapped too)."""
+    xyz_w, yaw_w = to_world_unwrapped(xyz, yaw, ego_pose)
+    return xyz_w, wrap_angle(yaw_w)
+
+
+def to_world_unwrapped(xyz: FloatArray, yaw: FloatArray,
+                       ego_pose: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
+    """`to_world` before the headings are wrapped (the compiled step wraps them itself)."""
     if ego_pose is None:
-        return xyz, wrap_angle(yaw)
+        return xyz, yaw
     ego_pose = check_pose(ego_pose)
     R = ego_pose[:3, :3]
     xyz_w = xyz @ R.T + ego_pose[:3, 3]
-    return xyz_w, wrap_angle(yaw + math.atan2(R[1, 0], R[0, 0]))
+    return xyz_w, yaw + math.atan2(R[1, 0], R[0, 0])

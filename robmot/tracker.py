@@ -29,7 +29,7 @@ from robmot.components import parts
 from robmot.config import TrackerConfig
 from robmot.kalman import CAFilterBank, detection_noise
 from robmot.params import State
-from robmot.projection import to_world
+from robmot.projection import to_world, to_world_unwrapped
 from robmot.types import Detections, Tracks
 from robmot.validity import is_reported
 
@@ -349,7 +349,7 @@ class NumbaTracker(Tracker):
         also wraps the headings as to_world does)."""
         xyz, yaw = detections.xyz, detections.yaw
         if ego_pose is not None:
-            xyz, yaw = to_world(xyz, yaw, ego_pose)
+            xyz, yaw = to_world_unwrapped(xyz, yaw, ego_pose)
         noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
                  if self._range_noise else _NO_NOISE)
         return self._fast.step(xyz, detections.lwh, yaw, detections.score, noise)

@@ -18,20 +18,29 @@ from robmot._typing import BoolArray, FloatArray, IntArray, Packed, Rows
 MAX_ABS = 1e7   # [m] for positions and sizes, native units for scores
 
 
-def _f64(a: ArrayLike, shape: tuple[int | None, ...], name: str) -> FloatArray:
+def _f64(a: ArrayLike, name: str, rows: int | None, cols: int | None = None) -> FloatArray:
+    """`a` as a C-contiguous float64 array of shape (rows, cols) ((rows,) without cols; None
+    rows: any), every value finite with |value| <= MAX_ABS; ValueError naming the field."""
     try:
         arr = np.ascontiguousarray(a, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"Detections.{name}: expected numbers of shape {shape}") from None
-    if arr.ndim != len(shape) or any(s is not None and arr.shape[i] != s
-                                     for i, s in enumerate(shape)):
-        raise ValueError(f"Detections.{name}: expected shape {shape}, got {arr.shape}")
-    bad = ~(np.abs(arr) <= MAX_ABS)          # nan compares False: bad too
-    if bad.any():
+        raise ValueError(f"Detections.{name}: expected numbers of shape "
+                         f"{_shape(rows, cols)}") from None
+    if (arr.ndim != (1 if cols is None else 2) or (rows is not None and arr.shape[0] != rows)
+            or (cols is not None and arr.shape[1] != cols)):
+        raise ValueError(f"Detections.{name}: expected shape {_shape(rows, cols)}, got "
+                         f"{arr.shape}")
+    # one pass for the common case (nan fails the comparison too), the index only when bad
+    if arr.size and not np.abs(arr).max() <= MAX_ABS:
+        bad = ~(np.abs(arr) <= MAX_ABS)
         i = np.argwhere(bad)[0]
         raise ValueError(f"Detections.{name}: expected finite values with |value| <= "
                          f"{MAX_ABS:g}, got {arr[tuple(i)]!r} at index {tuple(int(j) for j in i)}")
     return arr
+
+
+def _shape(rows: int | None, cols: int | None) -> tuple[int | None, ...]:
+    return (rows,) if cols is None else (rows, cols)
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,12 +65,12 @@ class Detections:
                      score: ArrayLike) -> None: ...
 
     def __post_init__(self) -> None:
-        xyz = _f64(self.xyz, (None, 3), "xyz")
+        d = self.__dict__        # frozen: set through __dict__, not setattr
+        d["xyz"] = xyz = _f64(self.xyz, "xyz", None, 3)
         m = xyz.shape[0]
-        object.__setattr__(self, "xyz", xyz)
-        object.__setattr__(self, "lwh", _f64(self.lwh, (m, 3), "lwh"))
-        object.__setattr__(self, "yaw", _f64(self.yaw, (m,), "yaw"))
-        object.__setattr__(self, "score", _f64(self.score, (m,), "score"))
+        d["lwh"] = _f64(self.lwh, "lwh", m, 3)
+        d["yaw"] = _f64(self.yaw, "yaw", m)
+        d["score"] = _f64(self.score, "score", m)
 
     def __len__(self) -> int:
         return int(self.xyz.shape[0])

@@ -3,6 +3,7 @@ give the same outputs as np.eye(4) on both backends, headings wrapped to (−π,
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -62,3 +63,66 @@ def test_wrap_angle_is_the_pose_wrap():
     assert np.all((w > -np.pi) & (w <= np.pi)) and w[2] == np.pi and w[3] == np.pi
     inside = np.array([0.1, -3.0, np.pi])
     assert wrap_angle(inside) is inside               # nothing to do: no copy
+
+
+def _pose(rng, scale_err, last_err=0.0, t_scale=10.0):
+    """A random rotation about a random axis, its columns scaled by 1 + scale_err·u, a
+    translation, and the last row off by last_err."""
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    a = rng.uniform(-np.pi, np.pi)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    R = np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+    pose = np.eye(4)
+    pose[:3, :3] = R * (1 + scale_err * rng.uniform(-1, 1, 3))
+    pose[:3, 3] = rng.normal(0, t_scale, 3)
+    pose[3] += last_err * rng.uniform(-1, 1, 4)
+    return pose
+
+
+def test_the_fast_pose_check_accepts_and_refuses_what_pose_problem_does():
+    """check_pose's plain-float path (robmot.projection._surely_usable) passes only poses
+    pose_problem accepts; everything else gets pose_problem's verdict and message."""
+    from robmot.projection import RIGID_TOL, check_pose, pose_problem
+
+    rng = np.random.default_rng(0)
+    cases = [_pose(rng, s, le, ts) for _ in range(300)
+             for s, le, ts in ((0.0, 0.0, 10.0), (RIGID_TOL / 2, 0.0, 10.0),
+                               (RIGID_TOL / 2, 2 * RIGID_TOL, 10.0), (0.0, 0.0, 1e7))]
+    bad = np.eye(4)
+    bad[:3, :3] = np.diag([1.0, 1.0, -1.0])                 # a mirror: det -1
+    nan = np.eye(4)
+    nan[0, 3] = np.nan
+    far = np.eye(4)
+    far[2, 3] = 1e7 + 1
+    cases += [bad, nan, far, np.diag([1.0, 1.0, 1.0, 1.0 + RIGID_TOL]),
+              np.diag([1.0 + RIGID_TOL, 1.0, 1.0, 1.0])]
+    verdicts = {True: 0, False: 0}
+    for pose in cases:
+        problem = pose_problem(pose)
+        verdicts[problem is None] += 1
+        if problem is None:
+            assert check_pose(pose) is pose
+        else:
+            with pytest.raises(ValueError, match=re.escape(f"ego_pose: {problem}")):
+                check_pose(pose)
+    assert verdicts[True] > 300 and verdicts[False] > 300       # both sides are exercised
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("xyz", np.zeros((2, 2)), "Detections.xyz: expected shape (None, 3), got (2, 2)"),
+    ("lwh", np.ones((1, 3)), "Detections.lwh: expected shape (2, 3), got (1, 3)"),
+    ("yaw", np.zeros((2, 1)), "Detections.yaw: expected shape (2,), got (2, 1)"),
+    ("yaw", ["a", "b"], "Detections.yaw: expected numbers of shape (2,)"),
+    ("score", [1.0, np.nan], "Detections.score: expected finite values with |value| <= 1e+07, "
+                             "got np.float64(nan) at index (1,)"),
+    ("xyz", [[0, 0, 0], [0, 2e7, 0]], "Detections.xyz: expected finite values with |value| <= "
+                                      "1e+07, got np.float64(20000000.0) at index (1, 1)"),
+])
+def test_a_bad_frame_gets_the_same_clear_error(field, value, message):
+    """Detections' checks (one max over |value| in the common case) name the field, the
+    shape expected and the first bad value."""
+    arrays = dict(xyz=np.zeros((2, 3)), lwh=np.ones((2, 3)), yaw=np.zeros(2), score=np.ones(2))
+    arrays[field] = value
+    with pytest.raises(ValueError, match=re.escape(message) + "$"):
+        Detections(**arrays)
