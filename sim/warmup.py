@@ -3,22 +3,50 @@
     python -m sim.warmup
 
 `make setup` runs it after installing. It
-  1. runs a short scenario and a short sequence on numba's JIT, which writes the machine code
-     of the sensor and tracker kernels to __pycache__ (the JIT is what a process uses when
-     the ahead-of-time module is missing or stale, and the sensor always uses it);
-  2. builds the tracker's ahead-of-time module (robmot/_aot.py) unless it is already built
+  1. builds the tracker's ahead-of-time module (robmot/_aot.py) unless it is already built
      from the current sources: with it, a process starts tracking without numba's ~0.5 s
-     start-up. When it cannot be built (no C compiler), the JIT is used and this says so.
+     start-up. When it cannot be built (no C compiler), the JIT is used and this says so;
+  2. in a fresh process (which loads the module just built), runs a short scenario, which
+     writes the machine code of the sensor's kernels to __pycache__ (numba's JIT: the sensor
+     always uses it), and, only when the ahead-of-time module is not usable, a short sequence
+     on the tracker's JIT, which processes then use. With the module built, the tracker's JIT
+     is not compiled here (the larger part of a first setup's compiling, for the same kernels
+     the module has): a process that asks for it (ROBMOT_KERNELS=jit, the tests of the
+     kernels' parts) compiles it on first use.
 """
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv == ["--jit"]:
+        return _jit()
+    from robmot import _kernels
+
+    aot, why = _kernels.ahead_of_time()
+    if aot is not None:
+        print("robmot: ahead-of-time kernels are up to date")
+    else:
+        from robmot import _aot
+
+        print(f"robmot: building the ahead-of-time kernels ({why})")
+        _aot.main()          # prints its outcome; a failure leaves the JIT in use
+    # a fresh process: this one cannot load a module rebuilt after it imported a stale one
+    return subprocess.run([sys.executable, "-m", "sim.warmup", "--jit"], check=False).returncode
+
+
+def _jit() -> int:
     t0 = time.perf_counter()
-    os.environ["ROBMOT_KERNELS"] = "jit"
+    from robmot import _kernels
+
+    tracker_jit = _kernels.ahead_of_time()[0] is None
+    if tracker_jit:
+        os.environ["ROBMOT_KERNELS"] = "jit"
     import numpy as np
 
     from robmot import preset, track_sequence
@@ -26,20 +54,12 @@ def main() -> int:
     from sim.scenario import load_scenario
 
     run_scenario(load_scenario("parked_drift", ["duration=1.0"]), use_cache=False)
-    rng = np.random.default_rng(0)
-    track_sequence(np.repeat(np.arange(5), 4), rng.normal(0, 5, (20, 3)), np.ones((20, 3)),
-                   np.zeros(20), rng.uniform(0, 5, 20), preset("casa"), backend="numba")
-    print(f"numba JIT kernels compiled and cached in {time.perf_counter() - t0:.1f} s")
-    del os.environ["ROBMOT_KERNELS"]
-
-    from robmot import _aot, _kernels
-
-    aot, why = _kernels.ahead_of_time()
-    if aot is not None:
-        print("robmot: ahead-of-time kernels are up to date")
-        return 0
-    print(f"robmot: building the ahead-of-time kernels ({why})")
-    _aot.main()          # prints its outcome; a failure leaves the JIT in use
+    if tracker_jit:
+        rng = np.random.default_rng(0)
+        track_sequence(np.repeat(np.arange(5), 4), rng.normal(0, 5, (20, 3)), np.ones((20, 3)),
+                       np.zeros(20), rng.uniform(0, 5, 20), preset("casa"), backend="numba")
+    which = "sensor and tracker" if tracker_jit else "sensor; the tracker's are ahead of time"
+    print(f"numba JIT kernels ({which}) compiled and cached in {time.perf_counter() - t0:.1f} s")
     return 0
 
 
