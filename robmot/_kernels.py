@@ -224,7 +224,7 @@ class FastBackend:
         m = score.shape[0]
         rows = self._bound + m          # at most: the live tracks and a birth per detection
         if rows > self._cap:
-            self._grow(int(self.meta[LIVE]) + m)
+            self._grow(rows)            # to the bound, not the live count: once, not each frame
         pos = self._pos
         if pos + rows > self._block_rows:
             self._new_blocks(rows)

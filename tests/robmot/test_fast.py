@@ -456,3 +456,30 @@ def test_a_pile_of_2000_boxes_costs_well_under_a_second_a_frame():
     rows = track_sequence(frame, cat("xyz"), cat("lwh"), cat("yaw"), cat("score"),
                           preset("casa"), backend="numba")
     assert (time.perf_counter() - t0) / 3 < 1.5 and len(rows) == 6000
+
+
+def test_the_state_grows_only_when_it_must_and_then_doubles():
+    """FastBackend checks room against a bound (the last frame's tracks before E. cache + this
+    frame's detections) and grows to that bound: every growth doubles the capacity, never a
+    copy at the same size (which growing to the live count would be, after tracks dropped)."""
+    tr = Tracker(preset("casa"), backend="numba")
+    calls = []
+    real = tr._fast._grow
+
+    def grow(need):
+        calls.append((need, tr._fast.state.ids.shape[0]))
+        real(need)
+
+    tr._fast._grow = grow
+    far = Detections(np.c_[np.arange(60) * 10.0, np.zeros(60), np.zeros(60)], np.ones((60, 3)),
+                     np.zeros(60), np.full(60, 5.0))
+    frames = [far] + [Detections.empty()] * 40 + [far.take(slice(0, 10))] * 3
+    for d in frames:
+        tr.step(d)
+        if len(tr) == 0:
+            break
+    assert len(tr) == 0                       # the 60 tracks were dropped, none left
+    for d in frames[-3:]:
+        tr.step(d)
+    assert calls and all(need > cap for need, cap in calls), calls
+    assert tr._fast.state.ids.shape[0] == 128
