@@ -29,7 +29,7 @@ from robmot.components import parts
 from robmot.config import TrackerConfig
 from robmot.kalman import CAFilterBank, detection_noise
 from robmot.params import State
-from robmot.projection import to_world
+from robmot.projection import to_world, to_world_unwrapped
 from robmot.types import Detections, Tracks
 from robmot.validity import is_reported
 
@@ -345,13 +345,14 @@ class NumbaTracker(Tracker):
         return self._fast.live
 
     def step(self, detections: Detections, ego_pose: Pose | None = None) -> Tracks:
-        """NumpyTracker.step's Steps 1–8 in one compiled call (robmot/_fast/frame.py)."""
-        xyz, yaw = to_world(detections.xyz, detections.yaw, ego_pose)
+        """NumpyTracker.step's Steps 1–8 in one compiled call (robmot/_fast/frame.py, which
+        also wraps the headings as to_world does)."""
+        xyz, yaw = detections.xyz, detections.yaw
+        if ego_pose is not None:
+            xyz, yaw = to_world_unwrapped(xyz, yaw, ego_pose)
         noise = (detection_noise(self.config, detections.xyz, _heading(ego_pose))
                  if self._range_noise else _NO_NOISE)
-        (F, I, B), t = self._fast.step(  # noqa: E741 - the float, int and bool blocks
-            xyz, detections.lwh, yaw, detections.score, noise)
-        return Tracks.packed(F, I, B, t)
+        return self._fast.step(xyz, detections.lwh, yaw, detections.score, noise)
 
 
 def _rows(s: State, rows: slice | BoolArray) -> State:
