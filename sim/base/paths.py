@@ -1,27 +1,58 @@
-"""Where the testbed's own files live: the one REPO_ROOT and data location.
+"""Where the testbed's own files live: the one REPO_ROOT and data location, and the cache.
 
 Every default that names a shipped file (a named scenario, study or regression suite, a
 detector profile, the vendored KITTI data, a benchmark script) is built from these names, so
 the layout is written down once:
 
-    REPO_ROOT      the folder holding scenarios/ and data/ (the checkout's root)
+    REPO_ROOT      the folder holding scenarios/ and data/: the checkout's root, or in an
+                   installed wheel the package's copy of both (sim/_shipped/, found with
+                   importlib.resources; pyproject.toml maps the two folders there)
     SCENARIO_DIR   scenarios/            named scenarios (`robmot run NAME`)
     STUDY_DIR      scenarios/studies/    named studies (`robmot study NAME`)
     REGRESS_DIR    scenarios/regress/    the regression suite and its baselines
     DATA_DIR       data/
     PROFILE_DIR    data/profiles/        the fitted detector profiles (`noise: {profile: NAME}`)
     KITTI_DIR      data/kitti/           the vendored KITTI data (data/kitti/README.md)
-    BENCH_DIR      benchmarks/           the benchmark scripts (`robmot bench`)
+    CHECKOUT       the checkout's root, None in an installed wheel
+    BENCH_DIR      benchmarks/           the benchmark scripts (`robmot bench`; checkout only)
+
+`python -m sim.base.paths` prints them.
 """
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+_CHECKOUT = Path(__file__).resolve().parents[2]
+
+
+def _shipped() -> Path | None:
+    """sim/_shipped/ of an installed wheel (its scenarios/ and data/), None in a checkout."""
+    root = resources.files("sim") / "_shipped"
+    return Path(str(root)) if root.is_dir() else None
+
+
+_SHIPPED = _shipped()
+INSTALLED = _SHIPPED is not None     # running from an installed wheel, not from a checkout
+REPO_ROOT = _SHIPPED if _SHIPPED is not None else _CHECKOUT
+CHECKOUT = None if INSTALLED else _CHECKOUT
 SCENARIO_DIR = REPO_ROOT / "scenarios"
 STUDY_DIR = SCENARIO_DIR / "studies"
 REGRESS_DIR = SCENARIO_DIR / "regress"
 DATA_DIR = REPO_ROOT / "data"
 PROFILE_DIR = DATA_DIR / "profiles"
 KITTI_DIR = DATA_DIR / "kitti"
-BENCH_DIR = REPO_ROOT / "benchmarks"
+BENCH_DIR = _CHECKOUT / "benchmarks"
+
+
+def main() -> int:
+    where = "an installed wheel" if INSTALLED else "a checkout"
+    print(f"running from {where}")
+    for name in ("REPO_ROOT", "SCENARIO_DIR", "STUDY_DIR", "REGRESS_DIR", "PROFILE_DIR",
+                 "KITTI_DIR"):
+        print(f"{name:13s} {globals()[name]}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
