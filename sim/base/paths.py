@@ -16,10 +16,17 @@ the layout is written down once:
     CHECKOUT       the checkout's root, None in an installed wheel
     BENCH_DIR      benchmarks/           the benchmark scripts (`robmot bench`; checkout only)
 
+and where the testbed keeps what it can recompute (`cache_root()`): the truth cache (truth/,
+sim/truth/cache.py) and SUMO's built networks (sumo_net/, sim/truth/sumo.py), in the user's
+cache folder, never inside the install or a checkout: $ROBMOT_CACHE when set, else
+$XDG_CACHE_HOME/robmot (XDG_CACHE_HOME when it is an absolute path, the XDG rule), else
+~/.cache/robmot.
+
 `python -m sim.base.paths` prints them.
 """
 from __future__ import annotations
 
+import os
 from importlib import resources
 from pathlib import Path
 
@@ -44,6 +51,20 @@ PROFILE_DIR = DATA_DIR / "profiles"
 KITTI_DIR = DATA_DIR / "kitti"
 BENCH_DIR = _CHECKOUT / "benchmarks"
 
+# the line `robmot COMMAND --help` ends with, for the commands that cache truth
+CACHE_HELP = ("cache: simulated truth (and SUMO networks) are kept in $ROBMOT_CACHE when set, "
+              "else $XDG_CACHE_HOME/robmot or ~/.cache/robmot; delete it at any time")
+
+
+def cache_root() -> Path:
+    """The testbed's cache folder (see the module docstring); not created here."""
+    env = os.environ.get("ROBMOT_CACHE")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
+    return base / "robmot"
+
 
 def main() -> int:
     where = "an installed wheel" if INSTALLED else "a checkout"
@@ -51,6 +72,7 @@ def main() -> int:
     for name in ("REPO_ROOT", "SCENARIO_DIR", "STUDY_DIR", "REGRESS_DIR", "PROFILE_DIR",
                  "KITTI_DIR"):
         print(f"{name:13s} {globals()[name]}")
+    print(f"{'cache':13s} {cache_root()}")
     return 0
 
 

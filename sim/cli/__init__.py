@@ -14,6 +14,7 @@ import os
 import signal
 import sys
 
+from sim.base.paths import CACHE_HELP
 from sim.errors import Terminated, UserError
 
 # name -> (module, one-line help)
@@ -35,16 +36,21 @@ SUBCOMMANDS = {
     "view": ("sim.cli.view", "build (and open) a Rerun recording of a finished run"),
 }
 
+# the commands that simulate truth, so read and fill the truth cache (sim.base.paths.cache_root)
+CACHING = ("run", "study", "regress", "view", "tune", "tune-online", "sim-to-real", "reproduce")
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robmot",
         description="RobMOT 3D multi-object tracker and its simulation testbed.",
+        epilog=CACHE_HELP,
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_) in SUBCOMMANDS.items():
         mod = importlib.import_module(module)
         p = sub.add_parser(name, help=help_, description=(mod.__doc__ or help_).strip(),
+                           epilog=CACHE_HELP if name in CACHING else None,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)

@@ -8,7 +8,8 @@
 
 Baselines are per tracker: scenarios/regress/baseline-<tracker>.json, the tracker's name made
 file-safe (characters other than letters, digits, '.', '_', '-' become '-'). --update writes
-the tracker's own file (or --baseline FILE) and says which; it refuses, exit 2, to replace a
+the tracker's own file (or --baseline FILE; from an installed wheel, whose shipped baselines
+are read-only, --baseline FILE is required) and says which; it refuses, exit 2, to replace a
 file whose `tracker` field names another tracker unless --force is given. Without --update
 the tracker's own file is used when it exists, else robmot's, with a note saying so.
 
@@ -81,6 +82,12 @@ def run(args) -> int:
         if args.cases:
             raise UserError("--update rewrites the whole baseline; it cannot be combined with "
                             "--case")
+        from sim.base.paths import INSTALLED
+
+        if args.baseline is None and INSTALLED:   # nothing is written into the install
+            raise UserError(f"--update: the shipped baselines ({own_baseline(args.tracker)}) "
+                            "are part of the installed package; write yours elsewhere with "
+                            "--baseline FILE")
         target = args.baseline if args.baseline is not None else own_baseline(args.tracker)
         return _update(args, target)
     if args.baseline is not None:

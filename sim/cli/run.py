@@ -44,7 +44,8 @@ def add_arguments(p) -> None:
                         "DIR/0000.txt or a file) instead of tracking: a run folder's tracks "
                         "reproduce its metrics exactly; a plain KITTI tracking file gets the "
                         "metrics its columns support, the others null with the reason")
-    p.add_argument("--no-cache", action="store_true", help="recompute the truth, ignore the cache")
+    p.add_argument("--no-cache", action="store_true", help="recompute the truth, ignore (and do not fill) the truth cache "
+                        "(where: see below)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

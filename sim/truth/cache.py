@@ -2,7 +2,8 @@
 
 A truth sequence is keyed by a hash of (source name, source version, source settings, dt,
 n_frames, seed) and stored as ONE .npz of concatenated struct-of-arrays with frame offsets
-(plus the source's occluders) under `$ROBMOT_CACHE` or `<repo>/.cache/truth/` (git-ignored).
+(plus the source's occluders) under `truth/` of the testbed's cache folder (`$ROBMOT_CACHE`,
+else `$XDG_CACHE_HOME/robmot` or `~/.cache/robmot`: sim.base.paths.cache_root).
 Writes are atomic (temporary file + rename), so a crash never leaves a half file; a file that
 does not load, or whose stored key differs, is treated as a miss and rewritten.
 """
@@ -10,13 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from sim.base.paths import REPO_ROOT
+from sim.base.paths import cache_root
 from sim.frames import TruthFrame
 from sim.truth.base import get_source_factory
 
@@ -34,8 +34,7 @@ class Truth:
 
 
 def cache_dir() -> Path:
-    env = os.environ.get("ROBMOT_CACHE")
-    return Path(env) / "truth" if env else REPO_ROOT / ".cache" / "truth"
+    return cache_root() / "truth"
 
 
 def cache_key(source_name: str, version: str, settings: dict, *, dt: float, n_frames: int,

@@ -1,8 +1,9 @@
 """SUMO truth source: microscopic traffic run in process through libsumo.
 
 The network is built at run time by SUMO's own `netconvert` from small committed plain-XML
-inputs (nodes, edges, optional connections/types) and cached under `$ROBMOT_CACHE` (or
-`.cache/` in the repository root) keyed by a hash of the inputs and the SUMO version.
+inputs (nodes, edges, optional connections/types) and cached under `sumo_net/` of the
+testbed's cache folder (`$ROBMOT_CACHE`, else `$XDG_CACHE_HOME/robmot` or `~/.cache/robmot`),
+keyed by a hash of the inputs and the SUMO version.
 Routes, flows, vehicle types, parked vehicles (stops with parking="true") and building
 polygons (type="building") come from the scenario's route and additional files. The ego is
 one SUMO vehicle on a route; it is not among the truth vehicles.
@@ -42,7 +43,7 @@ from typing import Iterator
 
 import numpy as np
 
-from sim.base.paths import REPO_ROOT
+from sim.base.paths import cache_root  # noqa: F401  (sim.truth.sumo.cache_root: re-exported)
 from sim.errors import ConfigError, UserError
 from sim.frames import KIND_CODE, KINDS, TruthFrame
 from sim.geometry import wrap_angle
@@ -181,11 +182,6 @@ def binary(where: str, name: str) -> Path:
         if cand.is_file():
             return cand
     raise UserError(f"{where}: SUMO binary '{name}' not found at {exe}")
-
-
-def cache_root() -> Path:
-    env = os.environ.get("ROBMOT_CACHE")
-    return Path(env) if env else REPO_ROOT / ".cache"
 
 
 def _sumo_env(where: str) -> dict:

@@ -117,6 +117,7 @@ def test_the_installed_wheel_runs_from_an_empty_folder(wheel_env):
          "--quiet"], cwd=here, env=cenv)
     assert _files(work / "r") == _files(here / "r")
     assert json.loads((work / "r" / "metrics.json").read_text())["summary"]["TP"] > 0
+    assert len(list((tmp / "xdg" / "robmot" / "truth").glob("scripted-*.npz"))) == 1
 
     # a named study (package data), with its report
     _ok([rb, "study", "smoke", "--out", "s", "--quiet"], cwd=work, env=env)
