@@ -1,4 +1,5 @@
-# Two entry points (README "Quick start"): `make demo` and `make test`; `make lint` for robmot/.
+# Two entry points (README "Quick start"): `make demo` and `make test`; `make lint` for robmot/;
+# `make test-matrix` for the Pythons 3.11-3.13 (README "Tests").
 PY      ?= python3.11
 VENV    := .venv
 BIN     := $(VENV)/bin
@@ -8,10 +9,10 @@ KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
 KERNEL_SOURCES := $(wildcard robmot/_fast/*.py) robmot/_aot.py robmot/params.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py)
 
-.PHONY: setup kernels demo test lint bench profiles clean
+.PHONY: setup kernels demo test lint bench profiles clean test-matrix test-core
 
 $(STAMP): pyproject.toml constraints.txt
-	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 is required)"; exit 1; }
+	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 or later is required: make PY=python3.12 ...)"; exit 1; }
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q -c constraints.txt -e ".[all,test]"
 	@touch $(STAMP)
@@ -59,5 +60,31 @@ profiles: $(KERNELS)
 	        --out data/profiles/$$d.yaml || exit 1; done
 	$(BIN)/robmot fit-profile --derive-virconv data/profiles/pvrcnn.yaml --out data/profiles/virconv.yaml
 
+# Each Python of the matrix in its own venv (.venv-py311, .venv-py312, .venv-py313), under
+# constraints.txt: the core tracker tests (tests/robmot) with the tracker's own dependencies
+# only, then (MATRIX_SUITE=fast, the default) the testbed's extras and its default (fast)
+# suite. Point at other interpreters with PY311=... PY312=... PY313=...; MATRIX_SUITE=core
+# runs the core tests alone.
+PY311        ?= $(PY)
+PY312        ?= python3.12
+PY313        ?= python3.13
+MATRIX_SUITE ?= fast
+PYTEST       := python -m pytest -q -p no:cacheprovider
+
+test-matrix: matrix-311 matrix-312 matrix-313
+
+matrix-%:
+	@command -v $(PY$*) >/dev/null || { echo "error: PY$*=$(PY$*) not found (make test-matrix PY$*=/path/to/python)"; exit 1; }
+	@test -x .venv-py$*/bin/python || $(PY$*) -m venv .venv-py$*
+	.venv-py$*/bin/pip install -q -c constraints.txt -e ".[test]"
+	.venv-py$*/bin/$(PYTEST) tests/robmot
+	@if [ "$(MATRIX_SUITE)" = fast ]; then \
+	    .venv-py$*/bin/pip install -q -c constraints.txt -e ".[all,test]" && \
+	    .venv-py$*/bin/$(PYTEST); fi
+
+# the core tracker tests alone in the main venv's Python (CI's other Pythons: .ci/run core)
+test-core: $(STAMP)
+	$(BIN)/$(PYTEST) tests/robmot
+
 clean:
-	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .venv-py311 .venv-py312 .venv-py313 out .pytest_cache .mypy_cache .ruff_cache
