@@ -9,7 +9,7 @@ KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
 KERNEL_SOURCES := $(wildcard robmot/_fast/*.py) robmot/_aot.py robmot/params.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py)
 
-.PHONY: setup kernels demo test lint bench profiles clean test-matrix test-core
+.PHONY: setup kernels demo test lint bench profiles clean test-matrix
 
 $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 or later is required: make PY=python3.12 ...)"; exit 1; }
@@ -81,10 +81,6 @@ matrix-%:
 	@if [ "$(MATRIX_SUITE)" = fast ]; then \
 	    .venv-py$*/bin/pip install -q -c constraints.txt -e ".[all,test]" && \
 	    .venv-py$*/bin/$(PYTEST); fi
-
-# the core tracker tests alone in the main venv's Python (CI's other Pythons: .ci/run core)
-test-core: $(STAMP)
-	$(BIN)/$(PYTEST) tests/robmot
 
 clean:
 	rm -rf $(VENV) .venv-py311 .venv-py312 .venv-py313 out .pytest_cache .mypy_cache .ruff_cache
