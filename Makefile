@@ -62,8 +62,9 @@ profiles: $(KERNELS)
 
 # Each Python of the matrix in its own venv (.venv-py311, .venv-py312, .venv-py313), under
 # constraints.txt: the core tracker tests (tests/robmot) with the tracker's own dependencies
-# only, then (MATRIX_SUITE=fast, the default) the testbed's extras and its default (fast)
-# suite. Point at other interpreters with PY311=... PY312=... PY313=...; MATRIX_SUITE=core
+# only (its ahead-of-time kernels built for that Python: numba.pycc needs setuptools on 3.12+,
+# the `aot` extra), then (MATRIX_SUITE=fast, the default) the testbed's extras and its default
+# (fast) suite. Point at other interpreters with PY311=... PY312=... PY313=...; MATRIX_SUITE=core
 # runs the core tests alone.
 PY311        ?= $(PY)
 PY312        ?= python3.12
@@ -76,7 +77,8 @@ test-matrix: matrix-311 matrix-312 matrix-313
 matrix-%:
 	@command -v $(PY$*) >/dev/null || { echo "error: PY$*=$(PY$*) not found (make test-matrix PY$*=/path/to/python)"; exit 1; }
 	@test -x .venv-py$*/bin/python || $(PY$*) -m venv .venv-py$*
-	.venv-py$*/bin/pip install -q -c constraints.txt -e ".[test]"
+	.venv-py$*/bin/pip install -q -c constraints.txt -e ".[test,aot]"
+	.venv-py$*/bin/python -m robmot._aot
 	.venv-py$*/bin/$(PYTEST) tests/robmot
 	@if [ "$(MATRIX_SUITE)" = fast ]; then \
 	    .venv-py$*/bin/pip install -q -c constraints.txt -e ".[all,test]" && \
