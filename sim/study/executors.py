@@ -12,6 +12,7 @@ fills its own machine's cache, the other nodes simulate each truth once on first
 """
 from __future__ import annotations
 
+import itertools
 import os
 import time
 import traceback
@@ -170,9 +171,18 @@ class LocalExecutor:
 
 class RayExecutor:
     """The same chunks as Ray tasks. No address: a local Ray instance with `workers` CPUs;
-    an address ('auto', 'ray://host:10001', 'host:6379'): join that cluster."""
+    an address ('auto', 'ray://host:10001', 'host:6379'): join that cluster.
+
+    A chunk whose worker process or node dies (a node killed, `ray stop` on it, out of
+    memory) is resubmitted by Ray, up to NODE_LOSS_RETRIES times, on the nodes that remain,
+    so the study goes on; a run that fails in Python is reported by run_chunk and never
+    retried. At most IN_FLIGHT_PER_CPU chunks per CPU of the cluster are submitted at a time:
+    a node that dies loses little queued work, and the driver's wait stays cheap on a
+    10,000-run study."""
 
     name = "ray"
+    NODE_LOSS_RETRIES = 3
+    IN_FLIGHT_PER_CPU = 4
 
     def __init__(self, ctx: Context, workers: int | None, address: str | None = None):
         import ray  # optional dependency (the `ray` extra), imported only when used
@@ -181,16 +191,25 @@ class RayExecutor:
         self._owns = init_ray(workers, address)
         self.workers = int(ray.cluster_resources().get("CPU", workers or 1))
         self._ctx_ref = ray.put(ctx)
-        self._task = ray.remote(num_cpus=1, max_retries=0)(run_chunk)
+        self._task = ray.remote(num_cpus=1, max_retries=self.NODE_LOSS_RETRIES)(run_chunk)
         self._pending: dict = {}
 
     def imap(self, kind: str, work: list[list]) -> Iterator[list]:
         ray = self._ray
-        self._pending = {self._task.remote(kind, c, self._ctx_ref): c for c in work}
+        queue = iter(work)
+        window = max(2, self.IN_FLIGHT_PER_CPU * self.workers)
+        self._pending = {}
+
+        def submit(n: int) -> None:
+            for c in itertools.islice(queue, n):
+                self._pending[self._task.remote(kind, c, self._ctx_ref)] = c
+
+        submit(window)
         while self._pending:
             ready, _ = ray.wait(list(self._pending), num_returns=1)
             for ref in ready:
                 chunk = self._pending.pop(ref)
+                submit(1)
                 try:
                     yield ray.get(ref)
                 except Exception:   # the task or its worker failed outside run_chunk
