@@ -16,6 +16,7 @@ sim.io.outdir). Same scenario + seed ⇒ byte-identical files.
 """
 from __future__ import annotations
 
+import functools
 import sys
 import time
 from dataclasses import dataclass, field
@@ -283,6 +284,13 @@ def run_config(scenario: Scenario, tracker_name: str, tracker, truth) -> dict:
 
 
 def versions() -> dict:
+    """The versions config.yaml records (read once a process: a study worker's runs each
+    asked importlib.metadata again, 10-25 ms a run)."""
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> dict:
     from importlib import metadata
 
     out = {"python": ".".join(map(str, sys.version_info[:3])), "numpy": np.__version__}
