@@ -10,7 +10,7 @@ node's raylet and workers are SIGKILLed; the study goes on on the head node (Ray
 lost chunks), or, if it stops with failed runs, the same command is started again and resumes.
 Then: exactly one record per run (none lost, none twice), and every --check-every-th row of
 the table equal, value for value (all columns but the measured wall_s), to the same runs done
-by the local pool. The study: prolonged_occlusion and ghost_storm, 1 s each (10 frames) × 4
+by the local pool. The study: prolonged_occlusion and ghost_storm, 0.3 s each (3 frames) × 4
 trackers × 5 noise σ scales × --seeds seeds (250: 10,000 runs).
 """
 from __future__ import annotations
@@ -45,7 +45,7 @@ def study_dict(seeds: int, duration: float) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=250, help="seeds (40 runs each)")
-    ap.add_argument("--duration", type=float, default=1.0, help="seconds of each scene")
+    ap.add_argument("--duration", type=float, default=0.3, help="seconds of each scene")
     ap.add_argument("--kill-at", type=float, default=0.3, metavar="F",
                     help="kill the second node when this share of runs is done (0: never)")
     ap.add_argument("--check-every", type=int, default=10, metavar="K",
