@@ -32,7 +32,7 @@ STUDY = {
     "seeds": {"count": 25, "start": 0},
     "grid": {"noise.sigma_scale": [0.5, 1.0, 1.5, 2.0, 3.0]},
 }
-TARGET_S = 600.0   # issue 6: 1,000 runs in <= 10 minutes on 2 cores
+TARGET_S = 60.0    # issue 29: 1,000 runs in <= 60 s on 2 cores (issue 6 had 600 s)
 
 
 def main() -> int:
