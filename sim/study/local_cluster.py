@@ -36,6 +36,9 @@ RAY_CLI = (sys.executable, "-c", "import sys; from ray.scripts.scripts import ma
 NODE_PORTS = ("node-manager-port", "object-manager-port", "dashboard-agent-listen-port",
               "dashboard-agent-grpc-port", "runtime-env-agent-port", "metrics-export-port")
 WORKER_PORTS = 40
+# `ray start` gives a node 30 s to register with the head (fixed in Ray 2.61): on a loaded
+# machine that can pass, and the cluster is then started again from scratch
+START_ATTEMPTS = 3
 
 
 def _free_ports(n: int) -> list[int]:
@@ -110,12 +113,20 @@ class LocalCluster:
         self.node_manager_ports: list[int] = []
 
     def __enter__(self) -> LocalCluster:
-        try:
-            self.start()
-        except BaseException:
-            self.stop()
-            raise
-        return self
+        for attempt in range(1, START_ATTEMPTS + 1):
+            try:
+                self.start()
+                return self
+            except UserError as exc:
+                self.stop()
+                if attempt == START_ATTEMPTS:
+                    raise
+                print(f"LocalCluster: start {attempt} of {START_ATTEMPTS} failed, again "
+                      f"({str(exc).splitlines()[-1]})", file=sys.stderr)
+            except BaseException:
+                self.stop()
+                raise
+        raise AssertionError("unreachable")
 
     def __exit__(self, *exc) -> bool:
         self.stop()
@@ -123,6 +134,7 @@ class LocalCluster:
 
     def start(self) -> None:
         self.temp_dir = tempfile.mkdtemp(prefix="rmray", dir="/tmp")
+        self.node_manager_ports = []
         taken: set[int] = set()
         for i in range(self.nodes):
             ports = _free_ports(len(NODE_PORTS) + (2 if i == 0 else 0))
