@@ -25,8 +25,23 @@ Also the testbed's own measures on labelled data: MOTA, HOTA and IDSW per range 
 (frames from a label track's first evaluated frame to the first frame a reported box matches
 it) and the share of label gaps of >= 10 frames after which the track id is the same.
 
+3D evaluation (--similarity 3d, or both for the 2D and the 3D one): AB3DMOT's KITTI 3D MOT
+metrics, its scripts/KITTI/evaluate.py reimplemented (reproduces its figures to 0.01): boxes
+matched by 3D IoU (KITTI camera boxes: rotated bird's-eye footprint intersection x height
+overlap), at IoU 0.25, 0.5 and 0.7. Per threshold: sAMOTA, AMOTA, AMOTP (averaged over 40 recall
+points, sweeping a threshold on each track's mean score, column 18), and MOTA, MOTP, IDSW,
+Frag, FP, FN at the score threshold with the best MOTA, as AB3DMOT prints them; AB3DMOT's rules
+(Car and Van rows; Van, occluded > 2 and truncated label boxes ignored; unmatched track boxes
+<= 25 px tall or > 50 % in a DontCare region ignored). Also HOTA on 3D IoU: TrackEval's HOTA
+(DetA, AssA, LocA) on Kitti2DBox's preprocessing with the 3D IoU, averaged over alpha 0.05-0.95,
+and HOTA at alpha 0.25, 0.5, 0.7. Combined over the sequences only. Every scored row needs a 3D
+box (h w l > 0, x y z, rotation_y): a file without (2D trackers, the authors' C++ output) is
+one line naming file and line. Details and each convention: docs/kitti.md.
+
 --json prints one object: {"combined": {...}, "sequences": {"0001": {...}, ...}, ...}, rates
-as fractions. Bad input (missing columns, a sequence with no labels, frames past a sequence's
+as fractions; with --similarity 3d or both, "3d": {"thresholds": {"0.25": {"sAMOTA", "AMOTA",
+"AMOTP", "MOTA", "MOTP", "IDSW", ...}, "0.5": ..., "0.7": ...}, "HOTA", "DetA", "AssA", "LocA",
+"HOTA(0.25)", ...} (3d alone: no 2D keys). Bad input (missing columns, a sequence with no labels, frames past a sequence's
 end, repeated ids in a frame, an empty folder) is one line naming file and line, exit 2.
 """
 from __future__ import annotations
@@ -49,6 +64,10 @@ def add_arguments(p) -> None:
                    help="print one JSON object (combined and per sequence) instead of the table")
     p.add_argument("--no-by-range", action="store_true",
                    help="skip the range bins (about 4x faster)")
+    p.add_argument("--similarity", choices=("2d", "3d", "both"), default="2d",
+                   help="2d (default): TrackEval Kitti2DBox on 2D box IoU; 3d: AB3DMOT's 3D MOT "
+                        "evaluation on 3D IoU at 0.25/0.5/0.7 (sAMOTA, AMOTA, AMOTP, MOTA, ...) "
+                        "and HOTA on 3D IoU; both: the two")
     p.add_argument("--missing", choices=("skip", "empty"), default="skip",
                    help="a split sequence with no tracks file: skip = not scored (default), "
                         "empty = scored as all misses")
@@ -78,13 +97,59 @@ def evaluate(tracks_dir, labels, calib, split, by_range=True, missing="skip"):
 
 
 def run(args) -> int:
-    result = evaluate(args.tracks_dir, args.labels, args.calib, args.split,
-                      by_range=not args.no_by_range, missing=args.missing)
+    sim = getattr(args, "similarity", "2d")
+    result = res3d = None
+    if sim != "3d":
+        result = evaluate(args.tracks_dir, args.labels, args.calib, args.split,
+                          by_range=not args.no_by_range, missing=args.missing)
+    if sim != "2d":
+        res3d = evaluate_3d(args.tracks_dir, args.labels, args.split, args.missing,
+                            warn=result is None)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
-    else:
+        out = result.to_dict() if result is not None else _header_3d(res3d, args.split)
+        if res3d is not None:
+            out["3d"] = res3d.to_dict()
+        print(json.dumps(out, indent=2, allow_nan=False))
+        return 0
+    if result is not None:
         print_table(result, args.tracks_dir, args.split)
+    if res3d is not None:
+        if result is not None:
+            print("")
+        print_table_3d(res3d, args.tracks_dir, args.split)
     return 0
+
+
+def evaluate_3d(tracks_dir, labels, split, missing="skip", warn=True):
+    """The 3D evaluation (sim.kitti.eval3d); names the split sequences without a file on
+    stderr when `warn` (the 2D evaluation has named them otherwise)."""
+    from sim.eval.kitti import MISSING_RULES
+    from sim.kitti.eval3d import evaluate_folder_3d
+
+    res = evaluate_folder_3d(tracks_dir, labels, split, missing=missing)
+    if warn and res.missing:
+        print(f"warning: {tracks_dir}: no tracks for sequence(s) {', '.join(res.missing)}: "
+              f"{MISSING_RULES[missing]}", file=sys.stderr)
+    return res
+
+
+def _header_3d(res, split) -> dict:
+    from sim.eval.kitti import MISSING_RULES
+
+    return {"tracks": res.tracks, "labels": res.labels, "class": "Car",
+            "similarity": "3D IoU", "split": sorted([*res.sequences, *(
+                res.missing if res.missing_rule == "skip" else ())]),
+            "missing": list(res.missing),
+            "missing_scored_as": MISSING_RULES[res.missing_rule]}
+
+
+def print_table_3d(res, tracks_dir, split) -> None:
+    print(f"KITTI 3D MOT evaluation, Car (AB3DMOT's, 3D IoU): {tracks_dir}, "
+          f"{len(res.sequences)} sequences of split {split}, combined")
+    if res.missing:
+        print(f"no tracks file for {', '.join(res.missing)}: "
+              + ("not scored" if res.missing_rule == "skip" else "scored as empty (all misses)"))
+    print(res.table())
 
 
 def print_table(result, tracks_dir, split) -> None:
