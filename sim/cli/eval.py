@@ -41,8 +41,9 @@ one line naming file and line. Details and each convention: docs/kitti.md.
 --json prints one object: {"combined": {...}, "sequences": {"0001": {...}, ...}, ...}, rates
 as fractions; with --similarity 3d or both, "3d": {"thresholds": {"0.25": {"sAMOTA", "AMOTA",
 "AMOTP", "MOTA", "MOTP", "IDSW", ...}, "0.5": ..., "0.7": ...}, "HOTA", "DetA", "AssA", "LocA",
-"HOTA(0.25)", ...} (3d alone: no 2D keys). Bad input (missing columns, a sequence with no labels, frames past a sequence's
-end, repeated ids in a frame, an empty folder) is one line naming file and line, exit 2.
+"HOTA(0.25)", ...} (3d alone: no 2D keys). Bad input (missing columns, a sequence with no
+labels, frames past a sequence's end, repeated ids in a frame, an empty folder, no 3D box for
+the 3D evaluation) is one line naming file and line, exit 2.
 """
 from __future__ import annotations
 

@@ -28,7 +28,6 @@ import gzip
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -44,7 +43,8 @@ CASES = {
     "ab3dmot_pointrcnn": ("data/kitti/reference/ab3dmot/pointrcnn", None),
     "ab3dmot_casa": ("data/kitti/reference/ab3dmot/casa", None),
     "robmot-code_pointrcnn": (None, "robmot track --preset pointrcnn --tracker robmot-code "
-                                    "--calib data/kitti/calib data/kitti/detections/pointrcnn OUT"),
+                                    "--calib data/kitti/calib data/kitti/detections/pointrcnn "
+                                    "OUT"),
     "robmot_casa": (None, "robmot track --preset casa --tracker robmot --calib data/kitti/calib "
                           "data/kitti/detections/casa OUT"),
 }
@@ -97,8 +97,8 @@ def link(h: Path, case: str, src: Path) -> None:
 
 def parse(text: str) -> dict:
     passes = []
-    for m in re.finditer(r"evaluation with confidence threshold (\S+), recall (\S+?)=*\n.*\n(.*)\n",
-                         text):
+    line = r"evaluation with confidence threshold (\S+), recall (\S+?)=*\n.*\n(.*)\n"
+    for m in re.finditer(line, text):
         v = m.group(3).split()
         passes.append([float(m.group(1)), float(m.group(2)), float(v[0]), float(v[1]),
                        float(v[2]), int(v[5]), int(v[6]), int(v[11]), int(v[12]), int(v[13])])
