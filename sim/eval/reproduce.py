@@ -54,6 +54,9 @@ VARIANTS: dict[str, tuple[str, dict, str | None]] = {
     "robmot-code-no-validity": ("robmot-code without the validity mechanism",
                                 {**_CODE, "use_validity": False}, "code"),
 }
+# also scored in 3D (AB3DMOT's KITTI 3D MOT evaluation, sim.kitti.eval3d; the authors' C++
+# rows carry no 3D box)
+THREE_D = ("robmot", "robmot-code", "castrack-online", "ab3dmot")
 BY_RANGE = ("robmot", "robmot-code", "castrack-online")   # also scored per range bin (the C++'s
 # rows are robmot-code's, row for row: its bins are robmot-code's)
 # reference outputs: folder name -> (shown as, detectors it has)
@@ -123,9 +126,11 @@ def track_job(job: Job, tracks_root: str) -> dict:
     else:
         folder = vendored.reference(job.name, job.detector)
     range_bins = job.name in BY_RANGE
+    three_d = job.name in THREE_D
     return {"kind": job.kind, "detector": job.detector, "name": job.name,
             "sequences": list(seqs), "folder": str(folder), "range_bins": range_bins,
-            "eval_key": _eval_key(folder, seqs, range_bins), **info,
+            "three_d": three_d,
+            "eval_key": _eval_key(folder, seqs, range_bins or three_d) + f" {three_d}", **info,
             "wall_s": round(time.perf_counter() - t0, 3)}
 
 
@@ -150,18 +155,26 @@ def _eval_key(folder: Path, seqs, by_range: bool) -> str:
     return h.hexdigest()
 
 
-def eval_job(folder: str, seqs: list, by_range: bool) -> dict:
-    """Score one folder on its sequences: the record's summary, by_range and measures."""
+def eval_job(folder: str, seqs: list, by_range: bool, three_d: bool = False) -> dict:
+    """Score one folder on its sequences: the record's summary, by_range and measures (and
+    with three_d, AB3DMOT's 3D evaluation: "eval3d")."""
     r = _evaluation().evaluate(folder, seqs, by_range=by_range)
     c = r.combined
-    return {"summary": {k: c.summary[k] for k in KEEP}, "by_range": c.by_range,
-            "measures": c.measures}
+    out = {"summary": {k: c.summary[k] for k in KEEP}, "by_range": c.by_range,
+           "measures": c.measures}
+    if three_d:
+        from sim.kitti.eval3d import evaluate_folder_3d
+
+        r3 = evaluate_folder_3d(folder, sequences=seqs, missing="empty")
+        out["eval3d"] = {**{t: {k: v[k] for k in ("sAMOTA", "AMOTA", "AMOTP", "MOTA", "IDSW")}
+                            for t, v in r3.by_threshold.items()}, "HOTA": r3.hota["HOTA"]}
+    return out
 
 
 def run_job(job: Job, tracks_root: str) -> dict:
     """One job whole, tracking and scoring (what the pool does in two steps)."""
     r = track_job(job, tracks_root)
-    r.update(eval_job(r.pop("folder"), r["sequences"], r.pop("range_bins")))
+    r.update(eval_job(r.pop("folder"), r["sequences"], r.pop("range_bins"), r.pop("three_d")))
     del r["eval_key"]
     return r
 
@@ -216,12 +229,12 @@ def _run_all(tracks_root: Path, workers, progress) -> dict:
         unique = {}                       # eval_key -> the first run with it
         for r in runs:
             unique.setdefault(r["eval_key"], r)
-        efuts = {k: pool.submit(eval_job, r["folder"], r["sequences"], r["range_bins"])
-                 for k, r in unique.items()}
+        efuts = {k: pool.submit(eval_job, r["folder"], r["sequences"], r["range_bins"],
+                                r["three_d"]) for k, r in unique.items()}
         for i, r in enumerate(runs, 1):
             r.update(efuts[r["eval_key"]].result())
             r["scored_as"] = unique[r["eval_key"]]["name"]
-            del r["folder"], r["eval_key"], r["range_bins"]
+            del r["folder"], r["eval_key"], r["range_bins"], r["three_d"]
             if progress:
                 progress(i, len(runs), r)
         dts = [f.result() for f in cfuts]
@@ -264,6 +277,28 @@ def write_report(res: dict, out: Path, command: str) -> Path:
     return out / "README.md"
 
 
+def _section_3d(res: dict) -> list[str]:
+    """AB3DMOT's KITTI 3D MOT evaluation of the headline's trackers (eval_job's "eval3d")."""
+    names = (("tracker", "robmot", "robmot"), ("tracker", "robmot-code", "robmot-code"),
+             ("peer", "castrack-online", "CasTrack (online)"), ("peer", "ab3dmot", "AB3DMOT"))
+    L = ["3D (`robmot eval --similarity 3d`): AB3DMOT's KITTI 3D MOT evaluation, boxes matched "
+         "by 3D IoU (docs/kitti.md); sAMOTA and MOTA (at the best score threshold) at 3D IoU "
+         "0.25 / 0.5 / 0.7, and HOTA on 3D IoU. The authors' C++ writes no 3D box.", "",
+         "| detector | tracker | sAMOTA 0.25 / 0.5 / 0.7 | MOTA 0.25 / 0.5 / 0.7 | HOTA (3D) |",
+         "|---|---|---|---|---|"]
+    for d in DETECTORS:
+        for kind, name, shown in names:
+            r = _get(res, kind, d, name)
+            e = r.get("eval3d") if r else None
+            if e is None:
+                continue
+            ts = ("0.25", "0.5", "0.7")
+            L.append(f"| {DETECTOR_NAMES[d]} | {shown} | "
+                     + " / ".join(_pct(e[t]["sAMOTA"]) for t in ts) + " | "
+                     + " / ".join(_pct(e[t]["MOTA"]) for t in ts) + f" | {_pct(e['HOTA'])} |")
+    return L + [""]
+
+
 def _tracker(res, det, v):
     return _get(res, "tracker", det, v)
 
@@ -304,8 +339,9 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
         pap = paper.REF_ANALYSIS
         cells.append(f"{pap['HOTA'][d]['Y']} / {pap['MOTA'][d]['Y']} / {pap['IDSW'][d]['Y']}")
         L.append(f"| {DETECTOR_NAMES[d]} | " + " | ".join(cells) + " |")
-    L += ["", "Each cell: HOTA / MOTA in %, IDSW.", "",
-          "`robmot-code` against the authors' C++ it mirrors, row by row on these sequences "
+    L += ["", "Each cell: HOTA / MOTA in %, IDSW.", ""]
+    L += _section_3d(res)
+    L += ["`robmot-code` against the authors' C++ it mirrors, row by row on these sequences "
           "(rows matched by frame and camera-frame centre, ids one to one; `sim.eval.rows`, "
           "docs/kitti.md):", "",
           "| detector | C++ rows | ours | missing | extra | conflicting ids | other 2D box |",

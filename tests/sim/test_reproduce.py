@@ -29,6 +29,13 @@ def test_one_tracker_run_and_one_reference_score_as_measured(tmp_path):
     assert round(100 * ref["summary"]["HOTA"], 2) == 77.86
     assert round(100 * ref["summary"]["MOTA"], 2) == 83.12 and ref["summary"]["IDSW"] == 25
     assert ref["by_range"]["0-30"]["MOTA"] is not None
+    # the headline's trackers are also scored in 3D (AB3DMOT's evaluation; reports/kitti_real:
+    # CasTrack PV-RCNN sAMOTA 91.71 / 91.30 / 78.93, HOTA on 3D IoU 71.38)
+    e = ref["eval3d"]
+    assert [round(100 * e[t]["sAMOTA"], 2) for t in ("0.25", "0.5", "0.7")] == [91.71, 91.30,
+                                                                               78.93]
+    assert round(100 * e["HOTA"], 2) == 71.38
+    assert "eval3d" not in r                  # robmot-no-dt: 2D only
 
 
 @pytest.mark.slow
