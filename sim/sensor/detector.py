@@ -63,6 +63,7 @@ class Latents:
         if self.chol is not None:
             eps = eps @ self.chol.T
         new = eps.copy()
+        keep = np.ones(self.ids.size, bool)
         if self.ids.size and n:
             i = np.minimum(np.searchsorted(self.ids, ids), self.ids.size - 1)
             known = self.ids[i] == ids
@@ -70,7 +71,7 @@ class Latents:
             r = self.rho[None] ** g
             # s_t = ρ^g s_{t−g} + sqrt(1 − ρ^{2g}) ε, for the slow and the fast part
             new[known] = r * self.state[i[known]] + np.sqrt(1.0 - r * r) * eps[known]
-        keep = ~np.isin(self.ids, ids)
+            keep[i[known]] = False          # the known ids move on: their old rows go
         self.ids = np.concatenate([self.ids[keep], ids])
         self.state = np.concatenate([self.state[keep], new])
         self.last = np.concatenate([self.last[keep], np.full(n, frame, np.int64)])
@@ -80,35 +81,74 @@ class Latents:
         return np.sqrt(self.w) * new[:, 0] + np.sqrt(1.0 - self.w) * new[:, 1]
 
 
+def _bin(edges: np.ndarray, x) -> np.ndarray:
+    """Index of the bin of lower `edges` each x falls in (below the first: 0; the last is
+    open)."""
+    return np.minimum(np.maximum(np.searchsorted(edges, x, side="right") - 1, 0),
+                      edges.size - 1)
+
+
+def _cells(ri: np.ndarray, vi: np.ndarray, n_v: int):
+    """(i, j, rows) of the (ri, vi) cells that hold rows, rows in their order."""
+    cell = ri * n_v + vi
+    if cell.size and (cell == cell[0]).all():          # the common case: one cell
+        return [(int(ri[0]), int(vi[0]), slice(None))]
+    return [(int(c) // n_v, int(c) % n_v, np.flatnonzero(cell == c)) for c in np.unique(cell)]
+
+
+class _Arrays:
+    """A fitted profile's tables as the arrays the detector reads every frame (the profile
+    holds tuples; converting them once is the same numbers)."""
+
+    def __init__(self, prof: FittedProfile):
+        d, ts, loc = prof.detection, prof.true_scores, prof.localisation
+        self.det_range = np.asarray(d.range_edges_m, np.float64)
+        self.det_visible = np.asarray(d.visible_edges, np.float64)
+        self.p = np.asarray(d.p, np.float64)
+        self.p_hidden = np.asarray(d.p_hidden, np.float64)
+        self.kinds = kind_factors(prof)
+        self.ts_range = np.asarray(ts.range_edges_m, np.float64)
+        self.ts_visible = np.asarray(ts.visible_edges, np.float64)
+        self.ts_q = np.asarray(ts.quantiles, np.float64)           # (R, V, levels)
+        self.loc_level = np.asarray(loc.level_edges, np.float64)
+        self.loc_visible = np.asarray(loc.visible_edges, np.float64)
+        # (S, V, channel, levels)
+        self.loc_q = np.stack([np.asarray(loc.tables[ch], np.float64) for ch in ERROR_CHANNELS],
+                              axis=2)
+
+
+_ARRAYS: dict = {}
+
+
+def _arrays(prof: FittedProfile) -> _Arrays:
+    hit = _ARRAYS.get(id(prof))
+    if hit is None or hit[0] is not prof:
+        if len(_ARRAYS) > 64:
+            _ARRAYS.clear()
+        hit = _ARRAYS[id(prof)] = (prof, _Arrays(prof))    # the profile kept: its id stays
+    return hit[1]
+
+
 def detection_probability(prof: FittedProfile, sensor: SensorConfig, r, vis, in_fov, xyz,
                           kind) -> np.ndarray:
     """(N,) P(detected) of truth boxes (sensor frame) under a fitted profile."""
-    d = prof.detection
-    ri = np.clip(np.searchsorted(d.range_edges_m, r, side="right") - 1, 0, len(d.range_edges_m) - 1)
-    vi = np.clip(np.searchsorted(d.visible_edges, vis, side="right") - 1, 0,
-                 len(d.visible_edges) - 1)
-    p = np.asarray(d.p)[ri, vi]
+    d, a = prof.detection, _arrays(prof)
+    ri = _bin(a.det_range, r)
+    p = a.p[ri, _bin(a.det_visible, vis)]
     hidden = (vis <= 0) & (in_fov > 0) & (r <= sensor.range_max)
-    p = np.where(vis > 0, p, np.where(hidden & sensor.detect_hidden,
-                                       np.asarray(d.p_hidden)[ri], 0.0))
+    p = np.where(vis > 0, p, np.where(hidden & sensor.detect_hidden, a.p_hidden[ri], 0.0))
     p = p * expit((d.crop_x_m - np.abs(xyz[:, 0])) / d.crop_scale_m) \
         * (np.abs(xyz[:, 1]) <= d.crop_y_m)
-    return p * kind_factors(prof)[np.asarray(kind, np.int64)]
+    return p * a.kinds[np.asarray(kind, np.int64)]
 
 
 def true_scores(prof: FittedProfile, r, vis, level) -> np.ndarray:
     """Native scores at probability levels `level` from each box's (range bin, visible class)
     quantile table."""
-    ts = prof.true_scores
-    ri = np.clip(np.searchsorted(ts.range_edges_m, r, side="right") - 1, 0, len(ts.range_edges_m) - 1)
-    vi = np.clip(np.searchsorted(ts.visible_edges, vis, side="right") - 1, 0,
-                 len(ts.visible_edges) - 1)
+    a = _arrays(prof)
     out = np.empty(len(level))
-    for i in range(len(ts.range_edges_m)):
-        for j in range(len(ts.visible_edges)):
-            m = (ri == i) & (vi == j)
-            if m.any():
-                out[m] = quantile(ts.quantiles[i][j], level[m])
+    for i, j, rows in _cells(_bin(a.ts_range, r), _bin(a.ts_visible, vis), a.ts_visible.size):
+        out[rows] = quantile(a.ts_q[i, j], level[rows])
     return out
 
 
@@ -205,17 +245,13 @@ class FittedDetector:
             u = volatile_cdf(np.exp(loc.volatility * v[:, :1]) * e[:, :7], loc.volatility)
         else:
             u = ndtr(e[:, :7])
-        si = np.clip(np.searchsorted(loc.level_edges, level, side="right") - 1, 0,
-                     len(loc.level_edges) - 1)
-        vi = np.clip(np.searchsorted(loc.visible_edges, vis, side="right") - 1, 0,
-                     len(loc.visible_edges) - 1)
+        a = _arrays(self.profile)
         err = np.empty((n, 7))
-        for i in range(len(loc.level_edges)):
-            for j in range(len(loc.visible_edges)):
-                m = (si == i) & (vi == j)
-                if m.any():
-                    for k, ch in enumerate(ERROR_CHANNELS):
-                        err[m, k] = quantile(loc.tables[ch][i][j], u[m, k])
+        for i, j, rows in _cells(_bin(a.loc_level, level), _bin(a.loc_visible, vis),
+                                 a.loc_visible.size):
+            tables, ur = a.loc_q[i, j], u[rows]
+            for k in range(len(ERROR_CHANNELS)):
+                err[rows, k] = quantile(tables[k], ur[:, k])
         side = np.where(f[:, Y] >= 0, 1.0, -1.0)    # y and yaw errors are away from x
         err *= loc.scale_at(r)[:, None]             # the labels' own error, not twice
         err[:, 1] *= side
@@ -261,22 +297,54 @@ def xy_sigma(prof: FittedProfile, cfg: NoiseConfig, r) -> np.ndarray:
                             np.sqrt(ay + loc.var_y_r2 * r * r)]) * grow[:, None]
 
 
+class _PlaceArrays:
+    """A Place's histograms as the arrays `_range_bearing` reads (computed once per Place:
+    the same numbers as from its tuples)."""
+
+    def __init__(self, pl: Place):
+        self.redges = np.asarray(pl.range_edges_m)
+        self.rc = np.concatenate([[0.0], np.cumsum(pl.range_p)])
+        self.range_p = np.asarray(pl.range_p)
+        self.bc = np.concatenate([[0.0], np.cumsum(pl.bearing_p)])
+        self.bearing_p = np.asarray(pl.bearing_p)
+        self.size_mean = np.asarray(pl.size_mean_m)
+        self.size_sd = np.asarray(pl.size_sd_m)
+
+
+_PLACES: dict = {}
+
+
+def _place_arrays(pl: Place) -> _PlaceArrays:
+    hit = _PLACES.get(id(pl))
+    if hit is None or hit[0] is not pl:
+        if len(_PLACES) > 256:
+            _PLACES.clear()
+        hit = _PLACES[id(pl)] = (pl, _PlaceArrays(pl))      # the Place kept: its id stays
+    return hit[1]
+
+
 def _range_bearing(u: np.ndarray, pl: Place, sensor: SensorConfig) -> np.ndarray:
     """(n,2) sensor-frame places from uniforms u (n,2): range bin and position in it, bearing
     bin and position in it over the sensor's field of view (0 = its right edge, 1 = left)."""
-    redges = np.asarray(pl.range_edges_m)
-    rc = np.concatenate([[0.0], np.cumsum(pl.range_p)])
-    rb = np.clip(np.searchsorted(rc, u[:, 0] * rc[-1], side="right") - 1, 0, len(pl.range_p) - 1)
-    frac = (u[:, 0] * rc[-1] - rc[rb]) / np.maximum(np.asarray(pl.range_p)[rb], 1e-12)
-    r = redges[rb] + np.clip(frac, 0, 1) * (redges[rb + 1] - redges[rb])
-    bc = np.concatenate([[0.0], np.cumsum(pl.bearing_p)])
-    nb = len(pl.bearing_p)
-    bb = np.clip(np.searchsorted(bc, u[:, 1] * bc[-1], side="right") - 1, 0, nb - 1)
-    bfrac = (u[:, 1] * bc[-1] - bc[bb]) / np.maximum(np.asarray(pl.bearing_p)[bb], 1e-12)
-    share = (bb + np.clip(bfrac, 0, 1)) / nb
+    a = _place_arrays(pl)
+    rc, bc = a.rc, a.bc
+    # (index and fraction clamps as np.clip's: the same numbers, without its call overhead)
+    x = u[:, 0] * rc[-1]
+    rb = np.minimum(np.maximum(np.searchsorted(rc, x, side="right") - 1, 0), a.range_p.size - 1)
+    frac = (x - rc[rb]) / np.maximum(a.range_p[rb], 1e-12)
+    lo = a.redges[rb]
+    r = lo + np.minimum(np.maximum(frac, 0), 1) * (a.redges[rb + 1] - lo)
+    nb = a.bearing_p.size
+    y = u[:, 1] * bc[-1]
+    bb = np.minimum(np.maximum(np.searchsorted(bc, y, side="right") - 1, 0), nb - 1)
+    bfrac = (y - bc[bb]) / np.maximum(a.bearing_p[bb], 1e-12)
+    share = (bb + np.minimum(np.maximum(bfrac, 0), 1)) / nb
     fov = math.radians(sensor.fov_deg)
     th = math.radians(sensor.fov_centre_deg) - fov / 2 + share * fov
-    return np.column_stack([r * np.cos(th), r * np.sin(th)])
+    out = np.empty((u.shape[0], 2))
+    out[:, 0] = r * np.cos(th)
+    out[:, 1] = r * np.sin(th)
+    return out
 
 
 def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=None,
@@ -292,19 +360,97 @@ def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=Non
         return (np.abs(p[:, 0]) <= crop.crop_x_m) & (np.abs(p[:, 1]) <= crop.crop_y_m)
 
     if crop is not None and rng is not None:
+        out = np.flatnonzero(~inside(xy))
         for _ in range(20):
-            out = np.flatnonzero(~inside(xy))
             if out.size == 0:
                 break
-            xy[out] = _range_bearing(rng.random((out.size, 2)), pl, sensor)
-    g = ndtri(np.clip(u[:, 2:6], 1e-12, 1 - 1e-12))
-    lwh = np.maximum(np.asarray(pl.size_mean_m) + np.asarray(pl.size_sd_m) * g[:, :3], 0.3)
+            xy[out] = again = _range_bearing(rng.random((out.size, 2)), pl, sensor)
+            out = out[~inside(again)]       # only the redrawn can still lie outside
+    a = _place_arrays(pl)
+    g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
+    lwh = np.maximum(a.size_mean + a.size_sd * g[:, :3], 0.3)
     z = pl.z_mean_m + pl.z_sd_m * g[:, 3]
     r = np.hypot(xy[:, 0], xy[:, 1])
     keep = (r <= sensor.range_max) & (r >= r_min)
     if crop is not None:
         keep &= inside(xy)
     return xy, z, lwh, keep
+
+
+class _ClassPlaces:
+    """`place` for boxes of several classes at once, each with its class's Place: the first
+    draw of every box in one pass (the arithmetic of `_range_bearing`, element by element),
+    then each class's redraws in class order from the generator, as one `place` call per
+    class draws them."""
+
+    def __init__(self, places: list):
+        self.places = places
+        arrs = [_place_arrays(pl) for pl in places]
+        # each class's rc, redges (and its range_p, padded to their length) at one offset
+        self.r_off = np.cumsum([0] + [a.rc.size for a in arrs])[:-1]
+        self.rc = np.concatenate([a.rc for a in arrs])
+        self.redges = np.concatenate([a.redges for a in arrs])
+        self.range_p = np.concatenate([np.append(a.range_p, 0.0) for a in arrs])
+        self.n_range = np.array([a.range_p.size for a in arrs])
+        self.rc_last = np.array([a.rc[-1] for a in arrs])
+        self.b_off = np.cumsum([0] + [a.bc.size for a in arrs])[:-1]
+        self.bc = np.concatenate([a.bc for a in arrs])
+        self.bearing_p = np.concatenate([np.append(a.bearing_p, 0.0) for a in arrs])
+        self.n_bearing = np.array([a.bearing_p.size for a in arrs])
+        self.bc_last = np.array([a.bc[-1] for a in arrs])
+        self.size_mean = np.array([a.size_mean for a in arrs]).reshape(-1, 3)
+        self.size_sd = np.array([a.size_sd for a in arrs]).reshape(-1, 3)
+        self.z_mean = np.array([pl.z_mean_m for pl in places], np.float64)
+        self.z_sd = np.array([pl.z_sd_m for pl in places], np.float64)
+        self.arrs = arrs
+
+    def place(self, u: np.ndarray, cls: np.ndarray, sensor: SensorConfig, r_min: float,
+              crop, rng) -> tuple:
+        """(xy, z, lwh, keep) as `place(u[cls == c], places[c], ...)` gives them for each
+        class c present, in class order (the generator's draws in that order too)."""
+        n = u.shape[0]
+        present = [(c, np.flatnonzero(cls == c)) for c in range(len(self.places))]
+        present = [(c, rows) for c, rows in present if rows.size]
+        x = u[:, 0] * self.rc_last[cls]
+        y = u[:, 1] * self.bc_last[cls]
+        rb = np.empty(n, np.int64)
+        bb = np.empty(n, np.int64)
+        for c, rows in present:
+            a = self.arrs[c]
+            rb[rows] = np.searchsorted(a.rc, x[rows], side="right")
+            bb[rows] = np.searchsorted(a.bc, y[rows], side="right")
+        rb = np.minimum(np.maximum(rb - 1, 0), self.n_range[cls] - 1) + self.r_off[cls]
+        frac = (x - self.rc[rb]) / np.maximum(self.range_p[rb], 1e-12)
+        lo = self.redges[rb]
+        r = lo + np.minimum(np.maximum(frac, 0), 1) * (self.redges[rb + 1] - lo)
+        nb = self.n_bearing[cls]
+        bi = np.minimum(np.maximum(bb - 1, 0), nb - 1)
+        bfrac = (y - self.bc[bi + self.b_off[cls]]) / np.maximum(
+            self.bearing_p[bi + self.b_off[cls]], 1e-12)
+        share = (bi + np.minimum(np.maximum(bfrac, 0), 1)) / nb
+        fov = math.radians(sensor.fov_deg)
+        th = math.radians(sensor.fov_centre_deg) - fov / 2 + share * fov
+        xy = np.empty((n, 2))
+        xy[:, 0] = r * np.cos(th)
+        xy[:, 1] = r * np.sin(th)
+
+        def inside(p):
+            return (np.abs(p[:, 0]) <= crop.crop_x_m) & (np.abs(p[:, 1]) <= crop.crop_y_m)
+
+        for c, rows in present:            # the redraws, class by class (see `place`)
+            out = rows[~inside(xy[rows])]
+            for _ in range(20):
+                if out.size == 0:
+                    break
+                xy[out] = again = _range_bearing(rng.random((out.size, 2)), self.places[c],
+                                                 sensor)
+                out = out[~inside(again)]
+        g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
+        lwh = np.maximum(self.size_mean[cls] + self.size_sd[cls] * g[:, :3], 0.3)
+        z = self.z_mean[cls] + self.z_sd[cls] * g[:, 3]
+        rr = np.hypot(xy[:, 0], xy[:, 1])
+        keep = (rr <= sensor.range_max) & (rr >= r_min) & inside(xy)
+        return xy, z, lwh, keep
 
 
 def _fov_scale(sensor: SensorConfig, prof: FittedProfile) -> float:
@@ -371,6 +517,11 @@ class FittedGhosts:
         self._births = np.zeros(0, np.int64)
         self._half = math.radians(sensor.fov_deg) / 2
         self._centre = math.radians(sensor.fov_centre_deg)
+        # the classes' tables as arrays, once (the same numbers as their tuples)
+        self._share = np.cumsum([c.share for c in fb.ghost_classes])
+        self._lengths = [np.cumsum(gc.lengths) for gc in fb.ghost_classes]
+        self._scores = [np.asarray(gc.scores, np.float64) for gc in fb.ghost_classes]
+        self._places = _ClassPlaces([gc.place for gc in fb.ghost_classes])
 
     def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
         cfg, fb = self.cfg, self.prof.false_boxes
@@ -382,7 +533,9 @@ class FittedGhosts:
         length = np.zeros(u.shape[0], np.int64)
         for ci, gc in enumerate(fb.ghost_classes):
             m = cls == ci
-            c = np.cumsum(gc.lengths)
+            if not m.any():             # (no ghost of this class: nothing to draw or set)
+                continue
+            c = self._lengths[ci]
             k = np.minimum(np.searchsorted(c, u[m, 0] * c[-1], side="right"), len(c) - 1)
             ln = 2 + k
             tail = k == len(c) - 1
@@ -403,24 +556,18 @@ class FittedGhosts:
             return
         u = rng.random((n, 12))
         classes = self.prof.false_boxes.ghost_classes
-        share = np.cumsum([c.share for c in classes])
+        share = self._share
         cls = np.minimum(np.searchsorted(share, u[:, 9] * share[-1], side="right"),
                          len(classes) - 1)
-        xy_s, z_s, lwh = np.zeros((n, 2)), np.zeros(n), np.zeros((n, 3))
-        keep = np.zeros(n, bool)
-        for ci, gc in enumerate(classes):
-            m = cls == ci
-            if m.any():
-                xy_s[m], z_s[m], lwh[m], keep[m] = place(u[m, :8], gc.place, self.sensor,
-                                                         cfg.false_min_range, self.prof.detection,
-                                                         rng)
+        xy_s, z_s, lwh, keep = self._places.place(u[:, :8], cls, self.sensor, cfg.false_min_range,
+                                                  self.prof.detection, rng)
         xy = xy_s @ pose[:2, :2].T + pose[:2, 3]
         if truth_xy.shape[0]:
             d2 = ((xy[:, None] - truth_xy[None]) ** 2).sum(axis=2)
             keep &= d2.min(axis=1) >= cfg.ghost_min_gap ** 2
         speed, head = cfg.ghost_speed_max * u[:, 8], 2 * np.pi * ((u[:, 8] * 7919.0) % 1.0)
         length = self._length(u[:, 10:12], cls)
-        slow, fast = ndtri(np.clip(u[:, 6:8], 1e-9, 1 - 1e-9)).T
+        slow, fast = ndtri(np.minimum(np.maximum(u[:, 6:8], 1e-9), 1 - 1e-9)).T
         w = self.pers.weight_slow
         new = np.column_stack([xy, pose[2, 3] + z_s, speed * np.cos(head), speed * np.sin(head),
                                lwh, head, math.sqrt(w) * slow + math.sqrt(1 - w) * fast, length,
@@ -471,7 +618,8 @@ class FittedGhosts:
         f[:, YAW] = wrap_angle(s[k, 8] - math.atan2(pose[1, 0], pose[0, 0]))
         lo, hi = (0.0, 1.0) if cfg.ghost_score_band is None else cfg.ghost_score_band
         lv = lo + (hi - lo) * ndtr(s[k, 9])
-        for c, gc in enumerate(fb.ghost_classes):
-            m = s[k, 12] == c
-            f[m, SCORE] = quantile(gc.scores, lv[m])
+        cls = s[k, 12]
+        for c, scores in enumerate(self._scores):
+            m = cls == c
+            f[m, SCORE] = quantile(scores, lv[m])
         return Boxes.false(f, ORIGIN_GHOST, self.ids[k])
