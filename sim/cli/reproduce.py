@@ -23,7 +23,7 @@ nothing tuned) in two studies through the labelled detector profiles (scenarios/
 peers_occlusion.yaml: drift and re-identification against occlusion length; peers_stress.yaml:
 distant objects by range bin, ghost storm, dense traffic), on real KITTI val beside the
 vendored reference outputs of CasTrack and AB3DMOT, and on replays of val (3 seeds); paired by
-seed; each of the paper's comparative claims set against the numbers (sim/eval/peers.py).
+seed; each of the paper's comparative claims set against the numbers (sim/experiments/peers.py).
 
 The track files and a results.json stay in --tracks. No ego poses exist here: every tracker
 runs in the sensor frame. Every number is deterministic: a rerun writes the same report.
@@ -70,13 +70,13 @@ def run(args) -> int:
               flush=True)
 
     if args.report == "kitti_real":
-        from sim.eval.reproduce import jobs, reproduce, write_report
+        from sim.experiments.kitti_real import jobs, run, write_report
 
         print(f"reproduce kitti_real: {len(jobs())} runs (tracking + scoring) and 12 D_t "
               f"estimates on {args.workers or 2} processes", file=sys.stderr)
-        res = reproduce(tracks, args.workers, progress)
+        res = run(tracks, args.workers, progress)
     elif args.report == "peers":
-        from sim.eval import peers
+        from sim.experiments import peers
 
         print(f"reproduce peers: 2 studies ({len(peers.TRACKERS)} trackers), real KITTI val and "
               f"{peers.REPLAY_SEEDS} replays per detector on {args.workers or 2} processes",
@@ -85,7 +85,7 @@ def run(args) -> int:
                         lambda msg: print(msg, file=sys.stderr, flush=True))
         write_report = peers.write_report
     else:
-        from sim.eval import range_dt
+        from sim.experiments import range_dt
 
         print("reproduce range_dt: 4 D_t fits, 36 runs (tracking + scoring per range bin) on "
               f"{args.workers or 2} processes", file=sys.stderr)

@@ -37,9 +37,10 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    # here, not at the top: the experiment's imports are slow (start-up of every command)
     from sim.errors import UserError
-    from sim.eval.sim_to_real import validate, visibility_table
-    from sim.report.sim_to_real import results_json, write_report
+    from sim.experiments.sim_to_real import run as sim_to_real
+    from sim.experiments.sim_to_real import visibility_table, write_report
 
     dets = tuple(d.strip() for d in args.detectors.split(",") if d.strip())
     if not dets:
@@ -56,17 +57,15 @@ def run(args) -> int:
     # --work is replaced piece by piece: only a folder it marked as its own, or a new one
     # (validate marks it once its own checks pass, before it writes there)
     check_claim(Path(args.work), SIM_TO_REAL_WORK, "--work", hint=adopt_hint(SIM_TO_REAL_WORK))
-    res = validate(dets, args.seeds, args.profiles, args.work, in_sample=not args.no_in_sample,
-                   workers=args.workers, progress=lambda m: print(m, file=sys.stderr, flush=True))
-    from sim.io.files import write_atomic
-
-    write_atomic(Path(args.work) / "results.json", results_json(res) + "\n")
+    res = sim_to_real(dets, args.seeds, args.profiles, args.work, in_sample=not args.no_in_sample,
+                      workers=args.workers,
+                      progress=lambda m: print(m, file=sys.stderr, flush=True))
     vis = visibility_table()
     cmd = "robmot sim-to-real" + ("" if args.out == "reports/sim_to_real" else f" --out {args.out}")
     if args.detectors != "casa,pointrcnn,pvrcnn,second":
         cmd += f" --detectors {args.detectors}"
     if args.seeds != 5:
         cmd += f" --seeds {args.seeds}"
-    path = write_report(res, vis, args.out, cmd)
+    path = write_report(res, args.out, cmd, visibility=vis)
     print(f"report: {path} ({res['seconds']:.0f} s)", file=sys.stderr)
     return 0

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from sim.base.detectors import DETECTORS  # noqa: F401  (the four with files here)
+
 KITTI = Path(__file__).resolve().parents[2] / "data" / "kitti"
 LABELS = KITTI / "label_02"
 CALIB = KITTI / "calib"
 DETECTIONS = KITTI / "detections"
 REFERENCE = KITTI / "reference"
-DETECTORS = ("casa", "pointrcnn", "pvrcnn", "second")
 
 
 def detections(detector: str) -> Path:

@@ -22,7 +22,8 @@ import json
 import time
 from pathlib import Path
 
-from sim.eval.reproduce import DETECTORS, val_sequences
+from sim.base.detectors import DETECTORS
+from sim.experiments.kitti_val import val_sequences
 
 BUDGET = 200
 SEED = 0

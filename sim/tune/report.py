@@ -10,7 +10,7 @@ import shutil
 from pathlib import Path
 from statistics import median
 
-from sim.eval.reproduce import DETECTOR_NAMES, DETECTORS
+from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.tune.online import RUNS, preset_path, sim_path
 
 SHOWN = {"robmot": "robmot (paper presets, online)", "tuned-online": "tuned online",

@@ -1,4 +1,4 @@
-"""sim.eval.assa_gap: the label-box life (match, gate, track, report) on detections made from
+"""sim.experiments.assa_gap (and the life of a track it reads, sim.fit.life): the label-box life (match, gate, track, report) on detections made from
 the labels themselves, the statistics' building blocks, the AssA proxy and its swap, and the
 prototype profile fields detection.score_coupling / score_from_margin (absent = 0 = the draws
 as before)."""
@@ -10,7 +10,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sim.eval import assa_gap as ag
+from sim.experiments import assa_gap as ag
+from sim.fit import life as fl
 from sim.io import vendored
 from sim.scenario import REPO_ROOT
 
@@ -39,8 +40,8 @@ def _label_detections(folder, drop=None, score: float = 10.0, seq: str = SEQ):
 
 
 def test_perfect_detections_are_matched_exactly_and_reported_once_confirmed(tmp_path):
-    cfg = ag.tracker_config("casa")
-    lf = ag.life(_label_detections(tmp_path / "det"), "casa", [SEQ], config=cfg)
+    cfg = fl.tracker_config("casa")
+    lf = fl.life(_label_detections(tmp_path / "det"), "casa", [SEQ], config=cfg)
     car = lf.car
     assert car.sum() > 100 and np.all(lf.det[car] >= 0)
     assert np.allclose(lf.err[car], 0, atol=1e-3) and np.allclose(lf.iou[car], 1, atol=1e-3)
@@ -67,14 +68,14 @@ def test_perfect_detections_are_matched_exactly_and_reported_once_confirmed(tmp_
 
 
 def test_a_miss_run_is_counted_and_a_long_one_rebirths_the_track(tmp_path):
-    cfg = ag.tracker_config("casa")
-    full = ag.life(_label_detections(tmp_path / "full"), "casa", [SEQ], config=cfg)
-    rows = ag._tracks_of(full, full.car)
+    cfg = fl.tracker_config("casa")
+    full = fl.life(_label_detections(tmp_path / "full"), "casa", [SEQ], config=cfg)
+    rows = fl.tracks_of(full, full.car)
     longest = max(rows, key=len)
     tid = int(full.label[longest[0]])
     f0 = int(full.frame[longest[len(longest) // 2]])
     gap = range(f0, f0 + 30)          # long enough for the cache to drop the track
-    lf = ag.life(_label_detections(tmp_path / "gap", drop=lambda f, t: t == tid and f in gap),
+    lf = fl.life(_label_detections(tmp_path / "gap", drop=lambda f, t: t == tid and f in gap),
                  "casa", [SEQ], config=cfg)
     s = ag.summarise(lf, cfg)
     assert s["interior_miss_runs"] == 1 and s["miss_run_share"][-1] == 1.0
@@ -87,7 +88,7 @@ def test_a_miss_run_is_counted_and_a_long_one_rebirths_the_track(tmp_path):
 def test_building_blocks():
     a = np.array([[0, 0, 10, 10], [0, 0, 10, 10]], float)
     b = np.array([[0, 0, 10, 10], [5, 0, 15, 10]], float)
-    assert ag.box_iou(a, b) == pytest.approx([1.0, 1 / 3])
+    assert fl.box_iou(a, b) == pytest.approx([1.0, 1 / 3])
     z = ag.normal_scores(np.array([1.0, 2.0, 3.0, np.nan, 5.0, 6.0]),
                          np.array([5.0, 5.0, 5.0, 5.0, 50.0, 50.0]))
     assert np.isnan(z[3]) and z[0] < z[1] < z[2] and z[1] == pytest.approx(0.0)
@@ -130,7 +131,7 @@ def test_score_coupling_defaults_to_zero_and_round_trips(tmp_path):
 
 @pytest.mark.slow
 def test_coupling_lowers_the_scores_next_to_a_miss(tmp_path):
-    from sim.eval.sim_to_real import replay_folder
+    from sim.experiments.sim_to_real import replay_folder
 
     path = REPO_ROOT / "data" / "profiles" / "pointrcnn.yaml"
     seqs = ["0012", "0014", "0015"]
@@ -139,10 +140,10 @@ def test_coupling_lowers_the_scores_next_to_a_miss(tmp_path):
                      ("score_from_margin", 1.0)):
         prof = ag.with_coupling(path, c, tmp_path / f"p{field}{c}.yaml", field)
         folder = replay_folder(str(prof), seqs, 0, tmp_path / f"r{field}{c}")
-        lf = ag.life(folder, "pointrcnn", seqs)
+        lf = fl.life(folder, "pointrcnn", seqs)
         got[field, c] = ag.score_near_miss(lf)
         if field == "score_from_margin":       # the scores' marginal is kept
-            base = ag.life(tmp_path / "rscore_coupling0.0", "pointrcnn", seqs)
+            base = fl.life(tmp_path / "rscore_coupling0.0", "pointrcnn", seqs)
             q = [np.nanquantile(x.score[x.car & (x.det >= 0)], [0.25, 0.5, 0.75])
                  for x in (lf, base)]
             assert np.allclose(q[0], q[1], rtol=0.15, atol=0.5)
@@ -151,8 +152,8 @@ def test_coupling_lowers_the_scores_next_to_a_miss(tmp_path):
 
 
 def test_the_sim_to_real_report_names_the_largest_part_of_the_gap():
-    from sim.eval.sim_to_real import Arm
-    from sim.report.sim_to_real import _why
+    from sim.experiments.sim_to_real import Arm
+    from sim.experiments.sim_to_real import _why
 
     def arm(det, ass, loc):
         s = {"HOTA": 0.7, "MOTA": 0.7, "DetA": det, "AssA": ass, "LocA": loc, "FP": 10.0}
@@ -168,15 +169,15 @@ def test_the_sim_to_real_report_names_the_largest_part_of_the_gap():
 
 
 def test_a_head_start_gives_label_tracks_a_running_track(tmp_path):
-    cfg = ag.tracker_config("casa")
+    cfg = fl.tracker_config("casa")
     seq = "0014"                  # 106 frames; 11 of its 14 Car label tracks start later
     src = _label_detections(tmp_path / "det", seq=seq)
-    plain = ag.summarise(ag.life(src, "casa", [seq], config=cfg), cfg)
+    plain = ag.summarise(fl.life(src, "casa", [seq], config=cfg), cfg)
     cf = ag.with_head_start(src, tmp_path / "head", [seq], heads=[6], score=10.0)
-    lf = ag.life(cf, "casa", [seq], config=cfg)
+    lf = fl.life(cf, "casa", [seq], config=cfg)
     s = ag.summarise(lf, cfg)
     assert plain["first_track_born_before_label"] == 0
     assert s["first_track_born_before_label"] > 0.3
     assert s["outcome"]["reported"] > plain["outcome"]["reported"]
-    hs = ag.head_starts(lf)
+    hs = fl.head_starts(lf)
     assert hs.max() <= 6 and (hs > 0).mean() == pytest.approx(s["first_track_born_before_label"])

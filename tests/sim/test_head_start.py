@@ -121,7 +121,7 @@ def _always(h, dontcare: float = 0.0):
 
 
 def _replay_digest(profile, tmp_path, seq="0012", seed=0) -> str:
-    from sim.eval.sim_to_real import replay_folder
+    from sim.experiments.sim_to_real import replay_folder
 
     out = replay_folder(str(profile), [seq], seed, tmp_path / f"r-{profile.stem}-{seed}")
     h = hashlib.sha256()
@@ -242,7 +242,7 @@ def test_a_head_start_the_labels_cover_is_written_as_dontcare(tmp_path):
     """dontcare_share: the replay's truth file adds a DontCare row over each box of a covered
     head start (its 2D box, in the image), before the label begins; the detections are drawn
     exactly as without it (its own stream), and the run is scored against that truth file."""
-    from sim.eval.sim_to_real import replay_folder
+    from sim.experiments.sim_to_real import replay_folder
     from sim.io.kitti import read_sequence
     from sim.replay import image_boxes
 

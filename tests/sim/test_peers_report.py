@@ -1,4 +1,4 @@
-"""`robmot reproduce peers` (sim/eval/peers.py) on a tiny configuration: two short studies
+"""`robmot reproduce peers` (sim/experiments/peers.py) on a tiny configuration: two short studies
 (the occlusion scene with two occlusion lengths, ghost storm and distant objects through the
 CasA profile, two seeds, the four trackers), real KITTI val sequence 0001 on CasA, and two
 replays of it. Each number the report gives is recomputed here from what it came from: the
@@ -13,7 +13,7 @@ import pytest
 from scipy.stats import t as student_t
 
 from sim.cli import main
-from sim.eval import peers
+from sim.experiments import peers
 
 ROOT = Path(__file__).parents[2]
 OCC = """name: peers_tiny_occ

@@ -5,7 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.eval.reproduce import PEERS, VARIANTS, Job, jobs, run_job, val_sequences
+from sim.experiments.kitti_real import PEERS, VARIANTS, Job, jobs, run_job
+from sim.experiments.kitti_val import val_sequences
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -34,9 +35,9 @@ def test_one_tracker_run_and_one_reference_score_as_measured(tmp_path):
 @pytest.mark.slow
 def test_reproduction_regenerates_the_committed_report(tmp_path):
     """The committed reports/kitti_real is what `robmot reproduce` writes, byte for byte."""
-    from sim.eval.reproduce import reproduce, write_report
+    from sim.experiments.kitti_real import run, write_report
 
-    res = reproduce(tmp_path / "tracks")
+    res = run(tmp_path / "tracks")
     path = write_report(res, tmp_path / "report", "robmot reproduce")
     assert path.read_text() == (REPO / "reports" / "kitti_real" / "README.md").read_text()
     assert (tmp_path / "report" / "fig_kitti_val_hota.png").stat().st_size > 10_000
@@ -44,7 +45,7 @@ def test_reproduction_regenerates_the_committed_report(tmp_path):
 
 def test_range_dt_fit_grows_with_range_and_maps_to_configs():
     from robmot.config import preset
-    from sim.eval.range_dt import dt_changes, fit_job
+    from sim.experiments.range_dt import dt_changes, fit_job
 
     fit = fit_job("pvrcnn")
     r = fit["range"]
@@ -60,7 +61,7 @@ def test_range_dt_fit_grows_with_range_and_maps_to_configs():
 
 @pytest.mark.slow
 def test_range_dt_reproduction_regenerates_the_committed_report(tmp_path):
-    from sim.eval import range_dt
+    from sim.experiments import range_dt
 
     res = range_dt.run(tmp_path / "tracks")
     path = range_dt.write_report(res, tmp_path / "report", "robmot reproduce range_dt")

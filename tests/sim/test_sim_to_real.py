@@ -8,8 +8,7 @@ import yaml
 
 from sim.cli import main
 from sim.errors import UserError
-from sim.eval.sim_to_real import mean_ci, validate, verdicts, visibility_table
-from sim.report.sim_to_real import write_report
+from sim.experiments.sim_to_real import mean_ci, validate, verdicts, visibility_table, write_report
 from sim.scenario import REPO_ROOT
 
 PROFILES = REPO_ROOT / "data" / "profiles"
@@ -59,7 +58,8 @@ def test_replays_are_scored_as_real_files_and_reruns_are_identical(tmp_path):
     assert ea["real"].scores["robmot"]["HOTA"] == pytest.approx(real.combined.summary["HOTA"])
     v = verdicts(ea)
     assert set(v) >= {("robmot", "HOTA"), ("robmot-code", "MOTA"), ("recall", 0)}
-    path = write_report(a, visibility_table(["0012"]), tmp_path / "report", "robmot sim-to-real")
+    path = write_report(a, tmp_path / "report", "robmot sim-to-real",
+                        visibility=visibility_table(["0012"]))
     text = path.read_text()
     for heading in ("## The certificate", "## Recall per range bin", "## SECOND",
                     "## Visibility against KITTI's labels"):
@@ -68,8 +68,8 @@ def test_replays_are_scored_as_real_files_and_reruns_are_identical(tmp_path):
 
 
 def test_a_missed_target_says_whether_the_seeds_cover_the_real_value():
-    from sim.eval.sim_to_real import METRICS, VARIANTS, Arm
-    from sim.report.sim_to_real import _missed
+    from sim.experiments.sim_to_real import METRICS, VARIANTS, Arm
+    from sim.experiments.sim_to_real import _missed
 
     def arm(hota):
         s = {m: 0.5 for m in METRICS} | {"HOTA": hota, "MOTA": 0.7}
@@ -91,8 +91,8 @@ def test_a_missed_target_says_whether_the_seeds_cover_the_real_value():
 
 
 def test_the_in_sample_table_gives_the_targets_on_the_fit_sequences():
-    from sim.eval.sim_to_real import METRICS, VARIANTS, Arm
-    from sim.report.sim_to_real import _in_sample_table
+    from sim.experiments.sim_to_real import METRICS, VARIANTS, Arm
+    from sim.experiments.sim_to_real import _in_sample_table
 
     def arm(hota, mota=0.7):
         s = {m: 0.5 for m in METRICS} | {"HOTA": hota, "MOTA": mota}
@@ -112,8 +112,8 @@ def test_the_in_sample_table_gives_the_targets_on_the_fit_sequences():
 
 
 def test_a_miss_inside_the_seeds_range_is_named_as_the_trackers_spread():
-    from sim.eval.sim_to_real import METRICS, VARIANTS, Arm
-    from sim.report.sim_to_real import _why
+    from sim.experiments.sim_to_real import METRICS, VARIANTS, Arm
+    from sim.experiments.sim_to_real import _why
 
     def arm(hota):
         s = {m: 0.5 for m in METRICS} | {"HOTA": hota, "MOTA": 0.7, "FP": 10.0}

@@ -1,0 +1,1 @@
+"""The testbed's ground floor: errors, fields, frames, geometry, paths, detector names."""

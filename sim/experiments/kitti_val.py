@@ -1,0 +1,47 @@
+"""Scoring on KITTI val, as the experiments share it: the val sequences a detector has files
+for (val_sequences), one folder scored by `robmot eval` with one KittiEvaluation a process
+(eval_job, the summary's KEEP columns), the matching gate of the D_t estimates (GATE_M), and
+the reports' number formats (pct, delta)."""
+from __future__ import annotations
+
+from sim.eval.kitti import KittiEvaluation
+from sim.eval.splits import VAL
+
+KEEP = ("HOTA", "DetA", "AssA", "AssRe", "LocA", "MOTA", "MOTP", "IDSW", "Frag", "MT", "PT",
+        "ML", "IDF1", "FP", "FN", "TP")
+GATE_M = 2.0      # [m] BEV centre distance of a matched pair, as `robmot calibrate` matches
+
+
+def val_sequences(detector: str) -> tuple[str, ...]:
+    """KITTI val; CasA's files lack sequence 0019, so CasA is scored on the other ten."""
+    return tuple(s for s in VAL if not (detector == "casa" and s == "0019"))
+
+
+_EVAL = None
+
+
+def _evaluation():
+    global _EVAL
+    if _EVAL is None:
+        _EVAL = KittiEvaluation(split="val")
+    return _EVAL
+
+
+def eval_job(folder: str, seqs: list, by_range: bool) -> dict:
+    """Score one folder on its sequences: the record's summary, by_range and measures."""
+    r = _evaluation().evaluate(folder, seqs, by_range=by_range)
+    c = r.combined
+    return {"summary": {k: c.summary[k] for k in KEEP}, "by_range": c.by_range,
+            "measures": c.measures}
+
+
+def pct(v) -> str:
+    return "–" if v is None else f"{100 * v:.2f}"
+
+
+def delta(a, b, pct=True) -> str:
+    if a is None or b is None:
+        return "–"
+    if not pct:
+        return f"{int(a - b):+d}"
+    return f"{round(100 * (a - b), 2) + 0.0:+.2f}"
