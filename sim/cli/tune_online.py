@@ -36,7 +36,8 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from sim.errors import UserError
-    from sim.tune.online import BUDGET, SIM_BUDGET, online_tuning
+    # here, not at the top: the experiment's imports are slow (start-up of every command)
+    from sim.experiments.online_tuning import BUDGET, SIM_BUDGET, online_tuning
 
     for name in ("budget", "sim_budget"):
         if getattr(args, name) < 1:

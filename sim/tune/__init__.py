@@ -14,6 +14,7 @@ One search, in four parts (one module each):
                 file so an interrupted search resumes; trials asked in batches of one per
                 worker, so the same seed and worker count give the same trials.
 
-``sim.tune.online`` is the experiment of reports/online_tuning (four detectors, online
-output, tuned on train-minus-val, reported on val). Optuna is imported only by ``search``.
+``sim.experiments.online_tuning`` is the experiment of reports/online_tuning (four detectors,
+online output, tuned on train-minus-val, reported on val; ``sim.tune.online`` and
+``sim.tune.report`` re-export it). Optuna is imported only by ``search``.
 """
