@@ -51,7 +51,7 @@ from sim.io import vendored
 from sim.io.files import write_atomic
 from sim.io.outdir import REPORT, SIM_TO_REAL_WORK, adopt_hint, claim_folder, staged
 from sim.io.run_folder import write_detections
-from sim.kitti.track import CODE_WRITING, Writing, track_folder
+from sim.kitti.track import track_folder, tracker_writing
 from sim.pool import worker_pool
 from sim.replay import replay_of
 from sim.runner import all_occluders, load_scenario_truth, make_sensor
@@ -132,7 +132,7 @@ def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation) -
     out = {}
     for variant in VARIANTS:
         cfg = preset(detector, **TRACKER_VARIANTS[variant])
-        writing = CODE_WRITING if variant == "robmot-code" else Writing()
+        writing = tracker_writing(variant)
         tracks = work / variant
         if tracks.exists():
             shutil.rmtree(tracks)

@@ -2,7 +2,7 @@
 
 What `robmot track` (sim/cli/track.py, its options and messages) runs, and what the tuner,
 the reproductions and the peers' report call: what is written (Writing, build_writing:
-a tracker's defaults, then the options given), RobMOT's compiled sequence call
+a tracker's defaults, tracker_writing, then the options given), RobMOT's compiled sequence call
 (track_boxes), any other tracker stepped frame by frame on the protocol's KittiFrame
 (step_boxes), the written rows (written_rows, bounded_rows, write_rows) and a whole folder
 (track_folder). The command's --help describes every option.
@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.errors import UserError
+from sim.trackers import entry
 
 
 @dataclass(frozen=True)
@@ -42,26 +43,20 @@ class Writing:
         return self.box2d == "projected" or self.output_rule == "code"
 
 
-# what the authors' C++ writes; every other variant writes as Writing() does
-CODE_WRITING = Writing(box2d="projected", output_rule="code", point="bottom")
-
-
 def build_writing(args) -> Writing:
-    """The tracker's writing defaults (robmot-code's, or the `writing` attribute of another
-    tracker's factory: {Writing field: value}), then the explicit --box2d / --output-rule /
-    --track-point / --last-frame."""
-    name = getattr(args, "tracker", None) or "robmot"
-    base = CODE_WRITING if name == "robmot-code" else _factory_writing(name)
+    """The tracker's writing defaults (tracker_writing), then the explicit --box2d /
+    --output-rule / --track-point / --last-frame."""
+    base = tracker_writing(getattr(args, "tracker", None) or "robmot")
     return Writing(box2d=getattr(args, "box2d", None) or base.box2d,
                    output_rule=getattr(args, "output_rule", None) or base.output_rule,
                    point=getattr(args, "track_point", None) or base.point,
                    last_frame=getattr(args, "last_frame", None) or base.last_frame)
 
 
-def _factory_writing(name: str) -> Writing:
-    """Writing() with the defaults a tracker's factory declares as `factory.writing`."""
-    from sim.trackers import entry
-
+def tracker_writing(name: str) -> Writing:
+    """Writing() with the defaults a tracker's factory declares as `factory.writing`
+    ({Writing field: value}: robmot-code's are the authors' C++'s, sim.trackers.VARIANT_WRITING;
+    castrack skips a file's last frame)."""
     declared = getattr(entry(name).factory, "writing", None)
     if not declared:
         return Writing()
@@ -74,6 +69,11 @@ def _factory_writing(name: str) -> Writing:
         return Writing(**declared)
     except ValueError as exc:
         raise UserError(f"tracker {name!r}: its factory's `writing`: {exc}") from None
+
+
+_factory_writing = tracker_writing      # its older name
+# what the authors' C++ writes (robmot-code's writing); every other variant writes as Writing()
+CODE_WRITING = tracker_writing("robmot-code")
 
 
 # ----------------------------------------------------------------------------------------

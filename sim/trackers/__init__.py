@@ -68,9 +68,24 @@ class RobmotAdapter:
         return finalize_output(history, self.config)
 
 
+# What `robmot track` writes for a variant, beside its TrackerConfig overrides (VARIANTS): its
+# factory's `writing` ({sim.kitti.track.Writing field: value}), as any tracker declares it.
+# robmot-code is the authors' code choices in the tracker and what their C++ writes: it tracks
+# the bottom face's centre and writes the C++'s output rule and projected 2D boxes.
+VARIANT_WRITING: dict[str, dict[str, str]] = {
+    "robmot-code": {"box2d": "projected", "output_rule": "code", "point": "bottom"},
+}
+
+
 def _robmot_factory(variant: str) -> Callable[[TrackerConfig], RobmotAdapter]:
     overrides = VARIANTS[variant]
-    return lambda config: RobmotAdapter(variant, config.replace(**overrides) if overrides else config)
+
+    def factory(config: TrackerConfig) -> RobmotAdapter:
+        return RobmotAdapter(variant, config.replace(**overrides) if overrides else config)
+
+    if variant in VARIANT_WRITING:
+        factory.writing = dict(VARIANT_WRITING[variant])  # type: ignore[attr-defined]
+    return factory
 
 
 _REGISTRY: dict[str, TrackerEntry] = {}

@@ -217,6 +217,13 @@ def test_writing_options_resolve_per_variant():
         assert track.build_writing(args) == track.Writing() == track.Writing("detection", "all", "centre")
     args = p.parse_args(["d", "o", "--preset", "casa", "--output-rule", "code"])
     assert track.build_writing(args) == track.Writing("detection", "code", "centre")
+    # robmot-code's writing is declared once, on its registry entry, as any tracker's is
+    from sim.kitti.track import tracker_writing
+    from sim.trackers import VARIANT_WRITING, VARIANTS, entry
+
+    assert entry("robmot-code").factory.writing == VARIANT_WRITING["robmot-code"]
+    assert tracker_writing("robmot-code") == track.CODE_WRITING
+    assert [v for v in VARIANTS if getattr(entry(v).factory, "writing", None)] == ["robmot-code"]
     with pytest.raises(ValueError, match="box2d"):
         track.Writing(box2d="image")
 
