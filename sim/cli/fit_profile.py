@@ -147,7 +147,7 @@ def _head(hs) -> str:
 
 
 def _levels():
-    from sim.sensor.profiles import LEVELS
+    from sim.sensor.tables import LEVELS
 
     return LEVELS
 

@@ -19,8 +19,8 @@ from sim.fit.tables import LEV, normal_scores_in, quantile_table
 from sim.fit.volatility import fit_volatility
 from sim.geometry import wrap_angle
 from sim.io import vendored
+from sim.io.camera import kitti_image_boxes as image_boxes
 from sim.io.kitti import read_calib
-from sim.replay import image_boxes
 from sim.sensor.fitted import ERROR_CHANNELS, Localisation, volatile_cdf
 from sim.truth.kitti import image_size
 

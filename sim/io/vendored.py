@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from sim.base.detectors import DETECTORS  # noqa: F401  (the four with files here)
 from sim.base.paths import KITTI_DIR
 
 KITTI = KITTI_DIR
@@ -15,7 +16,6 @@ LABELS = KITTI / "label_02"
 CALIB = KITTI / "calib"
 DETECTIONS = KITTI / "detections"
 REFERENCE = KITTI / "reference"
-DETECTORS = ("casa", "pointrcnn", "pvrcnn", "second")
 
 
 def detections(detector: str) -> Path:

@@ -7,11 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sim.base.paths import REPO_ROOT
 from sim.cli import main
 from sim.errors import UserError
 from sim.pytest_plugin import testbed  # noqa: F401 (the fixture)
 from sim.runner import run_scenario
-from sim.scenario import REPO_ROOT, load_scenario
+from sim.scenario import load_scenario
 
 DOC = REPO_ROOT / "docs" / "trackers.md"
 SPEC = "mytrack.cvkf:make_tracker"

@@ -10,9 +10,9 @@ import pytest
 import yaml
 from scipy.special import ndtr, ndtri
 
+from sim.base.paths import REPO_ROOT
 from sim.errors import ConfigError
 from sim.fit.volatility import VOL_LAGS, fit_volatility
-from sim.scenario import REPO_ROOT
 from sim.sensor.fitted import STILL, Persistence, read_profile, volatile_cdf
 
 PROFILES = REPO_ROOT / "data" / "profiles"
