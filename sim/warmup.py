@@ -4,8 +4,9 @@
 
 `make setup` runs it after installing. It
   1. runs a short scenario and a short sequence on numba's JIT, which writes the machine code
-     of the sensor and tracker kernels to __pycache__ (the JIT is what a process uses when
-     the ahead-of-time module is missing or stale, and the sensor always uses it);
+     of the sensor, tracker and metrics kernels to __pycache__ (the JIT is what a process uses
+     when the ahead-of-time module is missing or stale, and the sensor and metrics always use
+     it);
   2. builds the tracker's ahead-of-time module (robmot/_aot.py) unless it is already built
      from the current sources: with it, a process starts tracking without numba's ~0.5 s
      start-up. When it cannot be built (no C compiler), the JIT is used and this says so.
@@ -22,10 +23,12 @@ def main() -> int:
     import numpy as np
 
     from robmot import preset, track_sequence
+    from sim.metrics.core import compile_kernels as compile_metric_kernels
     from sim.runner import run_scenario
     from sim.scenario import load_scenario
 
     run_scenario(load_scenario("parked_drift", ["duration=1.0"]), use_cache=False)
+    compile_metric_kernels()
     rng = np.random.default_rng(0)
     track_sequence(np.repeat(np.arange(5), 4), rng.normal(0, 5, (20, 3)), np.ones((20, 3)),
                    np.zeros(20), rng.uniform(0, 5, 20), preset("casa"), backend="numba")

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from sim.metrics import testbed, trackeval_adapter as te
+from sim.metrics import standard as st, testbed, trackeval_adapter as te
 from sim.metrics.needs import RAW_KEYS, STANDARD_KEYS, check_provided, unavailable
 from sim.metrics.similarity import CENTER_SCALE_M, SIMILARITIES
 from sim.metrics.tables import RANGE_BINS, EvalTables, build_tables
@@ -54,8 +54,7 @@ def evaluate(truth, sensor, tracks, *, similarity: str = "center", tracker_name:
     # TrackEval's eval_sequence shortcuts (no truth, no tracks) leave some scores at 0 that
     # combine_sequences would derive differently (CLEAR: MOTA 0 vs -FP)
     standard = not any(k in gone for k in STANDARD_KEYS)
-    raw_te = {g: te.to_jsonable(te.combine_raw([te.eval_sequence(_group_data(tb, g))]))
-              if standard else None for g in GROUPS}
+    raw_te = {g: standard_raw(tb, g) if standard else None for g in GROUPS}
     raw_tb = testbed.raw_counts(tb) if tb.has_sensor else dict.fromkeys(GROUPS)
     raw = {g: {"trackeval": raw_te[g], "testbed": _null_unavailable(raw_tb[g], gone)}
            for g in GROUPS}
@@ -91,7 +90,7 @@ def combine(results: list[dict], *, tracker_name: str | None = None) -> dict:
     for g in GROUPS:
         tes = [r["raw"][g]["trackeval"] for r in results]
         tev = None if any(t is None for t in tes) else te.to_jsonable(
-            te.combine_raw([te.from_jsonable(t) for t in tes]))
+            st.combine_raw([te.from_jsonable(t) for t in tes]))
         tbs = [r["raw"][g]["testbed"] for r in results]
         raw[g] = {"trackeval": tev,
                   "testbed": None if any(t is None for t in tbs) else testbed.combine_counts(tbs)}
@@ -102,8 +101,45 @@ def combine(results: list[dict], *, tracker_name: str | None = None) -> dict:
                      sum(r.get("n_frames", 0) for r in results), gone)
 
 
+def standard_raw(tb: EvalTables, group: str) -> dict:
+    """TrackEval's raw HOTA, CLEAR and Identity results (metrics.json's "raw" layout) of all
+    evaluated boxes or of one range bin, computed by the compiled kernels (sim.metrics.standard)."""
+    return te.to_jsonable(st.combine_raw([st.eval_sequence(_group_sequence(tb, group))]))
+
+
+def trackeval_raw(tb: EvalTables, group: str) -> dict:
+    """standard_raw computed by TrackEval's own classes: the cross-check of the kernels
+    (tests/sim/test_metrics_compiled.py), equal to standard_raw bit for bit."""
+    return te.to_jsonable(te.combine_raw([te.eval_sequence(_group_data(tb, group))]))
+
+
+def _group_rows(tb: EvalTables, group: str) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the truth rows and track rows a group evaluates."""
+    if group == "all":
+        return tb.g_eval, tb.k_keep
+    b = RANGE_BINS.index(group)
+    return tb.g_eval & (tb.g_bin == b), tb.k_keep & (tb.k_bin == b)
+
+
+def _group_sequence(tb: EvalTables, group: str) -> st.Sequence:
+    """The group's sequence in flat form. A range bin skips the frames where it has no box (an
+    empty frame changes no TrackEval count but CLR_Frames, which counts the bin's frames)."""
+    g_in, k_in = _group_rows(tb, group)
+    g_rows, k_rows = np.nonzero(g_in)[0], np.nonzero(k_in)[0]
+    g_frame, k_frame, n = tb.g_frame[g_rows], tb.k_frame[k_rows], tb.n_frames
+    if group != "all":
+        present = np.unique(np.concatenate([g_frame, k_frame]))
+        g_frame, k_frame = np.searchsorted(present, g_frame), np.searchsorted(present, k_frame)
+        n = present.size
+    on = g_in[tb.pair_g] & k_in[tb.pair_k]
+    g_pos, k_pos = np.cumsum(g_in) - 1, np.cumsum(k_in) - 1        # row -> group row
+    return st.sequence(n, g_frame, tb.g_id[g_rows], k_frame, tb.k_id[k_rows],
+                       g_pos[tb.pair_g[on]], k_pos[tb.pair_k[on]], tb.pair_v[on])
+
+
 def _group_data(tb: EvalTables, group: str) -> dict:
     """TrackEval's sequence dict for all evaluated boxes, or for one range bin."""
+    sims_all = tb.frame_similarities()
     g_rows = np.nonzero(tb.g_eval)[0]
     k_rows = np.nonzero(tb.k_keep)[0]
     g_cut = np.searchsorted(tb.g_frame[g_rows], np.arange(1, tb.n_frames))
@@ -111,7 +147,7 @@ def _group_data(tb: EvalTables, group: str) -> dict:
     gt_ids = np.split(tb.g_id[g_rows], g_cut)
     tr_ids = np.split(tb.k_id[k_rows], k_cut)
     if group == "all":
-        return te.sequence_data(gt_ids, tr_ids, tb.sims)
+        return te.sequence_data(gt_ids, tr_ids, sims_all)
     b = RANGE_BINS.index(group)
     g_in = np.split(tb.g_bin[g_rows] == b, g_cut)
     k_in = np.split(tb.k_bin[k_rows] == b, k_cut)
@@ -122,7 +158,7 @@ def _group_data(tb: EvalTables, group: str) -> dict:
             continue            # an empty frame changes no TrackEval count: skip it
         keep_g.append(gt_ids[t][gm])
         keep_k.append(tr_ids[t][km])
-        sims.append(tb.sims[t][np.ix_(gm, km)])
+        sims.append(sims_all[t][np.ix_(gm, km)])
     return te.sequence_data(keep_g, keep_k, sims)
 
 
@@ -181,3 +217,22 @@ def _clean(obj):
     if isinstance(obj, (float, np.floating)):
         return float(obj) if math.isfinite(obj) else None
     return obj
+
+
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) every kernel evaluate uses, on a two-frame run:
+    sim/warmup.py calls it, so that a first run does not wait for the compiler."""
+    from robmot.types import Tracks
+    from sim.frames import TruthFrame
+
+    def frame(t):
+        one = dict(ids=np.array([3]), xyz=np.zeros((1, 3)), lwh=np.ones((1, 3)), yaw=np.zeros(1))
+        return (TruthFrame(frame=t, t=0.1 * t, velocity=np.zeros((1, 2)),
+                           kind=np.zeros(1, np.int8), ego_pose=np.eye(4), **one),
+                Tracks(xyz_pred=np.zeros((1, 3)), velocity=np.zeros((1, 2)),
+                       P_diag=np.ones((1, 6)), confirmed=np.ones(1, bool), certainty=np.ones(1),
+                       matched=np.zeros(1, bool), det_index=np.full(1, -1), score=np.ones(1),
+                       reported=np.ones(1, bool), frame=t, **one))
+
+    truth, tracks = zip(*(frame(t) for t in range(2)))
+    evaluate(list(truth), None, list(tracks), tracker_name="warm-up", seed=0)

@@ -7,9 +7,10 @@ FP), then the DontCare boxes are dropped. The same match assigns each kept track
 bin of its truth box; an unmatched track goes to the bin of its own distance to the ego.
 
 Similarities are computed for all frames at once, only for the pairs that can be non-zero
-(one KD-tree query with the frames set apart on a third axis); the Hungarian match is the only
-per-frame step. Everything else the testbed metrics need is kept as flat, frame-ordered tables (struct of
-arrays) over truth rows ("g_*") and over all live track rows ("k_*", reported or not).
+(one KD-tree query with the frames set apart on a third axis) and kept as that list of pairs;
+the Hungarian match of each frame is one compiled loop (sim.metrics.kernels.dontcare_match).
+Everything else the metrics need is kept as flat, frame-ordered tables (struct of arrays)
+over truth rows ("g_*") and over all live track rows ("k_*", reported or not).
 """
 from __future__ import annotations
 
@@ -18,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from sim.metrics import kernels
 from sim.metrics.similarity import CENTER_SCALE_M, pair_similarity
-from sim.metrics.trackeval_adapter import THRESHOLD
+from sim.metrics.standard import THRESHOLD
 
 RANGE_EDGES_M = (30.0, 50.0)               # bin edges of [0,30), [30,50), [50,inf)  [m]
 RANGE_BINS = ("0-30", "30-50", "50-inf")
@@ -49,8 +51,26 @@ class EvalTables:
     k_origin: np.ndarray     # (K,) origin code of the associated detection, -1 if none
     k_gt: np.ndarray         # (K,) truth row (global) a reported track matched spatially, -1
     k_keep: np.ndarray       # (K,) reported and not removed by DontCare: evaluated
-    # per frame, for TrackEval: evaluable truth rows x kept track rows
-    sims: list
+    # the non-zero similarities of evaluable truth rows x kept track rows (what TrackEval's
+    # metrics see), sorted by truth row: truth row, track row, similarity
+    pair_g: np.ndarray
+    pair_k: np.ndarray
+    pair_v: np.ndarray
+
+    def frame_similarities(self) -> list[np.ndarray]:
+        """Per frame, the dense (evaluable truth x kept tracks) similarity matrix, as TrackEval
+        receives it (sim.metrics.core.trackeval_raw)."""
+        g_rows, k_rows = np.nonzero(self.g_eval)[0], np.nonzero(self.k_keep)[0]
+        g_pos = np.cumsum(self.g_eval) - 1                 # row among the evaluable ones
+        k_pos = np.cumsum(self.k_keep) - 1
+        g_off = np.searchsorted(self.g_frame[g_rows], np.arange(self.n_frames + 1))
+        k_off = np.searchsorted(self.k_frame[k_rows], np.arange(self.n_frames + 1))
+        out = [np.zeros((g_off[t + 1] - g_off[t], k_off[t + 1] - k_off[t]))
+               for t in range(self.n_frames)]
+        for g, k, v in zip(self.pair_g, self.pair_k, self.pair_v):
+            t = self.g_frame[g]
+            out[t][g_pos[g] - g_off[t], k_pos[k] - k_off[t]] = v
+        return out
 
 
 def _bins(dist: np.ndarray) -> np.ndarray:
@@ -100,23 +120,13 @@ def build_tables(truth, sensor, tracks, similarity: str) -> EvalTables:
                                          (k_xyz[rep_rows], k_lwh[rep_rows], k_yaw[rep_rows]))
     order = np.argsort(pg, kind="stable")               # truth rows are frame-ordered
     pg, pk, pv = pg[order], pk[order], pv[order]
-    p_off = np.searchsorted(pg, g_off)
     k_gt = np.full(k_n.sum(), -1, np.int64)
-    sims = []
-    for t in range(n):
-        sim = np.zeros((g_n[t], r_n[t]))
-        ps = slice(p_off[t], p_off[t + 1])
-        sim[pg[ps] - g_off[t], pk[ps] - r_off[t]] = pv[ps]
-        rows, cols = _match(sim)
-        rep_idx = rep_rows[r_off[t]:r_off[t + 1]]
-        k_gt[rep_idx[cols]] = rows + g_off[t]
-        ev = g_eval[g_off[t]:g_off[t + 1]]
-        keep = np.ones(r_n[t], bool)
-        keep[cols] = ev[rows]
-        sims.append(sim[ev][:, keep])
+    k_gt[rep_rows] = kernels.dontcare_match(n, g_off, r_off, pg, pk, pv, THRESHOLD)
     k_keep = k_rep.copy()
     on_truth = k_gt >= 0
     k_keep[on_truth] = g_eval[k_gt[on_truth]]      # matched to DontCare: removed
+    pk = rep_rows[pk]                              # reported index -> track row
+    evaluated = g_eval[pg] & k_keep[pk]
 
     g_dist = np.linalg.norm(g_xyz[:, :2] - ego_xy[g_frame], axis=1)
     k_dist = np.linalg.norm(k_xyz[:, :2] - ego_xy[k_frame], axis=1)
@@ -132,7 +142,8 @@ def build_tables(truth, sensor, tracks, similarity: str) -> EvalTables:
         k_pred=_cat([f.xyz_pred for f in tracks], float, (0, 3))[:, :2].copy(),
         k_bin=_bins(k_dist), k_matched=k_matched, k_reported=k_rep,
         k_confirmed=_cat([f.confirmed for f in tracks], bool, (0,)), k_vid=k_vid,
-        k_origin=k_origin, k_gt=k_gt, k_keep=k_keep, sims=sims)
+        k_origin=k_origin, k_gt=k_gt, k_keep=k_keep,
+        pair_g=pg[evaluated], pair_k=pk[evaluated], pair_v=pv[evaluated])
 
 
 _PAIR_CHUNK = 500_000       # candidate pairs per vectorised IoU call (bounds memory)
@@ -178,8 +189,17 @@ def _offsets(counts: np.ndarray) -> np.ndarray:
 
 
 def _cat(arrays, dtype, empty_shape) -> np.ndarray:
-    arrays = [np.asarray(a, dtype).reshape((-1,) + empty_shape[1:]) for a in arrays]
-    return np.concatenate(arrays) if arrays else np.zeros(empty_shape, dtype)
+    """One field of every frame in one array of `dtype` and shape (-1,) + empty_shape[1:]."""
+    if not arrays:
+        return np.zeros(empty_shape, dtype)
+    try:                # the frames' arrays already have the field's shape: one call
+        out = np.concatenate(arrays, dtype=dtype, casting="unsafe")
+        if out.shape[1:] == empty_shape[1:]:
+            return out
+    except ValueError:  # a frame's array has another shape (a flat list, a 1-D row)
+        pass
+    return np.concatenate([np.asarray(a, dtype).reshape((-1,) + empty_shape[1:])
+                           for a in arrays])
 
 
 def _provenance(sensor, tracks, k_off, k_matched, g_id, g_frame):

@@ -1,9 +1,12 @@
 """Feed TrackEval's HOTA, CLEAR and Identity classes, and read their results back.
 
-We do not re-implement any of these metrics: we build the per-sequence ``data`` dict that
-TrackEval's ``Metric.eval_sequence`` expects (ids relabelled to 0..n-1 per sequence, one
-similarity matrix per frame) and call ``combine_sequences`` to merge sequences, which sums
-the counts first and derives the scores from the sums.
+A run's metrics are computed by the compiled kernels of sim.metrics.standard, equal to
+TrackEval's to the bit; TrackEval's own classes, fed here, are their cross-check (tests, and
+sim.metrics.core.trackeval_raw), and what ``robmot eval`` scores KITTI with (sim.eval.kitti).
+We build the per-sequence ``data`` dict that TrackEval's ``Metric.eval_sequence`` expects
+(ids relabelled to 0..n-1 per sequence, one similarity matrix per frame) and call
+``combine_sequences`` to merge sequences, which sums the counts first and derives the scores
+from the sums.
 
 TrackEval 1.3.0 under numpy 2.4: the three metric classes run unchanged (no ``np.float``
 aliases in their code paths). Two things the adapter takes care of:
@@ -15,8 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-THRESHOLD = 0.5            # TrackEval's match threshold on similarity (2 m for "center")
-METRIC_NAMES = ("HOTA", "CLEAR", "Identity")
+from sim.metrics.standard import METRIC_NAMES, THRESHOLD
 
 
 def _metric_objects() -> dict:

@@ -448,11 +448,12 @@ def test_candidate_pair_similarities_equal_dense_matrices(kind):
         T.append(truth(t, np.arange(n), rng.uniform(0, 15, (n, 2))))
         K.append(tracks(t, np.arange(m), rng.uniform(0, 15, (m, 2))))
     tb = build_tables(T, None, K, kind)
+    sims = tb.frame_similarities()
     for t in range(20):
         a, b = T[t], K[t]
         ref = similarity_matrix(kind, a.xyz, a.lwh, a.yaw, b.xyz, b.lwh, b.yaw)
-        np.testing.assert_allclose(tb.sims[t], ref, atol=1e-12)
-    assert sum((s > 0).sum() for s in tb.sims) > 10
+        np.testing.assert_allclose(sims[t], ref, atol=1e-12)
+    assert sum((s > 0).sum() for s in sims) > 10
 
 
 def test_trackeval_is_imported_only_when_scoring():
