@@ -215,6 +215,33 @@ def lsap(cost):
     return rows, cols
 
 
+# ------------------------------------------------------------- the centre similarity
+@njit(cache=True)
+def center_pairs(g_off, r_off, gx, gy, kx, ky, scale):
+    """The non-zero centre similarities max(0, 1 - d / scale) of every frame's truth x reported
+    boxes: (truth row, reported index, similarity), by truth row then reported index. d is
+    computed as scipy's cKDTree computes it (the square root of dx² + dy², summed in that
+    order), so the values are those of the KD-tree query they replace, to the bit."""
+    n = 0
+    for t in range(g_off.size - 1):
+        for g in range(g_off[t], g_off[t + 1]):
+            for k in range(r_off[t], r_off[t + 1]):
+                dx, dy = gx[g] - kx[k], gy[g] - ky[k]
+                if 1.0 - np.sqrt(dx * dx + dy * dy) / scale > 0:
+                    n += 1
+    pg, pk, pv = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n)
+    n = 0
+    for t in range(g_off.size - 1):
+        for g in range(g_off[t], g_off[t + 1]):
+            for k in range(r_off[t], r_off[t + 1]):
+                dx, dy = gx[g] - kx[k], gy[g] - ky[k]
+                v = 1.0 - np.sqrt(dx * dx + dy * dy) / scale
+                if v > 0:
+                    pg[n], pk[n], pv[n] = g, k, v
+                    n += 1
+    return pg, pk, pv
+
+
 # -------------------------------------------------------------- the KITTI DontCare match
 @njit(cache=True)
 def dontcare_match(n_frames, g_off, r_off, pg, pk, pv, threshold):
@@ -245,6 +272,17 @@ def dontcare_match(n_frames, g_off, r_off, pg, pk, pv, threshold):
 
 
 # ------------------------------------------------------------------------- the metrics
+@njit(cache=True)
+def first_repeat(frame, ids, n_ids):
+    """The first row (rows frame-ordered) whose id already appeared in its frame, -1 if none."""
+    last = np.full(n_ids, -1, np.int64)
+    for r in range(frame.size):
+        if last[ids[r]] == frame[r]:
+            return r
+        last[ids[r]] = frame[r]
+    return -1
+
+
 @njit(cache=True)
 def _frame_matrix(t, g_off, k_off, p_off, p_i, p_j, p_v):
     s = np.zeros((g_off[t + 1] - g_off[t], k_off[t + 1] - k_off[t]))

@@ -75,9 +75,11 @@ def sequence(n_frames: int, g_frame, g_id, k_frame, k_id, pair_g, pair_k, pair_v
     k_off = np.searchsorted(k_frame, frames).astype(_I)
     pair_g, pair_k = np.asarray(pair_g, _I), np.asarray(pair_k, _I)
     pair_v = np.asarray(pair_v, float)
-    order = np.lexsort((pair_k, pair_g))          # by frame (label rows are frame-ordered)
-    pair_g, pair_k, pair_v = pair_g[order], pair_k[order], pair_v[order]
     p_frame = g_frame[pair_g]
+    if (p_frame[1:] < p_frame[:-1]).any():           # by frame (the order within one is free)
+        order = np.argsort(p_frame, kind="stable")
+        pair_g, pair_k, pair_v, p_frame = pair_g[order], pair_k[order], pair_v[order], \
+            p_frame[order]
     if (k_frame[pair_k] != p_frame).any():
         raise ValueError("sequence: a similarity pairs boxes of different frames")
     p_off = np.searchsorted(p_frame, frames).astype(_I)
@@ -95,13 +97,12 @@ def _relabel(frame: np.ndarray, ids: np.ndarray) -> tuple[np.ndarray, int]:
     if ids.size == 0:
         return np.zeros(0, _I), 0
     uniq, inv = np.unique(ids, return_inverse=True)
-    key = frame * uniq.size + inv
-    if np.unique(key).size != key.size:
-        _, first, cnt = np.unique(key, return_index=True, return_counts=True)
-        t = int(frame[first[cnt > 1][0]])
-        raise ValueError(f"frame {t}: an id appears twice in one frame (TrackEval needs "
-                         "unique ids per frame)")
-    return inv.astype(_I), int(uniq.size)
+    inv = inv.astype(_I)
+    twice = kernels.first_repeat(frame, inv, uniq.size)
+    if twice >= 0:
+        raise ValueError(f"frame {int(frame[twice])}: an id appears twice in one frame "
+                         "(TrackEval needs unique ids per frame)")
+    return inv, int(uniq.size)
 
 
 # ------------------------------------------------------------------ one sequence's results

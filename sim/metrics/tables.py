@@ -7,7 +7,8 @@ FP), then the DontCare boxes are dropped. The same match assigns each kept track
 bin of its truth box; an unmatched track goes to the bin of its own distance to the ego.
 
 Similarities are computed for all frames at once, only for the pairs that can be non-zero
-(one KD-tree query with the frames set apart on a third axis) and kept as that list of pairs;
+(the centre's in one compiled loop, the IoU's after one KD-tree query with the frames set
+apart on a third axis) and kept as that list of pairs;
 the Hungarian match of each frame is one compiled loop (sim.metrics.kernels.dontcare_match).
 Everything else the metrics need is kept as flat, frame-ordered tables (struct of arrays)
 over truth rows ("g_*") and over all live track rows ("k_*", reported or not).
@@ -152,18 +153,23 @@ _PAIR_CHUNK = 500_000       # candidate pairs per vectorised IoU call (bounds me
 def _all_frame_similarities(kind, g_frame, rep_frame, g_box, k_box):
     """Non-zero truth x reported-track similarities of every frame at once.
 
-    Only pairs that can have a non-zero similarity are computed: one KD-tree query finds all
-    pairs closer than the similarity's reach, with frames placed apart on a third axis so
-    that no pair crosses frames. Returns (truth row, reported index, similarity) arrays."""
+    Centre: one compiled loop over each frame's pairs (kernels.center_pairs). IoU: only pairs
+    that can have a non-zero similarity are computed: one KD-tree query finds all pairs closer
+    than the similarity's reach, with frames placed apart on a third axis so that no pair
+    crosses frames. Returns (truth row, reported index, similarity) arrays."""
     from scipy.spatial import cKDTree
 
     (gx, gl, gy), (kx, kl, ky) = g_box, k_box
     if kind == "center":
-        reach = CENTER_SCALE_M
-    else:      # boxes whose circumscribed circles do not overlap cannot intersect
-        ra = 0.5 * np.hypot(gl[:, 0], gl[:, 1]).max(initial=0.0)
-        rb = 0.5 * np.hypot(kl[:, 0], kl[:, 1]).max(initial=0.0)
-        reach = ra + rb
+        n = int(max(g_frame.max(initial=-1), rep_frame.max(initial=-1))) + 1
+        return kernels.center_pairs(
+            _offsets(np.bincount(g_frame, minlength=n)),
+            _offsets(np.bincount(rep_frame, minlength=n)), gx[:, 0].copy(), gx[:, 1].copy(),
+            kx[:, 0].copy(), kx[:, 1].copy(), CENTER_SCALE_M)
+    # boxes whose circumscribed circles do not overlap cannot intersect
+    ra = 0.5 * np.hypot(gl[:, 0], gl[:, 1]).max(initial=0.0)
+    rb = 0.5 * np.hypot(kl[:, 0], kl[:, 1]).max(initial=0.0)
+    reach = ra + rb
     empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
     if gx.shape[0] == 0 or kx.shape[0] == 0:
         return empty
@@ -172,14 +178,11 @@ def _all_frame_similarities(kind, g_frame, rep_frame, g_box, k_box):
     b = cKDTree(np.column_stack([kx[:, :2], rep_frame * sep]))
     pairs = a.sparse_distance_matrix(b, reach, output_type="ndarray")
     gi, ki = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
-    if kind == "center":
-        val = np.maximum(0.0, 1.0 - pairs["v"] / CENTER_SCALE_M)
-    else:
-        val = np.concatenate([np.zeros(0)] + [
-            pair_similarity(kind, gx[gi[c:c + _PAIR_CHUNK]], gl[gi[c:c + _PAIR_CHUNK]],
-                            gy[gi[c:c + _PAIR_CHUNK]], kx[ki[c:c + _PAIR_CHUNK]],
-                            kl[ki[c:c + _PAIR_CHUNK]], ky[ki[c:c + _PAIR_CHUNK]])
-            for c in range(0, gi.size, _PAIR_CHUNK)])
+    val = np.concatenate([np.zeros(0)] + [
+        pair_similarity(kind, gx[gi[c:c + _PAIR_CHUNK]], gl[gi[c:c + _PAIR_CHUNK]],
+                        gy[gi[c:c + _PAIR_CHUNK]], kx[ki[c:c + _PAIR_CHUNK]],
+                        kl[ki[c:c + _PAIR_CHUNK]], ky[ki[c:c + _PAIR_CHUNK]])
+        for c in range(0, gi.size, _PAIR_CHUNK)])
     nz = val > 0
     return gi[nz], ki[nz], val[nz]
 
