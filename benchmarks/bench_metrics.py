@@ -1,13 +1,15 @@
-"""Time all metrics (TrackEval HOTA/CLEAR/Identity overall and per range bin, plus the testbed
-metrics) for a 1,000-frame, 50-vehicle run. Target: <= 2 s.
+"""Time all metrics (HOTA/CLEAR/Identity overall and per range bin, plus the testbed metrics)
+for a 1,000-frame, 50-vehicle run, against the tracker on the same run. Target (issue 29): the
+metrics of a run (centre similarity) cost at most twice the tracker's time.
 
     .venv/bin/python benchmarks/bench_metrics.py [--frames 1000] [--vehicles 50] [--repeats 5]
 
 The run is synthetic and built once (not timed): 50 vehicles on parallel lanes around a
 moving ego, each leaving and being replaced at random, 10 % missed detections, occlusion
 episodes, ghost sequences and clutter, tracked by RobMOT (casa preset) with the oracle as
-fallback. Prints the median wall time and the median process CPU time of `evaluate` per
-similarity (CPU time is the figure to trust on a shared, loaded machine).
+fallback. Prints the median wall time and the median process CPU time of tracking the run and
+of `evaluate` per similarity, repeats alternating the three (CPU time is the figure to trust on
+a shared, loaded machine), the share of the testbed metrics, and metrics / tracker.
 """
 from __future__ import annotations
 
@@ -25,6 +27,9 @@ from robmot.config import preset  # noqa: E402
 from robmot.types import Detections  # noqa: E402
 from sim.frames import ORIGIN_CLUTTER, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame, TruthFrame  # noqa: E402
 from sim.metrics import evaluate  # noqa: E402
+from sim.metrics.similarity import SIMILARITIES  # noqa: E402
+from sim.metrics.tables import build_tables  # noqa: E402
+from sim.metrics.testbed import raw_counts  # noqa: E402
 from sim.trackers import make_tracker  # noqa: E402
 
 
@@ -80,6 +85,12 @@ def track(truth, sensor):
     return trk.name if hasattr(trk, "name") else "tracker", trk.finalize(hist)
 
 
+def _timed(f):
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = f()
+    return out, time.perf_counter() - t0, time.process_time() - c0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
@@ -87,22 +98,43 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     a = ap.parse_args(argv)
     truth, sensor = synthetic_run(a.frames, a.vehicles)
-    name, tracks = track(truth, sensor)
+    name, tracks = track(truth, sensor)             # warm-up: imports, kernels
+    for sim in SIMILARITIES:
+        evaluate(truth, sensor, tracks, similarity=sim, tracker_name=name, seed=0)
     n_rows = sum(len(k) for k in tracks)
-    print(f"run: {a.frames} frames, {a.vehicles} vehicles, {n_rows} track rows ({name})")
-    for sim in ("center", "iou"):
-        wall, cpu = [], []
-        for _ in range(a.repeats):
-            t0, c0 = time.perf_counter(), time.process_time()
-            m = evaluate(truth, sensor, tracks, similarity=sim, tracker_name=name, seed=0)
-            wall.append(time.perf_counter() - t0)
-            cpu.append(time.process_time() - c0)
-        s = m["summary"]
-        print(f"{sim:6s} wall median {statistics.median(wall):.3f} s (min {min(wall):.3f}), "
-              f"cpu median {statistics.median(cpu):.3f} s over {a.repeats} repeats | "
-              f"HOTA {s['HOTA']:.3f} MOTA {s['MOTA']:.3f} IDSW {s['IDSW']} "
-              f"drift {s['drift_mean_m']:.2f} m reid {s['reid_rate']:.2f} "
-              f"ghost tracks {s['ghost_tracks_confirmed']}")
+    print(f"run: {a.frames} frames, {a.vehicles} vehicles, {n_rows} track rows ({name}); "
+          f"median of {a.repeats} repeats after one warm-up")
+    wall: dict[str, list[float]] = {k: [] for k in ("tracker", "testbed") + SIMILARITIES}
+    cpu: dict[str, list[float]] = {k: [] for k in wall}
+    out = {}
+    for _ in range(a.repeats):
+        _, w, c = _timed(lambda: track(truth, sensor))
+        wall["tracker"].append(w)
+        cpu["tracker"].append(c)
+        for sim in SIMILARITIES:
+            out[sim], w, c = _timed(lambda sim=sim: evaluate(
+                truth, sensor, tracks, similarity=sim, tracker_name=name, seed=0))
+            wall[sim].append(w)
+            cpu[sim].append(c)
+        tb = build_tables(truth, sensor, tracks, "center")
+        _, w, c = _timed(lambda tb=tb: raw_counts(tb))
+        wall["testbed"].append(w)
+        cpu["testbed"].append(c)
+    med = {k: (statistics.median(wall[k]), statistics.median(cpu[k])) for k in wall}
+    print(f"tracker wall {med['tracker'][0]:.3f} s, cpu {med['tracker'][1]:.3f} s")
+    for sim in SIMILARITIES:
+        s = out[sim]["summary"]
+        ratio = med[sim][1] / med["tracker"][1]
+        # a run's metrics use the centre similarity (sim.runner); the rotated IoU's own cost
+        # (numpy, sim.metrics.similarity) comes on top when it is asked for
+        verdict = f" — target <= 2x: {'OK' if ratio <= 2.0 else 'OVER'}" if sim == "center" else ""
+        print(f"{sim:6s} wall median {med[sim][0]:.3f} s (min {min(wall[sim]):.3f}), "
+              f"cpu median {med[sim][1]:.3f} s | HOTA {s['HOTA']:.3f} MOTA {s['MOTA']:.3f} "
+              f"IDSW {s['IDSW']} drift {s['drift_mean_m']:.2f} m reid {s['reid_rate']:.2f} "
+              f"ghost tracks {s['ghost_tracks_confirmed']} | metrics / tracker (cpu) "
+              f"{ratio:.2f}x{verdict}")
+    print(f"testbed metrics (drift, re-id, ghosts, latency; of the centre run) cpu "
+          f"{med['testbed'][1]:.3f} s, {med['testbed'][1] / med['center'][1]:.0%} of the metrics")
     return 0
 
 

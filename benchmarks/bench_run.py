@@ -3,9 +3,10 @@
     .venv/bin/python benchmarks/bench_run.py                      # parked_drift, 300 frames
     .venv/bin/python benchmarks/bench_run.py dense_traffic --set duration=30 --repeat 7 --write
 
-Target (issue 3): a 300-frame scripted scenario end to end in <= 2 s. The truth is recomputed
-every repeat (no cache), so the truth stage is the real cost of the scripted source. One warm-up
-run first (imports, numba compilation), then the median of --repeat runs per stage.
+Targets: a 300-frame scripted scenario end to end in <= 2 s (issue 3); the metrics at most twice
+the tracker's time (issue 29). The truth is recomputed every repeat (no cache), so the truth
+stage is the real cost of the scripted source. One warm-up run first (imports, numba
+compilation), then the median of --repeat runs per stage.
 """
 from __future__ import annotations
 
@@ -52,6 +53,9 @@ def main(argv=None) -> int:
     verdict = "OK" if total <= 2.0 else "OVER"
     print(f"end to end without writing: {total:.3f} s ({scenario.n_frames / total:.0f} frames/s) "
           f"— target <= 2 s for 300 frames: {verdict}")
+    ratio = (statistics.median(t["metrics"] for t in runs)
+             / statistics.median(t["tracker"] for t in runs))
+    print(f"metrics / tracker: {ratio:.2f}x — target <= 2x: {'OK' if ratio <= 2.0 else 'OVER'}")
     return 0
 
 
