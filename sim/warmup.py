@@ -6,10 +6,11 @@
   1. builds the tracker's ahead-of-time module (robmot/_aot.py) unless it is already built
      from the current sources: with it, a process starts tracking without numba's ~0.5 s
      start-up. When it cannot be built (no C compiler), the JIT is used and this says so;
-  2. in a fresh process (which loads the module just built), runs a short scenario, which
-     writes the machine code of the sensor's kernels to __pycache__ (numba's JIT: the sensor
-     always uses it), and, only when the ahead-of-time module is not usable, a short sequence
-     on the tracker's JIT, which processes then use. With the module built, the tracker's JIT
+  2. in a fresh process (which loads the module just built), runs a short scenario and
+     compiles the metrics' kernels, which writes the machine code of the sensor's and the
+     metrics' kernels to __pycache__ (numba's JIT: they always use it), and, only when the
+     ahead-of-time module is not usable, a short sequence on the tracker's JIT, which
+     processes then use. With the module built, the tracker's JIT
      is not compiled here (the larger part of a first setup's compiling, for the same kernels
      the module has): a process that asks for it (ROBMOT_KERNELS=jit, the tests of the
      kernels' parts) compiles it on first use.
@@ -50,15 +51,18 @@ def _jit() -> int:
     import numpy as np
 
     from robmot import preset, track_sequence
+    from sim.metrics.core import compile_kernels as compile_metric_kernels
     from sim.runner import run_scenario
     from sim.scenario import load_scenario
 
     run_scenario(load_scenario("parked_drift", ["duration=1.0"]), use_cache=False)
+    compile_metric_kernels()
     if tracker_jit:
         rng = np.random.default_rng(0)
         track_sequence(np.repeat(np.arange(5), 4), rng.normal(0, 5, (20, 3)), np.ones((20, 3)),
                        np.zeros(20), rng.uniform(0, 5, 20), preset("casa"), backend="numba")
-    which = "sensor and tracker" if tracker_jit else "sensor; the tracker's are ahead of time"
+    which = ("sensor, metrics and tracker" if tracker_jit
+             else "sensor and metrics; the tracker's are ahead of time")
     print(f"numba JIT kernels ({which}) compiled and cached in {time.perf_counter() - t0:.1f} s")
     return 0
 
