@@ -9,7 +9,7 @@ module: it imports in about a millisecond and needs no numba at run time.
 
 It is compiled for this machine's CPU (like numba's JIT cache, it is a local build product,
 not a portable wheel) and carries the hash of its sources (robmot/_fast/*.py, this file and
-the stage rules they compile: robmot/_kernels.py `_SOURCES`), so robmot/_kernels.py takes it
+the stage rules they compile: robmot/_sources.py `_SOURCES`), so robmot/_kernels.py takes it
 only while they are unchanged and falls back to the JIT otherwise. Its entry points do not
 check argument dtypes or layouts: robmot/_kernels.py and robmot/sequence.py pass
 C-contiguous arrays of exactly the signatures below.
@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 from numba.pycc import CC
 
 from robmot import _fast
-from robmot._kernels import source_key
+from robmot._sources import source_key
 
 if TYPE_CHECKING:
     from robmot._typing import BoolArray, FloatArray, IntArray

@@ -5,7 +5,7 @@ whole sequence). They come from one of two places, with the same machine code se
 
   aot  robmot/_fast_aot.*.so, built ahead of time by `python -m robmot._aot` (`make setup`
        runs it): it loads in about a millisecond and needs no numba at run time. Taken only
-       when it was built from the current kernel sources (`_SOURCES`: robmot/_fast/*.py,
+       when it was built from the current kernel sources (robmot/_sources.py: robmot/_fast/*.py,
        robmot/_aot.py and the stage rules they compile; their hash is compiled into it), so
        an edited kernel never runs stale machine code.
   jit  numba's cached JIT of robmot/_fast/: about 0.5 s of numba start-up per process
@@ -15,18 +15,17 @@ ROBMOT_KERNELS=auto (default: aot when fresh, else jit) | aot | jit forces one.
 """
 from __future__ import annotations
 
-import hashlib
 import importlib
 import os
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from robmot._sources import source_key
 from robmot._typing import BoolArray, FloatArray, IntArray
 from robmot.params import FRAME, LIVE, NEXT_ID, OUT, State, flatten, kernel_params
 from robmot.types import Tracks
@@ -55,24 +54,6 @@ class SequenceKernel(Protocol):
     def __call__(self, dxyz: FloatArray, dlwh: FloatArray, dyaw: FloatArray,
                  dscore: FloatArray, dnoise: FloatArray, bounds: IntArray, prm: FloatArray,
                  flags: IntArray, /) -> tuple[IntArray, FloatArray, BoolArray, int]: ...
-
-
-_HERE = Path(__file__).resolve().parent
-# what the ahead-of-time module is built from: the kernels (every file of robmot/_fast/), the
-# module that builds them and the stage rules they compile; Makefile KERNEL_SOURCES lists the
-# same files, so that an edit to any of them rebuilds
-_SOURCES = ("_fast/__init__.py", "_fast/assignment.py", "_fast/frame.py", "_fast/gate.py",
-            "_fast/kalman.py", "_fast/pairs.py", "_aot.py", "params.py", "validity.py",
-            "cache.py", "assignment.py")
-
-
-def source_key() -> int:
-    """63-bit hash of the sources the ahead-of-time module is built from."""
-    h = hashlib.sha256()
-    for name in _SOURCES:
-        h.update(name.encode() + b"\0")
-        h.update((_HERE / name).read_bytes())
-    return int(h.hexdigest()[:15], 16)
 
 
 @dataclass(frozen=True)

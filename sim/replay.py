@@ -102,7 +102,7 @@ def replay_of(scenario) -> Replay | None:
     """The Replay of a scenario whose source is kitti, else None."""
     if scenario.source_name != "kitti":
         return None
-    from sim.runner import source_settings, truth_seed
+    from sim.sources import source_settings, truth_seed
     from sim.truth.kitti import make_source
 
     src = make_source(dict(source_settings(scenario)), where=scenario.where,

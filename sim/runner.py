@@ -31,8 +31,7 @@ from sim.io.files import plain as _plain
 from sim.io.run_folder import SEQUENCE, write_run, write_tracks
 from sim.replay import replay_of
 from sim.scenario import Scenario
-
-N_STREAMS = 3  # SeedSequence children: truth source, sensor + noise, tracker
+from sim.sources import N_STREAMS, seed_streams, source_settings, truth_seed  # noqa: F401
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,40 +51,14 @@ class RunResult:
 
 
 # --------------------------------------------------------------------------------------------
-# seeds, stages
+# stages (the seeds and the truth source's settings: sim/sources.py)
 # --------------------------------------------------------------------------------------------
-def seed_streams(seed: int) -> list[np.random.SeedSequence]:
-    return np.random.SeedSequence(seed).spawn(N_STREAMS)
-
-
-def truth_seed(seed: int) -> int:
-    """The integer seed the truth source gets (32 bits: simulators such as SUMO take that)."""
-    return int(seed_streams(seed)[0].generate_state(1, np.uint32)[0])
-
-
 def load_scenario_truth(scenario: Scenario, use_cache: bool = True):
     from sim.truth.cache import load_truth
 
     return load_truth(scenario.source_name, source_settings(scenario), where=scenario.where,
                       seed=truth_seed(scenario.seed), dt=scenario.dt, n_frames=scenario.n_frames,
                       use_cache=use_cache)
-
-
-def source_settings(scenario: Scenario) -> dict:
-    """The truth source's settings: the scenario's, and for a KITTI replay the detector
-    profile's head_start section when it has one (sim/truth/kitti.py; a profile without it,
-    or a scenario that sets source.head_start itself, leaves them as they are)."""
-    settings = scenario.source_settings
-    if scenario.source_name != "kitti" or "head_start" in settings:
-        return settings
-    from dataclasses import asdict
-
-    from sim.sensor.profiles import get_profile
-
-    hs = getattr(get_profile(scenario.noise.profile), "head_start", None)
-    if hs is None:
-        return settings
-    return {**settings, "head_start": _plain(asdict(hs))}
 
 
 def all_occluders(scenario: Scenario, truth) -> list[np.ndarray]:

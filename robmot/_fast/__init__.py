@@ -25,7 +25,7 @@ when it was built from these very sources, and this JIT otherwise.
 
 numba checks a cached kernel against its own file only, not against the files of the
 kernels it calls: importing this package first drops the cached machine code of
-__pycache__ when any of the kernels' sources (robmot/_kernels.py `_SOURCES`) changed.
+__pycache__ when any of the kernels' sources (robmot/_sources.py `_SOURCES`) changed.
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ __all__ = ["step_kernel", "sequence_kernel"]
 
 def _drop_stale_cache() -> None:
     """Delete __pycache__/*.nbi, *.nbc unless they were compiled from the current sources."""
-    from robmot._kernels import source_key
+    from robmot._sources import source_key
 
     folder = Path(__file__).resolve().parent / "__pycache__"
     stamp = folder / "kernels.key"

@@ -17,7 +17,7 @@ from robmot.tracker import finalize_output
 from robmot.types import _TRACK_ARRAYS
 
 pytest.importorskip("numba")
-from robmot import _fast, _kernels  # noqa: E402
+from robmot import _fast, _kernels, _sources  # noqa: E402
 from test_fast import PRESETS, random_poses, random_stream  # noqa: E402
 
 FLOAT_ROWS = ("xyz", "lwh", "yaw", "certainty")
@@ -250,12 +250,12 @@ def test_every_kernel_file_is_a_source_of_the_ahead_of_time_module():
     rebuilds it (Makefile KERNEL_SOURCES)."""
     root = Path(_kernels.__file__).resolve().parents[1]
     files = {f"_fast/{p.name}" for p in (root / "robmot" / "_fast").glob("*.py")}
-    assert files <= set(_kernels._SOURCES)
-    assert all((root / "robmot" / name).is_file() for name in _kernels._SOURCES)
+    assert files <= set(_sources._SOURCES)
+    assert all((root / "robmot" / name).is_file() for name in _sources._SOURCES)
     make = (root / "Makefile").read_text()
     line = next(ln for ln in make.splitlines() if ln.startswith("KERNEL_SOURCES :="))
     assert "$(wildcard robmot/_fast/*.py)" in line
-    for name in _kernels._SOURCES:
+    for name in _sources._SOURCES:
         assert name.startswith("_fast/") or f"robmot/{name}" in line, name
 
 
