@@ -120,13 +120,19 @@ class _Arrays:
 _ARRAYS: dict = {}
 
 
-def _arrays(prof: FittedProfile) -> _Arrays:
-    hit = _ARRAYS.get(id(prof))
-    if hit is None or hit[0] is not prof:
-        if len(_ARRAYS) > 64:
-            _ARRAYS.clear()
-        hit = _ARRAYS[id(prof)] = (prof, _Arrays(prof))    # the profile kept: its id stays
+def _built_once(table: dict, obj, build, limit: int):
+    """build(obj), kept in table by id(obj) beside obj itself (so the id stays its own) and
+    built again only for another object; the table is emptied past `limit` entries."""
+    hit = table.get(id(obj))
+    if hit is None or hit[0] is not obj:
+        if len(table) > limit:
+            table.clear()
+        hit = table[id(obj)] = (obj, build(obj))
     return hit[1]
+
+
+def _arrays(prof: FittedProfile) -> _Arrays:
+    return _built_once(_ARRAYS, prof, _Arrays, 64)
 
 
 def detection_probability(prof: FittedProfile, sensor: SensorConfig, r, vis, in_fov, xyz,
@@ -315,12 +321,7 @@ _PLACES: dict = {}
 
 
 def _place_arrays(pl: Place) -> _PlaceArrays:
-    hit = _PLACES.get(id(pl))
-    if hit is None or hit[0] is not pl:
-        if len(_PLACES) > 256:
-            _PLACES.clear()
-        hit = _PLACES[id(pl)] = (pl, _PlaceArrays(pl))      # the Place kept: its id stays
-    return hit[1]
+    return _built_once(_PLACES, pl, _PlaceArrays, 256)
 
 
 def _range_bearing(u: np.ndarray, pl: Place, sensor: SensorConfig) -> np.ndarray:
