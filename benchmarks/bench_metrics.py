@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from robmot.config import preset  # noqa: E402
 from robmot.types import Detections  # noqa: E402
-from sim.frames import ORIGIN_CLUTTER, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame, TruthFrame  # noqa: E402
+from sim.base.frames import ORIGIN_CLUTTER, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame, TruthFrame  # noqa: E402
 from sim.metrics import evaluate  # noqa: E402
 from sim.metrics.similarity import SIMILARITIES  # noqa: E402
 from sim.metrics.tables import build_tables  # noqa: E402

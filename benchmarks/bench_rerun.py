@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from robmot.tracker import Tracker  # noqa: E402
 from robmot.types import Detections  # noqa: E402
-from sim.frames import SensorFrame, TruthFrame  # noqa: E402
+from sim.base.frames import SensorFrame, TruthFrame  # noqa: E402
 
 WALL = np.array([[10.0, 4.0], [30.0, 4.0], [30.0, 6.0], [10.0, 6.0]])   # occluder [m]
 

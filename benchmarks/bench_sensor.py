@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from sim.frames import KIND_CODE, TruthFrame  # noqa: E402
+from sim.base.frames import KIND_CODE, TruthFrame  # noqa: E402
 from sim.sensor import NoiseConfig, SensorConfig, SensorModel  # noqa: E402
 
 

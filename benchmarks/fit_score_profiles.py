@@ -23,7 +23,7 @@ from sim.sensor.em.profiles import fit_profile, load_kitti_scores  # noqa: E402
 
 
 def check(data: Path) -> None:
-    from sim.frames import KIND_CODE, TruthFrame
+    from sim.base.frames import KIND_CODE, TruthFrame
     from sim.sensor import NoiseConfig, SensorConfig, SensorModel
 
     rng = np.random.default_rng(0)

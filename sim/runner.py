@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from robmot.types import Tracks
-from sim.errors import UserError
-from sim.frames import SensorFrame, TruthFrame
+from sim.base.errors import UserError
+from sim.base.frames import SensorFrame, TruthFrame
 from sim.io.files import plain as _plain
 from sim.io.run_folder import SEQUENCE, write_run, write_tracks
 from sim.replay import replay_of

@@ -17,7 +17,7 @@
 
 `load_scenario(path_or_name, overrides)` applies `--set key=value` overrides (dotted paths,
 values parsed as YAML scalars) to the file's mapping, then validates everything: a wrong
-file raises ONE `sim.errors.ConfigError` naming the file, the field and what was expected.
+file raises ONE `sim.base.errors.ConfigError` naming the file, the field and what was expected.
 A source factory is called once at load to validate its settings (factories are cheap; a
 simulator starts only when its frames are read).
 """
@@ -34,8 +34,8 @@ import yaml
 
 from robmot.config import PRESETS
 from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re-exported)
-from sim.errors import ConfigError, UserError
-from sim.fields import MAX_SEED, Fields, _type_name
+from sim.base.errors import ConfigError, UserError
+from sim.base.fields import MAX_SEED, Fields, _type_name
 from sim.io.files import plain, read_yaml_file, safe_load
 from sim.io.preset_file import read_preset_file, resolve_config_path
 from sim.trackers import check_settings, entry, uses_robmot_config

@@ -15,7 +15,7 @@ import signal
 import sys
 
 from sim.base.paths import CACHE_HELP
-from sim.errors import Terminated, UserError
+from sim.base.errors import Terminated, UserError
 
 # name -> (module, one-line help)
 SUBCOMMANDS = {

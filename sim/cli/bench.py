@@ -15,7 +15,7 @@ import importlib.util
 from pathlib import Path
 
 from sim.base.paths import BENCH_DIR
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 _BENCH = BENCH_DIR / "bench_tracker.py"
 

@@ -51,7 +51,7 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from pathlib import Path
 
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.fit.profile import fit_profile
     from sim.sensor.fitted import write_profile
 

@@ -59,7 +59,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
     from sim.regress import default_baseline, display_path, own_baseline
     from sim.trackers import uses_robmot_config
@@ -131,7 +131,7 @@ def run(args) -> int:
 
 
 def _update(args, baseline) -> int:
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.regress import (baseline_tracker, build_baseline, compare, display_path,
                              format_table, load_suite, own_baseline, read_baseline, run_suite,
                              write_baseline)

@@ -50,7 +50,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.io.outdir import REPORT, REPRODUCE, check_target
 
     if args.workers is not None and args.workers < 1:

@@ -52,12 +52,12 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from pathlib import Path
 
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.runner import run_scenario, summary_line
     from sim.scenario import load_scenario
 
     from sim.cli.tracker_args import renamed, tracker_overrides
-    from sim.errors import ConfigError
+    from sim.base.errors import ConfigError
 
     overrides = list(args.overrides)
     if args.seed is not None:
@@ -106,7 +106,7 @@ def _write_recording(log, result, rrd: Path, out: Path | None) -> None:
 
 def _rerun_logger(path):
     """The visualiser's entry point, checked before anything runs (so a missing one fails fast)."""
-    from sim.errors import UserError
+    from sim.base.errors import UserError
 
     try:
         from sim.viz import record_run

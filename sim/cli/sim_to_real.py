@@ -38,7 +38,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     # here, not at the top: the experiment's imports are slow (start-up of every command)
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.experiments.sim_to_real import run as sim_to_real
     from sim.experiments.sim_to_real import visibility_table, write_report
 

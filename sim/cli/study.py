@@ -57,7 +57,7 @@ def resolve_study(arg: str) -> Path:
 
 
 def run(args) -> int:
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.study import load_study, run_study
 
     if args.workers is not None and args.workers < 1:

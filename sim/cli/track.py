@@ -65,7 +65,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.kitti.track import (  # noqa: F401  (the library; re-exported for older imports)
     Writing,
     CODE_WRITING,
@@ -123,7 +123,7 @@ def build_tracker(args):
     if given:
         raise UserError(f"{given[0]}: a RobMOT option; tracker {name!r} takes its own settings "
                         "with --tracker-set KEY=VALUE")
-    from sim.errors import ConfigError
+    from sim.base.errors import ConfigError
 
     try:
         check_settings(name, e.factory, settings, "--tracker-set", prefix="--tracker-set")

@@ -15,7 +15,7 @@ import math
 
 import yaml
 
-from sim.errors import ConfigError, UserError
+from sim.base.errors import ConfigError, UserError
 
 TRACKER_HELP = ("tracker: a built-in name (robmot, robmot-no-dt, robmot-no-validity, "
                 "robmot-code, robmot-std; the peers castrack and ab3dmot; nearest, oracle, "

@@ -105,7 +105,7 @@ def add_arguments(p) -> None:
 def request(args):
     """The parsed arguments as a TuneRequest (checked for what needs no data)."""
     from sim.trackers.overrides import parse_sets
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.tune.driver import TuneRequest, check_request
     from sim.tune.space import parse_ranges
 
@@ -134,7 +134,7 @@ def request(args):
 def _plugin(args):
     """(tracker, fixed settings) for --tracker: None for RobMOT (the default)."""
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
-    from sim.errors import UserError
+    from sim.base.errors import UserError
 
     if args.tracker is None or args.tracker == "robmot":
         if args.tracker_set:

@@ -35,7 +35,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     # here, not at the top: the experiment's imports are slow (start-up of every command)
     from sim.experiments.online_tuning import BUDGET, SIM_BUDGET, online_tuning
 

@@ -42,7 +42,7 @@ def add_arguments(p) -> None:
 
 
 def parse_frames(text: str | None, n_frames: int) -> list[int]:
-    from sim.errors import UserError
+    from sim.base.errors import UserError
 
     if text is None:   # three evenly spaced frames: start, middle, end
         return sorted({0, n_frames // 2, max(n_frames - 1, 0)})
@@ -57,7 +57,7 @@ def parse_frames(text: str | None, n_frames: int) -> list[int]:
 
 
 def run(args) -> int:
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.viz.load import load_run, run_occluders
 
     run_dir = Path(args.run_dir)

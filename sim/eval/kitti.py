@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import InputFormatError, UserError
+from sim.base.errors import InputFormatError, UserError
 from sim.eval.splits import label_sequences, resolve_split
 from sim.metrics.tables import RANGE_BINS, RANGE_EDGES_M, _match
 

@@ -158,7 +158,7 @@ def _read(path) -> KittiSequence:
         return KittiSequence.empty("")
     seq = read_sequence(path, check_sizes=False)
     if len(seq) and seq.layout != "tracking":
-        from sim.errors import UserError
+        from sim.base.errors import UserError
 
         raise UserError(f"{path}: expected tracking results (a track id column), got detections")
     return seq

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 VAL = ("0001", "0006", "0008", "0010", "0012", "0013", "0014", "0015", "0016", "0018", "0019")
 TRAINING = tuple(f"{i:04d}" for i in range(21))

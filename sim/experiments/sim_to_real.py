@@ -42,12 +42,12 @@ from robmot.config import VARIANTS as TRACKER_VARIANTS
 from robmot.config import preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.eval.kitti import KittiEvaluation
 from sim.eval.splits import TRAINING, label_sequences, resolve_split
 from sim.fit.false_boxes import link_runs
 from sim.fit.observations import DONTCARE, FALSE, TRUE, collect
-from sim.frames import N_VEHICLE_KINDS
+from sim.base.frames import N_VEHICLE_KINDS
 from sim.io import vendored
 from sim.io.files import write_atomic
 from sim.io.outdir import REPORT, SIM_TO_REAL_WORK, adopt_hint, claim_folder, staged

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 from scipy.special import expit, ndtr, ndtri, owens_t
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.fit.observations import TRUE, Observations
 from sim.fit.persistence import LAGS, consecutive, persistence_from
 from sim.sensor.fitted import STILL, Detection, Persistence

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize, nnls
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 MANIFEST_FORMAT = "robmot-folder/2"
 

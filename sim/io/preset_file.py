@@ -24,7 +24,7 @@ from pathlib import Path
 import yaml
 
 from robmot.config import PRESETS
-from sim.fields import Fields
+from sim.base.fields import Fields
 from sim.io.files import plain, read_yaml_file, write_atomic
 from sim.trackers.overrides import tracker_config
 

@@ -44,8 +44,8 @@ import numpy as np
 import yaml
 
 from robmot.types import Tracks
-from sim.errors import InputFormatError, UserError
-from sim.frames import KINDS
+from sim.base.errors import InputFormatError, UserError
+from sim.base.frames import KINDS
 
 SEQUENCE = "0000"     # the sequence name of a simulated run's files
 

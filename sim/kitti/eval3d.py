@@ -53,7 +53,7 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
-from sim.errors import InputFormatError, UserError
+from sim.base.errors import InputFormatError, UserError
 
 THRESHOLDS = (0.25, 0.5, 0.7)
 RECALL_POINTS = 40              # AB3DMOT's num_sample_pts = 41, the recall 0 dropped

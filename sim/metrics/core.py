@@ -223,7 +223,7 @@ def compile_kernels() -> None:
     """Compile (or load from numba's cache) every kernel evaluate uses, on a two-frame run:
     sim/warmup.py calls it, so that a first run does not wait for the compiler."""
     from robmot.types import Tracks
-    from sim.frames import TruthFrame
+    from sim.base.frames import TruthFrame
 
     def frame(t):
         one = dict(ids=np.array([3]), xyz=np.zeros((1, 3)), lwh=np.ones((1, 3)), yaw=np.zeros(1))

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.frames import ORIGIN_CLUTTER, ORIGIN_GHOST
+from sim.base.frames import ORIGIN_CLUTTER, ORIGIN_GHOST
 from sim.metrics.tables import RANGE_BINS, EvalTables
 
 REID_MIN_FRAMES = 10       # an occlusion episode counts for re-id from this length  [frames]

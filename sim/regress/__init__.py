@@ -71,7 +71,7 @@ def default_baseline(tracker) -> tuple[Path, bool]:
 def baseline_tracker(path) -> str | None:
     """The `tracker` field of a baseline file, read leniently (None when the file is missing,
     unreadable or has no such string field): decides whether --update may replace it."""
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.regress.baseline import _parse
 
     try:

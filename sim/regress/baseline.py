@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sim.errors import ConfigError
+from sim.base.errors import ConfigError
 from sim.io.files import safe_load, write_atomic
 from sim.regress.suite import DIRECTIONS, Case, MetricRule, Suite, SuiteResult
 
@@ -333,7 +333,7 @@ class _Map:
 
     def __init__(self, d, where: str, path: str):
         if not isinstance(d, dict):
-            from sim.fields import _type_name
+            from sim.base.fields import _type_name
 
             raise ConfigError(where, path or "<top level>", "a mapping", _type_name(d))
         self.d, self.where, self.path = d, where, path

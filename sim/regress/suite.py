@@ -26,8 +26,8 @@ from pathlib import Path
 import yaml
 
 from sim.base.paths import REPO_ROOT
-from sim.errors import ConfigError
-from sim.fields import Fields
+from sim.base.errors import ConfigError
+from sim.base.fields import Fields
 from sim.io.files import safe_load
 
 SUITE_DIR = REPO_ROOT / "scenarios" / "regress"
@@ -180,7 +180,7 @@ def _run_one(scenario: str, overrides: list[str], tracker,
     result = run_scenario(scen, tracker=tracker_for(tracker, scen), tracker_set=tracker_set)
     summary = result.metrics.get("summary")
     if summary is None:
-        from sim.errors import UserError
+        from sim.base.errors import UserError
 
         raise UserError(f"{scenario}: the run produced no metrics summary "
                         f"({result.metrics.get('note', 'sim.metrics missing?')})")

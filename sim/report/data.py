@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 ID_COLUMNS = ("run_id", "study", "scenario", "tracker", "seed")
 TABLE_FILE = "results.parquet"

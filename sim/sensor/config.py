@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
 
-from sim.errors import ConfigError
-from sim.fields import config_from_dict, need
+from sim.base.errors import ConfigError
+from sim.base.fields import config_from_dict, need
 
 # The built-in profiles' names (sim.sensor.profiles.PROFILES holds the profiles): the labelled
 # fits of data/profiles, then the retired score-histogram profiles (sim/sensor/em) as

@@ -47,7 +47,7 @@ import numpy as np
 import yaml
 from scipy.special import ndtr
 
-from sim.fields import Fields
+from sim.base.fields import Fields
 from sim.io.files import plain, read_yaml_file, write_atomic
 from sim.sensor.config import MAX_FALSE_PER_FRAME
 from sim.sensor.tables import LEVELS

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from robmot.types import Detections
-from sim.frames import N_VEHICLE_KINDS, SensorFrame, TruthFrame
+from sim.base.frames import N_VEHICLE_KINDS, SensorFrame, TruthFrame
 from sim.sensor.boxes import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Boxes
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.profiles import make_detector

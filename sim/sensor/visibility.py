@@ -32,7 +32,7 @@ import numpy as np
 _EPS = 1e-7
 
 
-# sim.geometry.wrap_angle ((-pi, pi]), compiled. Kept in this file on purpose: numba's
+# sim.base.geometry.wrap_angle ((-pi, pi]), compiled. Kept in this file on purpose: numba's
 # on-disk cache of the kernels below does not notice an edit to a jitted callee in another file
 @numba.njit(cache=True)
 def _wrap(a):

@@ -29,7 +29,7 @@ from pathlib import Path
 import yaml
 from tqdm import tqdm
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.io.files import safe_load
 from sim.io.outdir import STUDY, STUDY_REPORT, claim_folder, start_files
 from sim.study.executors import EXECUTORS, Context, chunk_size, chunks, execute_run, make_executor

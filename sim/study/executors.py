@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 # held_signals: re-exported (sim.tune and the tests import it from here)
 from sim.pool import held_signals, kill_workers, process_pool  # noqa: F401

@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 # the `ray` command of this Python (no reliance on PATH)

@@ -11,7 +11,7 @@ import fcntl
 import os
 from pathlib import Path
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 LOCK_FILE = ".robmot-study.lock"
 _LOCK_FD: int | None = None

@@ -50,8 +50,8 @@ from typing import Any
 import yaml
 
 from sim.base.paths import REPO_ROOT
-from sim.errors import ConfigError, UserError
-from sim.fields import MAX_SEED, Fields
+from sim.base.errors import ConfigError, UserError
+from sim.base.fields import MAX_SEED, Fields
 from sim.io.files import read_yaml_file
 from sim.scenario import apply_override, load_scenario, resolve_path, scenario_from_dict
 from sim.trackers import TRACKERS, uses_robmot_config

@@ -25,7 +25,7 @@ from typing import Any, Callable
 
 from robmot.config import VARIANTS, TrackerConfig
 from robmot.types import Tracks
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.trackers.protocol import (CONTEXT, Checked, TestbedTracker, TrackerFactory,
                                    call_factory, check_settings, check_tracks, make_tracks)
 

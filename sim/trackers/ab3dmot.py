@@ -44,8 +44,8 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from sim.errors import ConfigError
-from sim.geometry import wrap_angle
+from sim.base.errors import ConfigError
+from sim.base.geometry import wrap_angle
 from sim.trackers.protocol import make_tracks
 
 NAME = "ab3dmot"

@@ -59,7 +59,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from robmot.types import Tracks
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.trackers.protocol import make_tracks
 
 __all__ = ["CONFIGS", "CasTrack", "CasTrackConfig", "make_tracker"]
@@ -194,7 +194,7 @@ class KittiCamera:
     def testbed(self, box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(xyz, yaw) of CasTrack's LiDAR boxes in the testbed's convention: the box centre
         and heading sim.io.kitti.cam_to_lidar gives for the camera row CasTrack writes."""
-        from sim.geometry import wrap_angle
+        from sim.base.geometry import wrap_angle
 
         ry = -box[:, 6] - np.pi / 2
         v = np.column_stack([np.cos(ry), np.sin(ry)]) @ self.heading.T
@@ -423,7 +423,7 @@ class CasTrack:
                 r = np.flatnonzero(reported)
                 bbox2d[r] = cam.box2d(box[r])
         else:
-            from sim.geometry import wrap_angle
+            from sim.base.geometry import wrap_angle
 
             xyz, yaw = box[:, 0:3], wrap_angle(box[:, 6])
         return make_tracks(self.ids.copy(), xyz, lwh, yaw, frame=t, reported=reported,

@@ -31,7 +31,7 @@ from robmot.config import TrackerConfig
 from robmot.kalman import full_matrices
 from robmot.projection import to_world
 from robmot.types import Tracks
-from sim.frames import ORIGIN_DUPLICATE, ORIGIN_TRUE
+from sim.base.frames import ORIGIN_DUPLICATE, ORIGIN_TRUE
 
 HORIZON_FRAMES = 300       # coast this long without a detection before dropping  [frames]
 _MIN_VAR = 1e-9            # keeps S invertible when the jitter is zero  [m²]

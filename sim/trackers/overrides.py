@@ -19,8 +19,8 @@ import re
 from dataclasses import fields
 
 from robmot.config import TrackerConfig, preset
-from sim.errors import ConfigError, UserError
-from sim.fields import MAX_NUMBER, _is_num
+from sim.base.errors import ConfigError, UserError
+from sim.base.fields import MAX_NUMBER, _is_num
 
 
 def field_defaults() -> dict:

@@ -9,7 +9,7 @@
 `frame` carries `detections` (a robmot.Detections in the LiDAR frame: xyz, lwh, yaw, score),
 `frame` (the frame number) and `bbox2d` ((M, 4) image boxes x1 y1 x2 y2 of the detections, when
 the source has a camera: `robmot track` on KITTI files, a KITTI replay; else None). On
-simulated runs it is a sim.frames.SensorFrame, whose `truth_id` and `origin` are there for
+simulated runs it is a sim.base.frames.SensorFrame, whose `truth_id` and `origin` are there for
 oracles only. `ego_pose` is the 4x4 LiDAR->world transform (None: identity).
 
 The factory gets its settings as keyword arguments and nothing else (the testbed adds two
@@ -43,7 +43,7 @@ from typing import Any, Callable, Protocol
 import numpy as np
 
 from robmot.types import Tracks
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 REQUIRED = ("ids", "xyz", "lwh", "yaw")
 OPTIONAL = ("reported", "confirmed", "matched", "det_index", "xyz_pred", "velocity", "P_diag",
@@ -246,7 +246,7 @@ def factory_parameters(factory) -> tuple[dict[str, Any], bool]:
 def check_settings(name: str, factory, settings: dict, where: str,
                    prefix: str = "tracker.set") -> None:
     """ConfigError naming `prefix`.KEY for a setting the factory does not take."""
-    from sim.errors import ConfigError
+    from sim.base.errors import ConfigError
 
     params, var_kw = factory_parameters(factory)
     if var_kw:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.paths import cache_root
-from sim.frames import TruthFrame
+from sim.base.frames import TruthFrame
 from sim.truth.base import get_source_factory
 
 FORMAT = "1"   # bump when the file layout changes

@@ -44,9 +44,9 @@ from typing import Iterator
 
 import numpy as np
 
-from sim.errors import ConfigError, UserError
-from sim.frames import KIND_CODE, TruthFrame
-from sim.geometry import wrap_angle
+from sim.base.errors import ConfigError, UserError
+from sim.base.frames import KIND_CODE, TruthFrame
+from sim.base.geometry import wrap_angle
 
 SOURCE_VERSION = "2"  # bump when the same settings + seed give other truth (2: velocity with slip)
 

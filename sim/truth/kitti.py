@@ -50,9 +50,9 @@ from typing import Iterator
 
 import numpy as np
 
-from sim.errors import ConfigError, UserError
-from sim.fields import Fields
-from sim.frames import KIND_CODE, TruthFrame
+from sim.base.errors import ConfigError, UserError
+from sim.base.fields import Fields
+from sim.base.frames import KIND_CODE, TruthFrame
 
 VERSION = "1"
 HEAD_START_STREAM = 0x48454144   # the head start's own stream of the truth seed ("HEAD")
@@ -123,7 +123,7 @@ class KittiSource:
     # -- what the labeller saw -----------------------------------------------------------------
     def sensor_view(self) -> dict:
         """Sensor fields for `view: source`: the camera's FOV and the labels' reach."""
-        from sim.frames import N_VEHICLE_KINDS
+        from sim.base.frames import N_VEHICLE_KINDS
 
         width, centre = self.camera.fov()
         b = self._boxes()

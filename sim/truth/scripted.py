@@ -28,10 +28,10 @@ from typing import Iterator
 
 import numpy as np
 
-from sim.errors import ConfigError
-from sim.fields import REQUIRED, Fields
-from sim.frames import KIND_CODE, KINDS, TruthFrame
-from sim.geometry import wrap_angle
+from sim.base.errors import ConfigError
+from sim.base.fields import REQUIRED, Fields
+from sim.base.frames import KIND_CODE, KINDS, TruthFrame
+from sim.base.geometry import wrap_angle
 
 VERSION = "1"
 

@@ -44,9 +44,9 @@ from typing import Iterator
 import numpy as np
 
 from sim.base.paths import cache_root  # noqa: F401  (sim.truth.sumo.cache_root: re-exported)
-from sim.errors import ConfigError, UserError
-from sim.frames import KIND_CODE, KINDS, TruthFrame
-from sim.geometry import wrap_angle
+from sim.base.errors import ConfigError, UserError
+from sim.base.frames import KIND_CODE, KINDS, TruthFrame
+from sim.base.geometry import wrap_angle
 
 SOURCE_VERSION = "2"  # bump when the same settings + seed give other truth (2: rows by id)
 

@@ -16,7 +16,7 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 FP_LABEL = {"kitti": "FP boxes (evaluation)", "simulated": "ghost frames reported"}
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 OBJECTIVES = ("HOTA", "MOTA", "IDF1", "DetA", "AssA")      # all: higher is better
 _KITTI_KEEP = ("HOTA", "DetA", "AssA", "MOTA", "IDF1", "IDSW", "FP", "FN", "TP")

@@ -42,7 +42,7 @@ from typing import Callable
 
 import numpy as np
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.pool import held_signals
 from sim.tune.space import Space
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 THRESHOLDS: dict[str, str] = {
     "alpha_legit": "α_legit: confirm once f_t > α_legit [score units]",

@@ -17,7 +17,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.pool import kill_workers, process_pool
 from sim.study.executors import default_workers, init_ray
 

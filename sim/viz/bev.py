@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from robmot.projection import to_world
-from sim.frames import ORIGINS
+from sim.base.frames import ORIGINS
 from sim.viz import style
 
 PANEL_INCHES = 5.0     # width of one panel; the figure is n panels wide

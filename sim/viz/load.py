@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 
 # keys of Scenario.to_dict() that are derived, not scenario-file fields
 _DERIVED_TOP = ("n_frames",)

@@ -44,7 +44,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from robmot.projection import to_world
-from sim.frames import KINDS, ORIGIN_GHOST, ORIGINS
+from sim.base.frames import KINDS, ORIGIN_GHOST, ORIGINS
 from sim.viz import style
 
 APP_ID = "robmot"

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.frames import ORIGINS
+from sim.base.frames import ORIGINS
 
-# detection origin -> RGBA, in sim.frames.ORIGINS order: true, ghost, clutter, duplicate
+# detection origin -> RGBA, in sim.base.frames.ORIGINS order: true, ghost, clutter, duplicate
 ORIGIN_RGBA = np.array([[46, 160, 67, 255],     # true: green
                         [214, 39, 190, 255],    # ghost: magenta
                         [255, 140, 0, 255],     # clutter: orange

@@ -103,7 +103,7 @@ def test_building_blocks():
 def test_score_coupling_defaults_to_zero_and_round_trips(tmp_path):
     import yaml
 
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.sensor.fitted import dump_profile, profile_from_dict, read_profile
 
     path = REPO_ROOT / "data" / "profiles" / "casa.yaml"

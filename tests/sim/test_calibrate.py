@@ -119,7 +119,7 @@ def test_recovers_the_simulated_detectors_dt_from_a_run_folder(tmp_path):
     errors the run's true detections carry (computed here from the sensor frames, in the LiDAR
     frame), and of the size of the real CasA's D_t that the preset holds."""
     from robmot import preset
-    from sim.frames import KIND_CODE, ORIGIN_TRUE
+    from sim.base.frames import KIND_CODE, ORIGIN_TRUE
     from sim.runner import run_scenario
     from sim.scenario import load_scenario
 

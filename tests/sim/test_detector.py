@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.frames import KIND_CODE, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE
-from sim.frames import TruthFrame
+from sim.base.frames import KIND_CODE, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE
+from sim.base.frames import TruthFrame
 from sim.sensor import PROFILES, NoiseConfig, SensorConfig, SensorModel
 from sim.sensor.detector import detection_probability, kind_factors
 

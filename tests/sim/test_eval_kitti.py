@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.eval.kitti import KittiEvaluation, MissingSequenceWarning, evaluate_folder
 from sim.eval.splits import SPLITS, TRAIN_MINUS_VAL, VAL
 from sim.io import vendored

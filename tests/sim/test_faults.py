@@ -231,7 +231,7 @@ def _args(**kw):
 def test_run_failure_during_the_write_leaves_the_old_run_folder(tmp_path, monkeypatch):
     import sim.io.run_folder as run_folder
     import sim.runner as runner
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.scenario import load_scenario
 
     s = load_scenario("parked_drift", ["duration=1"])
@@ -844,7 +844,7 @@ def test_a_yaml_alias_bomb_is_refused_at_once(tmp_path, capsys, where):
 
 
 def test_config_error_messages_stay_one_short_line():
-    from sim.errors import ConfigError
+    from sim.base.errors import ConfigError
 
     big = [list(range(1000))] * 1000
     assert len(str(ConfigError("f.yaml", "name", "a string", big))) < 300
@@ -979,7 +979,7 @@ KITTI_TOKEN = (st.sampled_from(["nan", "inf", "-inf", "1e308", "-1e308", "1e7", 
                                            "999999", "1000000", "x"]),
                           st.integers(0, 16), KITTI_TOKEN), max_size=8))
 def test_kitti_reader_refuses_with_file_and_line_or_reads_bounded_values(tmp_path, changes):
-    from sim.errors import UserError
+    from sim.base.errors import UserError
 
     lines = casa_lines(8)
     for i, (frame, col, tok) in enumerate(changes):

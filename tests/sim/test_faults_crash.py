@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.errors import ConfigError, UserError
+from sim.base.errors import ConfigError, UserError
 
 REPO = Path(__file__).parents[2]
 KITTI = REPO / "data" / "kitti"

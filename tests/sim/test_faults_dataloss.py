@@ -451,7 +451,7 @@ def test_work_folders_refuse_a_folder_they_do_not_own(tmp_path, capsys, command,
 
 
 def test_claim_folder_marks_a_new_folder_and_keeps_using_it(tmp_path):
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.io.outdir import SIM_TO_REAL_WORK, TUNE_ONLINE_WORK, claim_folder
 
     work = tmp_path / "w"
@@ -503,7 +503,7 @@ def test_the_committed_reports_stay_replaceable_by_their_writers():
 
 
 def test_check_distinct_sees_through_links_and_dots(tmp_path):
-    from sim.errors import UserError
+    from sim.base.errors import UserError
     from sim.io.outdir import check_distinct
 
     a = tmp_path / "a.yaml"

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.io import kitti
 
 REPO = Path(__file__).parents[2]

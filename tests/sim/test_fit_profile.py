@@ -12,7 +12,7 @@ import yaml
 
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
-from sim.errors import ConfigError
+from sim.base.errors import ConfigError
 from sim.fit.detection import bvn_cdf
 from sim.fit.profile import fit_profile
 from sim.eval.splits import VAL

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from robmot.projection import to_world
-from sim.geometry import wrap_angle
+from sim.base.geometry import wrap_angle
 from sim.sensor.visibility import _wrap
 
 

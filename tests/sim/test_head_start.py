@@ -15,7 +15,7 @@ import yaml
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
 from sim.fit.head_start import fit_head_start, head_start_of
-from sim.frames import KIND_CODE
+from sim.base.frames import KIND_CODE
 from sim.io import vendored
 from sim.sensor.fitted import draw_head_starts, read_profile
 from sim.truth.kitti import make_source

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import yaml
 
-from sim.errors import ConfigError
-from sim.frames import KIND_CODE
+from sim.base.errors import ConfigError
+from sim.base.frames import KIND_CODE
 from sim.sensor import visible_fraction
 from sim.truth.base import get_source_factory
 from sim.truth.highway import make_source

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.errors import InputFormatError, UserError
+from sim.base.errors import InputFormatError, UserError
 from sim.io import kitti
 
 REPO = Path(__file__).parents[2]

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.errors import ConfigError
-from sim.frames import KIND_CODE, N_VEHICLE_KINDS
+from sim.base.errors import ConfigError
+from sim.base.frames import KIND_CODE, N_VEHICLE_KINDS
 from sim.io import vendored
 from sim.io.kitti import load_sequence, read_calib
 from sim.scenario import load_scenario, scenario_from_dict

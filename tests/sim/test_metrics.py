@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from robmot.types import Detections, Tracks
-from sim.frames import ORIGIN_CLUTTER, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame, TruthFrame
+from sim.base.frames import ORIGIN_CLUTTER, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame, TruthFrame
 from sim.metrics import RANGE_BINS, SUMMARY_KEYS, combine, evaluate
 from sim.metrics.similarity import bev_iou, center_similarity, similarity_matrix
 

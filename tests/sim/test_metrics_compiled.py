@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings, strategies as hst
 from scipy.optimize import linear_sum_assignment
 
 from robmot.types import Detections, Tracks
-from sim.frames import ORIGIN_TRUE, SensorFrame, TruthFrame
+from sim.base.frames import ORIGIN_TRUE, SensorFrame, TruthFrame
 from sim.metrics import combine, core, evaluate, kernels, standard, trackeval_adapter as te
 from sim.metrics.tables import build_tables
 

@@ -184,7 +184,7 @@ def test_summary_line_without_hidden_frames():
 
 
 def test_bad_provides_is_one_error():
-    from sim.errors import UserError
+    from sim.base.errors import UserError
 
     sc = load_scenario("ghost_storm", ["duration=1"])
     bad = _NoState(sc.tracker_config)

@@ -9,7 +9,7 @@ import pytest
 from robmot.config import TrackerConfig
 from robmot.kalman import full_matrices
 from robmot.types import Detections
-from sim.frames import (ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame,
+from sim.base.frames import (ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame,
                         TruthFrame)
 from sim.metrics import evaluate
 from sim.trackers import make_tracker

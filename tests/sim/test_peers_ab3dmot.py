@@ -18,7 +18,7 @@ import pytest
 
 from robmot.types import Detections
 from sim.cli import main
-from sim.errors import ConfigError
+from sim.base.errors import ConfigError
 from sim.eval.rows import compare_folders
 from sim.trackers import ab3dmot
 from sim.trackers.ab3dmot import affinity, footprint, hull_area, hull_area_exact, make_tracker

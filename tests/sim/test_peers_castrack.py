@@ -18,7 +18,7 @@ import pytest
 
 from robmot.types import Detections
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.eval.rows import compare_folders
 from sim.io.kitti import read_sequence
 from sim.trackers import make_tracker

@@ -8,7 +8,7 @@ import pytest
 
 from robmot.config import preset
 from sim.cli import main
-from sim.errors import ConfigError
+from sim.base.errors import ConfigError
 from sim.io.preset_file import read_preset_file, write_preset_file
 from sim.scenario import load_scenario
 

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from sim.cli import SUBCOMMANDS, main
-from sim.errors import ConfigError
+from sim.base.errors import ConfigError
 from sim.pytest_plugin import Testbed, assert_metrics, testbed  # noqa: F401 (the fixture)
 from sim.regress import DEFAULT_BASELINE, DEFAULT_SUITE, load_suite, read_baseline, regress
 from sim.regress import format_table

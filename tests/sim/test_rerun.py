@@ -8,7 +8,7 @@ rr = pytest.importorskip("rerun")
 
 from robmot.tracker import Tracker  # noqa: E402
 from robmot.types import Detections  # noqa: E402
-from sim.frames import ORIGIN_GHOST, SensorFrame, TruthFrame  # noqa: E402
+from sim.base.frames import ORIGIN_GHOST, SensorFrame, TruthFrame  # noqa: E402
 
 N_FRAMES = 30
 WALL = np.array([[5.0, 8.0], [15.0, 8.0], [15.0, 10.0], [5.0, 10.0]])

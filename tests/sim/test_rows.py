@@ -100,7 +100,7 @@ def test_folders_gz_and_missing_sequences(tmp_path, capsys):
 
 
 def test_detections_are_not_tracking_results(tmp_path):
-    from sim.errors import UserError
+    from sim.base.errors import UserError
 
     (tmp_path / "d").mkdir()
     (tmp_path / "d" / "0000.txt").write_text(

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.io.kitti import read_sequence
 from sim.runner import oracle_config, run_scenario
 from sim.scenario import load_scenario
@@ -151,7 +151,7 @@ class Exploding:
 
 def test_error_mid_run_leaves_nothing(tmp_path):
     s = load_scenario("ghost_storm", ["duration=1"])
-    from sim.errors import UserError
+    from sim.base.errors import UserError
 
     # a plugin's exception is said in one line (the tracker, the frame, where), chained
     with pytest.raises(UserError, match=r"step\(\) raised RuntimeError: boom") as exc:

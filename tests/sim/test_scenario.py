@@ -8,7 +8,7 @@ import yaml
 
 from robmot.config import TrackerConfig, preset
 from sim.cli import main
-from sim.errors import ConfigError
+from sim.base.errors import ConfigError
 from sim.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
 
 ROOT = Path(__file__).parents[2]

@@ -6,8 +6,8 @@ import time
 import numpy as np
 import pytest
 
-from sim.errors import ConfigError
-from sim.frames import KIND_CODE
+from sim.base.errors import ConfigError
+from sim.base.frames import KIND_CODE
 from sim.truth.cache import cache_key, load_truth
 from sim.truth.scripted import KIND_DEFAULTS, LIDAR_HEIGHT, make_source
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.errors import ConfigError
-from sim.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
+from sim.base.errors import ConfigError
+from sim.base.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
 from sim.sensor import (
     PROFILES,
     NoiseConfig,

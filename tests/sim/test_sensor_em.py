@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.frames import (
+from sim.base.frames import (
     KIND_CODE,
     ORIGIN_CLUTTER,
     ORIGIN_DUPLICATE,

@@ -8,7 +8,7 @@ import yaml
 
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.experiments.sim_to_real import mean_ci, validate, verdicts, visibility_table, write_report
 
 PROFILES = REPO_ROOT / "data" / "profiles"

@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from sim.cli import main
-from sim.errors import ConfigError, UserError
+from sim.base.errors import ConfigError, UserError
 from sim.study import column_groups, load_study, read_table, run_study, study_from_dict
 from sim.study.spec import build_scenario, run_id
 from sim.study.table import build_table, flatten_metrics

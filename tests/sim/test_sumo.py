@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from sim.errors import ConfigError, UserError
-from sim.frames import KIND_CODE
+from sim.base.errors import ConfigError, UserError
+from sim.base.frames import KIND_CODE
 from sim.truth.base import get_source_factory
 from sim.sensor import visible_fraction
 from sim.truth.sumo import front_to_centre, make_source

@@ -9,7 +9,7 @@ import pytest
 
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.pytest_plugin import testbed  # noqa: F401 (the fixture)
 from sim.runner import run_scenario
 from sim.scenario import load_scenario
@@ -115,7 +115,7 @@ def test_the_example_in_a_study_sweeping_its_setting(plugin_dir, tmp_path):
     cov = dict(zip(tab["tracker.set.max_age"].to_pylist(), tab["drift_coverage"].to_pylist()))
     assert cov[1] < cov[20]
     # a setting the tracker does not take: one error naming the study field
-    from sim.errors import ConfigError
+    from sim.base.errors import ConfigError
 
     with pytest.raises(ConfigError, match=r"tracker\.set\.nope.*a setting of tracker"):
         study_from_dict({"name": "bad", "scenarios": ["prolonged_occlusion"],

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.runner import run_scenario
 from sim.scenario import load_scenario
 

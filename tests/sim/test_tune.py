@@ -16,7 +16,7 @@ import pytest
 
 from robmot.config import preset
 from sim.cli import main
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.tune.driver import TuneRequest, tune
 from sim.tune.space import FRAC, ScoreStats, build_space
 

@@ -11,7 +11,7 @@ import yaml
 from scipy.special import ndtr, ndtri
 
 from sim.base.paths import REPO_ROOT
-from sim.errors import ConfigError
+from sim.base.errors import ConfigError
 from sim.fit.volatility import VOL_LAGS, fit_volatility
 from sim.sensor.fitted import STILL, Persistence, read_profile, volatile_cdf
 
@@ -81,7 +81,7 @@ def _profile(tmp_path, edit, name="p"):
 
 def _errors(profile_path, seed: int = 3, frames: int = 40, cars: int = 60):
     """|x error| / σ(r) of `cars` static cars at 20 m seen for `frames` frames: (cars, frames)."""
-    from sim.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
+    from sim.base.frames import KIND_CODE, ORIGIN_TRUE, TruthFrame
     from sim.sensor import SensorModel
     from sim.sensor.config import NoiseConfig, SensorConfig
 

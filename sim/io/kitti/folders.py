@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import UserError
+from sim.base.errors import UserError
 from sim.io.kitti.calib import poses_for, read_calib, read_poses
 from sim.io.kitti.frames import LidarBoxes, _check_point, to_lidar
 from sim.io.kitti.layout import _SEQ_FILE_RE, sequence_name

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.geometry import wrap_angle
+from sim.base.geometry import wrap_angle
 from sim.io.kitti.calib import Calib, poses_for
 from sim.io.kitti.parse import KittiSequence
 

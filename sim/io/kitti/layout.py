@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from sim.errors import InputFormatError, UserError
+from sim.base.errors import InputFormatError, UserError
 
 _BOX_COLS = ["truncated", "occluded", "alpha", "x1", "y1", "x2", "y2", "h", "w", "l",
              "x", "y", "z", "rotation_y"]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import InputFormatError
+from sim.base.errors import InputFormatError
 from sim.io.kitti.layout import (_FLOAT_COLS, _INT_RE, MAX_FRAME, STATE_COLS, _layout_columns,
                                  _layout_of, _limit, read_text)
 

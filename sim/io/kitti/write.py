@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.geometry import wrap_angle
+from sim.base.geometry import wrap_angle
 from sim.io.files import write_atomic
 from sim.io.kitti.calib import Calib, poses_for
 from sim.io.kitti.frames import lidar_to_cam, world_to_lidar

@@ -12,8 +12,8 @@ import math
 import numba
 import numpy as np
 
-from sim.frames import ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST
-from sim.geometry import wrap_angle
+from sim.base.frames import ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST
+from sim.base.geometry import wrap_angle
 from sim.sensor.boxes import H, L, ORIGIN, SCORE, YAW, W, X, Y, Z, Boxes
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.em.profiles import DetectorProfile
