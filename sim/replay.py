@@ -85,7 +85,7 @@ class Replay:
         """robmot eval of a folder holding NNNN.txt for this sequence (combined scores)."""
         import tempfile
 
-        from sim.eval.kitti import KittiEvaluation
+        from sim.kitti.evaluate import KittiEvaluation
 
         with tempfile.TemporaryDirectory(prefix="robmot-replay-") as tmp:
             labels = self.labels_file.parent

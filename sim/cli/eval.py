@@ -83,7 +83,7 @@ def add_labels_option(p) -> None:
 
 def evaluate(tracks_dir, labels, calib, split, by_range=True, missing="skip"):
     """Run the evaluation, turning missing-sequence warnings into stderr lines."""
-    from sim.eval.kitti import MissingSequenceWarning, evaluate_folder
+    from sim.kitti.evaluate import MissingSequenceWarning, evaluate_folder
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MissingSequenceWarning)
@@ -124,7 +124,7 @@ def run(args) -> int:
 def evaluate_3d(tracks_dir, labels, split, missing="skip", warn=True):
     """The 3D evaluation (sim.kitti.eval3d); names the split sequences without a file on
     stderr when `warn` (the 2D evaluation has named them otherwise)."""
-    from sim.eval.kitti import MISSING_RULES
+    from sim.kitti.evaluate import MISSING_RULES
     from sim.kitti.eval3d import evaluate_folder_3d
 
     res = evaluate_folder_3d(tracks_dir, labels, split, missing=missing)
@@ -135,7 +135,7 @@ def evaluate_3d(tracks_dir, labels, split, missing="skip", warn=True):
 
 
 def _header_3d(res, split) -> dict:
-    from sim.eval.kitti import MISSING_RULES
+    from sim.kitti.evaluate import MISSING_RULES
 
     return {"tracks": res.tracks, "labels": res.labels, "class": "Car",
             "similarity": "3D IoU", "split": sorted([*res.sequences, *(
@@ -154,7 +154,7 @@ def print_table_3d(res, tracks_dir, split) -> None:
 
 
 def print_table(result, tracks_dir, split) -> None:
-    from sim.eval.kitti import MISSING_RULES
+    from sim.kitti.evaluate import MISSING_RULES
 
     n = len(result.sequences) + (len(result.missing) if result.missing_rule == "skip" else 0)
     print(f"KITTI tracking evaluation, Car (TrackEval Kitti2DBox): {tracks_dir}, "

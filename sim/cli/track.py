@@ -252,7 +252,7 @@ def _prepare_eval(args):
         if args.labels is not None:
             raise UserError("--labels is only used with --eval")
         return None
-    from sim.eval.kitti import KittiEvaluation
+    from sim.kitti.evaluate import KittiEvaluation
 
     KittiEvaluation(args.labels, args.eval, args.calib).close()
     return args.eval

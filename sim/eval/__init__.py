@@ -1,3 +1,3 @@
-"""Scoring tracker output on real KITTI labels: the official KITTI tracking evaluation through
-TrackEval's Kitti2DBox (``sim.eval.kitti``), the testbed's own measures on labelled real data,
-and row-by-row comparison with reference tracker outputs."""
+"""Old home of the KITTI evaluation and the reproduction reports, kept so their names stay
+importable: the evaluation, rows, splits and the paper's tables are in ``sim.kitti``, the reports
+in ``sim.experiments``, the profile fitting in ``sim.fit``."""

@@ -54,9 +54,9 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import norm, rankdata
 
-import sim.eval.kitti as kitti
+import sim.kitti.evaluate as kitti
 from sim.base.paths import REPO_ROOT
-from sim.eval.splits import label_sequences, resolve_split
+from sim.kitti.splits import label_sequences, resolve_split
 from sim.experiments.sim_to_real import _has, replay_folder
 from sim.fit.life import REBIRTH_CAUSES, Life, head_starts, life, tracker_config, tracks_of
 from sim.fit.observations import sequence_file

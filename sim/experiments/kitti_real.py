@@ -23,8 +23,8 @@ import numpy as np
 from robmot.config import PRESETS, preset
 from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
-from sim.eval import paper
-from sim.eval.rows import compare_folders
+from sim.kitti import paper
+from sim.kitti.rows import compare_folders
 from sim.experiments.kitti_val import GATE_M, eval_job, val_sequences
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct

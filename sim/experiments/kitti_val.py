@@ -4,8 +4,8 @@ for (val_sequences), one folder scored by `robmot eval` with one KittiEvaluation
 the reports' number formats (pct, delta)."""
 from __future__ import annotations
 
-from sim.eval.kitti import KittiEvaluation
-from sim.eval.splits import VAL
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.splits import VAL
 
 KEEP = ("HOTA", "DetA", "AssA", "AssRe", "LocA", "MOTA", "MOTP", "IDSW", "Frag", "MT", "PT",
         "ML", "IDF1", "FP", "FN", "TP")

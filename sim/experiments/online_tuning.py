@@ -37,8 +37,8 @@ import numpy as np
 
 from robmot.config import VARIANTS, preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
-from sim.eval.kitti import KittiEvaluation
-from sim.eval.splits import TRAIN_MINUS_VAL
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.splits import TRAIN_MINUS_VAL
 from sim.experiments.kitti_val import val_sequences
 from sim.io import vendored
 from sim.io.files import write_atomic

@@ -30,8 +30,8 @@ from types import SimpleNamespace
 from robmot.config import VARIANTS, preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
-from sim.eval.kitti import KittiEvaluation
-from sim.eval.rows import compare_folders
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.rows import compare_folders
 from sim.experiments.kitti_val import KEEP, eval_job, val_sequences
 from sim.experiments.sim_to_real import replay_folder
 from sim.io import vendored

@@ -22,7 +22,7 @@ from robmot.config import PRESETS, preset
 from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
-from sim.eval import paper
+from sim.kitti import paper
 from sim.experiments.kitti_val import GATE_M, eval_job, val_sequences
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct

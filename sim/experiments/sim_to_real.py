@@ -43,8 +43,8 @@ from robmot.config import preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
 from sim.base.errors import UserError
-from sim.eval.kitti import KittiEvaluation
-from sim.eval.splits import TRAINING, label_sequences, resolve_split
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.splits import TRAINING, label_sequences, resolve_split
 from sim.fit.false_boxes import link_runs
 from sim.fit.observations import DONTCARE, FALSE, TRUE, collect
 from sim.base.frames import N_VEHICLE_KINDS

@@ -61,7 +61,7 @@ from scipy.special import ndtr
 from robmot.config import PRESETS
 from sim.base.paths import REPO_ROOT
 from sim.base.errors import UserError
-from sim.eval.splits import label_sequences, resolve_split
+from sim.kitti.splits import label_sequences, resolve_split
 from sim.fit.detection import fit_detection
 from sim.fit.duplicates import fit_duplicates
 from sim.fit.false_boxes import fit_false_boxes

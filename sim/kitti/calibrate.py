@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
-from sim.eval.splits import resolve_split
+from sim.kitti.splits import resolve_split
 from sim.fit.dt import RANGE_EDGES_M, NoiseEstimate, RangeNoise, estimate, estimate_by_range
 from sim.fit.dt import fit_variance as _fit_variance
 from sim.fit.match import match_frame, matched_pairs

@@ -220,7 +220,7 @@ def _is_car_or_van(types: np.ndarray) -> np.ndarray:
 
 
 def _line(path, row: int) -> int:
-    from sim.eval.kitti import _line_of_row
+    from sim.kitti.evaluate import _line_of_row
 
     return _line_of_row(path, row)
 
@@ -736,7 +736,7 @@ def evaluate_folder_3d(tracks_dir, labels=None, split: str = "val", sequences=No
     scored (missing="skip") or scored as empty ("empty")."""
     from pathlib import Path
 
-    from sim.eval.splits import label_sequences, resolve_split
+    from sim.kitti.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.io.kitti import read_sequence, sequence_files, sequence_name
 

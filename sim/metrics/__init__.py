@@ -12,7 +12,7 @@ Which fields each metric needs: sim.metrics.needs.NEEDS.
 
 HOTA, CLEAR and Identity are TrackEval's, computed by compiled kernels equal to it bit for bit
 (sim.metrics.standard); TrackEval itself is imported only by their cross-check
-(sim.metrics.core.trackeval_raw) and by robmot eval's KITTI scoring (sim.eval.kitti).
+(sim.metrics.core.trackeval_raw) and by robmot eval's KITTI scoring (sim.kitti.evaluate).
 """
 from sim.metrics.core import GROUPS, SUMMARY_KEYS, combine, evaluate
 from sim.metrics.tables import RANGE_BINS, RANGE_EDGES_M

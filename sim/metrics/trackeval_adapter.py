@@ -2,7 +2,7 @@
 
 A run's metrics are computed by the compiled kernels of sim.metrics.standard, equal to
 TrackEval's to the bit; TrackEval's own classes, fed here, are their cross-check (tests, and
-sim.metrics.core.trackeval_raw), and what ``robmot eval`` scores KITTI with (sim.eval.kitti).
+sim.metrics.core.trackeval_raw), and what ``robmot eval`` scores KITTI with (sim.kitti.evaluate).
 We build the per-sequence ``data`` dict that TrackEval's ``Metric.eval_sequence`` expects
 (ids relabelled to 0..n-1 per sequence, one similarity matrix per frame) and call
 ``combine_sequences`` to merge sequences, which sums the counts first and derives the scores

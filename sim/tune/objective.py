@@ -63,7 +63,7 @@ def kitti_task(detections, labels, calib, poses, split: str, base, objective: st
 
     UserError when the folders are missing or empty, when the split's sequences and the
     detections have none in common, or when a detection file has no score column."""
-    from sim.eval.splits import label_sequences, resolve_split
+    from sim.kitti.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.io.kitti import companion, read_sequence, sequence_files, sequence_name
 
@@ -115,7 +115,7 @@ class KittiObjective:
     def __init__(self, task: KittiTask, scratch: Path | None = None):
         import tempfile
 
-        from sim.eval.kitti import KittiEvaluation
+        from sim.kitti.evaluate import KittiEvaluation
         from sim.io.kitti import load_sequence
 
         self.task = task

@@ -4,7 +4,7 @@ data/kitti/reference/authors-cpp/<det>/ is what the authors' own C++ (MohamedNag
 snapshot c30744c) wrote on the vendored detections with identity ego poses and the vendored
 calibration (data/kitti/README.md). For every detector, robmot-code must write every one of
 its rows (same frame, same camera-frame centre within 2e-3 m, the same 2D box to the pixel),
-no other row, with track ids that map one to one per sequence (sim.eval.rows). The comparison
+no other row, with track ids that map one to one per sequence (sim.kitti.rows). The comparison
 itself must fail on a deliberately broken output, so that a pass means something.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.eval.rows import compare_folders
+from sim.kitti.rows import compare_folders
 from sim.io import kitti
 
 DATA = Path(__file__).parents[2] / "data" / "kitti"

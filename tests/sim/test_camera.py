@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.eval.rows import match_rows
+from sim.kitti.rows import match_rows
 from sim.io import kitti
 from sim.io.camera import (IMAGE_SIZE, box_corners_cam, image_boxes, image_boxes_cam,
                            in_lidar_range, project, round_half_away)

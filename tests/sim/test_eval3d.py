@@ -55,7 +55,7 @@ def test_iou3d_geometry():
 
 
 def _prepared(folder, seqs):
-    from sim.eval.splits import label_sequences
+    from sim.kitti.splits import label_sequences
     from sim.io.kitti import read_sequence
 
     labels = label_sequences(vendored.LABELS)
@@ -135,8 +135,8 @@ def test_hota_path_gives_trackevals_2d_hota_on_2d_iou():
     similarity the same data give `robmot eval`'s (TrackEval Kitti2DBox's) HOTA."""
     from trackeval.datasets._base_dataset import _BaseDataset
 
-    from sim.eval.kitti import evaluate_folder
-    from sim.eval.splits import VAL
+    from sim.kitti.evaluate import evaluate_folder
+    from sim.kitti.splits import VAL
 
     folder = vendored.reference("ab3dmot", "pointrcnn")
     seqs = _prepared(folder, VAL)

@@ -13,8 +13,8 @@ import pytest
 
 from sim.cli import main
 from sim.base.errors import UserError
-from sim.eval.kitti import KittiEvaluation, MissingSequenceWarning, evaluate_folder
-from sim.eval.splits import SPLITS, TRAIN_MINUS_VAL, VAL
+from sim.kitti.evaluate import KittiEvaluation, MissingSequenceWarning, evaluate_folder
+from sim.kitti.splits import SPLITS, TRAIN_MINUS_VAL, VAL
 from sim.io import vendored
 
 SMALL = "0012,0014,0016"          # three short val sequences (393 frames)

@@ -262,7 +262,7 @@ def test_huge_label_ids_and_ids_past_2_53_that_differ_by_one_stay_apart(tmp_path
 
 def test_very_many_distinct_ids_are_refused_up_front_with_the_bound(tmp_path, capsys,
                                                                     monkeypatch):
-    import sim.eval.kitti as ev
+    import sim.kitti.evaluate as ev
 
     monkeypatch.setattr(ev, "MAX_ID_PAIRS", 10_000)   # the real bound needs a 30 MB file
     MAX_ID_PAIRS = ev.MAX_ID_PAIRS

@@ -303,7 +303,7 @@ def test_the_vendored_p2_projects_and_a_replay_refuses_a_degenerate_one(tmp_path
 # --------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def casa_val_tracks(tmp_path_factory):
-    from sim.eval.splits import VAL
+    from sim.kitti.splits import VAL
 
     det = tmp_path_factory.mktemp("casa_det")
     for s in VAL:
@@ -413,7 +413,7 @@ def test_identity_on_1700_label_and_6800_track_ids_takes_a_moment():            
 
 def test_too_many_id_pairs_are_refused_before_trackeval_with_the_cost(tmp_path, capsys,
                                                                      monkeypatch):      # 19
-    from sim.eval import kitti as ev
+    from sim.kitti import evaluate as ev
 
     ref = REPO / "data" / "kitti" / "reference" / "authors-cpp" / "casa"
     (tmp_path / "t").mkdir()

@@ -15,7 +15,7 @@ from sim.cli import main
 from sim.base.errors import ConfigError
 from sim.fit.detection import bvn_cdf
 from sim.fit.profile import fit_profile
-from sim.eval.splits import VAL
+from sim.kitti.splits import VAL
 from sim.io import vendored
 from sim.io.run_folder import write_detections
 from sim.replay import replay_of
@@ -133,7 +133,7 @@ def test_simulate_then_fit_gives_the_profile_back(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["casa", "second"])
 def test_round_trip_on_train_minus_val(name, tmp_path):
-    from sim.eval.splits import TRAIN_MINUS_VAL
+    from sim.kitti.splits import TRAIN_MINUS_VAL
 
     want = read_profile(PROFILES / f"{name}.yaml")
     dets = simulate(without_head_start(name, tmp_path), TRAIN_MINUS_VAL, tmp_path / "sim")

@@ -4,7 +4,7 @@ data/kitti/reference/ab3dmot/<det>/ is what AB3DMOT (xinshuoweng/AB3DMOT, snapsh
 its KITTI configuration, detections with score > 0, online output) wrote on the vendored CasA
 and PointRCNN detections of the val sequences (data/kitti/README.md). `robmot track --tracker
 ab3dmot --preset DET` must write every one of its rows (same frame, camera-frame centre within
-2e-3 m, the same 2D box), no other row, with ids one to one per sequence (sim.eval.rows), and
+2e-3 m, the same 2D box), no other row, with ids one to one per sequence (sim.kitti.rows), and
 so score the reference's HOTA. The pieces are checked against hand-computed values and dense
 matrices; on simulated runs it must give the stress metrics.
 """
@@ -19,7 +19,7 @@ import pytest
 from robmot.types import Detections
 from sim.cli import main
 from sim.base.errors import ConfigError
-from sim.eval.rows import compare_folders
+from sim.kitti.rows import compare_folders
 from sim.trackers import ab3dmot
 from sim.trackers.ab3dmot import affinity, footprint, hull_area, hull_area_exact, make_tracker
 
@@ -62,7 +62,7 @@ def test_ab3dmot_writes_every_row_of_the_reference(tracked, det):
 
 
 def test_ab3dmot_scores_the_reference_hota(tracked):
-    from sim.eval.kitti import evaluate_folder
+    from sim.kitti.evaluate import evaluate_folder
 
     det = "pointrcnn"
     ours = evaluate_folder(tracked[det], split="val", calib=DATA / "calib", by_range=False)

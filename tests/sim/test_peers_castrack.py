@@ -4,7 +4,7 @@ data/kitti/reference/castrack-online/<det>/ is what CasTrack's public code (hail
 3D-Multi-Object-Tracker, snapshot 10b7696, its online config per detector, identity ego poses)
 wrote on the vendored detections of KITTI val (data/kitti/README.md). For every detector,
 castrack must write every one of its rows (same frame, camera-frame centre within 2e-3 m, 2D box
-within half a pixel), no other row, with ids that map one to one per sequence (sim.eval.rows).
+within half a pixel), no other row, with ids that map one to one per sequence (sim.kitti.rows).
 The comparison must also see a difference when there is one, and castrack must run under the
 testbed's simulated scenarios with its stress metrics defined.
 """
@@ -19,7 +19,7 @@ import pytest
 from robmot.types import Detections
 from sim.cli import main
 from sim.base.errors import UserError
-from sim.eval.rows import compare_folders
+from sim.kitti.rows import compare_folders
 from sim.io.kitti import read_sequence
 from sim.trackers import make_tracker
 from sim.trackers.castrack import CONFIGS, CasTrackConfig

@@ -121,7 +121,7 @@ def test_castrack_and_ab3dmot_on_real_kitti_score_as_their_references(done):
             assert ours["summary"][k] == ref["summary"][k], k
         assert ours["summary"] == pytest.approx(ref["summary"], abs=1e-6)
     # the reference's HOTA scored independently here, as `robmot eval` scores a folder
-    from sim.eval.kitti import KittiEvaluation
+    from sim.kitti.evaluate import KittiEvaluation
     from sim.io import vendored
 
     ev = KittiEvaluation(split="val")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.eval.kitti import evaluate_folder
+from sim.kitti.evaluate import evaluate_folder
 from sim.io import vendored
 from sim.io.camera import kitti_image_boxes
 from sim.io.kitti import load_sequence, read_bytes, read_sequence

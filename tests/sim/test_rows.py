@@ -1,4 +1,4 @@
-"""sim.eval.rows: row-by-row comparison of two tracking outputs (frame + centre, ids one to one)."""
+"""sim.kitti.rows: row-by-row comparison of two tracking outputs (frame + centre, ids one to one)."""
 from __future__ import annotations
 
 import gzip
@@ -6,7 +6,7 @@ import gzip
 import numpy as np
 import pytest
 
-from sim.eval.rows import compare_folders, compare_sequence, main, match_rows
+from sim.kitti.rows import compare_folders, compare_sequence, main, match_rows
 from sim.io.kitti import read_sequence
 
 

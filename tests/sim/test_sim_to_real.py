@@ -51,7 +51,7 @@ def test_replays_are_scored_as_real_files_and_reruns_are_identical(tmp_path):
     assert [s.stats for s in ea["sim"]] == [s.stats for s in eb["sim"]]
     assert ea["sim"][0].scores != ea["sim"][1].scores           # seeds differ
     # the real arm is robmot track + robmot eval on the vendored files
-    from sim.eval.kitti import evaluate_folder
+    from sim.kitti.evaluate import evaluate_folder
 
     real = evaluate_folder(tmp_path / "a" / "second" / "real" / "robmot", split="0012,0014",
                            by_range=False)

@@ -103,7 +103,7 @@ def test_tiny_search_is_at_least_as_good_as_its_start_and_its_preset_reproduces_
     assert o.best.value >= o.start.value
     # the preset file's configuration, tracked and scored, gives the best trial's score
     from sim.cli.track import track_folder
-    from sim.eval.kitti import evaluate_folder
+    from sim.kitti.evaluate import evaluate_folder
     from sim.io.preset_file import read_preset_file
 
     pf = read_preset_file(res.preset_file)
