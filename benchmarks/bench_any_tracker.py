@@ -90,7 +90,7 @@ def run(name: str, settings: dict, preset, det_dir, calib_dir, split: str, repea
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_tracker import machine
 
-    from sim.eval.splits import label_sequences, resolve_split
+    from sim.kitti.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.io.kitti import sequence_files, sequence_name
 

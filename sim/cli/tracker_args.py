@@ -16,6 +16,7 @@ import math
 import yaml
 
 from sim.base.errors import ConfigError, UserError
+from sim.trackers.overrides import parse_sets
 
 TRACKER_HELP = ("tracker: a built-in name (robmot, robmot-no-dt, robmot-no-validity, "
                 "robmot-code, robmot-std; the peers castrack and ab3dmot; nearest, oracle, "
@@ -88,3 +89,82 @@ def renamed(exc: ConfigError, args) -> UserError:
         return UserError(f"--tracker-set {exc.field[len('tracker.set.'):]}: expected "
                          f"{exc.expected}")
     return exc
+
+
+# `robmot track`'s choice of tracker (and `robmot bench`'s): RobMOT's configuration from
+# --preset/--config, the variant, the switch flags and --set, or another tracker's settings
+_ROBMOT_FLAGS = (("no_dt", "--no-dt"), ("no_validity", "--no-validity"),
+                 ("association", "--association"), ("validity_score", "--validity-score"),
+                 ("output", "--output"), ("report_box", "--report-box"),
+                 ("report_coasting", "--report-coasting"), ("set", "--set"),
+                 ("preset", "--preset"), ("config", "--config"))
+
+
+def build_tracker(args):
+    """(config, plugin): RobMOT's TrackerConfig for its kind (plugin None), or (None,
+    (name, settings)) for any other tracker (checked: it loads, its settings are its own)."""
+    from sim.trackers import entry
+    from sim.trackers.protocol import check_settings
+
+    name = getattr(args, "tracker", None) or "robmot"
+    check_tracker(name)
+    e = entry(name)
+    if name in ("oracle", "oracle-cv"):
+        raise UserError(f"--tracker {name}: the oracle needs the truth behind every detection, "
+                        "which KITTI detection files do not carry (use it in `robmot run`)")
+    settings = parse_tracker_set(getattr(args, "tracker_set", None))
+    if e.robmot_config:
+        if settings:       # RobMOT's kind: --tracker-set is --set
+            args.set = list(args.set) + [f"{k}={'' if v is None else v}"
+                                         for k, v in settings.items()]
+        return build_config(args), None
+    from sim.trackers.protocol import factory_parameters
+
+    takes = factory_parameters(e.factory)[0]
+    context = {"dt": 0.1}                          # KITTI: 10 Hz
+    if "preset" in takes and getattr(args, "preset", None):   # its own per-detector config
+        context["preset"] = args.preset
+    given = [flag for attr, flag in _ROBMOT_FLAGS if getattr(args, attr, None)
+             and not (attr == "preset" and "preset" in takes)]
+    if given:
+        raise UserError(f"{given[0]}: a RobMOT option; tracker {name!r} takes its own settings "
+                        "with --tracker-set KEY=VALUE")
+    from sim.base.errors import ConfigError
+
+    try:
+        check_settings(name, e.factory, settings, "--tracker-set", prefix="--tracker-set")
+    except ConfigError as exc:
+        raise UserError(f"--tracker-set {exc.field.split('.', 1)[-1]}: expected "
+                        f"{exc.expected}") from None
+    return None, (name, settings, context)
+
+
+def build_config(args):
+    """preset (or preset file) -> variant -> switch flags -> --set, a validated TrackerConfig."""
+    from robmot.config import PRESETS, VARIANTS, preset
+
+    config_file = getattr(args, "config", None)
+    if (args.preset is None) == (config_file is None):
+        raise UserError("give one of --preset NAME or --config FILE.yaml")
+    if args.preset is not None and args.preset not in PRESETS:
+        raise UserError(f"unknown preset {args.preset!r}; known: {', '.join(PRESETS)}")
+    changes = dict(VARIANTS.get(args.tracker, {}))
+    if args.no_dt:
+        changes["use_dt_noise"] = False
+    if args.no_validity:
+        changes["use_validity"] = False
+    if args.report_coasting:
+        changes["report_coasting"] = True
+    for flag, name in (("association", "association"), ("validity_score", "validity_score"),
+                       ("output", "output"), ("report_box", "report_box")):
+        if getattr(args, flag) is not None:
+            changes[name] = getattr(args, flag)
+    changes.update(parse_sets(args.set))
+    try:
+        if config_file is not None:
+            from sim.io.preset_file import read_preset_file
+
+            return read_preset_file(config_file).config.replace(**changes)
+        return preset(args.preset, **changes)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"tracker configuration: {exc}") from None
