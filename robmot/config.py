@@ -213,7 +213,7 @@ VARIANTS: dict[str, dict[str, bool | str]] = {
     # the authors' C++ choices, all at once. Its rows on KITTI also need two input/output
     # choices outside the tracker, which `robmot track --tracker robmot-code` makes: track the
     # bottom face's centre (sim.io.kitti point="bottom") and write its output rule and
-    # projected 2D boxes (sim/cli/track.py, sim/io/camera.py); tests/sim/test_authors_cpp.py
+    # projected 2D boxes (sim/cli/track.py, sim/io/camera.py); tests/sim/kitti/test_authors_cpp.py
     "robmot-code": {"association": "greedy", "validity_score": "code", "output": "retrospective",
                     "report_box": "detection", "bounds": "code"},
 }

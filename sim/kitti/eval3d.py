@@ -3,7 +3,7 @@ on 3D IoU.
 
 **AB3DMOT's evaluation**, written here after its ``scripts/KITTI/evaluate.py`` (github
 xinshuoweng/AB3DMOT, 61f3bd7; the KITTI devkit's CLEAR evaluation with 3D IoU and a recall
-sweep), reproducing its numbers to 0.01 (tests/sim/test_eval3d.py against figures its own code
+sweep), reproducing its numbers to 0.01 (tests/sim/kitti/test_eval3d.py against figures its own code
 printed, tests/sim/data/ab3dmot_eval3d.json):
 
 - **similarity**: the 3D IoU of two KITTI camera boxes (``iou3d``): the rotated bird's-eye

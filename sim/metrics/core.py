@@ -109,7 +109,7 @@ def standard_raw(tb: EvalTables, group: str) -> dict:
 
 def trackeval_raw(tb: EvalTables, group: str) -> dict:
     """standard_raw computed by TrackEval's own classes: the cross-check of the kernels
-    (tests/sim/test_metrics_compiled.py), equal to standard_raw bit for bit."""
+    (tests/sim/metrics/test_metrics_compiled.py), equal to standard_raw bit for bit."""
     return te.to_jsonable(te.combine_raw([te.eval_sequence(_group_data(tb, group))]))
 
 

@@ -13,8 +13,8 @@ and the optimum is the maximum-weight matching on m: IDTP = max Σ m, IDFN = Σ 
 IDFP = Σ n_t − IDTP. Only pairs with m > 0 can add to it, so the matching splits into the
 connected components of the bipartite graph of those pairs, each solved by its own (small)
 assignment: the cost is that of the largest component, not of all ids. The counts are
-integers, so the result equals TrackEval's to the last digit (tests/sim/test_eval_kitti.py,
-tests/sim/test_faults_silent.py).
+integers, so the result equals TrackEval's to the last digit (tests/sim/kitti/test_eval_kitti.py,
+tests/system/test_faults_silent.py).
 """
 from __future__ import annotations
 

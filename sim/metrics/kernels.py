@@ -28,7 +28,7 @@ The kernels' own copy of the solver (robmot/_fast/assignment.py has another) is 
 numba caches a kernel with the code of the functions it calls, and a change to a solver in
 another file would leave this file's cache stale.
 
-tests/sim/test_metrics_compiled.py compares every output with TrackEval itself, exactly.
+tests/sim/metrics/test_metrics_compiled.py compares every output with TrackEval itself, exactly.
 """
 from __future__ import annotations
 

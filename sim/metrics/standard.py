@@ -9,7 +9,7 @@ sim.metrics.identity computes it) from the kernels of sim.metrics.kernels; ``com
 the ``_*_final`` functions are TrackEval's ``combine_sequences`` and ``_compute_final_fields``,
 copied statement for statement (same numpy operations on the same types, so the same bits).
 TrackEval itself (sim.metrics.trackeval_adapter) stays the cross-check:
-tests/sim/test_metrics_compiled.py compares the two on every scenario and on random streams,
+tests/sim/metrics/test_metrics_compiled.py compares the two on every scenario and on random streams,
 json for json. TrackEval's per-frame Python loops over 19 alphas cost about 6× the tracker on
 a 300-frame run; these kernels cost a fraction of it (docs/benchmarks.md).
 

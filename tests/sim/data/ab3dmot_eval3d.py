@@ -1,5 +1,5 @@
 """Make tests/sim/data/ab3dmot_eval3d.json: AB3DMOT's own KITTI 3D MOT evaluation run on the
-vendored outputs, the reference sim.kitti.eval3d is tested against (tests/sim/test_eval3d.py).
+vendored outputs, the reference sim.kitti.eval3d is tested against (tests/sim/kitti/test_eval3d.py).
 
 Test-only tooling: nothing in the product imports AB3DMOT or this file. Needs a copy of AB3DMOT's
 repository (git directory; github xinshuoweng/AB3DMOT) and a Python with numpy, scipy, numba
