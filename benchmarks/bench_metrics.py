@@ -125,7 +125,7 @@ def main(argv=None) -> int:
     for sim in SIMILARITIES:
         s = out[sim]["summary"]
         ratio = med[sim][1] / med["tracker"][1]
-        # a run's metrics use the centre similarity (sim.runner); the rotated IoU's own cost
+        # a run's metrics use the centre similarity (sim.run.runner); the rotated IoU's own cost
         # (numpy, sim.metrics.similarity) comes on top when it is asked for
         verdict = f" — target <= 2x: {'OK' if ratio <= 2.0 else 'OVER'}" if sim == "center" else ""
         print(f"{sim:6s} wall median {med[sim][0]:.3f} s (min {min(wall[sim]):.3f}), "

@@ -139,8 +139,8 @@ def main(argv=None) -> int:
 
 
 def bench_scenario(name: str, repeats: int) -> None:
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
     from sim.viz import log_run
 
     scenario = load_scenario(name)

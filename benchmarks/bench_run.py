@@ -18,8 +18,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sim.runner import run_scenario  # noqa: E402
-from sim.scenario import load_scenario  # noqa: E402
+from sim.run.runner import run_scenario  # noqa: E402
+from sim.run.scenario import load_scenario  # noqa: E402
 
 STAGES = ("truth", "sensor", "tracker", "metrics", "write", "total")
 

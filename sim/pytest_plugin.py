@@ -40,10 +40,10 @@ class Testbed:
 
     def result(self, scenario, tracker="robmot", seed: int = 0, *, overrides=(),
                tracker_set=None, **fields):
-        """The whole sim.runner.RunResult (truth, sensor frames, tracks, metrics)."""
+        """The whole sim.run.runner.RunResult (truth, sensor frames, tracks, metrics)."""
         from sim.regress.suite import tracker_for
-        from sim.runner import run_scenario
-        from sim.scenario import load_scenario
+        from sim.run.runner import run_scenario
+        from sim.run.scenario import load_scenario
 
         sets = [f"seed={int(seed)}", *overrides,
                 *(f"{k.replace('__', '.')}={json.dumps(v)}" for k, v in fields.items())]

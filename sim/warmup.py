@@ -52,8 +52,8 @@ def _jit() -> int:
 
     from robmot import preset, track_sequence
     from sim.metrics.core import compile_kernels as compile_metric_kernels
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     run_scenario(load_scenario("parked_drift", ["duration=1.0"]), use_cache=False)
     compile_metric_kernels()

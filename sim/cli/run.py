@@ -53,8 +53,8 @@ def run(args) -> int:
     from pathlib import Path
 
     from sim.base.errors import UserError
-    from sim.runner import run_scenario, summary_line
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario, summary_line
+    from sim.run.scenario import load_scenario
 
     from sim.cli.tracker_args import renamed, tracker_overrides
     from sim.base.errors import ConfigError

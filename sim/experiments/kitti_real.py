@@ -33,7 +33,7 @@ from sim.io.kitti import read_bytes, sequence_files, sequence_name
 from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti.calibrate import calibrate_folders
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
-from sim.pool import worker_pool
+from sim.base.pool import worker_pool
 
 # name -> (what it is, TrackerConfig overrides on top of the detector's preset, how
 # `robmot track` writes: None = as every variant but robmot-code does, "code" = as the C++)

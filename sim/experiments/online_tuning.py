@@ -45,7 +45,7 @@ from sim.io.files import write_atomic
 from sim.io.outdir import TUNED_REPORT, staged
 from sim.io.preset_file import read_preset_file
 from sim.kitti.track import track_folder
-from sim.pool import worker_pool
+from sim.base.pool import worker_pool
 from sim.tune.driver import TuneRequest, _shown, tune
 from sim.tune.plots import COLOURS, _pyplot, _save, search_figure, tradeoff_figure
 from sim.tune.search import db_path, read_trials, search_seconds

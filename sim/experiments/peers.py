@@ -37,7 +37,7 @@ from sim.experiments.sim_to_real import replay_folder
 from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti.track import build_writing, track_folder
-from sim.pool import worker_pool
+from sim.base.pool import worker_pool
 from sim.report.data import load_results
 from sim.report.occlusion import measure
 from sim.report.paired import compare

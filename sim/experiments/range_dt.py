@@ -30,7 +30,7 @@ from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti.calibrate import calibrate_folders
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
-from sim.pool import worker_pool
+from sim.base.pool import worker_pool
 from sim.report.occlusion import hidden_frames
 from sim.report.stats import mean_ci
 from sim.study.driver import run_study

@@ -53,10 +53,10 @@ from sim.io.files import write_atomic
 from sim.io.outdir import REPORT, SIM_TO_REAL_WORK, adopt_hint, claim_folder, staged
 from sim.io.run_folder import write_detections
 from sim.kitti.track import track_folder, tracker_writing
-from sim.pool import worker_pool
-from sim.replay import replay_of
-from sim.runner import all_occluders, load_scenario_truth, make_sensor
-from sim.scenario import load_scenario
+from sim.base.pool import worker_pool
+from sim.run.replay import replay_of
+from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
+from sim.run.scenario import load_scenario
 from sim.sensor.fitted import read_profile
 from sim.sensor.visibility import sensor_frame_visibility
 from sim.truth.kitti import KittiSource
@@ -150,7 +150,7 @@ def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation) -
 def replay_folder(profile: str, sequences, seed: int, out: Path) -> Path:
     """Replay `sequences` through a profile (the kitti_replay scenario) into KITTI files: the
     detections in `out`, the truth each replay is scored against in `out/labels` (the label
-    files, with a DontCare row over each head-start box the labels cover: sim/replay.py)."""
+    files, with a DontCare row over each head-start box the labels cover: sim/run/replay.py)."""
     if out.exists():
         shutil.rmtree(out)
     (out / "meta").mkdir(parents=True)

@@ -130,7 +130,7 @@ def image_boxes(xyz, lwh, yaw, calib: Calib, image_size=IMAGE_SIZE,
 
 def kitti_image_boxes(xyz, lwh, yaw, calib: Calib, image_size) -> np.ndarray:
     """(K,4) 2D boxes of LiDAR-frame boxes (centres) as KITTI's labels and the 3D detectors'
-    files carry them (a KITTI replay writes these, sim/replay.py): corners through P2, those
+    files carry them (a KITTI replay writes these, sim/run/replay.py): corners through P2, those
     nearer than NEAR_PLANE to the camera plane moved onto it, min / max, not rounded, clipped
     to [0, width - 1] × [0, height - 1]. (`image_boxes` is the authors' C++ rule instead.)"""
     xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)

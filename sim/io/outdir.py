@@ -459,7 +459,7 @@ def replace_in(folder, kind: FolderKind, name: str, flag: str):
     manifest first lists the old and the new file, then the new one only, and the renames run
     with SIGINT and SIGTERM held: at any moment the folder is its writer's."""
     from sim.io.files import _FILE_MODE as FILE_MODE
-    from sim.pool import held_signals
+    from sim.base.pool import held_signals
 
     folder = Path(folder)
     target = check_replace_in(folder, kind, name, flag)
@@ -606,7 +606,7 @@ def staged_files(folder, fs: FileSet, flag: str):
     old and new files, then the renames and removals run with SIGINT and SIGTERM held, then
     the list names the new files only. Ctrl-C at any moment leaves the old set whole or the
     new one whole; an error or a signal in the block removes the subfolder."""
-    from sim.pool import held_signals
+    from sim.base.pool import held_signals
 
     folder = Path(folder)
     check_files(folder, fs, flag)

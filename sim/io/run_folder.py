@@ -9,9 +9,9 @@
     config.yaml               resolved scenario + tracker config, seeds, versions (written last)
 
 KITTI tracking layouts in each frame's ego camera coordinates (sim.io.kitti); a KITTI replay
-(sim.replay) is written as its sequence's files (its tracks: the reported rows in the 18
+(sim.run.replay) is written as its sequence's files (its tracks: the reported rows in the 18
 columns, as `robmot track` writes them). The folder is built as a hidden sibling and renamed
-into place only when complete (sim.io.outdir.staged); sim.runner runs the stages.
+into place only when complete (sim.io.outdir.staged); sim.run.runner runs the stages.
 
 The tracks layout of a simulated run (32 columns; read_tracks reads it back exactly, so
 `robmot run --tracks-from RUN` reproduces the run's metrics.json)::
@@ -52,7 +52,7 @@ SEQUENCE = "0000"     # the sequence name of a simulated run's files
 
 def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict,
               replay=None, provided=None) -> None:
-    """The run folder; a KITTI replay (sim.replay) is written as its sequence's files.
+    """The run folder; a KITTI replay (sim.run.replay) is written as its sequence's files.
     provided: the Tracks fields the tracker filled (None: all); the others' columns are nan."""
     from sim.io.outdir import RUN, staged
 

@@ -172,8 +172,8 @@ class SuiteResult:
 def _run_one(scenario: str, overrides: list[str], tracker,
              tracker_set: dict | None = None) -> tuple[dict, float]:
     """One scenario × seed run -> (summary, seconds). Top level: a pool pickles it."""
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     t0 = time.perf_counter()
     scen = load_scenario(scenario, overrides)
@@ -201,7 +201,7 @@ def _plain_summary(s: dict) -> dict:
 def run_suite(suite: Suite, tracker="robmot", workers: int = 1,
               tracker_set: dict | None = None) -> SuiteResult:
     """Run every case × seed with `tracker` (a tracker name, or, in-process only, a factory
-    accepted by sim.runner.run_scenario) and, for a tracker not of RobMOT's kind, its settings
+    accepted by sim.run.runner.run_scenario) and, for a tracker not of RobMOT's kind, its settings
     `tracker_set` (its factory's keyword arguments)."""
     jobs = [(c.name, s, c.scenario, c.run_overrides(s)) for c in suite.cases for s in c.seeds]
     name = tracker_label(tracker)
@@ -239,7 +239,7 @@ def tracker_for(tracker, scenario):
 
 
 def _pool_map(jobs, tracker: str, workers: int, tracker_set: dict | None = None):
-    from sim.pool import worker_pool
+    from sim.base.pool import worker_pool
 
     # fork: children inherit trackers registered in this process and the loaded numba kernels
     workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))

@@ -34,8 +34,8 @@ def longest_interior_gap(evaluable: np.ndarray) -> int:
 
 def hidden_frames(scenario: str, overrides: dict, seed: int) -> dict[int, int]:
     """{vehicle id: its longest interior hidden episode [frames]} for one setting."""
-    from sim.runner import all_occluders, load_scenario_truth, make_sensor
-    from sim.scenario import load_scenario
+    from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
+    from sim.run.scenario import load_scenario
 
     sets = [f"{k}={_yaml_scalar(v)}" for k, v in overrides.items()] + [f"seed={seed}"]
     s = load_scenario(scenario, sets)

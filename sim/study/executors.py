@@ -24,8 +24,8 @@ from typing import Callable, Iterator
 from sim.base.errors import UserError
 
 # held_signals: re-exported (sim.tune and the tests import it from here)
-from sim.pool import held_signals, kill_workers, process_pool  # noqa: F401
-from sim.runner import load_scenario_truth, run_scenario
+from sim.base.pool import held_signals, kill_workers, process_pool  # noqa: F401
+from sim.run.runner import load_scenario_truth, run_scenario
 from sim.study.lock import release_lock_in_child
 from sim.study.spec import build_scenario
 from sim.study.table import flatten_metrics
@@ -90,7 +90,7 @@ _CTX: Context | None = None
 
 
 def _init_local_worker(ctx: Context) -> None:
-    """After sim.pool's start of every worker (SIGINT ignored, SIGTERM default, dies with the
+    """After sim.base.pool's start of every worker (SIGINT ignored, SIGTERM default, dies with the
     driver)."""
     global _CTX
     _CTX = ctx

@@ -53,7 +53,7 @@ from sim.base.paths import REPO_ROOT
 from sim.base.errors import ConfigError, UserError
 from sim.base.fields import MAX_SEED, Fields
 from sim.io.files import read_yaml_file
-from sim.scenario import apply_override, load_scenario, resolve_path, scenario_from_dict
+from sim.run.scenario import apply_override, load_scenario, resolve_path, scenario_from_dict
 from sim.trackers import TRACKERS, uses_robmot_config
 from sim.trackers import entry as tracker_entry
 

@@ -12,7 +12,7 @@ its KITTI track id, at 10 Hz, frame f at t = 0.1 f. Classes map to the testbed's
 The last three only occlude: the simulated vehicle detector never reports them and they are
 never evaluated (KITTI's Car evaluation ignores them too). DontCare rows are image regions
 without a 3D box: they are not truth boxes here, and a replay's run folder keeps them because its
-truth file is the label file itself (sim.replay).
+truth file is the label file itself (sim.run.replay).
 
 **No ego poses.** KITTI's oxts files are not in this repository, so the ego stays at the
 identity and the world frame is the LiDAR frame of every frame: parked cars move past the
@@ -37,7 +37,7 @@ scores the real detector, whose early boxes are unlabelled too. The real labelle
 marked such a car DontCare before labelling it (about half of CasA's head starts): with the
 head start's `dontcare_share`, a head start is so covered with that probability (its own
 stream, SeedSequence([seed, HEAD_START_STREAM, DONTCARE_STREAM]), one uniform per track), and
-a replay's truth file adds a DontCare row over each of its boxes (sim/replay.py), so those
+a replay's truth file adds a DontCare row over each of its boxes (sim/run/replay.py), so those
 early boxes are not scored either. Without `head_start` the truth is the labels, exactly.
 """
 from __future__ import annotations
@@ -290,7 +290,7 @@ def make_source(settings: dict, *, where: str, seed: int, dt: float,
     labels = _folder(f, "labels", vendored.LABELS, base)
     calib = _folder(f, "calib", vendored.CALIB, base)
     head_start = None
-    if f.has("head_start"):         # the detector profile's section (sim.runner passes it)
+    if f.has("head_start"):         # the detector profile's section (sim.run.runner passes it)
         from sim.sensor.fitted import head_start_from
 
         head_start = head_start_from(f, "head_start")

@@ -20,7 +20,7 @@ file costs SQLAlchemy's second of start-up). Ctrl-C marks the batch in flight FA
 failed trials; a batch killed harder is marked so on the next start) and the next start asks
 that batch again, with the same sampler seed and history: a resumed search asks the trials an
 uninterrupted one would have. Every write to the journal runs with Ctrl-C and SIGTERM held
-until it is done (`sim.pool.held_signals`): an interrupt inside Optuna's journal lock would leave the
+until it is done (`sim.base.pool.held_signals`): an interrupt inside Optuna's journal lock would leave the
 lock file behind (every later write waits out its 30 s grace period) and, in Optuna 5.0's
 `JournalFileOpenLock.release`, turn the KeyboardInterrupt into a FileNotFoundError. The study's user attributes hold the search's settings (space,
 objective, seed, start, data): a start with other settings is refused, one with a larger
@@ -43,7 +43,7 @@ from typing import Callable
 import numpy as np
 
 from sim.base.errors import UserError
-from sim.pool import held_signals
+from sim.base.pool import held_signals
 from sim.tune.space import Space
 
 STUDY_NAME = "robmot-tune"

@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 from sim.base.errors import UserError
-from sim.pool import kill_workers, process_pool
+from sim.base.pool import kill_workers, process_pool
 from sim.study.executors import default_workers, init_ray
 
 EXECUTORS = ("local", "ray")
@@ -46,7 +46,7 @@ _OBJECTIVE = None
 
 
 def _init_local(task, scratch: str) -> None:
-    global _OBJECTIVE                  # after sim.pool's start of every worker
+    global _OBJECTIVE                  # after sim.base.pool's start of every worker
     own = Path(tempfile.mkdtemp(prefix=f"w{os.getpid()}-", dir=scratch))
     tempfile.tempdir = str(own)        # KittiEvaluation's own temporary folders go here too
     _OBJECTIVE = task.make(own)

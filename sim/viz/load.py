@@ -2,7 +2,7 @@
 
 The run folder's files keep what the metrics need (sim.io.run_folder: every live track row with
 its state), not all of the tracker's inner state (P, velocity). So a run is re-simulated from
-its `config.yaml` (resolved scenario, seed, tracker) with `sim.runner.run_scenario`: same
+its `config.yaml` (resolved scenario, seed, tracker) with `sim.run.runner.run_scenario`: same
 scenario and seed give byte-identical outputs, and the truth comes from the truth cache. The
 re-simulated tracks are checked against the folder's tracks file: its reported rows (every row
 but the DontCare ones, which are live tracks not reported that frame).
@@ -21,13 +21,13 @@ _DERIVED_TRACKER = ("config",)
 
 
 def load_run(run_dir, tracker=None, tracker_set=None):
-    """Re-run a run folder's resolved configuration; returns the sim.runner.RunResult.
+    """Re-run a run folder's resolved configuration; returns the sim.run.runner.RunResult.
     `tracker` (and its `tracker_set`): re-track the run's scenario and seed with another
     tracker instead of the run's own (`robmot view --tracker`)."""
     import yaml
 
-    from sim.runner import run_scenario
-    from sim.scenario import scenario_from_dict
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import scenario_from_dict
 
     run_dir = Path(run_dir)
     cfg_path = run_dir / "config.yaml"
@@ -85,7 +85,7 @@ def run_occluders(result) -> list[np.ndarray]:
     occ = getattr(result, "occluders", None)
     if occ is not None:
         return [np.asarray(o) for o in occ]
-    from sim.runner import all_occluders, load_scenario_truth
+    from sim.run.runner import all_occluders, load_scenario_truth
 
     return all_occluders(result.scenario, load_scenario_truth(result.scenario, use_cache=True))
 

@@ -442,7 +442,7 @@ def run_id_of(result) -> str:
 
 
 def log_run(result, path, *, occluders=None, config_text: str | None = None) -> Path:
-    """Record a sim.runner.RunResult (what `robmot run --rerun FILE` calls)."""
+    """Record a sim.run.runner.RunResult (what `robmot run --rerun FILE` calls)."""
     import json
 
     import yaml

@@ -90,7 +90,7 @@ def test_run_replaces_its_own_run_folder_byte_identically(tmp_path):
 # 2. robmot report --publish overwrites only a published report
 # --------------------------------------------------------------------------------------------
 def _study_table(tmp_path) -> Path:
-    from test_report import write_table
+    from study_table import write_table
 
     write_table(tmp_path / "study")
     return tmp_path / "study"
@@ -230,9 +230,9 @@ def _args(**kw):
 
 def test_run_failure_during_the_write_leaves_the_old_run_folder(tmp_path, monkeypatch):
     import sim.io.run_folder as run_folder
-    import sim.runner as runner
+    import sim.run.runner as runner
     from sim.base.errors import UserError
-    from sim.scenario import load_scenario
+    from sim.run.scenario import load_scenario
 
     s = load_scenario("parked_drift", ["duration=1"])
     out = tmp_path / "run"
@@ -670,7 +670,7 @@ def test_error_exit_codes_stay_2_under_cpu_load(tmp_path):
 
 @pytest.mark.slow
 def test_ctrl_c_at_fork_is_never_lost_under_cpu_load(tmp_path):
-    from test_study import CTRL_C_AT_FORK
+    from child_signals import CTRL_C_AT_FORK
 
     with cpu_load(2):
         for i in range(4):

@@ -103,7 +103,7 @@ def test_run_refuses_a_link_in_place_of_its_own_file(tmp_path, capsys):
 @pytest.mark.parametrize("name", ["README.md", "fig_dir.png"])
 @pytest.mark.parametrize("marker", ["listed", "old"])
 def test_publish_refuses_a_folder_named_like_its_own_file(tmp_path, capsys, name, marker):
-    from test_report import write_table
+    from study_table import write_table
 
     study = tmp_path / "study"
     write_table(study)
@@ -307,7 +307,7 @@ def _two_tables(tmp_path) -> tuple[Path, Path]:
     """A study folder whose report is written, and the results table of another study."""
     import pyarrow.compute as pc
     import pyarrow.parquet as pq
-    from test_report import write_table
+    from study_table import write_table
 
     study = tmp_path / "study"
     write_table(study)

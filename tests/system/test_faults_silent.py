@@ -114,7 +114,7 @@ def test_an_empty_txt_gz_is_an_error_not_an_empty_sequence(tmp_path, capsys):   
 
 
 # --------------------------------------------------------------------------------------------
-# 21. pool workers die with a SIGKILLed driver: one helper (sim.pool) for every pool
+# 21. pool workers die with a SIGKILLed driver: one helper (sim.base.pool) for every pool
 # --------------------------------------------------------------------------------------------
 def _children(pid: int) -> list[int]:
     out = []
@@ -189,7 +189,7 @@ def test_sigkill_to_the_regress_driver_ends_its_workers(tmp_path):              
 
 def test_sigkill_to_a_worker_pool_driver_ends_its_workers(tmp_path):                 # 21
     # what reproduce, sim-to-real, range_dt and tune-online run their jobs on
-    code = ("import time\nfrom sim.pool import worker_pool\n"
+    code = ("import time\nfrom sim.base.pool import worker_pool\n"
             "with worker_pool(2) as pool:\n"
             "    list(pool.map(time.sleep, [60] * 4))\n")
     _sigkill_driver_and_check_workers([sys.executable, "-c", code], tmp_path)
@@ -198,7 +198,7 @@ def test_sigkill_to_a_worker_pool_driver_ends_its_workers(tmp_path):            
 def test_an_exception_in_the_driver_kills_the_pool_at_once():                       # 21
     import time
 
-    from sim.pool import worker_pool
+    from sim.base.pool import worker_pool
 
     t0 = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
@@ -469,7 +469,7 @@ def test_a_profile_with_a_ghost_storm_past_the_bound_is_refused(tmp_path, capsys
 
 
 def test_rates_inside_the_bounds_still_run(tmp_path):                                     # 20
-    from sim.scenario import load_scenario
+    from sim.run.scenario import load_scenario
 
     s = load_scenario("ghost_storm", overrides=["noise.clutter_rate=5000", "duration=2"])
     assert s.noise.clutter_rate == 5000

@@ -18,9 +18,9 @@ from sim.fit.profile import fit_profile
 from sim.kitti.splits import VAL
 from sim.io import vendored
 from sim.io.run_folder import write_detections
-from sim.replay import replay_of
-from sim.runner import all_occluders, load_scenario_truth, make_sensor
-from sim.scenario import load_scenario
+from sim.run.replay import replay_of
+from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
+from sim.run.scenario import load_scenario
 from sim.sensor.detector import Latents
 from sim.sensor.fitted import Persistence, dump_profile, profile_from_dict, read_profile
 from sim.sensor.profiles import quantile

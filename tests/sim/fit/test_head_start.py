@@ -148,8 +148,8 @@ def test_without_head_start_the_replay_is_as_before(tmp_path):
         d["head_start"]["share"] = [0.0] * len(d["head_start"]["share"])
     assert _replay_digest(_profile(tmp_path, "never", never), tmp_path) == digest
     # and its truth is the labels, with no head_start in the resolved settings
-    from sim.runner import load_scenario_truth
-    from sim.scenario import load_scenario
+    from sim.run.runner import load_scenario_truth
+    from sim.run.scenario import load_scenario
 
     sc = load_scenario("kitti_replay", ["source.sequence=0012", f"noise.profile={plain}"])
     truth = load_scenario_truth(sc, use_cache=False)
@@ -161,8 +161,8 @@ def test_without_head_start_the_replay_is_as_before(tmp_path):
 
 
 def test_a_head_start_extends_truth_backwards_but_not_the_truth_file(tmp_path):
-    from sim.runner import load_scenario_truth
-    from sim.scenario import load_scenario
+    from sim.run.runner import load_scenario_truth
+    from sim.run.scenario import load_scenario
 
     prof = _profile(tmp_path, "always5", _always(5))
     sc = load_scenario("kitti_replay", [f"source.sequence={SEQ}", f"noise.profile={prof}"])
@@ -264,8 +264,8 @@ def test_a_head_start_the_labels_cover_is_written_as_dontcare(tmp_path):
     assert len(got) - len(lab) == extra.size - n_dc        # only DontCare rows were added
     assert np.all(np.diff(got.frame) >= 0)                  # merged by frame
     # each added row is the projected box of a head-start car in a frame before its label
-    from sim.runner import load_scenario_truth
-    from sim.scenario import load_scenario
+    from sim.run.runner import load_scenario_truth
+    from sim.run.scenario import load_scenario
     from sim.truth.kitti import KittiSource
 
     sc = load_scenario("kitti_replay", [f"source.sequence={SEQ}", f"noise.profile={covered}"])
@@ -315,8 +315,8 @@ def test_the_testbed_metrics_of_a_replay_score_the_labels_only(tmp_path):
     """A head start's boxes are truth the sensor sees but no labels: the run's own (BEV)
     metrics treat them as DontCare, as the truth file and robmot eval do."""
     from sim.io.kitti import read_sequence
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     prof = _profile(tmp_path, "always5", _always(5))
     r = run_scenario(load_scenario("kitti_replay", [f"source.sequence={SEQ}",

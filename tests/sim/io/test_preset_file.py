@@ -10,7 +10,7 @@ from robmot.config import preset
 from sim.cli import main
 from sim.base.errors import ConfigError
 from sim.io.preset_file import read_preset_file, write_preset_file
-from sim.scenario import load_scenario
+from sim.run.scenario import load_scenario
 
 REPO = Path(__file__).parents[3]
 SCENARIO = """\

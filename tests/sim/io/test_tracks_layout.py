@@ -14,8 +14,8 @@ import pytest
 
 from sim.cli import main
 from sim.base.errors import UserError
-from sim.runner import run_scenario
-from sim.scenario import load_scenario
+from sim.run.runner import run_scenario
+from sim.run.scenario import load_scenario
 
 TRACKERS = ("robmot", "robmot-no-dt", "robmot-no-validity", "robmot-code", "robmot-std",
             "nearest", "oracle", "oracle-cv", "castrack")

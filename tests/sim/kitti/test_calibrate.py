@@ -120,8 +120,8 @@ def test_recovers_the_simulated_detectors_dt_from_a_run_folder(tmp_path):
     frame), and of the size of the real CasA's D_t that the preset holds."""
     from robmot import preset
     from sim.base.frames import KIND_CODE, ORIGIN_TRUE
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     out = tmp_path / "run"
     r = run_scenario(load_scenario("parked_drift", ["noise.clutter_rate=0",

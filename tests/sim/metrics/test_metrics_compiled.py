@@ -205,8 +205,8 @@ def test_empty_sequences_keep_trackevals_types():
 
 # ----------------------------------------------------------------------------- scenarios
 def _scenario_tables(name, overrides, similarity):
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     r = run_scenario(load_scenario(name, overrides), use_cache=False)
     return build_tables(r.truth, r.sensor, r.tracks, similarity)
@@ -218,7 +218,7 @@ def test_compiled_metrics_equal_trackeval_on_scenarios(name):
 
 
 def _every_scenario():
-    from sim.scenario import REPO_ROOT
+    from sim.run.scenario import REPO_ROOT
 
     return sorted(p.stem for p in (REPO_ROOT / "scenarios").glob("*.yaml"))
 

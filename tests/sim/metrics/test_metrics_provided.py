@@ -12,8 +12,8 @@ import pytest
 
 from sim.metrics import RANGE_BINS, combine, evaluate
 from sim.metrics.needs import NEEDS, TRACK_FIELDS, needs, unavailable
-from sim.runner import run_scenario, summary_line
-from sim.scenario import load_scenario
+from sim.run.runner import run_scenario, summary_line
+from sim.run.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,8 @@ from sim.kitti.evaluate import evaluate_folder
 from sim.io import vendored
 from sim.io.camera import kitti_image_boxes
 from sim.io.kitti import load_sequence, read_bytes, read_sequence
-from sim.runner import run_scenario
-from sim.scenario import load_scenario
+from sim.run.runner import run_scenario
+from sim.run.scenario import load_scenario
 
 SEQ = "0012"     # 78 frames
 

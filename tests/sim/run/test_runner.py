@@ -12,8 +12,8 @@ import yaml
 from sim.cli import main
 from sim.base.errors import UserError
 from sim.io.kitti import read_sequence
-from sim.runner import oracle_config, run_scenario
-from sim.scenario import load_scenario
+from sim.run.runner import oracle_config, run_scenario
+from sim.run.scenario import load_scenario
 
 NAMED = ("parked_drift", "prolonged_occlusion", "distant_objects", "ghost_storm", "dense_traffic")
 FILES = (".robmot-run", "truth/0000.txt", "detections/0000.txt", "detections_meta/0000.txt",

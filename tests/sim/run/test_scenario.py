@@ -9,7 +9,7 @@ import yaml
 from robmot.config import TrackerConfig, preset
 from sim.cli import main
 from sim.base.errors import ConfigError
-from sim.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
+from sim.run.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
 
 ROOT = Path(__file__).parents[3]
 NAMED = ("parked_drift", "prolonged_occlusion", "distant_objects", "ghost_storm", "dense_traffic")

@@ -21,6 +21,7 @@ from sim.base.errors import ConfigError, UserError
 from sim.study import column_groups, load_study, read_table, run_study, study_from_dict
 from sim.study.spec import build_scenario, run_id
 from sim.study.table import build_table, flatten_metrics
+from child_signals import CTRL_C_AT_FORK  # tests/support: shared with tests/system
 
 REPO = Path(__file__).parents[3]
 SMOKE = REPO / "scenarios" / "studies" / "smoke.yaml"
@@ -243,26 +244,6 @@ def test_failed_runs_are_reported_and_retried(tmp_path):
     assert read_table(tmp_path / "out")["tracker"].to_pylist() == ["robmot"]
 
 
-# Ctrl-C at the worst moment, forced instead of hoped for: the first time the driver forks
-# a pool worker (after the first run, which runs in the driver), a SIGINT lands inside
-# fork's at-fork handlers, where Python used to swallow it ("Exception ignored in
-# _releaseLock") and the study ran to its end with exit 0.
-CTRL_C_AT_FORK = """
-import os, signal, sys
-# as at a terminal: a shell starts background jobs (`make test &`) with SIGINT ignored, which
-# the child would inherit, and Python leaves an inherited SIG_IGN in place
-signal.signal(signal.SIGINT, signal.default_int_handler)
-fired = []
-def ctrl_c():
-    if not fired:
-        fired.append(1)
-        os.kill(os.getpid(), signal.SIGINT)
-os.register_at_fork(after_in_parent=ctrl_c)
-from sim.cli import main
-sys.exit(main())
-"""
-
-
 def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path):
     path = write_study(tmp_path / "s.yaml", dict(TINY, seeds={"count": 30},
                                                  set={"duration": 5.0}))
@@ -310,7 +291,7 @@ def test_results_table_columns_and_dtypes(tmp_path):
     assert "MOTA@30-50" in groups["metrics"] and "HOTA" in groups["metrics"]
     assert names.index("MOTA@0-30") + 1 == names.index("MOTA@30-50")      # metric by metric
     # the values are the runs' metrics.json values, nulls kept
-    from sim.runner import run_scenario
+    from sim.run.runner import run_scenario
 
     r = study.runs[3]
     m = run_scenario(build_scenario(study.scenario_files[r.scenario_key], r),

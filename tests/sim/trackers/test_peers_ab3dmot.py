@@ -225,8 +225,8 @@ def test_the_world_adapter_does_not_depend_on_the_ego_pose():
 
 
 def test_a_simulated_run_gives_the_stress_metrics():
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     s = load_scenario("prolonged_occlusion", ["seed=0", "duration=8"])
     m = run_scenario(s, tracker="ab3dmot").metrics["summary"]

@@ -160,8 +160,8 @@ def test_greedy_in_detection_order_weighted_by_its_confidence():
 
 
 def test_prolonged_occlusion_runs_with_its_stress_metrics():
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     s = load_scenario("prolonged_occlusion", ["seed=0", "duration=14"])
     m = run_scenario(s, tracker="castrack").metrics["summary"]

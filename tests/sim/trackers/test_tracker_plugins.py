@@ -2,8 +2,8 @@
 import pytest
 
 from sim.cli import main
-from sim.runner import run_scenario
-from sim.scenario import load_scenario
+from sim.run.runner import run_scenario
+from sim.run.scenario import load_scenario
 from sim.study import study_from_dict
 from sim.trackers import TRACKERS, is_known
 

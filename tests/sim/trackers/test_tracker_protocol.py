@@ -11,8 +11,8 @@ from sim.base.paths import REPO_ROOT
 from sim.cli import main
 from sim.base.errors import UserError
 from sim.pytest_plugin import testbed  # noqa: F401 (the fixture)
-from sim.runner import run_scenario
-from sim.scenario import load_scenario
+from sim.run.runner import run_scenario
+from sim.run.scenario import load_scenario
 
 DOC = REPO_ROOT / "docs" / "trackers.md"
 SPEC = "mytrack.cvkf:make_tracker"

@@ -11,7 +11,7 @@ from sim.base.errors import ConfigError
 from sim.base.frames import KIND_CODE, N_VEHICLE_KINDS
 from sim.io import vendored
 from sim.io.kitti import load_sequence, read_calib
-from sim.scenario import load_scenario, scenario_from_dict
+from sim.run.scenario import load_scenario, scenario_from_dict
 from sim.truth.kitti import make_source
 
 
