@@ -88,7 +88,7 @@ def run(args) -> int:
         print(f"wrote {folder / '0000.txt'}: {args.frames or 5000} frames of the dense load")
         return 0
     if args.config is not None:
-        from sim.io.preset_file import read_preset_file
+        from sim.trackers.preset_file import read_preset_file
 
         read_preset_file(args.config)          # a bad file is one line before any timing
     _module().run_bench(args.quick, args.casa, args.frames, args.repeats, args.baseline_frames,

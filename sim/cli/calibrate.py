@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
-from sim.kitti.calibrate import (  # noqa: F401  (the library; re-exported for older imports)
+from sim.fit.calibrate import (  # noqa: F401  (the library; re-exported for older imports)
     NoiseEstimate,
     match_frame,
     matched_pairs,

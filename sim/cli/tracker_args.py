@@ -162,7 +162,7 @@ def build_config(args):
     changes.update(parse_sets(args.set))
     try:
         if config_file is not None:
-            from sim.io.preset_file import read_preset_file
+            from sim.trackers.preset_file import read_preset_file
 
             return read_preset_file(config_file).config.replace(**changes)
         return preset(args.preset, **changes)

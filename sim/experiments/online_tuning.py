@@ -43,7 +43,7 @@ from sim.experiments.kitti_val import val_sequences
 from sim.io import vendored
 from sim.io.files import write_atomic
 from sim.io.outdir import TUNED_REPORT, staged
-from sim.io.preset_file import read_preset_file
+from sim.trackers.preset_file import read_preset_file
 from sim.kitti.track import track_folder
 from sim.base.pool import worker_pool
 from sim.tune.driver import TuneRequest, _shown, tune

@@ -28,7 +28,7 @@ from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct
 from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
-from sim.kitti.calibrate import calibrate_folders
+from sim.fit.calibrate import calibrate_folders
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
 from sim.base.pool import worker_pool
 from sim.report.occlusion import hidden_frames

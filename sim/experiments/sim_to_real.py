@@ -51,7 +51,7 @@ from sim.base.frames import N_VEHICLE_KINDS
 from sim.io import vendored
 from sim.io.files import write_atomic
 from sim.io.outdir import REPORT, SIM_TO_REAL_WORK, adopt_hint, claim_folder, staged
-from sim.io.run_folder import write_detections
+from sim.run.folder import write_detections
 from sim.kitti.track import track_folder, tracker_writing
 from sim.base.pool import worker_pool
 from sim.run.replay import replay_of

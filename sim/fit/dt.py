@@ -1,7 +1,7 @@
 """The detector's noise D_t from matched pairs (sim.fit.match): the paper's mean and population
 variance per LiDAR axis (estimate, NoiseEstimate), per range bin with the fitted
 sigma^2(r) = a + b r^2 (estimate_by_range, RangeNoise; fit_variance, which the profile fit's
-localisation uses too). `robmot calibrate` (sim.kitti.calibrate over whole folders) prints them
+localisation uses too). `robmot calibrate` (sim.fit.calibrate over whole folders) prints them
 as preset fragments.
 """
 from __future__ import annotations

@@ -8,7 +8,7 @@ Per frame: truth (from the truth cache) → SensorModel.observe → tracker.step
 ego_pose); then tracker.finalize(history) and sim.metrics.evaluate. One root seed,
 `np.random.SeedSequence(scenario.seed).spawn(3)`: [truth source, sensor + noise, tracker].
 
-Run folder: its files and their writers are sim.io.run_folder (KITTI tracking layouts in
+Run folder: its files and their writers are sim.run.folder (KITTI tracking layouts in
 each frame's ego camera coordinates). The folder is built as a hidden sibling `.DIR.tmp-<pid>-<random>` and renamed into place only
 when complete, so an error leaves nothing half-written; an existing --out is replaced only
 when it is a run folder (its `.robmot-run` marker and nothing but a run's files:
@@ -28,7 +28,7 @@ from robmot.types import Tracks
 from sim.base.errors import UserError
 from sim.base.frames import SensorFrame, TruthFrame
 from sim.io.files import plain as _plain
-from sim.io.run_folder import SEQUENCE, write_run, write_tracks
+from sim.run.folder import SEQUENCE, write_run, write_tracks
 from sim.run.replay import replay_of
 from sim.run.scenario import Scenario
 from sim.run.sources import N_STREAMS, seed_streams, source_settings, truth_seed  # noqa: F401
@@ -309,8 +309,8 @@ def external_tracks_file(tracks_from) -> Path:
 def read_external(tracks_from, truth, n_detections=None) -> tuple[list[Tracks], frozenset, dict]:
     """(world-frame Tracks per frame, the Tracks fields the file provided, {missing field:
     why}) of `--tracks-from`: a run folder's tracks (the state layout, read exactly) or a plain
-    KITTI tracking file (sim.io.run_folder.read_tracks)."""
-    from sim.io.run_folder import read_tracks
+    KITTI tracking file (sim.run.folder.read_tracks)."""
+    from sim.run.folder import read_tracks
 
     got = read_tracks(external_tracks_file(tracks_from), np.stack([f.ego_pose for f in truth]),
                       n_detections)

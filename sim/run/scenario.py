@@ -37,7 +37,7 @@ from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re
 from sim.base.errors import ConfigError, UserError
 from sim.base.fields import MAX_SEED, Fields, _type_name
 from sim.io.files import plain, read_yaml_file, safe_load
-from sim.io.preset_file import read_preset_file, resolve_config_path
+from sim.trackers.preset_file import read_preset_file, resolve_config_path
 from sim.trackers import check_settings, entry, uses_robmot_config
 from sim.trackers.overrides import tracker_config
 from sim.truth.base import OWN_LENGTH, SOURCES, get_source_factory

@@ -191,7 +191,7 @@ def _base(req: TuneRequest):
         return None, None, {}
     try:
         if req.config_file is not None:
-            from sim.io.preset_file import read_preset_file
+            from sim.trackers.preset_file import read_preset_file
 
             pf = read_preset_file(req.config_file)
             return pf.config.replace(**req.sets), pf.preset, dict(pf.set)
@@ -256,7 +256,7 @@ def _simulated(req: TuneRequest, base, preset_name: str):
 
 
 def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, data) -> Path:
-    from sim.io.preset_file import write_preset_file
+    from sim.trackers.preset_file import write_preset_file
 
     best = outcome.best
     changes = {**file_set, **req.sets, **best.values}

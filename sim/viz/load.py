@@ -1,6 +1,6 @@
 """A finished run folder back as frames, for `robmot view`.
 
-The run folder's files keep what the metrics need (sim.io.run_folder: every live track row with
+The run folder's files keep what the metrics need (sim.run.folder: every live track row with
 its state), not all of the tracker's inner state (P, velocity). So a run is re-simulated from
 its `config.yaml` (resolved scenario, seed, tracker) with `sim.run.runner.run_scenario`: same
 scenario and seed give byte-identical outputs, and the truth comes from the truth cache. The

@@ -229,7 +229,7 @@ def _args(**kw):
 
 
 def test_run_failure_during_the_write_leaves_the_old_run_folder(tmp_path, monkeypatch):
-    import sim.io.run_folder as run_folder
+    import sim.run.folder as run_folder
     import sim.run.runner as runner
     from sim.base.errors import UserError
     from sim.run.scenario import load_scenario
@@ -581,7 +581,7 @@ def test_a_second_study_into_the_same_folder_is_refused(tmp_path, own_cache, cap
 
 SIGTERM_IN_WRITE = """
 import os, signal, sys
-import sim.io.run_folder as run_folder
+import sim.run.folder as run_folder
 real = run_folder.write_tracks
 def write_tracks(*a, **kw):
     real(*a, **kw)

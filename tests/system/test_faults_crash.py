@@ -485,7 +485,7 @@ def test_a_profile_with_a_million_clutter_boxes_a_frame_is_refused_on_load(tmp_p
 # 28. preset files: 1e-3 is a number; a number past ±1e6 names the bound
 # --------------------------------------------------------------------------------------------
 def test_a_preset_file_value_written_1e_minus_3_is_the_number(tmp_path):
-    from sim.io.preset_file import read_preset_file
+    from sim.trackers.preset_file import read_preset_file
 
     f = tmp_path / "p.yaml"
     f.write_text("preset: casa\nset:\n  dt_var_x: 1e-3\n  dt_var_y: 2E-2\n")
@@ -501,7 +501,7 @@ def test_a_preset_file_value_written_1e_minus_3_is_the_number(tmp_path):
     ("use_dt_noise: 1e-3", "expected true or false"),
 ])
 def test_preset_file_number_errors_name_the_reason(tmp_path, line, expected):
-    from sim.io.preset_file import read_preset_file
+    from sim.trackers.preset_file import read_preset_file
 
     f = tmp_path / "p.yaml"
     f.write_text(f"preset: casa\nset:\n  {line}\n")

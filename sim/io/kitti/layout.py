@@ -12,7 +12,7 @@ _BOX_COLS = ["truncated", "occluded", "alpha", "x1", "y1", "x2", "y2", "h", "w",
 _FLOAT_COLS = _BOX_COLS + ["score"]
 _INT_RE = re.compile(r"^[+-]?\d+$")
 
-# The run folder's tracks layout (sim.io.run_folder): KITTI tracking's 18 columns, then these,
+# The run folder's tracks layout (sim.run.folder): KITTI tracking's 18 columns, then these,
 # 1-based columns 19-32; a number or `nan` each (a whole column of `nan`: the tracker did not
 # provide that field). Only files with exactly 18 + len(STATE_COLS) columns are read so.
 STATE_COLS = ("reported", "confirmed", "matched", "det_index", "pred_x", "pred_y", "pred_z",

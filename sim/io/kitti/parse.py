@@ -21,7 +21,7 @@ class KittiSequence:
     truncated, occluded, alpha (K,); bbox2d (K,4) x1 y1 x2 y2 [px]; hwl (K,3) [m];
     xyz_cam (K,3) bottom centre [m]; rotation_y (K,) [rad]; score (K,) (nan when absent).
     layout: "tracking" | "detection"; has_score: whether the file had a score column.
-    state: a run folder's tracks file (sim.io.run_folder): {column: (K,) float64} of its
+    state: a run folder's tracks file (sim.run.folder): {column: (K,) float64} of its
     columns after the 18 (layout.STATE_COLS; `nan` where the file has nan); else None.
     """
 

@@ -17,7 +17,7 @@ def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None,
     """Write boxes in the KITTI tracking layout (17 columns, 18 with score), atomically.
 
     extra: (K,) columns written after the score (a run folder's state columns,
-    sim.io.run_folder): an integer array as integers, a float array exactly (the shortest
+    sim.run.folder): an integer array as integers, a float array exactly (the shortest
     decimal that reads back as the same float64; `nan` allowed, meaning "not provided").
 
     xyz (K,3) box centres (or the box `point`, see cam_to_lidar) and yaw (K,) in the LiDAR

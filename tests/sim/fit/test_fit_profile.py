@@ -17,7 +17,7 @@ from sim.fit.detection import bvn_cdf
 from sim.fit.profile import fit_profile
 from sim.kitti.splits import VAL
 from sim.io import vendored
-from sim.io.run_folder import write_detections
+from sim.run.folder import write_detections
 from sim.run.replay import replay_of
 from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
 from sim.run.scenario import load_scenario

@@ -9,7 +9,7 @@ import pytest
 from robmot.config import preset
 from sim.cli import main
 from sim.base.errors import ConfigError
-from sim.io.preset_file import read_preset_file, write_preset_file
+from sim.trackers.preset_file import read_preset_file, write_preset_file
 from sim.run.scenario import load_scenario
 
 REPO = Path(__file__).parents[3]

@@ -1,4 +1,4 @@
-"""The run folder's tracks layout (sim.io.run_folder): every live track row with the tracker's
+"""The run folder's tracks layout (sim.run.folder): every live track row with the tracker's
 state after KITTI's 18 columns. Re-scoring a run's own tracks with --tracks-from reproduces its
 metrics.json exactly for every shipped tracker; a KITTI consumer (TrackEval's Kitti2DBox) sees
 exactly the reported rows of before; a plain 18-column file gets exact values for what it

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from robmot.config import PRESETS, preset
-from sim.io.preset_file import read_preset_file
+from sim.trackers.preset_file import read_preset_file
 
 REPO = Path(__file__).parents[3]
 DETECTORS = ("casa", "pointrcnn", "pvrcnn", "second")

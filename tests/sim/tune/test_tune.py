@@ -104,7 +104,7 @@ def test_tiny_search_is_at_least_as_good_as_its_start_and_its_preset_reproduces_
     # the preset file's configuration, tracked and scored, gives the best trial's score
     from sim.cli.track import track_folder
     from sim.kitti.evaluate import evaluate_folder
-    from sim.io.preset_file import read_preset_file
+    from sim.trackers.preset_file import read_preset_file
 
     pf = read_preset_file(res.preset_file)
     assert pf.preset == "second" and pf.set["output"] == "online"
@@ -209,7 +209,7 @@ def test_a_simulated_search_from_a_study_file(tmp_path):
     o = res.outcome
     assert res.data["kind"] == "simulated" and res.data["profile"] == "second"
     assert o.best.value >= o.start.value and "ghost_frames_reported" in o.best.record
-    from sim.io.preset_file import read_preset_file
+    from sim.trackers.preset_file import read_preset_file
 
     cfg = read_preset_file(res.preset_file).config
     assert cfg.alpha_legit == o.best.values["alpha_legit"] and cfg.output == "online"

@@ -1,4 +1,5 @@
-"""Sim-to-real's older home (the report half): sim/experiments/sim_to_real.py writes the report
+"""What sim.report.sim_to_real names (an alias of this module: sim/_moved.py), sim-to-real's
+older home of the report half: sim/experiments/sim_to_real.py writes the report
 (write_report(results, out_dir, command, visibility=...)); its names are re-exported here,
 write_report with its older argument order."""
 from __future__ import annotations
