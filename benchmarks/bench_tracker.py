@@ -238,7 +238,7 @@ def run_bench(quick=False, casa=None, frames=None, repeats=None, baseline_frames
     from robmot.config import preset
 
     if config_file is not None:
-        from sim.io.preset_file import read_preset_file
+        from sim.trackers.preset_file import read_preset_file
 
         config = read_preset_file(config_file).config
         tracker_args = ["--config", str(Path(config_file).resolve())]
