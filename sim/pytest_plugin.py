@@ -17,7 +17,8 @@
 `tracker` is a tracker name ("robmot", "robmot-no-dt", ..., "package.module:factory", or one
 you registered with sim.trackers.register_tracker), a class or factory called with its
 settings as keyword arguments, `tracker_set={...}` (a new tracker per run; the tracker
-protocol: docs/trackers.md), or a tracker object with step (one run). Keyword overrides are the scenario's fields, `__` for a dot:
+protocol: docs/trackers.md), or a tracker object with step (one run). Keyword overrides are
+the scenario's fields, `__` for a dot:
 `noise__ghost_birth_rate=0.5` is `--set noise.ghost_birth_rate=0.5`; `overrides=[...]` takes
 `key=value` strings as `robmot run --set` does. Same scenario + seed ⇒ the same numbers.
 """

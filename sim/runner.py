@@ -9,7 +9,8 @@ ego_pose); then tracker.finalize(history) and sim.metrics.evaluate. One root see
 `np.random.SeedSequence(scenario.seed).spawn(3)`: [truth source, sensor + noise, tracker].
 
 Run folder: its files and their writers are sim.io.run_folder (KITTI tracking layouts in
-each frame's ego camera coordinates). The folder is built as a hidden sibling `.DIR.tmp-<pid>-<random>` and renamed into place only
+each frame's ego camera coordinates). The folder is built as a hidden sibling
+`.DIR.tmp-<pid>-<random>` and renamed into place only
 when complete, so an error leaves nothing half-written; an existing --out is replaced only
 when it is a run folder (its `.robmot-run` marker and nothing but a run's files:
 sim.io.outdir). Same scenario + seed ⇒ byte-identical files.
@@ -327,7 +328,11 @@ def summary_line(result: RunResult) -> str:
     s = result.metrics.get("summary") or {}
     n_det = sum(len(f.detections) for f in result.sensor)
     n_false = sum(int(np.count_nonzero(f.truth_id < 0)) for f in result.sensor)
-    n_trk = len(np.unique(np.concatenate([t.ids[t.reported] for t in result.tracks]))) if result.tracks else 0
+    n_trk = (
+        len(np.unique(np.concatenate([t.ids[t.reported] for t in result.tracks])))
+        if result.tracks
+        else 0
+    )
 
     gone = result.metrics.get("unavailable") or {}
 

@@ -33,9 +33,9 @@ import numpy as np
 import yaml
 
 from robmot.config import PRESETS
-from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re-exported)
 from sim.base.errors import ConfigError, UserError
 from sim.base.fields import MAX_SEED, Fields, _type_name
+from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re-exported)
 from sim.io.files import plain, read_yaml_file, safe_load
 from sim.io.preset_file import read_preset_file, resolve_config_path
 from sim.trackers import check_settings, entry, uses_robmot_config
@@ -67,7 +67,8 @@ class Occluder:
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """A validated scenario. `raw` is the file's mapping after overrides (what to_dict resolves)."""
+    """A validated scenario. `raw` is the file's mapping after overrides (what to_dict
+    resolves)."""
 
     name: str
     description: str
@@ -87,7 +88,7 @@ class Scenario:
     tracker_config: Any        # robmot.TrackerConfig = preset(preset).replace(**set)
     raw: dict = field(repr=False, default_factory=dict)
 
-    def with_overrides(self, overrides) -> "Scenario":
+    def with_overrides(self, overrides) -> Scenario:
         """The same file with more `key=value` overrides applied (e.g. in a sweep)."""
         return scenario_from_dict(self.raw, where=self.where, overrides=overrides)
 

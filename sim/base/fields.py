@@ -67,7 +67,9 @@ class Fields:
     def raw(self, key: str, default=REQUIRED):
         if key not in self.d or self.d[key] is None:
             if default is REQUIRED:
-                raise ConfigError(self.where, self.name(key), "a value (required field is missing)")
+                raise ConfigError(
+                    self.where, self.name(key), "a value (required field is missing)"
+                )
             return default
         return self.d[key]
 
@@ -76,7 +78,11 @@ class Fields:
         if v is None:
             return None
         what = "an integer" if integer else "a number"
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, (int, float))
+            or (integer and not isinstance(v, int))
+        ):
             raise self.error(key, what, v)
         if not math.isfinite(v):
             raise self.error(key, f"a finite {what[2:] if integer else 'number'}", v)
@@ -118,7 +124,7 @@ class Fields:
             raise self.error(key, "a list", _type_name(v))
         return v
 
-    def sub(self, key, known, default=REQUIRED) -> "Fields":
+    def sub(self, key, known, default=REQUIRED) -> Fields:
         return Fields(self.raw(key, default), self.where, self.name(key), known)
 
     def vector(self, key, n: int, default=REQUIRED, *, positive=False) -> np.ndarray | None:
@@ -138,10 +144,17 @@ class Fields:
         if v is None:
             return None
         expected = f"a list of at least {min_len} [x, y] points (metres)"
-        if (not isinstance(v, list) or len(v) < min_len
-                or not all(isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_num(x) for x in p)
-                           for p in v)):
-            raise self.error(key, expected, v if not isinstance(v, list) or len(v) < 6 else f"{len(v)} items")
+        if (
+            not isinstance(v, list)
+            or len(v) < min_len
+            or not all(
+                isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_num(x) for x in p)
+                for p in v
+            )
+        ):
+            raise self.error(
+                key, expected, v if not isinstance(v, list) or len(v) < 6 else f"{len(v)} items"
+            )
         return np.asarray(v, dtype=np.float64)
 
     def range2(self, key, default=REQUIRED, *, lo=None, hi=None) -> tuple[float, float]:
@@ -210,7 +223,7 @@ def coerce(value, hint, field: str, where: str):
         n = len(args)
         if not isinstance(value, (list, tuple)) or len(value) != n:
             raise ConfigError(where, field, f"a list of {n} numbers", value)
-        return tuple(coerce(v, a, field, where) for v, a in zip(value, args))
+        return tuple(coerce(v, a, field, where) for v, a in zip(value, args, strict=False))
     raise TypeError(f"unsupported config type {hint!r} for {field}")  # programming error
 
 

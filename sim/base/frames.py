@@ -55,7 +55,8 @@ class SensorFrame:
     """What the simulated detector reports at one step, plus the bookkeeping metrics need.
 
     detections  robmot.Detections in the ego's LiDAR frame (x forward, y left, z up), as a
-                real detector reports them; the tracker is stepped with ego_pose=TruthFrame.ego_pose
+                real detector reports them; the tracker is stepped with
+                ego_pose=TruthFrame.ego_pose
     truth_id    (M,) the vehicle a detection came from, -1 for ghosts and clutter
     origin      (M,) int8 code into ORIGINS
     ghost_id    (M,) id of the ghost sequence a ghost detection belongs to, -1 otherwise

@@ -14,23 +14,34 @@ import os
 import signal
 import sys
 
-from sim.base.paths import CACHE_HELP
 from sim.base.errors import Terminated, UserError
+from sim.base.paths import CACHE_HELP
 
 # name -> (module, one-line help)
 SUBCOMMANDS = {
     "track": ("sim.cli.track", "track KITTI detection files with RobMOT"),
     "eval": ("sim.cli.eval", "score KITTI tracking results on the KITTI labels (TrackEval)"),
-    "reproduce": ("sim.cli.reproduce", "the paper's KITTI validation tables on the real detections"),
+    "reproduce": (
+        "sim.cli.reproduce",
+        "the paper's KITTI validation tables on the real detections",
+    ),
     "calibrate": ("sim.cli.calibrate", "estimate a detector's D_t from truth and detections"),
     "tune": ("sim.cli.tune", "fit a tracker's thresholds to a detector (Optuna, scored by eval)"),
-    "tune-online": ("sim.cli.tune_online", "tune online presets for the four KITTI detectors; "
-                    "reports/online_tuning"),
+    "tune-online": (
+        "sim.cli.tune_online",
+        "tune online presets for the four KITTI detectors; reports/online_tuning",
+    ),
     "fit-profile": ("sim.cli.fit_profile", "fit a detector profile from labels and detections"),
-    "sim-to-real": ("sim.cli.sim_to_real", "the simulated detector against the real one on KITTI val"),
+    "sim-to-real": (
+        "sim.cli.sim_to_real",
+        "the simulated detector against the real one on KITTI val",
+    ),
     "bench": ("sim.cli.bench", "measure tracker and end-to-end frames/s"),
     "run": ("sim.cli.run", "simulate a scenario, track it, score it into a run folder"),
-    "study": ("sim.cli.study", "run a noise study (grid of runs) on a local pool or a Ray cluster"),
+    "study": (
+        "sim.cli.study",
+        "run a noise study (grid of runs) on a local pool or a Ray cluster",
+    ),
     "report": ("sim.cli.report", "write the Markdown + PNG report of a finished study"),
     "regress": ("sim.cli.regress", "run the regression suite against a committed baseline"),
     "view": ("sim.cli.view", "build (and open) a Rerun recording of a finished run"),
@@ -73,10 +84,14 @@ def main(argv=None) -> int:
         extra = _extra_of(exc.name)
         if extra is None:
             raise
-        print(f"robmot {args.command}: error: this command needs the Python package "
-              f"{(exc.name or '').partition('.')[0]!r} of the {extra!r} extra, which is not installed: "
-              f"pip install -c constraints.txt -e '.[{extra}]' (`make setup` installs every "
-              "extra)", file=sys.stderr)
+        print(
+            f"robmot {args.command}: error: this command needs the Python package "
+            f"{(exc.name or '').partition('.')[0]!r} of the {extra!r} extra, which is not "
+            "installed: "
+            f"pip install -c constraints.txt -e '.[{extra}]' (`make setup` installs every "
+            "extra)",
+            file=sys.stderr,
+        )
         return 2
     except BrokenPipeError:       # `robmot ... | head`: the reader left; not an error of ours
         # what is still buffered would fail again at exit: send it to /dev/null (Python docs)

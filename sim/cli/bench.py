@@ -14,15 +14,17 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
-from sim.base.paths import BENCH_DIR
 from sim.base.errors import UserError
+from sim.base.paths import BENCH_DIR
 
 _BENCH = BENCH_DIR / "bench_tracker.py"
 
 
 def _module():
     if not _BENCH.is_file():
-        raise UserError(f"{_BENCH.name}: benchmarks/ folder not found (run from a source checkout)")
+        raise UserError(
+            f"{_BENCH.name}: benchmarks/ folder not found (run from a source checkout)"
+        )
     spec = importlib.util.spec_from_file_location("robmot_bench_tracker", _BENCH)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

@@ -18,23 +18,19 @@ for the tracker's `dt_model: range` (docs/tracker.md).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from pathlib import Path
-
-import numpy as np
-
 from sim.base.errors import UserError
 from sim.kitti.calibrate import (  # noqa: F401  (the library; re-exported for older imports)
+    RANGE_EDGES_M,
     NoiseEstimate,
+    RangeNoise,
+    _fit_variance,
+    _select,
+    calibrate_folders,
+    estimate,
+    estimate_by_range,
     match_frame,
     matched_pairs,
-    RANGE_EDGES_M,
-    RangeNoise,
-    estimate_by_range,
-    _fit_variance,
-    estimate,
-    _select,
-    calibrate_folders)
+)
 
 
 def add_arguments(p) -> None:

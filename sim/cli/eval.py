@@ -124,8 +124,8 @@ def run(args) -> int:
 def evaluate_3d(tracks_dir, labels, split, missing="skip", warn=True):
     """The 3D evaluation (sim.kitti.eval3d); names the split sequences without a file on
     stderr when `warn` (the 2D evaluation has named them otherwise)."""
-    from sim.kitti.evaluate import MISSING_RULES
     from sim.kitti.eval3d import evaluate_folder_3d
+    from sim.kitti.evaluate import MISSING_RULES
 
     res = evaluate_folder_3d(tracks_dir, labels, split, missing=missing)
     if warn and res.missing:

@@ -132,9 +132,18 @@ def run(args) -> int:
 
 def _update(args, baseline) -> int:
     from sim.base.errors import UserError
-    from sim.regress import (baseline_tracker, build_baseline, compare, display_path,
-                             format_table, load_suite, own_baseline, read_baseline, run_suite,
-                             write_baseline)
+    from sim.regress import (
+        baseline_tracker,
+        build_baseline,
+        compare,
+        display_path,
+        format_table,
+        load_suite,
+        own_baseline,
+        read_baseline,
+        run_suite,
+        write_baseline,
+    )
 
     holder = baseline_tracker(baseline)
     if holder is not None and holder != args.tracker and not args.force:

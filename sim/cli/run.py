@@ -20,6 +20,7 @@ naming the file and the field, exit code 2, and nothing written.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 
 def add_arguments(p) -> None:
@@ -44,20 +45,19 @@ def add_arguments(p) -> None:
                         "DIR/0000.txt or a file) instead of tracking: a run folder's tracks "
                         "reproduce its metrics exactly; a plain KITTI tracking file gets the "
                         "metrics its columns support, the others null with the reason")
-    p.add_argument("--no-cache", action="store_true", help="recompute the truth, ignore (and do not fill) the truth cache "
-                        "(where: see below)")
+    p.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="recompute the truth, ignore (and do not fill) the truth cache (where: see below)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from sim.base.errors import UserError
+    from sim.base.errors import ConfigError, UserError
+    from sim.cli.tracker_args import renamed, tracker_overrides
     from sim.runner import run_scenario, summary_line
     from sim.scenario import load_scenario
-
-    from sim.cli.tracker_args import renamed, tracker_overrides
-    from sim.base.errors import ConfigError
 
     overrides = list(args.overrides)
     if args.seed is not None:

@@ -49,8 +49,14 @@ def run(args) -> int:
         raise UserError(f"--seeds: expected >= 2 (an interval needs two), got {args.seeds}")
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: expected >= 1, got {args.workers}")
-    from sim.io.outdir import REPORT, SIM_TO_REAL_WORK, adopt_hint, check_apart, check_claim, \
-        check_target
+    from sim.io.outdir import (
+        REPORT,
+        SIM_TO_REAL_WORK,
+        adopt_hint,
+        check_apart,
+        check_claim,
+        check_target,
+    )
 
     check_apart(args.out, "--out", args.work, "--work")  # the same or nested: before any work
     check_target(Path(args.out), REPORT, "--out")        # before minutes of work
@@ -61,7 +67,9 @@ def run(args) -> int:
                       workers=args.workers,
                       progress=lambda m: print(m, file=sys.stderr, flush=True))
     vis = visibility_table()
-    cmd = "robmot sim-to-real" + ("" if args.out == "reports/sim_to_real" else f" --out {args.out}")
+    cmd = "robmot sim-to-real" + (
+        "" if args.out == "reports/sim_to_real" else f" --out {args.out}"
+    )
     if args.detectors != "casa,pointrcnn,pvrcnn,second":
         cmd += f" --detectors {args.detectors}"
     if args.seeds != 5:

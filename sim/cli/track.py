@@ -59,31 +59,26 @@ and the summary line says how many tracks ended so.
 from __future__ import annotations
 
 import sys
-import time
-from dataclasses import dataclass
-from pathlib import Path
-
-import numpy as np
 
 from sim.base.errors import UserError
 from sim.kitti.track import (  # noqa: F401  (the library; re-exported for older imports)
-    Writing,
-    CODE_WRITING,
-    build_writing,
-    _factory_writing,
-    track_boxes,
-    KittiFrame,
     _KITTI_COLUMNS,
-    step_boxes,
-    written_rows,
-    bounded_rows,
-    write_rows,
     _VARIANTS,
-    _maker,
+    CODE_WRITING,
+    KittiFrame,
     Summary,
-    track_folder)
+    Writing,
+    _factory_writing,
+    _maker,
+    bounded_rows,
+    build_writing,
+    step_boxes,
+    track_boxes,
+    track_folder,
+    write_rows,
+    written_rows,
+)
 from sim.trackers.overrides import parse_sets
-
 
 # ----------------------------------------------------------------------------------------
 _ROBMOT_FLAGS = (("no_dt", "--no-dt"), ("no_validity", "--no-validity"),

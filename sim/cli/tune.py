@@ -104,8 +104,8 @@ def add_arguments(p) -> None:
 
 def request(args):
     """The parsed arguments as a TuneRequest (checked for what needs no data)."""
-    from sim.trackers.overrides import parse_sets
     from sim.base.errors import UserError
+    from sim.trackers.overrides import parse_sets
     from sim.tune.driver import TuneRequest, check_request
     from sim.tune.space import parse_ranges
 
@@ -133,8 +133,8 @@ def request(args):
 
 def _plugin(args):
     """(tracker, fixed settings) for --tracker: None for RobMOT (the default)."""
-    from sim.cli.tracker_args import check_tracker, parse_tracker_set
     from sim.base.errors import UserError
+    from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
     if args.tracker is None or args.tracker == "robmot":
         if args.tracker_set:

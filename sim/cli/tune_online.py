@@ -36,6 +36,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from sim.base.errors import UserError
+
     # here, not at the top: the experiment's imports are slow (start-up of every command)
     from sim.experiments.online_tuning import BUDGET, SIM_BUDGET, online_tuning
 
@@ -59,8 +60,14 @@ def run(args) -> int:
                                      ("sim-budget", args.sim_budget, SIM_BUDGET),
                                      ("check-budget", args.check_budget, 0),
                                      ("workers", args.workers, 2)) if v != d)
-    from sim.io.outdir import TUNE_ONLINE_WORK, TUNED_REPORT, adopt_hint, check_distinct, \
-        check_target, claim_folder
+    from sim.io.outdir import (
+        TUNE_ONLINE_WORK,
+        TUNED_REPORT,
+        adopt_hint,
+        check_distinct,
+        check_target,
+        claim_folder,
+    )
 
     check_distinct({"--out": args.out, "--work": args.work})
     check_target(Path(args.out), TUNED_REPORT, "--out")       # before the searches

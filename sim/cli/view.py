@@ -49,7 +49,9 @@ def parse_frames(text: str | None, n_frames: int) -> list[int]:
     try:
         frames = [int(s) for s in text.split(",") if s.strip()]
     except ValueError:
-        raise UserError(f"--frames: expected comma-separated frame numbers, got {text!r}") from None
+        raise UserError(
+            f"--frames: expected comma-separated frame numbers, got {text!r}"
+        ) from None
     bad = [f for f in frames if not 0 <= f < n_frames]
     if not frames or bad:
         raise UserError(f"--frames: expected frame numbers in [0, {n_frames - 1}], got {text!r}")

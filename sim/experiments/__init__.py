@@ -1,4 +1,5 @@
-"""The published reports, each one shape: run(...) -> results, then write_report(results, out, ...).
+"""The published reports, each one shape: run(...) -> results, then
+write_report(results, out, ...).
 
 kitti_real     `robmot reproduce`: the paper's KITTI validation tables -> reports/kitti_real
 range_dt       `robmot reproduce range_dt`: range-adaptive D_t -> reports/range_adaptive_dt

@@ -56,11 +56,11 @@ from scipy.stats import norm, rankdata
 
 import sim.kitti.evaluate as kitti
 from sim.base.paths import REPO_ROOT
-from sim.kitti.splits import label_sequences, resolve_split
 from sim.experiments.sim_to_real import _has, replay_folder
 from sim.fit.life import REBIRTH_CAUSES, Life, head_starts, life, tracker_config, tracks_of
 from sim.fit.observations import sequence_file
 from sim.io import vendored
+from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import Writing, track_folder
 from sim.sensor.fitted import read_profile, write_profile
 
@@ -137,7 +137,9 @@ def summarise(lf: Life, config) -> dict:
         if (n_rep_ids > 0).any() else None
     out["reported_id_switches"] = switches
     out["rebirths"] = int(rebirths.sum())
-    out["rebirth_causes"] = {name: int(v) for name, v in zip(REBIRTH_CAUSES, rebirths)}
+    out["rebirth_causes"] = {
+        name: int(v) for name, v in zip(REBIRTH_CAUSES, rebirths, strict=False)
+    }
     out["label_tracks_never_reported"] = never
     # the start of a label track: how soon it is first reported, and whether the track that
     # reports it was already there (born on detections before the label track begins)
@@ -240,7 +242,7 @@ def summarise(lf: Life, config) -> dict:
     out["err_var"] = [float(v) for v in np.var(e, axis=0)]
     out["err_diff_var"] = [float(v) for v in np.var(de, axis=0)]
     out["err_lag1_corr"] = [float(1 - dv / (2 * v)) if v > 0 else None
-                            for v, dv in zip(out["err_var"], out["err_diff_var"])]
+                            for v, dv in zip(out["err_var"], out["err_diff_var"], strict=False)]
     out["err_diff_rms"] = float(np.sqrt(np.mean(np.sum(de ** 2, axis=1)))) if de.size else None
     out["err_diff_over_1m"] = float(np.mean(np.hypot(*de.T) > 1.0)) if de.size else None
     # 2D box quality of true positives (what HOTA's IoU thresholds see) and its persistence
@@ -402,7 +404,7 @@ def _alpha(key, a):
 
 
 ROWS = (
-    *((f"robmot eval {k}", (lambda k: lambda s: 100 * s["tracker"][k])(k), "{:.2f}")
+    *((f"robmot eval {k}", (lambda key: lambda s: 100 * s["tracker"][key])(k), "{:.2f}")
       for k in ("HOTA", "DetA", "AssA", "AssRe", "AssPr", "LocA")),
     *((f"AssA at α = {a:.2f}", _alpha("AssA", a), "{:.2f}")
       for a in (0.1, 0.3, 0.5, 0.7, 0.8, 0.9)),
@@ -414,10 +416,10 @@ ROWS = (
     ("reported", lambda s: s["outcome"]["reported"], "{:.3f}"),
     ("reported, < 40 m", lambda s: s["outcome_near"]["reported"], "{:.3f}"),
     ("AssA proxy (BEV matching, any IoU)", lambda s: 100 * s["assa_proxy"], "{:.2f}"),
-    *((f"AssA proxy, IoU >= {a}", (lambda a: lambda s: 100 * s["assa_proxy_by_alpha"][a])(a),
+    *((f"AssA proxy, IoU >= {a}", (lambda q: lambda s: 100 * s["assa_proxy_by_alpha"][q])(a),
        "{:.2f}") for a in (f"{x:.1f}" for x in PROXY_ALPHAS)),
     *((f"… IoUs pooled across label tracks, IoU >= {a}",
-       (lambda a: lambda s: 100 * s["assa_proxy_pooled_iou"][a])(a), "{:.2f}")
+       (lambda q: lambda s: 100 * s["assa_proxy_pooled_iou"][q])(a), "{:.2f}")
       for a in (f"{x:.1f}" for x in PROXY_ALPHAS)),
     ("label tracks", lambda s: s["label_tracks"], "{:d}"),
     ("tracks per label track", lambda s: s["tracks_per_label_track"], "{:.2f}"),
@@ -426,7 +428,7 @@ ROWS = (
     ("reported-id switches", lambda s: s["reported_id_switches"], "{:d}"),
     ("label tracks never reported", lambda s: s["label_tracks_never_reported"], "{:d}"),
     ("re-births", lambda s: s["rebirths"], "{:d}"),
-    *((f"… {c.replace('_', ' ')}", (lambda c: lambda s: s["rebirth_causes"][c])(c), "{:d}")
+    *((f"… {c.replace('_', ' ')}", (lambda x: lambda s: s["rebirth_causes"][x])(c), "{:d}")
       for c in REBIRTH_CAUSES),
     ("label tracks more than 90 % reported", lambda s: s["label_tracks_over_90pct_reported"],
      "{:d}"),
@@ -446,7 +448,7 @@ ROWS = (
      "{:.2f}"),
     ("interior miss run: mean length", lambda s: s["miss_run_mean"], "{:.2f}"),
     *((f"interior miss runs {a}{'' if a == b else '+' if b > 99 else f'–{b}'} frames",
-       (lambda i: lambda s: s["miss_run_share"][i])(i), "{:.3f}")
+       (lambda x: lambda s: s["miss_run_share"][x])(i), "{:.3f}")
       for i, (a, b) in enumerate(MISS_RUN_BINS)),
     ("unseen (missed or gated out) runs / 1000 boxes",
      lambda s: s["unseen_runs_per_1000_boxes"], "{:.2f}"),
@@ -459,18 +461,18 @@ ROWS = (
     ("TP score < 1", lambda s: s["tp_score_below_1"], "{:.4f}"),
     ("TP score after a gap: median", lambda s: s["tp_score_after_gap_q50"], "{:.2f}"),
     ("TP score after a gap < 1", lambda s: s["tp_score_after_gap_below_1"], "{:.3f}"),
-    *((f"TP normal-score autocorrelation, lag {k}", (lambda k: lambda s: s["score_acf"][k])(k),
+    *((f"TP normal-score autocorrelation, lag {k}", (lambda x: lambda s: s["score_acf"][x])(k),
        "{:.3f}") for k in map(str, LAGS)),
     ("TP 2D IoU: mean", lambda s: s["iou_mean"], "{:.3f}"),
-    *((f"TP 2D IoU >= {a}", (lambda a: lambda s: s["iou_share_above"][a])(a), "{:.3f}")
+    *((f"TP 2D IoU >= {a}", (lambda x: lambda s: s["iou_share_above"][x])(a), "{:.3f}")
       for a in map(str, IOU_LEVELS)),
     *((f"TP 2D IoU normal-score autocorrelation, lag {k}",
-       (lambda k: lambda s: s["iou_acf"][k])(k), "{:.3f}") for k in map(str, LAGS)),
+       (lambda x: lambda s: s["iou_acf"][x])(k), "{:.3f}") for k in map(str, LAGS)),
     ("P(IoU >= 0.7): between-label-track variance share",
      lambda s: s["iou70_between_track_var_share"], "{:.3f}"),
     *((f"TP 2D IoU mean / share >= 0.9, {lo:g}{'+' if hi == math.inf else f'–{hi:g}'} m",
-       (lambda k: lambda s: [s["by_range"][k]["iou_mean"], s["by_range"][k]["iou_ge_0.9"]]
-        if s["by_range"][k] else None)(f"{lo:g}"), "{:.3f}") for lo, hi in REPORT_RANGE_BINS),
+       (lambda x: lambda s: [s["by_range"][x]["iou_mean"], s["by_range"][x]["iou_ge_0.9"]]
+        if s["by_range"][x] else None)(f"{lo:g}"), "{:.3f}") for lo, hi in REPORT_RANGE_BINS),
     *((f"median abs error x, y [m] / z [m] / l, w, h [rel] / yaw [rad], "
        f"{lo:g}{'+' if hi == math.inf else f'–{hi:g}'} m",
        (lambda k: lambda s: s["by_range"][k]["med_abs_xy"] + s["by_range"][k]["med_abs_box"]
@@ -725,8 +727,9 @@ def write_report(results: list[dict], out) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sim.experiments.assa_gap", description=__doc__.split(
-        "\n\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m sim.experiments.assa_gap", description=__doc__.split("\n\n")[0]
+    )
     ap.add_argument("--detectors", nargs="+", default=["casa", "pointrcnn"])
     ap.add_argument("--split", nargs="+", default=["fit"], choices=["fit", "val"])
     ap.add_argument("--seeds", type=int, default=1, help="replay seeds 0..N-1; the tables show "

@@ -23,15 +23,15 @@ import numpy as np
 from robmot.config import PRESETS, preset
 from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
-from sim.kitti import paper
-from sim.kitti.rows import compare_folders
 from sim.experiments.kitti_val import GATE_M, eval_job, val_sequences
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct
 from sim.io import vendored
 from sim.io.kitti import read_bytes, sequence_files, sequence_name
 from sim.io.outdir import REPORT, REPRODUCE, staged
+from sim.kitti import paper
 from sim.kitti.calibrate import calibrate_folders
+from sim.kitti.rows import compare_folders
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
 from sim.pool import worker_pool
 
@@ -304,21 +304,35 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
             L.append(f"| {m} | {label} | Y | " + " | ".join(fmt(v) for v in ys) + " |")
             L.append(f"| {m} | {label} | N | " + " | ".join(fmt(v) for v in ns) + " |")
             L.append(f"| {m} | {label} | Y − N | " + " | ".join(
-                f"**{_delta(y, n, pct)}**" for y, n in zip(ys, ns)) + " |")
+                f"**{_delta(y, n, pct)}**" for y, n in zip(ys, ns, strict=False)) + " |")
         pap = paper.REF_ANALYSIS[m]
         L.append(f"| {m} | paper | Y − N | " + " | ".join(
             f"{pap[d]['Y'] - pap[d]['N']:+.1f}" if pct else f"{int(pap[d]['Y'] - pap[d]['N']):+d}"
             for d in DETECTORS) + " |")
-    L += ["", "The paper's Y / N values: " + "; ".join(
-        f"{DETECTOR_NAMES[d]} HOTA {paper.REF_ANALYSIS['HOTA'][d]['Y']} / "
-        f"{paper.REF_ANALYSIS['HOTA'][d]['N']}" for d in DETECTORS) + " (VirConv, not here: "
-        f"{paper.REF_ANALYSIS['HOTA']['virconv']['Y']} / {paper.REF_ANALYSIS['HOTA']['virconv']['N']}).", ""]
+    L += [
+        "",
+        "The paper's Y / N values: "
+        + "; ".join(
+            f"{DETECTOR_NAMES[d]} HOTA {paper.REF_ANALYSIS['HOTA'][d]['Y']} / "
+            f"{paper.REF_ANALYSIS['HOTA'][d]['N']}"
+            for d in DETECTORS
+        )
+        + " (VirConv, not here: "
+        f"{paper.REF_ANALYSIS['HOTA']['virconv']['Y']} / "
+        f"{paper.REF_ANALYSIS['HOTA']['virconv']['N']}).",
+        "",
+    ]
     # w_wo_track_val
-    L += ["## Table w_wo_track_val on real detections: with and without the validity mechanism",
-          "", "Without it (`robmot-no-validity`): detections with score ≥ the preset's α_nconf, "
-          "every track reported from birth, dropped after 12 frames unmatched (the field's usual "
-          "baseline, as CasTrack and AB3DMOT do).", "",
-          "| metric | validity | " + " | ".join(d_names) + " |", "|---|---|" + "---|" * len(DETECTORS)]
+    L += [
+        "## Table w_wo_track_val on real detections: with and without the validity mechanism",
+        "",
+        "Without it (`robmot-no-validity`): detections with score ≥ the preset's α_nconf, "
+        "every track reported from birth, dropped after 12 frames unmatched (the field's usual "
+        "baseline, as CasTrack and AB3DMOT do).",
+        "",
+        "| metric | validity | " + " | ".join(d_names) + " |",
+        "|---|---|" + "---|" * len(DETECTORS),
+    ]
     for m, pct in (("HOTA", True), ("MOTA", True), ("IDSW", False)):
         fmt = _pct if pct else (lambda v: str(int(v)))
         for on, off in (("robmot", "robmot-no-validity"),
@@ -327,16 +341,24 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
             ns = [_tracker(res, d, off)["summary"][m] for d in DETECTORS]
             L.append(f"| {m} | Y (`{on}`) | " + " | ".join(fmt(v) for v in ys) + " |")
             L.append(f"| {m} | N (`{off}`) | " + " | ".join(fmt(v) for v in ns) + " |")
-            L.append(f"| {m} | Y − N | " + " | ".join(f"**{_delta(y, n, pct)}**"
-                                                       for y, n in zip(ys, ns)) + " |")
+            L.append(
+                f"| {m} | Y − N | "
+                + " | ".join(f"**{_delta(y, n, pct)}**" for y, n in zip(ys, ns, strict=False))
+                + " |"
+            )
         pap = paper.W_WO_TRACK_VAL[m]
         L.append(f"| {m} | paper Y / N | " + " | ".join(
             f"{pap[d]['Y']} / {pap[d]['N']}" for d in DETECTORS) + " |")
     L.append("")
     # code choices
-    L += ["## What each of the authors' code choices is worth", "",
-          "HOTA of each variant, and its difference to `robmot` (the paper's formulation).", "",
-          "| variant | what | " + " | ".join(d_names) + " |", "|---|---|" + "---|" * len(DETECTORS)]
+    L += [
+        "## What each of the authors' code choices is worth",
+        "",
+        "HOTA of each variant, and its difference to `robmot` (the paper's formulation).",
+        "",
+        "| variant | what | " + " | ".join(d_names) + " |",
+        "|---|---|" + "---|" * len(DETECTORS),
+    ]
     for v, (what, _, _) in VARIANTS.items():
         cells = []
         for d in DETECTORS:
@@ -346,9 +368,13 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
         L.append(f"| `{v}` | {what} | " + " | ".join(cells) + " |")
     L.append("")
     # full table
-    L += ["## Every run", "",
-          "| detector | tracker | HOTA | DetA | AssA | MOTA | IDSW | MT | FP | FN | "
-          "latency [frames] | never reported |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    L += [
+        "## Every run",
+        "",
+        "| detector | tracker | HOTA | DetA | AssA | MOTA | IDSW | MT | FP | FN | "
+        "latency [frames] | never reported |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for d in DETECTORS:
         rows = [(v, _tracker(res, d, v)) for v in VARIANTS]
         rows += [(PEERS[p][0], _get(res, "peer", d, p)) for p in PEERS]
@@ -379,14 +405,19 @@ def _sections(res: dict, command: str, fig: str) -> list[str]:
                 _pct(b[k]["HOTA"]) for k in ("0-30", "30-50", "50-inf")) + " |")
     L.append("")
     # D_t
-    L += ["## D_t from the labels against the appendix", "",
-          f"`robmot calibrate` (the paper's equation: population variance of truth − detection "
-          f"over matched pairs, per LiDAR axis; Hungarian matching on BEV centre distance, gate "
-          f"{GATE_M:g} m, Car): on train-minus-val (the split the val scores above do not see) "
-          "and on all 21 training sequences (as the paper's \"training\"), with every detection or "
-          "only those the gate keeps (score ≥ α_conf).", "",
-          "| detector | appendix σx² / σy² [m²] | train-minus-val, score ≥ α_conf "
-          "| training, all | training, score ≥ α_conf |", "|---|---|---|---|---|"]
+    L += [
+        "## D_t from the labels against the appendix",
+        "",
+        f"`robmot calibrate` (the paper's equation: population variance of truth − detection "
+        f"over matched pairs, per LiDAR axis; Hungarian matching on BEV centre distance, gate "
+        f"{GATE_M:g} m, Car): on train-minus-val (the split the val scores above do not see) "
+        'and on all 21 training sequences (as the paper\'s "training"), with every detection or '
+        "only those the gate keeps (score ≥ α_conf).",
+        "",
+        "| detector | appendix σx² / σy² [m²] | train-minus-val, score ≥ α_conf "
+        "| training, all | training, score ≥ α_conf |",
+        "|---|---|---|---|---|",
+    ]
     for d in DETECTORS:
         ax, ay = paper.APPENDIX_DT[d]
         cells = []
@@ -433,13 +464,15 @@ def _findings(res: dict) -> list[str]:
         out.append(f"- **D_t ({base})**: HOTA rises with D_t on {_count(dh, 1)} of {n} detectors "
                    f"({_span(dh)} points), MOTA on {_count(dm, 1)} ({_span(dm)}), IDSW falls on "
                    f"{_count(di, -1)} ({_span(di, False)}).")
-    pap = [paper.REF_ANALYSIS["HOTA"][d]["Y"] - paper.REF_ANALYSIS["HOTA"][d]["N"] for d in DETECTORS]
+    pap = [
+        paper.REF_ANALYSIS["HOTA"][d]["Y"] - paper.REF_ANALYSIS["HOTA"][d]["N"] for d in DETECTORS
+    ]
     out.append(f"  The paper reports +{min(pap):.1f} to +{max(pap):.1f} HOTA on these four "
                "detectors, with ego poses.")
     for on, off in (("robmot", "robmot-no-validity"), ("robmot-code", "robmot-code-no-validity")):
         dh = [H(d, on) - H(d, off) for d in DETECTORS]
         dm = [S(d, on, "MOTA") - S(d, off, "MOTA") for d in DETECTORS]
-        lower = [DETECTOR_NAMES[d] for d, x in zip(DETECTORS, dh) if x < 0]
+        lower = [DETECTOR_NAMES[d] for d, x in zip(DETECTORS, dh, strict=False) if x < 0]
         out.append(f"- **Validity ({on})**: against the score-threshold + max-age baseline, the "
                    f"validity mechanism changes HOTA by {_span(dh)} points (higher on "
                    f"{_count(dh, 1)} of {n}" + (f"; lower on {', '.join(lower)}" if lower else "")

@@ -37,13 +37,13 @@ import numpy as np
 
 from robmot.config import VARIANTS, preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
-from sim.kitti.evaluate import KittiEvaluation
-from sim.kitti.splits import TRAIN_MINUS_VAL
 from sim.experiments.kitti_val import val_sequences
 from sim.io import vendored
 from sim.io.files import write_atomic
 from sim.io.outdir import TUNED_REPORT, staged
 from sim.io.preset_file import read_preset_file
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.splits import TRAIN_MINUS_VAL
 from sim.kitti.track import track_folder
 from sim.pool import worker_pool
 from sim.tune.driver import TuneRequest, _shown, tune
@@ -282,7 +282,10 @@ def _write(res: dict, work_dir: Path, report_dir: Path, command: str) -> None:
     (report_dir / "presets").mkdir()
     files, trials, spaces, secs = {}, {}, {}, {}
     for det in DETECTORS:
-        for key, src in ((det, preset_path(work_dir, det)), (f"{det}-sim", sim_path(work_dir, det))):
+        for key, src in (
+            (det, preset_path(work_dir, det)),
+            (f"{det}-sim", sim_path(work_dir, det)),
+        ):
             shutil.copyfile(src, report_dir / "presets" / src.name)
             files[key] = read_preset_file(src)
             trials[key] = read_trials(db_path(src))
@@ -395,8 +398,12 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
         cells = [_pct(_h(res, d, n)) for n in RUNS]
         gap = _h(res, d, "tuned-online") - _h(res, d, "robmot-code")
         mark = " ✓" if gap >= -TARGET else ""
-        L.append(f"| {DETECTOR_NAMES[d]} | " + " | ".join(cells) + f" | **{_d(_h(res, d, 'tuned-online'), _h(res, d, 'robmot-code'))}**{mark} | "
-                 f"{_d(_h(res, d, 'tuned-online'), _h(res, d, 'robmot'))} |")
+        L.append(
+            f"| {DETECTOR_NAMES[d]} | "
+            + " | ".join(cells)
+            + f" | **{_d(_h(res, d, 'tuned-online'), _h(res, d, 'robmot-code'))}**{mark} | "
+            f"{_d(_h(res, d, 'tuned-online'), _h(res, d, 'robmot'))} |"
+        )
     L += ["", "✓: within 1 HOTA point of `robmot-code` (the issue's target). The tuned online "
           "presets are `robmot.config.PRESETS['<det>-online']` (`robmot track --preset "
           "casa-online`), the same values as the files in [`presets/`](presets/).", ""]
@@ -574,7 +581,7 @@ def _findings(res, files) -> list[str]:
                    + _range([files[d].config.sigma_est_certainty for d in DETECTORS])
                    + " m² against the appendix's 4).")
     sim = [h(d, "tuned-sim") - h(d, "robmot") for d in DETECTORS]
-    worse = [d for d, x in zip(DETECTORS, sim) if x < 0]
+    worse = [d for d, x in zip(DETECTORS, sim, strict=False) if x < 0]
     out.append(f"- **Tuned in simulation** (no labels): {_span(sim)} HOTA on val against the "
                "paper's presets" + ("; worse on " + ", ".join(
                    f"{DETECTOR_NAMES[d]} ({_get(res, d, 'tuned-sim')['summary']['FP']} FP boxes "

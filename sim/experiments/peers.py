@@ -30,12 +30,12 @@ from types import SimpleNamespace
 from robmot.config import VARIANTS, preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
-from sim.kitti.evaluate import KittiEvaluation
-from sim.kitti.rows import compare_folders
 from sim.experiments.kitti_val import KEEP, eval_job, val_sequences
 from sim.experiments.sim_to_real import replay_folder
 from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.rows import compare_folders
 from sim.kitti.track import build_writing, track_folder
 from sim.pool import worker_pool
 from sim.report.data import load_results
@@ -459,7 +459,7 @@ def _claims(res: dict) -> list[str]:
             rd = None if not (r_a and r_b) else r_a["summary"]["HOTA"] - r_b["summary"]["HOTA"]
             v = [_verdict(sim_d), _verdict(rep), "–" if rd is None else
                  ("RobMOT better" if rd > 0 else "RobMOT worse")]
-            for src, vv in zip(("sim", "replay", "real"), v):
+            for src, vv in zip(("sim", "replay", "real"), v, strict=False):
                 tally.setdefault((peer, src), []).append(vv)
             L.append(f"| {NAMES[peer]} | {DETECTOR_NAMES[d]} | {_ci(sim_d, True, 1, True)} "
                      f"({v[0]}) | {_ci(rep, True, 1, True)} ({v[1]}) | "
@@ -745,7 +745,7 @@ def _fig_range(st: dict, path: Path) -> Path:
     plt = _plt()
     c = st["cells"]["distant_objects"]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), dpi=90, sharey=True)
-    for ax, m in zip(axes, ("HOTA", "MOTA")):
+    for ax, m in zip(axes, ("HOTA", "MOTA"), strict=False):
         for j, t in enumerate(TRACKERS):
             v = [c[t]["all"].get(f"{m}@{b}", NONE) for b in BINS]
             ax.errorbar([i + (j - 1.5) * 0.08 for i in range(len(BINS))],

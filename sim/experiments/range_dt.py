@@ -22,12 +22,12 @@ from robmot.config import PRESETS, preset
 from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
-from sim.kitti import paper
 from sim.experiments.kitti_val import GATE_M, eval_job, val_sequences
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct
 from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
+from sim.kitti import paper
 from sim.kitti.calibrate import calibrate_folders
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
 from sim.pool import worker_pool
@@ -161,27 +161,37 @@ def write_report(res: dict, out: Path, command: str) -> Path:
 
 def _sections(res: dict, command: str, figs) -> list[str]:
     names = [DETECTOR_NAMES[d] for d in DETECTORS]
-    L = ["# Range-adaptive D_t on real KITTI", "",
-         f"Regenerate: `{command}` (about three minutes on 2 cores; deterministic, so a rerun "
-         "writes this file again byte for byte).", "",
-         "The paper models the detector's localisation noise D_t as one constant per detector and "
-         "names its dependence on range as a limitation. Here D_t is fitted to the KITTI labels by "
-         "range and the tracker uses it (`dt_model: range`, docs/tracker.md). **Fit on "
-         "train-minus-val, scored on val** (CasA without 0019, which its files lack), no ego poses "
-         "(every tracker runs in the sensor frame), the paper's appendix thresholds otherwise.", "",
-         "**What the KITTI evaluation can see of D_t.** It scores 2D image boxes. `robmot` "
-         "writes the matched detection's own 2D box, and `robmot-code` the detection box "
-         "projected (as the C++ does), so for both D_t acts only through association (which "
-         "detection a track takes) and through a track's life in the cache — not through the "
-         "filtered position. `robmot-projected` is `robmot` writing its filtered 3D box "
-         "projected through P2: there the filtered position is scored too.", "",
-         "## D_t by range on train-minus-val", "",
-         f"`robmot calibrate --by-range` over the detections the gate keeps (score ≥ α_conf), "
-         f"Hungarian matching on BEV centre distance, gate {GATE_M:g} m, Car. Variance along the "
-         "LiDAR's x (forward) / y (lateral) axes [m²], per range bin of the label box; last "
-         "rows: the fitted model σ²(r) = a + b·r² and the appendix constant.", "",
-         f"![D_t by range]({figs[0].name})", "",
-         "| range [m] | " + " | ".join(names) + " |", "|---|" + "---|" * len(DETECTORS)]
+    L = [
+        "# Range-adaptive D_t on real KITTI",
+        "",
+        f"Regenerate: `{command}` (about three minutes on 2 cores; deterministic, so a rerun "
+        "writes this file again byte for byte).",
+        "",
+        "The paper models the detector's localisation noise D_t as one constant per detector and "
+        "names its dependence on range as a limitation. Here D_t is fitted to the KITTI labels by "
+        "range and the tracker uses it (`dt_model: range`, docs/tracker.md). **Fit on "
+        "train-minus-val, scored on val** (CasA without 0019, which its files lack), no ego poses "
+        "(every tracker runs in the sensor frame), the paper's appendix thresholds otherwise.",
+        "",
+        "**What the KITTI evaluation can see of D_t.** It scores 2D image boxes. `robmot` "
+        "writes the matched detection's own 2D box, and `robmot-code` the detection box "
+        "projected (as the C++ does), so for both D_t acts only through association (which "
+        "detection a track takes) and through a track's life in the cache — not through the "
+        "filtered position. `robmot-projected` is `robmot` writing its filtered 3D box "
+        "projected through P2: there the filtered position is scored too.",
+        "",
+        "## D_t by range on train-minus-val",
+        "",
+        f"`robmot calibrate --by-range` over the detections the gate keeps (score ≥ α_conf), "
+        f"Hungarian matching on BEV centre distance, gate {GATE_M:g} m, Car. Variance along the "
+        "LiDAR's x (forward) / y (lateral) axes [m²], per range bin of the label box; last "
+        "rows: the fitted model σ²(r) = a + b·r² and the appendix constant.",
+        "",
+        f"![D_t by range]({figs[0].name})",
+        "",
+        "| range [m] | " + " | ".join(names) + " |",
+        "|---|" + "---|" * len(DETECTORS),
+    ]
     f0 = res["fits"][DETECTORS[0]]["bins"]
     edges = f0["edges"]
     for i, lo in enumerate(edges):
@@ -198,11 +208,22 @@ def _sections(res: dict, command: str, figs) -> list[str]:
     L.append("| fit: b [m²/m²] | " + " | ".join(
         f"{res['fits'][d]['range']['dt_var_x_r2']:.2e} / "
         f"{res['fits'][d]['range']['dt_var_y_r2']:.2e}" for d in DETECTORS) + " |")
-    L.append("| constant refit | " + " | ".join(
-        f"{res['fits'][d]['constant']['dt_var_x']:.4f} / {res['fits'][d]['constant']['dt_var_y']:.4f}"
-        for d in DETECTORS) + " |")
-    L.append("| appendix constant | " + " | ".join(
-        f"{paper.APPENDIX_DT[d][0]:.4f} / {paper.APPENDIX_DT[d][1]:.4f}" for d in DETECTORS) + " |")
+    L.append(
+        "| constant refit | "
+        + " | ".join(
+            f"{res['fits'][d]['constant']['dt_var_x']:.4f} / "
+            f"{res['fits'][d]['constant']['dt_var_y']:.4f}"
+            for d in DETECTORS
+        )
+        + " |"
+    )
+    L.append(
+        "| appendix constant | "
+        + " | ".join(
+            f"{paper.APPENDIX_DT[d][0]:.4f} / {paper.APPENDIX_DT[d][1]:.4f}" for d in DETECTORS
+        )
+        + " |"
+    )
     L += ["", "In parentheses: matched pairs.", ""]
     # overall
     L += ["## KITTI val: constant vs range D_t", "",
@@ -234,9 +255,16 @@ def _sections(res: dict, command: str, figs) -> list[str]:
                     for k in BINS) + " |")
             rb, cb, ab = (_run(res, d, t, m)["by_range"] for m in ("range-fit", "constant-fit",
                                                                    "appendix"))
-            L.append(f"| {DETECTOR_NAMES[d]} | Δ vs constant-fit | " + " | ".join(
-                f"**{_delta(rb[k]['HOTA'], cb[k]['HOTA'])}** / {_delta(rb[k]['MOTA'], cb[k]['MOTA'])}"
-                f" / {_delta(rb[k]['IDSW'], cb[k]['IDSW'], False)}" for k in BINS) + " |")
+            L.append(
+                f"| {DETECTOR_NAMES[d]} | Δ vs constant-fit | "
+                + " | ".join(
+                    f"**{_delta(rb[k]['HOTA'], cb[k]['HOTA'])}** / "
+                    f"{_delta(rb[k]['MOTA'], cb[k]['MOTA'])}"
+                    f" / {_delta(rb[k]['IDSW'], cb[k]['IDSW'], False)}"
+                    for k in BINS
+                )
+                + " |"
+            )
             L.append(f"| {DETECTOR_NAMES[d]} | Δ vs appendix | " + " | ".join(
                 f"{_delta(rb[k]['HOTA'], ab[k]['HOTA'])} / {_delta(rb[k]['MOTA'], ab[k]['MOTA'])}"
                 f" / {_delta(rb[k]['IDSW'], ab[k]['IDSW'], False)}" for k in BINS) + " |")
@@ -280,11 +308,13 @@ def _findings(res: dict) -> list[str]:
         no_loss_near = sum(x >= -0.0005 for x in near)
         goal = better_far == len(DETECTORS) and no_loss_near == len(DETECTORS)
         out.append(
-            f"- **`{t}`, range vs constant D_t fitted on the same data**: beyond 30 m (mean of the "
+            f"- **`{t}`, range vs constant D_t fitted on the same data**: beyond 30 m "
+            "(mean of the "
             f"30–50 and 50+ bins) HOTA {_rng(far)} points, higher on {better_far} of "
             f"{len(DETECTORS)} detectors; within 30 m {_rng(near)}, no loss on {no_loss_near} of "
             f"{len(DETECTORS)}; overall {_rng(overall)}. The goal (better beyond 30 m on every "
-            f"detector without a loss within 30 m) is {'met' if goal else 'not met'}.")
+            f"detector without a loss within 30 m) is {'met' if goal else 'not met'}."
+        )
         ap = [_run(res, d, t, "range-fit")["summary"]["HOTA"]
               - _run(res, d, t, "appendix")["summary"]["HOTA"] for d in DETECTORS]
         cf = [_run(res, d, t, "constant-fit")["summary"]["HOTA"]
@@ -363,7 +393,7 @@ def _fig_variance(res: dict, path: Path) -> Path:
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), dpi=100, sharey=True)
     r = np.linspace(0, 80, 161)
-    for k, (ax, axis) in enumerate(zip(axes, ("x (forward)", "y (lateral)"))):
+    for k, (ax, axis) in enumerate(zip(axes, ("x (forward)", "y (lateral)"), strict=False)):
         for i, d in enumerate(DETECTORS):
             f = res["fits"][d]
             b = f["bins"]
@@ -371,9 +401,9 @@ def _fig_variance(res: dict, path: Path) -> Path:
             mids = [(edges[j] + edges[j + 1]) / 2 if j + 1 < len(edges) else edges[j] + 10
                     for j in range(len(edges))]
             vals = b["var_x"] if k == 0 else b["var_y"]
-            pts = [(m, v) for m, v in zip(mids, vals) if v is not None]
+            pts = [(m, v) for m, v in zip(mids, vals, strict=False) if v is not None]
             color = f"C{i}"
-            ax.plot(*zip(*pts), "o", color=color, ms=4)
+            ax.plot(*zip(*pts, strict=False), "o", color=color, ms=4)
             a, bb = ((f["range"]["dt_var_x"], f["range"]["dt_var_x_r2"]) if k == 0 else
                      (f["range"]["dt_var_y"], f["range"]["dt_var_y_r2"]))
             ax.plot(r, a + bb * r ** 2, "-", color=color, label=DETECTOR_NAMES[d])
@@ -399,7 +429,7 @@ def _fig_bins(res: dict, path: Path) -> Path:
 
     fig, axes = plt.subplots(1, len(TRACKERS), figsize=(9, 3.6), dpi=100, sharey=True)
     x = np.arange(len(BINS))
-    for ax, t in zip(axes, TRACKERS):
+    for ax, t in zip(axes, TRACKERS, strict=False):
         for i, d in enumerate(DETECTORS):
             for m, ls in (("constant-fit", ":"), ("range-fit", "-")):
                 b = _run(res, d, t, m)["by_range"]

@@ -41,17 +41,17 @@ from scipy.stats import t as student_t
 from robmot.config import VARIANTS as TRACKER_VARIANTS
 from robmot.config import preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
-from sim.base.paths import REPO_ROOT
 from sim.base.errors import UserError
-from sim.kitti.evaluate import KittiEvaluation
-from sim.kitti.splits import TRAINING, label_sequences, resolve_split
+from sim.base.frames import N_VEHICLE_KINDS
+from sim.base.paths import REPO_ROOT
 from sim.fit.false_boxes import link_runs
 from sim.fit.observations import DONTCARE, FALSE, TRUE, collect
-from sim.base.frames import N_VEHICLE_KINDS
 from sim.io import vendored
 from sim.io.files import write_atomic
 from sim.io.outdir import REPORT, SIM_TO_REAL_WORK, adopt_hint, claim_folder, staged
 from sim.io.run_folder import write_detections
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.splits import TRAINING, label_sequences, resolve_split
 from sim.kitti.track import track_folder, tracker_writing
 from sim.pool import worker_pool
 from sim.replay import replay_of
@@ -253,7 +253,9 @@ def mean_ci(values) -> tuple[float, float]:
         return float("nan"), float("nan")
     if v.size == 1:
         return float(v[0]), 0.0
-    return float(v.mean()), float(student_t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    return float(v.mean()), float(
+        student_t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size)
+    )
 
 
 def verdicts(entry: dict) -> dict:
@@ -264,7 +266,7 @@ def verdicts(entry: dict) -> dict:
             real = 100 * entry["real"].scores[variant][metric]
             m, ci = mean_ci([100 * a.scores[variant][metric] for a in entry["sim"]])
             out[(variant, metric)] = (real, m, ci, abs(m - real) <= TARGETS[metric])
-    for b, (lo, hi) in enumerate(RECALL_BINS):
+    for b, _bin in enumerate(RECALL_BINS):
         real = entry["real"].stats["recall_by_range"][b]
         m, ci = mean_ci([a.stats["recall_by_range"][b] for a in entry["sim"]])
         out[("recall", b)] = (real, m, ci, real is not None and abs(m - real) <= TARGETS["recall"])
@@ -355,10 +357,14 @@ def _in_sample_table(results) -> list[str]:
     if not items:
         return []
     n = min(len(_fit_arms(e)) for _, e in items)
-    out = ["", f"The same on each profile's own fit sequences (in-sample, {_seeds(n)}; sim − real, "
-           "± the 95 % interval):", "",
-           "| detector | variant | HOTA real | ΔHOTA | MOTA real | ΔMOTA | targets |",
-           "|---|---|---|---|---|---|---|"]
+    out = [
+        "",
+        f"The same on each profile's own fit sequences (in-sample, {_seeds(n)}; sim − real, "
+        "± the 95 % interval):",
+        "",
+        "| detector | variant | HOTA real | ΔHOTA | MOTA real | ΔMOTA | targets |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for det, e in items:
         for var in VARIANTS:
             cells, ok = [], True
@@ -478,9 +484,11 @@ def _certificate(results) -> list[str]:
             mtr, (mtm, _) = _val(e["real"], var, "MT"), _sim(e, var, "MT")
             tgt = "met" if hok and mok else "missed (" + ", ".join(
                 n for n, ok in (("HOTA", hok), ("MOTA", mok)) if not ok) + ")"
-            out.append(f"| {DETECTOR_NAMES.get(det, det)} | `{var}` | {hr:.2f} | {hm:.2f} ± {hc:.2f} | "
-                       f"**{hm - hr:+.2f}** | {mr:.2f} | {mm:.2f} ± {mc:.2f} | **{mm - mr:+.2f}** "
-                       f"| {idr:.0f} / {idm:.1f} | {mtr:.0f} / {mtm:.1f} | {tgt} |")
+            out.append(
+                f"| {DETECTOR_NAMES.get(det, det)} | `{var}` | {hr:.2f} | {hm:.2f} ± {hc:.2f} | "
+                f"**{hm - hr:+.2f}** | {mr:.2f} | {mm:.2f} ± {mc:.2f} | **{mm - mr:+.2f}** "
+                f"| {idr:.0f} / {idm:.1f} | {mtr:.0f} / {mtm:.1f} | {tgt} |"
+            )
     out += _in_sample_table(results)
     out += ["", "Every score, real vs replayed (mean over seeds):", "",
             "| detector | variant | " + " | ".join(METRICS) + " | confirmation latency [frames] |",
@@ -492,7 +500,7 @@ def _certificate(results) -> list[str]:
             lat_r = e["real"].scores[var]["confirm_latency_frames"]
             lat_s = mean_ci([a.scores[var]["confirm_latency_frames"] for a in e["sim"]])[0]
             out.append(f"| {DETECTOR_NAMES.get(det, det)} | `{var}` | " + " | ".join(
-                f"{r} / {s}" for r, s in zip(real, sim)) + f" | {_fmt(lat_r, 1)} / "
+                f"{r} / {s}" for r, s in zip(real, sim, strict=False)) + f" | {_fmt(lat_r, 1)} / "
                 f"{_fmt(lat_s, 1)} |")
     return out
 
@@ -530,10 +538,12 @@ def _missed(results) -> list[str]:
             fit = ""
             if e.get("real_fit") is not None and _fit_arms(e):
                 fa = _fit_arms(e)
-                fh, fhc = mean_ci([100 * (a.scores[var]["HOTA"] - e["real_fit"].scores[var]["HOTA"])
-                                   for a in fa])
-                fm, fmc = mean_ci([100 * (a.scores[var]["MOTA"] - e["real_fit"].scores[var]["MOTA"])
-                                   for a in fa])
+                fh, fhc = mean_ci(
+                    [100 * (a.scores[var]["HOTA"] - e["real_fit"].scores[var]["HOTA"]) for a in fa]
+                )
+                fm, fmc = mean_ci(
+                    [100 * (a.scores[var]["MOTA"] - e["real_fit"].scores[var]["MOTA"]) for a in fa]
+                )
                 fit = (f"; on its own fit sequences ({_seeds(len(fa))}): ΔHOTA {fh:+.2f} ± "
                        f"{fhc:.2f}, ΔMOTA {fm:+.2f} ± {fmc:.2f}")
             m0 = bad[0]                           # the first missed metric
@@ -554,7 +564,9 @@ def _missed(results) -> list[str]:
 
 
 def _head_start_condition(results) -> str:
-    with_hs = [DETECTOR_NAMES.get(d, d) for d, e in results["detectors"].items() if e.get("head_start")]
+    with_hs = [
+        DETECTOR_NAMES.get(d, d) for d, e in results["detectors"].items() if e.get("head_start")
+    ]
     if not with_hs:
         return ""
     return (" Where the profile has a `head_start` section (" + ", ".join(with_hs) + "), each "
@@ -579,7 +591,7 @@ def _why(results) -> list[str]:
     parts = [{m: _sim(e, "robmot", m)[0] - _val(e["real"], "robmot", m)
               for m in ("DetA", "AssA", "LocA")} for _, e in det_items]
     largest = {}
-    for n, d in zip(names, parts):
+    for n, d in zip(names, parts, strict=False):
         largest.setdefault(max(d, key=lambda m: abs(d[m])), []).append(n)
     loc_smallest = all(abs(d["LocA"]) <= min(abs(d["DetA"]), abs(d["AssA"])) for d in parts)
     out = [
@@ -594,7 +606,7 @@ def _why(results) -> list[str]:
         + ("the smallest" if loc_smallest else "only one") +
         " part of the HOTA gap of `robmot` (sim − real DetA / AssA / LocA: " +
         ", ".join(f"{n} {d['DetA']:+.2f} / {d['AssA']:+.2f} / {d['LocA']:+.2f}"
-                  for n, d in zip(names, parts)) +
+                  for n, d in zip(names, parts, strict=False)) +
         "); the largest is " +
         "; ".join(f"{m} for {', '.join(ns)}" for m, ns in largest.items()) +
         ". The box quality reaches AssA through HOTA's strict IoU thresholds; the rest of the "
@@ -608,16 +620,16 @@ def _why(results) -> list[str]:
         "measures them.",
         "- **Val is not train-minus-val**: the real detectors' recall at 0–40 m is "
         + ", ".join(f"{n} {_fmt(v, 3)} on val vs {_fmt(f, 3)} on the fit sequences"
-                    for n, v, f in zip(names, near_real, near_fit)) +
+                    for n, v, f in zip(names, near_real, near_fit, strict=False)) +
         "; the replays, fitted on the latter, give " +
-        ", ".join(f"{n} {_fmt(s, 3)}" for n, s in zip(names, near_sim)) +
+        ", ".join(f"{n} {_fmt(s, 3)}" for n, s in zip(names, near_sim, strict=False)) +
         " on val. A miss rate two or three times the real one near the ego means as many more "
         "gaps in a tracked car's life, which the online tracker does not report and may have "
         "to confirm again (FN and AssA follow); a lower one the reverse. The in-sample "
         "comparison (the per-detector tables' last two columns, and ΔHOTA / ΔMOTA on the fit "
         "sequences above) separates this from what the model itself misses.",
         "- **False tracks**: `robmot-code` FP real vs sim " +
-        ", ".join(f"{n} {r:.0f} / {s:.0f}" for n, (s, r) in zip(names, fp)) +
+        ", ".join(f"{n} {r:.0f} / {s:.0f}" for n, (s, r) in zip(names, fp, strict=False)) +
         ". Most real ones are long, high-scoring runs of false boxes on unlabelled objects "
         "outside DontCare regions; the profile's ghost classes (run length × mean score) "
         "bring them back in number, but where such objects stand and how a tracker keeps them "
@@ -757,7 +769,7 @@ def _fig_hota(results, path: Path) -> None:
     dets = list(results["detectors"])
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), dpi=100)
     x = np.arange(len(dets))
-    for ax, metric in zip(axes, ("HOTA", "MOTA")):
+    for ax, metric in zip(axes, ("HOTA", "MOTA"), strict=False):
         for k, var in enumerate(VARIANTS):
             real = [_val(results["detectors"][d]["real"], var, metric) for d in dets]
             sim = [_sim(results["detectors"][d], var, metric) for d in dets]

@@ -12,12 +12,12 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ndtr
 
+from sim.base.geometry import wrap_angle
 from sim.fit.dt import fit_variance
 from sim.fit.observations import TRUE, Observations
 from sim.fit.persistence import fit_persistence
 from sim.fit.tables import LEV, normal_scores_in, quantile_table
 from sim.fit.volatility import fit_volatility
-from sim.base.geometry import wrap_angle
 from sim.io import vendored
 from sim.io.camera import kitti_image_boxes as image_boxes
 from sim.io.kitti import read_calib

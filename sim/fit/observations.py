@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
-from sim.fit.match import match_frame
 from sim.base.frames import KIND_CODE
+from sim.fit.match import match_frame
 from sim.io.kitti import read_sequence, to_lidar
 from sim.sensor.visibility import sensor_frame_visibility
 from sim.truth.kitti import KITTI_KINDS, KittiSource

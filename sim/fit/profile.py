@@ -59,9 +59,8 @@ import numpy as np
 from scipy.special import ndtr
 
 from robmot.config import PRESETS
-from sim.base.paths import REPO_ROOT
 from sim.base.errors import UserError
-from sim.kitti.splits import label_sequences, resolve_split
+from sim.base.paths import REPO_ROOT
 from sim.fit.detection import fit_detection
 from sim.fit.duplicates import fit_duplicates
 from sim.fit.false_boxes import fit_false_boxes
@@ -72,6 +71,7 @@ from sim.fit.persistence import fit_persistence
 from sim.fit.scores import SCORE_RANGE_EDGES, SCORE_VISIBLE_EDGES, fit_scores
 from sim.io import vendored
 from sim.io.kitti import sequence_files, sequence_name
+from sim.kitti.splits import label_sequences, resolve_split
 from sim.sensor.fitted import FittedProfile, TrueScores
 
 

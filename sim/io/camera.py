@@ -62,11 +62,11 @@ def box_corners_cam(xyz_cam, hwl, rotation_y, float32: bool = False) -> np.ndarr
     xyz = f(xyz_cam).reshape(-1, 3)
     hwl = f(hwl).reshape(-1, 3)
     ry = f(rotation_y).reshape(-1)
-    h, w, l = hwl[:, 0:1], hwl[:, 1:2], hwl[:, 2:3]
+    h, w, ln = hwl[:, 0:1], hwl[:, 1:2], hwl[:, 2:3]
     sx = np.array([1, 1, -1, -1, 1, 1, -1, -1], dtype=np.float64) / 2.0
     sz = np.array([1, -1, -1, 1, 1, -1, -1, 1], dtype=np.float64) / 2.0
     top = np.array([0, 0, 0, 0, 1, 1, 1, 1], dtype=np.float64)
-    cx, cy, cz = l * sx, -h * top, w * sz                  # (K,8) each, before the rotation
+    cx, cy, cz = ln * sx, -h * top, w * sz                  # (K,8) each, before the rotation
     c, s = f(np.cos(ry))[:, None], f(np.sin(ry))[:, None]
     # R_y(ry) = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
     return np.stack([c * cx + s * cz + xyz[:, 0:1],

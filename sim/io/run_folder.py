@@ -118,7 +118,9 @@ def write_detections(path: Path, meta_path: Path, sensor, replay=None) -> None:
     cols = np.column_stack([frame, _cat([s.truth_id for s in sensor], dtype=np.int64),
                             _cat([s.origin for s in sensor], dtype=np.int64),
                             _cat([s.ghost_id for s in sensor], dtype=np.int64)]).astype(np.int64)
-    header = "# frame truth_id origin ghost_id  (origin: 0 true, 1 ghost, 2 clutter, 3 duplicate)\n"
+    header = (
+        "# frame truth_id origin ghost_id  (origin: 0 true, 1 ghost, 2 clutter, 3 duplicate)\n"
+    )
     body = "".join(f"{a} {b} {c} {e}\n" for a, b, c, e in cols.tolist())
     write_atomic(meta_path, (header + body).encode())
 
@@ -147,11 +149,15 @@ def _track_boxes2d(rep, sensor, replay) -> np.ndarray:
     matched detection's own (projected) box; a coasting row's own box projected. The ego is
     at the identity in a replay, so world = LiDAR frame."""
     out = []
-    for r, s in zip(rep, sensor):
+    for r, s in zip(rep, sensor, strict=False):
         own = r.det_index >= 0
         xyz, lwh, yaw = r.xyz.copy(), r.lwh.copy(), r.yaw.copy()
         d = r.det_index[own]
-        xyz[own], lwh[own], yaw[own] = s.detections.xyz[d], s.detections.lwh[d], s.detections.yaw[d]
+        xyz[own], lwh[own], yaw[own] = (
+            s.detections.xyz[d],
+            s.detections.lwh[d],
+            s.detections.yaw[d],
+        )
         out.append(replay.boxes2d(xyz, lwh, yaw))
     return _cat(out, (4,))
 

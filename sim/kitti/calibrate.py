@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
-from sim.kitti.splits import resolve_split
 from sim.fit.dt import RANGE_EDGES_M, NoiseEstimate, RangeNoise, estimate, estimate_by_range
 from sim.fit.dt import fit_variance as _fit_variance
 from sim.fit.match import match_frame, matched_pairs
 from sim.io.kitti import LidarBoxes, load_sequence, sequence_files, sequence_name
+from sim.kitti.splits import resolve_split
 from sim.truth.kitti import KITTI_KINDS
 
 # the names' older home (sim.cli.calibrate re-exports them from here)

@@ -75,11 +75,11 @@ SIMILARITY = ("3D IoU of KITTI camera boxes (rotated bird's-eye footprint inters
 # 3D IoU
 
 @numba.njit(cache=True)
-def _footprint(h, w, l, x, z, ry, out):
+def _footprint(h, w, ln, x, z, ry, out):
     """The bottom face's corners (x, z), counter-clockwise in AB3DMOT's order (its corners
     3, 2, 1, 0 of Box3D.box2corners3d_camcoord)."""
     c, s = np.cos(ry), np.sin(ry)
-    xs = (-l / 2, -l / 2, l / 2, l / 2)
+    xs = (-ln / 2, -ln / 2, ln / 2, ln / 2)
     zs = (w / 2, -w / 2, -w / 2, w / 2)
     for i in range(4):
         out[i, 0] = c * xs[i] + s * zs[i] + x
@@ -315,10 +315,10 @@ def _check_3d(tracks, rows) -> None:
            | ~np.isfinite(hwl).all(axis=1) | ~np.isfinite(xyz).all(axis=1) | ~np.isfinite(ry))
     if bad.any():
         r = int(rows[np.flatnonzero(bad)[0]])
-        h, w, l = tracks.hwl[r]
+        h, w, ln = tracks.hwl[r]
         raise InputFormatError(
             tracks.path, _line(tracks.path, r),
-            f"no 3D box for the 3D evaluation (h w l = {h:g} {w:g} {l:g}, rotation_y = "
+            f"no 3D box for the 3D evaluation (h w l = {h:g} {w:g} {ln:g}, rotation_y = "
             f"{tracks.rotation_y[r]:g}): columns 11-17 must hold the box's size > 0, its "
             "camera-frame bottom centre and rotation_y (--similarity 2d scores 2D boxes only)")
 
@@ -363,10 +363,10 @@ def _combine(seqs) -> _All:
     cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)  # noqa: E731
     key = np.concatenate(g_key) if g_key else np.zeros((0, 2), np.int64)
     g_frame = np.zeros(g_off, np.int64)
-    for fr, gf in zip(frames, g_fr):
+    for fr, gf in zip(frames, g_fr, strict=False):
         g_frame[fr.g] = gf
     t_frame = np.zeros(t_off, np.int64)
-    for fr, tf in zip(frames, t_fr):
+    for fr, tf in zip(frames, t_fr, strict=False):
         t_frame[fr.t] = tf
     order = np.lexsort((g_frame, key[:, 1], key[:, 0]))
     k = key[order]
@@ -375,7 +375,7 @@ def _combine(seqs) -> _All:
     t_track = np.zeros(t_off, np.int64)
     t_ignorable = np.zeros(t_off, bool)
     off = 0
-    for tr, ig in zip(t_tr, t_ign):
+    for tr, ig in zip(t_tr, t_ign, strict=False):
         t_track[off:off + len(tr)] = tr
         t_ignorable[off:off + len(tr)] = ig
         off += len(tr)
@@ -561,7 +561,7 @@ def ab3dmot_scores(seqs, tau: float, data: _All | None = None) -> dict:
     thresholds, recalls = _thresholds(scores.tolist(), num_gt) if num_gt else ([], [])
     s_sum = m_sum = p_sum = 0.0
     best_mota, best_threshold = 0, _FIRST_PASS_THRESHOLD
-    for thr, rec in zip(thresholds, recalls):
+    for thr, rec in zip(thresholds, recalls, strict=False):
         c = passes.run(thr, rec)[0]
         s_sum += c["sMOTA"]
         m_sum += c["MOTA"]
@@ -657,7 +657,7 @@ class Eval3DResult:
         head = ["3D IoU"] + list(cols)
         rows = [[k] + [_cell(v, c) for c in cols] for k, v in self.by_threshold.items()]
         widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
-        fmt = lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths))  # noqa: E731
+        fmt = lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths, strict=False))  # noqa: E731
         lines = [fmt(head), fmt(["-" * w for w in widths])] + [fmt(r) for r in rows]
         h = self.hota
         lines.append("")
@@ -736,9 +736,9 @@ def evaluate_folder_3d(tracks_dir, labels=None, split: str = "val", sequences=No
     scored (missing="skip") or scored as empty ("empty")."""
     from pathlib import Path
 
-    from sim.kitti.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.io.kitti import read_sequence, sequence_files, sequence_name
+    from sim.kitti.splits import label_sequences, resolve_split
 
     labels_dir = Path(labels) if labels is not None else vendored.LABELS
     label_files = label_sequences(labels_dir)

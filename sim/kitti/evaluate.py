@@ -90,7 +90,7 @@ class Counts:
     gap_matched: int = 0             # of those, with a matched frame before and after
     gap_kept: int = 0                # of those, with the same track id on both sides
 
-    def __iadd__(self, other: "Counts") -> "Counts":
+    def __iadd__(self, other: Counts) -> Counts:
         for name in ("label_tracks", "reported_tracks", "latency_sum", "gap_episodes",
                      "gap_matched", "gap_kept"):
             setattr(self, name, getattr(self, name) + getattr(other, name))
@@ -149,7 +149,7 @@ class KittiResult:
                 for name, s in self.sequences.items()]
         rows.append(["combined"] + [_cell(self.combined.summary, c) for c in TABLE_COLUMNS])
         widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
-        fmt = lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths))  # noqa: E731
+        fmt = lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths, strict=False))  # noqa: E731
         lines = [fmt(head), fmt(["-" * w for w in widths])] + [fmt(r) for r in rows[:-1]]
         lines += [fmt(["-" * w for w in widths]), fmt(rows[-1])]
         m = self.combined.measures
@@ -211,7 +211,9 @@ class KittiEvaluation:
         for seq in self.sequences:
             labels_seq, boxes = self._lidar(files[seq])
             if labels_seq.layout != "tracking":
-                raise UserError(f"{files[seq]}: expected KITTI labels (frame, track id, type, ...)")
+                raise UserError(
+                    f"{files[seq]}: expected KITTI labels (frame, track id, type, ...)"
+                )
             ids = _remap_ids(labels_seq.track_id)
             (self._gt / "label_02" / f"{seq}.txt").write_bytes(
                 _trackeval_text(read_text(files[seq]), ids, labels_seq.track_id))
@@ -226,7 +228,7 @@ class KittiEvaluation:
         if getattr(self, "_cleanup", None) is not None:
             self._cleanup()
 
-    def __enter__(self) -> "KittiEvaluation":
+    def __enter__(self) -> KittiEvaluation:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -510,9 +512,13 @@ def _range_bin_raw(raw: dict, b: int, label_dist, track_dist) -> dict:
         keep_cols.append((_bin_of(_lookup(track_dist, t, raw["tracker_ids"][t])) == b) | overlaps)
     out["gt_classes"] = gt_classes
     for k in ("tracker_ids", "tracker_classes", "tracker_confidences"):
-        out[k] = [a[m] for a, m in zip(raw[k], keep_cols)]
-    out["tracker_dets"] = [np.asarray(a)[m] for a, m in zip(raw["tracker_dets"], keep_cols)]
-    out["similarity_scores"] = [s[:, m] for s, m in zip(raw["similarity_scores"], keep_cols)]
+        out[k] = [a[m] for a, m in zip(raw[k], keep_cols, strict=False)]
+    out["tracker_dets"] = [
+        np.asarray(a)[m] for a, m in zip(raw["tracker_dets"], keep_cols, strict=False)
+    ]
+    out["similarity_scores"] = [
+        s[:, m] for s, m in zip(raw["similarity_scores"], keep_cols, strict=False)
+    ]
     return out
 
 
@@ -529,7 +535,7 @@ def _measures(data: dict) -> Counts:
             first_seen.setdefault(g, t)
             frames_of.setdefault(g, []).append(t)
         rows, cols = _match(data["similarity_scores"][t])
-        for r, c in zip(rows, cols):
+        for r, c in zip(rows, cols, strict=False):
             g = int(g_ids[r])
             first_hit.setdefault(g, t)
             hit_of.setdefault(g, {})[t] = int(k_ids[c])

@@ -63,17 +63,21 @@ class RowAgreement:
         """Every reference row written, no other row, ids one to one."""
         return self.missing == 0 and self.extra == 0 and self.conflicts == 0
 
-    def __add__(self, other: "RowAgreement") -> "RowAgreement":
+    def __add__(self, other: RowAgreement) -> RowAgreement:
         return RowAgreement("all", self.reference + other.reference, self.ours + other.ours,
                             self.matched + other.matched, self.conflicts + other.conflicts,
                             self.boxes_differ + other.boxes_differ)
 
     def line(self) -> str:
-        pct = (lambda n, d: f" ({100 * n / d:.2f} %)" if d else "")
-        return (f"{self.name}: {self.reference} reference rows, {self.ours} ours; "
-                f"{self.matched} matched, {self.missing} missing{pct(self.missing, self.reference)}, "
-                f"{self.extra} extra{pct(self.extra, self.reference)}, {self.conflicts} with "
-                f"conflicting ids, {self.boxes_differ} with another 2D box")
+        def pct(n, d):
+            return f" ({100 * n / d:.2f} %)" if d else ""
+
+        return (
+            f"{self.name}: {self.reference} reference rows, {self.ours} ours; "
+            f"{self.matched} matched, {self.missing} missing{pct(self.missing, self.reference)}, "
+            f"{self.extra} extra{pct(self.extra, self.reference)}, {self.conflicts} with "
+            f"conflicting ids, {self.boxes_differ} with another 2D box"
+        )
 
 
 @dataclass(frozen=True)
@@ -122,9 +126,14 @@ def match_rows(ours: KittiSequence, ref: KittiSequence, tol: float = TOLERANCE) 
     oi, ri = _pair_rows(ours.frame, ours.xyz_cam, ref.frame, ref.xyz_cam, tol)
     id_map = _id_mapping(ref.track_id[ri], ours.track_id[oi])
     mapped = set(map(tuple, id_map.tolist()))
-    conflict = np.fromiter(((r, o) not in mapped for r, o in
-                            zip(ref.track_id[ri].tolist(), ours.track_id[oi].tolist())),
-                           dtype=bool, count=ri.size)
+    conflict = np.fromiter(
+        (
+            (r, o) not in mapped
+            for r, o in zip(ref.track_id[ri].tolist(), ours.track_id[oi].tolist(), strict=False)
+        ),
+        dtype=bool,
+        count=ri.size,
+    )
     missing = np.setdiff1d(np.arange(len(ref)), ri)
     extra = np.setdiff1d(np.arange(len(ours)), oi)
     return RowMatch(oi, ri, conflict, missing, extra, id_map)
@@ -218,7 +227,9 @@ def _id_mapping(ref_ids: np.ndarray, our_ids: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------------------------
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sim.kitti.rows", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m sim.kitti.rows", description=__doc__.split("\n")[0]
+    )
     ap.add_argument("ours", help="folder of our tracking results NNNN.txt(.gz)")
     ap.add_argument("reference", help="folder of the reference tracker's results")
     ap.add_argument("--tol", type=float, default=TOLERANCE,

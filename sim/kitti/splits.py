@@ -20,7 +20,9 @@ SPLITS: dict[str, tuple[str, ...]] = {
 }
 
 
-def resolve_split(text: str, available: list[str] | tuple[str, ...], where: str) -> tuple[str, ...]:
+def resolve_split(
+    text: str, available: list[str] | tuple[str, ...], where: str
+) -> tuple[str, ...]:
     """The sequences a split names, checked against `available` (the labels folder's).
 
     `where` names the labels folder in errors."""

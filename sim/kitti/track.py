@@ -9,7 +9,6 @@ a tracker's defaults, tracker_writing, then the options given), RobMOT's compile
 """
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -133,7 +132,7 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
     fin = getattr(trk, "finalize", None)
     history = fin(history) if fin is not None else history
     parts, own2d = [], []
-    for t, (tr, sel) in enumerate(zip(history, rows_of)):
+    for t, (tr, sel) in enumerate(zip(history, rows_of, strict=False)):
         r = np.flatnonzero(np.asarray(tr.reported, bool))
         own = tr.__dict__.get("_bbox2d")           # the tracker's own 2D boxes, if it gives them
         own2d.append(np.full((r.size, 4), np.nan) if own is None else np.asarray(own, float)[r])
@@ -267,12 +266,18 @@ class Summary:
         return self.frames / self.seconds if self.seconds > 0 else float("inf")
 
     def line(self) -> str:
-        return (f"tracked {self.sequences} sequences, {self.frames} frames, {self.boxes} boxes: "
-                f"{self.tracks} tracks, {self.rows} rows written in {self.seconds:.2f} s "
-                f"({self.fps:,.0f} frames/s; parse {self.parse_s:.2f} s, track {self.track_s:.2f} s, "
-                f"write {self.write_s:.2f} s)"
-                + (f"; {self.left_bounds} track(s) ended where their box left the KITTI file "
-                   "bounds (|value| <= 1e7)" if self.left_bounds else ""))
+        return (
+            f"tracked {self.sequences} sequences, {self.frames} frames, {self.boxes} boxes: "
+            f"{self.tracks} tracks, {self.rows} rows written in {self.seconds:.2f} s "
+            f"({self.fps:,.0f} frames/s; parse {self.parse_s:.2f} s, track {self.track_s:.2f} s, "
+            f"write {self.write_s:.2f} s)"
+            + (
+                f"; {self.left_bounds} track(s) ended where their box left the KITTI file "
+                "bounds (|value| <= 1e7)"
+                if self.left_bounds
+                else ""
+            )
+        )
 
 
 def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
@@ -296,7 +301,7 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
         raise UserError(f"{out}: output folder must differ from the detections folder")
     check_target(out, TRACKS, "OUT_DIR")     # a user's folder is refused before any work
     loaded = [load_sequence(f, calib_dir, pose_dir, writing.point) for f in files]
-    for f, (seq, _, calib) in zip(files, loaded):
+    for f, (seq, _, calib) in zip(files, loaded, strict=False):
         if len(seq) and not seq.has_score:
             raise UserError(f"{f}: detections need a score column (got {seq.layout} layout "
                             "without score)")
@@ -314,7 +319,7 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
     s = Summary(sequences=len(files), parse_s=time.perf_counter() - t0)
     # built beside OUT and swapped into place: whole or not at all (sim.io.outdir)
     with staged(out, TRACKS, "OUT_DIR") as tmp:
-        for f, (seq, boxes, calib) in zip(files, loaded):
+        for f, (seq, boxes, calib) in zip(files, loaded, strict=False):
             t1 = time.perf_counter()
             if tracker is None:
                 rows, bbox2d = track_boxes(boxes, seq.n_frames, config)

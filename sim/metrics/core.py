@@ -24,7 +24,9 @@ import math
 
 import numpy as np
 
-from sim.metrics import standard as st, testbed, trackeval_adapter as te
+from sim.metrics import standard as st
+from sim.metrics import testbed
+from sim.metrics import trackeval_adapter as te
 from sim.metrics.needs import RAW_KEYS, STANDARD_KEYS, check_provided, unavailable
 from sim.metrics.similarity import CENTER_SCALE_M, SIMILARITIES
 from sim.metrics.tables import RANGE_BINS, EvalTables, build_tables
@@ -103,7 +105,8 @@ def combine(results: list[dict], *, tracker_name: str | None = None) -> dict:
 
 def standard_raw(tb: EvalTables, group: str) -> dict:
     """TrackEval's raw HOTA, CLEAR and Identity results (metrics.json's "raw" layout) of all
-    evaluated boxes or of one range bin, computed by the compiled kernels (sim.metrics.standard)."""
+    evaluated boxes or of one range bin, computed by the compiled kernels
+    (sim.metrics.standard)."""
     return te.to_jsonable(st.combine_raw([st.eval_sequence(_group_sequence(tb, group))]))
 
 
@@ -234,5 +237,5 @@ def compile_kernels() -> None:
                        matched=np.zeros(1, bool), det_index=np.full(1, -1), score=np.ones(1),
                        reported=np.ones(1, bool), frame=t, **one))
 
-    truth, tracks = zip(*(frame(t) for t in range(2)))
+    truth, tracks = zip(*(frame(t) for t in range(2)), strict=False)
     evaluate(list(truth), None, list(tracks), tracker_name="warm-up", seed=0)

@@ -30,7 +30,9 @@ def identity_counts(data: dict, threshold: float) -> tuple[int, int, int]:
     G, T = int(data["num_gt_ids"]), int(data["num_tracker_ids"])
     n_gt, n_tr = int(data["num_gt_dets"]), int(data["num_tracker_dets"])
     rows, cols = [], []
-    for sim, g_ids, t_ids in zip(data["similarity_scores"], data["gt_ids"], data["tracker_ids"]):
+    for sim, g_ids, t_ids in zip(
+        data["similarity_scores"], data["gt_ids"], data["tracker_ids"], strict=False
+    ):
         mg, mt = np.nonzero(np.greater_equal(sim, threshold))
         rows.append(np.asarray(g_ids)[mg])
         cols.append(np.asarray(t_ids)[mt])
@@ -50,7 +52,7 @@ def identity_counts(data: dict, threshold: float) -> tuple[int, int, int]:
     w = np.asarray(m[pr, pc]).ravel()
     starts = np.flatnonzero(np.r_[True, comp[1:] != comp[:-1], True])
     idtp = 0.0
-    for a, b in zip(starts[:-1], starts[1:]):
+    for a, b in zip(starts[:-1], starts[1:], strict=False):
         if b - a == 1:                                # one pair: it is the matching
             idtp += w[a]
             continue

@@ -273,5 +273,7 @@ def _identity_combine(all_res: list[dict]) -> dict:
 def _identity_final(res: dict) -> dict:
     res["IDR"] = res["IDTP"] / np.maximum(1.0, res["IDTP"] + res["IDFN"])
     res["IDP"] = res["IDTP"] / np.maximum(1.0, res["IDTP"] + res["IDFP"])
-    res["IDF1"] = res["IDTP"] / np.maximum(1.0, res["IDTP"] + 0.5 * res["IDFP"] + 0.5 * res["IDFN"])
+    res["IDF1"] = res["IDTP"] / np.maximum(
+        1.0, res["IDTP"] + 0.5 * res["IDFP"] + 0.5 * res["IDFN"]
+    )
     return res

@@ -68,7 +68,7 @@ class EvalTables:
         k_off = np.searchsorted(self.k_frame[k_rows], np.arange(self.n_frames + 1))
         out = [np.zeros((g_off[t + 1] - g_off[t], k_off[t + 1] - k_off[t]))
                for t in range(self.n_frames)]
-        for g, k, v in zip(self.pair_g, self.pair_k, self.pair_v):
+        for g, k, v in zip(self.pair_g, self.pair_k, self.pair_v, strict=False):
             t = self.g_frame[g]
             out[t][g_pos[g] - g_off[t], k_pos[k] - k_off[t]] = v
         return out
@@ -206,7 +206,8 @@ def _cat(arrays, dtype, empty_shape) -> np.ndarray:
 
 
 def _provenance(sensor, tracks, k_off, k_matched, g_id, g_frame):
-    """Which vehicle (and origin) each track's detection came from; which vehicles were detected."""
+    """Which vehicle (and origin) each track's detection came from; which vehicles were
+    detected."""
     if sensor is None:
         k = k_matched.size
         return np.full(k, -1, np.int64), np.full(k, -1, np.int64), np.zeros(g_id.size, bool)

@@ -22,7 +22,7 @@ from sim.metrics.standard import METRIC_NAMES, THRESHOLD
 
 
 def _metric_objects() -> dict:
-    from trackeval.metrics import CLEAR, HOTA   # heavy import, only when scoring
+    from trackeval.metrics import CLEAR, HOTA  # heavy import, only when scoring
 
     from sim.metrics.identity import identity_metric
 

@@ -13,10 +13,24 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from sim.regress.baseline import (Baseline, Check, build_baseline, compare, read_baseline,
-                                  write_baseline)
-from sim.regress.suite import (DEFAULT_SUITE, DIRECTIONS, SUITE_DIR, Suite, SuiteResult,
-                               load_suite, run_suite, tracker_label)
+from sim.regress.baseline import (
+    Baseline,
+    Check,
+    build_baseline,
+    compare,
+    read_baseline,
+    write_baseline,
+)
+from sim.regress.suite import (
+    DEFAULT_SUITE,
+    DIRECTIONS,
+    SUITE_DIR,
+    Suite,
+    SuiteResult,
+    load_suite,
+    run_suite,
+    tracker_label,
+)
 
 DEFAULT_BASELINE = SUITE_DIR / "baseline-robmot.json"    # robmot's: what variants compare with
 
@@ -175,7 +189,7 @@ def format_table(checks: list[Check]) -> str:
 
     def line(r):
         return "  ".join(x.rjust(w) if rt else x.ljust(w)
-                         for x, w, rt in zip(r, widths, right)).rstrip()
+                         for x, w, rt in zip(r, widths, right, strict=False)).rstrip()
 
     sep = "  ".join("-" * w for w in widths)
     return "\n".join([line(rows[0]), sep] + [line(r) for r in rows[1:]])

@@ -240,7 +240,7 @@ def _parse(path: Path):
                           f"valid JSON ({exc.msg}; .yaml/.yml files are read as YAML)") from None
 
 
-def _case(m: "_Map", case, suite: Suite, where: str) -> list[Expected]:
+def _case(m: _Map, case, suite: Suite, where: str) -> list[Expected]:
     m.keys_ok(("scenario", "duration", "seeds", "set", "metrics"))
     # a baseline made for other runs than the suite's is stale, not comparable
     seeds = m.get("seeds", list)
@@ -273,7 +273,7 @@ def _case(m: "_Map", case, suite: Suite, where: str) -> list[Expected]:
     return out
 
 
-def _metric(m: "_Map", case: Case, rule: MetricRule, where: str) -> Expected:
+def _metric(m: _Map, case: Case, rule: MetricRule, where: str) -> Expected:
     metric = rule.name
     m.keys_ok(("value", "direction", "tolerance", "std", "n", "per_seed", "how"))
     value = m.get("value", (int, float), nullable=True)
@@ -305,7 +305,7 @@ def _metric(m: "_Map", case: Case, rule: MetricRule, where: str) -> Expected:
                     float(t_abs), float(t_rel), rule.floor_abs, tuple(case.seeds), per_seed)
 
 
-def _per_seed(m: "_Map", vals: list, seeds, value, where: str) -> tuple:
+def _per_seed(m: _Map, vals: list, seeds, value, where: str) -> tuple:
     """One value (or null) per seed of the case, whose mean is `value`: the paired rule
     compares these, so a hand edit of `value` alone would otherwise be silently ignored."""
     field_ = m.name("per_seed")
@@ -365,7 +365,7 @@ class _Map:
             raise ConfigError(self.where, self.name(key), "a number >= 0", v)
         return v
 
-    def sub(self, key) -> "_Map":
+    def sub(self, key) -> _Map:
         if key not in self.d:
             raise ConfigError(self.where, self.name(key), "a mapping (required field is missing)")
         return _Map(self.d[key], self.where, self.name(key))
@@ -438,7 +438,7 @@ def check(e: Expected, now: float | None, now_per_seed: dict | None) -> Check:
     why = _unpairable(e, now_per_seed)
     if why is not None:
         return replace(base, unpaired=why, diff=_r(_r(now) - e.value))
-    pairs = [(b, _r(now_per_seed[s])) for s, b in zip(e.seeds, e.per_seed)
+    pairs = [(b, _r(now_per_seed[s])) for s, b in zip(e.seeds, e.per_seed, strict=False)
              if b is not None and now_per_seed[s] is not None]
     if not pairs:
         return replace(base, unpaired="no seed has the metric on both sides",

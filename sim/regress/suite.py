@@ -25,9 +25,9 @@ from pathlib import Path
 
 import yaml
 
-from sim.base.paths import REPO_ROOT
 from sim.base.errors import ConfigError
 from sim.base.fields import Fields
+from sim.base.paths import REPO_ROOT
 from sim.io.files import safe_load
 
 SUITE_DIR = REPO_ROOT / "scenarios" / "regress"
@@ -78,7 +78,7 @@ class Suite:
     def case(self, name: str) -> Case:
         return next(c for c in self.cases if c.name == name)
 
-    def select(self, names) -> "Suite":
+    def select(self, names) -> Suite:
         """The same suite restricted to some cases (`robmot regress --case NAME`)."""
         if not names:
             return self
@@ -214,7 +214,7 @@ def run_suite(suite: Suite, tracker="robmot", workers: int = 1,
             _pool_map(jobs[1:], tracker, workers, tracker_set)
     else:
         outs = [_run_one(scen, ov, tracker, tracker_set) for _, _, scen, ov in jobs]
-    for (case, seed, _, _), (summary, sec) in zip(jobs, outs):
+    for (case, seed, _, _), (summary, sec) in zip(jobs, outs, strict=False):
         res.summaries.setdefault(case, {})[seed] = summary
         res.seconds[case] = res.seconds.get(case, 0.0) + sec
     res.wall = time.perf_counter() - t0

@@ -1,8 +1,8 @@
 """Study reports: Markdown with PNG figures and tables from a study's results table.
 
     from sim.report import write_report
-    write_report("runs/flagship_dt")                                 # -> runs/flagship_dt/report.md
-    write_report("runs/flagship_dt", publish="reports/dt_ablation")  # + README.md and PNGs there
+    write_report("runs/flagship_dt")                                # -> runs/flagship_dt/report.md
+    write_report("runs/flagship_dt", publish="reports/dt_ablation") # + README.md and PNGs there
 
 Reads DIR/results.parquet (one row per run, sim/study/table.py) and DIR/study.yaml; writes
 DIR/report.md and DIR/fig_*.png. Sections, each only when the table has what it needs (else

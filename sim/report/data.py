@@ -58,7 +58,9 @@ def _present(v) -> bool:
 
 
 def _sort_key(v):
-    return (0, v, "") if isinstance(v, (int, float)) and not isinstance(v, bool) else (1, 0, str(v))
+    return (
+        (0, v, "") if isinstance(v, (int, float)) and not isinstance(v, bool) else (1, 0, str(v))
+    )
 
 
 def load_results(study_dir) -> Results:

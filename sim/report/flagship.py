@@ -76,13 +76,18 @@ def ablation(res, flag: str, trackers: tuple[str, str], metrics: list[str], pape
     profiles = [p for p in PROFILE_ORDER if p in {r.get("noise.profile") for r in rows}]
     if not profiles or {r[flag] for r in rows} != {True, False}:
         return None
-    lines = [f"Our value ± 95 % interval over seeds (n = seeds), and the paper's (KITTI "
-             "validation) in brackets. HOTA/MOTA and the rates: mean over the study's "
-             "scenarios; counts (IDSW, MT, ghosts): summed over them (per seed).", "",
-             "Absolute values are not comparable with the paper's: theirs come from real "
-             "detectors on the KITTI validation split (hundreds of objects: MT ≈ 160), ours from simulated detector profiles on a few scripted "
-             "scenes (a handful of vehicles each). What can agree or disagree is the direction "
-             "and rough size of the Y − N difference.", ""]
+    lines = [
+        "Our value ± 95 % interval over seeds (n = seeds), and the paper's (KITTI "
+        "validation) in brackets. HOTA/MOTA and the rates: mean over the study's "
+        "scenarios; counts (IDSW, MT, ghosts): summed over them (per seed).",
+        "",
+        "Absolute values are not comparable with the paper's: theirs come from real "
+        "detectors on the KITTI validation split (hundreds of objects: MT ≈ 160), ours "
+        "from simulated detector profiles on a few scripted "
+        "scenes (a handful of vehicles each). What can agree or disagree is the direction "
+        "and rough size of the Y − N difference.",
+        "",
+    ]
     header = ["Metric", title] + [PROFILE_NAMES[p] for p in profiles]
     body, verdicts, plot = [], [], {}
     order = ("Y", "N") if yes_first else ("N", "Y")

@@ -44,7 +44,7 @@ def hidden_frames(scenario: str, overrides: dict, seed: int) -> dict[int, int]:
     masks: dict[int, list[bool]] = {}
     for tf in truth.frames:
         sf = sensor.observe(tf)
-        present = dict(zip(tf.ids.tolist(), sf.evaluable.tolist()))
+        present = dict(zip(tf.ids.tolist(), sf.evaluable.tolist(), strict=False))
         for vid in set(masks) | set(present):
             masks.setdefault(vid, []).append(bool(present.get(vid, False)))
     return {vid: longest_interior_gap(np.array(m)) for vid, m in sorted(masks.items())}

@@ -53,7 +53,7 @@ def line_panels(path: Path, panels: list[dict], xlabel: str, title: str,
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 3.9), squeeze=False)
     offsets = _offsets([p["series"] for p in panels])
-    for ax, panel in zip(axes[0], panels):
+    for ax, panel in zip(axes[0], panels, strict=False):
         scale = panel.get("scale", 1.0)
         for label, pts in panel["series"].items():
             pts = [(x, iv) for x, iv in pts if iv.mean is not None]
@@ -90,9 +90,9 @@ def _span(panels) -> float:
 def _offsets(series_maps) -> dict[str, float]:
     """Small horizontal offsets (fraction of the x span) so error bars of series do not hide
     each other."""
-    labels = list(dict.fromkeys(l for m in series_maps for l in m))
+    labels = list(dict.fromkeys(lab for m in series_maps for lab in m))
     k = len(labels)
-    return {l: (i - (k - 1) / 2) * 0.008 for i, l in enumerate(labels)}
+    return {lab: (i - (k - 1) / 2) * 0.008 for i, lab in enumerate(labels)}
 
 
 def grouped_bars(path: Path, categories: list[str], panels: list[dict], title: str,
@@ -103,7 +103,7 @@ def grouped_bars(path: Path, categories: list[str], panels: list[dict], title: s
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(max(5.2, 1.1 * len(categories) + 2.5)
                                                       * len(panels), 3.9), squeeze=False)
-    for ax, panel in zip(axes[0], panels):
+    for ax, panel in zip(axes[0], panels, strict=False):
         scale = panel.get("scale", 1.0)
         labels = list(panel["series"])
         width = 0.8 / max(1, len(labels))
@@ -116,7 +116,7 @@ def grouped_bars(path: Path, categories: list[str], panels: list[dict], title: s
                    label=label, alpha=0.9)
             paper = (panel.get("paper") or {}).get(label)
             if paper:
-                px = [x for x, p in zip(xs, paper) if p is not None]
+                px = [x for x, p in zip(xs, paper, strict=False) if p is not None]
                 py = [p for p in paper if p is not None]
                 ax.scatter(px, py, marker="D", s=28, facecolors="none",
                            edgecolors=PAPER_COLOUR, linewidths=1.3, zorder=5,
@@ -138,7 +138,7 @@ def bars_per_setting(path: Path, settings: list[str], panels: list[dict], title:
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(max(5.0, 0.9 * len(settings) + 2.0)
                                                       * len(panels), 4.6), squeeze=False)
-    for ax, panel in zip(axes[0], panels):
+    for ax, panel in zip(axes[0], panels, strict=False):
         scale = panel.get("scale", 1.0)
         ivs = panel["values"]
         ys = [(iv.mean * scale) if iv.mean is not None else 0.0 for iv in ivs]

@@ -43,8 +43,8 @@ class Report:
         self.figures: list[Path] = []
         order = [t for t in FIXED if any(r["tracker"] == t for r in res.rows)]
         labels = sorted({r[SERIES] for r in res.rows},
-                        key=lambda l: (order.index(l.split(" · ")[0]) if l.split(" · ")[0]
-                                       in order else len(order), l))
+                        key=lambda lab: (order.index(lab.split(" · ")[0]) if lab.split(" · ")[0]
+                                         in order else len(order), lab))
         self.series = labels
         self.colours = assign_colours(labels)
 
@@ -69,8 +69,7 @@ def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -
     with signals held (sim.io.outdir.staged_files): Ctrl-C leaves the old report whole or the
     new one whole, and a report.md or fig_*.png robmot did not write is refused before any
     work. Returns the path of report.md."""
-    from sim.io.outdir import REPORT, STUDY_REPORT, check_files, check_target, staged, \
-        staged_files
+    from sim.io.outdir import REPORT, STUDY_REPORT, check_files, check_target, staged, staged_files
 
     d = Path(study_dir)
     if publish is not None:     # refused before any work: a folder that is not ours
@@ -638,12 +637,18 @@ def _sweep(rep: Report, key: str, title: str, metrics: list[tuple[str, str]], xl
 
 
 def sigma(rep: Report) -> None:
-    _sweep(rep, "noise.sigma_scale", "HOTA and MOTA vs noise σ",
-           [("HOTA", "HOTA [%]"), ("MOTA", "MOTA [%]")],
-           "box jitter σ scale [× detector's D_t σ]", "e.g. grid: {noise.sigma_scale: [0.5, 1, 2]}",
-           "sigma", "Tracking accuracy vs localisation noise (mean ± 95 % CI)",
-           "σ scale multiplies the detector profile's localisation noise σx, σy "
-           "(variance by its square); the tracker's D_t stays at the preset's value.")
+    _sweep(
+        rep,
+        "noise.sigma_scale",
+        "HOTA and MOTA vs noise σ",
+        [("HOTA", "HOTA [%]"), ("MOTA", "MOTA [%]")],
+        "box jitter σ scale [× detector's D_t σ]",
+        "e.g. grid: {noise.sigma_scale: [0.5, 1, 2]}",
+        "sigma",
+        "Tracking accuracy vs localisation noise (mean ± 95 % CI)",
+        "σ scale multiplies the detector profile's localisation noise σx, σy "
+        "(variance by its square); the tracker's D_t stays at the preset's value.",
+    )
 
 
 def ghost_rate(rep: Report) -> None:
@@ -677,7 +682,7 @@ def range_bins(rep: Report) -> None:
                for b in bins]
         series_ivs[s] = ivs
         cells = []
-        for b, iv in zip(bins, ivs):
+        for b, iv in zip(bins, ivs, strict=False):
             c = fmt(iv, "MOTA")
             if b in mm:
                 c += f" [{fmt(group_intervals(rows, (SERIES,), f'IDSW@{b}').get((s,)), 'IDSW')}]"

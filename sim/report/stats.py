@@ -14,8 +14,8 @@ counted, so n is always the number of seeds that had a value.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Callable, Iterable
 
 LEVEL = 0.95
 

@@ -26,7 +26,7 @@ _EM_NAMES = {"DetectorProfile": "profiles", "detection_probability": "scores"}
 
 def __getattr__(name: str):
     if name in _EM_NAMES:
-        import importlib    # the retired model is loaded only when asked for (sim/sensor/em)
+        import importlib  # the retired model is loaded only when asked for (sim/sensor/em)
 
         return getattr(importlib.import_module(f"sim.sensor.em.{_EM_NAMES[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

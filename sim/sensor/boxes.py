@@ -21,7 +21,7 @@ class Boxes:
     i: np.ndarray
 
     @staticmethod
-    def false(f: np.ndarray, origin: int, ghost_id: np.ndarray | None = None) -> "Boxes":
+    def false(f: np.ndarray, origin: int, ghost_id: np.ndarray | None = None) -> Boxes:
         i = np.full((f.shape[0], 3), -1, np.int64)
         i[:, ORIGIN] = origin
         if ghost_id is not None:

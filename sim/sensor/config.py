@@ -28,7 +28,7 @@ MAX_FALSE_PER_FRAME = 5_000
 MAX_FALSE_PER_RUN = 20_000_000
 
 
-def false_boxes_per_frame(noise: "NoiseConfig") -> dict[str, float]:
+def false_boxes_per_frame(noise: NoiseConfig) -> dict[str, float]:
     """The expected false boxes a frame the noise fields given set, per field (a null field,
     the profile's own rate, is not counted here: sim.sensor.fitted bounds a profile's)."""
     out = {}
@@ -167,7 +167,7 @@ class NoiseConfig:
                  f"at most {MAX_FALSE_PER_FRAME:,} false boxes a frame{what}, the bound a run "
                  f"holds (sim.sensor.config.MAX_FALSE_PER_FRAME)", getattr(self, name))
 
-    def legacy(self) -> "NoiseConfig":
+    def legacy(self) -> NoiseConfig:
         """The values the older score-histogram profiles use where a field is null."""
         missing = {k: v for k, v in LEGACY_DEFAULTS.items() if getattr(self, k) is None}
         return replace(self, **missing) if missing else self

@@ -30,10 +30,16 @@ import math
 import numpy as np
 from scipy.special import expit, ndtr, ndtri
 
-from sim.base.frames import KIND_CODE, N_VEHICLE_KINDS, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, \
-    ORIGIN_GHOST, ORIGIN_TRUE
+from sim.base.frames import (
+    KIND_CODE,
+    N_VEHICLE_KINDS,
+    ORIGIN_CLUTTER,
+    ORIGIN_DUPLICATE,
+    ORIGIN_GHOST,
+    ORIGIN_TRUE,
+)
 from sim.base.geometry import wrap_angle
-from sim.sensor.boxes import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Y, Z, Boxes
+from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Y, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
 from sim.sensor.tables import quantile

@@ -30,7 +30,8 @@ the same profile drives a KITTI replay and a scripted, SUMO or highway-env scene
 ``head_start``  (optional) the detector's head start before a KITTI label track begins: per
                 range bin of the label's first box, the share of Car label tracks whose car the
                 detector already reports before its label starts (the tracker already holds a
-                track on it, born on the unlabelled boxes), and quantile tables of that run's length [frames],
+                track on it, born on the unlabelled boxes), and quantile tables of that run's
+                length [frames],
                 capped at `max_frames`. A KITTI replay (sim/truth/kitti.py) extends a label
                 track backwards by a drawn head start; a profile without the section has none.
 
@@ -219,7 +220,7 @@ class GhostClass:
     tail_mean: float            # mean length of the runs in the tail bin [frames]
     appear_prob: float          # an inner frame of a run has a box
     scores: tuple               # quantiles at LEVELS of the boxes of these runs
-    place: "Place"              # where these runs start
+    place: Place              # where these runs start
 
 
 @dataclass(frozen=True)
@@ -489,15 +490,21 @@ def _detection(f) -> Detection:
     extra = set(kinds) - set(KIND_FACTORS)
     if extra:
         raise f.error(f"kinds.{sorted(extra)[0]}", f"one of {list(KIND_FACTORS)}")
-    return Detection(range_edges_m=redges, visible_edges=vedges, p=p, n=n,
-                     p_hidden=_table(f, "p_hidden", len(redges), lo=0.0, hi=1.0),
-                     n_hidden=_table(f, "n_hidden", len(redges), lo=0.0),
-                     crop_x_m=f.number("crop_x_m", gt=0), crop_scale_m=f.number("crop_scale_m", gt=0),
-                     crop_y_m=f.number("crop_y_m", gt=0),
-                     kinds={k: float(kinds[k]) for k in KIND_FACTORS},
-                     persistence=_persistence(f, "persistence"),
-                     score_coupling=f.number("score_coupling", 0.0, lo=0.0, hi=0.999),
-                     score_from_margin=f.number("score_from_margin", 0.0, lo=0.0, hi=1.0))
+    return Detection(
+        range_edges_m=redges,
+        visible_edges=vedges,
+        p=p,
+        n=n,
+        p_hidden=_table(f, "p_hidden", len(redges), lo=0.0, hi=1.0),
+        n_hidden=_table(f, "n_hidden", len(redges), lo=0.0),
+        crop_x_m=f.number("crop_x_m", gt=0),
+        crop_scale_m=f.number("crop_scale_m", gt=0),
+        crop_y_m=f.number("crop_y_m", gt=0),
+        kinds={k: float(kinds[k]) for k in KIND_FACTORS},
+        persistence=_persistence(f, "persistence"),
+        score_coupling=f.number("score_coupling", 0.0, lo=0.0, hi=0.999),
+        score_from_margin=f.number("score_from_margin", 0.0, lo=0.0, hi=1.0),
+    )
 
 
 def _true_scores(f) -> TrueScores:

@@ -14,7 +14,7 @@ import numpy as np
 
 from robmot.types import Detections
 from sim.base.frames import N_VEHICLE_KINDS, SensorFrame, TruthFrame
-from sim.sensor.boxes import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Boxes
+from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.profiles import make_detector
 from sim.sensor.visibility import polygon_segments, sensor_frame_visibility
@@ -31,7 +31,9 @@ class SensorModel:
         if not isinstance(seed, np.random.SeedSequence):
             seed = np.random.SeedSequence(seed)
         self.segments = polygon_segments(occluders)  # world frame (E,4)
-        rngs = dict(zip(STAGES, (np.random.default_rng(s) for s in seed.spawn(len(STAGES)))))
+        rngs = dict(
+            zip(STAGES, (np.random.default_rng(s) for s in seed.spawn(len(STAGES))), strict=False)
+        )
         self.detector = make_detector(sensor, noise, rngs)
         # the noise config as the detector reads it (an "-em" profile's has its fixed values)
         self.sensor, self.noise = sensor, self.detector.noise

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.base.paths import REPO_ROOT
 from sim.base.errors import ConfigError
 from sim.base.fields import config_from_dict
+from sim.base.paths import REPO_ROOT
 from sim.sensor.config import FITTED_PROFILES, PROFILE_NAMES, NoiseConfig, SensorConfig
 from sim.sensor.detector import FittedDetector, xy_sigma
 from sim.sensor.fitted import read_profile

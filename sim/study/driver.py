@@ -70,9 +70,11 @@ class StudyOutcome:
         if not self.ran and not self.failed:
             return f"nothing to run: all {self.total} runs were already done; table: {self.table}"
         fail = f", {self.failed} FAILED (see {self.out_dir / ERRORS_DIR})" if self.failed else ""
-        return (f"{self.ran} runs in {self.wall_s:.1f} s ({self.rate:.2f} runs/s on {self.workers} "
-                f"workers, truth warm-up {self.warm_s:.1f} s), {self.skipped} already done"
-                f"{fail}; table: {self.table}")
+        return (
+            f"{self.ran} runs in {self.wall_s:.1f} s ({self.rate:.2f} runs/s on {self.workers} "
+            f"workers, truth warm-up {self.warm_s:.1f} s), {self.skipped} already done"
+            f"{fail}; table: {self.table}"
+        )
 
 
 def run_study(study, out_dir, *, executor: str = "local", workers: int | None = None,

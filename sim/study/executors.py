@@ -16,10 +16,10 @@ import itertools
 import os
 import time
 import traceback
+from collections.abc import Callable, Iterator
 from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator
 
 from sim.base.errors import UserError
 

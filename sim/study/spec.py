@@ -49,9 +49,9 @@ from typing import Any
 
 import yaml
 
-from sim.base.paths import REPO_ROOT
 from sim.base.errors import ConfigError, UserError
 from sim.base.fields import MAX_SEED, Fields
+from sim.base.paths import REPO_ROOT
 from sim.io.files import read_yaml_file
 from sim.scenario import apply_override, load_scenario, resolve_path, scenario_from_dict
 from sim.trackers import TRACKERS, uses_robmot_config
@@ -341,7 +341,7 @@ def _validate_point(where: str, entry: str, sf: ScenarioFile, point, tracker=Non
     its errors name the study's field."""
     data = copy.deepcopy(sf.raw)
     try:
-        for key, value, fld in point:
+        for key, value, _fld in point:
             apply_override(data, key, value, where=sf.where)
         if tracker is not None:
             apply_override(data, "tracker.name", tracker, where=sf.where)

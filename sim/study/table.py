@@ -202,7 +202,9 @@ def read_table(out_dir):
     """DIR/results.parquet as a pyarrow Table (`.to_pylist()` for rows)."""
     import pyarrow.parquet as pq  # start-up time (see build_table)
 
-    return pq.read_table(Path(out_dir) / TABLE_FILE, use_threads=False)  # io/kitti/parse._parse_fast
+    return pq.read_table(
+        Path(out_dir) / TABLE_FILE, use_threads=False
+    )  # io/kitti/parse._parse_fast
 
 
 def column_groups(table) -> dict:

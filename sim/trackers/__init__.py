@@ -12,7 +12,8 @@ docs/trackers.md.
 
 The built-in trackers are RobMOT and its variants (robmot.config.VARIANTS), `nearest` (the naive
 floor), the `oracle`s (the ceiling) and the peer `castrack` (sim.trackers.castrack, CasTrack's
-own settings and per-detector configs, under the protocol). RobMOT's kind's settings are RobMOT's: the scenario's preset
+own settings and per-detector configs, under the protocol). RobMOT's kind's settings are
+RobMOT's: the scenario's preset
 (`tracker.preset`, or a preset file `tracker.config`) with `tracker.set` as TrackerConfig
 fields on top, resolved into one robmot.TrackerConfig that the factory receives as `config`.
 """
@@ -20,14 +21,23 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 from robmot.config import VARIANTS, TrackerConfig
 from robmot.types import Tracks
 from sim.base.errors import UserError
-from sim.trackers.protocol import (CONTEXT, Checked, TestbedTracker, TrackerFactory,
-                                   call_factory, check_settings, check_tracks, make_tracks)
+from sim.trackers.protocol import (
+    CONTEXT,
+    Checked,
+    TestbedTracker,
+    TrackerFactory,
+    call_factory,
+    check_settings,
+    check_tracks,
+    make_tracks,
+)
 
 __all__ = ["TRACKERS", "Checked", "TestbedTracker", "TrackerEntry", "TrackerFactory",
            "check_settings", "check_tracks", "entry", "is_known", "make_tracker", "make_tracks",

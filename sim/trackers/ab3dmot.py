@@ -115,11 +115,11 @@ def within_range(theta: np.ndarray) -> np.ndarray:
     return np.where(theta < -np.pi, theta + 2 * np.pi, theta)
 
 
-def footprint(x, z, theta, l, w) -> np.ndarray:
+def footprint(x, z, theta, ln, w) -> np.ndarray:
     """(N, 4, 2) bottom corners (x, z) of boxes, counter-clockwise as the code orders them
     (corners 3, 2, 1, 0 of its box: local (±l/2, ±w/2) turned by roty(θ))."""
     c, s = np.cos(theta), np.sin(theta)
-    xc = np.stack([-l / 2, -l / 2, l / 2, l / 2], axis=1)
+    xc = np.stack([-ln / 2, -ln / 2, ln / 2, ln / 2], axis=1)
     zc = np.stack([w / 2, -w / 2, -w / 2, w / 2], axis=1)
     return np.stack([c[:, None] * xc + s[:, None] * zc + x[:, None],
                      -s[:, None] * xc + c[:, None] * zc + z[:, None]], axis=2)
@@ -148,7 +148,7 @@ def intersection_area(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
         s = poly[rows, np.where(k == 0, n[:, None] - 1, k - 1).clip(0)]
         valid = k < n[:, None]
 
-        def side(p):                       # > 0: strictly left of cp1 -> cp2, inside
+        def side(p, cp1=cp1, cp2=cp2):     # > 0: strictly left of cp1 -> cp2, inside
             return (cp2[..., 0] - cp1[..., 0]) * (p[..., 1] - cp1[..., 1]) - \
                 (cp2[..., 1] - cp1[..., 1]) * (p[..., 0] - cp1[..., 0])
 

@@ -165,7 +165,7 @@ class KittiCamera:
     P2: np.ndarray | None
 
     @staticmethod
-    def of(calib) -> "KittiCamera":
+    def of(calib) -> KittiCamera:
         from sim.io.kitti import Calib
 
         calib = calib or Calib.default()

@@ -29,7 +29,13 @@ class NearestTracker:
 
     def __init__(self, dt: float = 0.1, gate: float = 2.0, alpha: float = 0.5, beta: float = 0.1,
                  max_misses: int = 3, score_threshold: float = -np.inf):
-        self.dt, self.gate, self.alpha, self.beta, self.max_misses = dt, gate, alpha, beta, max_misses
+        self.dt, self.gate, self.alpha, self.beta, self.max_misses = (
+            dt,
+            gate,
+            alpha,
+            beta,
+            max_misses,
+        )
         self.score_threshold = score_threshold
         self.ids = np.zeros(0, np.int64)
         self.pos = np.zeros((0, 3))

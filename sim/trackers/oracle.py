@@ -175,7 +175,9 @@ class OracleTracker:
 
 def _one_per_vehicle(truth_id: np.ndarray, origin: np.ndarray, score: np.ndarray) -> np.ndarray:
     """Detection index kept for each detected vehicle: true origin first, then highest score."""
-    cand = np.nonzero((truth_id >= 0) & ((origin == ORIGIN_TRUE) | (origin == ORIGIN_DUPLICATE)))[0]
+    cand = np.nonzero((truth_id >= 0) & ((origin == ORIGIN_TRUE) | (origin == ORIGIN_DUPLICATE)))[
+        0
+    ]
     if cand.size == 0:
         return cand
     order = np.lexsort((-score[cand], origin[cand] != ORIGIN_TRUE, truth_id[cand]))

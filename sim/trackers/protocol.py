@@ -38,7 +38,8 @@ says so with `provides = ("det_index", ...)` (the optional fields it does fill).
 from __future__ import annotations
 
 import inspect
-from typing import Any, Callable, Protocol
+from collections.abc import Callable
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -217,9 +218,11 @@ class Checked:
             raise UserError(f"tracker {self.name!r}: finalize() raised {type(exc).__name__}: "
                             f"{_first_line(exc)}{_at(exc)}") from exc
         if not isinstance(out, list) or len(out) != len(history):
-            raise UserError(f"tracker {self.name!r}: finalize() returned "
-                            f"{type(out).__name__}{'' if not hasattr(out, '__len__') else f' of {len(out)}'}"
-                            f", expected a list of {len(history)} Tracks (one a frame)")
+            raise UserError(
+                f"tracker {self.name!r}: finalize() returned "
+                f"{type(out).__name__}{'' if not hasattr(out, '__len__') else f' of {len(out)}'}"
+                f", expected a list of {len(history)} Tracks (one a frame)"
+            )
         for t, tr in enumerate(out):
             check_tracks(tr, self.name, t)
         return out

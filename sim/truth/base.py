@@ -9,12 +9,14 @@ in world metres, counter-clockwise or clockwise.
 A source factory is registered by name and called as
     factory(settings: dict, *, where: str, seed: int, dt: float, n_frames: int) -> TruthSource
 where `settings` is the scenario's `source:` mapping minus `name`, and `where` is the
-scenario file's path for error messages (raise sim.base.errors.ConfigError(where, "source.<field>", ...)).
+scenario file's path for error messages (raise
+sim.base.errors.ConfigError(where, "source.<field>", ...)).
 A source named in OWN_LENGTH (a recorded sequence) also takes n_frames=None: its whole length.
 """
 from __future__ import annotations
 
-from typing import Callable, Iterator, Protocol, runtime_checkable
+from collections.abc import Callable, Iterator
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.base.paths import cache_root
 from sim.base.frames import TruthFrame
+from sim.base.paths import cache_root
 from sim.truth.base import get_source_factory
 
 FORMAT = "1"   # bump when the file layout changes
@@ -85,10 +85,12 @@ _PER_VEHICLE = ("ids", "xyz", "lwh", "yaw", "velocity", "kind")
 
 def pack(frames: list[TruthFrame], occluders: list[np.ndarray]) -> dict[str, np.ndarray]:
     counts = np.array([len(f) for f in frames], dtype=np.int64)
-    arrays = {"offsets": np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
-              "frame": np.array([f.frame for f in frames], dtype=np.int64),
-              "t": np.array([f.t for f in frames], dtype=np.float64),
-              "ego_pose": np.stack([f.ego_pose for f in frames]) if frames else np.zeros((0, 4, 4))}
+    arrays = {
+        "offsets": np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+        "frame": np.array([f.frame for f in frames], dtype=np.int64),
+        "t": np.array([f.t for f in frames], dtype=np.float64),
+        "ego_pose": np.stack([f.ego_pose for f in frames]) if frames else np.zeros((0, 4, 4)),
+    }
     for name in _PER_VEHICLE:
         parts = [getattr(f, name) for f in frames]
         arrays[name] = np.concatenate(parts) if parts else np.zeros(0)

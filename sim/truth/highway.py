@@ -26,7 +26,8 @@ Settings (the scenario's `source:` mapping):
             highway-env's IDM does not yield reliably at roundabout and intersection entries; a
             crash would freeze the ego for the rest of the run, so by default other vehicles
             pass through the ego (they still collide with each other).
-    classes: {truck: {fraction: 0.1, length: 12.0, width: 2.5, height: 3.8}, van: {...}, bus: {...}}
+    classes: {truck: {fraction: 0.1, length: 12.0, width: 2.5, height: 3.8}, van: {...},
+             bus: {...}}
     placed: [{kind: car|van|truck|bus, lane: +-k lanes from the ego's (highway only; + is to the
              ego's right), dx: [m] ahead of the ego, speed: [m/s], target_speed: [m/s],
              lane_change: false}]
@@ -39,8 +40,8 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 
@@ -130,23 +131,37 @@ def parse_settings(settings: dict, where: str) -> HighwaySettings:
     env = s.get("env", "highway-v0")
     if env not in ENVS:
         raise ConfigError(where, "source.env", f"one of {', '.join(ENVS)}", env)
-    config = _map(where, "source.config", s.get("config", {}), tuple(map(str, s.get("config", {}) or {})))
-    ego = _map(where, "source.ego", s.get("ego", {}), ("speed", "target_speed", "lane_change", "collisions"))
+    config = _map(
+        where, "source.config", s.get("config", {}), tuple(map(str, s.get("config", {}) or {}))
+    )
+    ego = _map(
+        where,
+        "source.ego",
+        s.get("ego", {}),
+        ("speed", "target_speed", "lane_change", "collisions"),
+    )
     classes = []
     for kind, c in _map(where, "source.classes", s.get("classes", {}), tuple(SIZES)).items():
         f = f"source.classes.{kind}"
         c = _map(where, f, c, ("fraction", "length", "width", "height"))
         L, W, H = SIZES[kind]
-        classes.append(VehicleClass(kind, _num(where, f + ".fraction", c.get("fraction", 0.0), lo=0, hi=1),
-                                    _num(where, f + ".length", c.get("length", L), gt=0),
-                                    _num(where, f + ".width", c.get("width", W), gt=0),
-                                    _num(where, f + ".height", c.get("height", H), gt=0)))
+        classes.append(
+            VehicleClass(
+                kind,
+                _num(where, f + ".fraction", c.get("fraction", 0.0), lo=0, hi=1),
+                _num(where, f + ".length", c.get("length", L), gt=0),
+                _num(where, f + ".width", c.get("width", W), gt=0),
+                _num(where, f + ".height", c.get("height", H), gt=0),
+            )
+        )
     if sum(c.fraction for c in classes) > 1.0 + 1e-9:
         raise ConfigError(where, "source.classes", "fractions summing to at most 1",
                           sum(c.fraction for c in classes))
     placed_raw = s.get("placed", [])
     if not isinstance(placed_raw, list):
-        raise ConfigError(where, "source.placed", "a list of vehicles placed around the ego", placed_raw)
+        raise ConfigError(
+            where, "source.placed", "a list of vehicles placed around the ego", placed_raw
+        )
     if placed_raw and env != "highway-v0":
         raise ConfigError(where, "source.placed", "placed vehicles only with env highway-v0", env)
     placed = []
@@ -155,10 +170,17 @@ def parse_settings(settings: dict, where: str) -> HighwaySettings:
         p = _map(where, f, p, ("kind", "lane", "dx", "speed", "target_speed", "lane_change"))
         lane = p.get("lane", 0)
         if not isinstance(lane, int) or isinstance(lane, bool):
-            raise ConfigError(where, f + ".lane", "an integer lane offset from the ego's lane", lane)
+            raise ConfigError(
+                where, f + ".lane", "an integer lane offset from the ego's lane", lane
+            )
         if "dx" not in p:
-            raise ConfigError(where, f + ".dx", "a distance ahead of the ego [m] (negative: behind)")
-        opt = lambda k: _num(where, f"{f}.{k}", p[k], lo=0) if p.get(k) is not None else None  # noqa: E731
+            raise ConfigError(
+                where, f + ".dx", "a distance ahead of the ego [m] (negative: behind)"
+            )
+
+        def opt(k, f=f, p=p):
+            return _num(where, f"{f}.{k}", p[k], lo=0) if p.get(k) is not None else None
+
         placed.append(Placed(_kind(where, f + ".kind", p.get("kind", "car")), lane,
                              _num(where, f + ".dx", p["dx"]), opt("speed"), opt("target_speed"),
                              _bool(where, f + ".lane_change", p.get("lane_change", False))))
@@ -206,13 +228,29 @@ class HighwaySource:
     def resolved_settings(self) -> dict:
         """The settings with every default filled in."""
         s = self.s
-        return {"env": s.env, "config": dict(s.config), "simulation_frequency": s.simulation_frequency,
-                "ego": {"speed": s.ego_speed, "target_speed": s.ego_target_speed,
-                        "lane_change": s.ego_lane_change, "collisions": s.ego_collisions},
-                "classes": {c.kind: {"fraction": c.fraction, "length": c.length, "width": c.width,
-                                     "height": c.height} for c in s.classes},
-                "placed": [dict(p.__dict__) for p in s.placed],
-                "clear_radius": s.clear_radius, "lidar_height": s.lidar_height}
+        return {
+            "env": s.env,
+            "config": dict(s.config),
+            "simulation_frequency": s.simulation_frequency,
+            "ego": {
+                "speed": s.ego_speed,
+                "target_speed": s.ego_target_speed,
+                "lane_change": s.ego_lane_change,
+                "collisions": s.ego_collisions,
+            },
+            "classes": {
+                c.kind: {
+                    "fraction": c.fraction,
+                    "length": c.length,
+                    "width": c.width,
+                    "height": c.height,
+                }
+                for c in s.classes
+            },
+            "placed": [dict(p.__dict__) for p in s.placed],
+            "clear_radius": s.clear_radius,
+            "lidar_height": s.lidar_height,
+        }
 
     def frames(self) -> Iterator[TruthFrame]:
         env = self._make_env()
@@ -257,7 +295,9 @@ class HighwaySource:
                 env = gym.make(self.s.env, render_mode=None, config=config)
             env.reset(seed=self.seed % 2**32)
         except Exception as e:  # a bad config value surfaces here, deep inside highway-env
-            raise UserError(f"{self.where}: highway-env {self.s.env} failed to start: {e!r}") from e
+            raise UserError(
+                f"{self.where}: highway-env {self.s.env} failed to start: {e!r}"
+            ) from e
         return env
 
     def _replace_ego(self, u):
@@ -266,7 +306,9 @@ class HighwaySource:
 
         old = u.vehicle
         ego = IDMVehicle.create_from(old)
-        ego.target_speed = self.s.ego_target_speed if self.s.ego_target_speed is not None else old.target_speed
+        ego.target_speed = (
+            self.s.ego_target_speed if self.s.ego_target_speed is not None else old.target_speed
+        )
         ego.enable_lane_change = self.s.ego_lane_change
         ego.collidable = self.s.ego_collisions
         if self.s.ego_speed is not None:
@@ -296,7 +338,9 @@ class HighwaySource:
                                   f"(the ego is in lane {lane0})", p.lane)
             index = (ego.lane_index[0], ego.lane_index[1], lane)
             long = road.network.get_lane(index).local_coordinates(ego.position)[0] + p.dx
-            v = IDMVehicle.make_on_lane(road, index, long, speed=p.speed if p.speed is not None else ego.speed)
+            v = IDMVehicle.make_on_lane(
+                road, index, long, speed=p.speed if p.speed is not None else ego.speed
+            )
             v.target_speed = p.target_speed if p.target_speed is not None else v.speed
             v.enable_lane_change = p.lane_change
             self._set_kind(v, p.kind, *SIZES[p.kind])
@@ -324,7 +368,9 @@ class HighwaySource:
             acc += c.fraction
             if u < acc:
                 return self._set_kind(v, c.kind, c.length, c.width, c.height)
-        self._set_kind(v, "car", v.LENGTH, v.WIDTH, SIZES["car"][2])  # highway-env's own 5 x 2 m car
+        self._set_kind(
+            v, "car", v.LENGTH, v.WIDTH, SIZES["car"][2]
+        )  # highway-env's own 5 x 2 m car
 
     def _frame(self, u, k: int) -> TruthFrame:
         others = [v for v in u.road.vehicles if v is not self._ego]
@@ -338,8 +384,16 @@ class HighwaySource:
         speed = np.fromiter((v.speed for v in others), np.float64, n)
         # the box moves along heading + slip angle beta (bicycle model); highway-env's own
         # `velocity` leaves beta out, which is wrong by metres per second mid lane change
-        steer = np.fromiter((v.action.get("steering", 0.0) if isinstance(getattr(v, "action", None), dict)
-                             else 0.0 for v in others), np.float64, n)
+        steer = np.fromiter(
+            (
+                v.action.get("steering", 0.0)
+                if isinstance(getattr(v, "action", None), dict)
+                else 0.0
+                for v in others
+            ),
+            np.float64,
+            n,
+        )
         course = heading + np.arctan(0.5 * np.tan(steer))
         vel = speed[:, None] * np.column_stack([np.cos(course), np.sin(course)])
         xyz = np.column_stack([pos[:, 0], -pos[:, 1], st[:, 4] / 2])  # mirror y (screen -> world)
@@ -368,7 +422,9 @@ def _class_from_path(path: str):
     return getattr(importlib.import_module(mod), name)
 
 
-def make_source(settings: dict, *, where: str, seed: int, dt: float, n_frames: int) -> HighwaySource:
+def make_source(
+    settings: dict, *, where: str, seed: int, dt: float, n_frames: int
+) -> HighwaySource:
     s = parse_settings(settings, where)
     if not (isinstance(dt, (int, float)) and dt > 0):
         raise ConfigError(where, "dt", "a positive step length [s]", dt)

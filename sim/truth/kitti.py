@@ -44,9 +44,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -109,8 +109,9 @@ class KittiSource:
                        f"{hashlib.sha256(self.calib_file.read_bytes()).hexdigest()[:12]}"
         self.labels = read_sequence(self.labels_file)
         if len(self.labels) and self.labels.layout != "tracking":
-            raise UserError(f"{self.labels_file}: expected KITTI tracking labels (frame, track id, "
-                            "type, ...)")
+            raise UserError(
+                f"{self.labels_file}: expected KITTI tracking labels (frame, track id, type, ...)"
+            )
         calib = read_calib(self.calib_file)
         calib.require_p2("a KITTI replay")
         self.native_frames = self.labels.n_frames

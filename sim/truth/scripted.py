@@ -23,8 +23,8 @@ and bumper gaps.
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 
@@ -147,7 +147,9 @@ def _motion(f: Fields, *, default_at_end_path: str, ego: bool) -> Motion:
 def _stops(f: Fields) -> tuple[Stop, ...]:
     out, t_free = [], -np.inf
     for i, item in enumerate(f.items("stops", [])):
-        g = Fields(item, f.where, f.name(f"stops[{i}]"), ("t", "decel", "wait", "accel", "resume_speed"))
+        g = Fields(
+            item, f.where, f.name(f"stops[{i}]"), ("t", "decel", "wait", "accel", "resume_speed")
+        )
         s = Stop(t=g.number("t", lo=0), decel=g.number("decel", 3.0, gt=0),
                  wait=g.number("wait", 0.0, lo=0), accel=g.number("accel", 1.5, gt=0),
                  resume_speed=g.number("resume_speed", None, lo=0, hi=MAX_SPEED))
@@ -187,7 +189,9 @@ def _actor(item, where: str, path: str, auto_id: int) -> Actor:
     for name, events in (("stops", motion.stops), ("lane_changes", motion.lane_changes)):
         for i, e in enumerate(events):
             if e.t < spawn:
-                raise ConfigError(where, f"{path}.{name}[{i}].t", f"a time >= spawn ({spawn} s)", e.t)
+                raise ConfigError(
+                    where, f"{path}.{name}[{i}].t", f"a time >= spawn ({spawn} s)", e.t
+                )
     return Actor(id=aid, kind=kind, lwh=lwh, z=f.number("z", 0.0), spawn=spawn,
                  despawn=despawn, motion=motion)
 
@@ -221,7 +225,7 @@ def _traffic(item, where: str, seed: int, id_start: int) -> list[Actor]:
     kind_names = list(kinds)
     actors: list[Actor] = []
     per_lane = [n // len(lanes_raw) + (i < n % len(lanes_raw)) for i in range(len(lanes_raw))]
-    for li, (lane_raw, count) in enumerate(zip(lanes_raw, per_lane)):
+    for li, (lane_raw, count) in enumerate(zip(lanes_raw, per_lane, strict=False)):
         g = Fields(lane_raw, where, f"source.traffic.lanes[{li}]", _LANE_KEYS)
         lo, hi = g.range2("speed", list(speed_all), lo=0, hi=MAX_SPEED)
         lane = _motion(Fields({k: v for k, v in lane_raw.items() if k != "speed"}, where,
@@ -238,13 +242,33 @@ def _traffic(item, where: str, seed: int, id_start: int) -> list[Actor]:
             lwh = KIND_DEFAULTS[kind][0]
             s_centre = float(s + lwh[0] / 2)
             if s_centre > lane_len:
-                raise f.error("n", f"fewer vehicles or longer lanes (lanes[{li}], {lane_len:.0f} m, "
-                                   f"holds {j} of its {count})", n)
-            actors.append(Actor(id=first_id + len(actors), kind=kind, lwh=lwh, z=0.0, spawn=0.0,
-                                despawn=None,
-                                motion=Motion(path=lane.path, at_end=lane.at_end, s0=s_centre,
-                                              offset=0.0, speed=v, accel=0.0, max_speed=max(v, 1.0),
-                                              stops=(), lane_changes=())))
+                raise f.error(
+                    "n",
+                    f"fewer vehicles or longer lanes (lanes[{li}], {lane_len:.0f} m, "
+                    f"holds {j} of its {count})",
+                    n,
+                )
+            actors.append(
+                Actor(
+                    id=first_id + len(actors),
+                    kind=kind,
+                    lwh=lwh,
+                    z=0.0,
+                    spawn=0.0,
+                    despawn=None,
+                    motion=Motion(
+                        path=lane.path,
+                        at_end=lane.at_end,
+                        s0=s_centre,
+                        offset=0.0,
+                        speed=v,
+                        accel=0.0,
+                        max_speed=max(v, 1.0),
+                        stops=(),
+                        lane_changes=(),
+                    ),
+                )
+            )
             s = s_centre + lwh[0] / 2 + gaps[j]
     return actors
 
@@ -405,7 +429,9 @@ def _motion_dict(m: Motion) -> dict:
             "stops": [vars(s) for s in m.stops], "lane_changes": [vars(c) for c in m.lane_changes]}
 
 
-def make_source(settings: dict, *, where: str, seed: int, dt: float, n_frames: int) -> ScriptedSource:
+def make_source(
+    settings: dict, *, where: str, seed: int, dt: float, n_frames: int
+) -> ScriptedSource:
     """Factory registered as "scripted" (sim/truth/base.py). Validates `settings` fully."""
     f = Fields(settings, where, "source", ("ego", "actors", "traffic"))
     ego = _ego(f.raw("ego", {}), where)
@@ -422,7 +448,10 @@ def make_source(settings: dict, *, where: str, seed: int, dt: float, n_frames: i
         traffic = _traffic(f.raw("traffic"), where, seed, id_start)
         clash = seen.keys() & {a.id for a in traffic}
         if clash:
-            raise ConfigError(where, "source.traffic.id_start",
-                              f"ids that do not clash with source.actors (clash: {sorted(clash)[:5]})")
+            raise ConfigError(
+                where,
+                "source.traffic.id_start",
+                f"ids that do not clash with source.actors (clash: {sorted(clash)[:5]})",
+            )
         actors += traffic
     return ScriptedSource(actors, ego, dt=dt, n_frames=n_frames)

@@ -37,16 +37,16 @@ import os
 import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
-from sim.base.paths import cache_root  # noqa: F401  (sim.truth.sumo.cache_root: re-exported)
 from sim.base.errors import ConfigError, UserError
 from sim.base.frames import KIND_CODE, KINDS, TruthFrame
 from sim.base.geometry import wrap_angle
+from sim.base.paths import cache_root  # noqa: F401  (sim.truth.sumo.cache_root: re-exported)
 
 SOURCE_VERSION = "2"  # bump when the same settings + seed give other truth (2: rows by id)
 
@@ -127,7 +127,9 @@ def parse_settings(settings: dict, where: str) -> SumoSettings:
         raise ConfigError(where, "source.network", "a mapping with nodes: and edges: files", net)
     bad = sorted(set(net) - set(_NET_KEYS))
     if bad:
-        raise ConfigError(where, f"source.network.{bad[0]}", f"one of {', '.join(_NET_KEYS)}", bad[0])
+        raise ConfigError(
+            where, f"source.network.{bad[0]}", f"one of {', '.join(_NET_KEYS)}", bad[0]
+        )
     opt = lambda k: _path(where, f"source.network.{k}", net[k]) if k in net else None  # noqa: E731
     if "routes" not in settings:
         raise ConfigError(where, "source.routes", "route files (vTypes, routes, flows, the ego)")
@@ -139,7 +141,9 @@ def parse_settings(settings: dict, where: str) -> SumoSettings:
         raise ConfigError(where, "source.kinds", "a mapping vType id -> kind", kinds)
     for vt, k in kinds.items():
         if k not in KIND_CODE or k == "parked":
-            raise ConfigError(where, f"source.kinds.{vt}", f"one of {', '.join(KINDS[:4])}, motorcycle", k)
+            raise ConfigError(
+                where, f"source.kinds.{vt}", f"one of {', '.join(KINDS[:4])}, motorcycle", k
+            )
     return SumoSettings(
         nodes=_path(where, "source.network.nodes", net["nodes"]),
         edges=_path(where, "source.network.edges", net["edges"]),
@@ -150,9 +154,13 @@ def parse_settings(settings: dict, where: str) -> SumoSettings:
         additional=_paths(where, "source.additional", settings.get("additional", [])),
         ego=ego,
         warmup=_number(where, "source.warmup", settings.get("warmup", 10.0), 0.0),
-        lidar_height=_number(where, "source.lidar_height", settings.get("lidar_height", 1.73), 0.0),
+        lidar_height=_number(
+            where, "source.lidar_height", settings.get("lidar_height", 1.73), 0.0
+        ),
         kinds=tuple(sorted((str(k), str(v)) for k, v in kinds.items())),
-        occluder_types=_strings(where, "source.occluder_types", settings.get("occluder_types", ["building"])),
+        occluder_types=_strings(
+            where, "source.occluder_types", settings.get("occluder_types", ["building"])
+        ),
         sumo_options=_strings(where, "source.sumo_options", settings.get("sumo_options", [])),
     )
 
@@ -191,8 +199,19 @@ def _sumo_env(where: str) -> dict:
 
 def build_network(s: SumoSettings, where: str) -> Path:
     """netconvert the plain-XML inputs once; later calls reuse the cached .net.xml."""
-    inputs = [("nodes", s.nodes), ("edges", s.edges), ("connections", s.connections), ("types", s.types)]
-    args = ["--offset.disable-normalization", "true", "--no-turnarounds", "true", *s.netconvert_options]
+    inputs = [
+        ("nodes", s.nodes),
+        ("edges", s.edges),
+        ("connections", s.connections),
+        ("types", s.types),
+    ]
+    args = [
+        "--offset.disable-normalization",
+        "true",
+        "--no-turnarounds",
+        "true",
+        *s.netconvert_options,
+    ]
     h = hashlib.sha256(f"netconvert {sumo_version()} {args}".encode())
     for name, p in inputs:
         if p is not None:
@@ -234,8 +253,11 @@ def _errors(log: str) -> str:
     return " | ".join(lines[:4]) or "no message"
 
 
-def read_occluders(files: tuple[Path, ...], types: tuple[str, ...], where: str) -> list[np.ndarray]:
-    """Building polygons from the additional files, as (K,2) world arrays (closing vertex dropped)."""
+def read_occluders(
+    files: tuple[Path, ...], types: tuple[str, ...], where: str
+) -> list[np.ndarray]:
+    """Building polygons from the additional files, as (K,2) world arrays (closing vertex
+    dropped)."""
     polys = []
     for f in files:
         try:
@@ -248,7 +270,9 @@ def read_occluders(files: tuple[Path, ...], types: tuple[str, ...], where: str) 
             if el.get("geo", "false").lower() in ("1", "true"):
                 raise UserError(f"{f}: poly '{el.get('id')}': geo coordinates are not supported")
             try:
-                xy = np.array([[float(v) for v in p.split(",")[:2]] for p in el.get("shape", "").split()])
+                xy = np.array(
+                    [[float(v) for v in p.split(",")[:2]] for p in el.get("shape", "").split()]
+                )
             except ValueError as e:
                 raise UserError(f"{f}: poly '{el.get('id')}': bad shape: {e}") from e
             if len(xy) > 1 and np.allclose(xy[0], xy[-1]):
@@ -292,18 +316,26 @@ class SumoSource:
     def resolved_settings(self) -> dict:
         """The settings with every default filled in (paths as the scenario wrote them)."""
         s = self.s
-        return {"network": {**{"options": []}, **self._settings["network"]},
-                "routes": self._settings["routes"], "additional": self._settings.get("additional", []),
-                "ego": s.ego, "warmup": s.warmup, "lidar_height": s.lidar_height,
-                "kinds": dict(s.kinds), "occluder_types": list(s.occluder_types),
-                "sumo_options": list(s.sumo_options)}
+        return {
+            "network": {**{"options": []}, **self._settings["network"]},
+            "routes": self._settings["routes"],
+            "additional": self._settings.get("additional", []),
+            "ego": s.ego,
+            "warmup": s.warmup,
+            "lidar_height": s.lidar_height,
+            "kinds": dict(s.kinds),
+            "occluder_types": list(s.occluder_types),
+            "sumo_options": list(s.sumo_options),
+        }
 
     # -- simulation lifetime ------------------------------------------------------
     def frames(self) -> Iterator[TruthFrame]:
         global _ACTIVE
         if _ACTIVE is not None:
-            raise UserError(f"{self.where}: another SUMO simulation ({_ACTIVE.where}) is still open in "
-                            "this process; finish or close its frames() first")
+            raise UserError(
+                f"{self.where}: another SUMO simulation ({_ACTIVE.where}) is still open in "
+                "this process; finish or close its frames() first"
+            )
         net = build_network(self.s, self.where)
         api, in_process = _traci_api()
         errors = (api.TraCIException, api.FatalTraCIError)
@@ -316,7 +348,9 @@ class SumoSource:
             yield from self._run(api)
         except errors as e:
             _close(api)  # flushes the error log
-            raise UserError(f"{self.where}: SUMO failed: {_errors(_read(log)) if _read(log) else e}") from e
+            raise UserError(
+                f"{self.where}: SUMO failed: {_errors(_read(log)) if _read(log) else e}"
+            ) from e
         finally:  # every path (end, error, GeneratorExit) releases the one in-process simulation
             _close(api)
             _ACTIVE = None
@@ -371,13 +405,21 @@ class SumoSource:
             vt = v.getTypeID(vid)
             kind = self._kinds.get(vt) or VCLASS_KIND.get(v.getVehicleClass(vid))
             if kind is None:
-                raise UserError(f"{self.where}: vehicle '{vid}' has vType '{vt}' of class "
-                                f"'{v.getVehicleClass(vid)}', which is no road vehicle kind; map it "
-                                "in source.kinds")
+                raise UserError(
+                    f"{self.where}: vehicle '{vid}' has vType '{vt}' of class "
+                    f"'{v.getVehicleClass(vid)}', which is no road vehicle kind; map it "
+                    "in source.kinds"
+                )
             iid = 0 if vid == self.s.ego else self._next_id
             self._next_id += vid != self.s.ego
             self.ids[vid] = iid
-            self._static[vid] = (iid, v.getLength(vid), v.getWidth(vid), v.getHeight(vid), KIND_CODE[kind])
+            self._static[vid] = (
+                iid,
+                v.getLength(vid),
+                v.getWidth(vid),
+                v.getHeight(vid),
+                KIND_CODE[kind],
+            )
 
     def _frame(self, api, k: int) -> TruthFrame:
         if k:
@@ -385,8 +427,10 @@ class SumoSource:
         res = api.vehicle.getAllSubscriptionResults()
         ego = res.pop(self.s.ego, None)
         if ego is None:
-            raise UserError(f"{self.where}: ego vehicle '{self.s.ego}' left the SUMO simulation at "
-                            f"frame {k}; lengthen its route or shorten the duration")
+            raise UserError(
+                f"{self.where}: ego vehicle '{self.s.ego}' left the SUMO simulation at "
+                f"frame {k}; lengthen its route or shorten the duration"
+            )
         P, A, V, S = self._vars
         # rows in truth-id order: libsumo and traci return subscriptions in different orders
         res = dict(sorted(res.items(), key=lambda kv: self._static[kv[0]][0]))
@@ -432,7 +476,8 @@ def _read(path: str) -> str:
 
 def front_to_centre(front: np.ndarray, angle_deg: np.ndarray, length: np.ndarray,
                     height: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """SUMO front bumper (N,3) + angle [deg, clockwise from north] -> box centre (N,3), yaw [rad CCW from +x]."""
+    """SUMO front bumper (N,3) + angle [deg, clockwise from north] -> box centre (N,3), yaw
+    [rad CCW from +x]."""
     yaw = np.radians(90.0 - angle_deg)
     yaw = wrap_angle(yaw)
     xyz = front.copy()
@@ -455,4 +500,6 @@ def make_source(settings: dict, *, where: str, seed: int, dt: float, n_frames: i
     s = parse_settings(settings, where)
     if not (isinstance(dt, (int, float)) and dt > 0):
         raise ConfigError(where, "dt", "a positive step length [s]", dt)
-    return SumoSource(s, settings, where=where, seed=int(seed), dt=float(dt), n_frames=int(n_frames))
+    return SumoSource(
+        s, settings, where=where, seed=int(seed), dt=float(dt), n_frames=int(n_frames)
+    )

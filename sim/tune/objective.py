@@ -53,7 +53,7 @@ class KittiTask:
     poses: dict | None = None
     tracker: tuple | None = None  # (name, fixed settings) of another tracker than RobMOT
 
-    def make(self, scratch: Path | None = None) -> "KittiObjective":
+    def make(self, scratch: Path | None = None) -> KittiObjective:
         return KittiObjective(self, scratch)
 
 
@@ -63,9 +63,9 @@ def kitti_task(detections, labels, calib, poses, split: str, base, objective: st
 
     UserError when the folders are missing or empty, when the split's sequences and the
     detections have none in common, or when a detection file has no score column."""
-    from sim.kitti.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.io.kitti import companion, read_sequence, sequence_files, sequence_name
+    from sim.kitti.splits import label_sequences, resolve_split
 
     labels = Path(labels) if labels is not None else vendored.LABELS
     label_files = label_sequences(labels)
@@ -115,8 +115,8 @@ class KittiObjective:
     def __init__(self, task: KittiTask, scratch: Path | None = None):
         import tempfile
 
-        from sim.kitti.evaluate import KittiEvaluation
         from sim.io.kitti import load_sequence
+        from sim.kitti.evaluate import KittiEvaluation
 
         self.task = task
         root = Path(tempfile.mkdtemp(prefix="robmot-tune-", dir=scratch))
@@ -160,8 +160,8 @@ class KittiObjective:
 
                 name, fixed = plugin
                 settings = {**fixed, **values}
-                rows, bbox2d = step_boxes(boxes, seq.n_frames, lambda: make_tracker(
-                    name, settings=settings, context={"dt": 0.1}))
+                rows, bbox2d = step_boxes(boxes, seq.n_frames, lambda name=name, settings=settings:
+                    make_tracker(name, settings=settings, context={"dt": 0.1}))
             write_rows(self.tracks / f"{s}.txt", rows, bbox2d, calib, boxes.ego_pose)
         c = self.evaluation.evaluate(self.tracks, by_range=False).combined
         rec = {k: _plain(c.summary[k]) for k in _KITTI_KEEP}
@@ -182,7 +182,7 @@ class SimTask:
     base: object                  # robmot.TrackerConfig the space's start values come from
     objective: str
 
-    def make(self, scratch: Path | None = None) -> "SimObjective":
+    def make(self, scratch: Path | None = None) -> SimObjective:
         return SimObjective(self)
 
 

@@ -28,7 +28,7 @@ def _panel(ax, trials, x_of, xlabel, objective, colour="#1f77b4", log=False, lab
     if not pts:
         ax.set_visible(False)
         return
-    xs, ys = zip(*pts)
+    xs, ys = zip(*pts, strict=False)
     ax.scatter(xs, ys, s=9, alpha=0.45, color=colour, linewidths=0, label=label)
     best = max(trials, key=lambda t: (t.value, -t.number))
     start = next((t for t in trials if t.start), None)
@@ -53,7 +53,7 @@ def search_figure(path, trials, space, objective: str, fp_label: str, title: str
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.0 * rows), squeeze=False)
     flat = list(axes.ravel())
-    for ax, name in zip(flat, space.fields):
+    for ax, name in zip(flat, space.fields, strict=False):
         r = space.ranges[name]
         _panel(ax, trials, lambda t, n=name: t.values[n], name, objective, log=r.log)
         pad = 0 if r.log else 0.03 * (r.high - r.low)

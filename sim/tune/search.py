@@ -20,9 +20,11 @@ file costs SQLAlchemy's second of start-up). Ctrl-C marks the batch in flight FA
 failed trials; a batch killed harder is marked so on the next start) and the next start asks
 that batch again, with the same sampler seed and history: a resumed search asks the trials an
 uninterrupted one would have. Every write to the journal runs with Ctrl-C and SIGTERM held
-until it is done (`sim.pool.held_signals`): an interrupt inside Optuna's journal lock would leave the
+until it is done (`sim.pool.held_signals`): an interrupt inside Optuna's journal lock would
+leave the
 lock file behind (every later write waits out its 30 s grace period) and, in Optuna 5.0's
-`JournalFileOpenLock.release`, turn the KeyboardInterrupt into a FileNotFoundError. The study's user attributes hold the search's settings (space,
+`JournalFileOpenLock.release`, turn the KeyboardInterrupt into a FileNotFoundError. The
+study's user attributes hold the search's settings (space,
 objective, seed, start, data): a start with other settings is refused, one with a larger
 budget continues.
 """
@@ -35,10 +37,10 @@ import os
 import shlex
 import time
 import warnings
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -167,7 +169,7 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress, db) -> None:
                 except Exception:  # noqa: BLE001 - marked on the next start instead
                     pass
             raise
-        for t, v, r in zip(asked, values, records):
+        for t, v, r in zip(asked, values, records, strict=False):
             value = r["value"]
             r = {**r, "value": float(value) if value is not None and math.isfinite(value)
                  else _WORST}
@@ -346,8 +348,10 @@ class _Lock:
             fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(self.fd)
-            raise UserError(f"{self.path.with_suffix('.journal')}: another robmot tune is searching "
-                            "this study; wait for it or choose another --out") from None
+            raise UserError(
+                f"{self.path.with_suffix('.journal')}: another robmot tune is searching "
+                "this study; wait for it or choose another --out"
+            ) from None
         return self
 
     def __exit__(self, *exc):

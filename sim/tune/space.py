@@ -82,7 +82,7 @@ class ScoreStats:
     n: int
 
     @classmethod
-    def of(cls, scores) -> "ScoreStats":
+    def of(cls, scores) -> ScoreStats:
         s = np.asarray(scores, dtype=float)
         s = s[np.isfinite(s)]
         if not s.size:
@@ -153,7 +153,7 @@ class Space:
         return {name: r.to_dict() for name, r in self.ranges.items()}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Space":
+    def from_dict(cls, d: dict) -> Space:
         """The inverse of to_dict (a preset file's tuned.space)."""
         return cls({name: Range(float(r["low"]), float(r["high"]), bool(r.get("log")),
                                 bool(r.get("integer"))) for name, r in d.items()})
@@ -329,10 +329,14 @@ def plugin_space(name: str, factory, names, ranges: dict | None = None,
                           bool(spec.get("integer")))
             else:
                 lo, hi = spec
-                r = Range(float(lo), float(hi), integer=isinstance(lo, int) and isinstance(hi, int))
+                r = Range(
+                    float(lo), float(hi), integer=isinstance(lo, int) and isinstance(hi, int)
+                )
         except (KeyError, TypeError, ValueError):
-            raise UserError(f"tracker {name!r}: search_space[{k!r}]: expected {{low, high, "
-                            f"log?, integer?}} or (low, high), got {spec!r}") from None
+            raise UserError(
+                f"tracker {name!r}: search_space[{k!r}]: expected {{low, high, "
+                f"log?, integer?}} or (low, high), got {spec!r}"
+            ) from None
         if not r.low < r.high or (r.log and r.low <= 0):
             raise UserError(f"tracker {name!r}: search_space[{k!r}]: expected low < high "
                             "(and low > 0 on a log scale)")

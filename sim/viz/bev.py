@@ -37,7 +37,7 @@ def bev_png(path, frame_indices, truth, sensor, tracks, occluders=(), sensor_ran
     half = _half_extent(frames, truth, tracks, sensor_range)
     n = len(frames)
     fig, axes = plt.subplots(1, n, figsize=(PANEL_INCHES * n, PANEL_INCHES + 0.9), squeeze=False)
-    for ax, i in zip(axes[0], frames):
+    for ax, i in zip(axes[0], frames, strict=False):
         _panel(ax, i, truth, sensor, tracks, occluders, sensor_range, fov_deg, half)
     fig.legend(handles=_legend_handles(), loc="lower center", ncol=6, fontsize=8, frameon=False)
     if title:
@@ -85,7 +85,11 @@ def _panel(ax, i, truth, sensor, tracks, occluders, sensor_range, fov_deg, half)
         ax.add_patch(Polygon(np.asarray(poly)[:, :2], closed=True, fc=(0.55, 0.43, 0.31, 0.55),
                              ec=(0.35, 0.27, 0.2), lw=0.8, zorder=1))
     # truth
-    ev = np.asarray(sf.evaluable, dtype=bool) if len(sf.evaluable) == len(tf) else np.ones(len(tf), bool)
+    ev = (
+        np.asarray(sf.evaluable, dtype=bool)
+        if len(sf.evaluable) == len(tf)
+        else np.ones(len(tf), bool)
+    )
     corners = style.bev_corners(tf.xyz[:, :2], tf.lwh[:, :2], tf.yaw)
     ax.add_collection(PolyCollection(corners[ev], facecolors="none", edgecolors="black",
                                      linewidths=1.2, zorder=3))
@@ -104,12 +108,20 @@ def _panel(ax, i, truth, sensor, tracks, occluders, sensor_range, fov_deg, half)
     colors = style.track_rgba(tr.ids) / 255.0
     trails = _trails(tracks, i)
     if trails:
-        ax.add_collection(LineCollection([trails[t] for t in tr.ids if t in trails],
-                                         colors=[colors[k] for k, t in enumerate(tr.ids) if t in trails],
-                                         linewidths=1.0, alpha=0.7, zorder=4))
+        ax.add_collection(
+            LineCollection(
+                [trails[t] for t in tr.ids if t in trails],
+                colors=[colors[k] for k, t in enumerate(tr.ids) if t in trails],
+                linewidths=1.0,
+                alpha=0.7,
+                zorder=4,
+            )
+        )
     conf = tr.confirmed
     if conf.any():
-        ell = style.ellipses(tr.xyz[conf, :2], tr.P_diag[conf, 0], tr.P_diag[conf, 1], tr.xyz[conf, 2])
+        ell = style.ellipses(
+            tr.xyz[conf, :2], tr.P_diag[conf, 0], tr.P_diag[conf, 1], tr.xyz[conf, 2]
+        )
         ax.add_collection(LineCollection(ell[:, :, :2], colors=colors[conf], linewidths=0.7,
                                          alpha=0.8, zorder=4))
     tc = style.bev_corners(tr.xyz[:, :2], tr.lwh[:, :2], tr.yaw)
@@ -124,8 +136,9 @@ def _panel(ax, i, truth, sensor, tracks, occluders, sensor_range, fov_deg, half)
             ax.annotate(str(tr.ids[k]), (x, y), xytext=(4, 4), textcoords="offset points",
                         fontsize=7, color=colors[k], zorder=6)
     # ego
-    l, w, _ = style.EGO_LWH
-    ego_box = style.bev_corners(ego[None], np.array([[l, w]]), np.array([style.pose_yaw(pose)]))[0]
+    ln, w, _ = style.EGO_LWH
+    ego_box = style.bev_corners(ego[None], np.array([[ln, w]]),
+                                np.array([style.pose_yaw(pose)]))[0]
     ax.add_patch(Polygon(ego_box, closed=True, fc=style.EGO_RGBA / 255.0, ec="navy", zorder=6))
     ax.set_xlim(ego[0] - half, ego[0] + half)
     ax.set_ylim(ego[1] - half, ego[1] + half)
@@ -134,9 +147,11 @@ def _panel(ax, i, truth, sensor, tracks, occluders, sensor_range, fov_deg, half)
     ax.tick_params(labelsize=7)
     ax.set_xlabel("x [m]", fontsize=8)
     n_hidden = int((~ev).sum())
-    ax.set_title(f"frame {tf.frame}   t = {tf.t:.1f} s\n{int(ev.sum())} visible, {n_hidden} hidden, "
-                 f"{int(conf.sum())} confirmed ({int((conf & ~tr.matched).sum())} coasting)",
-                 fontsize=8)
+    ax.set_title(
+        f"frame {tf.frame}   t = {tf.t:.1f} s\n{int(ev.sum())} visible, {n_hidden} hidden, "
+        f"{int(conf.sum())} confirmed ({int((conf & ~tr.matched).sum())} coasting)",
+        fontsize=8,
+    )
 
 
 def _trails(tracks, i: int) -> dict:

@@ -91,7 +91,8 @@ def run_occluders(result) -> list[np.ndarray]:
 
 
 def _check_same(run_dir: Path, result) -> None:
-    """The re-simulation must reproduce the folder's reported tracks (else code or cache changed)."""
+    """The re-simulation must reproduce the folder's reported tracks (else code or cache
+    changed)."""
     files = sorted((run_dir / "tracks").glob("*.txt"))   # 0000.txt, or a replay's NNNN.txt
     if not files:
         return
@@ -101,7 +102,9 @@ def _check_same(run_dir: Path, result) -> None:
     lines = sum(1 for r in rows if len(r) < 3 or r[2] != "DontCare")   # a reported row
     reported = sum(int(t.reported.sum()) for t in result.tracks)
     if lines != reported:
-        raise UserError(f"{path}: re-simulating {run_dir}/config.yaml gives {reported} reported "
-                        f"track boxes, the folder has {lines}; the code or the truth cache changed "
-                        f"since the run. Re-run it with `robmot run`, or record while running "
-                        f"with `robmot run ... --rerun FILE.rrd`")
+        raise UserError(
+            f"{path}: re-simulating {run_dir}/config.yaml gives {reported} reported "
+            f"track boxes, the folder has {lines}; the code or the truth cache changed "
+            f"since the run. Re-run it with `robmot run`, or record while running "
+            f"with `robmot run ... --rerun FILE.rrd`"
+        )

@@ -126,7 +126,9 @@ class RunRecorder:
         self._log_static(list(occluders), config_text, summary_text)
 
     # ------------------------------------------------------------------ public API
-    def log_frame(self, frame_index: int, t: float, truth, sensor, tracks, metrics: dict | None = None):
+    def log_frame(
+        self, frame_index: int, t: float, truth, sensor, tracks, metrics: dict | None = None
+    ):
         """Record one frame: TruthFrame, SensorFrame (LiDAR frame), robmot.Tracks (world).
 
         Only appends this frame's arrays; the work is done, vectorised, at `flush`."""
@@ -203,10 +205,15 @@ class RunRecorder:
 
     # ------------------------------------------------------------------ sending
     def _boxes(self, entity, idx, counts, c, colors, radii, labels, **extra):
-        arch = rr.Boxes3D.columns(centers=c["xyz"].astype(np.float32),
-                                  half_sizes=0.5 * c["lwh"].astype(np.float32),
-                                  quaternions=style.yaw_quaternions(c["yaw"]), colors=colors,
-                                  radii=np.asarray(radii, dtype=np.float32), labels=labels, **extra)
+        arch = rr.Boxes3D.columns(
+            centers=c["xyz"].astype(np.float32),
+            half_sizes=0.5 * c["lwh"].astype(np.float32),
+            quaternions=style.yaw_quaternions(c["yaw"]),
+            colors=colors,
+            radii=np.asarray(radii, dtype=np.float32),
+            labels=labels,
+            **extra,
+        )
         self.rec.send_columns(entity, indexes=idx, columns=arch.partition(counts))
 
     def _send_truth(self, idx, counts, c):
@@ -227,19 +234,25 @@ class RunRecorder:
         row_frame = np.repeat(np.arange(n_frames), counts)
         # 0 confirmed and matched, 1 confirmed and coasting, 2 not confirmed
         group = np.where(c["confirmed"], np.where(c["matched"], 0, 1), 2)
-        labels_all = pc.binary_join_element_wise(_str(c["ids"]), " f=",
-                                                 _str(np.rint(c["certainty"]).astype(np.int64)), "")
-        for g, (name, alpha, radius) in enumerate((("confirmed", 255, 0.10), ("coasting", 110, 0.10),
-                                                   ("unconfirmed", 140, 0.03))):
+        labels_all = pc.binary_join_element_wise(
+            _str(c["ids"]), " f=", _str(np.rint(c["certainty"]).astype(np.int64)), ""
+        )
+        for g, (name, alpha, radius) in enumerate(
+            (("confirmed", 255, 0.10), ("coasting", 110, 0.10), ("unconfirmed", 140, 0.03))
+        ):
             m = group == g
             sub = {k: c[k][m] for k in ("xyz", "lwh", "yaw")}
             self._boxes(f"world/tracks/{name}", idx, np.bincount(row_frame[m], minlength=n_frames),
                         sub, style.track_rgba(c["ids"][m], alpha), np.full(int(m.sum()), radius),
                         labels_all.filter(pa.array(m)))
         colors = style.track_rgba(c["ids"], 200)
-        for entity, strips in (("world/tracks/trails", c["trail"]),
-                               ("world/tracks/covariance",
-                                style.ellipses(c["xyz"][:, :2], c["P_xx"], c["P_yy"], c["xyz"][:, 2]))):
+        for entity, strips in (
+            ("world/tracks/trails", c["trail"]),
+            (
+                "world/tracks/covariance",
+                style.ellipses(c["xyz"][:, :2], c["P_xx"], c["P_yy"], c["xyz"][:, 2]),
+            ),
+        ):
             arch = rr.LineStrips3D.columns(strips=strips, colors=colors)
             self.rec.send_columns(entity, indexes=idx, columns=arch.partition(counts))
 
@@ -247,7 +260,9 @@ class RunRecorder:
         poses = np.asarray(self._poses)
         arch = rr.Transform3D.columns(translation=poses[:, :3, 3].astype(np.float32),
                                       mat3x3=list(poses[:, :3, :3]))
-        self.rec.send_columns("world/ego", indexes=idx, columns=arch.partition(np.ones(len(poses), int)))
+        self.rec.send_columns(
+            "world/ego", indexes=idx, columns=arch.partition(np.ones(len(poses), int))
+        )
 
     def _send_counts(self, frames, times, truth, dets, tracks):
         """Per-frame counts that explain a run at a glance (vectorised over the buffer)."""
@@ -302,7 +317,7 @@ class RunRecorder:
             return
         order = np.argsort(rows["ids"], kind="stable")   # stable: time order within a track
         uniq, start = np.unique(rows["ids"][order], return_index=True)
-        for tid, sl in zip(uniq, np.split(order, start[1:])):
+        for tid, sl in zip(uniq, np.split(order, start[1:]), strict=False):
             idx = _indexes(rows["frame"][sl], rows["t"][sl])
             self.rec.send_columns(f"tracks/certainty/{tid}", indexes=idx,
                                   columns=rr.Scalars.columns(scalars=rows["certainty"][sl]))
@@ -323,11 +338,15 @@ class RunRecorder:
     def _log_static(self, occluders, config_text: str, summary_text: str) -> None:
         log = self.rec.log
         log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        log("world/truth", rr.AnnotationContext([(i, k) for i, k in enumerate(KINDS)]), static=True)
+        log(
+            "world/truth", rr.AnnotationContext([(i, k) for i, k in enumerate(KINDS)]), static=True
+        )
         log("config", rr.TextDocument(config_text or "(no configuration given)",
                                       media_type=rr.MediaType.TEXT), static=True)
         if summary_text:
-            log("summary", rr.TextDocument(summary_text, media_type=rr.MediaType.TEXT), static=True)
+            log(
+                "summary", rr.TextDocument(summary_text, media_type=rr.MediaType.TEXT), static=True
+            )
         if occluders:
             verts, tris, outlines = _extrude(occluders, style.OCCLUDER_HEIGHT)
             log("world/occluders/walls", rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
@@ -341,16 +360,32 @@ class RunRecorder:
     def _log_ego_static(self, pose: np.ndarray) -> None:
         """Ego box, range circle and FOV wedge in the LiDAR frame, on the ground (world z = 0)."""
         ground = -float(pose[2, 3])
-        l, w, h = style.EGO_LWH
+        ln, w, h = style.EGO_LWH
         log = self.rec.log
-        log("world/ego/box", rr.Boxes3D(centers=[[0.0, 0.0, ground + h / 2]], sizes=[[l, w, h]],
-                                        colors=style.EGO_RGBA, labels="ego", radii=0.08), static=True)
+        log(
+            "world/ego/box",
+            rr.Boxes3D(
+                centers=[[0.0, 0.0, ground + h / 2]],
+                sizes=[[ln, w, h]],
+                colors=style.EGO_RGBA,
+                labels="ego",
+                radii=0.08,
+            ),
+            static=True,
+        )
         circle, wedge = style.fov_outline(self.sensor_range, self.fov_deg)
         log("world/ego/range", rr.LineStrips3D([np.c_[circle, np.full(len(circle), ground)]],
                                                colors=style.EGO_RGBA, radii=0.06), static=True)
         if len(wedge):
-            log("world/ego/fov", rr.LineStrips3D([np.c_[wedge, np.full(len(wedge), ground)]],
-                                                 colors=[120, 170, 255, 255], radii=0.06), static=True)
+            log(
+                "world/ego/fov",
+                rr.LineStrips3D(
+                    [np.c_[wedge, np.full(len(wedge), ground)]],
+                    colors=[120, 170, 255, 255],
+                    radii=0.06,
+                ),
+                static=True,
+            )
         self._ego_logged = True
 
 
@@ -372,7 +407,9 @@ def _flat(prefix: str, metrics: dict) -> dict:
         key = f"{prefix}/{k}"
         if isinstance(v, dict):
             out.update(_flat(key, v))
-        elif isinstance(v, (bool, int, float, np.integer, np.floating, np.bool_)) and np.isfinite(v):
+        elif isinstance(v, (bool, int, float, np.integer, np.floating, np.bool_)) and np.isfinite(
+            v
+        ):
             out[key] = float(v)
     return out
 
@@ -390,7 +427,9 @@ def _extrude(polygons, height: float):
         verts.append(np.vstack([bottom, top]))
         i = np.arange(k)
         j = (i + 1) % k
-        tris.append(base + np.concatenate([np.stack([i, j, k + j], 1), np.stack([i, k + j, k + i], 1)]))
+        tris.append(
+            base + np.concatenate([np.stack([i, j, k + j], 1), np.stack([i, k + j, k + i], 1)])
+        )
         base += 2 * k
         outlines += [np.vstack([bottom, bottom[:1]]), np.vstack([top, top[:1]])]
         outlines += [np.stack([bottom[m], top[m]]) for m in range(k)]
@@ -407,15 +446,20 @@ def blueprint() -> rrb.Blueprint:
             rrb.Vertical(
                 rrb.Tabs(
                     rrb.TimeSeriesView(origin="tracks/certainty", name="certainty f_t"),
-                    rrb.TimeSeriesView(origin="tracks/P", name="P_xx, P_yy [m²]",
-                                       defaults=[rr.SeriesLines.from_fields(names=["P_xx", "P_yy"])]),
+                    rrb.TimeSeriesView(
+                        origin="tracks/P",
+                        name="P_xx, P_yy [m²]",
+                        defaults=[rr.SeriesLines.from_fields(names=["P_xx", "P_yy"])],
+                    ),
                 ),
                 rrb.Tabs(
                     rrb.TimeSeriesView(origin="metrics/counts", name="counts"),
                     rrb.TimeSeriesView(origin="metrics/run", name="run metrics"),
                 ),
-                rrb.Tabs(rrb.TextDocumentView(origin="config", name="configuration"),
-                         rrb.TextDocumentView(origin="summary", name="metrics summary")),
+                rrb.Tabs(
+                    rrb.TextDocumentView(origin="config", name="configuration"),
+                    rrb.TextDocumentView(origin="summary", name="metrics summary"),
+                ),
             ),
             column_shares=[3, 2],
         ),
@@ -431,7 +475,7 @@ def record_run(path, run_id, truth, sensor, tracks, occluders=(), sensor_range: 
                          f"({len(truth)}, {len(sensor)}, {len(tracks)})")
     with RunRecorder(path, run_id, occluders=occluders, sensor_range=sensor_range,
                      fov_deg=fov_deg, config_text=config_text, summary_text=summary_text) as rec:
-        for i, (tf, sf, tr) in enumerate(zip(truth, sensor, tracks)):
+        for i, (tf, sf, tr) in enumerate(zip(truth, sensor, tracks, strict=False)):
             rec.log_frame(tf.frame, tf.t, tf, sf, tr, metrics[i] if metrics else None)
     return Path(path)
 

@@ -67,7 +67,8 @@ def bev_corners(xy: np.ndarray, lw: np.ndarray, yaw: np.ndarray) -> np.ndarray:
 
 def ellipses(xy: np.ndarray, P_xx: np.ndarray, P_yy: np.ndarray, z: np.ndarray,
              n_sigma: float = 2.0, n_points: int = 17) -> np.ndarray:
-    """Axis-aligned n_sigma ellipses of the (x, y) covariance diagonal, (T, n_points, 3), closed."""
+    """Axis-aligned n_sigma ellipses of the (x, y) covariance diagonal, (T, n_points, 3),
+    closed."""
     a = np.linspace(0.0, 2.0 * np.pi, n_points)
     out = np.empty((xy.shape[0], n_points, 3), dtype=np.float32)
     out[:, :, 0] = xy[:, None, 0] + n_sigma * np.sqrt(np.maximum(P_xx, 0))[:, None] * np.cos(a)
@@ -76,8 +77,11 @@ def ellipses(xy: np.ndarray, P_xx: np.ndarray, P_yy: np.ndarray, z: np.ndarray,
     return out
 
 
-def fov_outline(sensor_range: float, fov_deg: float, n_points: int = 73) -> tuple[np.ndarray, np.ndarray]:
-    """Range circle (n,2) and FOV wedge (m,2) in the sensor frame (x forward); wedge empty at 360°."""
+def fov_outline(
+    sensor_range: float, fov_deg: float, n_points: int = 73
+) -> tuple[np.ndarray, np.ndarray]:
+    """Range circle (n,2) and FOV wedge (m,2) in the sensor frame (x forward); wedge empty at
+    360°."""
     a = np.linspace(0.0, 2.0 * np.pi, n_points)
     circle = sensor_range * np.stack([np.cos(a), np.sin(a)], axis=1)
     if fov_deg >= 360.0:

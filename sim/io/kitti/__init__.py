@@ -2,7 +2,8 @@
 
 One file per sequence, ``NNNN.txt``, one box a line, space separated. Two layouts are read:
 
-  tracking   ``frame track_id type truncated occluded alpha x1 y1 x2 y2 h w l x y z rotation_y [score]``
+  tracking   ``frame track_id type truncated occluded alpha x1 y1 x2 y2 h w l x y z rotation_y
+             [score]``
              (17 columns for labels, 18 with a score; detections carry track_id -1)
   detection  ``frame type truncated occluded alpha x1 y1 x2 y2 h w l x y z rotation_y [score]``
              (16 / 17 columns: the object-label layout led by the frame number, as the real
@@ -50,13 +51,26 @@ The modules, by job (every name below is importable from sim.io.kitti itself):
 from sim.io.files import write_atomic
 from sim.io.kitti.calib import DEFAULT_VELO_TO_CAM, Calib, poses_for, read_calib, read_poses
 from sim.io.kitti.folders import companion, load_sequence, sequence_files
-from sim.io.kitti.frames import (POINTS, LidarBoxes, cam_to_lidar, lidar_to_cam, lidar_to_world,
-                                 to_lidar, to_world, world_to_lidar)
-from sim.io.kitti.layout import (MAX_ABS, MAX_ABS_SCORE, MAX_FRAME, read_bytes, read_text,
-                                 sequence_name)
+from sim.io.kitti.frames import (
+    POINTS,
+    LidarBoxes,
+    cam_to_lidar,
+    lidar_to_cam,
+    lidar_to_world,
+    to_lidar,
+    to_world,
+    world_to_lidar,
+)
+from sim.io.kitti.layout import (
+    MAX_ABS,
+    MAX_ABS_SCORE,
+    MAX_FRAME,
+    read_bytes,
+    read_text,
+    sequence_name,
+)
 from sim.io.kitti.parse import KittiSequence, read_sequence
-from sim.io.kitti.write import (rows_in_bounds, write_detections, write_labels,
-                                write_tracking)
+from sim.io.kitti.write import rows_in_bounds, write_detections, write_labels, write_tracking
 
 __all__ = ["DEFAULT_VELO_TO_CAM", "MAX_ABS", "MAX_ABS_SCORE", "MAX_FRAME", "POINTS", "Calib",
            "KittiSequence", "LidarBoxes", "cam_to_lidar", "companion", "lidar_to_cam",

@@ -60,7 +60,7 @@ class Calib:
         return np.linalg.inv(self.velo_to_cam)
 
     @staticmethod
-    def default() -> "Calib":
+    def default() -> Calib:
         return Calib(DEFAULT_VELO_TO_CAM.copy())
 
 
@@ -83,7 +83,9 @@ def read_calib(path) -> Calib:
         key, n = _CALIB_KEYS[tokens[0]]
         vals = _numbers(tokens[1:], path, lineno)
         if len(vals) != n:
-            raise InputFormatError(path, lineno, f"'{tokens[0]}': expected {n} numbers, got {len(vals)}")
+            raise InputFormatError(
+                path, lineno, f"'{tokens[0]}': expected {n} numbers, got {len(vals)}"
+            )
         found[key] = vals
     for key in ("R_rect", "Tr_velo_cam"):
         if key not in found:

@@ -9,8 +9,16 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import InputFormatError
-from sim.io.kitti.layout import (_FLOAT_COLS, _INT_RE, MAX_FRAME, STATE_COLS, _layout_columns,
-                                 _layout_of, _limit, read_text)
+from sim.io.kitti.layout import (
+    _FLOAT_COLS,
+    _INT_RE,
+    MAX_FRAME,
+    STATE_COLS,
+    _layout_columns,
+    _layout_of,
+    _limit,
+    read_text,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,7 +58,7 @@ class KittiSequence:
         return int(self.frame.max()) + 1 if len(self) else 0
 
     @staticmethod
-    def empty(path) -> "KittiSequence":
+    def empty(path) -> KittiSequence:
         z = np.zeros(0)
         return KittiSequence(str(path), np.zeros(0, np.int64), np.zeros(0, np.int64),
                              np.zeros(0, "<U8"), z, z, z, np.zeros((0, 4)), np.zeros((0, 3)),
@@ -74,7 +82,7 @@ def read_sequence(path, check_sizes: bool = True) -> KittiSequence:
     cols = _layout_columns(tracking, has_score, state)
     arrays = _parse_fast(data, cols)
     if arrays is None or _first_invalid_row(arrays, check_sizes) is not None:
-        arrays = _parse_slow(data, cols, path, check_sizes)   # names the first bad line, or accepts
+        arrays = _parse_slow(data, cols, path, check_sizes)  # names the first bad line, or accepts
     return _to_sequence(path, arrays, tracking, has_score, state)
 
 
@@ -118,8 +126,11 @@ def _parse_fast(data: bytes, cols: list[str]):
                                                  check_utf8=False))
     except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError):
         return None
-    out = {c: _column_numpy(table.column(c), np.int64 if c in ("frame", "track_id") else np.float64)
-           for c in cols if c != "type"}
+    out = {
+        c: _column_numpy(table.column(c), np.int64 if c in ("frame", "track_id") else np.float64)
+        for c in cols
+        if c != "type"
+    }
     out["type"] = _dictionary_strings(table.column("type"))
     return out
 
@@ -190,12 +201,14 @@ def _parse_slow(data: bytes, cols: list[str], path, check_sizes: bool = True) ->
 
 def _check_line(tokens, cols, path, lineno, check_sizes: bool = True) -> list[float]:
     vals = []
-    for name, tok in zip(cols, tokens):
+    for name, tok in zip(cols, tokens, strict=False):
         if name == "type":
             continue
         if name in ("frame", "track_id"):
             if not _INT_RE.match(tok):
-                raise InputFormatError(path, lineno, f"column '{name}': expected an integer, got {tok!r}")
+                raise InputFormatError(
+                    path, lineno, f"column '{name}': expected an integer, got {tok!r}"
+                )
             v = int(tok)
             if name == "frame" and not 0 <= v <= MAX_FRAME:
                 raise InputFormatError(path, lineno, f"column 'frame': expected 0 to "
@@ -217,7 +230,9 @@ def _check_line(tokens, cols, path, lineno, check_sizes: bool = True) -> list[fl
                                        f"{_limit(name):g}, got {tok}")
             if (check_sizes and name in ("h", "w", "l") and v < 0
                     and tokens[cols.index("type")] != "DontCare"):
-                raise InputFormatError(path, lineno, f"column '{name}': expected a size >= 0, got {v}")
+                raise InputFormatError(
+                    path, lineno, f"column '{name}': expected a size >= 0, got {v}"
+                )
         vals.append(v)
     return vals
 

@@ -113,7 +113,9 @@ def _const_str(text: str, k: int):
 
     b = text.encode()
     offsets = np.arange(k + 1, dtype=np.int32) * len(b)
-    return pa.Array.from_buffers(pa.string(), k, [None, pa.py_buffer(offsets), pa.py_buffer(b * k)])
+    return pa.Array.from_buffers(
+        pa.string(), k, [None, pa.py_buffer(offsets), pa.py_buffer(b * k)]
+    )
 
 
 def _str_array(names: list[str]):

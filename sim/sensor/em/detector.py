@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim.base.frames import N_VEHICLE_KINDS, ORIGIN_TRUE
-from sim.sensor.boxes import GHOST_ID, L, ORIGIN, SCORE, TRUTH_ID, X, YAW, Boxes
+from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.em.noise import Clutter, Duplicates, Ghosts, Jitter
 from sim.sensor.em.profiles import DetectorProfile

@@ -14,7 +14,7 @@ import numpy as np
 
 from sim.base.frames import ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST
 from sim.base.geometry import wrap_angle
-from sim.sensor.boxes import H, L, ORIGIN, SCORE, YAW, W, X, Y, Z, Boxes
+from sim.sensor.boxes import ORIGIN, SCORE, YAW, Boxes, H, L, W, X, Y, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.em.profiles import DetectorProfile
 from sim.sensor.tables import LEVELS, quantile
@@ -228,9 +228,22 @@ class Ghosts:
         shown[n_old:] = True                                # a new ghost is always reported
         sx, sy = sigma0(self.profile, cfg)
         lo, hi = cfg.ghost_score_band
-        f, k = _ghost_boxes(s, np.ascontiguousarray(pose), n, shown, self.sensor.range_max,
-                            self._half_fov, self._fov_centre, sx * cfg.sigma_scale, sy * cfg.sigma_scale,
-                            cfg.sigma_range_k, lo, hi, self._true_q, _LEVELS)
+        f, k = _ghost_boxes(
+            s,
+            np.ascontiguousarray(pose),
+            n,
+            shown,
+            self.sensor.range_max,
+            self._half_fov,
+            self._fov_centre,
+            sx * cfg.sigma_scale,
+            sy * cfg.sigma_scale,
+            cfg.sigma_range_k,
+            lo,
+            hi,
+            self._true_q,
+            _LEVELS,
+        )
         return Boxes.false(f, ORIGIN_GHOST, self.ids[k])
 
 
