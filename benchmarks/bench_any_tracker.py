@@ -27,8 +27,8 @@ def _frames(det_dir: Path, calib_dir: Path | None, sequences):
     import numpy as np
 
     from robmot.types import Detections
-    from sim.kitti.track import _KITTI_COLUMNS, KittiFrame
     from sim.io.kitti import load_sequence, sequence_files, sequence_name
+    from sim.kitti.track import _KITTI_COLUMNS, KittiFrame
 
     out = []
     for f in sequence_files(det_dir, "detections"):

@@ -81,7 +81,7 @@ def track(truth, sensor):
         trk = make_tracker("robmot", preset("casa"))
     except ImportError:
         trk = make_tracker("oracle", preset("casa"))
-    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor)]
+    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor, strict=False)]
     return trk.name if hasattr(trk, "name") else "tracker", trk.finalize(hist)
 
 

@@ -69,14 +69,22 @@ def _sensor_frame(rng, xyz, lwh, yaw, pose) -> SensorFrame:
     det_i = np.flatnonzero(evaluable & (rng.random(n) < 0.9))
     dup_i = det_i[rng.random(det_i.size) < 0.03]
     n_ghost, n_clutter = 2, 3
-    w_xyz = np.vstack([xyz[det_i] + np.r_[rng.normal(0, 0.15, (det_i.size, 2)).T, [np.zeros(det_i.size)]].T,
-                       xyz[dup_i] + [0.8, 0.3, 0.0],
-                       np.c_[pose[:2, 3] + rng.uniform(-40, 40, (n_ghost + n_clutter, 2)),
-                             np.full(n_ghost + n_clutter, 0.8)]])
+    w_xyz = np.vstack(
+        [
+            xyz[det_i] + np.r_[rng.normal(0, 0.15, (det_i.size, 2)).T, [np.zeros(det_i.size)]].T,
+            xyz[dup_i] + [0.8, 0.3, 0.0],
+            np.c_[
+                pose[:2, 3] + rng.uniform(-40, 40, (n_ghost + n_clutter, 2)),
+                np.full(n_ghost + n_clutter, 0.8),
+            ],
+        ]
+    )
     m = w_xyz.shape[0]
     d_lwh = np.vstack([lwh[det_i], lwh[dup_i], np.tile([4.2, 1.8, 1.6], (n_ghost + n_clutter, 1))])
     d_yaw = np.r_[yaw[det_i], yaw[dup_i], rng.uniform(-np.pi, np.pi, n_ghost + n_clutter)]
-    score = np.r_[rng.uniform(2, 8, det_i.size + dup_i.size), rng.uniform(0.1, 3, n_ghost + n_clutter)]
+    score = np.r_[
+        rng.uniform(2, 8, det_i.size + dup_i.size), rng.uniform(0.1, 3, n_ghost + n_clutter)
+    ]
     origin = np.r_[np.zeros(det_i.size), np.full(dup_i.size, 3), np.ones(n_ghost),
                    np.full(n_clutter, 2)].astype(np.int8)
     truth_id = np.r_[det_i, dup_i, np.full(n_ghost + n_clutter, -1)].astype(np.int64)
@@ -92,7 +100,10 @@ def _sensor_frame(rng, xyz, lwh, yaw, pose) -> SensorFrame:
 
 def track(truth, sensor):
     tracker = Tracker()
-    return [tracker.step(s.detections, ego_pose=tf.ego_pose) for tf, s in zip(truth, sensor)]
+    return [
+        tracker.step(s.detections, ego_pose=tf.ego_pose)
+        for tf, s in zip(truth, sensor, strict=False)
+    ]
 
 
 def track_and_record(truth, sensor, path: Path):
@@ -101,7 +112,7 @@ def track_and_record(truth, sensor, path: Path):
     out = []
     with RunRecorder(path, "bench", occluders=[WALL], sensor_range=70.0, fov_deg=360.0,
                      config_text="benchmark") as rec:
-        for tf, s in zip(truth, sensor):
+        for tf, s in zip(truth, sensor, strict=False):
             tr = tracker.step(s.detections, ego_pose=tf.ego_pose)
             rec.log_frame(tf.frame, tf.t, tf, s, tr)
             out.append(tr)
@@ -131,7 +142,9 @@ def main(argv=None) -> int:
     b, w = min(base), min(rec)
     print(f"frames {a.frames}, vehicles {a.vehicles}, best of {a.repeats}")
     print(f"tracker only        {b:.3f} s  ({a.frames / b:.0f} frames/s)")
-    print(f"tracker + recording {w:.3f} s  ({a.frames / w:.0f} frames/s), .rrd {size / 1e6:.1f} MB")
+    print(
+        f"tracker + recording {w:.3f} s  ({a.frames / w:.0f} frames/s), .rrd {size / 1e6:.1f} MB"
+    )
     print(f"overhead            {100 * (w / b - 1):+.1f} %  (budget +30 %)")
     if a.scenario:
         bench_scenario(a.scenario, a.repeats)

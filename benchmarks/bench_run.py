@@ -25,7 +25,9 @@ STAGES = ("truth", "sensor", "tracker", "metrics", "write", "total")
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("scenario", nargs="?", default="parked_drift")
     p.add_argument("--set", action="append", default=[], dest="overrides", metavar="KEY=VALUE")
     p.add_argument("--tracker", default=None)
@@ -42,13 +44,19 @@ def main(argv=None) -> int:
         runs = [once(i + 1).timings for i in range(args.repeat)]
     n_boxes = sum(len(f) for f in warm.truth)
     n_dets = sum(len(f.detections) for f in warm.sensor)
-    print(f"{scenario.name}: {scenario.n_frames} frames, {n_boxes} truth boxes, {n_dets} detections, "
-          f"tracker {warm.tracker_name}; median of {args.repeat} runs after one warm-up")
+    print(
+        f"{scenario.name}: {scenario.n_frames} frames, {n_boxes} truth boxes, "
+        f"{n_dets} detections, "
+        f"tracker {warm.tracker_name}; median of {args.repeat} runs after one warm-up"
+    )
     for stage in STAGES:
         vals = [t[stage] for t in runs if stage in t]
         if vals:
             med = statistics.median(vals)
-            print(f"  {stage:8s} {med * 1000:9.1f} ms   (min {min(vals) * 1000:.1f}, max {max(vals) * 1000:.1f})")
+            print(
+                f"  {stage:8s} {med * 1000:9.1f} ms   "
+                f"(min {min(vals) * 1000:.1f}, max {max(vals) * 1000:.1f})"
+            )
     total = statistics.median(t["total"] - t.get("write", 0.0) for t in runs)
     verdict = "OK" if total <= 2.0 else "OVER"
     print(f"end to end without writing: {total:.3f} s ({scenario.n_frames / total:.0f} frames/s) "

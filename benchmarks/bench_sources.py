@@ -73,10 +73,17 @@ def bench(name: str, make, n_frames: int, repeats: int, target: float) -> dict:
     dt, n = np.concatenate(all_dt), np.concatenate(all_n)
     med = float(np.median(dt))
     res = {
-        "source": name, "frames_per_run": n_frames, "repeats": repeats,
-        "vehicles_median": float(np.median(n)), "vehicles_min": int(n.min()), "vehicles_max": int(n.max()),
+        "source": name,
+        "frames_per_run": n_frames,
+        "repeats": repeats,
+        "vehicles_median": float(np.median(n)),
+        "vehicles_min": int(n.min()),
+        "vehicles_max": int(n.max()),
         "step_ms_median": 1e3 * med,
-        "step_ms_p10_p90": [1e3 * float(np.percentile(dt, 10)), 1e3 * float(np.percentile(dt, 90))],
+        "step_ms_p10_p90": [
+            1e3 * float(np.percentile(dt, 10)),
+            1e3 * float(np.percentile(dt, 90)),
+        ],
         "steps_per_s_median": 1.0 / med,
         "steps_per_s_overall": float(len(dt) / dt.sum()),
         "startup_s_median": float(np.median(starts)),
@@ -123,21 +130,32 @@ def main(argv=None) -> int:
     results = []
     if args.only in (None, "sumo"):
         mk = lambda n: make_sumo(sumo_settings(), where=str(TOWN), seed=0, dt=0.1, n_frames=n)  # noqa: E731
-        results.append(bench("sumo (libsumo, town grid)", mk, args.frames, args.repeats, SUMO_TARGET))
+        results.append(
+            bench("sumo (libsumo, town grid)", mk, args.frames, args.repeats, SUMO_TARGET)
+        )
     if args.only in (None, "highway"):
         mk = lambda n: make_highway(highway_settings(), where="bench", seed=0, dt=0.1, n_frames=n)  # noqa: E731
-        results.append(bench("highway-env (highway-v0)", mk, max(50, args.frames // 2), args.repeats,
-                             HIGHWAY_TARGET))
+        results.append(
+            bench(
+                "highway-env (highway-v0)",
+                mk,
+                max(50, args.frames // 2),
+                args.repeats,
+                HIGHWAY_TARGET,
+            )
+        )
 
     m = machine()
     print("machine: " + ", ".join(f"{k}={v}" for k, v in m.items()))
     for r in results:
         lo, hi = r["step_ms_p10_p90"]
-        print(f"{r['source']}: {r['steps_per_s_median']:.0f} steps/s median "
-              f"({r['step_ms_median']:.2f} ms/step, p10-p90 {lo:.2f}-{hi:.2f} ms; overall "
-              f"{r['steps_per_s_overall']:.0f} steps/s) with {r['vehicles_median']:.0f} vehicles "
-              f"[{r['vehicles_min']}-{r['vehicles_max']}], start-up {r['startup_s_median']:.2f} s; "
-              f"target {r['target_steps_per_s']:.0f}: {'ok' if r['meets_target'] else 'MISSED'}")
+        print(
+            f"{r['source']}: {r['steps_per_s_median']:.0f} steps/s median "
+            f"({r['step_ms_median']:.2f} ms/step, p10-p90 {lo:.2f}-{hi:.2f} ms; overall "
+            f"{r['steps_per_s_overall']:.0f} steps/s) with {r['vehicles_median']:.0f} vehicles "
+            f"[{r['vehicles_min']}-{r['vehicles_max']}], start-up {r['startup_s_median']:.2f} s; "
+            f"target {r['target_steps_per_s']:.0f}: {'ok' if r['meets_target'] else 'MISSED'}"
+        )
     if args.json:
         args.json.write_text(json.dumps({"machine": m, "results": results}, indent=2) + "\n")
     return 1 if args.check and not all(r["meets_target"] for r in results) else 0

@@ -54,8 +54,14 @@ def dense_sequence(n_frames: int, seed: int = 0, n_cars: int = 15, n_low: int = 
     car = np.stack([car_x, np.broadcast_to(lane_y, car_x.shape), np.full(car_x.shape, -0.8)], -1)
     car[..., 0] += rng.normal(0, sx, car_x.shape)
     car[..., 1] += rng.normal(0, sy, car_x.shape)
-    low = np.stack([rng.uniform(0, span, (n_frames, n_low)), rng.uniform(-40, 40, (n_frames, n_low)),
-                    np.full((n_frames, n_low), -0.8)], -1)
+    low = np.stack(
+        [
+            rng.uniform(0, span, (n_frames, n_low)),
+            rng.uniform(-40, 40, (n_frames, n_low)),
+            np.full((n_frames, n_low), -0.8),
+        ],
+        -1,
+    )
     xyz = np.concatenate([car, low], axis=1).reshape(-1, 3)
     score = np.concatenate([rng.uniform(3, 8, (n_frames, n_cars)),
                             rng.uniform(0, 0.3, (n_frames, n_low))], axis=1).ravel()
@@ -87,7 +93,12 @@ def load_frames(folder: Path):
         order = np.argsort(boxes.frame, kind="stable")
         fr = boxes.frame[order]
         b = np.searchsorted(fr, np.arange(seq.n_frames + 1))
-        xyz, lwh, yaw, sc = boxes.xyz[order], boxes.lwh[order], boxes.yaw[order], boxes.score[order]
+        xyz, lwh, yaw, sc = (
+            boxes.xyz[order],
+            boxes.lwh[order],
+            boxes.yaw[order],
+            boxes.score[order],
+        )
         seqs.append([Detections(xyz[b[i]:b[i + 1]], lwh[b[i]:b[i + 1]], yaw[b[i]:b[i + 1]],
                                 sc[b[i]:b[i + 1]]) for i in range(seq.n_frames)])
     return seqs
@@ -216,9 +227,18 @@ def bench_workload(name, folder, config, tracker_args, repeats, baseline_frames,
     fp_n = sum(len(f) for f in sub)
     fp = fp_n / time_filterpy(sub, config)
     ours_sub = fp_n / statistics.median(time_tracker(sub, config) for _ in range(repeats))
-    return dict(name=name, frames=frames, per_frame=boxes / max(frames, 1), tracker=frames / trk,
-                sequence=frames / seq_t, e2e=frames / e2e, process=frames / proc, filterpy=fp, filterpy_frames=fp_n,
-                ratio=ours_sub / fp)
+    return dict(
+        name=name,
+        frames=frames,
+        per_frame=boxes / max(frames, 1),
+        tracker=frames / trk,
+        sequence=frames / seq_t,
+        e2e=frames / e2e,
+        process=frames / proc,
+        filterpy=fp,
+        filterpy_frames=fp_n,
+        ratio=ours_sub / fp,
+    )
 
 
 def format_table(rows) -> str:
@@ -250,8 +270,11 @@ def run_bench(quick=False, casa=None, frames=None, repeats=None, baseline_frames
     repeats = repeats or (1 if quick else 3)
     baseline_frames = baseline_frames or (200 if quick else 1000)
     out(f"machine: {machine()}")
-    out(f"preset {preset_name}; medians over {repeats} repeat(s); the filterpy baseline and the "
-        f"ratio use the first ~{baseline_frames} frames of each workload (spread over its sequences)")
+    out(
+        f"preset {preset_name}; medians over {repeats} repeat(s); the filterpy baseline and the "
+        f"ratio use the first ~{baseline_frames} frames of each workload "
+        "(spread over its sequences)"
+    )
     rows = []
     tmp = Path(tempfile.mkdtemp(prefix="robmot-bench-"))
     try:

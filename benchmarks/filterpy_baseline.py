@@ -48,7 +48,7 @@ class FilterpyTracker:
     def step(self, xyz: np.ndarray, score: np.ndarray) -> list[tuple[int, float, float]]:
         c, t = self.c, self.t
         preds = [tr.kf.x[:2].copy() for tr in self.tracks]
-        conf = [p for p, tr in zip(preds, self.tracks) if tr.confirmed]
+        conf = [p for p, tr in zip(preds, self.tracks, strict=False) if tr.confirmed]
         # A. gate (Algorithm 1)
         keep = []
         for i in range(len(score)):
@@ -67,7 +67,7 @@ class FilterpyTracker:
                     pairs.append((d, i, j))
         pairs.sort()
         used_d, used_t, matched = set(), set(), []
-        for d, i, j in pairs:
+        for _d, i, j in pairs:
             if i not in used_d and j not in used_t:
                 used_d.add(i), used_t.add(j), matched.append((i, j))
         # C. update;  D. validity

@@ -34,10 +34,17 @@ def check(data: Path) -> None:
         scores = []
         for k in range(2000):
             r, th = rng.uniform(5, 70, n), rng.uniform(-0.6, 0.6, n)
-            tf = TruthFrame(frame=k, t=0.1 * k, ids=np.arange(n), lwh=np.tile([4.2, 1.7, 1.5], (n, 1)),
-                            xyz=np.column_stack([r * np.cos(th), r * np.sin(th), np.zeros(n)]),
-                            yaw=rng.uniform(-np.pi, np.pi, n), velocity=np.zeros((n, 2)),
-                            kind=np.full(n, KIND_CODE["car"], np.int8), ego_pose=np.eye(4))
+            tf = TruthFrame(
+                frame=k,
+                t=0.1 * k,
+                ids=np.arange(n),
+                lwh=np.tile([4.2, 1.7, 1.5], (n, 1)),
+                xyz=np.column_stack([r * np.cos(th), r * np.sin(th), np.zeros(n)]),
+                yaw=rng.uniform(-np.pi, np.pi, n),
+                velocity=np.zeros((n, 2)),
+                kind=np.full(n, KIND_CODE["car"], np.int8),
+                ego_pose=np.eye(4),
+            )
             scores.append(m.observe(tf).detections.score)
         s = np.concatenate(scores)
         line = f"{name:10s} sim : mean {s.mean():6.2f}  neg {(s < 0).mean():4.0%}  " \

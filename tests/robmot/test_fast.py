@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
 from robmot import Detections, Tracker, preset
@@ -17,7 +18,8 @@ from robmot.association import associate
 from robmot.types import _TRACK_ARRAYS
 
 numba = pytest.importorskip("numba")
-from robmot._fast import assignment as fast_assignment, pairs as fast_pairs  # noqa: E402
+from robmot._fast import assignment as fast_assignment  # noqa: E402  (after importorskip)
+from robmot._fast import pairs as fast_pairs  # noqa: E402  (after importorskip)
 
 CASA = Path(__file__).resolve().parents[2] / "data" / "kitti" / "detections" / "casa"
 PRESETS = ["casa", "pointrcnn", "pvrcnn", "virconv", "second"]
@@ -99,7 +101,9 @@ def test_lsap_equals_scipy_on_random_matrices():
         r0, c0 = linear_sum_assignment(cost)
         assert r.size == r0.size == min(nr, nc)
         assert cost[r, c].sum() == pytest.approx(cost[r0, c0].sum(), abs=1e-9)
-        assert sorted(zip(r.tolist(), c.tolist())) == sorted(zip(r0.tolist(), c0.tolist()))
+        assert sorted(zip(r.tolist(), c.tolist(), strict=False)) == sorted(
+            zip(r0.tolist(), c0.tolist(), strict=False)
+        )
 
 
 def test_lsap_breaks_ties_as_scipy_does():
@@ -140,7 +144,9 @@ def test_component_association_equals_global(method, cost, bounds):
                 d1, t1 = fast_assignment._greedy(pd, pt, pr, m, t)
             else:
                 d1, t1 = fast_assignment._hungarian(pd, pt, pr, m, t, sigma, cost == "max_matches")
-            assert sorted(zip(d0.tolist(), t0.tolist())) == sorted(zip(d1.tolist(), t1.tolist()))
+            assert sorted(zip(d0.tolist(), t0.tolist(), strict=False)) == sorted(
+                zip(d1.tolist(), t1.tolist(), strict=False)
+            )
 
 
 @pytest.mark.parametrize("method,cost", [("hungarian", "clipped"), ("hungarian", "max_matches"),
@@ -166,14 +172,16 @@ def test_spatial_association_equals_dense_matrix(method, cost, bounds, monkeypat
             # exact ties: several optimal assignments; both must be optimal, not identical.
             # The objective: matched distances, plus σ for each of the min(m, t) assigned
             # slots left unmatched (clipped), or the matches first (max_matches)
-            def objective(d, t_):
+            def objective(d, t_, det=det, trk=trk, m=m, t=t):
                 dist = np.hypot(*(det[d] - trk[t_]).T).sum()
                 if cost == "max_matches":
                     return (-d.size, round(dist, 9))
                 return round(dist + 3.0 * (min(m, t) - d.size), 9)
             assert objective(d1, t1) == objective(d0, t0)
             continue
-        assert sorted(zip(d0.tolist(), t0.tolist())) == sorted(zip(d1.tolist(), t1.tolist()))
+        assert sorted(zip(d0.tolist(), t0.tolist(), strict=False)) == sorted(
+            zip(d1.tolist(), t1.tolist(), strict=False)
+        )
 
 
 def test_grid_finds_every_pair_within_sigma_on_cell_boundaries():
@@ -189,7 +197,7 @@ def test_grid_finds_every_pair_within_sigma_on_cell_boundaries():
         want = [(i, j) for i in range(5) for j in range(5)
                 if (math.hypot(*(det[i] - trk[j])) < sigma if strict
                     else math.hypot(*(det[i] - trk[j])) <= sigma)]
-        assert list(zip(got[0].tolist(), got[1].tolist())) == want
+        assert list(zip(got[0].tolist(), got[1].tolist(), strict=False)) == want
         n[strict] = len(want)
     assert n[True] < n[False]          # pairs at exactly σ: kept by the paper's bounds only
 
@@ -206,12 +214,21 @@ def test_same_tracks_on_long_random_streams(name, assoc, validity, dt_on):
     assert run_both(cfg, frames, random_poses(seed, len(frames))) > 1000
 
 
-@pytest.mark.parametrize("overrides", [
-    dict(report_box="detection"), dict(report_coasting=True), dict(validity_score="code"),
-    dict(certainty_as="std"), dict(r_var=0.05), dict(hungarian_cost="max_matches"), dict(baseline_max_age=0, use_validity=False),
-    dict(association="greedy", validity_score="code", report_box="detection"),
-    dict(bounds="code"), dict(bounds="code", association="greedy"),
-])
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        dict(report_box="detection"),
+        dict(report_coasting=True),
+        dict(validity_score="code"),
+        dict(certainty_as="std"),
+        dict(r_var=0.05),
+        dict(hungarian_cost="max_matches"),
+        dict(baseline_max_age=0, use_validity=False),
+        dict(association="greedy", validity_score="code", report_box="detection"),
+        dict(bounds="code"),
+        dict(bounds="code", association="greedy"),
+    ],
+)
 def test_same_tracks_with_switches(overrides):
     frames = random_stream(99, frames=120)
     assert run_both(preset("second", **overrides), frames) > 500
@@ -276,7 +293,7 @@ def test_a_history_of_tracks_keeps_its_values_and_pickles_its_own_rows():
     ha = [a.step(d) for d in frames]
     hb = [b.step(d) for d in frames]
     assert sum(len(t) for t in hb) > 3 * BLOCK_ROWS          # several sets of blocks
-    for k, (ta, tb) in enumerate(zip(ha, hb)):
+    for k, (ta, tb) in enumerate(zip(ha, hb, strict=False)):
         assert_same_tracks(ta, tb, f"frame {k}, read after the run")
     t = hb[60]
     back = pickle.loads(pickle.dumps(t))
@@ -293,9 +310,9 @@ def _casa_sequences(k):
     for path in files:
         a = np.loadtxt(path, usecols=[0] + list(range(2, 17)), ndmin=2)
         frame = a[:, 0].astype(int)
-        h, w, l, cx, cy, cz, ry, score = (a[:, i] for i in range(8, 16))
+        h, w, ln, cx, cy, cz, ry, score = (a[:, i] for i in range(8, 16))
         xyz = np.c_[cz, -cx, -cy + h / 2]                # camera → LiDAR, bottom → centre
-        lwh, yaw = np.c_[l, w, h], -ry - np.pi / 2
+        lwh, yaw = np.c_[ln, w, h], -ry - np.pi / 2
         b = np.searchsorted(frame, np.arange(frame.max() + 2))
         seqs.append([Detections(xyz[b[i]:b[i + 1]], lwh[b[i]:b[i + 1]], yaw[b[i]:b[i + 1]],
                                 score[b[i]:b[i + 1]]) for i in range(frame.max() + 1)])
@@ -311,10 +328,14 @@ def test_same_tracks_on_real_casa_sequences(assoc):
 
 
 # positions on and around the gate, scores on every preset's thresholds (0, 0.5, -1, -2)
-frame_st = st.lists(st.tuples(st.sampled_from([0.0, 0.5, 2.9, 3.0, 3.1, -3.0]) | st.floats(-60, 60),
-                              st.floats(-60, 60),
-                              st.sampled_from([0.0, 0.5, -1.0, -2.0]) | st.floats(-12, 17)),
-                    max_size=25)
+frame_st = st.lists(
+    st.tuples(
+        st.sampled_from([0.0, 0.5, 2.9, 3.0, 3.1, -3.0]) | st.floats(-60, 60),
+        st.floats(-60, 60),
+        st.sampled_from([0.0, 0.5, -1.0, -2.0]) | st.floats(-12, 17),
+    ),
+    max_size=25,
+)
 
 
 @settings(max_examples=80, deadline=None)
@@ -418,16 +439,20 @@ def test_pile_association_is_the_same_in_both_backends(method, cost, n):
         if method == "greedy":
             d2, t2 = fast_assignment._greedy(pd, pt, pr, len(det), len(trk))
         else:
-            d2, t2 = fast_assignment._hungarian(pd, pt, pr, len(det), len(trk), 3.0, cost == "max_matches")
-        want = sorted(zip(d0.tolist(), t0.tolist()))
+            d2, t2 = fast_assignment._hungarian(
+                pd, pt, pr, len(det), len(trk), 3.0, cost == "max_matches"
+            )
+        want = sorted(zip(d0.tolist(), t0.tolist(), strict=False))
         if method == "hungarian" and exact and n <= fast_assignment._MAX_HUNGARIAN:
             # exact ties: several optimal assignments; each must be optimal, not identical
-            total = lambda d, t: np.hypot(*(det[d] - trk[t]).T).sum()   # noqa: E731
+            def total(d, t, det=det, trk=trk):
+                return np.hypot(*(det[d] - trk[t]).T).sum()
+
             for d, t in ((d1, t1), (d2, t2)):
                 assert d.size == d0.size and total(d, t) == pytest.approx(total(d0, t0))
             continue
-        assert sorted(zip(d1.tolist(), t1.tolist())) == want
-        assert sorted(zip(d2.tolist(), t2.tolist())) == want
+        assert sorted(zip(d1.tolist(), t1.tolist(), strict=False)) == want
+        assert sorted(zip(d2.tolist(), t2.tolist(), strict=False)) == want
 
 
 def _pile_frames(n, frames=3, seed=0):

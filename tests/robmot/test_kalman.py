@@ -49,7 +49,7 @@ def test_batched_equals_filterpy_over_long_stream_with_misses():
         seen = np.flatnonzero(rng.random(n) > 0.3)      # ~30 % misses
         z = truth[seen] + rng.normal(0, 0.2, (seen.size, 2))
         x[seen], P[seen] = bank.update(x[seen], P[seen], z)
-        for i, zi in zip(seen, z):
+        for i, zi in zip(seen, z, strict=False):
             refs[i].update(zi.reshape(2, 1))
         if k % 37 == 0 or k == steps - 1:
             for i in range(n):
@@ -75,7 +75,9 @@ def test_tracker_states_equal_filterpy_per_track(backend):
         dets = Detections(np.c_[z, np.zeros(seen.size)], np.tile([4.5, 1.8, 1.5], (seen.size, 1)),
                           np.zeros(seen.size), np.full(seen.size, 5.0))
         out = tracker.step(dets)
-        for tid, di, m, xyz, xp in zip(out.ids, out.det_index, out.matched, out.xyz, out.xyz_pred):
+        for tid, di, m, xyz, xp in zip(
+            out.ids, out.det_index, out.matched, out.xyz, out.xyz_pred, strict=False
+        ):
             if tid not in refs:
                 refs[tid] = _reference(z[di])
                 np.testing.assert_allclose(xyz[:2], refs[tid].x[:2, 0], atol=1e-12)
@@ -157,7 +159,9 @@ def test_tracker_with_range_dt_equals_filterpy_per_track(backend):
                           np.zeros(seen.size), np.full(seen.size, 5.0))
         noise = detection_noise(cfg, dets.xyz, 0.01 * k)
         out = tracker.step(dets, pose)
-        for tid, di, m, xyz, xp in zip(out.ids, out.det_index, out.matched, out.xyz, out.xyz_pred):
+        for tid, di, m, xyz, xp in zip(
+            out.ids, out.det_index, out.matched, out.xyz, out.xyz_pred, strict=False
+        ):
             if tid not in refs:
                 kf = KalmanFilter(dim_x=6, dim_z=2)
                 kf.F, kf.Q, kf.H = F, Q, H

@@ -17,8 +17,9 @@ from robmot.tracker import finalize_output
 from robmot.types import _TRACK_ARRAYS
 
 pytest.importorskip("numba")
-from robmot import _fast, _kernels, _sources  # noqa: E402
 from test_fast import PRESETS, random_poses, random_stream  # noqa: E402
+
+from robmot import _fast, _kernels, _sources  # noqa: E402
 
 FLOAT_ROWS = ("xyz", "lwh", "yaw", "certainty")
 EXACT_ROWS = ("frame", "ids", "det_index", "confirmed", "matched", "reported")
@@ -190,7 +191,7 @@ def test_ahead_of_time_kernels_equal_the_jit():
         args = (xyz, lwh, yaw, score, noise, bounds, prm, flags)
         a, b = aot.sequence_kernel(*args), _fast.sequence_kernel(*args)
         assert a[3] == b[3] and a[0].shape[0] > 1000
-        for x, y in zip(a[:3], b[:3]):
+        for x, y in zip(a[:3], b[:3], strict=False):
             np.testing.assert_array_equal(x, y)
         # the per-frame kernel, through two backends that differ only in the kernel
         fa, fb = _kernels.FastBackend(cfg, tr.kf), _kernels.FastBackend(cfg, tr.kf)

@@ -3,7 +3,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robmot import VARIANTS, Detections, Tracker, TrackerConfig, preset
 from robmot.association import associate
@@ -112,8 +113,18 @@ def test_gate_code_bounds_keep_alpha_conf_and_exclude_sigma():
     xy = np.array([[0.0, 0], [3.0, 0], [3.0, 0], [2.999, 0]])
     confirmed = np.array([[0.0, 0.0]])
     # paper: score −2 ≤ α_conf dropped; distance σ is near.  code: −2 kept, σ is not near
-    assert observational_gate(score, xy, confirmed, -2, -1, 3.0).tolist() == [False, False, True, True]
-    assert observational_gate(score, xy, confirmed, -2, -1, 3.0, "code").tolist() == [True, False, False, True]
+    assert observational_gate(score, xy, confirmed, -2, -1, 3.0).tolist() == [
+        False,
+        False,
+        True,
+        True,
+    ]
+    assert observational_gate(score, xy, confirmed, -2, -1, 3.0, "code").tolist() == [
+        True,
+        False,
+        False,
+        True,
+    ]
     # with α_conf = α_nconf the code keeps a score equal to both (it passes at once)
     assert observational_gate(np.array([0.0]), np.zeros((1, 2)), np.zeros((0, 2)), 0.0, 0.0, 3.0,
                               "code").tolist() == [True]
@@ -123,9 +134,9 @@ def test_association_at_exactly_sigma_depends_on_bounds():
     det, trk = np.array([[3.0, 0.0], [10.0, 0.0]]), np.array([[0.0, 0.0], [10.0, 2.0]])
     for method in ("hungarian", "greedy"):
         d, t = associate(det, trk, 3.0, method)
-        assert sorted(zip(d.tolist(), t.tolist())) == [(0, 0), (1, 1)]
+        assert sorted(zip(d.tolist(), t.tolist(), strict=False)) == [(0, 0), (1, 1)]
         d, t = associate(det, trk, 3.0, method, bounds="code")
-        assert sorted(zip(d.tolist(), t.tolist())) == [(1, 1)]
+        assert sorted(zip(d.tolist(), t.tolist(), strict=False)) == [(1, 1)]
     assert VARIANTS["robmot-code"]["bounds"] == "code" and preset("casa").bounds == "paper"
 
 
@@ -156,7 +167,7 @@ def test_greedy_gives_the_authors_pairs_on_tie_heavy_frames():
         det = rng.integers(0, 4, (m, 2)).astype(float)
         trk = rng.integers(0, 4, (t, 2)).astype(float)
         d, k = associate(det, trk, 3.0, "greedy", bounds="code")
-        assert set(zip(d.tolist(), k.tolist())) == _cpp_matching(det, trk, 3.0)
+        assert set(zip(d.tolist(), k.tolist(), strict=False)) == _cpp_matching(det, trk, 3.0)
 
 
 def test_gate_middle_band_needs_confirmed_track():
@@ -192,9 +203,9 @@ def test_hungarian_cost_clipped_vs_max_matches():
     dg, tg = associate(det, trk, 1.5, "greedy")
     dc, tc = associate(det, trk, 1.5, "hungarian", "clipped")
     dm, tm = associate(det, trk, 1.5, "hungarian", "max_matches")
-    assert sorted(zip(dg.tolist(), tg.tolist())) == [(0, 1)]
-    assert sorted(zip(dc.tolist(), tc.tolist())) == [(0, 1)]
-    assert sorted(zip(dm.tolist(), tm.tolist())) == [(0, 0), (1, 1)]
+    assert sorted(zip(dg.tolist(), tg.tolist(), strict=False)) == [(0, 1)]
+    assert sorted(zip(dc.tolist(), tc.tolist(), strict=False)) == [(0, 1)]
+    assert sorted(zip(dm.tolist(), tm.tolist(), strict=False)) == [(0, 0), (1, 1)]
 
 
 def test_hungarian_beats_greedy_when_an_extra_match_pays():
@@ -204,8 +215,8 @@ def test_hungarian_beats_greedy_when_an_extra_match_pays():
     trk = np.array([[0.0, 0.0], [1.1, 0.0]])
     dg, tg = associate(det, trk, 1.5, "greedy")
     dh, th = associate(det, trk, 1.5, "hungarian")
-    assert sorted(zip(dg.tolist(), tg.tolist())) == [(0, 1)]
-    assert sorted(zip(dh.tolist(), th.tolist())) == [(0, 0), (1, 1)]
+    assert sorted(zip(dg.tolist(), tg.tolist(), strict=False)) == [(0, 1)]
+    assert sorted(zip(dh.tolist(), th.tolist(), strict=False)) == [(0, 0), (1, 1)]
 
 
 def test_association_respects_sigma():
@@ -264,7 +275,7 @@ def test_baseline_max_age_and_score_threshold(backend):
     tr = Tracker(cfg, backend=backend)
     out = tr.step(dets([[0, 0], [20, 0]], [2.0, 0.5]))
     assert len(out) == 1 and out.reported.all()        # reported from birth, low score dropped
-    for k in range(3):
+    for _ in range(3):
         out = tr.step(Detections.empty())
         assert len(out) == 1
     assert len(tr) == 0                                  # 3 frames unmatched → dropped

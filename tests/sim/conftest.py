@@ -8,8 +8,8 @@ import pytest
 def assert_profile_refused(tmp_path, capsys):
     """check(bad, field): the profile file `bad` is refused with one error naming the file and
     `field`, and `robmot run` on it exits 2 with one line."""
-    from sim.cli import main
     from sim.base.errors import ConfigError
+    from sim.cli import main
     from sim.sensor.fitted import read_profile
 
     def check(bad, field: str) -> None:

@@ -1,4 +1,5 @@
-"""sim.experiments.assa_gap (and the life of a track it reads, sim.fit.life): the label-box life (match, gate, track, report) on detections made from
+"""sim.experiments.assa_gap (and the life of a track it reads, sim.fit.life): the label-box life
+(match, gate, track, report) on detections made from
 the labels themselves, the statistics' building blocks, the AssA proxy and its swap, and the
 prototype profile fields detection.score_coupling / score_from_margin (absent = 0 = the draws
 as before)."""

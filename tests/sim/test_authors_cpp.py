@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.kitti.rows import compare_folders
 from sim.io import kitti
+from sim.kitti.rows import compare_folders
 
 DATA = Path(__file__).parents[2] / "data" / "kitti"
 DETECTORS = ("casa", "pointrcnn", "pvrcnn", "second")
@@ -52,7 +52,7 @@ def _write(path, seq, keep=None, track_id=None, xyz=None):
     lines = [f"{f} {i} Car -1 -1 -10 {b[0]:g} {b[1]:g} {b[2]:g} {b[3]:g} 0 0 -1 "
              f"{p[0]:.4f} {p[1]:.4f} {p[2]:.4f} -10 {s:g}\n"
              for f, i, b, p, s in zip(seq.frame[keep], tid[keep], seq.bbox2d[keep], xyz[keep],
-                                      seq.score[keep])]
+                                      seq.score[keep], strict=False)]
     path.write_text("".join(lines))
 
 

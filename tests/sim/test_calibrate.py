@@ -81,7 +81,7 @@ def test_hungarian_not_greedy():
     t = np.array([[0.0, 0.0], [1.5, 0.0]])
     d = np.array([[0.8, 0.0], [2.4, 0.0]])
     ti, di = match_frame(t, d, gate=2.0)
-    assert sorted(zip(ti.tolist(), di.tolist())) == [(0, 0), (1, 1)]
+    assert sorted(zip(ti.tolist(), di.tolist(), strict=False)) == [(0, 0), (1, 1)]
     ti, di = match_frame(t, np.array([[10.0, 0.0]]), gate=2.0)
     assert ti.size == 0
 
@@ -102,12 +102,35 @@ def test_cli_errors(tmp_path, capsys):
     make_folders(tmp_path, np.random.default_rng(1), n_seq=1, n_frames=3)
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "0042.txt").write_text("")
-    cases = [(["--truth", str(tmp_path / "nope"), "--detections", str(tmp_path / "det")], "not found"),
-             (["--truth", str(tmp_path / "truth"), "--detections", str(tmp_path / "other")], "no sequence"),
-             (["--truth", str(tmp_path / "truth"), "--detections", str(tmp_path / "det"),
-               "--gate", "0"], "gate"),
-             (["--truth", str(tmp_path / "truth"), "--detections", str(tmp_path / "det"),
-               "--types", "Bus"], "is not a KITTI object type")]   # issue 26, case 25
+    cases = [
+        (["--truth", str(tmp_path / "nope"), "--detections", str(tmp_path / "det")], "not found"),
+        (
+            ["--truth", str(tmp_path / "truth"), "--detections", str(tmp_path / "other")],
+            "no sequence",
+        ),
+        (
+            [
+                "--truth",
+                str(tmp_path / "truth"),
+                "--detections",
+                str(tmp_path / "det"),
+                "--gate",
+                "0",
+            ],
+            "gate",
+        ),
+        (
+            [
+                "--truth",
+                str(tmp_path / "truth"),
+                "--detections",
+                str(tmp_path / "det"),
+                "--types",
+                "Bus",
+            ],
+            "is not a KITTI object type",
+        ),
+    ]   # issue 26, case 25
     for argv, words in cases:
         assert main(["calibrate"] + argv) == 2
         err = capsys.readouterr().err.strip()
@@ -143,7 +166,7 @@ def test_recovers_the_simulated_detectors_dt_from_a_run_folder(tmp_path):
     res = res[np.hypot(res[:, 0], res[:, 1]) <= 2.0]        # calibrate's 2 m matching gate
     direct = ((res - res.mean(axis=0)) ** 2).mean(axis=0)
     assert res.shape[0] == n
-    for got, var in zip((est.var_x, est.var_y), direct):
+    for got, var in zip((est.var_x, est.var_y), direct, strict=False):
         assert got == pytest.approx(var, rel=1e-6)
     # the profile's errors are heavy-tailed and persist per car, so a few parked cars' sample
     # variance is far from a Gaussian's √(2/n) spread: only the size is the preset's
@@ -172,7 +195,7 @@ def test_by_range_recovers_a_known_variance_model():
     assert est.var_x[2] == pytest.approx(a[0] + b[0] * 25 ** 2, rel=0.06)
     frag = est.fragment()
     assert "dt_model: range" in frag and "(too few pairs)" in frag
-    vals = yaml.safe_load("\n".join(l for l in frag.splitlines() if not l.startswith("#")))
+    vals = yaml.safe_load("\n".join(ln for ln in frag.splitlines() if not ln.startswith("#")))
     assert vals["dt_var_x"] == pytest.approx(est.a_x, rel=1e-3)
     assert vals["dt_var_y_r2"] == pytest.approx(est.b_y, rel=1e-3)
 
@@ -186,7 +209,7 @@ def test_by_range_on_real_casa_shows_the_range_dependence(capsys):
                  str(vendored.detections("casa")), "--calib", str(vendored.CALIB),
                  "--min-score", "0", "--split", "train-minus-val", "--by-range"]) == 0
     out = capsys.readouterr().out
-    rows = {l.split()[1]: l.split() for l in out.splitlines() if l.startswith("# ") and
-            l.split()[1][0].isdigit() and "too few" not in l}
+    rows = {ln.split()[1]: ln.split() for ln in out.splitlines() if ln.startswith("# ") and
+            ln.split()[1][0].isdigit() and "too few" not in ln}
     near, far = float(rows["0-10"][3]), float(rows["60-80"][3])
     assert near < 0.5 * 0.034966 < 2 * 0.034966 < far

@@ -7,10 +7,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.kitti.rows import match_rows
 from sim.io import kitti
-from sim.io.camera import (IMAGE_SIZE, box_corners_cam, image_boxes, image_boxes_cam,
-                           in_lidar_range, project, round_half_away)
+from sim.io.camera import (
+    IMAGE_SIZE,
+    box_corners_cam,
+    image_boxes,
+    image_boxes_cam,
+    in_lidar_range,
+    project,
+    round_half_away,
+)
+from sim.kitti.rows import match_rows
 
 DATA = Path(__file__).parents[2] / "data" / "kitti"
 P_SIMPLE = np.array([[700.0, 0, 600, 0], [0, 700.0, 180, 0], [0, 0, 1, 0]])
@@ -59,7 +66,9 @@ def test_lidar_boxes_project_like_their_camera_boxes():
     cal = kitti.read_calib(DATA / "calib" / "0001.txt")
     rng = np.random.default_rng(3)
     k = 200
-    xyz = np.column_stack([rng.uniform(3, 60, k), rng.uniform(-20, 20, k), rng.uniform(-1.5, 0, k)])
+    xyz = np.column_stack(
+        [rng.uniform(3, 60, k), rng.uniform(-20, 20, k), rng.uniform(-1.5, 0, k)]
+    )
     lwh = np.column_stack([rng.uniform(3, 5, k), rng.uniform(1.5, 2, k), rng.uniform(1.3, 1.8, k)])
     yaw = rng.uniform(-np.pi, np.pi, k)
     loc, hwl, ry = kitti.lidar_to_cam(xyz, lwh, yaw, cal)
@@ -70,7 +79,9 @@ def test_lidar_boxes_project_like_their_camera_boxes():
         np.testing.assert_array_equal(got.box, want.box)
         np.testing.assert_array_equal(got.touches, want.touches)
     assert want.touches.mean() > 0.3 and not want.touches.all()
-    assert np.all(want.box[:, [0, 2]] <= IMAGE_SIZE[0]) and np.all(want.box[:, [1, 3]] <= IMAGE_SIZE[1])
+    assert np.all(want.box[:, [0, 2]] <= IMAGE_SIZE[0]) and np.all(
+        want.box[:, [1, 3]] <= IMAGE_SIZE[1]
+    )
     with pytest.raises(ValueError, match="P2"):
         image_boxes(xyz, lwh, yaw, kitti.Calib(cal.velo_to_cam))
 

@@ -41,7 +41,10 @@ def make_scene(rng, n_frames=40, n_cars=4, clutter=3, ego_speed=0.0):
         for _ in range(clutter):
             # clutter keeps > σ away from the lanes: this test checks the file plumbing,
             # not how association copes with clutter next to a car
-            df.append(f), dxyz.append([rng.uniform(5, 60), rng.choice([-1, 1]) * rng.uniform(12, 25), -0.8])
+            (
+                df.append(f),
+                dxyz.append([rng.uniform(5, 60), rng.choice([-1, 1]) * rng.uniform(12, 25), -0.8]),
+            )
             dscore.append(rng.uniform(-0.5, 0.3))
     k = len(df)
     det = dict(frame=np.array(df), xyz=np.array(dxyz), lwh=np.tile([4.2, 1.8, 1.6], (k, 1)),
@@ -65,11 +68,20 @@ def write_folder(root, rng, names=("0000", "0001"), calib=False, poses=False, em
             cal = kitti.read_calib(root / "calib" / f"{name}.txt")
         if poses:
             (root / "pose").mkdir(exist_ok=True)
-            lines = [f"{f} " + " ".join(f"{v:.17g}" for v in p[:3].ravel()) for f, p in enumerate(pz)]
+            lines = [
+                f"{f} " + " ".join(f"{v:.17g}" for v in p[:3].ravel()) for f, p in enumerate(pz)
+            ]
             (root / "pose" / f"{name}.txt").write_text("\n".join(lines) + "\n")
-        kitti.write_detections(det_dir / f"{name}.txt", det["frame"], det["xyz"], det["lwh"],
-                               det["yaw"], det["score"], bbox2d=np.tile([1, 2, 3, 4.5], (len(det["frame"]), 1)),
-                               calib=cal)
+        kitti.write_detections(
+            det_dir / f"{name}.txt",
+            det["frame"],
+            det["xyz"],
+            det["lwh"],
+            det["yaw"],
+            det["score"],
+            bbox2d=np.tile([1, 2, 3, 4.5], (len(det["frame"]), 1)),
+            calib=cal,
+        )
         scenes[name] = (truth, det, pz, cal)
     for name in empty:
         (det_dir / f"{name}.txt").write_text("")
@@ -82,7 +94,9 @@ def check_unique_ids(seq):
         assert ids.size == np.unique(ids).size, f"duplicate ids in frame {f}"
 
 
-@pytest.mark.parametrize("calib,poses", [(False, False), (True, False), (True, True), (False, True)])
+@pytest.mark.parametrize(
+    "calib,poses", [(False, False), (True, False), (True, True), (False, True)]
+)
 def test_track_generated_folder_recovers_the_cars(tmp_path, capsys, calib, poses):
     rng = np.random.default_rng(42)
     det_dir, scenes = write_folder(tmp_path, rng, calib=calib, poses=poses)
@@ -96,7 +110,7 @@ def test_track_generated_folder_recovers_the_cars(tmp_path, capsys, calib, poses
     summary = capsys.readouterr().out.strip()
     assert "\n" not in summary and "3 sequences" in summary and "80 frames" in summary
     assert (out / "0002.txt").read_text() == ""            # empty sequence -> empty result
-    for name, (truth, det, pz, cal) in scenes.items():
+    for name, (truth, _det, pz, cal) in scenes.items():
         seq = kitti.read_sequence(out / f"{name}.txt")
         assert seq.layout == "tracking" and seq.has_score and len(seq) > 0
         check_unique_ids(seq)
@@ -105,7 +119,7 @@ def test_track_generated_folder_recovers_the_cars(tmp_path, capsys, calib, poses
         # 4 cars, score 5, alpha_legit 25: confirmed at the 6th detection, online from there
         assert np.unique(seq.track_id).size == 4
         assert seq.frame.min() == 5 and seq.frame.max() == 39
-        for f, xyz in zip(seq.frame, world):
+        for f, xyz in zip(seq.frame, world, strict=False):
             t = truth["xyz" if poses else "lidar"][truth["frame"] == f]
             assert np.min(np.linalg.norm(t[:, :2] - xyz[:2], axis=1)) < 0.3
         np.testing.assert_allclose(seq.bbox2d, np.tile([1, 2, 3, 4.5], (len(seq), 1)))
@@ -180,9 +194,16 @@ def test_output_rule_and_projected_boxes(tmp_path, capsys):
         " ".join(f"{v:.17g}" for v in p[:3].ravel()) + "\n" for p in poses))
     cal = kitti.read_calib(tmp_path / "calib" / "0000.txt")
     (tmp_path / "det").mkdir()
-    kitti.write_detections(tmp_path / "det" / "0000.txt", f, xyz, np.tile([4.2, 1.8, 1.6], (len(f), 1)),
-                           np.zeros(len(f)), np.full(len(f), 5.0),
-                           bbox2d=np.tile([1, 2, 3, 4.5], (len(f), 1)), calib=cal)
+    kitti.write_detections(
+        tmp_path / "det" / "0000.txt",
+        f,
+        xyz,
+        np.tile([4.2, 1.8, 1.6], (len(f), 1)),
+        np.zeros(len(f)),
+        np.full(len(f), 5.0),
+        bbox2d=np.tile([1, 2, 3, 4.5], (len(f), 1)),
+        calib=cal,
+    )
     base = ["track", str(tmp_path / "det"), "--preset", "casa", "--calib", str(tmp_path / "calib"),
             "--poses", str(tmp_path / "pose"), "--output", "retrospective"]
     assert main(base[:2] + [str(tmp_path / "all")] + base[2:]) == 0
@@ -207,14 +228,20 @@ def test_writing_options_resolve_per_variant():
 
     p = __import__("argparse").ArgumentParser()
     track.add_arguments(p)
-    w = track.build_writing(p.parse_args(["d", "o", "--preset", "casa", "--tracker", "robmot-code"]))
+    w = track.build_writing(
+        p.parse_args(["d", "o", "--preset", "casa", "--tracker", "robmot-code"])
+    )
     assert w == track.CODE_WRITING == track.Writing("projected", "code", "bottom")
     w = track.build_writing(p.parse_args(["d", "o", "--preset", "casa", "--tracker", "robmot-code",
                                           "--box2d", "detection", "--track-point", "centre"]))
     assert w == track.Writing("detection", "code", "centre")
     for variant in ("robmot", "robmot-no-dt", "robmot-no-validity"):
         args = p.parse_args(["d", "o", "--preset", "casa", "--tracker", variant])
-        assert track.build_writing(args) == track.Writing() == track.Writing("detection", "all", "centre")
+        assert (
+            track.build_writing(args)
+            == track.Writing()
+            == track.Writing("detection", "all", "centre")
+        )
     args = p.parse_args(["d", "o", "--preset", "casa", "--output-rule", "code"])
     assert track.build_writing(args) == track.Writing("detection", "code", "centre")
     # robmot-code's writing is declared once, on its registry entry, as any tracker's is
@@ -265,7 +292,9 @@ def test_bad_set(small, capsys, setting, words):
 
 def test_missing_folders(small, capsys, tmp_path):
     det, out = small
-    assert "not found" in _err(capsys, ["track", str(tmp_path / "nope"), str(out), "--preset", "casa"])
+    assert "not found" in _err(
+        capsys, ["track", str(tmp_path / "nope"), str(out), "--preset", "casa"]
+    )
     assert "calibration folder not found" in _err(
         capsys, ["track", str(det), str(out), "--preset", "casa", "--calib", str(tmp_path / "c")])
     assert "pose" in _err(capsys, ["track", str(det), str(out), "--preset", "casa",
@@ -279,11 +308,14 @@ def test_missing_folders(small, capsys, tmp_path):
 
 def test_projection_needs_p2(small, capsys, tmp_path):
     det, out = small
-    err = _err(capsys, ["track", str(det), str(out), "--preset", "casa", "--tracker", "robmot-code"])
+    err = _err(
+        capsys, ["track", str(det), str(out), "--preset", "casa", "--tracker", "robmot-code"]
+    )
     assert "--box2d projected and --output-rule code need P2" in err and not out.exists()
     (tmp_path / "calib").mkdir()
     (tmp_path / "calib" / "0000.txt").write_text(
-        "R_rect " + " ".join(map(str, R_RECT)) + "\nTr_velo_cam " + " ".join(map(str, TR_VELO_CAM)))
+        "R_rect " + " ".join(map(str, R_RECT)) + "\nTr_velo_cam " + " ".join(map(str, TR_VELO_CAM))
+    )
     err = _err(capsys, ["track", str(det), str(out), "--preset", "casa", "--box2d", "projected",
                         "--calib", str(tmp_path / "calib")])
     assert "--box2d projected needs P2" in err and not out.exists()
@@ -294,7 +326,9 @@ def test_projection_needs_p2(small, capsys, tmp_path):
 def test_malformed_second_file_writes_nothing(small, capsys):
     det, out = small
     good = (det / "0000.txt").read_text().splitlines()
-    (det / "0001.txt").write_text("\n".join(good[:5] + [good[5].replace(" Car ", " Car nan ")]) + "\n")
+    (det / "0001.txt").write_text(
+        "\n".join(good[:5] + [good[5].replace(" Car ", " Car nan ")]) + "\n"
+    )
     err = _err(capsys, ["track", str(det), str(out), "--preset", "casa"])
     assert "0001.txt:6:" in err and not out.exists()
 
@@ -314,7 +348,12 @@ def test_switch_flags_build_the_config():
                          "--association", "hungarian", "--set", "sigma=2.5",
                          "--set", "baseline_max_age=7", "--report-coasting"])
     c = track.build_config(args)
-    assert (c.sigma, c.alpha_legit, c.use_dt_noise, c.association) == (2.5, 20.0, False, "hungarian")
+    assert (c.sigma, c.alpha_legit, c.use_dt_noise, c.association) == (
+        2.5,
+        20.0,
+        False,
+        "hungarian",
+    )
     assert (c.validity_score, c.output, c.report_box) == ("code", "retrospective", "detection")
     assert c.baseline_max_age == 7 and c.report_coasting
 

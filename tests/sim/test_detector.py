@@ -6,8 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.base.frames import KIND_CODE, ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE
-from sim.base.frames import TruthFrame
+from sim.base.frames import (
+    KIND_CODE,
+    ORIGIN_CLUTTER,
+    ORIGIN_DUPLICATE,
+    ORIGIN_GHOST,
+    ORIGIN_TRUE,
+    TruthFrame,
+)
 from sim.sensor import PROFILES, NoiseConfig, SensorConfig, SensorModel
 from sim.sensor.detector import detection_probability, kind_factors
 
@@ -26,9 +32,12 @@ def truth(xy, kind="car", t=0.0, frame=0, pose=None, lwh=(4.5, 1.8, 1.5)):
 
 
 def model(sensor=None, seed=0, **noise):
-    return SensorModel(sensor or SensorConfig(), NoiseConfig(profile=noise.pop("profile", "pvrcnn"),
-                                                              **noise), [],
-                       np.random.SeedSequence(seed))
+    return SensorModel(
+        sensor or SensorConfig(),
+        NoiseConfig(profile=noise.pop("profile", "pvrcnn"), **noise),
+        [],
+        np.random.SeedSequence(seed),
+    )
 
 
 def rate(m, tf, ids, n=1000):
@@ -164,4 +173,4 @@ def test_changing_clutter_or_ghosts_leaves_true_detections_unchanged():
 
     a = true_boxes(clutter_rate=0.0, ghost_birth_rate=0.0)
     b = true_boxes(clutter_rate=20.0, ghost_birth_rate=2.0, duplicate_prob=0.5)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=False))

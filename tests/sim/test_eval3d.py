@@ -21,8 +21,8 @@ RATES = ("sAMOTA", "AMOTA", "AMOTP", "MOTA", "MOTP", "MT", "ML")
 COUNTS = ("IDSW", "Frag", "FP", "FN", "TP", "recall_points")
 
 
-def _box(h=1.5, w=1.6, l=4.0, x=0.0, y=1.5, z=20.0, ry=0.0):
-    return [h, w, l, x, y, z, ry]
+def _box(h=1.5, w=1.6, ln=4.0, x=0.0, y=1.5, z=20.0, ry=0.0):
+    return [h, w, ln, x, y, z, ry]
 
 
 def test_iou3d_is_ab3dmots_on_its_pairs():
@@ -30,7 +30,7 @@ def test_iou3d_is_ab3dmots_on_its_pairs():
     a = np.array([p["a"] for p in pairs])
     b = np.array([p["b"] for p in pairs])
     ref = np.array([p["iou3d"] for p in pairs])
-    ours = np.array([eval3d.iou3d(x, y)[0, 0] for x, y in zip(a, b)])
+    ours = np.array([eval3d.iou3d(x, y)[0, 0] for x, y in zip(a, b, strict=False)])
     assert (ref > 0.3).sum() >= 20 and (ref == 0).sum() >= 3     # the pairs cover both
     np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-9)
     # the matrix form gives the same values
@@ -49,14 +49,14 @@ def test_iou3d_geometry():
     assert iou(_box(), _box(y=1.5 - 1.5)) == 0.0          # touching in height
     assert iou(_box(), _box(z=30.0)) == 0.0
     # a square footprint turned by 45 degrees inside its circumscribed square: the octagon
-    s = _box(w=2.0, l=2.0)
+    s = _box(w=2.0, ln=2.0)
     octagon = 8 * (math.sqrt(2) - 1)                       # area of the square ∩ its 45° turn
-    assert iou(s, _box(w=2.0, l=2.0, ry=math.pi / 4)) == pytest.approx(octagon / (8 - octagon))
+    assert iou(s, _box(w=2.0, ln=2.0, ry=math.pi / 4)) == pytest.approx(octagon / (8 - octagon))
 
 
 def _prepared(folder, seqs):
-    from sim.kitti.splits import label_sequences
     from sim.io.kitti import read_sequence
+    from sim.kitti.splits import label_sequences
 
     labels = label_sequences(vendored.LABELS)
     out = []
@@ -78,7 +78,7 @@ def _check_case(case: dict, folder) -> None:
         first, scores = passes.run(eval3d._FIRST_PASS_THRESHOLD)
         thresholds, recalls = eval3d._thresholds(scores.tolist(), first["TP"] + first["FN"])
         assert len(thresholds) == len(ref["sweep"])
-        for thr, rec, line in zip(thresholds, recalls, ref["sweep"]):
+        for thr, rec, line in zip(thresholds, recalls, ref["sweep"], strict=False):
             c = passes.run(thr, rec)[0]
             assert thr == pytest.approx(line[0], abs=1e-6) and rec == pytest.approx(line[1])
             got = [c["sMOTA"], c["MOTA"], c["MOTP"], c["IDSW"], c["Frag"], c["TP"], c["FP"],
@@ -143,7 +143,7 @@ def test_hota_path_gives_trackevals_2d_hota_on_2d_iou():
     for s in seqs:
         s.raw["similarity_scores"] = [
             _BaseDataset._calculate_box_ious(g, t, box_format="x0y0x1y1")
-            for g, t in zip(s.raw["gt_dets"], s.raw["tracker_dets"])]
+            for g, t in zip(s.raw["gt_dets"], s.raw["tracker_dets"], strict=False)]
     ours = eval3d.hota_scores(seqs)
     ref = evaluate_folder(folder, split="val", by_range=False).combined.summary
     for k in ("HOTA", "DetA", "AssA", "LocA"):

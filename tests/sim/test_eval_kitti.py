@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.cli import main
 from sim.base.errors import UserError
+from sim.cli import main
+from sim.io import vendored
 from sim.kitti.evaluate import KittiEvaluation, MissingSequenceWarning, evaluate_folder
 from sim.kitti.splits import SPLITS, TRAIN_MINUS_VAL, VAL
-from sim.io import vendored
 
 SMALL = "0012,0014,0016"          # three short val sequences (393 frames)
 
@@ -208,16 +208,33 @@ def _tracks_with(tmp_path, text: str, name="0012.txt") -> Path:
 GOOD = "0 1 Car 0 0 -1.8 296.7 168.5 462.8 293.8 1.9 1.8 4.2 -4.4 1.8 13.2 -2.1 0.5"
 
 
-@pytest.mark.parametrize("text,name,words", [
-    (GOOD + "\n" + GOOD.replace("0 1 Car", "78 1 Car", 1) + "\n", "0012.txt",
-     r"0012\.txt:2: frame 78 is past the end of sequence 0012 \(78 frames"),
-    (GOOD + "\n" + GOOD + "\n", "0012.txt", r"0012\.txt:2: track id 1 appears twice in frame 0"),
-    (GOOD.replace("0 1 Car", "0 -1 Car", 1) + "\n", "0012.txt", r"0012\.txt:1: track id -1"),
-    (" ".join(GOOD.split()[:12]) + "\n", "0012.txt", r"0012\.txt:1: expected 17 or 18 \(tracking layout\) columns"),
-    (GOOD + "\n", "0042.txt", r"0042\.txt: sequence 0042 has no labels"),
-    ("0 Car -1 -1 -1.8 296.7 168.5 462.8 293.8 1.9 1.8 4.2 -4.4 1.8 13.2 -2.1 0.5\n", "0012.txt",
-     r"0012\.txt:1: expected KITTI tracking results"),
-])
+@pytest.mark.parametrize(
+    "text,name,words",
+    [
+        (
+            GOOD + "\n" + GOOD.replace("0 1 Car", "78 1 Car", 1) + "\n",
+            "0012.txt",
+            r"0012\.txt:2: frame 78 is past the end of sequence 0012 \(78 frames",
+        ),
+        (
+            GOOD + "\n" + GOOD + "\n",
+            "0012.txt",
+            r"0012\.txt:2: track id 1 appears twice in frame 0",
+        ),
+        (GOOD.replace("0 1 Car", "0 -1 Car", 1) + "\n", "0012.txt", r"0012\.txt:1: track id -1"),
+        (
+            " ".join(GOOD.split()[:12]) + "\n",
+            "0012.txt",
+            r"0012\.txt:1: expected 17 or 18 \(tracking layout\) columns",
+        ),
+        (GOOD + "\n", "0042.txt", r"0042\.txt: sequence 0042 has no labels"),
+        (
+            "0 Car -1 -1 -1.8 296.7 168.5 462.8 293.8 1.9 1.8 4.2 -4.4 1.8 13.2 -2.1 0.5\n",
+            "0012.txt",
+            r"0012\.txt:1: expected KITTI tracking results",
+        ),
+    ],
+)
 def test_bad_tracks_files_name_file_and_line(tmp_path, text, name, words):
     d = _tracks_with(tmp_path, text, name)
     with pytest.raises(UserError, match=words):

@@ -175,9 +175,10 @@ def test_track_rerun_drops_stale_sequences_of_its_own_earlier_run(tmp_path, caps
 # --------------------------------------------------------------------------------------------
 # 4. a failure part-way leaves the output as it was
 # --------------------------------------------------------------------------------------------
-def test_track_failure_in_a_late_sequence_leaves_the_earlier_output_untouched(tmp_path, monkeypatch,
-                                                                              capsys):
-    import sim.kitti.track as track   # where track_folder looks write_rows up
+def test_track_failure_in_a_late_sequence_leaves_the_earlier_output_untouched(
+    tmp_path, monkeypatch, capsys
+):
+    import sim.kitti.track as track  # where track_folder looks write_rows up
 
     det = casa_copy(tmp_path / "det", names=("0000", "0001", "0002"))
     out = tmp_path / "out"
@@ -199,7 +200,7 @@ def test_track_failure_in_a_late_sequence_leaves_the_earlier_output_untouched(tm
 
 
 def test_track_into_a_new_folder_writes_nothing_on_failure(tmp_path, monkeypatch):
-    import sim.kitti.track as track   # where track_folder looks write_rows up
+    import sim.kitti.track as track  # where track_folder looks write_rows up
 
     det = casa_copy(tmp_path / "det", names=("0000", "0001"))
     calls = []
@@ -329,7 +330,10 @@ def test_writer_never_writes_inf_and_what_it_writes_reads_back(tmp_path):
     assert not (tmp_path / "0001.txt").exists()
 
 
-def pose_line(frame, R=np.eye(3), t=(0.0, 0.0, 0.0)) -> str:
+_IDENTITY = np.eye(3)   # pose_line's default rotation (read, never written)
+
+
+def pose_line(frame, R=_IDENTITY, t=(0.0, 0.0, 0.0)) -> str:
     m = np.column_stack([np.asarray(R, float), np.asarray(t, float)])
     return f"{frame} " + " ".join(f"{v:.17g}" for v in m.ravel())
 
@@ -460,7 +464,9 @@ def write_study(path: Path, data: dict) -> Path:
 @pytest.mark.parametrize("change", [
     {"metrics": {"MOTA": "0.5"}}, {"metrics": {"MOTA": [1]}}, {"seed": "0"}, {"params": None},
     {"wall_s": "fast"}])
-def test_an_invalid_record_is_redone_and_the_table_stays_typed(tmp_path, own_cache, capsys, change):
+def test_an_invalid_record_is_redone_and_the_table_stays_typed(
+    tmp_path, own_cache, capsys, change
+):
     import json
 
     from sim.study import read_table, run_study, study_from_dict
@@ -821,7 +827,7 @@ def test_absurd_scenario_numbers_are_refused(tmp_path, capsys, override, message
 # 14. sizes bounded up front
 # --------------------------------------------------------------------------------------------
 BOMB = "".join(f"{c}: &{c} [" + ",".join([f"*{p}"] * 9) + "]\n"
-               for p, c in zip("abcdefgh", "bcdefghi"))
+               for p, c in zip("abcdefgh", "bcdefghi", strict=False))
 
 
 @pytest.mark.parametrize("where", ["name", "source"])
@@ -914,7 +920,8 @@ def test_a_regress_tolerance_that_cannot_fail_is_refused(tmp_path, capsys):
 # --------------------------------------------------------------------------------------------
 # property tests: random non-finite and extreme values never pass silently
 # --------------------------------------------------------------------------------------------
-from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402  (the property tests' own)
+from hypothesis import strategies as st  # noqa: E402  (the property tests' own)
 
 EXTREME = st.sampled_from([np.nan, np.inf, -np.inf, 1e308, -1e308, 1e7, 1.5e7, -0.0, 5e-324])
 VALUE = st.floats(-60, 60) | EXTREME
@@ -974,7 +981,9 @@ KITTI_TOKEN = (st.sampled_from(["nan", "inf", "-inf", "1e308", "-1e308", "1e7", 
                | st.floats(-100, 100).map(repr))
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(st.lists(st.tuples(st.sampled_from(["0", "3", "-1", str(2**63 - 1), str(2**64),
                                            "999999", "1000000", "x"]),
                           st.integers(0, 16), KITTI_TOKEN), max_size=8))

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.cli import main
 from sim.base.errors import ConfigError, UserError
+from sim.cli import main
 
 REPO = Path(__file__).parents[2]
 KITTI = REPO / "data" / "kitti"

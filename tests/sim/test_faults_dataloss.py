@@ -14,10 +14,10 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from sim.cli import main
 from child_signals import default_signals
 from test_faults import casa_copy, hidden_leftovers, snapshot
+
+from sim.cli import main
 
 REPO = Path(__file__).parents[2]
 

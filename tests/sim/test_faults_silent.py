@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.cli import main
 from sim.base.errors import UserError
+from sim.cli import main
 from sim.io import kitti
 
 REPO = Path(__file__).parents[2]

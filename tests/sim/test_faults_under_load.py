@@ -8,7 +8,6 @@ import zlib
 from pathlib import Path
 
 import pytest
-
 from test_faults import CASA, REPO, _run_cli, cpu_load
 
 CALIB = REPO / "data" / "kitti" / "calib"
@@ -22,7 +21,9 @@ def _cases(root: Path) -> dict[str, list[str]]:
     (det / "0000.txt").write_bytes(b"\n".join(lines) + b"\n")
     bad = root / "latin1"
     bad.mkdir()
-    (bad / "0000.txt").write_bytes(b"0 C\xe4r -1 -1 -10 100 100 200 200 1.5 1.6 3.9 0 1.7 10 0 9\n")
+    (bad / "0000.txt").write_bytes(
+        b"0 C\xe4r -1 -1 -10 100 100 200 200 1.5 1.6 3.9 0 1.7 10 0 9\n"
+    )
     bomb = root / "bomb"
     bomb.mkdir()
     c = zlib.compressobj(1, zlib.DEFLATED, 16 + zlib.MAX_WBITS)

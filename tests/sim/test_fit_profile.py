@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 import yaml
 
+from sim.base.errors import ConfigError
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
-from sim.base.errors import ConfigError
 from sim.fit.detection import bvn_cdf
 from sim.fit.profile import fit_profile
-from sim.kitti.splits import VAL
 from sim.io import vendored
 from sim.io.run_folder import write_detections
+from sim.kitti.splits import VAL
 from sim.replay import replay_of
 from sim.runner import all_occluders, load_scenario_truth, make_sensor
 from sim.scenario import load_scenario
@@ -172,7 +172,9 @@ def test_bvn_cdf_matches_scipy():
     from scipy.stats import multivariate_normal
 
     rng = np.random.default_rng(0)
-    for h, k, r in zip(rng.normal(0, 1.5, 20), rng.normal(0, 1.5, 20), rng.uniform(0, 0.99, 20)):
+    for h, k, r in zip(
+        rng.normal(0, 1.5, 20), rng.normal(0, 1.5, 20), rng.uniform(0, 0.99, 20), strict=False
+    ):
         want = multivariate_normal([0, 0], [[1, r], [r, 1]]).cdf([h, k])
         assert bvn_cdf(np.array([h]), np.array([k]), r)[0] == pytest.approx(want, abs=1e-6)
 
@@ -226,7 +228,7 @@ def test_fit_profile_bad_input_is_one_line_exit_2(args, message, tmp_path, capsy
     (missing / "0012.txt").write_text("")
     base = {"--labels": str(vendored.LABELS), "--detections": str(vendored.detections("second")),
             "--split": "0012,0014", "--out": str(tmp_path / "p.yaml")}
-    for k, v in zip(args[::2], args[1::2]):
+    for k, v in zip(args[::2], args[1::2], strict=False):
         base[k] = {"EMPTY": str(empty), "MISSING": str(missing)}.get(v, v)
         if k == "--out":
             base[k] = str(tmp_path / v)
@@ -237,27 +239,46 @@ def test_fit_profile_bad_input_is_one_line_exit_2(args, message, tmp_path, capsy
     assert not (tmp_path / "p.yaml").exists()
 
 
-@pytest.mark.parametrize("edit, field", [
-    (lambda d: d["detection"].pop("crop_x_m"), "detection.crop_x_m"),
-    (lambda d: d["detection"].update(persistence={"weight_slow": 2, "rho_slow": 0.5,
-                                                  "rho_fast": 0.1}),
-     "detection.persistence.weight_slow"),
-    (lambda d: d["detection"]["p"][3].__setitem__(2, 1.5), "detection.p[3]"),
-    (lambda d: d["true_scores"]["quantiles"][0][0].reverse(), "true_scores.quantiles[0][0]"),
-    (lambda d: d["localisation"]["correlation"][0].__setitem__(1, 0.9),
-     "localisation.correlation"),
-    (lambda d: d["false_boxes"].update(clutter_per_frame=-1), "false_boxes.clutter_per_frame"),
-    (lambda d: d["false_boxes"]["ghost_classes"][0].update(share=0.9),
-     "false_boxes.ghost_classes"),
-    (lambda d: d.update(format="robmot-detector-profile/1"), "format"),
-    (lambda d: d["localisation"].pop("error_scale_range_edges_m"),
-     "localisation.error_scale_range_edges_m"),
-    (lambda d: d["localisation"]["error_scale_by_range"].__setitem__(1, -0.5),
-     "localisation.error_scale_by_range"),
-    (lambda d: d["localisation"]["error_scale_by_range"].pop(), "localisation.error_scale_by_range"),
-    (lambda d: d["localisation"]["error_scale_range_edges_m"].__setitem__(0, 5.0),
-     "localisation.error_scale_range_edges_m"),
-])
+@pytest.mark.parametrize(
+    "edit, field",
+    [
+        (lambda d: d["detection"].pop("crop_x_m"), "detection.crop_x_m"),
+        (
+            lambda d: d["detection"].update(
+                persistence={"weight_slow": 2, "rho_slow": 0.5, "rho_fast": 0.1}
+            ),
+            "detection.persistence.weight_slow",
+        ),
+        (lambda d: d["detection"]["p"][3].__setitem__(2, 1.5), "detection.p[3]"),
+        (lambda d: d["true_scores"]["quantiles"][0][0].reverse(), "true_scores.quantiles[0][0]"),
+        (
+            lambda d: d["localisation"]["correlation"][0].__setitem__(1, 0.9),
+            "localisation.correlation",
+        ),
+        (lambda d: d["false_boxes"].update(clutter_per_frame=-1), "false_boxes.clutter_per_frame"),
+        (
+            lambda d: d["false_boxes"]["ghost_classes"][0].update(share=0.9),
+            "false_boxes.ghost_classes",
+        ),
+        (lambda d: d.update(format="robmot-detector-profile/1"), "format"),
+        (
+            lambda d: d["localisation"].pop("error_scale_range_edges_m"),
+            "localisation.error_scale_range_edges_m",
+        ),
+        (
+            lambda d: d["localisation"]["error_scale_by_range"].__setitem__(1, -0.5),
+            "localisation.error_scale_by_range",
+        ),
+        (
+            lambda d: d["localisation"]["error_scale_by_range"].pop(),
+            "localisation.error_scale_by_range",
+        ),
+        (
+            lambda d: d["localisation"]["error_scale_range_edges_m"].__setitem__(0, 5.0),
+            "localisation.error_scale_range_edges_m",
+        ),
+    ],
+)
 def test_bad_profile_is_one_error_naming_the_field(edit, field, tmp_path,
                                                    assert_profile_refused):
     d = yaml.safe_load((PROFILES / "second.yaml").read_text())

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import yaml
 
+from sim.base.frames import KIND_CODE
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
 from sim.fit.head_start import fit_head_start, head_start_of
-from sim.base.frames import KIND_CODE
 from sim.io import vendored
 from sim.sensor.fitted import draw_head_starts, read_profile
 from sim.truth.kitti import make_source
@@ -156,7 +156,7 @@ def test_without_head_start_the_replay_is_as_before(tmp_path):
     labels = list(make_source({"sequence": "0012"}, where="<t>", seed=0, dt=0.1,
                               n_frames=None).frames())
     assert "head_start" not in truth.resolved_settings
-    for a, b in zip(truth.frames, labels):
+    for a, b in zip(truth.frames, labels, strict=False):
         assert np.array_equal(a.ids, b.ids) and np.array_equal(a.xyz, b.xyz)
 
 

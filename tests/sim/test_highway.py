@@ -64,7 +64,7 @@ def test_highway_short_run_ids_classes_and_world_frame():
         assert np.min(np.linalg.norm(f.xyz[:, :2] - ego, axis=1)) > 1.0
         assert f.ego_pose[2, 3] == pytest.approx(1.73)
         np.testing.assert_allclose(f.xyz[:, 2], f.lwh[:, 2] / 2)
-        for vid, lwh, kind in zip(f.ids, f.lwh, f.kind):
+        for vid, lwh, kind in zip(f.ids, f.lwh, f.kind, strict=False):
             assert sizes.setdefault(int(vid), (tuple(lwh), int(kind))) == (tuple(lwh), int(kind))
     kinds = {k for _, k in sizes.values()}
     assert {KIND_CODE["car"], KIND_CODE["truck"]} <= kinds
@@ -77,11 +77,13 @@ def test_highway_short_run_ids_classes_and_world_frame():
     # ids follow vehicles: a step's displacement matches the reported velocity (its speed
     # exactly; its direction except mid lane change, where highway-env steers hard between steps)
     err = []
-    for a, b in zip(fs[10:], fs[11:]):
+    for a, b in zip(fs[10:], fs[11:], strict=False):
         common, ia, ib = np.intersect1d(a.ids, b.ids, return_indices=True)
         assert len(common) == 30
         disp = (b.xyz[ib, :2] - a.xyz[ia, :2]) / 0.1
-        np.testing.assert_allclose(np.linalg.norm(disp, axis=1), np.linalg.norm(a.velocity[ia], axis=1), atol=0.05)
+        np.testing.assert_allclose(
+            np.linalg.norm(disp, axis=1), np.linalg.norm(a.velocity[ia], axis=1), atol=0.05
+        )
         err += list(np.linalg.norm(disp - a.velocity[ia], axis=1))
     assert np.mean(np.array(err) < 0.1) > 0.9
 
@@ -89,7 +91,7 @@ def test_highway_short_run_ids_classes_and_world_frame():
 def test_same_seed_same_truth_other_seed_other_truth():
     settings = {**DENSE, "config": {"lanes_count": 3, "vehicles_count": 15}}
     a, b, c = (list(source(settings, seed=s, n_frames=15).frames()) for s in (7, 7, 8))
-    for fa, fb in zip(a, b):
+    for fa, fb in zip(a, b, strict=False):
         for name in ("ids", "xyz", "lwh", "yaw", "velocity", "kind", "ego_pose"):
             np.testing.assert_array_equal(getattr(fa, name), getattr(fb, name))
     assert not np.array_equal(a[-1].xyz, c[-1].xyz)
@@ -104,7 +106,10 @@ def test_truck_hides_car_in_next_lane_for_40_frames():
     rel = f0.xyz[:, :2] - ego
     car = int(f0.ids[np.argmin(np.hypot(rel[:, 0] + 12.0, rel[:, 1] + 8.0))])   # placed car
     truck = int(f0.ids[np.argmin(np.hypot(rel[:, 0] - 8.0, rel[:, 1] + 4.0))])  # placed truck
-    assert f0.kind[f0.ids == truck][0] == KIND_CODE["truck"] and f0.kind[f0.ids == car][0] == KIND_CODE["car"]
+    assert (
+        f0.kind[f0.ids == truck][0] == KIND_CODE["truck"]
+        and f0.kind[f0.ids == car][0] == KIND_CODE["car"]
+    )
     vis = []
     for f in fs:
         i = int(np.flatnonzero(f.ids == car)[0])
@@ -142,7 +147,9 @@ def test_roundabout_traffic_circulates_counter_clockwise_in_the_world_frame():
     for f in fs:
         r = np.hypot(f.xyz[:, 0], f.xyz[:, 1])
         ring = (r > 15) & (r < 25)  # on the circle (radius ~20 m), not on the approaches
-        moments += list(f.xyz[ring, 0] * f.velocity[ring, 1] - f.xyz[ring, 1] * f.velocity[ring, 0])
+        moments += list(
+            f.xyz[ring, 0] * f.velocity[ring, 1] - f.xyz[ring, 1] * f.velocity[ring, 0]
+        )
     assert len(moments) > 10 and np.mean(np.array(moments) > 0) > 0.9
 
 

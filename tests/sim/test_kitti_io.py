@@ -106,7 +106,9 @@ def test_alpha_written_is_ry_minus_atan2_x_z(tmp_path):
     p = tmp_path / "0001.txt"
     kitti.write_detections(p, frame, xyz, lwh, yaw, score)
     seq = kitti.read_sequence(p)
-    want = np.angle(np.exp(1j * (seq.rotation_y - np.arctan2(seq.xyz_cam[:, 0], seq.xyz_cam[:, 2]))))
+    want = np.angle(
+        np.exp(1j * (seq.rotation_y - np.arctan2(seq.xyz_cam[:, 0], seq.xyz_cam[:, 2])))
+    )
     assert np.max(ang_diff(seq.alpha, want)) < 2e-6
     assert np.all(np.abs(seq.alpha) <= math.pi)
 
@@ -195,7 +197,7 @@ def test_fast_and_slow_parsers_agree(tmp_path):
     frame, xyz, lwh, yaw, score, bbox = random_boxes(rng, 40)
     a = tmp_path / "0000.txt"
     kitti.write_detections(a, frame, xyz, lwh, yaw, score, bbox2d=bbox)
-    b = tmp_path / "0001.txt"   # extra spaces and blank lines: pyarrow refuses, the slow path reads
+    b = tmp_path / "0001.txt"  # extra spaces and blank lines: pyarrow refuses, the slow path reads
     b.write_text("\n\n" + a.read_text().replace(" Car ", "  Car ").replace("\n", "  \n\n"))
     sa, sb = kitti.read_sequence(a), kitti.read_sequence(b)
     for name in ("frame", "track_id", "type", "alpha", "bbox2d", "hwl", "xyz_cam", "rotation_y",
@@ -209,7 +211,10 @@ def test_blank_lines_and_empty_files(tmp_path):
     assert len(kitti.read_sequence(p)) == 0 and kitti.read_sequence(p).n_frames == 0
     p.write_text("\n   \n\n")
     assert len(kitti.read_sequence(p)) == 0
-    p.write_text("\n3 Car 0 0 0 1 2 3 4 1.5 1.6 4 1 2 10 0 0.5\n\n4 Car 0 0 0 1 2 3 4 1.5 1.6 4 1 2 11 0 0.7\n")
+    p.write_text(
+        "\n3 Car 0 0 0 1 2 3 4 1.5 1.6 4 1 2 10 0 0.5\n"
+        "\n4 Car 0 0 0 1 2 3 4 1.5 1.6 4 1 2 11 0 0.7\n"
+    )
     seq = kitti.read_sequence(p)
     np.testing.assert_array_equal(seq.frame, [3, 4])
     assert seq.n_frames == 5

@@ -262,14 +262,25 @@ def test_ghosts_latency_and_never_confirmed():
         S.append(sensor(len(ids), dets, org))
         kid, kxy, km, kdi, krep, kconf = [1], [[10 + t, 0]], [True], [0], [t >= 3], [t >= 3]
         if t < 2:
-            kid += [2]; kxy += [[40, 10]]; km += [True]; kdi += [1]; krep += [False]
+            kid += [2]
+            kxy += [[40, 10]]
+            km += [True]
+            kdi += [1]
+            krep += [False]
             kconf += [False]
         if t <= 6:
-            kid += [3]; kxy += [[25, -8]]; km += [t <= 5]; kdi += [len(dets) - 1 - (t == 0)
-                                                                if t <= 5 else -1]
-            krep += [t >= 2]; kconf += [t >= 2]
+            kid += [3]
+            kxy += [[25, -8]]
+            km += [t <= 5]
+            kdi += [len(dets) - 1 - (t == 0) if t <= 5 else -1]
+            krep += [t >= 2]
+            kconf += [t >= 2]
         if t == 0:
-            kid += [4]; kxy += [[60, 30]]; km += [True]; kdi += [len(dets) - 1]; krep += [False]
+            kid += [4]
+            kxy += [[60, 30]]
+            km += [True]
+            kdi += [len(dets) - 1]
+            krep += [False]
             kconf += [False]
         K.append(tracks(t, kid, kxy, matched=km, det_index=kdi, reported=krep, confirmed=kconf))
     m = run(T, K, S)
@@ -337,9 +348,13 @@ def test_combine_sums_counts_then_derives():
     s = c["summary"]
     assert s["IDSW"] == 1 and s["MOTA"] == pytest.approx(25 / 26)   # (26 − 1) / 26
     assert s["reid_rate"] == 0.5 and s["n_occlusion_episodes"] == 2
-    assert s["IDF1"] == pytest.approx((13 + 8) / (13 + 8 + 0.5 * (5 + 5)))  # IDTP 21, IDFN 5, IDFP 5
+    assert s["IDF1"] == pytest.approx(
+        (13 + 8) / (13 + 8 + 0.5 * (5 + 5))
+    )  # IDTP 21, IDFN 5, IDFP 5
     n_a, n_b = 12, 7
-    expect = (a["summary"]["drift_mean_m"] * n_a + b["summary"]["drift_mean_m"] * n_b) / (n_a + n_b)
+    expect = (a["summary"]["drift_mean_m"] * n_a + b["summary"]["drift_mean_m"] * n_b) / (
+        n_a + n_b
+    )
     assert s["drift_mean_m"] == pytest.approx(expect)
     assert combine([a])["summary"] == a["summary"]
 
@@ -392,7 +407,7 @@ def test_motmetrics_mota_equals_trackeval(seed):
 
     T, K = _random_sequence(np.random.default_rng(seed))
     acc = mm.MOTAccumulator(auto_id=True)
-    for tf, kf in zip(T, K):
+    for tf, kf in zip(T, K, strict=False):
         # our own distances: motmetrics' iou_matrix uses np.asfarray, gone in numpy 2
         d = np.linalg.norm(tf.xyz[:, None, :2] - kf.xyz[None, :, :2], axis=-1)
         acc.update(list(tf.ids), list(kf.ids), np.where(d <= 2.0, d, np.nan))

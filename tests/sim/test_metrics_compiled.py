@@ -10,12 +10,14 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as hst
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as hst
 from scipy.optimize import linear_sum_assignment
 
 from robmot.types import Detections, Tracks
 from sim.base.frames import ORIGIN_TRUE, SensorFrame, TruthFrame
-from sim.metrics import combine, core, evaluate, kernels, standard, trackeval_adapter as te
+from sim.metrics import combine, core, evaluate, kernels, standard
+from sim.metrics import trackeval_adapter as te
 from sim.metrics.tables import build_tables
 
 

@@ -9,8 +9,14 @@ import pytest
 from robmot.config import TrackerConfig
 from robmot.kalman import full_matrices
 from robmot.types import Detections
-from sim.base.frames import (ORIGIN_CLUTTER, ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame,
-                        TruthFrame)
+from sim.base.frames import (
+    ORIGIN_CLUTTER,
+    ORIGIN_DUPLICATE,
+    ORIGIN_GHOST,
+    ORIGIN_TRUE,
+    SensorFrame,
+    TruthFrame,
+)
 from sim.metrics import evaluate
 from sim.trackers import make_tracker
 
@@ -47,23 +53,40 @@ def stream(n_frames=80, n_veh=5, hide=(2, range(20, 35)), seed=0):
         inv = np.linalg.inv(P)
         local = (np.column_stack([xy, np.zeros(n_veh), np.ones(n_veh)]) @ inv.T)[:, :3]
         local[:, :2] += rng.normal(0, np.sqrt(VAR), (n_veh, 2))
-        d_xyz = [local[seen], local[:1] + [0.6, 0.3, 0], [[30.0, -4, 0]], rng.uniform(5, 60, (1, 3))]
+        d_xyz = [
+            local[seen],
+            local[:1] + [0.6, 0.3, 0],
+            [[30.0, -4, 0]],
+            rng.uniform(5, 60, (1, 3)),
+        ]
         tid = [ids[seen], [ids[0]], [-1], [-1]]
-        org = [np.full(seen.sum(), ORIGIN_TRUE), [ORIGIN_DUPLICATE], [ORIGIN_GHOST], [ORIGIN_CLUTTER]]
+        org = [
+            np.full(seen.sum(), ORIGIN_TRUE),
+            [ORIGIN_DUPLICATE],
+            [ORIGIN_GHOST],
+            [ORIGIN_CLUTTER],
+        ]
         xyz = np.concatenate(d_xyz)
         m = xyz.shape[0]
         score = np.r_[np.full(seen.sum(), 0.9), 0.95, 0.99, 0.99]   # duplicate scores higher
-        sensor.append(SensorFrame(
-            detections=Detections(xyz, np.tile([4.0, 1.8, 1.5], (m, 1)), np.full(m, -0.3), score),
-            truth_id=np.concatenate(tid).astype(np.int64), origin=np.concatenate(org).astype(np.int8),
-            ghost_id=np.where(np.concatenate(org) == ORIGIN_GHOST, 0, -1),
-            visible=seen.astype(float), evaluable=seen))
+        sensor.append(
+            SensorFrame(
+                detections=Detections(
+                    xyz, np.tile([4.0, 1.8, 1.5], (m, 1)), np.full(m, -0.3), score
+                ),
+                truth_id=np.concatenate(tid).astype(np.int64),
+                origin=np.concatenate(org).astype(np.int8),
+                ghost_id=np.where(np.concatenate(org) == ORIGIN_GHOST, 0, -1),
+                visible=seen.astype(float),
+                evaluable=seen,
+            )
+        )
     return truth, sensor
 
 
 def run_oracle(truth, sensor, config=CFG):
     trk = make_tracker("oracle", config)
-    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor)]
+    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor, strict=False)]
     return trk, trk.finalize(hist)
 
 
@@ -88,7 +111,7 @@ def test_cv_oracle_coasts_with_less_drift():
 
     truth, sensor = stream()
     trk = make_cv_tracker(CFG)
-    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor)]
+    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor, strict=False)]
     assert trk.name == "oracle-cv" and hist[-1].velocity.shape == (5, 2)
     assert all((h.P_diag[:, 4:] == 0).all() for h in hist)        # acceleration pinned
     cv = evaluate(truth, sensor, hist, tracker_name="oracle-cv", seed=0)["summary"]
@@ -147,7 +170,7 @@ def test_filter_matches_filterpy_with_rotated_noise():
     kf.R = C @ np.diag(VAR) @ C.T
     kf.P = np.diag([CFG.p0_pos] * 2 + [CFG.p0_vel] * 2 + [CFG.p0_acc] * 2)
     v = 12                                             # the vehicle hidden on frames 10..13
-    for t, (tf, s, h) in enumerate(zip(truth, sensor, hist)):
+    for t, (tf, s, h) in enumerate(zip(truth, sensor, hist, strict=False)):
         j = int(np.nonzero(s.truth_id == v)[0][0]) if (s.truth_id == v).any() else None
         z = None if j is None else (s.detections.xyz[j] @ tf.ego_pose[:3, :3].T
                                     + tf.ego_pose[:3, 3])[:2]
@@ -169,7 +192,7 @@ def test_track_dropped_after_horizon_and_id_kept():
 
     truth, sensor = stream(n_frames=40, hide=(2, range(5, 30)))
     trk = OracleTracker(CFG, horizon_frames=10)
-    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor)]
+    hist = [trk.step(s, tf.ego_pose) for tf, s in zip(truth, sensor, strict=False)]
     vid_track = hist[0].ids[2]
     assert vid_track in hist[13].ids and vid_track not in hist[15].ids
     assert vid_track in hist[30].ids                   # back under the same id

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from robmot.types import Detections
-from sim.cli import main
 from sim.base.errors import ConfigError
+from sim.cli import main
 from sim.kitti.rows import compare_folders
 from sim.trackers import ab3dmot
 from sim.trackers.ab3dmot import affinity, footprint, hull_area, hull_area_exact, make_tracker
@@ -86,8 +86,8 @@ def test_the_comparison_catches_another_configuration(tracked, tmp_path):
 
 
 # --------------------------------------------------------------------------------------------
-def _box(x=0.0, y=1.5, z=10.0, theta=0.0, l=4.0, w=2.0, h=1.5):
-    return np.array([[x, y, z, theta, l, w, h]])
+def _box(x=0.0, y=1.5, z=10.0, theta=0.0, ln=4.0, w=2.0, h=1.5):
+    return np.array([[x, y, z, theta, ln, w, h]])
 
 
 def test_giou_by_hand():
@@ -249,5 +249,9 @@ def test_a_study_sweeps_its_settings(tmp_path):
     out = run_study(study, tmp_path / "st", workers=1, progress=False)
     assert (out.ran, out.failed) == (2, 0)
     tab = read_table(tmp_path / "st")
-    cov = dict(zip(tab["tracker.set.max_age"].to_pylist(), tab["drift_coverage"].to_pylist()))
+    cov = dict(
+        zip(
+            tab["tracker.set.max_age"].to_pylist(), tab["drift_coverage"].to_pylist(), strict=False
+        )
+    )
     assert cov[2] < cov[30]                       # kept longer, it coasts through more frames

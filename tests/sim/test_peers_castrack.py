@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from robmot.types import Detections
-from sim.cli import main
 from sim.base.errors import UserError
-from sim.kitti.rows import compare_folders
+from sim.cli import main
 from sim.io.kitti import read_sequence
+from sim.kitti.rows import compare_folders
 from sim.trackers import make_tracker
 from sim.trackers.castrack import CONFIGS, CasTrackConfig
 from sim.trackers.castrack import make_tracker as castrack
@@ -155,7 +155,7 @@ def test_greedy_in_detection_order_weighted_by_its_confidence():
     # detection 0 at y=0.9 is nearer track 1 (0.6 m) than track 0 (0.9 m); detection 1 at
     # y=1.4 then has only track 0 left (1.4 m * its confidence 0.55 < 2)
     tr = trk.step(_frame(1, [[10.0, 0.9, 0.0], [10.0, 1.4, 0.0]]), None)
-    by_det = dict(zip(tr.det_index.tolist(), tr.ids.tolist()))
+    by_det = dict(zip(tr.det_index.tolist(), tr.ids.tolist(), strict=False))
     assert by_det == {0: 1, 1: 0}
 
 

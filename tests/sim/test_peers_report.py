@@ -121,8 +121,8 @@ def test_castrack_and_ab3dmot_on_real_kitti_score_as_their_references(done):
             assert ours["summary"][k] == ref["summary"][k], k
         assert ours["summary"] == pytest.approx(ref["summary"], abs=1e-6)
     # the reference's HOTA scored independently here, as `robmot eval` scores a folder
-    from sim.kitti.evaluate import KittiEvaluation
     from sim.io import vendored
+    from sim.kitti.evaluate import KittiEvaluation
 
     ev = KittiEvaluation(split="val")
     hota = ev.evaluate(vendored.reference("castrack-online", "casa"), ["0001"]).combined
@@ -140,10 +140,10 @@ def test_replay_differences_and_rankings(done):
     assert got["mean"] == pytest.approx(mean) and got["half"] == pytest.approx(half)
     # rank flips: by hand on made-up numbers
     fake = {"real": [{"kind": "ours", "detector": "x", "tracker": t, "summary": {"HOTA": h}}
-                     for t, h in zip(peers.TRACKERS, (0.8, 0.7, 0.6, 0.5))],
+                     for t, h in zip(peers.TRACKERS, (0.8, 0.7, 0.6, 0.5), strict=False)],
             "replay": [{"detector": "x", "seed": 0,
                         "scores": {t: {"HOTA": h} for t, h in
-                                   zip(peers.TRACKERS, (0.8, 0.5, 0.6, 0.4))}}]}
+                                   zip(peers.TRACKERS, (0.8, 0.5, 0.6, 0.4), strict=False)}}]}
     assert peers.rank_flips(fake, "x") == [("robmot-no-dt", "castrack")]
     assert peers.ranking({"castrack": 0.5, "robmot": 0.5, "ab3dmot": 0.9}) == \
         ["ab3dmot", "robmot", "castrack"]

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from robmot.config import preset
-from sim.cli import main
 from sim.base.errors import ConfigError
+from sim.cli import main
 from sim.io.preset_file import read_preset_file, write_preset_file
 from sim.scenario import load_scenario
 

@@ -11,11 +11,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sim.cli import SUBCOMMANDS, main
 from sim.base.errors import ConfigError
+from sim.cli import SUBCOMMANDS, main
 from sim.pytest_plugin import Testbed, assert_metrics, testbed  # noqa: F401 (the fixture)
-from sim.regress import DEFAULT_BASELINE, DEFAULT_SUITE, load_suite, read_baseline, regress
-from sim.regress import format_table
+from sim.regress import DEFAULT_BASELINE, format_table, load_suite, read_baseline, regress
 from sim.regress.baseline import Expected, check, derive_tolerance, paired_verdict, verdict
 from sim.regress.suite import SuiteResult, run_suite
 
@@ -87,7 +86,9 @@ def test_committed_baseline_is_what_update_writes():
             vals = [v for v in e["per_seed"] if v is not None]
             if vals:
                 assert e["value"] == pytest.approx(sum(vals) / len(vals), abs=2e-6)
-            tol, std = derive_tolerance(e["per_seed"], rules[m].floor_abs, rules[m].rel, suite.k_se)
+            tol, std = derive_tolerance(
+                e["per_seed"], rules[m].floor_abs, rules[m].rel, suite.k_se
+            )
             assert e["tolerance"] == pytest.approx(tol, abs=2e-6), (case, m)
             assert e["direction"] == rules[m].direction
 
@@ -108,7 +109,9 @@ def test_degraded_tracker_fails_against_robmot_baseline(tracker, cases, tmp_path
     assert root.tag == "testsuites" and int(root.get("failures")) > 0
     fails = root.findall(".//testcase/failure")
     assert len(fails) == int(root.get("failures")) == out.count("REGRESSED")
-    failed_metrics = {tc.get("name") for tc in root.iter("testcase") if tc.find("failure") is not None}
+    failed_metrics = {
+        tc.get("name") for tc in root.iter("testcase") if tc.find("failure") is not None
+    }
     key = {"robmot-no-validity": "ghost_frames_reported", "robmot-no-dt": "drift_mean_m"}[tracker]
     assert key in failed_metrics
     assert all(f.get("message") and "baseline" in f.get("message") for f in fails)
@@ -159,7 +162,7 @@ def _pe(per_seed, direction="higher_better", floor=0.01, rel=0.0, k_se=2.0):
 
 
 def _now(e, diffs):
-    return {s: round(b + d, 6) for s, b, d in zip(e.seeds, e.per_seed, diffs)}
+    return {s: round(b + d, 6) for s, b, d in zip(e.seeds, e.per_seed, diffs, strict=False)}
 
 
 def _check(e, diffs):
@@ -508,7 +511,7 @@ def test_junit_xml_one_testcase_per_case_and_metric(tiny, tmp_path):
 # --------------------------------------------------------------------------------------------
 # the pytest plugin
 # --------------------------------------------------------------------------------------------
-def test_testbed_fixture_runs_and_asserts(testbed):
+def test_testbed_fixture_runs_and_asserts(testbed):  # noqa: F811  (the imported fixture)
     assert isinstance(testbed, Testbed)
     s = testbed.run("ghost_storm", tracker="robmot", seed=1, duration=4)
     assert s == testbed.run("ghost_storm", seed=1, overrides=["duration=4"])
@@ -522,7 +525,7 @@ def test_testbed_fixture_runs_and_asserts(testbed):
         assert_metrics(s, HOTA=0.5)
 
 
-def test_testbed_regress_with_a_tracker_class(testbed, tiny):
+def test_testbed_regress_with_a_tracker_class(testbed, tiny):  # noqa: F811  (the imported fixture)
     from sim.trackers import RobmotAdapter
 
     class NoValidity(RobmotAdapter):     # the protocol: settings as keyword arguments

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.kitti.evaluate import evaluate_folder
 from sim.io import vendored
 from sim.io.camera import kitti_image_boxes
 from sim.io.kitti import load_sequence, read_bytes, read_sequence
+from sim.kitti.evaluate import evaluate_folder
 from sim.runner import run_scenario
 from sim.scenario import load_scenario
 

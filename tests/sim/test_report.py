@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.report.stats import mean_ci, paired_difference, per_seed
 from sim.report.occlusion import longest_interior_gap
+from sim.report.stats import mean_ci, paired_difference, per_seed
 
 PROFILES = ("virconv", "casa", "pointrcnn", "pvrcnn", "second")
 
@@ -187,12 +187,12 @@ def test_report_cli_on_a_missing_or_empty_dir_is_a_one_line_error(tmp_path, caps
 def _cell(text: str, section: str, row: str, column: str) -> str:
     """The cell of a Markdown table under `section` (its first table), row by first cell."""
     lines = text[text.index(section):].splitlines()
-    start = next(i for i, l in enumerate(lines) if l.startswith("| "))
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("| "))
     header = [c.strip() for c in lines[start].strip("|").split("|")]
-    for l in lines[start + 2:]:
-        if not l.startswith("| "):
+    for ln in lines[start + 2:]:
+        if not ln.startswith("| "):
             break
-        cells = [c.strip() for c in l.strip("|").split("|")]
+        cells = [c.strip() for c in ln.strip("|").split("|")]
         if cells[0] == row:
             return cells[header.index(column)]
     raise KeyError(row)

@@ -1,4 +1,6 @@
-"""Rerun recordings: entity tree, timelines, deterministic ids, box counts — read back from .rrd."""
+"""Rerun recordings: entity tree, timelines, deterministic ids, box counts — read back from
+.rrd."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,7 +17,8 @@ WALL = np.array([[5.0, 8.0], [15.0, 8.0], [15.0, 10.0], [5.0, 10.0]])
 
 
 def synthetic_run(n_frames=N_FRAMES, seed=0):
-    """6 vehicles on straight lines, a moving ego, one ghost per frame; tracked by the real Tracker.
+    """6 vehicles on straight lines, a moving ego, one ghost per frame; tracked by the real
+    Tracker.
     Vehicle 3 is hidden (not evaluable, undetected) in frames 10-19."""
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     n = 6
@@ -36,7 +39,9 @@ def synthetic_run(n_frames=N_FRAMES, seed=0):
             evaluable[3] = False
         seen = np.flatnonzero(evaluable)
         ghost = np.array([[30.0 * rng.random() - 15, 25.0, 0.8]])
-        w = np.vstack([xyz[seen] + np.c_[rng.normal(0, 0.1, (seen.size, 2)), np.zeros(seen.size)], ghost])
+        w = np.vstack(
+            [xyz[seen] + np.c_[rng.normal(0, 0.1, (seen.size, 2)), np.zeros(seen.size)], ghost]
+        )
         lidar = w - pose[:3, 3]                     # ego does not rotate
         m = w.shape[0]
         dets = Detections(lidar, np.vstack([lwh[seen], [[4.0, 1.8, 1.5]]]), np.zeros(m),
@@ -62,7 +67,9 @@ def rrd(run, tmp_path_factory):
 
     path = tmp_path_factory.mktemp("rrd") / "run.rrd"
     truth, sensor, tracks = run
-    metrics = [{"ospa": float(i), "nested": {"n": i}, "note": "skip me"} for i in range(len(truth))]
+    metrics = [
+        {"ospa": float(i), "nested": {"n": i}, "note": "skip me"} for i in range(len(truth))
+    ]
     record_run(path, "synthetic-seed0", truth, sensor, tracks, occluders=[WALL],
                sensor_range=60.0, fov_deg=120.0, config_text="seed: 0\nname: synthetic\n",
                metrics=metrics)
@@ -79,7 +86,9 @@ def rows_at(path, entity, column):
     for c in chunks(path):
         if c.entity_path == entity and not c.is_static:
             rb = c.to_record_batch()
-            for f, v in zip(rb.column("frame").to_pylist(), rb.column(column).to_pylist()):
+            for f, v in zip(
+                rb.column("frame").to_pylist(), rb.column(column).to_pylist(), strict=False
+            ):
                 out[f] = v
     return out
 
@@ -115,7 +124,9 @@ def test_box_counts_match_truth_and_detections(run, rrd):
     assert labels[12][3] == "3 hidden" and labels[12][2] == "2"   # hidden vehicle marked
     dets = rows_at(rrd, "/world/detections", "Boxes3D:centers")
     # detections are drawn in the world frame: LiDAR + ego translation
-    np.testing.assert_allclose(dets[12], sensor[12].detections.xyz + truth[12].ego_pose[:3, 3], atol=1e-4)
+    np.testing.assert_allclose(
+        dets[12], sensor[12].detections.xyz + truth[12].ego_pose[:3, 3], atol=1e-4
+    )
 
 
 def test_track_groups_partition_the_tracks(run, rrd):
@@ -167,7 +178,7 @@ def test_flushing_in_pieces_keeps_every_frame(run, tmp_path):
     truth, sensor, tracks = run
     path = tmp_path / "pieces.rrd"
     with RunRecorder(path, "pieces", flush_every=7) as rec:
-        for tf, sf, tr in zip(truth, sensor, tracks):
+        for tf, sf, tr in zip(truth, sensor, tracks, strict=False):
             rec.log_frame(tf.frame, tf.t, tf, sf, tr)
     assert sorted(rows_at(path, "/world/truth", "Boxes3D:centers")) == list(range(N_FRAMES))
     last = tracks[-1]

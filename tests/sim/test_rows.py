@@ -1,4 +1,6 @@
-"""sim.kitti.rows: row-by-row comparison of two tracking outputs (frame + centre, ids one to one)."""
+"""sim.kitti.rows: row-by-row comparison of two tracking outputs (frame + centre, ids one to
+one)."""
+
 from __future__ import annotations
 
 import gzip
@@ -6,8 +8,8 @@ import gzip
 import numpy as np
 import pytest
 
-from sim.kitti.rows import compare_folders, compare_sequence, main, match_rows
 from sim.io.kitti import read_sequence
+from sim.kitti.rows import compare_folders, compare_sequence, main, match_rows
 
 
 def rows_text(rows) -> str:
@@ -78,7 +80,9 @@ def test_box_differences_are_counted(tmp_path):
     other = [(f, i, x, y, z, (10, 20, 31, 40) if f == 2 else (10, 20, 30, 40.4))
              for f, i, x, y, z in BASE]
     a = compare_sequence(seq(tmp_path, other), ref)
-    assert a.identical and a.boxes_differ == 2     # frame 2 has two rows; 0.4 px is within the 0.5 px tolerance
+    assert (
+        a.identical and a.boxes_differ == 2
+    )  # frame 2 has two rows; 0.4 px is within the 0.5 px tolerance
 
 
 def test_folders_gz_and_missing_sequences(tmp_path, capsys):

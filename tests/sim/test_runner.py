@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from sim.cli import main
 from sim.base.errors import UserError
+from sim.cli import main
 from sim.io.kitti import read_sequence
 from sim.runner import oracle_config, run_scenario
 from sim.scenario import load_scenario
@@ -68,8 +68,12 @@ def test_truth_boxes_in_camera_coordinates_of_each_frame(tmp_path):
 def test_prolonged_occlusion_hides_a_car_for_50_frames_and_it_reappears():
     r = run_scenario(load_scenario("prolonged_occlusion"))
     for vid in (1, 2):
-        vis = np.array([sf.visible[tf.ids == vid][0] for tf, sf in zip(r.truth, r.sensor)])
-        ev = np.array([sf.evaluable[tf.ids == vid][0] for tf, sf in zip(r.truth, r.sensor)])
+        vis = np.array(
+            [sf.visible[tf.ids == vid][0] for tf, sf in zip(r.truth, r.sensor, strict=False)]
+        )
+        ev = np.array(
+            [sf.evaluable[tf.ids == vid][0] for tf, sf in zip(r.truth, r.sensor, strict=False)]
+        )
         hidden = vis == 0
         # longest run of fully hidden, not-evaluable frames
         runs, best = 0, (0, 0)
@@ -79,7 +83,9 @@ def test_prolonged_occlusion_hides_a_car_for_50_frames_and_it_reappears():
                 best = (runs, i - runs + 1)
         length, first = best
         assert length >= 50, (vid, length)
-        assert vis[:first].max() > 0.5 and vis[first + length:].max() > 0.5   # seen before and after
+        assert (
+            vis[:first].max() > 0.5 and vis[first + length :].max() > 0.5
+        )  # seen before and after
 
 
 def test_dense_traffic_has_40_vehicles_hiding_each_other():
@@ -199,7 +205,9 @@ def test_tracks_from_another_tool_score_the_same(tmp_path):
     again = run_scenario(s, out_dir=tmp_path / "theirs", tracks_from=tmp_path / "ours")
     assert again.tracker_name == "external"
     for k in ("HOTA", "MOTA", "IDSW", "FP", "FN", "IDF1"):
-        assert again.metrics["summary"][k] == pytest.approx(first.metrics["summary"][k], abs=1e-6), k
+        assert again.metrics["summary"][k] == pytest.approx(
+            first.metrics["summary"][k], abs=1e-6
+        ), k
     # the tracks re-written from what was read are the same boxes (to the files' 6 decimals)
     ours, theirs = (read_sequence(tmp_path / d / "tracks/0000.txt") for d in ("ours", "theirs"))
     np.testing.assert_array_equal(ours.track_id, theirs.track_id)
@@ -214,7 +222,7 @@ def test_truth_cache_hit_on_second_run():
     first = run_scenario(s.with_overrides(["noise.sigma_scale=1.5"]))
     second = run_scenario(s.with_overrides(["noise.sigma_scale=3"]))   # a noise sweep
     assert second.truth_cache_hit
-    for a, b in zip(first.truth, second.truth):
+    for a, b in zip(first.truth, second.truth, strict=False):
         np.testing.assert_array_equal(a.xyz, b.xyz)
 
 
@@ -223,7 +231,11 @@ def test_cli_run_writes_folder_and_summary(tmp_path, capsys):
     assert main(["run", "ghost_storm", "--seed", "2", "--out", str(out), "--set", "duration=2",
                  "--tracker", "robmot-no-validity", "--preset", "casa", "--quiet"]) == 0
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "ghost_storm seed 2 [robmot-no-validity]" in err[0] and str(out) in err[0]
+    assert (
+        len(err) == 1
+        and "ghost_storm seed 2 [robmot-no-validity]" in err[0]
+        and str(out) in err[0]
+    )
     cfg = yaml.safe_load((out / "config.yaml").read_text())
     assert cfg["run"]["seed"] == 2 and cfg["run"]["tracker"] == "robmot-no-validity"
     assert cfg["run"]["tracker_config"]["use_validity"] is False

@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 from robmot.config import TrackerConfig, preset
-from sim.cli import main
 from sim.base.errors import ConfigError
+from sim.cli import main
 from sim.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
 
 ROOT = Path(__file__).parents[2]
@@ -89,26 +89,46 @@ def test_to_dict_is_fully_resolved_and_yaml_safe(tmp_path):
     assert yaml.safe_load(yaml.safe_dump(d)) == d
 
 
-@pytest.mark.parametrize("edit, field", [
-    (lambda t: t.replace("seed: 1", "seed: 1\nbogus: 3"), "bogus"),                      # unknown key
-    (lambda t: t.replace("duration: 2.0", "duration: long"), "duration"),                # bad type
-    (lambda t: t.replace("name: tiny\n", ""), "name"),                                   # missing
-    (lambda t: t.replace("source:\n  name: scripted\n  ego: {start: [0, 0], speed: 5}\n  actors:\n"
-                         "    - {kind: car, start: [20, 0], speed: 5}\n"
-                         "    - {kind: truck, start: [30, 3.5], speed: 4}\n", ""), "source"),
-    (lambda t: t.replace("name: scripted", "name: carla"), "source.name"),
-    (lambda t: t.replace("speed: 4}", "sped: 4}"), "source.actors[1].sped"),
-    (lambda t: t.replace("range_max: 60.0", "range_max: -1"), "sensor.range_max"),
-    (lambda t: t.replace("sigma_scale: 1.0", "sigma_scal: 1.0"), "noise.sigma_scal"),
-    (lambda t: t.replace("profile: casa", "profile: yolo"), "noise.profile"),
-    (lambda t: t.replace("preset: casa", "preset: yolo"), "tracker.preset"),
-    (lambda t: t.replace("name: robmot", "name: nosuch"), "tracker.name"),
-    (lambda t: t.replace("preset: casa}", "preset: casa, set: {sigmaa: 2}}"), "tracker.set.sigmaa"),
-    (lambda t: t.replace("preset: casa}", "preset: casa, set: {sigma: -2.0}}"), "tracker.set.sigma"),
-    (lambda t: t.replace("preset: casa}", "preset: casa, set: {use_dt_noise: 3}}"),
-     "tracker.set.use_dt_noise"),
-    (lambda t: t + "occluders:\n  - {kind: building, polygon: [[0, 0], [1, 1]]}\n", "occluders[0].polygon"),
-])
+@pytest.mark.parametrize(
+    "edit, field",
+    [
+        (lambda t: t.replace("seed: 1", "seed: 1\nbogus: 3"), "bogus"),  # unknown key
+        (lambda t: t.replace("duration: 2.0", "duration: long"), "duration"),  # bad type
+        (lambda t: t.replace("name: tiny\n", ""), "name"),  # missing
+        (
+            lambda t: t.replace(
+                "source:\n  name: scripted\n  ego: {start: [0, 0], speed: 5}\n  actors:\n"
+                "    - {kind: car, start: [20, 0], speed: 5}\n"
+                "    - {kind: truck, start: [30, 3.5], speed: 4}\n",
+                "",
+            ),
+            "source",
+        ),
+        (lambda t: t.replace("name: scripted", "name: carla"), "source.name"),
+        (lambda t: t.replace("speed: 4}", "sped: 4}"), "source.actors[1].sped"),
+        (lambda t: t.replace("range_max: 60.0", "range_max: -1"), "sensor.range_max"),
+        (lambda t: t.replace("sigma_scale: 1.0", "sigma_scal: 1.0"), "noise.sigma_scal"),
+        (lambda t: t.replace("profile: casa", "profile: yolo"), "noise.profile"),
+        (lambda t: t.replace("preset: casa", "preset: yolo"), "tracker.preset"),
+        (lambda t: t.replace("name: robmot", "name: nosuch"), "tracker.name"),
+        (
+            lambda t: t.replace("preset: casa}", "preset: casa, set: {sigmaa: 2}}"),
+            "tracker.set.sigmaa",
+        ),
+        (
+            lambda t: t.replace("preset: casa}", "preset: casa, set: {sigma: -2.0}}"),
+            "tracker.set.sigma",
+        ),
+        (
+            lambda t: t.replace("preset: casa}", "preset: casa, set: {use_dt_noise: 3}}"),
+            "tracker.set.use_dt_noise",
+        ),
+        (
+            lambda t: t + "occluders:\n  - {kind: building, polygon: [[0, 0], [1, 1]]}\n",
+            "occluders[0].polygon",
+        ),
+    ],
+)
 def test_wrong_file_gives_one_error_naming_file_and_field(tmp_path, edit, field):
     p = write(tmp_path, edit(MINIMAL))
     err = error_of(p)

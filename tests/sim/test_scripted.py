@@ -15,13 +15,17 @@ DT = 0.1
 
 
 def frames(settings, n_frames=100, seed=0):
-    return list(make_source(settings, where="t.yaml", seed=seed, dt=DT, n_frames=n_frames).frames())
+    return list(
+        make_source(settings, where="t.yaml", seed=seed, dt=DT, n_frames=n_frames).frames()
+    )
 
 
 def track_of(fr, vid):
     """(times, xyz, yaw, velocity) of vehicle `vid` over the frames it exists in."""
-    rows = [(f.t, f.xyz[i], f.yaw[i], f.velocity[i]) for f in fr for i in np.nonzero(f.ids == vid)[0]]
-    t, xyz, yaw, vel = zip(*rows)
+    rows = [
+        (f.t, f.xyz[i], f.yaw[i], f.velocity[i]) for f in fr for i in np.nonzero(f.ids == vid)[0]
+    ]
+    t, xyz, yaw, vel = zip(*rows, strict=False)
     return np.array(t), np.array(xyz), np.array(yaw), np.array(vel)
 
 
@@ -31,7 +35,9 @@ def test_constant_acceleration_position_and_speed_cap():
     t, xyz, yaw, vel = track_of(fr, 1)
     t_cap = (8.0 - 2.0) / 1.5                       # 4 s to reach 8 m/s
     before = t <= t_cap
-    np.testing.assert_allclose(xyz[before, 0], 10 + 2 * t[before] + 0.75 * t[before] ** 2, atol=1e-9)
+    np.testing.assert_allclose(
+        xyz[before, 0], 10 + 2 * t[before] + 0.75 * t[before] ** 2, atol=1e-9
+    )
     x_cap = 10 + 2 * t_cap + 0.75 * t_cap ** 2
     np.testing.assert_allclose(xyz[~before, 0], x_cap + 8.0 * (t[~before] - t_cap), atol=1e-9)
     np.testing.assert_allclose(vel[:, 0], np.minimum(2 + 1.5 * t, 8.0), atol=1e-9)
@@ -120,7 +126,7 @@ def test_ego_pose_lidar_at_centre_and_heading():
     p = fr[10].ego_pose                                             # t = 1 s: x = 5, heading 0
     np.testing.assert_allclose(p[:3, 3], [5.0, 0.0, LIDAR_HEIGHT])
     np.testing.assert_allclose(p[:3, :3], np.eye(3), atol=1e-12)
-    p = fr[40].ego_pose                                             # t = 4 s: 20 m = (10, 10), north
+    p = fr[40].ego_pose  # t = 4 s: 20 m = (10, 10), north
     np.testing.assert_allclose(p[:3, 3], [10.0, 10.0, LIDAR_HEIGHT], atol=1e-9)
     np.testing.assert_allclose(p[:3, 0], [0, 1, 0], atol=1e-12)     # LiDAR x forward = heading
     np.testing.assert_allclose(p[:3, 1], [-1, 0, 0], atol=1e-12)    # y left
@@ -128,12 +134,23 @@ def test_ego_pose_lidar_at_centre_and_heading():
 
 
 def test_random_traffic_seeded_and_collision_free():
-    settings = {"traffic": {"n": 30, "lanes": [{"start": [0, 0], "length": 800},
-                                               {"start": [800, 3.5], "heading_deg": 180, "length": 800}],
-                            "gap": [4, 20]}}
-    a, b, c = frames(settings, 50, seed=1), frames(settings, 50, seed=1), frames(settings, 50, seed=2)
+    settings = {
+        "traffic": {
+            "n": 30,
+            "lanes": [
+                {"start": [0, 0], "length": 800},
+                {"start": [800, 3.5], "heading_deg": 180, "length": 800},
+            ],
+            "gap": [4, 20],
+        }
+    }
+    a, b, c = (
+        frames(settings, 50, seed=1),
+        frames(settings, 50, seed=1),
+        frames(settings, 50, seed=2),
+    )
     assert len(a[0]) == 30
-    for fa, fb in zip(a, b):
+    for fa, fb in zip(a, b, strict=False):
         np.testing.assert_array_equal(fa.xyz, fb.xyz)
         np.testing.assert_array_equal(fa.kind, fb.kind)
     assert not np.array_equal(a[0].xyz, c[0].xyz)
@@ -146,26 +163,34 @@ def test_random_traffic_seeded_and_collision_free():
 
 
 def test_truth_for_many_vehicles_is_fast():
-    settings = {"ego": {"start": [0, 0], "speed": 10},
-                "traffic": {"n": 60, "lanes": [{"start": [-200, y], "length": 1500} for y in (0, 3.5, 7)]}}
+    settings = {
+        "ego": {"start": [0, 0], "speed": 10},
+        "traffic": {"n": 60, "lanes": [{"start": [-200, y], "length": 1500} for y in (0, 3.5, 7)]},
+    }
     t0 = time.perf_counter()
     fr = frames(settings, 300)
     assert time.perf_counter() - t0 < 0.5
     assert len(fr) == 300 and len(fr[0]) == 60
 
 
-@pytest.mark.parametrize("settings, field", [
-    ({"actors": [{"start": [0, 0], "sped": 3}]}, "source.actors[0].sped"),
-    ({"actors": [{"start": [0, 0], "speed": "fast"}]}, "source.actors[0].speed"),
-    ({"actors": [{"speed": 3}]}, "source.actors[0].start"),
-    ({"actors": [{"start": [0, 0], "kind": "tank"}]}, "source.actors[0].kind"),
-    ({"actors": [{"path": [[0, 0]]}]}, "source.actors[0].path"),
-    ({"actors": [{"start": [0, 0]}, {"id": 1, "start": [5, 0]}]}, "source.actors[1].id"),
-    ({"actors": [{"start": [0, 0], "stops": [{"t": 1, "decel": -2}]}]}, "source.actors[0].stops[0].decel"),
-    ({"ego": {"start": [0, 0], "at_end": "leave"}}, "source.ego.at_end"),
-    ({"traffic": {"n": 500, "lanes": [{"start": [0, 0], "length": 100}]}}, "source.traffic.n"),
-    ({"bogus": 1}, "source.bogus"),
-])
+@pytest.mark.parametrize(
+    "settings, field",
+    [
+        ({"actors": [{"start": [0, 0], "sped": 3}]}, "source.actors[0].sped"),
+        ({"actors": [{"start": [0, 0], "speed": "fast"}]}, "source.actors[0].speed"),
+        ({"actors": [{"speed": 3}]}, "source.actors[0].start"),
+        ({"actors": [{"start": [0, 0], "kind": "tank"}]}, "source.actors[0].kind"),
+        ({"actors": [{"path": [[0, 0]]}]}, "source.actors[0].path"),
+        ({"actors": [{"start": [0, 0]}, {"id": 1, "start": [5, 0]}]}, "source.actors[1].id"),
+        (
+            {"actors": [{"start": [0, 0], "stops": [{"t": 1, "decel": -2}]}]},
+            "source.actors[0].stops[0].decel",
+        ),
+        ({"ego": {"start": [0, 0], "at_end": "leave"}}, "source.ego.at_end"),
+        ({"traffic": {"n": 500, "lanes": [{"start": [0, 0], "length": 100}]}}, "source.traffic.n"),
+        ({"bogus": 1}, "source.bogus"),
+    ],
+)
 def test_bad_settings_name_the_field(settings, field):
     with pytest.raises(ConfigError) as e:
         make_source(settings, where="scen.yaml", seed=0, dt=DT, n_frames=10)
@@ -194,7 +219,7 @@ def test_cache_hit_returns_equal_arrays(tmp_path):
     hit = _load(tmp_path)
     assert hit.cache_hit and hit.key == miss.key
     assert len(hit.frames) == len(miss.frames) == 50
-    for a, b in zip(miss.frames, hit.frames):
+    for a, b in zip(miss.frames, hit.frames, strict=False):
         assert (a.frame, a.t) == (b.frame, b.t)
         for name in ("ids", "xyz", "lwh", "yaw", "velocity", "kind", "ego_pose"):
             x, y = getattr(a, name), getattr(b, name)
@@ -210,7 +235,7 @@ def test_cache_key_changes_with_inputs_and_bypass(tmp_path):
     assert k != cache_key("scripted", "1", SETTINGS, dt=DT, n_frames=51, seed=4)
     assert k != cache_key("scripted", "1", {**SETTINGS, "actors": []}, dt=DT, n_frames=50, seed=4)
     assert not _load(tmp_path, use_cache=False).cache_hit
-    assert not list(tmp_path.glob("*.npz"))                         # use_cache=False writes nothing
+    assert not list(tmp_path.glob("*.npz"))  # use_cache=False writes nothing
 
 
 def test_corrupt_cache_file_is_a_miss_and_rewritten(tmp_path):

@@ -105,11 +105,12 @@ def _brute_force_visible(boxes, n_bins):
     ang = -math.pi + (np.arange(n_bins) + 0.5) * 2 * math.pi / n_bins
     d = np.column_stack([np.cos(ang), np.sin(ang)])
     hits = np.full((len(boxes), n_bins), np.inf)
-    for i, (x, y, l, w, yaw) in enumerate(boxes):
+    for i, (x, y, ln, w, yaw) in enumerate(boxes):
         c, s = math.cos(yaw), math.sin(yaw)
-        corners = np.array([[x + a * l / 2 * c - b * w / 2 * s, y + a * l / 2 * s + b * w / 2 * c]
+        corners = np.array([[x + a * ln / 2 * c - b * w / 2 * s,
+                             y + a * ln / 2 * s + b * w / 2 * c]
                             for a, b in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
-        for p0, p1 in zip(corners, np.roll(corners, -1, axis=0)):
+        for p0, p1 in zip(corners, np.roll(corners, -1, axis=0), strict=False):
             e = p1 - p0
             den = d[:, 0] * e[1] - d[:, 1] * e[0]
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -138,7 +139,10 @@ def test_visibility_matches_brute_force_ray_casting():
         assert np.mean(np.abs(v - ref)) < 0.02
 
 
-def _height_vis(xyz, lwh, segs=np.zeros((0, 4)), fov_deg=360.0, centre=0.0, heights=True):
+_NO_SEGMENTS = np.zeros((0, 4))   # _height_vis's default: no occluder segments
+
+
+def _height_vis(xyz, lwh, segs=_NO_SEGMENTS, fov_deg=360.0, centre=0.0, heights=True):
     from sim.sensor.visibility import sensor_frame_visibility
 
     xyz, lwh = np.asarray(xyz, float), np.asarray(lwh, float)
@@ -259,13 +263,13 @@ def _run(seed, n_frames=40, **noise):
 
 def test_same_seed_same_frames_other_seed_other_detections():
     a, b, c = _run(5), _run(5), _run(6)
-    for fa, fb in zip(a, b):
-        for x, y in zip(fa, fb):
+    for fa, fb in zip(a, b, strict=False):
+        for x, y in zip(fa, fb, strict=False):
             assert x.dtype == y.dtype and np.array_equal(x, y)
     assert any(fa[0].shape != fc[0].shape or not np.array_equal(fa[0], fc[0])
-               for fa, fc in zip(a, c))
+               for fa, fc in zip(a, c, strict=False))
     # visibility is geometry, not noise: the same under any seed
-    assert all(np.array_equal(fa[7], fc[7]) for fa, fc in zip(a, c))
+    assert all(np.array_equal(fa[7], fc[7]) for fa, fc in zip(a, c, strict=False))
 
 
 # --- configs ----------------------------------------------------------------------------------

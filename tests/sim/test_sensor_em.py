@@ -62,7 +62,9 @@ def test_jitter_variance_matches_dt_times_scale_squared(name, scale):
 
 def test_range_dependent_sigma():
     prof = LEGACY_PROFILES["second"]
-    j = Jitter(NoiseConfig(profile="second-em", sigma_range_k=0.02), prof, np.random.default_rng(2))
+    j = Jitter(
+        NoiseConfig(profile="second-em", sigma_range_k=0.02), prof, np.random.default_rng(2)
+    )
     n = 100_000
     f = np.zeros((n, 8))
     f[:, 3:6] = 1.0
@@ -105,8 +107,12 @@ def test_miss_rate_scales_detections():
     tf = truth([[15, 0], [0, 15], [-15, 0], [0, -15]])
     rates = []
     for miss in (0.0, 0.5):
-        m = SensorModel(SensorConfig(p_max=1.0), NoiseConfig(profile=LEGACY, miss_rate=miss,
-                                                             **QUIET), [], np.random.SeedSequence(5))
+        m = SensorModel(
+            SensorConfig(p_max=1.0),
+            NoiseConfig(profile=LEGACY, miss_rate=miss, **QUIET),
+            [],
+            np.random.SeedSequence(5),
+        )
         rates.append(np.mean([len(m.observe(tf).detections) for _ in range(1000)]) / 4)
     assert rates[0] == pytest.approx(1.0, abs=0.01)
     assert rates[1] == pytest.approx(0.5, abs=0.04)
@@ -147,9 +153,9 @@ def test_ghost_scores_low_to_moderate_and_places_static_or_slow():
     pos: dict[int, list] = {}
     for k, f in enumerate(out):
         assert np.all((f.detections.score >= lo - 1e-9) & (f.detections.score <= hi + 1e-9))
-        for g, xyz in zip(f.ghost_id, f.detections.xyz):
+        for g, xyz in zip(f.ghost_id, f.detections.xyz, strict=False):
             pos.setdefault(int(g), []).append((k, xyz[:2]))
-    for g, seq in pos.items():
+    for _g, seq in pos.items():
         (k0, p0), (k1, p1) = seq[0], seq[-1]
         # ≤ speed_max·Δt plus a few σ of D_t jitter
         assert np.linalg.norm(p1 - p0) <= 1.0 * 0.1 * (k1 - k0) + 1.5
@@ -168,7 +174,7 @@ def test_ghosts_are_not_born_on_vehicles_and_stay_in_view():
         xy = f.detections.xyz[g, :2]
         assert np.all(np.hypot(xy[:, 0], xy[:, 1]) <= 30.0 + 1.0)
         assert np.all(np.abs(np.arctan2(xy[:, 1], xy[:, 0])) <= np.pi / 4 + 0.05)
-        for gid, p in zip(f.ghost_id[g], xy):
+        for gid, p in zip(f.ghost_id[g], xy, strict=False):
             births.setdefault(int(gid), p)
     d = np.linalg.norm(np.array(list(births.values()))[:, None] - cars[None], axis=2).min(axis=1)
     assert len(births) > 200 and d.min() >= 6.0 - 1.0
@@ -183,7 +189,7 @@ def test_ghosts_stay_put_in_world_while_ego_drives():
         pose = np.eye(4)
         pose[0, 3] = 1.0 * k  # ego drives 10 m/s along +x
         f = m.observe(truth(np.zeros((0, 2)), t=0.1 * k, frame=k, pose=pose))
-        for gid, xyz in zip(f.ghost_id, f.detections.xyz):
+        for gid, xyz in zip(f.ghost_id, f.detections.xyz, strict=False):
             world.setdefault(int(gid), []).append(xyz[:2] + [1.0 * k, 0.0])
     spread = [np.ptp(np.array(v), axis=0).max() for v in world.values() if len(v) > 1]
     assert len(spread) > 20 and max(spread) < 1e-9
@@ -258,7 +264,7 @@ def test_changing_clutter_or_ghosts_leaves_true_detections_unchanged():
 
     a = true_boxes(clutter_rate=0.0, ghost_birth_rate=0.0)
     b = true_boxes(clutter_rate=20.0, ghost_birth_rate=2.0, duplicate_prob=0.5)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=False))
 
 
 # --- detection probability and scores ------------------------------------------------------

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import yaml
 
+from sim.base.errors import UserError
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
-from sim.base.errors import UserError
 from sim.experiments.sim_to_real import mean_ci, validate, verdicts, visibility_table, write_report
 
 PROFILES = REPO_ROOT / "data" / "profiles"

@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pyarrow as pa
@@ -16,8 +14,8 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from sim.cli import main
 from sim.base.errors import ConfigError, UserError
+from sim.cli import main
 from sim.study import column_groups, load_study, read_table, run_study, study_from_dict
 from sim.study.spec import build_scenario, run_id
 from sim.study.table import build_table, flatten_metrics
@@ -239,7 +237,9 @@ def test_failed_runs_are_reported_and_retried(tmp_path):
         _unregister("boom")
     assert (out.ran, out.failed) == (1, 1)
     boom = next(r for r in study.runs if r.tracker == "boom")
-    assert "boom tracker exploded" in (tmp_path / "out/errors.d" / f"{boom.run_id}.txt").read_text()
+    assert (
+        "boom tracker exploded" in (tmp_path / "out/errors.d" / f"{boom.run_id}.txt").read_text()
+    )
     assert read_table(tmp_path / "out")["tracker"].to_pylist() == ["robmot"]
 
 

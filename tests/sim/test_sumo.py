@@ -10,8 +10,8 @@ import yaml
 
 from sim.base.errors import ConfigError, UserError
 from sim.base.frames import KIND_CODE
-from sim.truth.base import get_source_factory
 from sim.sensor import visible_fraction
+from sim.truth.base import get_source_factory
 from sim.truth.sumo import front_to_centre, make_source
 
 libsumo = pytest.importorskip("libsumo")
@@ -30,7 +30,8 @@ def scenario_source(path: Path, n_frames: int | None = None, seed: int | None = 
                        dt=sc["dt"], n_frames=n)
 
 
-# ---------------------------------------------------------------- visibility (the sensor's BEV model)
+#------------------------------------------------------------ visibility (the sensor's BEV model)
+
 
 def visible(frame, i, polys, with_vehicles=False) -> float:
     """Visible fraction of vehicle i from the ego's LiDAR: buildings only, or with every
@@ -51,7 +52,7 @@ def seen(frame, i, polys, rng=80.0) -> bool:
 
 
 def longest_run(flags) -> tuple[int, int]:
-    best, start, cur = (0, 0), None, 0
+    best, start = (0, 0), None
     for k, f in enumerate(list(flags) + [False]):
         if f and start is None:
             start = k
@@ -66,11 +67,14 @@ def longest_run(flags) -> tuple[int, int]:
 
 def test_front_to_centre_by_hand():
     front = np.array([[10.0, 0.0, 0.0], [0.0, 10.0, 1.0], [-5.0, 2.0, 0.0]])
-    # SUMO: 90 = east, 0 = north, 270 = west (degrees clockwise from north); west is π, the testbed wraps to (−π, π]
+    # SUMO: 90 = east, 0 = north, 270 = west (degrees clockwise from north); west is π, the
+    # testbed wraps to (−π, π]
     xyz, yaw = front_to_centre(front, np.array([90.0, 0.0, 270.0]), np.array([4.0, 6.0, 12.0]),
                                np.array([1.5, 2.0, 3.8]))
     np.testing.assert_allclose(yaw, [0.0, math.pi / 2, math.pi], atol=1e-12)
-    np.testing.assert_allclose(xyz, [[8.0, 0.0, 0.75], [0.0, 7.0, 2.0], [1.0, 2.0, 1.9]], atol=1e-9)
+    np.testing.assert_allclose(
+        xyz, [[8.0, 0.0, 0.75], [0.0, 7.0, 2.0], [1.0, 2.0, 1.9]], atol=1e-9
+    )
 
 
 STRAIGHT_NODES = """<nodes>
@@ -83,9 +87,12 @@ STRAIGHT_EDGES = """<edges>
 STRAIGHT_ROUTES = """<routes>
   <vType id="car" vClass="passenger" length="4.0" width="1.8" height="1.5" sigma="0"/>
   <vType id="truck" vClass="truck" length="12.0" width="2.5" height="3.8" sigma="0"/>
-  <vehicle id="ego" type="car" depart="0" departPos="5" departSpeed="max"><route edges="ab"/></vehicle>
-  <vehicle id="east" type="truck" depart="0" departPos="60" departSpeed="max"><route edges="ab"/></vehicle>
-  <vehicle id="west" type="car" depart="0" departPos="20" departSpeed="max"><route edges="ba"/></vehicle>
+  <vehicle id="ego" type="car" depart="0" departPos="5" departSpeed="max">
+    <route edges="ab"/></vehicle>
+  <vehicle id="east" type="truck" depart="0" departPos="60" departSpeed="max">
+    <route edges="ab"/></vehicle>
+  <vehicle id="west" type="car" depart="0" departPos="20" departSpeed="max">
+    <route edges="ba"/></vehicle>
 </routes>"""
 
 
@@ -125,7 +132,10 @@ def test_front_bumper_conversion_on_straight_east_west_edge(tmp_path):
         np.testing.assert_allclose(f.ego_pose[:3, :3], np.eye(3), atol=1e-12)
     assert checked == 80
     i = src.ids["east"]
-    assert f.lwh[f.ids == i].tolist() == [[12.0, 2.5, 3.8]] and f.kind[f.ids == i][0] == KIND_CODE["truck"]
+    assert (
+        f.lwh[f.ids == i].tolist() == [[12.0, 2.5, 3.8]]
+        and f.kind[f.ids == i][0] == KIND_CODE["truck"]
+    )
 
 
 # ---------------------------------------------------------------- the town scenario
@@ -136,7 +146,9 @@ def test_town_short_run_ids_kinds_parked_occluders():
     frames, poly_ids = [], None
     for f in src.frames():
         if poly_ids is None:  # read the buildings back from the running simulation
-            poly_ids = [p for p in libsumo.polygon.getIDList() if libsumo.polygon.getType(p) == "building"]
+            poly_ids = [
+                p for p in libsumo.polygon.getIDList() if libsumo.polygon.getType(p) == "building"
+            ]
         frames.append(f)
     assert len(poly_ids) == len(src.occluders)
     assert len(frames) == 30 and [f.frame for f in frames] == list(range(30))
@@ -155,9 +167,11 @@ def test_town_short_run_ids_kinds_parked_occluders():
     assert np.all(np.abs(f.velocity[parked]) < 1e-9)
     # parked beside the road (south kerb at y = -4.8), never on the eastbound lane (y = -1.6)
     assert np.all(np.abs(f.xyz[parked, 1] + 4.8) < 0.05)
-    assert set(np.unique(f.kind[~parked])) <= {KIND_CODE[k] for k in ("car", "van", "truck", "bus")}
+    assert set(np.unique(f.kind[~parked])) <= {
+        KIND_CODE[k] for k in ("car", "van", "truck", "bus")
+    }
     # ids follow each vehicle: consecutive positions are at most one step of travel apart
-    for a, b in zip(frames, frames[1:]):
+    for a, b in zip(frames, frames[1:], strict=False):
         common, ia, ib = np.intersect1d(a.ids, b.ids, return_indices=True)
         step = np.linalg.norm(b.xyz[ib, :2] - a.xyz[ia, :2], axis=1)
         assert np.all(step <= 14.0 * 0.1 + 0.3)
@@ -169,14 +183,16 @@ def test_town_lead_car_hidden_by_building_for_50_frames():
     assert len(fs) == 300
     lead = src.ids["lead"]
     idx = [int(np.flatnonzero(f.ids == lead)[0]) for f in fs]  # the lead is there all along
-    hid = [hidden(f, i, src.occluders) for f, i in zip(fs, idx)]
+    hid = [hidden(f, i, src.occluders) for f, i in zip(fs, idx, strict=False)]
     a, b = longest_run(hid)
     assert b - a >= 50, (a, b)
     # seen (in range, in the clear) before the occlusion and again after it
-    assert any(seen(f, i, src.occluders) for f, i in zip(fs[:a], idx[:a]))
-    assert any(seen(f, i, src.occluders) for f, i in zip(fs[b:b + 30], idx[b:b + 30]))
+    assert any(seen(f, i, src.occluders) for f, i in zip(fs[:a], idx[:a], strict=False))
+    assert any(
+        seen(f, i, src.occluders) for f, i in zip(fs[b : b + 30], idx[b : b + 30], strict=False)
+    )
     # the occluder is a building: without buildings the lead is never hidden
-    assert not any(hidden(f, i, []) for f, i in zip(fs, idx))
+    assert not any(hidden(f, i, []) for f, i in zip(fs, idx, strict=False))
 
 
 def test_determinism_same_seed_same_truth_other_seed_other_traffic():
@@ -184,10 +200,13 @@ def test_determinism_same_seed_same_truth_other_seed_other_traffic():
         return list(scenario_source(CROSS, n_frames=20, seed=seed).frames())
 
     a, b, c = run(3), run(3), run(4)
-    for fa, fb in zip(a, b):
+    for fa, fb in zip(a, b, strict=False):
         for name in ("ids", "xyz", "lwh", "yaw", "velocity", "kind", "ego_pose"):
             np.testing.assert_array_equal(getattr(fa, name), getattr(fb, name))
-    assert any(len(fa) != len(fc) or not np.array_equal(fa.xyz, fc.xyz) for fa, fc in zip(a, c))
+    assert any(
+        len(fa) != len(fc) or not np.array_equal(fa.xyz, fc.xyz)
+        for fa, fc in zip(a, c, strict=False)
+    )
 
 
 @pytest.mark.slow
@@ -197,7 +216,7 @@ def test_traci_fallback_gives_the_same_truth_as_libsumo(monkeypatch):
     monkeypatch.setenv("ROBMOT_SUMO_API", "traci")
     b = list(scenario_source(CROSS, n_frames=30, seed=2).frames())
     assert len(a) == len(b) == 30 and sum(len(f) for f in a) > 0
-    for fa, fb in zip(a, b):
+    for fa, fb in zip(a, b, strict=False):
         for name in ("ids", "xyz", "lwh", "yaw", "velocity", "kind", "ego_pose"):
             np.testing.assert_allclose(getattr(fa, name), getattr(fb, name), atol=1e-9)
 
@@ -205,7 +224,8 @@ def test_traci_fallback_gives_the_same_truth_as_libsumo(monkeypatch):
 # ---------------------------------------------------------------- lifetime and errors
 
 def test_close_and_reopen_twice_in_one_process():
-    # stop early (GeneratorExit), run to the end, and alternate scenarios: each must release libsumo
+    # stop early (GeneratorExit), run to the end, and alternate scenarios: each must release
+    # libsumo
     for path in (CROSS, TOWN, CROSS):
         g = scenario_source(path, n_frames=50).frames()
         next(g)
@@ -268,7 +288,7 @@ def test_town_occlusion_holds_across_seeds():
         src = scenario_source(TOWN, seed=seed)
         fs = list(src.frames())
         idx = [int(np.flatnonzero(f.ids == src.ids["lead"])[0]) for f in fs]
-        a, b = longest_run(hidden(f, i, src.occluders) for f, i in zip(fs, idx))
+        a, b = longest_run(hidden(f, i, src.occluders) for f, i in zip(fs, idx, strict=False))
         assert b - a >= 50, (seed, a, b)
 
 
@@ -311,7 +331,9 @@ def test_network_is_built_once_and_cached_by_content(tmp_path, monkeypatch):
 def test_missing_sumo_binary_names_the_scenario(tmp_path, monkeypatch):
     import sumo
 
-    monkeypatch.setenv("ROBMOT_CACHE", str(tmp_path / "cache"))  # no cached network to fall back on
+    monkeypatch.setenv(
+        "ROBMOT_CACHE", str(tmp_path / "cache")
+    )  # no cached network to fall back on
     monkeypatch.setattr(sumo, "SUMO_HOME", str(tmp_path / "no_sumo"))
     with pytest.raises(UserError, match=r"straight\.yaml: SUMO binary 'netconvert' not found"):
         next(straight_source(tmp_path).frames())

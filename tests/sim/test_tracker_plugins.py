@@ -1,5 +1,4 @@
 """Your own tracker in the testbed: by registry name or as 'package.module:factory'."""
-import pytest
 
 from sim.cli import main
 from sim.runner import run_scenario

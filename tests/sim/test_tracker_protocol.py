@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sim.base.errors import UserError
 from sim.base.paths import REPO_ROOT
 from sim.cli import main
-from sim.base.errors import UserError
 from sim.pytest_plugin import testbed  # noqa: F401 (the fixture)
 from sim.runner import run_scenario
 from sim.scenario import load_scenario
@@ -112,7 +112,11 @@ def test_the_example_in_a_study_sweeping_its_setting(plugin_dir, tmp_path):
     out = run_study(study, tmp_path / "st", workers=1, progress=False)
     assert (out.ran, out.failed) == (2, 0)
     tab = read_table(tmp_path / "st")
-    cov = dict(zip(tab["tracker.set.max_age"].to_pylist(), tab["drift_coverage"].to_pylist()))
+    cov = dict(
+        zip(
+            tab["tracker.set.max_age"].to_pylist(), tab["drift_coverage"].to_pylist(), strict=False
+        )
+    )
     assert cov[1] < cov[20]
     # a setting the tracker does not take: one error naming the study field
     from sim.base.errors import ConfigError
@@ -122,7 +126,7 @@ def test_the_example_in_a_study_sweeping_its_setting(plugin_dir, tmp_path):
                          "trackers": [SPEC], "seeds": [0], "set": {"tracker.set.nope": 1}})
 
 
-def test_the_example_in_regress_view_and_the_pytest_plugin(plugin_dir, tmp_path, testbed):
+def test_the_example_in_regress_view_and_the_pytest_plugin(plugin_dir, tmp_path, testbed):  # noqa: F811  (the imported fixture)
     from sim.regress import regress
 
     rep = regress(SPEC, cases=("ghost_storm",), tracker_set={"max_age": 5})

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.cli import main
 from sim.base.errors import UserError
+from sim.cli import main
 from sim.runner import run_scenario
 from sim.scenario import load_scenario
 

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from robmot.config import preset
-from sim.cli import main
 from sim.base.errors import UserError
+from sim.cli import main
 from sim.tune.driver import TuneRequest, tune
 from sim.tune.space import FRAC, ScoreStats, build_space
 
@@ -103,8 +103,8 @@ def test_tiny_search_is_at_least_as_good_as_its_start_and_its_preset_reproduces_
     assert o.best.value >= o.start.value
     # the preset file's configuration, tracked and scored, gives the best trial's score
     from sim.cli.track import track_folder
-    from sim.kitti.evaluate import evaluate_folder
     from sim.io.preset_file import read_preset_file
+    from sim.kitti.evaluate import evaluate_folder
 
     pf = read_preset_file(res.preset_file)
     assert pf.preset == "second" and pf.set["output"] == "online"
@@ -276,7 +276,8 @@ def test_ctrl_c_inside_a_journal_write_waits_for_it_and_leaves_no_lock(tmp_path,
     """The race behind an exit 2 seen under load: Ctrl-C while Optuna holds its journal lock.
     Forced here: SIGINT arrives inside the lock's release (before its rename). Unguarded,
     Optuna 5.0 raises FileNotFoundError instead of KeyboardInterrupt and leaves the lock;
-    `held_signals` (what run_search wraps its journal writes in) lets the write finish, then raises the KeyboardInterrupt."""
+    `held_signals` (what run_search wraps its journal writes in) lets the write finish, then
+    raises the KeyboardInterrupt."""
     old = signal.signal(signal.SIGINT, signal.default_int_handler)   # as in a foreground shell
     try:
         _journal_write_interrupted(tmp_path, monkeypatch)

@@ -10,8 +10,8 @@ import pytest
 import yaml
 from scipy.special import ndtr, ndtri
 
-from sim.base.paths import REPO_ROOT
 from sim.base.errors import ConfigError
+from sim.base.paths import REPO_ROOT
 from sim.fit.volatility import VOL_LAGS, fit_volatility
 from sim.sensor.fitted import STILL, Persistence, read_profile, volatile_cdf
 
