@@ -2,7 +2,8 @@
 
 Workloads: (a) a seeded synthetic KITTI-like dense load, 15 cars driving + 40 low-score
 (0-0.3) boxes a frame, 5,000 frames (500 with --quick); (b) the real CasA detections
-(default data/kitti/detections/casa, vendored in the repository). Figures are medians over --repeats. "tracker" times Tracker.step on detections
+(default data/kitti/detections/casa, vendored in the repository). Figures are medians over
+--repeats. "tracker" times Tracker.step on detections
 already in arrays (the paper's 3,221 FPS figure is of this kind, file I/O excluded);
 "end-to-end" parses every file, tracks and writes every result in process; "process" is one
 whole `robmot track` subprocess. The ratio compares the tracker with a plain per-track

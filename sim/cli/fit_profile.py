@@ -11,7 +11,8 @@ detector's crop and a persistence, the true-positive score distribution by range
 visibility, D_t and its range dependence, size and yaw noise, false boxes a frame with their
 place and scores, their persistence (ghost runs: births, lengths, appear probability),
 duplicates, and the detector's head start before a label track begins (the share of Car label
-tracks the tracker already holds when their label starts, and its length, by range). The numbers, and where they came from, are written as readable YAML
+tracks the tracker already holds when their label starts, and its length, by range). The
+numbers, and where they came from, are written as readable YAML
 (sim/sensor/fitted.py describes every field; sim/fit/ every fit). Bad input —
 no matched pairs, a sequence of the split without detections, unreadable files — is one line,
 exit 2.

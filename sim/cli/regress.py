@@ -1,6 +1,6 @@
 """Run the regression suite and compare a tracker with the committed baseline.
 
-  robmot regress                                   # robmot vs scenarios/regress/baseline-robmot.json
+  robmot regress                                 # robmot vs scenarios/regress/baseline-robmot.json
   robmot regress --tracker robmot-no-dt --junit out/regress.xml
   robmot regress --case ghost_storm --case parked_drift --workers 2
   robmot regress --update                          # rewrite the baseline (only when asked)
