@@ -45,7 +45,8 @@ test: $(KERNELS)
 	$(BIN)/python -m pytest
 	$(BIN)/python -m pytest -m slow || [ $$? -eq 5 ]
 
-# ruff and mypy --strict on the tracker library (their configuration: pyproject.toml)
+# ruff on the whole tree (robmot/, sim/, tests/, benchmarks/) and mypy --strict on the tracker
+# library (their configuration: pyproject.toml)
 lint: $(LINT)
 	$(BIN)/ruff check
 	$(BIN)/mypy
