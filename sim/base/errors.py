@@ -1,11 +1,15 @@
 """Errors the user caused: the CLI prints them as one line and exits non-zero."""
+from __future__ import annotations
+
+import os
+from typing import Any
 
 
 class UserError(Exception):
     """Bad input from the user (file, field, argument). Printed as one line, exit code 2."""
 
 
-def _short_repr(value) -> str:
+def _short_repr(value: object) -> str:
     """repr cut to a line: a huge (or alias-shared) value must not become a huge message."""
     import reprlib
 
@@ -18,7 +22,7 @@ def _short_repr(value) -> str:
 class ConfigError(UserError):
     """A scenario/study/config file is wrong: names the file, the field and what was expected."""
 
-    def __init__(self, where: str, field: str, expected: str, got=None):
+    def __init__(self, where: str, field: str, expected: str, got: Any = None) -> None:
         self.where, self.field, self.expected = where, field, expected
         msg = f"{where}: field '{field}': expected {expected}"
         if got is not None:
@@ -29,7 +33,7 @@ class ConfigError(UserError):
 class InputFormatError(UserError):
     """A data file (KITTI layout, calib, poses) is malformed: names the file and line."""
 
-    def __init__(self, path, line: int | None, problem: str):
+    def __init__(self, path: str | os.PathLike[str], line: int | None, problem: str) -> None:
         self.path, self.line, self.problem = str(path), line, problem
         loc = f"{path}:{line}" if line is not None else f"{path}"
         super().__init__(f"{loc}: {problem}")

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import math
 import typing
+from collections.abc import Iterable
 from dataclasses import fields
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +35,7 @@ MAX_SEED = 2**63 - 1      # a run's seed: a study's results.parquet keeps seeds 
 # --------------------------------------------------------------------------------------------
 # Fields: a mapping read key by key
 # --------------------------------------------------------------------------------------------
-def _type_name(v) -> str:
+def _type_name(v: object) -> str:
     return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean",
             type(None): "nothing (null)"}.get(type(v), type(v).__name__)
 
@@ -43,7 +45,7 @@ class Fields:
 
     Unknown keys are rejected on construction, so a typo never silently becomes a default."""
 
-    def __init__(self, d, where: str, path: str, known):
+    def __init__(self, d: object, where: str, path: str, known: Iterable[str]) -> None:
         self.where, self.path, self.known = where, path, tuple(known)
         if d is None:
             d = {}
@@ -61,10 +63,10 @@ class Fields:
     def has(self, key: str) -> bool:
         return key in self.d and self.d[key] is not None
 
-    def error(self, key: str, expected: str, got=None) -> ConfigError:
+    def error(self, key: str, expected: str, got: Any = None) -> ConfigError:
         return ConfigError(self.where, self.name(key), expected, got)
 
-    def raw(self, key: str, default=REQUIRED):
+    def raw(self, key: str, default: Any = REQUIRED) -> Any:
         if key not in self.d or self.d[key] is None:
             if default is REQUIRED:
                 raise ConfigError(
@@ -73,7 +75,8 @@ class Fields:
             return default
         return self.d[key]
 
-    def number(self, key, default=REQUIRED, *, lo=None, hi=None, gt=None, integer=False):
+    def number(self, key: str, default: Any = REQUIRED, *, lo: float | None = None,
+               hi: float | None = None, gt: float | None = None, integer: bool = False) -> Any:
         v = self.raw(key, default)
         if v is None:
             return None
@@ -96,7 +99,8 @@ class Fields:
             raise self.error(key, f"{what} <= {hi}", v)
         return int(v) if integer else float(v)
 
-    def string(self, key, default=REQUIRED, choices=None) -> str | None:
+    def string(self, key: str, default: Any = REQUIRED,
+               choices: Iterable[str] | None = None) -> str | None:
         v = self.raw(key, default)
         if v is None:
             return None
@@ -106,28 +110,29 @@ class Fields:
             raise self.error(key, f"one of {list(choices)}", v)
         return v
 
-    def boolean(self, key, default=REQUIRED) -> bool:
+    def boolean(self, key: str, default: Any = REQUIRED) -> bool:
         v = self.raw(key, default)
         if not isinstance(v, bool):
             raise self.error(key, "true or false", v)
         return v
 
-    def mapping(self, key, default=REQUIRED) -> dict:
+    def mapping(self, key: str, default: Any = REQUIRED) -> dict[Any, Any]:
         v = self.raw(key, default)
         if not isinstance(v, dict):
             raise self.error(key, "a mapping", _type_name(v))
         return v
 
-    def items(self, key, default=REQUIRED) -> list:
+    def items(self, key: str, default: Any = REQUIRED) -> list[Any]:
         v = self.raw(key, default)
         if not isinstance(v, list):
             raise self.error(key, "a list", _type_name(v))
         return v
 
-    def sub(self, key, known, default=REQUIRED) -> Fields:
+    def sub(self, key: str, known: Iterable[str], default: Any = REQUIRED) -> Fields:
         return Fields(self.raw(key, default), self.where, self.name(key), known)
 
-    def vector(self, key, n: int, default=REQUIRED, *, positive=False) -> np.ndarray | None:
+    def vector(self, key: str, n: int, default: Any = REQUIRED, *,
+               positive: bool = False) -> np.ndarray | None:
         v = self.raw(key, default)
         if v is None:
             return None
@@ -139,7 +144,7 @@ class Fields:
             raise self.error(key, expected, v)
         return a
 
-    def points(self, key, default=REQUIRED, *, min_len=2) -> np.ndarray | None:
+    def points(self, key: str, default: Any = REQUIRED, *, min_len: int = 2) -> np.ndarray | None:
         v = self.raw(key, default)
         if v is None:
             return None
@@ -157,7 +162,8 @@ class Fields:
             )
         return np.asarray(v, dtype=np.float64)
 
-    def range2(self, key, default=REQUIRED, *, lo=None, hi=None) -> tuple[float, float]:
+    def range2(self, key: str, default: Any = REQUIRED, *, lo: float | None = None,
+               hi: float | None = None) -> tuple[float, float]:
         """[low, high] (or one number meaning low == high)."""
         v = self.raw(key, default)
         if _is_num(v):
@@ -171,7 +177,7 @@ class Fields:
         return float(v[0]), float(v[1])
 
 
-def _is_num(x) -> bool:
+def _is_num(x: object) -> bool:
     """A finite number within ±MAX_NUMBER (coordinates, lengths, speeds of a scenario)."""
     return (isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
             and abs(x) <= MAX_NUMBER)
@@ -183,18 +189,18 @@ def _is_num(x) -> bool:
 class OutOfRange(ValueError):
     """A field value outside its allowed range (raised by __post_init__)."""
 
-    def __init__(self, field: str, expected: str, got):
+    def __init__(self, field: str, expected: str, got: Any) -> None:
         self.field, self.expected, self.got = field, expected, got
         super().__init__(f"{field}: expected {expected}, got {got!r}")
 
 
-def need(ok: bool, field: str, expected: str, got):
+def need(ok: bool, field: str, expected: str, got: Any) -> None:
     """A dataclass's range check (in its __post_init__): OutOfRange unless `ok`."""
     if not ok:
         raise OutOfRange(field, expected, got)
 
 
-def coerce(value, hint, field: str, where: str):
+def coerce(value: Any, hint: Any, field: str, where: str) -> Any:
     """Check one YAML value against a field's type hint; return it in the field's type."""
     args = typing.get_args(hint)
     if type(None) in args:  # Optional[X]
@@ -227,7 +233,7 @@ def coerce(value, hint, field: str, where: str):
     raise TypeError(f"unsupported config type {hint!r} for {field}")  # programming error
 
 
-def config_from_dict(cls, d, where: str, prefix: str):
+def config_from_dict(cls: Any, d: object, where: str, prefix: str) -> Any:
     """`cls(**d)` with every key a field of the dataclass `cls` and every value of its field's
     type (missing fields take the defaults); ConfigError naming `where` and `prefix.field`."""
     if d is None:

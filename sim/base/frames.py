@@ -47,7 +47,8 @@ class TruthFrame:
     ego_pose: np.ndarray
 
     def __len__(self) -> int:
-        return self.ids.shape[0]
+        n: int = self.ids.shape[0]
+        return n
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,14 +12,21 @@ robmot, never the reverse, so robmot keeps its own copy.
 from __future__ import annotations
 
 import math
+from typing import Any, overload
 
 import numpy as np
+from numpy.typing import NDArray
 
 
-def wrap_angle(a):
+@overload
+def wrap_angle(a: float) -> float: ...
+@overload
+def wrap_angle(a: NDArray[Any]) -> NDArray[np.float64]: ...
+def wrap_angle(a: Any) -> Any:
     """Angles wrapped to (-pi, pi]: float64 arrays for arrays, floats for scalars."""
     if np.isscalar(a):
-        w = (float(a) + math.pi) % (2.0 * math.pi) - math.pi
+        # np.isscalar narrows `a` to numpy's scalar union, which float() does not name
+        w: Any = (float(a) + math.pi) % (2.0 * math.pi) - math.pi  # type: ignore[arg-type]
         return math.pi if w == -math.pi else w
     w = np.remainder(np.asarray(a, dtype=np.float64) + np.pi, 2 * np.pi) - np.pi
     return np.where(w == -np.pi, np.pi, w)
