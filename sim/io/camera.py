@@ -29,11 +29,16 @@ reads no image. `IMAGE_SIZE` is that size; pass a sequence's own size to project
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sim.io.kitti import Calib, lidar_to_cam
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 IMAGE_SIZE: tuple[int, int] = (1242, 375)    # (width, height) [px], as the C++ hard-codes it
 LIDAR_RANGE: tuple[float, float] = (120.0, 120.0)  # 0 < x < 120, |y| < 120 [m] (insideFOVCam)
@@ -49,7 +54,8 @@ class ImageBoxes:
     touches: np.ndarray
 
 
-def box_corners_cam(xyz_cam, hwl, rotation_y, float32: bool = False) -> np.ndarray:
+def box_corners_cam(xyz_cam: ArrayLike, hwl: ArrayLike, rotation_y: ArrayLike,
+                    float32: bool = False) -> np.ndarray:
     """(K,8,3) corners of KITTI camera boxes: location = bottom centre, x right, y down, z
     forward, heading rotation_y about the camera y axis; the corner order of the C++
     (util.cpp:241-244): bottom face first (y = 0), then the top face (y = -h).
@@ -57,6 +63,7 @@ def box_corners_cam(xyz_cam, hwl, rotation_y, float32: bool = False) -> np.ndarr
     float32: the box parameters rounded to float32 and cos/sin rounded to float32 first, as
     the C++ computes them (glibc's cosf/sinf are correctly rounded: cos of the float in
     double, rounded to float, is the same number)."""
+    f: Callable[[ArrayLike], np.ndarray]
     f = (lambda a: np.asarray(a, dtype=np.float32).astype(np.float64)) if float32 else (
         lambda a: np.asarray(a, dtype=np.float64))
     xyz = f(xyz_cam).reshape(-1, 3)
@@ -74,24 +81,27 @@ def box_corners_cam(xyz_cam, hwl, rotation_y, float32: bool = False) -> np.ndarr
                      -s * cx + c * cz + xyz[:, 2:3]], axis=-1)
 
 
-def project(points_cam, P) -> np.ndarray:
+def project(points_cam: ArrayLike, P: ArrayLike) -> np.ndarray:
     """(...,2) pixel (u, v) of rectified-camera points (...,3) through a 3x4 projection."""
     p = np.asarray(points_cam, dtype=np.float64)
     P = np.asarray(P, dtype=np.float64)
     uvw = p @ P[:, :3].T + P[:, 3]
     with np.errstate(divide="ignore", invalid="ignore"):
-        return uvw[..., :2] / uvw[..., 2:3]
+        out: np.ndarray = uvw[..., :2] / uvw[..., 2:3]
+        return out
 
 
-def round_half_away(x) -> np.ndarray:
+def round_half_away(x: ArrayLike) -> np.ndarray:
     """C's round(): to the nearest integer, halves away from zero (exact: x − trunc(x) is)."""
     x = np.asarray(x, dtype=np.float64)
     t = np.trunc(x)
     with np.errstate(invalid="ignore"):
-        return t + np.where(np.abs(x - t) >= 0.5, np.sign(x), 0.0)
+        out: np.ndarray = t + np.where(np.abs(x - t) >= 0.5, np.sign(x), 0.0)
+        return out
 
 
-def image_boxes_cam(xyz_cam, hwl, rotation_y, P2, image_size=IMAGE_SIZE,
+def image_boxes_cam(xyz_cam: ArrayLike, hwl: ArrayLike, rotation_y: ArrayLike, P2: ArrayLike,
+                    image_size: Sequence[float] = IMAGE_SIZE,
                     float32: bool = False) -> ImageBoxes:
     """KITTI camera boxes -> their 2D boxes and whether they touch the image, as the C++
     (`float32`: the box built in its precision, see box_corners_cam)."""
@@ -100,7 +110,7 @@ def image_boxes_cam(xyz_cam, hwl, rotation_y, P2, image_size=IMAGE_SIZE,
     lo, hi = uv.min(axis=1), uv.max(axis=1)                                        # (K,2)
     w, h = float(image_size[0]), float(image_size[1])
 
-    def inside(x, y):
+    def inside(x: np.ndarray, y: np.ndarray) -> np.ndarray:
         return (x > 0) & (x < w) & (y > 0) & (y < h)
 
     with np.errstate(invalid="ignore"):
@@ -115,7 +125,8 @@ def image_boxes_cam(xyz_cam, hwl, rotation_y, P2, image_size=IMAGE_SIZE,
     return ImageBoxes(box, touches & finite)
 
 
-def image_boxes(xyz, lwh, yaw, calib: Calib, image_size=IMAGE_SIZE,
+def image_boxes(xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike, calib: Calib,
+                image_size: Sequence[float] = IMAGE_SIZE,
                 point: str = "centre") -> ImageBoxes:
     """LiDAR-frame boxes (xyz the box `point`, see sim.io.kitti.cam_to_lidar; lwh; yaw) ->
     their 2D boxes in the left colour camera (needs calib.P2)."""
@@ -128,7 +139,8 @@ def image_boxes(xyz, lwh, yaw, calib: Calib, image_size=IMAGE_SIZE,
     return image_boxes_cam(loc, hwl, ry, calib.P2, image_size)
 
 
-def kitti_image_boxes(xyz, lwh, yaw, calib: Calib, image_size) -> np.ndarray:
+def kitti_image_boxes(xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike, calib: Calib,
+                      image_size: Sequence[float]) -> np.ndarray:
     """(K,4) 2D boxes of LiDAR-frame boxes (centres) as KITTI's labels and the 3D detectors'
     files carry them (a KITTI replay writes these, sim/replay.py): corners through P2, those
     nearer than NEAR_PLANE to the camera plane moved onto it, min / max, not rounded, clipped
@@ -139,14 +151,15 @@ def kitti_image_boxes(xyz, lwh, yaw, calib: Calib, image_size) -> np.ndarray:
     loc, hwl, ry = lidar_to_cam(xyz, lwh, yaw, calib)
     corners = box_corners_cam(loc, hwl, ry)
     corners[..., 2] = np.maximum(corners[..., 2], NEAR_PLANE)
-    uv = project(corners, calib.P2)
+    uv = project(corners, calib.P2)  # type: ignore[arg-type]  # P2 None: numpy raises, as before
     lo, hi = uv.min(axis=1), uv.max(axis=1)
     w, h = image_size[0] - 1.0, image_size[1] - 1.0
     return np.column_stack([np.clip(lo[:, 0], 0, w), np.clip(lo[:, 1], 0, h),
                             np.clip(hi[:, 0], 0, w), np.clip(hi[:, 1], 0, h)])
 
 
-def in_lidar_range(xyz, limits=LIDAR_RANGE) -> np.ndarray:
+def in_lidar_range(xyz: ArrayLike, limits: Sequence[float] = LIDAR_RANGE) -> np.ndarray:
     """(K,) 0 < x < limits[0] and |y| < limits[1] for LiDAR-frame points (insideFOVCam)."""
     xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
-    return (xyz[:, 0] > 0) & (xyz[:, 0] < limits[0]) & (np.abs(xyz[:, 1]) < limits[1])
+    out: np.ndarray = (xyz[:, 0] > 0) & (xyz[:, 0] < limits[0]) & (np.abs(xyz[:, 1]) < limits[1])
+    return out

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 
 from sim.base.errors import ConfigError
 
 
-def plain(x):
+def plain(x: Any) -> Any:
     """Plain YAML-safe values (tuples -> lists, numpy -> python, mapping keys -> str)."""
     if isinstance(x, dict):
         return {str(k): plain(v) for k, v in x.items()}
@@ -37,7 +39,7 @@ _FILE_MODE = 0o666 & ~_current_umask()
 
 
 @contextmanager
-def atomic_path(path):
+def atomic_path(path: str | Path) -> Iterator[Path]:
     """A temporary path beside `path` (hidden, named `.NAME.tmp-<pid>-<random>`) for a writer
     that takes a file name (Rerun, matplotlib, pyarrow): when the block succeeds the file
     replaces `path` in one rename, when it fails or a signal ends it the file is removed, so
@@ -57,14 +59,15 @@ def atomic_path(path):
 
 
 @contextmanager
-def atomic_file(path, mode: str = "wb"):
+def atomic_file(path: str | Path, mode: str = "wb") -> Iterator[IO[Any]]:
     """A temporary file beside `path`: it replaces `path` when the block succeeds and is
     removed when it fails, so no reader ever sees a half-written file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
+        # (mode is a run-time str: os.fdopen's overloads are by literal mode)
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:  # type: ignore[call-overload]
             yield fh
         os.chmod(tmp, _FILE_MODE)
         os.replace(tmp, path)
@@ -76,7 +79,7 @@ def atomic_file(path, mode: str = "wb"):
         raise
 
 
-def named_os_error(exc: OSError, path) -> OSError:
+def named_os_error(exc: OSError, path: str | Path) -> OSError:
     """`exc` naming `path` (the file being written) where it names none or a temporary file
     of ours: a write() on a full disk raises "No space left on device" with no file name, and
     the user's file is the one to name, not the hidden temporary beside it."""
@@ -85,7 +88,7 @@ def named_os_error(exc: OSError, path) -> OSError:
     return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
 
 
-def write_atomic(path, data: bytes | str) -> None:
+def write_atomic(path: str | Path, data: bytes | str) -> None:
     """Write `data` (text is UTF-8 encoded) to `path` atomically."""
     with atomic_file(path, "wb") as fh:
         fh.write(data.encode("utf-8") if isinstance(data, str) else data)
@@ -96,7 +99,7 @@ def write_atomic(path, data: bytes | str) -> None:
 WRITER_KEY = "robmot-writer"
 
 
-def png_writer(path) -> str | None:
+def png_writer(path: str | Path) -> str | None:
     """The WRITER_KEY text of a PNG file (None: not a PNG, or no such chunk)."""
     import struct
 
@@ -121,14 +124,14 @@ def png_writer(path) -> str | None:
         return None
 
 
-def safe_load(text: str):
+def safe_load(text: str) -> Any:
     """yaml.safe_load without aliases (*name): an alias bomb (billion laughs) expands to
     gigabytes when walked or printed; no robmot file needs one. A yaml.YAMLError names the
     line of the first alias."""
     import yaml
 
-    class NoAliasLoader(yaml.SafeLoader):
-        def compose_node(self, parent, index):
+    class NoAliasLoader(yaml.SafeLoader):  # type: ignore[misc]  # yaml: no annotations
+        def compose_node(self, parent: Any, index: Any) -> Any:
             if self.check_event(yaml.AliasEvent):
                 raise yaml.composer.ComposerError(
                     None, None, "no aliases (*name): robmot files do not take them",
@@ -142,7 +145,7 @@ def safe_load(text: str):
         loader.dispose()
 
 
-def read_yaml_file(path, missing: str):
+def read_yaml_file(path: str | Path, missing: str) -> tuple[Any, str]:
     """(data, text) of a YAML file; a missing, unreadable or malformed file is one ConfigError
     naming the file (and the YAML line). `missing` says what was expected instead."""
     import yaml

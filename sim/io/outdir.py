@@ -41,9 +41,11 @@ import re
 import secrets
 import shutil
 import stat
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from sim.base.errors import UserError
 
@@ -129,7 +131,7 @@ def _digest(path: Path) -> str:
     return h.hexdigest()
 
 
-def _walk(folder: Path, rel: str = ""):
+def _walk(folder: Path, rel: str = "") -> Iterator[tuple[str, str]]:
     """(relative path, kind) of every entry under `folder`, depth first, sorted by name;
     kind is 'file' (a plain file), 'dir' (a real folder) or 'other' (a link, fifo, ...)."""
     with os.scandir(folder) as it:
@@ -146,10 +148,10 @@ def _walk(folder: Path, rel: str = ""):
             yield r, "other"
 
 
-def manifest_of(folder: Path, skip: tuple[str, ...] = ()) -> dict:
+def manifest_of(folder: Path, skip: tuple[str, ...] = ()) -> dict[str, Any]:
     """{'files': {rel: [size, sha256]}, 'dirs': [rel, ...]} of everything under `folder`
     but the top-level names in `skip`."""
-    files: dict[str, list] = {}
+    files: dict[str, list[Any]] = {}
     dirs: list[str] = []
     for rel, kind in _walk(folder):
         if rel.split("/", 1)[0] in skip:
@@ -169,7 +171,7 @@ def write_marker(folder: Path, kind: FolderKind) -> None:
     _write_text_atomic(folder / kind.marker, text + "\n")
 
 
-def read_manifest(marker: Path) -> dict | None:
+def read_manifest(marker: Path) -> dict[str, Any] | None:
     """The manifest a marker holds, or None for a marker written before manifests (text)."""
     try:
         data = json.loads(marker.read_text(encoding="utf-8"))
@@ -190,7 +192,7 @@ def _write_text_atomic(path: Path, text: str) -> None:
     write_atomic(path, text)
 
 
-def _same(path: Path, listed) -> bool:
+def _same(path: Path, listed: Any) -> bool:
     """Is the plain file `path` one of the listed [size, sha256] (or a list of them)?"""
     if not isinstance(listed, list) or not listed:
         return False
@@ -203,7 +205,7 @@ def _same(path: Path, listed) -> bool:
     return any(o[1] == digest for o in candidates)
 
 
-def _alts(listed) -> list:
+def _alts(listed: Any) -> list[Any]:
     """The [size, sha256] options of a listed entry (one, or several while a swap runs)."""
     if isinstance(listed, list) and listed and isinstance(listed[0], list):
         return list(listed)
@@ -235,7 +237,7 @@ def foreign_entry(folder: Path, kind: FolderKind) -> str | None:
     return None
 
 
-def _stale_temp(rel: str, kind: FolderKind, manifest: dict | None) -> bool:
+def _stale_temp(rel: str, kind: FolderKind, manifest: dict[str, Any] | None) -> bool:
     """A temporary file replace_in left beside one of the folder's own files when its process
     was killed (SIGKILL): `.NAME.tmp-<pid>-<hex>` of a process that no longer runs, NAME a
     file the folder lists (or, under an old marker, one of the writer's names). Replacing the
@@ -263,7 +265,7 @@ def foreign_entries(folder: Path, kind: FolderKind) -> list[str]:
                   and not any(fnmatch.fnmatchcase(p.name, pat) for pat in kind.entries))
 
 
-def _folder_of_its_own(path, flag: str) -> Path:
+def _folder_of_its_own(path: str | Path, flag: str) -> Path:
     """`path` as a Path; UserError naming `flag` when it is . or .., or exists and is not a
     folder (a file, a link)."""
     path = Path(path)
@@ -275,7 +277,7 @@ def _folder_of_its_own(path, flag: str) -> Path:
     return path
 
 
-def check_target(path, kind: FolderKind, flag: str) -> Path:
+def check_target(path: str | Path, kind: FolderKind, flag: str) -> Path:
     """Refuse, before any work, a target that is not ours to replace or cannot be written.
     `flag` names the argument in the message (e.g. '--out')."""
     path = _folder_of_its_own(path, flag)
@@ -302,7 +304,7 @@ def check_target(path, kind: FolderKind, flag: str) -> Path:
     return path
 
 
-def check_output_file(path, flag: str) -> Path:
+def check_output_file(path: str | Path, flag: str) -> Path:
     """Refuse, before any work, an output file that cannot be written: a folder, a name
     like '.', a parent that is a file or not writable."""
     path = Path(path)
@@ -312,7 +314,7 @@ def check_output_file(path, flag: str) -> Path:
     return path
 
 
-def check_apart(a, flag_a: str, b, flag_b: str) -> None:
+def check_apart(a: str | Path, flag_a: str, b: str | Path, flag_b: str) -> None:
     """Refuse, before any work, two output folders that are the same folder or one inside the
     other (one command's report swapped into place would take the other's files with it)."""
     pa, pb = Path(a).resolve(), Path(b).resolve()
@@ -331,7 +333,7 @@ def _same_path(a: Path, b: Path) -> bool:
     return Path(os.path.abspath(a)).resolve() == Path(os.path.abspath(b)).resolve()
 
 
-def check_distinct(outputs: dict, inputs: dict | None = None) -> None:
+def check_distinct(outputs: dict[str, Any], inputs: dict[str, Any] | None = None) -> None:
     """Refuse, before any work, an output that is one of the inputs or another output.
     `outputs` and `inputs` map a flag (as said in the message) to a path (None: not given);
     an input flag may map to a list of paths (the files of a folder the command reads)."""
@@ -350,7 +352,7 @@ def check_distinct(outputs: dict, inputs: dict | None = None) -> None:
                                     "overwritten; choose another output file")
 
 
-def _first(entries) -> str:
+def _first(entries: Iterable[Path]) -> str:
     names = sorted(p.name for p in entries)
     return repr(names[0]) + (f" and {len(names) - 1} more" if len(names) > 1 else "")
 
@@ -368,7 +370,7 @@ def _check_parent(path: Path, flag: str) -> None:
         raise UserError(f"{path}: {flag}: cannot write in {probe} ({why})")
 
 
-def sweep_stale(path) -> None:
+def sweep_stale(path: str | Path) -> None:
     """Remove temporary siblings of `path` left by processes that no longer run; move back a
     previous folder such a process had moved aside."""
     path = Path(path)
@@ -400,7 +402,7 @@ def _alive(pid: int) -> bool:
 
 
 @contextmanager
-def staged(path, kind: FolderKind, flag: str):
+def staged(path: str | Path, kind: FolderKind, flag: str) -> Iterator[Path]:
     """Yield an empty temporary folder; when the block succeeds it gets the kind's marker
     (with the manifest of what the block wrote) and replaces `path` (checked as
     `check_target`). On any error or signal it is removed and `path` is left as it was.
@@ -426,7 +428,7 @@ def staged(path, kind: FolderKind, flag: str):
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def check_replace_in(folder, kind: FolderKind, name: str, flag: str) -> Path:
+def check_replace_in(folder: str | Path, kind: FolderKind, name: str, flag: str) -> Path:
     """Refuse, before any work, to write `folder/name` over a file that is not the one the
     folder's writer (or an earlier replace_in) left: a user's file, a changed one, a folder or
     a link. A folder without the kind's marker is not an owned folder: `name` is then an
@@ -453,7 +455,7 @@ def check_replace_in(folder, kind: FolderKind, name: str, flag: str) -> Path:
 
 
 @contextmanager
-def replace_in(folder, kind: FolderKind, name: str, flag: str):
+def replace_in(folder: str | Path, kind: FolderKind, name: str, flag: str) -> Iterator[Path]:
     """Yield a temporary path for `folder/name` (checked as check_replace_in); when the block
     succeeds it is renamed into place and, in a folder with a manifest, entered in it. The
     manifest first lists the old and the new file, then the new one only, and the renames run
@@ -486,7 +488,8 @@ def replace_in(folder, kind: FolderKind, name: str, flag: str):
         tmp.unlink(missing_ok=True)
 
 
-def _write_manifest(marker: Path, kind: FolderKind, manifest: dict, name: str, entry) -> None:
+def _write_manifest(marker: Path, kind: FolderKind, manifest: dict[str, Any], name: str,
+                    entry: Any) -> None:
     files = dict(manifest["files"])
     files[name] = entry
     text = json.dumps({"note": kind.note.strip(), "format": MANIFEST_FORMAT, "files": files,
@@ -503,7 +506,8 @@ def adopt_hint(kind: FolderKind) -> str:
             "it to keep it)")
 
 
-def check_claim(path, kind: FolderKind, flag: str, legacy=None, hint: str = "") -> bool:
+def check_claim(path: str | Path, kind: FolderKind, flag: str, legacy: Any = None,
+                hint: str = "") -> bool:
     """Refuse, before any work and writing nothing, a folder claim_folder would refuse.
     True when the folder is already the command's (marked)."""
     path = _folder_of_its_own(path, flag)
@@ -523,7 +527,8 @@ def check_claim(path, kind: FolderKind, flag: str, legacy=None, hint: str = "") 
     return False
 
 
-def claim_folder(path, kind: FolderKind, flag: str, legacy=None, hint: str = "") -> Path:
+def claim_folder(path: str | Path, kind: FolderKind, flag: str, legacy: Any = None,
+                 hint: str = "") -> Path:
     """Before any work: make `path` a folder of `kind`'s command, or refuse it. A new or empty
     folder gets the kind's marker; a folder with the marker is the command's; `legacy(path)`
     (optional) may accept an unmarked folder an earlier version of the command wrote, which
@@ -558,7 +563,7 @@ class FileSet:
 STUDY_REPORT = FileSet("study report", ".robmot-study-report", ("report.md", "fig_*.png"))
 
 
-def _read_set(path: Path) -> dict | None:
+def _read_set(path: Path) -> dict[str, Any] | None:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -569,14 +574,14 @@ def _read_set(path: Path) -> dict | None:
     return files if isinstance(files, dict) else {}
 
 
-def check_files(folder, fs: FileSet, flag: str) -> list[str]:
+def check_files(folder: str | Path, fs: FileSet, flag: str) -> list[str]:
     """Refuse, before any work, a folder where a name of the writer's holds anything it did
     not write: a folder or link (fig_dir.png/), a file not in its list or changed since. With
     no list yet (a report written before lists existed) its plain files count as its own.
     Returns the writer's names now there."""
     folder = Path(folder)
     listed = _read_set(folder / fs.manifest)
-    mine = []
+    mine: list[str] = []
     if not folder.is_dir():
         return mine
     for e in sorted(folder.iterdir(), key=lambda p: p.name):
@@ -600,7 +605,7 @@ def check_files(folder, fs: FileSet, flag: str) -> list[str]:
 
 
 @contextmanager
-def staged_files(folder, fs: FileSet, flag: str):
+def staged_files(folder: str | Path, fs: FileSet, flag: str) -> Iterator[Path]:
     """Yield an empty hidden subfolder of `folder` to write the new set of files in; when the
     block succeeds they replace the old set (checked as check_files): the list first names
     old and new files, then the renames and removals run with SIGINT and SIGTERM held, then
@@ -647,14 +652,14 @@ def staged_files(folder, fs: FileSet, flag: str):
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def start_files(folder, fs: FileSet) -> None:
+def start_files(folder: str | Path, fs: FileSet) -> None:
     """An empty list for `fs` in a folder the writer has just made: from now on a file under
     one of its names that it did not write is refused (without a list, plain files under its
     names count as an earlier version's)."""
     _write_set(Path(folder) / fs.manifest, {})
 
 
-def _write_set(path: Path, files: dict) -> None:
+def _write_set(path: Path, files: dict[str, Any]) -> None:
     _write_text_atomic(path, json.dumps({"format": MANIFEST_FORMAT, "files": files},
                                         indent=1) + "\n")
 
@@ -672,7 +677,7 @@ def _swap(tmp: Path, path: Path, tag: str) -> None:
 def _os_error(path: Path, flag: str, exc: OSError) -> UserError:
     why = {errno.ENOSPC: "no space left on the device", errno.EROFS: "read-only file system",
            errno.EACCES: "permission denied", errno.EDQUOT: "disk quota exceeded"}.get(
-        exc.errno, exc.strerror or str(exc))
+        exc.errno, exc.strerror or str(exc))  # type: ignore[arg-type]  # errno None: the default
     where = f" ({exc.filename})" if exc.filename else ""
     return UserError(f"{path}: {flag}: cannot write the output: {why}{where}; nothing was "
                      "changed")

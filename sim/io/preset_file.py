@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, cast
 
 import yaml
 
@@ -35,26 +36,26 @@ TOP_KEYS = ("preset", "set", "tuned", "description")
 class PresetFile:
     where: str                   # the file (for messages)
     preset: str                  # base preset name
-    set: dict                    # field -> value on top of the base
+    set: dict[str, Any]          # field -> value on top of the base
     config: object               # robmot.TrackerConfig, validated
-    tuned: dict | None = None    # robmot tune's record, if any
+    tuned: dict[str, Any] | None = None    # robmot tune's record, if any
     description: str = ""
 
 
-def read_preset_file(path) -> PresetFile:
+def read_preset_file(path: str | Path) -> PresetFile:
     """Read and validate a preset file (see the module docstring)."""
     where = str(path)
     data, _ = read_yaml_file(path, "an existing preset file (YAML with preset: and set:)")
     f = Fields(data, where, "", TOP_KEYS)
-    name = f.string("preset", choices=tuple(PRESETS))
+    name = cast(str, f.string("preset", choices=tuple(PRESETS)))   # required: never None
     changes = dict(f.mapping("set", {}))
     tuned = f.mapping("tuned") if f.has("tuned") else None
     config = tracker_config(name, changes, where, prefix="set")
     return PresetFile(where=where, preset=name, set=changes, config=config, tuned=tuned,
-                      description=f.string("description", "").strip())
+                      description=cast(str, f.string("description", "")).strip())
 
 
-def resolve_config_path(value, base_dir: Path | None) -> Path:
+def resolve_config_path(value: str | Path, base_dir: Path | None) -> Path:
     """A preset file path as written in a scenario: relative to the scenario's folder."""
     p = Path(value).expanduser()
     if not p.is_absolute() and base_dir is not None:
@@ -62,10 +63,11 @@ def resolve_config_path(value, base_dir: Path | None) -> Path:
     return p
 
 
-def write_preset_file(path, preset: str, changes: dict, tuned: dict | None = None,
+def write_preset_file(path: str | Path, preset: str, changes: dict[str, Any],
+                      tuned: dict[str, Any] | None = None,
                       header: str = "", description: str = "") -> Path:
     """Write a preset file atomically; reading it back gives preset(preset).replace(**changes)."""
-    doc: dict = {"preset": preset, "set": plain(dict(changes))}
+    doc: dict[str, Any] = {"preset": preset, "set": plain(dict(changes))}
     if description:
         doc["description"] = description
     if tuned is not None:

@@ -37,21 +37,24 @@ the detection score are not written (`robmot view` re-simulates a run for them).
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 import yaml
 
 from robmot.types import Tracks
 from sim.base.errors import InputFormatError, UserError
-from sim.base.frames import KINDS
+from sim.base.frames import KINDS, SensorFrame, TruthFrame
 
 SEQUENCE = "0000"     # the sequence name of a simulated run's files
 
 
-def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict,
-              replay=None, provided=None) -> None:
+def write_run(out_dir: Path, truth: Sequence[TruthFrame], sensor: Sequence[SensorFrame],
+              tracks: Sequence[Tracks], metrics: dict[str, Any], config: dict[str, Any],
+              replay: Any = None, provided: Any = None) -> None:
     """The run folder; a KITTI replay (sim.replay) is written as its sequence's files.
     provided: the Tracks fields the tracker filled (None: all); the others' columns are nan."""
     from sim.io.outdir import RUN, staged
@@ -86,11 +89,14 @@ def occlusion_level(visible: np.ndarray) -> np.ndarray:
     return np.select([visible >= 0.8, visible >= 0.4, visible > 0], [0, 1, 2], 3).astype(np.int64)
 
 
-def _cat(parts, shape_tail=(), dtype=np.float64):
-    return np.concatenate(parts) if parts else np.zeros((0, *shape_tail), dtype=dtype)
+def _cat(parts: Sequence[np.ndarray], shape_tail: tuple[int, ...] = (),
+         dtype: Any = np.float64) -> np.ndarray:
+    out: np.ndarray = np.concatenate(parts) if parts else np.zeros((0, *shape_tail), dtype=dtype)
+    return out
 
 
-def write_truth(path: Path, truth, sensor, poses) -> None:
+def write_truth(path: Path, truth: Sequence[TruthFrame], sensor: Sequence[SensorFrame],
+                poses: np.ndarray) -> None:
     from sim.io.kitti import write_labels
 
     frame = _cat([np.full(len(f), f.frame, np.int64) for f in truth], dtype=np.int64)
@@ -103,7 +109,8 @@ def write_truth(path: Path, truth, sensor, poses) -> None:
                  occluded=occlusion_level(_cat([s.visible for s in sensor])))
 
 
-def write_detections(path: Path, meta_path: Path, sensor, replay=None) -> None:
+def write_detections(path: Path, meta_path: Path, sensor: Sequence[SensorFrame],
+                     replay: Any = None) -> None:
     from sim.io.files import write_atomic
     from sim.io.kitti import write_detections as write_kitti_detections
 
@@ -125,7 +132,9 @@ def write_detections(path: Path, meta_path: Path, sensor, replay=None) -> None:
     write_atomic(meta_path, (header + body).encode())
 
 
-def write_tracks(path: Path, tracks, poses, sensor=None, replay=None, provided=None) -> None:
+def write_tracks(path: Path, tracks: Sequence[Tracks], poses: np.ndarray,
+                 sensor: Sequence[SensorFrame] | None = None, replay: Any = None,
+                 provided: Any = None) -> None:
     """A simulated run's tracks in the state layout (module docstring); a replay's reported
     rows in KITTI's 18 columns with their 2D boxes, as `robmot track` writes them."""
     from sim.io.kitti import write_tracking
@@ -138,17 +147,19 @@ def write_tracks(path: Path, tracks, poses, sensor=None, replay=None, provided=N
     score = _cat([r.certainty for r in rep])
     xyz, lwh, yaw = _cat([r.xyz for r in rep], (3,)), _cat([r.lwh for r in rep], (3,)), \
         _cat([r.yaw for r in rep])
+    # (a replay always passes its sensor frames)
     cam = {} if replay is None else {"calib": replay.calib,
-                                     "bbox2d": _track_boxes2d(rep, sensor, replay)}
+                                     "bbox2d": _track_boxes2d(rep, sensor, replay)}  # type: ignore[arg-type]
     write_tracking(path, frame, _cat([r.ids for r in rep], dtype=np.int64), "Car", xyz, lwh, yaw,
                    score=np.nan_to_num(score), poses=poses, **cam)
 
 
-def _track_boxes2d(rep, sensor, replay) -> np.ndarray:
+def _track_boxes2d(rep: Sequence[Tracks], sensor: Sequence[SensorFrame],
+                   replay: Any) -> np.ndarray:
     """A replay's reported rows' 2D boxes as `robmot track` writes them by default: the
     matched detection's own (projected) box; a coasting row's own box projected. The ego is
     at the identity in a replay, so world = LiDAR frame."""
-    out = []
+    out: list[np.ndarray] = []
     for r, s in zip(rep, sensor, strict=False):
         own = r.det_index >= 0
         xyz, lwh, yaw = r.xyz.copy(), r.lwh.copy(), r.yaw.copy()
@@ -175,14 +186,15 @@ KITTI_FIELDS = frozenset({"ids", "xyz", "lwh", "yaw", "reported", "certainty"})
 PLAIN_WHY = "the tracks file has no state columns (a plain 18-column KITTI file)"
 
 
-def _write_state_tracks(path: Path, tracks, poses, provided=None) -> None:
+def _write_state_tracks(path: Path, tracks: Sequence[Tracks], poses: np.ndarray,
+                        provided: Any = None) -> None:
     from sim.io.kitti import write_tracking
     from sim.io.kitti.layout import STATE_COLS
 
     k = sum(len(t) for t in tracks)
     frame = _cat([np.full(len(t), i, np.int64) for i, t in enumerate(tracks)], dtype=np.int64)
 
-    def field(name, tail=(), dtype=np.float64):
+    def field(name: str, tail: tuple[int, ...] = (), dtype: Any = np.float64) -> np.ndarray:
         return _cat([np.asarray(getattr(t, name), dtype) for t in tracks], tail, dtype)
 
     xyz, lwh, yaw = field("xyz", (3,)), field("lwh", (3,)), field("yaw")
@@ -210,13 +222,14 @@ class TracksFile:
     provided, and why each other field is missing (for metrics.json's "unavailable").
     layout: "state" (a run folder's 32 columns) | "kitti" (17 or 18 columns)."""
 
-    tracks: list
-    provided: frozenset
-    missing_why: dict
+    tracks: list[Tracks]
+    provided: frozenset[str]
+    missing_why: dict[str, str]
     layout: str
 
 
-def read_tracks(path, poses: np.ndarray, n_detections=None) -> TracksFile:
+def read_tracks(path: str | Path, poses: np.ndarray,
+                n_detections: Sequence[int] | None = None) -> TracksFile:
     """A run folder's tracks file (the state layout), or a plain KITTI tracking file another
     tool wrote, as world-frame Tracks of every frame of `poses` (F,4,4 LiDAR->world).
 
@@ -269,7 +282,7 @@ def read_tracks(path, poses: np.ndarray, n_detections=None) -> TracksFile:
     return TracksFile(tracks, provided, why, layout)
 
 
-def _frame_tracks(t: int, rows: np.ndarray, f: dict) -> Tracks:
+def _frame_tracks(t: int, rows: np.ndarray, f: dict[str, np.ndarray]) -> Tracks:
     n = len(rows)
     return Tracks(ids=f["ids"][rows], xyz=f["xyz"][rows], xyz_pred=f["xyz_pred"][rows],
                   lwh=f["lwh"][rows], yaw=f["yaw"][rows], velocity=np.zeros((n, 2)),
@@ -279,13 +292,14 @@ def _frame_tracks(t: int, rows: np.ndarray, f: dict) -> Tracks:
                   reported=f["reported"][rows], frame=t)
 
 
-def _state_fields(path, seq, f: dict, n_detections) -> set:
+def _state_fields(path: str | Path, seq: Any, f: dict[str, np.ndarray],
+                  n_detections: Sequence[int] | None) -> set[str]:
     """Check the state columns, put the provided fields into `f`; the provided fields' names."""
     from sim.io.kitti.layout import STATE_COLS
 
     st, k = seq.state, len(seq)
 
-    def fail(row: int, col: str, problem: str):
+    def fail(row: int, col: str, problem: str) -> NoReturn:
         raise InputFormatError(path, _line_of_row(path, row),
                                f"column {19 + STATE_COLS.index(col)} '{col}': {problem}")
 
@@ -333,7 +347,7 @@ def _state_fields(path, seq, f: dict, n_detections) -> set:
     return have
 
 
-def _line_of_row(path, row: int) -> int:
+def _line_of_row(path: str | Path, row: int) -> int:
     """1-based line of the row-th box line (blank lines are no rows)."""
     from sim.io.kitti import read_bytes
 

@@ -69,7 +69,7 @@ _CALIB_KEYS = {"R_rect": ("R_rect", 9), "R0_rect": ("R_rect", 9),
                "P2": ("P2", 12), "P_rect_02": ("P2", 12)}
 
 
-def read_calib(path) -> Calib:
+def read_calib(path: str | Path) -> Calib:
     """KITTI calib file: tracking keys ``R_rect`` / ``Tr_velo_cam`` or object-style
     ``R0_rect:`` / ``Tr_velo_to_cam:`` (with or without the colon); ``P2:`` (or KITTI raw's
     ``P_rect_02:``) when present."""
@@ -102,13 +102,16 @@ def read_calib(path) -> Calib:
     return Calib(r @ tr, p2, path)
 
 
-def read_poses(path) -> np.ndarray:
+def read_poses(path: str | Path) -> np.ndarray:
     """``pose/NNNN.txt``: one line per frame, 12 numbers of a 3x4 LiDAR->world pose, optionally
     led by the frame number (13). Returns (F,4,4); frames never given hold NaN. Each pose
     must be rigid (robmot.projection.pose_problem), each frame given once, frames <=
     MAX_FRAME."""
     path = Path(path)
     lines = read_bytes(path, "poses").decode("utf-8", "replace").splitlines()
+    frames: list[int]
+    mats: list[np.ndarray]
+    seen: dict[int, int]
     frames, mats, seen = [], [], {}
     for lineno, line in enumerate(lines, 1):
         tokens = line.split()
@@ -144,7 +147,7 @@ def read_poses(path) -> np.ndarray:
     return poses
 
 
-def _numbers(tokens, path, lineno) -> np.ndarray:
+def _numbers(tokens: list[str], path: str | Path, lineno: int) -> np.ndarray:
     try:
         vals = np.array([float(t) for t in tokens])
     except ValueError:
@@ -155,7 +158,7 @@ def _numbers(tokens, path, lineno) -> np.ndarray:
     return vals
 
 
-def _is_float(tok) -> bool:
+def _is_float(tok: str) -> bool:
     try:
         float(tok)
         return True
@@ -163,12 +166,13 @@ def _is_float(tok) -> bool:
         return False
 
 
-def poses_for(poses: np.ndarray, frames: np.ndarray, path) -> np.ndarray:
+def poses_for(poses: np.ndarray, frames: np.ndarray, path: str | Path) -> np.ndarray:
     """(len(frames),4,4) poses of the given frames; UserError when a frame has none."""
     frames = np.asarray(frames, dtype=np.int64)
     missing = frames >= poses.shape[0]
     missing[~missing] = np.isnan(poses[frames[~missing], 0, 0])
     if missing.any():
         raise InputFormatError(path, None, f"no pose for frame {int(frames[missing][0])}")
-    return poses[frames]
+    out: np.ndarray = poses[frames]
+    return out
 

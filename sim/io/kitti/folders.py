@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
-from sim.io.kitti.calib import poses_for, read_calib, read_poses
+from sim.io.kitti.calib import Calib, poses_for, read_calib, read_poses
 from sim.io.kitti.frames import LidarBoxes, _check_point, to_lidar
 from sim.io.kitti.layout import _SEQ_FILE_RE, sequence_name
-from sim.io.kitti.parse import read_sequence
+from sim.io.kitti.parse import KittiSequence, read_sequence
 
 
-def sequence_files(folder, what: str = "detections") -> list[Path]:
+def sequence_files(folder: str | Path, what: str = "detections") -> list[Path]:
     """NNNN.txt / NNNN.txt.gz files of a folder, sorted by sequence name; UserError when the
     folder or the files are missing, or a sequence is there in both forms."""
     folder = Path(folder)
@@ -42,7 +42,7 @@ def sequence_files(folder, what: str = "detections") -> list[Path]:
     return [by_name[k] for k in sorted(by_name)]
 
 
-def companion(folder, seq_file: Path, what: str) -> Path:
+def companion(folder: str | Path, seq_file: Path, what: str) -> Path:
     """calib/NNNN.txt(.gz) or pose/NNNN.txt(.gz) for a sequence; UserError when missing."""
     name = sequence_name(seq_file)
     for p in (Path(folder) / f"{name}.txt", Path(folder) / f"{name}.txt.gz"):
@@ -51,7 +51,9 @@ def companion(folder, seq_file: Path, what: str) -> Path:
     raise UserError(f"{Path(folder) / (name + '.txt')}: {what} file for sequence {name} not found")
 
 
-def load_sequence(path, calib_dir=None, pose_dir=None, point: str = "centre"):
+def load_sequence(path: str | Path, calib_dir: str | Path | None = None,
+                  pose_dir: str | Path | None = None,
+                  point: str = "centre") -> tuple[KittiSequence, LidarBoxes, Calib | None]:
     """Read one sequence to the tracker's frame: (KittiSequence, LidarBoxes, Calib|None).
 
     LidarBoxes.xyz/yaw are in the LiDAR frame, xyz the box `point` (see cam_to_lidar);

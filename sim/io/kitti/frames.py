@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -9,11 +11,15 @@ from sim.base.geometry import wrap_angle
 from sim.io.kitti.calib import Calib, poses_for
 from sim.io.kitti.parse import KittiSequence
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 
 def _rows_times(v: np.ndarray, m: np.ndarray) -> np.ndarray:
     """v (K,n) -> (m @ v_k) per row. einsum, not v @ m.T: a BLAS call for K x 3 x 3 spins up
     threads and is ~5x slower on a busy machine."""
-    return np.einsum("kj,ij->ki", v, m)
+    out: np.ndarray = np.einsum("kj,ij->ki", v, m)
+    return out
 
 
 POINTS = ("centre", "bottom")
@@ -24,7 +30,9 @@ def _check_point(point: str) -> None:
         raise ValueError(f"box point: expected one of {list(POINTS)}, got {point!r}")
 
 
-def cam_to_lidar(xyz_cam, hwl, rotation_y, calib: Calib | None = None, point: str = "centre"):
+def cam_to_lidar(xyz_cam: ArrayLike, hwl: ArrayLike, rotation_y: ArrayLike,
+                 calib: Calib | None = None,
+                 point: str = "centre") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """KITTI camera boxes (bottom centre) -> LiDAR boxes: (xyz (K,3), lwh (K,3), yaw (K,)).
 
     point: which point of the box xyz is. "centre": the box centre (default). "bottom": the
@@ -47,7 +55,8 @@ def cam_to_lidar(xyz_cam, hwl, rotation_y, calib: Calib | None = None, point: st
     return xyz, hwl[:, [2, 1, 0]].copy(), wrap_angle(yaw)
 
 
-def lidar_to_cam(xyz, lwh, yaw, calib: Calib | None = None, point: str = "centre"):
+def lidar_to_cam(xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike, calib: Calib | None = None,
+                 point: str = "centre") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """LiDAR boxes (xyz the box `point`, see cam_to_lidar) -> KITTI camera boxes:
     (xyz_cam bottom centre, hwl, rotation_y)."""
     _check_point(point)
@@ -66,17 +75,20 @@ def lidar_to_cam(xyz, lwh, yaw, calib: Calib | None = None, point: str = "centre
 
 def _pose_heading(poses_k: np.ndarray) -> np.ndarray:
     # the heading a pose adds, as robmot.projection.to_world applies it: atan2(R10, R00)
-    return np.arctan2(poses_k[:, 1, 0], poses_k[:, 0, 0])
+    out: np.ndarray = np.arctan2(poses_k[:, 1, 0], poses_k[:, 0, 0])
+    return out
 
 
-def lidar_to_world(xyz, yaw, poses_k: np.ndarray):
+def lidar_to_world(xyz: ArrayLike, yaw: ArrayLike,
+                   poses_k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per-box pose (K,4,4): LiDAR -> world position and heading (as the tracker does it)."""
     xyz = np.asarray(xyz, dtype=np.float64)
     out = np.einsum("kij,kj->ki", poses_k[:, :3, :3], xyz) + poses_k[:, :3, 3]
     return out, wrap_angle(np.asarray(yaw, dtype=np.float64) + _pose_heading(poses_k))
 
 
-def world_to_lidar(xyz, yaw, poses_k: np.ndarray):
+def world_to_lidar(xyz: ArrayLike, yaw: ArrayLike,
+                   poses_k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Inverse of lidar_to_world, exactly."""
     xyz = np.asarray(xyz, dtype=np.float64)
     inv = np.linalg.inv(poses_k[:, :3, :3])
@@ -103,7 +115,8 @@ class LidarBoxes:
     ego_pose: np.ndarray | None = None
 
     def __len__(self) -> int:
-        return self.frame.shape[0]
+        n: int = self.frame.shape[0]
+        return n
 
 
 def to_lidar(seq: KittiSequence, calib: Calib | None = None, point: str = "centre") -> LidarBoxes:
@@ -111,7 +124,7 @@ def to_lidar(seq: KittiSequence, calib: Calib | None = None, point: str = "centr
     return LidarBoxes(seq.frame, seq.track_id, seq.type, xyz, lwh, yaw, seq.score, seq.bbox2d)
 
 
-def to_world(boxes: LidarBoxes, poses: np.ndarray, path) -> LidarBoxes:
+def to_world(boxes: LidarBoxes, poses: np.ndarray, path: str | Path) -> LidarBoxes:
     """Apply the per-frame LiDAR->world pose to every box."""
     pk = poses_for(poses, boxes.frame, path)
     xyz, yaw = lidar_to_world(boxes.xyz, boxes.yaw, pk)

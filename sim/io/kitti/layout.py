@@ -38,7 +38,7 @@ def _layout_columns(tracking: bool, has_score: bool, state: bool = False) -> lis
                                                                   else [])
 
 
-def _layout_of(tokens: list[str], path, line: int) -> tuple[bool, bool, bool]:
+def _layout_of(tokens: list[str], path: str | Path, line: int) -> tuple[bool, bool, bool]:
     """(tracking layout?, has score?, run-folder state columns?) from the first box line's
     tokens."""
     n = len(tokens)
@@ -80,6 +80,7 @@ def _gunzip(data: bytes, path: Path, what: str) -> bytes:
     if not data:
         raise UserError(f"{path}: cannot read{what}: not a gzip file (empty; a .gz name needs "
                         f"gzip data)")
+    kept: list[bytes] | None
     size, rest, kept = 0, data, []
     while rest:
         d = zlib.decompressobj(16 + zlib.MAX_WBITS)      # one gzip member
@@ -104,7 +105,7 @@ def _gunzip(data: bytes, path: Path, what: str) -> bytes:
     return b"".join(kept) if kept is not None else gzip.decompress(data)
 
 
-def read_bytes(path, what: str = "") -> bytes:
+def read_bytes(path: str | Path, what: str = "") -> bytes:
     """A file's bytes, gunzipped when its name ends in ``.gz``; one UserError when it cannot
     be read, is not valid gzip or holds more than MAX_FILE_BYTES."""
     import zlib
@@ -126,7 +127,7 @@ def read_bytes(path, what: str = "") -> bytes:
 _BOM = b"\xef\xbb\xbf"
 
 
-def read_text(path, what: str = "") -> bytes:
+def read_text(path: str | Path, what: str = "") -> bytes:
     """A KITTI text file's bytes (read_bytes), checked to be UTF-8 text: a leading UTF-8 byte
     order mark (as some Windows editors write) is dropped; a byte that is not UTF-8 (a Latin-1
     "\xe4" in a type name) is one InputFormatError naming the file, the line and the byte,
@@ -147,7 +148,7 @@ def read_text(path, what: str = "") -> bytes:
     return data
 
 
-def sequence_name(path) -> str:
+def sequence_name(path: str | Path) -> str:
     """'0001' for 0001.txt or 0001.txt.gz."""
     m = _SEQ_FILE_RE.fullmatch(Path(path).name)
     return m.group(1) if m else Path(path).stem

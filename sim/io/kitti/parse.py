@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -47,10 +48,11 @@ class KittiSequence:
     score: np.ndarray
     layout: str = "detection"
     has_score: bool = True
-    state: dict | None = None
+    state: dict[str, np.ndarray] | None = None
 
     def __len__(self) -> int:
-        return self.frame.shape[0]
+        n: int = self.frame.shape[0]
+        return n
 
     @property
     def n_frames(self) -> int:
@@ -58,14 +60,14 @@ class KittiSequence:
         return int(self.frame.max()) + 1 if len(self) else 0
 
     @staticmethod
-    def empty(path) -> KittiSequence:
+    def empty(path: str | Path) -> KittiSequence:
         z = np.zeros(0)
         return KittiSequence(str(path), np.zeros(0, np.int64), np.zeros(0, np.int64),
                              np.zeros(0, "<U8"), z, z, z, np.zeros((0, 4)), np.zeros((0, 3)),
                              np.zeros((0, 3)), z, z)
 
 
-def read_sequence(path, check_sizes: bool = True) -> KittiSequence:
+def read_sequence(path: str | Path, check_sizes: bool = True) -> KittiSequence:
     """Parse one KITTI sequence file (either layout, .txt or .txt.gz). Empty file: empty
     sequence.
 
@@ -86,7 +88,7 @@ def read_sequence(path, check_sizes: bool = True) -> KittiSequence:
     return _to_sequence(path, arrays, tracking, has_score, state)
 
 
-def _first_box_line(data: bytes):
+def _first_box_line(data: bytes) -> tuple[int, list[str]] | None:
     """(line number, tokens) of the first non-blank line, without splitting the whole file."""
     start, lineno = 0, 1
     while start < len(data):
@@ -99,7 +101,7 @@ def _first_box_line(data: bytes):
     return None
 
 
-def _parse_fast(data: bytes, cols: list[str]):
+def _parse_fast(data: bytes, cols: list[str]) -> dict[str, np.ndarray] | None:
     """Whole file through pyarrow.csv; None when pyarrow rejects it."""
     import pyarrow as pa
     import pyarrow.csv as pcsv
@@ -139,28 +141,31 @@ def _parse_fast(data: bytes, cols: list[str]):
 # arrays through their buffers instead
 
 
-def _column_numpy(col, dtype) -> np.ndarray:
+def _column_numpy(col: Any, dtype: Any) -> np.ndarray:
     """A null-free numeric ChunkedArray as one numpy array, chunk buffers viewed in place."""
     parts = [_column_numpy_array(ch, dtype) for ch in col.chunks]
-    return np.concatenate(parts) if parts else np.zeros(0, dtype)
+    out: np.ndarray = np.concatenate(parts) if parts else np.zeros(0, dtype)
+    return out
 
 
-def _dictionary_strings(col) -> np.ndarray:
+def _dictionary_strings(col: Any) -> np.ndarray:
     col = col.unify_dictionaries()
     if not col.num_chunks or not len(col.chunk(0).dictionary):
         return np.zeros(0, "<U8")
     names = np.asarray(col.chunk(0).dictionary.to_pylist(), dtype=str)
     codes = np.concatenate([_column_numpy_array(ch.indices, np.int32) for ch in col.chunks])
-    return names[codes]
+    out: np.ndarray = names[codes]
+    return out
 
 
-def _column_numpy_array(arr, dtype) -> np.ndarray:
+def _column_numpy_array(arr: Any, dtype: Any) -> np.ndarray:
     dtype = np.dtype(dtype)
-    return np.frombuffer(arr.buffers()[1], dtype=dtype, count=len(arr),
-                         offset=arr.offset * dtype.itemsize)
+    out: np.ndarray = np.frombuffer(arr.buffers()[1], dtype=dtype, count=len(arr),
+                                    offset=arr.offset * dtype.itemsize)
+    return out
 
 
-def _first_invalid_row(a: dict, check_sizes: bool = True):
+def _first_invalid_row(a: dict[str, np.ndarray], check_sizes: bool = True) -> int | None:
     """Row index of the first value the format forbids, else None (vectorised check)."""
     bad = (a["frame"] < 0) | (a["frame"] > MAX_FRAME)
     for c in _FLOAT_COLS:
@@ -176,7 +181,8 @@ def _first_invalid_row(a: dict, check_sizes: bool = True):
     return int(idx[0]) if idx.size else None
 
 
-def _parse_slow(data: bytes, cols: list[str], path, check_sizes: bool = True) -> dict:
+def _parse_slow(data: bytes, cols: list[str], path: str | Path,
+                check_sizes: bool = True) -> dict[str, np.ndarray]:
     """Line by line: raise InputFormatError at the first bad line, else return the arrays."""
     ncol = len(cols)
     rows, types = [], []
@@ -199,8 +205,10 @@ def _parse_slow(data: bytes, cols: list[str], path, check_sizes: bool = True) ->
     return out
 
 
-def _check_line(tokens, cols, path, lineno, check_sizes: bool = True) -> list[float]:
-    vals = []
+def _check_line(tokens: list[str], cols: list[str], path: str | Path, lineno: int,
+                check_sizes: bool = True) -> list[float]:
+    vals: list[float] = []
+    v: float
     for name, tok in zip(cols, tokens, strict=False):
         if name == "type":
             continue
@@ -237,7 +245,7 @@ def _check_line(tokens, cols, path, lineno, check_sizes: bool = True) -> list[fl
     return vals
 
 
-def _to_sequence(path, a: dict, tracking: bool, has_score: bool,
+def _to_sequence(path: str | Path, a: dict[str, np.ndarray], tracking: bool, has_score: bool,
                  state: bool = False) -> KittiSequence:
     k = a["frame"].shape[0]
     score = a["score"] if has_score else np.full(k, np.nan)

@@ -1,6 +1,9 @@
 """Writing boxes as KITTI tracking / detection / label files, atomically (sim.io.kitti)."""
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from sim.base.geometry import wrap_angle
@@ -9,11 +12,16 @@ from sim.io.kitti.calib import Calib, poses_for
 from sim.io.kitti.frames import lidar_to_cam, world_to_lidar
 from sim.io.kitti.layout import MAX_ABS, MAX_ABS_SCORE, MAX_FRAME
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
-def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None, bbox2d=None,
+
+def write_tracking(path: str | Path, frame: ArrayLike, track_id: ArrayLike,
+                   type_names: str | ArrayLike, xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike,
+                   score: ArrayLike | None = None, bbox2d: ArrayLike | None = None,
                    calib: Calib | None = None, poses: np.ndarray | None = None,
-                   truncated=0, occluded=0, decimals: int = 6, point: str = "centre",
-                   extra=()) -> None:
+                   truncated: ArrayLike = 0, occluded: ArrayLike = 0, decimals: int = 6,
+                   point: str = "centre", extra: Any = ()) -> None:
     """Write boxes in the KITTI tracking layout (17 columns, 18 with score), atomically.
 
     extra: (K,) columns written after the score (a run folder's state columns,
@@ -55,9 +63,10 @@ def write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None,
     write_atomic(path, _join_lines(cols, k))
 
 
-def rows_in_bounds(frame, xyz, lwh, yaw, score=None, bbox2d=None, calib: Calib | None = None,
-                   poses: np.ndarray | None = None, point: str = "centre",
-                   path="<tracks>") -> np.ndarray:
+def rows_in_bounds(frame: ArrayLike, xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike,
+                   score: ArrayLike | None = None, bbox2d: ArrayLike | None = None,
+                   calib: Calib | None = None, poses: np.ndarray | None = None,
+                   point: str = "centre", path: str | Path = "<tracks>") -> np.ndarray:
     """(K,) bool: the rows write_tracking writes as they are (every number it would write
     finite and within MAX_ABS, the score within MAX_ABS_SCORE); the arguments as for it.
 
@@ -80,19 +89,24 @@ def rows_in_bounds(frame, xyz, lwh, yaw, score=None, bbox2d=None, calib: Calib |
         ok = (np.abs(nums) <= MAX_ABS).all(axis=1)      # nan and inf fail too
         if score is not None:
             ok &= np.abs(np.asarray(score, dtype=np.float64).reshape(k)) <= MAX_ABS_SCORE
-    return ok
+    out: np.ndarray = ok
+    return out
 
 
-def write_detections(path, frame, xyz, lwh, yaw, score, bbox2d=None, calib=None, poses=None,
-                     type_names="Car", **kw) -> None:
+def write_detections(path: str | Path, frame: ArrayLike, xyz: ArrayLike, lwh: ArrayLike,
+                     yaw: ArrayLike, score: ArrayLike, bbox2d: ArrayLike | None = None,
+                     calib: Calib | None = None, poses: np.ndarray | None = None,
+                     type_names: str | ArrayLike = "Car", **kw: Any) -> None:
     """Detections in the 18-column tracking layout, track id -1 and a score."""
     write_tracking(path, frame, -1, type_names, xyz, lwh, yaw, score=score, bbox2d=bbox2d,
                    calib=calib, poses=poses, truncated=kw.pop("truncated", -1),
                    occluded=kw.pop("occluded", -1), **kw)
 
 
-def write_labels(path, frame, track_id, type_names, xyz, lwh, yaw, bbox2d=None, calib=None,
-                 poses=None, **kw) -> None:
+def write_labels(path: str | Path, frame: ArrayLike, track_id: ArrayLike,
+                 type_names: str | ArrayLike, xyz: ArrayLike, lwh: ArrayLike, yaw: ArrayLike,
+                 bbox2d: ArrayLike | None = None, calib: Calib | None = None,
+                 poses: np.ndarray | None = None, **kw: Any) -> None:
     """Truth labels in the 17-column tracking layout (type may be 'DontCare')."""
     write_tracking(path, frame, track_id, type_names, xyz, lwh, yaw, score=None, bbox2d=bbox2d,
                    calib=calib, poses=poses, **kw)
@@ -101,14 +115,14 @@ def write_labels(path, frame, track_id, type_names, xyz, lwh, yaw, bbox2d=None, 
 # vectorised formatting: every column becomes an arrow string array, joined row-wise in C++
 # (arrays are built from numpy buffers: pa.array and Python scalars would import pandas)
 
-def _f64_array(x):
+def _f64_array(x: ArrayLike) -> Any:
     import pyarrow as pa
 
     x = np.ascontiguousarray(x, dtype=np.float64)
     return pa.Array.from_buffers(pa.float64(), x.shape[0], [None, pa.py_buffer(x)])
 
 
-def _const_str(text: str, k: int):
+def _const_str(text: str, k: int) -> Any:
     import pyarrow as pa
 
     b = text.encode()
@@ -118,7 +132,7 @@ def _const_str(text: str, k: int):
     )
 
 
-def _str_array(names: list[str]):
+def _str_array(names: list[str]) -> Any:
     import pyarrow as pa
 
     enc = [n.encode() for n in names]
@@ -127,7 +141,7 @@ def _str_array(names: list[str]):
                                                          pa.py_buffer(b"".join(enc))])
 
 
-def _ints(a):
+def _ints(a: ArrayLike) -> Any:
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -136,7 +150,7 @@ def _ints(a):
                    pa.string())
 
 
-def _nums(a, k, decimals, limit=MAX_ABS):
+def _nums(a: ArrayLike, k: int, decimals: int, limit: float = MAX_ABS) -> Any:
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -152,7 +166,7 @@ def _nums(a, k, decimals, limit=MAX_ABS):
     return pc.cast(_f64_array(np.round(arr, decimals) + 0.0), pa.string())
 
 
-def _exact(a, k, limit=MAX_ABS):
+def _exact(a: ArrayLike, k: int, limit: float = MAX_ABS) -> Any:
     """Floats as the shortest decimal that reads back as the same float64 (Arrow's cast
     formats so), `nan` kept; refuses inf and |value| > limit, as the reader does."""
     import pyarrow as pa
@@ -166,14 +180,14 @@ def _exact(a, k, limit=MAX_ABS):
     return pc.cast(_f64_array(arr), pa.string())
 
 
-def _ints_or_nums(a, k):
+def _ints_or_nums(a: ArrayLike, k: int) -> Any:
     arr = np.broadcast_to(np.asarray(a), (k,))
     if np.issubdtype(arr.dtype, np.integer) or np.all(arr == np.round(arr)):
         return _ints(arr.astype(np.int64))
     return _nums(arr, k, 6)
 
 
-def _strs(a, k):
+def _strs(a: str | ArrayLike, k: int) -> Any:
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -188,7 +202,7 @@ def _strs(a, k):
     return pc.cast(pa.DictionaryArray.from_arrays(idx, _str_array(list(uniq))), pa.string())
 
 
-def _join_lines(cols, k) -> bytes:
+def _join_lines(cols: list[Any], k: int) -> bytes:
     import pyarrow.compute as pc
 
     if k == 0:
