@@ -6,7 +6,9 @@ estimates (estimate, estimate_by_range, fit_variance) are sim.fit.dt's, re-expor
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +25,7 @@ __all__ = ["RANGE_EDGES_M", "NoiseEstimate", "RangeNoise", "_fit_variance", "cal
            "estimate", "estimate_by_range", "match_frame", "matched_pairs"]
 
 
-def _select(boxes, types: set[str], min_score):
+def _select(boxes: LidarBoxes, types: set[str], min_score: float | None) -> LidarBoxes:
     keep = np.isin(boxes.type, list(types))
     if min_score is not None:
         keep &= ~(boxes.score < min_score)
@@ -32,8 +34,11 @@ def _select(boxes, types: set[str], min_score):
                       boxes.bbox2d[keep])
 
 
-def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car",),
-                      min_score=None, split=None, by_range: bool = False):
+def calibrate_folders(truth_dir: str | Path, det_dir: str | Path,
+                      calib_dir: str | Path | None = None, gate: float = 2.0,
+                      types: Iterable[str] = ("Car",), min_score: float | None = None,
+                      split: str | None = None,
+                      by_range: bool = False) -> tuple[NoiseEstimate | RangeNoise, list[str]]:
     """Estimate over every sequence present in both folders (and in `split`, a split name or
     list as `robmot eval --split` takes, when given); returns (estimate, sequences) — a
     NoiseEstimate, or with by_range a RangeNoise."""
@@ -56,6 +61,8 @@ def calibrate_folders(truth_dir, det_dir, calib_dir=None, gate=2.0, types=("Car"
     if not common:
         raise UserError(f"{truth_dir} and {det_dir}: no sequence NNNN.txt in both folders")
     types = set(types)
+    res: Any   # the pairs' arrays, then their concatenation
+    xy: Any
     res, xy = [], []
     for name in common:
         _, truth, _ = load_sequence(truth_files[name], calib_dir)

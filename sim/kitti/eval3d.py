@@ -48,12 +48,21 @@ LiDAR centre and -1 in the size columns) is refused naming file and line.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
 
 from sim.base.errors import InputFormatError, UserError
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from numpy.typing import ArrayLike
+
+    from sim.io.kitti import KittiSequence
 
 THRESHOLDS = (0.25, 0.5, 0.7)
 RECALL_POINTS = 40              # AB3DMOT's num_sample_pts = 41, the recall 0 dropped
@@ -75,7 +84,8 @@ SIMILARITY = ("3D IoU of KITTI camera boxes (rotated bird's-eye footprint inters
 # 3D IoU
 
 @numba.njit(cache=True)
-def _footprint(h, w, ln, x, z, ry, out):
+def _footprint(h: float, w: float, ln: float, x: float, z: float, ry: float,
+               out: np.ndarray) -> None:
     """The bottom face's corners (x, z), counter-clockwise in AB3DMOT's order (its corners
     3, 2, 1, 0 of Box3D.box2corners3d_camcoord)."""
     c, s = np.cos(ry), np.sin(ry)
@@ -87,7 +97,8 @@ def _footprint(h, w, ln, x, z, ry, out):
 
 
 @numba.njit(cache=True)
-def _intersection_area(p, q, buf_a, buf_b):
+def _intersection_area(p: np.ndarray, q: np.ndarray, buf_a: np.ndarray,
+                       buf_b: np.ndarray) -> float:
     """Area of convex polygon p (4 x 2) clipped by convex polygon q (4 x 2), both
     counter-clockwise: Sutherland-Hodgman, then the shoelace formula. A point within _ON_EDGE
     (m^2 of cross product, ~1e-9 m) of a clip edge counts as inside: coincident edges (a box
@@ -139,7 +150,7 @@ def _intersection_area(p, q, buf_a, buf_b):
 
 
 @numba.njit(cache=True)
-def _iou3d(a, b):
+def _iou3d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     n, m = a.shape[0], b.shape[0]
     out = np.zeros((n, m))
     fa = np.empty((n, 4, 2))
@@ -166,7 +177,7 @@ def _iou3d(a, b):
     return out
 
 
-def iou3d(a, b) -> np.ndarray:
+def iou3d(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     """3D IoU of KITTI camera boxes: a (n, 7) and b (m, 7) rows of h, w, l, x, y, z,
     rotation_y (x y z the bottom centre, y down) -> (n, m)."""
     a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1, 7)
@@ -174,11 +185,11 @@ def iou3d(a, b) -> np.ndarray:
     return _iou3d(a, b)
 
 
-def _boxes7(seq, rows) -> np.ndarray:
+def _boxes7(seq: KittiSequence, rows: np.ndarray) -> np.ndarray:
     return np.column_stack([seq.hwl[rows], seq.xyz_cam[rows], seq.rotation_y[rows]])
 
 
-def _overlap_share(a, b) -> np.ndarray:
+def _overlap_share(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Intersection of 2D boxes a (n, 4) and b (k, 4) over a's area (AB3DMOT's boxoverlap
     criterion "a"; 0 where they do not overlap) -> (n, k)."""
     w = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
@@ -202,7 +213,7 @@ class _Frame:
 @dataclass
 class _Sequence:
     name: str
-    frames: list           # _Frame per frame 0..n-1
+    frames: list[Any]           # _Frame per frame 0..n-1
     g_id: np.ndarray
     g_frame: np.ndarray
     g_ignored: np.ndarray  # Van, occluded > 2 or truncated > 0
@@ -211,7 +222,7 @@ class _Sequence:
     t_track: np.ndarray    # per row, the index of its track
     t_sum: np.ndarray      # per track, the sum of its rows' scores (frame by frame)
     t_count: np.ndarray    # per track, its rows
-    raw: dict              # TrackEval raw data for the HOTA
+    raw: dict[str, Any]              # TrackEval raw data for the HOTA
 
 
 def _is_car_or_van(types: np.ndarray) -> np.ndarray:
@@ -219,13 +230,15 @@ def _is_car_or_van(types: np.ndarray) -> np.ndarray:
     return (np.char.find(low, "car") >= 0) | (np.char.find(low, "van") >= 0)
 
 
-def _line(path, row: int) -> int:
+def _line(path: str | Path, row: int) -> int:
     from sim.kitti.evaluate import _line_of_row
 
     return _line_of_row(path, row)
 
 
-def prepare_sequence(name: str, labels, tracks, n_frames: int) -> _Sequence:
+def prepare_sequence(name: str, labels: KittiSequence,
+                     tracks: Any,   # KittiSequence, or None: no file
+                     n_frames: int) -> _Sequence:
     """One sequence's label and track rows (KittiSequence, tracks may be None = no file)
     prepared for the evaluation: per-frame 3D IoU, ignore flags, track scores."""
     lab = labels
@@ -281,7 +294,7 @@ def prepare_sequence(name: str, labels, tracks, n_frames: int) -> _Sequence:
 
 
 @numba.njit(cache=True)
-def _ordered_sums(index, values, n):
+def _ordered_sums(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     """Per index, the left-to-right float sum of its values (Python's sum, in order)."""
     out = np.zeros(n)
     for k in range(index.shape[0]):
@@ -290,7 +303,7 @@ def _ordered_sums(index, values, n):
 
 
 @numba.njit(cache=True)
-def _repeated_sums(v, count):
+def _repeated_sums(v: np.ndarray, count: np.ndarray) -> np.ndarray:
     """Per track, v added to itself count times from 0, one by one (AB3DMOT's sum over a
     track's rows once every row holds the track's mean)."""
     out = np.zeros(v.shape[0])
@@ -302,13 +315,13 @@ def _repeated_sums(v, count):
     return out
 
 
-def _group(frame: np.ndarray, n_frames: int) -> list:
+def _group(frame: np.ndarray, n_frames: int) -> list[Any]:
     order = np.argsort(frame, kind="stable")
     bounds = np.searchsorted(frame[order], np.arange(n_frames + 1))
     return [order[bounds[f]:bounds[f + 1]] for f in range(n_frames)]
 
 
-def _check_3d(tracks, rows) -> None:
+def _check_3d(tracks: KittiSequence, rows: np.ndarray) -> None:
     """A row scored in 3D needs a 3D box: h, w, l > 0, a location, a rotation."""
     hwl, xyz, ry = tracks.hwl[rows], tracks.xyz_cam[rows], tracks.rotation_y[rows]
     bad = ((hwl <= 0).any(axis=1) | (xyz == -1000).any(axis=1) | (ry == -10)
@@ -329,7 +342,7 @@ def _check_3d(tracks, rows) -> None:
 @dataclass
 class _All:
     """The prepared sequences end to end: rows and frames numbered globally."""
-    frames: list               # _Frame per (sequence, frame), global row indices
+    frames: list[Any]               # _Frame per (sequence, frame), global row indices
     g_ignored: np.ndarray
     g_traj_order: np.ndarray   # label rows by (sequence, label id, frame)
     g_traj_start: np.ndarray   # where each label trajectory starts in g_traj_order (+ end)
@@ -340,7 +353,7 @@ class _All:
     t_count: np.ndarray
 
 
-def _combine(seqs) -> _All:
+def _combine(seqs: Sequence[_Sequence]) -> _All:
     frames, g_ign, g_key, g_fr, t_fr, t_tr, t_ign, t_sum, t_cnt = ([] for _ in range(9))
     g_off = t_off = k_off = f_off = 0
     for si, s in enumerate(seqs):
@@ -360,7 +373,8 @@ def _combine(seqs) -> _All:
         t_off += len(s.t_track)
         k_off += len(s.t_count)
         f_off += len(s.frames)
-    cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)  # noqa: E731
+    cat: Callable[[list[Any], Any], np.ndarray] = (  # noqa: E731
+        lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt))
     key = np.concatenate(g_key) if g_key else np.zeros((0, 2), np.int64)
     g_frame = np.zeros(g_off, np.int64)
     for fr, gf in zip(frames, g_fr, strict=False):
@@ -385,7 +399,8 @@ def _combine(seqs) -> _All:
 
 
 @numba.njit(cache=True)
-def _trajectory_counts(order, starts, assign, ignored):
+def _trajectory_counts(order: np.ndarray, starts: np.ndarray, assign: np.ndarray,
+                       ignored: np.ndarray) -> tuple[int, int, int, int, int, int]:
     """IDSW, Frag, MT, PT, ML and the label trajectories not ignored throughout, as the KITTI
     devkit (and AB3DMOT's evaluate.py) count them over each label trajectory's frames."""
     idsw = frag = mt = pt = ml = n_traj = 0
@@ -463,7 +478,8 @@ class _Passes:
         self.t_matched = np.zeros(n_t, bool)
         self.first = True
 
-    def run(self, threshold: float, recall_thres: float = 1.0) -> tuple[dict, np.ndarray]:
+    def run(self, threshold: float,
+            recall_thres: float = 1.0) -> tuple[dict[str, Any], np.ndarray]:
         from scipy.optimize import linear_sum_assignment
 
         d = self.d
@@ -512,13 +528,16 @@ class _Passes:
                 row_score[self.g_match[hit]])
 
 
-def _thresholds(scores, num_gt: int, num_sample_pts: float = RECALL_POINTS + 1.0):
+def _thresholds(scores: ArrayLike, num_gt: int,
+                num_sample_pts: float = RECALL_POINTS + 1.0) -> tuple[list[Any], list[float]]:
     """AB3DMOT's getThresholds: the score thresholds of the recall points (sorted TP scores,
     high to low), and their recalls."""
     scores = np.array(scores)
     scores.sort()
     scores = scores[::-1]
-    current_recall = 0
+    current_recall: float = 0
+    thresholds: list[Any]
+    recalls: list[float]
     thresholds, recalls = [], []
     for i, score in enumerate(scores):
         l_recall = (i + 1) / float(num_gt)
@@ -534,7 +553,8 @@ def _thresholds(scores, num_gt: int, num_sample_pts: float = RECALL_POINTS + 1.0
     return thresholds[1:], recalls[1:]
 
 
-def _clear(tp, fp, fn, n_gt, total_cost, idsw, frag, mt, pt, ml, traj, recall_thres) -> dict:
+def _clear(tp: int, fp: int, fn: int, n_gt: int, total_cost: float, idsw: int, frag: int, mt: int,
+           pt: int, ml: int, traj: int, recall_thres: float) -> dict[str, Any]:
     """AB3DMOT's figures of a pass (its compute3rdPartyMetrics' end)."""
     if n_gt == 0:
         mota = smota = -float("inf")
@@ -552,7 +572,8 @@ def _clear(tp, fp, fn, n_gt, total_cost, idsw, frag, mt, pt, ml, traj, recall_th
             "ML": ml / traj if traj else 0.0}
 
 
-def ab3dmot_scores(seqs, tau: float, data: _All | None = None) -> dict:
+def ab3dmot_scores(seqs: Sequence[_Sequence], tau: float,
+                   data: _All | None = None) -> dict[str, Any]:
     """AB3DMOT's evaluation of the prepared sequences at IoU threshold tau (its evaluate()
     for class Car): sAMOTA, AMOTA, AMOTP and the CLEAR figures at the best threshold."""
     passes = _Passes(data if data is not None else _combine(seqs), tau)
@@ -578,13 +599,15 @@ def ab3dmot_scores(seqs, tau: float, data: _All | None = None) -> dict:
 # ----------------------------------------------------------------------------------------
 # HOTA on 3D IoU (TrackEval)
 
-def _hota_raw(n_frames, g_by_f, g_id, g_van, g_trunc, g_occ, g_2d, dc_by_f, dc_2d, t_by_f,
-              t_id, t_van, t_2d, frames) -> dict:
+def _hota_raw(n_frames: int, g_by_f: Any, g_id: np.ndarray, g_van: np.ndarray,
+              g_trunc: np.ndarray, g_occ: np.ndarray, g_2d: np.ndarray, dc_by_f: Any,
+              dc_2d: np.ndarray, t_by_f: Any, t_id: np.ndarray, t_van: np.ndarray,
+              t_2d: np.ndarray, frames: Any) -> dict[str, Any]:
     """TrackEval's raw data of Kitti2DBox for class Car: label Car (1) and Van (2) rows,
     DontCare regions, track Car rows (a track Van row is not scored), 3D IoU similarity."""
     gid = np.unique(g_id, return_inverse=True)[1].reshape(-1) if len(g_id) else g_id
     tid = np.unique(t_id, return_inverse=True)[1].reshape(-1) if len(t_id) else t_id
-    raw: dict = {k: [] for k in ("gt_ids", "gt_classes", "gt_dets", "gt_extras",
+    raw: dict[str, Any] = {k: [] for k in ("gt_ids", "gt_classes", "gt_dets", "gt_extras",
                                  "gt_crowd_ignore_regions", "tracker_ids", "tracker_classes",
                                  "tracker_dets", "tracker_confidences", "similarity_scores")}
     for f in range(n_frames):
@@ -606,7 +629,7 @@ def _hota_raw(n_frames, g_by_f, g_id, g_van, g_trunc, g_occ, g_2d, dc_by_f, dc_2
     return raw
 
 
-def _kitti_preprocessing():
+def _kitti_preprocessing() -> Any:
     from trackeval.datasets import Kitti2DBox
 
     ds = Kitti2DBox.__new__(Kitti2DBox)      # its preprocessing only, no folders
@@ -617,7 +640,7 @@ def _kitti_preprocessing():
     return ds
 
 
-def hota_scores(seqs) -> dict:
+def hota_scores(seqs: Sequence[_Sequence]) -> dict[str, Any]:
     """TrackEval's HOTA over the prepared sequences, combined (3D IoU similarity)."""
     from trackeval.metrics import HOTA
 
@@ -639,13 +662,13 @@ def hota_scores(seqs) -> dict:
 class Eval3DResult:
     tracks: str
     labels: str
-    sequences: tuple
-    missing: tuple
-    by_threshold: dict         # "0.25" -> AB3DMOT's figures
-    hota: dict
+    sequences: tuple[Any, ...]
+    missing: tuple[Any, ...]
+    by_threshold: dict[str, Any]         # "0.25" -> AB3DMOT's figures
+    hota: dict[str, Any]
     missing_rule: str = "empty"    # how `missing` was counted: skip = not scored
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"similarity": SIMILARITY,
                 "evaluation": "AB3DMOT scripts/KITTI/evaluate.py (Car), reimplemented; HOTA: "
                               "TrackEval HOTA on Kitti2DBox's preprocessing",
@@ -657,7 +680,8 @@ class Eval3DResult:
         head = ["3D IoU"] + list(cols)
         rows = [[k] + [_cell(v, c) for c in cols] for k, v in self.by_threshold.items()]
         widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
-        fmt = lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths, strict=False))  # noqa: E731
+        fmt: Callable[[list[str]], str] = (  # noqa: E731
+            lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths, strict=False)))
         lines = [fmt(head), fmt(["-" * w for w in widths])] + [fmt(r) for r in rows]
         h = self.hota
         lines.append("")
@@ -667,7 +691,7 @@ class Eval3DResult:
         return "\n".join(lines)
 
 
-def _cell(d: dict, col: str) -> str:
+def _cell(d: dict[str, Any], col: str) -> str:
     v = d.get(col)
     if v is None:
         return "-"
@@ -676,7 +700,8 @@ def _cell(d: dict, col: str) -> str:
     return str(int(v))
 
 
-def evaluate_3d(files: dict, labels: dict, n_frames: dict, sequences, thresholds=THRESHOLDS,
+def evaluate_3d(files: dict[str, Any], labels: dict[str, Any], n_frames: dict[str, Any],
+                sequences: Sequence[str], thresholds: Sequence[float] = THRESHOLDS,
                 tracks: str = "", labels_dir: str = "") -> Eval3DResult:
     """Score tracks files {sequence: path, or None = no file, scored as empty} on label files
     {sequence: path}, the sequences in order; n_frames: each sequence's frames (its labels')."""
@@ -698,7 +723,7 @@ def evaluate_3d(files: dict, labels: dict, n_frames: dict, sequences, thresholds
     return Eval3DResult(tracks, labels_dir, tuple(sequences), missing, by, hota_scores(seqs))
 
 
-def _check_tracks(seq, name: str, n_frames: int) -> None:
+def _check_tracks(seq: KittiSequence, name: str, n_frames: int) -> None:
     """What AB3DMOT's evaluation would stop on or misread, as one error naming file and line:
     not the tracking layout, frames past the sequence's end, negative or repeated ids."""
     path = seq.path
@@ -729,8 +754,10 @@ def _check_tracks(seq, name: str, n_frames: int) -> None:
                                f"twice in frame {int(seq.frame[r])}")
 
 
-def evaluate_folder_3d(tracks_dir, labels=None, split: str = "val", sequences=None,
-                       missing: str = "skip", thresholds=THRESHOLDS) -> Eval3DResult:
+def evaluate_folder_3d(tracks_dir: str | Path, labels: str | Path | None = None,
+                       split: str = "val", sequences: Sequence[str] | None = None,
+                       missing: str = "skip",
+                       thresholds: Sequence[float] = THRESHOLDS) -> Eval3DResult:
     """The 3D evaluation of TRACKS_DIR/NNNN.txt(.gz) on the KITTI labels (default: the vendored
     ones) of a split, as `robmot eval --similarity 3d`: a split sequence without a file is not
     scored (missing="skip") or scored as empty ("empty")."""

@@ -36,14 +36,19 @@ import shutil
 import tempfile
 import warnings
 import weakref
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.base.errors import InputFormatError, UserError
 from sim.kitti.splits import label_sequences, resolve_split
 from sim.metrics.tables import RANGE_BINS, RANGE_EDGES_M, _match
+
+if TYPE_CHECKING:
+    from sim.io.kitti import KittiSequence, LidarBoxes
 
 CLASS = "car"
 _CAR, _VAN = 1, 2              # Kitti2DBox.class_name_to_class_id
@@ -85,7 +90,7 @@ class Counts:
     label_tracks: int = 0            # label tracks evaluated in at least one frame
     reported_tracks: int = 0         # of those, matched by a reported box at least once
     latency_sum: int = 0             # sum over reported_tracks of the confirmation latency
-    latencies: list = field(default_factory=list)
+    latencies: list[Any] = field(default_factory=list)
     gap_episodes: int = 0            # label gaps >= GAP_MIN_FRAMES between evaluated stretches
     gap_matched: int = 0             # of those, with a matched frame before and after
     gap_kept: int = 0                # of those, with the same track id on both sides
@@ -97,7 +102,7 @@ class Counts:
         self.latencies = self.latencies + other.latencies
         return self
 
-    def summary(self) -> dict:
+    def summary(self) -> dict[str, Any]:
         lat = np.asarray(self.latencies, dtype=float)
         return {
             "confirm_latency_frames": (float(lat.mean()) if lat.size else None),
@@ -115,11 +120,11 @@ class Scores:
     """Scores of one sequence or of the combination: TrackEval's summary, per range bin, and
     the testbed measures; rates are fractions in [0, 1] (MOTA may be negative)."""
 
-    summary: dict
-    by_range: dict
-    measures: dict
+    summary: dict[str, Any]
+    by_range: dict[str, Any]
+    measures: dict[str, Any]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {**self.summary, **self.measures, "by_range": self.by_range}
 
 
@@ -127,12 +132,12 @@ class Scores:
 class KittiResult:
     tracks: str
     labels: str
-    sequences: dict            # name -> Scores
+    sequences: dict[str, Any]            # name -> Scores
     combined: Scores
-    missing: tuple             # split sequences with no tracks file
+    missing: tuple[Any, ...]             # split sequences with no tracks file
     missing_rule: str = "empty"    # how they were counted: MISSING_RULES
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"tracks": self.tracks, "labels": self.labels, "class": "Car",
                 "similarity": "2D box IoU (TrackEval Kitti2DBox)",
                 "split": sorted([*self.sequences, *(self.missing if self.missing_rule == "skip"
@@ -149,7 +154,8 @@ class KittiResult:
                 for name, s in self.sequences.items()]
         rows.append(["combined"] + [_cell(self.combined.summary, c) for c in TABLE_COLUMNS])
         widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
-        fmt = lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths, strict=False))  # noqa: E731
+        fmt: Callable[[list[str]], str] = (  # noqa: E731
+            lambda r: "  ".join(v.rjust(w) for v, w in zip(r, widths, strict=False)))
         lines = [fmt(head), fmt(["-" * w for w in widths])] + [fmt(r) for r in rows[:-1]]
         lines += [fmt(["-" * w for w in widths]), fmt(rows[-1])]
         m = self.combined.measures
@@ -170,7 +176,7 @@ class KittiResult:
         return "\n".join(lines)
 
 
-def _cell(summary: dict, col: str) -> str:
+def _cell(summary: dict[str, Any], col: str) -> str:
     v = summary.get(col)
     if v is None:
         return "-"
@@ -189,7 +195,8 @@ class KittiEvaluation:
     split: ``val``, ``train-minus-val``, ``training`` or a list ``0001,0006``; calib: folder of
     calib files (for the BEV distances of the range bins; default the vendored calibration)."""
 
-    def __init__(self, labels=None, split: str = "val", calib=None):
+    def __init__(self, labels: str | Path | None = None, split: str = "val",
+                 calib: str | Path | None = None) -> None:
         from sim.io import vendored
         from sim.io.kitti import read_text
 
@@ -205,7 +212,6 @@ class KittiEvaluation:
         self._gt = self._tmp / "gt"
         (self._gt / "label_02").mkdir(parents=True)
         self.n_frames: dict[str, int] = {}
-        self._label_ids: dict[str, int] = {}
         self._label_dist: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._label_ids: dict[str, int] = {}     # distinct Car label ids (MAX_ID_PAIRS)
         for seq in self.sequences:
@@ -221,7 +227,7 @@ class KittiEvaluation:
             self._label_ids[seq] = _scored_ids(labels_seq)
             self._label_dist[seq] = _distance_table(boxes.frame, ids, boxes.xyz)
         self._runs = 0
-        self._gt_raw: dict = {}       # sequence -> TrackEval's raw label data, read once
+        self._gt_raw: dict[str, Any] = {}       # sequence -> TrackEval's raw label data, read once
 
     # -- lifetime ------------------------------------------------------------------------
     def close(self) -> None:
@@ -231,11 +237,12 @@ class KittiEvaluation:
     def __enter__(self) -> KittiEvaluation:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     # -- scoring -------------------------------------------------------------------------
-    def evaluate(self, tracks_dir, sequences=None, by_range: bool = True,
+    def evaluate(self, tracks_dir: str | Path, sequences: Iterable[str] | None = None,
+                 by_range: bool = True,
                  missing: str = "empty") -> KittiResult:
         """Score TRACKS_DIR/NNNN.txt(.gz) on the split (or on `sequences`, a subset of it).
 
@@ -269,7 +276,8 @@ class KittiEvaluation:
                 text, dist = self._check_tracks(present[seq], seq)
                 track_dist[seq] = dist
             else:
-                text, track_dist[seq] = b"", _distance_table(*[np.zeros(0, np.int64)] * 2,
+                # (mypy counts the starred list as open-ended: it is two arrays)
+                text, track_dist[seq] = b"", _distance_table(*[np.zeros(0, np.int64)] * 2,  # type: ignore[call-arg]
                                                              np.zeros((0, 3)))
             (data_dir / f"{seq}.txt").write_bytes(text)
         if absent:
@@ -284,6 +292,8 @@ class KittiEvaluation:
             "CLASSES_TO_EVAL": [CLASS], "SPLIT_TO_EVAL": key, "PRINT_CONFIG": False})
         metrics = _metric_objects()
         groups = GROUPS if by_range else ("all",)
+        per_seq: dict[str, Scores]
+        raws: dict[str, dict[str, Any]]
         per_seq, raws, counts = {}, {g: {} for g in groups}, Counts()
         for seq in seqs:
             raw = dataset.get_raw_seq_data(key, seq)
@@ -319,14 +329,15 @@ class KittiEvaluation:
                             f"{self.labels_dir}")
         return files
 
-    def _lidar(self, path: Path, check_sizes: bool = True):
+    def _lidar(self, path: Path, check_sizes: bool = True) -> tuple[KittiSequence, LidarBoxes]:
         from sim.io.kitti import companion, read_calib, read_sequence, to_lidar
 
         seq = read_sequence(path, check_sizes)
         calib = read_calib(companion(self.calib_dir, path, "calibration")) if len(seq) else None
         return seq, to_lidar(seq, calib)
 
-    def _check_tracks(self, path: Path, seq_name: str) -> tuple[bytes, tuple]:
+    def _check_tracks(self, path: Path,
+                      seq_name: str) -> tuple[bytes, tuple[np.ndarray, np.ndarray]]:
         """The file's text for TrackEval (ids remapped, _trackeval_text), after the checks
         TrackEval would fail on with a traceback (layout, frames past the sequence's end,
         negative or repeated ids)."""
@@ -371,8 +382,9 @@ class KittiEvaluation:
                 _distance_table(boxes.frame, ids, boxes.xyz))
 
 
-def evaluate_folder(tracks_dir, labels=None, split: str = "val", calib=None,
-                    sequences=None, by_range: bool = True, missing: str = "empty") -> KittiResult:
+def evaluate_folder(tracks_dir: str | Path, labels: str | Path | None = None, split: str = "val",
+                    calib: str | Path | None = None, sequences: Iterable[str] | None = None,
+                    by_range: bool = True, missing: str = "empty") -> KittiResult:
     """One-shot ``KittiEvaluation(labels, split, calib).evaluate(tracks_dir, ...)``."""
     with KittiEvaluation(labels, split, calib) as ev:
         return ev.evaluate(tracks_dir, sequences, by_range, missing)
@@ -381,7 +393,7 @@ def evaluate_folder(tracks_dir, labels=None, split: str = "val", calib=None,
 # ----------------------------------------------------------------------------------------
 # helpers
 
-def _scored_ids(seq) -> int:
+def _scored_ids(seq: KittiSequence) -> int:
     """Distinct ids >= 0 of a sequence's Car rows (those TrackEval's metrics keep)."""
     car = (seq.track_id >= 0) & (np.char.lower(seq.type) == CLASS)
     return int(np.unique(seq.track_id[car]).size)
@@ -429,13 +441,13 @@ def _trackeval_text(data: bytes, ids: np.ndarray, track_id: np.ndarray) -> bytes
     return b"\n".join(out) + (b"\n" if out else b"")
 
 
-def _dataset_class(gt_cache: dict):
+def _dataset_class(gt_cache: dict[str, Any]) -> Any:
     """TrackEval's Kitti2DBox, reading each label file once per KittiEvaluation (its raw
     label data does not depend on the tracker; TrackEval reads it again for every tracker)."""
     from trackeval.datasets import Kitti2DBox
 
-    class CachedLabels(Kitti2DBox):
-        def _load_raw_file(self, tracker, seq, is_gt):
+    class CachedLabels(Kitti2DBox):  # type: ignore[misc]  # trackeval: no annotations
+        def _load_raw_file(self, tracker: Any, seq: str, is_gt: bool) -> Any:
             if not is_gt:
                 return super()._load_raw_file(tracker, seq, is_gt)
             if seq not in gt_cache:
@@ -445,7 +457,7 @@ def _dataset_class(gt_cache: dict):
     return CachedLabels
 
 
-def _metric_objects() -> dict:
+def _metric_objects() -> dict[str, Any]:
     from trackeval.metrics import CLEAR, HOTA
 
     from sim.metrics.identity import identity_metric
@@ -454,7 +466,7 @@ def _metric_objects() -> dict:
     return {"HOTA": HOTA(), "CLEAR": CLEAR(dict(cfg)), "Identity": identity_metric(dict(cfg))}
 
 
-def _summary(raw: dict) -> dict:
+def _summary(raw: dict[str, Any]) -> dict[str, Any]:
     from sim.metrics.trackeval_adapter import summary
 
     out = summary(raw)
@@ -463,7 +475,8 @@ def _summary(raw: dict) -> dict:
     return out
 
 
-def _scores(raw_by_group: dict, counts: Counts, metrics: dict, single: bool) -> Scores:
+def _scores(raw_by_group: dict[str, Any], counts: Counts, metrics: dict[str, Any],
+            single: bool) -> Scores:
     """Scores from raw results per group; a single sequence's scores go through
     combine_sequences too, as TrackEval's own COMBINED_SEQ row does for the combined ones."""
     if single:
@@ -476,7 +489,8 @@ def _scores(raw_by_group: dict, counts: Counts, metrics: dict, single: bool) -> 
     return Scores(_summary(raw_by_group["all"]), by_range, counts.summary())
 
 
-def _distance_table(frame, track_id, xyz) -> tuple[np.ndarray, np.ndarray]:
+def _distance_table(frame: np.ndarray, track_id: np.ndarray,
+                    xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(sorted (frame, id) keys, BEV distance to the LiDAR [m]) for lookups by box."""
     keys = np.asarray(frame, np.int64) * _KEY_STRIDE + np.asarray(track_id, np.int64)
     dist = np.hypot(xyz[:, 0], xyz[:, 1]) if len(keys) else np.zeros(0)
@@ -484,7 +498,7 @@ def _distance_table(frame, track_id, xyz) -> tuple[np.ndarray, np.ndarray]:
     return keys[order], dist[order]
 
 
-def _lookup(table, t: int, ids: np.ndarray) -> np.ndarray:
+def _lookup(table: tuple[np.ndarray, np.ndarray], t: int, ids: np.ndarray) -> np.ndarray:
     keys, dist = table
     q = t * _KEY_STRIDE + np.asarray(ids, np.int64)
     if not len(keys):
@@ -497,7 +511,8 @@ def _bin_of(dist: np.ndarray) -> np.ndarray:
     return np.searchsorted(np.asarray(RANGE_EDGES_M), dist, side="right")
 
 
-def _range_bin_raw(raw: dict, b: int, label_dist, track_dist) -> dict:
+def _range_bin_raw(raw: dict[str, Any], b: int, label_dist: tuple[np.ndarray, np.ndarray],
+                   track_dist: tuple[np.ndarray, np.ndarray]) -> dict[str, Any]:
     """TrackEval raw data restricted to range bin b (see the module docstring)."""
     out = dict(raw)
     gt_classes, keep_cols = [], []
@@ -522,12 +537,12 @@ def _range_bin_raw(raw: dict, b: int, label_dist, track_dist) -> dict:
     return out
 
 
-def _measures(data: dict) -> Counts:
+def _measures(data: dict[str, Any]) -> Counts:
     """Confirmation latency and id kept after label gaps, from TrackEval's preprocessed data."""
     first_seen: dict[int, int] = {}
     first_hit: dict[int, int] = {}
-    frames_of: dict[int, list] = {}
-    hit_of: dict[int, dict] = {}
+    frames_of: dict[int, list[Any]] = {}
+    hit_of: dict[int, dict[Any, Any]] = {}
     for t in range(data["num_timesteps"]):
         g_ids, k_ids = data["gt_ids"][t], data["tracker_ids"][t]
         for g in g_ids:
@@ -555,7 +570,7 @@ def _measures(data: dict) -> Counts:
     return c
 
 
-def _line_of_row(path: Path, row: int) -> int:
+def _line_of_row(path: str | Path, row: int) -> int:
     """1-based line number of the row-th non-blank line of a KITTI file."""
     from sim.io.kitti import read_bytes
 

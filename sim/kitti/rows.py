@@ -21,6 +21,7 @@ The default tolerance, 2e-3 m, is above the rounding of a C++ stream's 6 signifi
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -69,7 +70,7 @@ class RowAgreement:
                             self.boxes_differ + other.boxes_differ)
 
     def line(self) -> str:
-        def pct(n, d):
+        def pct(n: int, d: int) -> str:
             return f" ({100 * n / d:.2f} %)" if d else ""
 
         return (
@@ -148,8 +149,9 @@ def compare_sequence(ours: KittiSequence, ref: KittiSequence, name: str = "",
                         int(m.conflict.sum()), int(box.sum()))
 
 
-def compare_folders(ours_dir, ref_dir, tol: float = TOLERANCE,
-                    box_tol: float = BOX_TOLERANCE, sequences=None) -> RowComparison:
+def compare_folders(ours_dir: str | Path, ref_dir: str | Path, tol: float = TOLERANCE,
+                    box_tol: float = BOX_TOLERANCE,
+                    sequences: Iterable[str] | None = None) -> RowComparison:
     """Every sequence of either folder (a sequence one folder lacks counts as empty there),
     or only those named in `sequences`."""
     ours = {sequence_name(p): p for p in sequence_files(ours_dir, "tracking results")}
@@ -162,7 +164,7 @@ def compare_folders(ours_dir, ref_dir, tol: float = TOLERANCE,
     return RowComparison(tuple(out))
 
 
-def _read(path) -> KittiSequence:
+def _read(path: str | Path | None) -> KittiSequence:
     if path is None:
         return KittiSequence.empty("")
     seq = read_sequence(path, check_sizes=False)
@@ -174,7 +176,8 @@ def _read(path) -> KittiSequence:
 
 
 # ----------------------------------------------------------------------------------------
-def _pair_rows(fa, xa, fb, xb, tol):
+def _pair_rows(fa: np.ndarray, xa: np.ndarray, fb: np.ndarray, xb: np.ndarray,
+               tol: float) -> tuple[np.ndarray, np.ndarray]:
     """One-to-one pairs (ia, ib) of rows in the same frame whose locations agree within tol
     in every coordinate; the nearest pairs first when a row has several candidates."""
     oa, ob = np.argsort(fa, kind="stable"), np.argsort(fb, kind="stable")
@@ -226,7 +229,7 @@ def _id_mapping(ref_ids: np.ndarray, our_ids: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------------
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m sim.kitti.rows", description=__doc__.split("\n")[0]
     )

@@ -6,6 +6,7 @@ sequence names (``0001,0006`` or ``1,6``) is a split too.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 from sim.base.errors import UserError
@@ -42,7 +43,7 @@ def resolve_split(
     return seqs
 
 
-def _ranges(names) -> str:
+def _ranges(names: Iterable[str]) -> str:
     names = sorted(names)
     if not names:
         return "none"

@@ -10,13 +10,20 @@ a tracker's defaults, tracker_writing, then the options given), RobMOT's compile
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.base.errors import UserError
 from sim.trackers import entry
+
+if TYPE_CHECKING:
+    from robmot.config import TrackerConfig
+    from robmot.sequence import TrackRows
+    from sim.io.kitti import Calib, KittiSequence, LidarBoxes
 
 
 @dataclass(frozen=True)
@@ -29,7 +36,7 @@ class Writing:
     point: str = "centre"           # "centre" | "bottom"
     last_frame: str = "write"       # "write" | "skip": the rows of a file's last frame
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, choices in (("box2d", ("detection", "projected")),
                               ("output_rule", ("all", "code")), ("point", ("centre", "bottom")),
                               ("last_frame", ("write", "skip"))):
@@ -42,7 +49,7 @@ class Writing:
         return self.box2d == "projected" or self.output_rule == "code"
 
 
-def build_writing(args) -> Writing:
+def build_writing(args: Any) -> Writing:
     """The tracker's writing defaults (tracker_writing), then the explicit --box2d /
     --output-rule / --track-point / --last-frame."""
     base = tracker_writing(getattr(args, "tracker", None) or "robmot")
@@ -76,7 +83,8 @@ CODE_WRITING = tracker_writing("robmot-code")
 
 
 # ----------------------------------------------------------------------------------------
-def track_boxes(boxes, n_frames: int, config):
+def track_boxes(boxes: LidarBoxes, n_frames: int,
+                config: TrackerConfig) -> tuple[TrackRows, np.ndarray]:
     """A fresh tracker over frames 0..n_frames-1 of one sequence's LidarBoxes: the reported
     rows (robmot.TrackRows) and their 2D boxes (the matched detection's, -1 when coasting)."""
     from robmot import track_sequence
@@ -99,7 +107,8 @@ class KittiFrame:
 
     __slots__ = ("detections", "frame", "bbox2d", "truth_id", "origin", "kitti", "calib")
 
-    def __init__(self, detections, frame: int, bbox2d, kitti=None, calib=None):
+    def __init__(self, detections: Any, frame: int, bbox2d: np.ndarray,
+                 kitti: dict[str, np.ndarray] | None = None, calib: Calib | None = None) -> None:
         self.detections, self.frame, self.bbox2d = detections, frame, bbox2d
         self.truth_id = np.full(len(detections), -1, np.int64)
         self.origin = np.full(len(detections), -1, np.int8)
@@ -109,7 +118,9 @@ class KittiFrame:
 _KITTI_COLUMNS = ("alpha", "bbox2d", "hwl", "xyz_cam", "rotation_y", "score", "type")
 
 
-def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
+def step_boxes(boxes: LidarBoxes, n_frames: int, make: Callable[[], Any],
+               seq: KittiSequence | None = None,
+               calib: Calib | None = None) -> tuple[TrackRows, np.ndarray]:
     """A fresh tracker (`make()`) stepped over frames 0..n_frames-1 of one sequence, as `robmot
     run` steps it; its reported rows as robmot.TrackRows (det_index into the sequence's rows)
     and their 2D boxes: the tracker's own (make_tracks(bbox2d=...)) where it gives them, else
@@ -121,6 +132,8 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
     trk = make()
     order = np.argsort(boxes.frame, kind="stable")        # input order within a frame
     cut = np.searchsorted(boxes.frame[order], np.arange(n_frames + 1))
+    history: list[Any]
+    rows_of: list[np.ndarray]
     history, rows_of = [], []
     for t in range(n_frames):
         sel = order[cut[t]:cut[t + 1]]
@@ -131,6 +144,8 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
         rows_of.append(sel)
     fin = getattr(trk, "finalize", None)
     history = fin(history) if fin is not None else history
+    parts: list[dict[str, np.ndarray]]
+    own2d: list[np.ndarray]
     parts, own2d = [], []
     for t, (tr, sel) in enumerate(zip(history, rows_of, strict=False)):
         r = np.flatnonzero(np.asarray(tr.reported, bool))
@@ -146,7 +161,7 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
                           confirmed=np.asarray(tr.confirmed, bool)[r],
                           matched=np.asarray(tr.matched, bool)[r],
                           reported=np.ones(r.size, bool)))
-    cat = {k: (np.concatenate([p[k] for p in parts]) if parts else
+    cat: dict[str, Any] = {k: (np.concatenate([p[k] for p in parts]) if parts else
                np.zeros((0, 3) if k in ("xyz", "lwh") else 0)) for k in
            ("frame", "ids", "xyz", "lwh", "yaw", "certainty", "det_index", "confirmed",
             "matched", "reported")}
@@ -156,8 +171,8 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
         cat[k] = cat[k].astype(bool)
     rows = TrackRows(**cat)
     bbox2d = np.full((len(rows), 4), -1.0)
-    det = rows.det_index >= 0
-    bbox2d[det] = boxes.bbox2d[rows.det_index[det]]
+    matched = rows.det_index >= 0
+    bbox2d[matched] = boxes.bbox2d[rows.det_index[matched]]
     if own2d:
         mine = np.concatenate(own2d)
         given = ~np.isnan(mine).any(axis=1)
@@ -165,7 +180,9 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
     return rows, bbox2d
 
 
-def written_rows(rows, bbox2d, seq, boxes, calib, config, writing: Writing):
+def written_rows(rows: TrackRows, bbox2d: np.ndarray, seq: KittiSequence, boxes: LidarBoxes,
+                 calib: Any, config: TrackerConfig,   # calib: a Calib with P2 when needs_p2
+                 writing: Writing) -> tuple[TrackRows, np.ndarray]:
     """The rows `writing` keeps and their 2D boxes (see the module docstring).
 
     The projected box is the reported 3D box. Where that is the detection's own box
@@ -199,7 +216,9 @@ def written_rows(rows, bbox2d, seq, boxes, calib, config, writing: Writing):
     return rows, bbox2d
 
 
-def bounded_rows(rows, bbox2d, calib, poses, point: str = "centre", path="<tracks>"):
+def bounded_rows(rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
+                 poses: np.ndarray | None, point: str = "centre",
+                 path: str | Path = "<tracks>") -> tuple[TrackRows, np.ndarray, int]:
     """(rows, bbox2d, tracks ended): a track whose box leaves the KITTI file bounds
     (|value| <= 1e7, sim.io.kitti.rows_in_bounds; a coasting prediction of a fast object does
     on legal input) ends there: its rows from the first one outside on are not written. The
@@ -224,7 +243,8 @@ def bounded_rows(rows, bbox2d, calib, poses, point: str = "centre", path="<track
     return rows.take(keep), bbox2d[keep], int(ids.size)
 
 
-def write_rows(path, rows, bbox2d, calib, poses, point: str = "centre") -> None:
+def write_rows(path: str | Path, rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
+               poses: np.ndarray | None, point: str = "centre") -> None:
     """The rows in the KITTI tracking layout; the score column is the certainty score f_t."""
     from sim.io.kitti import write_tracking
 
@@ -233,13 +253,13 @@ def write_rows(path, rows, bbox2d, calib, poses, point: str = "centre") -> None:
                    truncated=0, occluded=0, point=point)
 
 
-def _VARIANTS():
+def _VARIANTS() -> Any:
     from robmot.config import VARIANTS
 
     return VARIANTS
 
 
-def _maker(tracker, config):
+def _maker(tracker: tuple[str, Any, Any], config: TrackerConfig) -> Callable[[], Any]:
     from sim.trackers import make_tracker, uses_robmot_config
 
     name, settings, context = tracker
@@ -280,8 +300,10 @@ class Summary:
         )
 
 
-def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
-                 writing: Writing = Writing(), sequences=None, tracker=None) -> Summary:
+def track_folder(det_dir: str | Path, out_dir: str | Path, config: TrackerConfig,
+                 calib_dir: str | Path | None = None, pose_dir: str | Path | None = None,
+                 writing: Writing = Writing(), sequences: Iterable[str] | None = None,
+                 tracker: tuple[str, Any, Any] | None = None) -> Summary:
     """Parse and check every sequence (or only those named in `sequences`), then track and
     write each; returns the counts. `tracker`: None, RobMOT with `config` (one compiled call a
     sequence); or (name, settings, context) of any other tracker (sim.trackers), stepped frame
@@ -306,16 +328,17 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
             raise UserError(f"{f}: detections need a score column (got {seq.layout} layout "
                             "without score)")
         if len(seq) and writing.needs_p2 and (calib is None or calib.P2 is None):
-            what = [o for o, on in (("--box2d projected", writing.box2d == "projected"),
+            opts = [o for o, on in (("--box2d projected", writing.box2d == "projected"),
                                     ("--output-rule code", writing.output_rule == "code")) if on]
-            raise UserError(f"{f}: {' and '.join(what)} {'need' if len(what) > 1 else 'needs'} "
+            raise UserError(f"{f}: {' and '.join(opts)} {'need' if len(opts) > 1 else 'needs'} "
                             "P2 to project boxes into the image: pass --calib DIR with "
                             "calib/NNNN.txt holding a P2: line (--tracker robmot-code implies "
                             "both; --box2d detection --output-rule all turn them off)")
         if len(seq) and writing.needs_p2:
             uses = [o for o, on in (("--box2d projected", writing.box2d == "projected"),
                                     ("--output-rule code", writing.output_rule == "code")) if on]
-            calib.require_p2(" and ".join(uses) + " (--tracker robmot-code implies both)")
+            # (calib is not None: the check above raised for a missing calib)
+            calib.require_p2(" and ".join(uses) + " (--tracker robmot-code implies both)")  # type: ignore[union-attr]
     s = Summary(sequences=len(files), parse_s=time.perf_counter() - t0)
     # built beside OUT and swapped into place: whole or not at all (sim.io.outdir)
     with staged(out, TRACKS, "OUT_DIR") as tmp:
