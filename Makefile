@@ -46,7 +46,7 @@ test: $(KERNELS)
 	$(BIN)/python -m pytest -m slow || [ $$? -eq 5 ]
 
 # ruff on the whole tree (robmot/, sim/, tests/, benchmarks/) and mypy --strict on the tracker
-# library (their configuration: pyproject.toml)
+# library and sim/base, sim/io, sim/kitti (their configuration: pyproject.toml)
 lint: $(LINT)
 	$(BIN)/ruff check
 	$(BIN)/mypy
