@@ -42,6 +42,7 @@ class Testbed:
     def result(self, scenario, tracker="robmot", seed: int = 0, *, overrides=(),
                tracker_set=None, **fields):
         """The whole sim.runner.RunResult (truth, sensor frames, tracks, metrics)."""
+        # imported here, not at the top: start-up (loads yaml, numpy)
         from sim.regress.suite import tracker_for
         from sim.runner import run_scenario
         from sim.scenario import load_scenario
@@ -62,6 +63,7 @@ class Testbed:
                 tracker_set=None):
         """The regression suite against a baseline (defaults: the committed ones);
         a sim.regress.Report with .passed, .failed and .table()."""
+        # imported here, not at the top: start-up (loads yaml, numpy)
         from sim.regress import regress
 
         return regress(tracker, suite=suite, baseline=baseline, cases=cases, workers=workers,

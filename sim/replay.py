@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from sim.io.camera import kitti_image_boxes
+from sim.io.files import write_atomic
+from sim.io.kitti import read_text
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,8 +60,6 @@ class Replay:
 
     def truth_text(self) -> str:
         """The truth file: the label file, with the `dontcare` rows merged in by frame."""
-        from sim.io.kitti import read_text
-
         text = read_text(self.labels_file).decode()
         if not self.dontcare:
             return text
@@ -72,8 +72,6 @@ class Replay:
         return "\n".join(ln for _, ln in rows) + "\n"
 
     def write_truth(self, path: Path) -> None:
-        from sim.io.files import write_atomic
-
         if not self.dontcare:
             from sim.io.kitti import read_text
 
@@ -85,6 +83,7 @@ class Replay:
         """robmot eval of a folder holding NNNN.txt for this sequence (combined scores)."""
         import tempfile
 
+        # imported here, not at the top: start-up (loads numba, scipy)
         from sim.kitti.evaluate import KittiEvaluation
 
         with tempfile.TemporaryDirectory(prefix="robmot-replay-") as tmp:

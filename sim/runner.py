@@ -29,10 +29,14 @@ from robmot.types import Tracks
 from sim.base.errors import UserError
 from sim.base.frames import SensorFrame, TruthFrame
 from sim.io.files import plain as _plain
-from sim.io.run_folder import SEQUENCE, write_run, write_tracks
+from sim.io.outdir import RUN, check_target
+from sim.io.run_folder import SEQUENCE, read_tracks, write_run, write_tracks
 from sim.replay import replay_of
 from sim.scenario import Scenario
 from sim.sources import N_STREAMS, seed_streams, source_settings, truth_seed  # noqa: F401
+from sim.trackers import Checked, entry, make_tracker, uses_robmot_config
+from sim.trackers.protocol import call_factory, check_settings
+from sim.truth.cache import load_truth
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,8 +59,6 @@ class RunResult:
 # stages (the seeds and the truth source's settings: sim/sources.py)
 # --------------------------------------------------------------------------------------------
 def load_scenario_truth(scenario: Scenario, use_cache: bool = True):
-    from sim.truth.cache import load_truth
-
     return load_truth(scenario.source_name, source_settings(scenario), where=scenario.where,
                       seed=truth_seed(scenario.seed), dt=scenario.dt, n_frames=scenario.n_frames,
                       use_cache=use_cache)
@@ -67,6 +69,7 @@ def all_occluders(scenario: Scenario, truth) -> list[np.ndarray]:
 
 
 def make_sensor(scenario: Scenario, occluders: list[np.ndarray]):
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor import SensorModel
 
     return SensorModel(scenario.sensor, scenario.noise, occluders=occluders,
@@ -76,6 +79,7 @@ def make_sensor(scenario: Scenario, occluders: list[np.ndarray]):
 def oracle_config(scenario: Scenario):
     """The scenario's tracker config with D_t set to the true jitter variances (σ at range 0:
     with a range-dependent σ the oracle gets its near-range value)."""
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor.profiles import jitter_sigma
 
     sx, sy = jitter_sigma(scenario.noise, np.zeros(1))[0]
@@ -88,9 +92,6 @@ def make_run_tracker(scenario: Scenario, tracker=None, tracker_set: dict | None 
     scenario's tracker.set when the scenario names no built-in), or an object with step.
     Anything but a built-in RobMOT-kind tracker is checked frame by frame
     (sim.trackers.protocol.Checked)."""
-    from sim.trackers import Checked, make_tracker, uses_robmot_config
-    from sim.trackers.protocol import call_factory, check_settings
-
     context = {"dt": scenario.dt, "preset": scenario.tracker_preset}
     own_set = None if scenario.robmot_tracker else dict(scenario.tracker_set)
     if tracker is None:
@@ -121,8 +122,6 @@ def make_run_tracker(scenario: Scenario, tracker=None, tracker_set: dict | None 
 
 
 def _factory_of(name: str):
-    from sim.trackers import entry
-
     return entry(name).factory
 
 
@@ -138,6 +137,7 @@ def _progress(iterable, total: int, enabled: bool, desc: str):
 
 def _metrics(truth, sensor, tracks, tracker_name: str, seed: int, provided=None,
              missing_why=None) -> dict:
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.metrics import evaluate
 
     return evaluate(truth, sensor, tracks, similarity="center", tracker_name=tracker_name,
@@ -148,8 +148,8 @@ def tracker_provides(trk) -> frozenset | None:
     """The Tracks fields an in-process tracker fills, None = all: a checked plugin's required
     fields and the optional ones it declares or gave on every frame
     (sim.trackers.protocol.Checked.provides); else its `provides`."""
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.metrics.needs import check_provided
-    from sim.trackers import Checked
 
     if isinstance(trk, Checked):
         from sim.trackers.protocol import REQUIRED
@@ -280,8 +280,6 @@ def _versions() -> dict:
 def _check_out_dir(out_dir: Path) -> None:
     """Refuse, before any work, a folder that is not a previous run (never delete a user's
     files): sim.io.outdir.RUN."""
-    from sim.io.outdir import RUN, check_target
-
     check_target(out_dir, RUN, "--out")
 
 
@@ -311,8 +309,6 @@ def read_external(tracks_from, truth, n_detections=None) -> tuple[list[Tracks], 
     """(world-frame Tracks per frame, the Tracks fields the file provided, {missing field:
     why}) of `--tracks-from`: a run folder's tracks (the state layout, read exactly) or a plain
     KITTI tracking file (sim.io.run_folder.read_tracks)."""
-    from sim.io.run_folder import read_tracks
-
     got = read_tracks(external_tracks_file(tracks_from), np.stack([f.ego_pose for f in truth]),
                       n_detections)
     return got.tracks, got.provided, got.missing_why

@@ -266,6 +266,7 @@ def _check_false_boxes_per_run(noise, n_frames: int, where: str) -> None:
     (sim.sensor.config.MAX_FALSE_PER_RUN); a frame's bound is NoiseConfig's own."""
     # imported where used, as the sensor below: start-up time (sim.sensor loads numba and
     # scipy, ~2 s, which a command that reads no scenario does not pay)
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor.config import MAX_FALSE_PER_RUN, false_boxes_per_frame
 
     for name, per_frame in false_boxes_per_frame(noise).items():
@@ -278,6 +279,7 @@ def _check_false_boxes_per_run(noise, n_frames: int, where: str) -> None:
 
 def _sensor_and_noise(f: Fields, where: str, source=None):
     # imported where used: start-up time, as in _check_false_boxes_per_run
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor import noise_from_dict, sensor_from_dict
 
     sensor_d = f.mapping("sensor", {})

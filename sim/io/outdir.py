@@ -48,6 +48,9 @@ from pathlib import Path
 from typing import Any
 
 from sim.base.errors import UserError
+from sim.io.files import _FILE_MODE as FILE_MODE
+from sim.io.files import write_atomic
+from sim.pool import held_signals
 
 MANIFEST_FORMAT = "robmot-folder/2"
 
@@ -187,8 +190,6 @@ def read_manifest(marker: Path) -> dict[str, Any] | None:
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    from sim.io.files import write_atomic
-
     write_atomic(path, text)
 
 
@@ -460,9 +461,6 @@ def replace_in(folder: str | Path, kind: FolderKind, name: str, flag: str) -> It
     succeeds it is renamed into place and, in a folder with a manifest, entered in it. The
     manifest first lists the old and the new file, then the new one only, and the renames run
     with SIGINT and SIGTERM held: at any moment the folder is its writer's."""
-    from sim.io.files import _FILE_MODE as FILE_MODE
-    from sim.pool import held_signals
-
     folder = Path(folder)
     target = check_replace_in(folder, kind, name, flag)
     sweep_stale(target)
@@ -611,8 +609,6 @@ def staged_files(folder: str | Path, fs: FileSet, flag: str) -> Iterator[Path]:
     old and new files, then the renames and removals run with SIGINT and SIGTERM held, then
     the list names the new files only. Ctrl-C at any moment leaves the old set whole or the
     new one whole; an error or a signal in the block removes the subfolder."""
-    from sim.pool import held_signals
-
     folder = Path(folder)
     check_files(folder, fs, flag)
     sweep_stale(folder / fs.manifest)

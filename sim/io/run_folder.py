@@ -48,6 +48,19 @@ import yaml
 from robmot.types import Tracks
 from sim.base.errors import InputFormatError, UserError
 from sim.base.frames import KINDS, SensorFrame, TruthFrame
+from sim.io.files import write_atomic
+from sim.io.kitti import (
+    lidar_to_world,
+    read_bytes,
+    read_sequence,
+    to_lidar,
+    write_labels,
+    write_tracking,
+)
+from sim.io.kitti import write_detections as write_kitti_detections
+from sim.io.kitti.layout import STATE_COLS
+from sim.io.outdir import RUN, staged
+from sim.truth.scripted import KIND_DEFAULTS
 
 SEQUENCE = "0000"     # the sequence name of a simulated run's files
 
@@ -57,8 +70,6 @@ def write_run(out_dir: Path, truth: Sequence[TruthFrame], sensor: Sequence[Senso
               replay: Any = None, provided: Any = None) -> None:
     """The run folder; a KITTI replay (sim.replay) is written as its sequence's files.
     provided: the Tracks fields the tracker filled (None: all); the others' columns are nan."""
-    from sim.io.outdir import RUN, staged
-
     with staged(out_dir, RUN, "--out") as tmp:
         for sub in ("truth", "detections", "detections_meta", "tracks"):
             (tmp / sub).mkdir(parents=True)
@@ -78,8 +89,6 @@ def write_run(out_dir: Path, truth: Sequence[TruthFrame], sensor: Sequence[Senso
 
 
 def kitti_types(kind_codes: np.ndarray) -> np.ndarray:
-    from sim.truth.scripted import KIND_DEFAULTS
-
     table = np.array([KIND_DEFAULTS[k][1] for k in KINDS])
     return table[kind_codes.astype(np.int64)]
 
@@ -97,8 +106,6 @@ def _cat(parts: Sequence[np.ndarray], shape_tail: tuple[int, ...] = (),
 
 def write_truth(path: Path, truth: Sequence[TruthFrame], sensor: Sequence[SensorFrame],
                 poses: np.ndarray) -> None:
-    from sim.io.kitti import write_labels
-
     frame = _cat([np.full(len(f), f.frame, np.int64) for f in truth], dtype=np.int64)
     types = kitti_types(_cat([f.kind for f in truth], dtype=np.int8))
     evaluable = _cat([s.evaluable for s in sensor], dtype=bool)
@@ -111,9 +118,6 @@ def write_truth(path: Path, truth: Sequence[TruthFrame], sensor: Sequence[Sensor
 
 def write_detections(path: Path, meta_path: Path, sensor: Sequence[SensorFrame],
                      replay: Any = None) -> None:
-    from sim.io.files import write_atomic
-    from sim.io.kitti import write_detections as write_kitti_detections
-
     frame = _cat([np.full(len(s.detections), i, np.int64) for i, s in enumerate(sensor)],
                  dtype=np.int64)
     d = [s.detections for s in sensor]
@@ -137,8 +141,6 @@ def write_tracks(path: Path, tracks: Sequence[Tracks], poses: np.ndarray,
                  provided: Any = None) -> None:
     """A simulated run's tracks in the state layout (module docstring); a replay's reported
     rows in KITTI's 18 columns with their 2D boxes, as `robmot track` writes them."""
-    from sim.io.kitti import write_tracking
-
     if replay is None:
         _write_state_tracks(path, tracks, poses, provided)
         return
@@ -188,9 +190,6 @@ PLAIN_WHY = "the tracks file has no state columns (a plain 18-column KITTI file)
 
 def _write_state_tracks(path: Path, tracks: Sequence[Tracks], poses: np.ndarray,
                         provided: Any = None) -> None:
-    from sim.io.kitti import write_tracking
-    from sim.io.kitti.layout import STATE_COLS
-
     k = sum(len(t) for t in tracks)
     frame = _cat([np.full(len(t), i, np.int64) for i, t in enumerate(tracks)], dtype=np.int64)
 
@@ -237,7 +236,7 @@ def read_tracks(path: str | Path, poses: np.ndarray,
     A plain file's rows are all reported; the fields it lacks are filled (matched, confirmed
     True, det_index -1, xyz_pred = xyz) and left out of `provided`. Every malformed state
     value is one InputFormatError naming the file, line and column."""
-    from sim.io.kitti import lidar_to_world, read_sequence, to_lidar
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.metrics.needs import TRACK_FIELDS
 
     path = Path(path)
@@ -295,8 +294,6 @@ def _frame_tracks(t: int, rows: np.ndarray, f: dict[str, np.ndarray]) -> Tracks:
 def _state_fields(path: str | Path, seq: Any, f: dict[str, np.ndarray],
                   n_detections: Sequence[int] | None) -> set[str]:
     """Check the state columns, put the provided fields into `f`; the provided fields' names."""
-    from sim.io.kitti.layout import STATE_COLS
-
     st, k = seq.state, len(seq)
 
     def fail(row: int, col: str, problem: str) -> NoReturn:
@@ -349,8 +346,6 @@ def _state_fields(path: str | Path, seq: Any, f: dict[str, np.ndarray],
 
 def _line_of_row(path: str | Path, row: int) -> int:
     """1-based line of the row-th box line (blank lines are no rows)."""
-    from sim.io.kitti import read_bytes
-
     n = -1
     for lineno, raw in enumerate(read_bytes(path).splitlines(), 1):
         if raw.split():

@@ -56,6 +56,9 @@ import numba
 import numpy as np
 
 from sim.base.errors import InputFormatError, UserError
+from sim.io import vendored
+from sim.io.kitti import read_sequence, sequence_files, sequence_name
+from sim.kitti.splits import label_sequences, resolve_split
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -231,6 +234,7 @@ def _is_car_or_van(types: np.ndarray) -> np.ndarray:
 
 
 def _line(path: str | Path, row: int) -> int:
+    # imported here, not at the top: start-up (loads charset_normalizer)
     from sim.kitti.evaluate import _line_of_row
 
     return _line_of_row(path, row)
@@ -705,8 +709,6 @@ def evaluate_3d(files: dict[str, Any], labels: dict[str, Any], n_frames: dict[st
                 tracks: str = "", labels_dir: str = "") -> Eval3DResult:
     """Score tracks files {sequence: path, or None = no file, scored as empty} on label files
     {sequence: path}, the sequences in order; n_frames: each sequence's frames (its labels')."""
-    from sim.io.kitti import read_sequence
-
     seqs = []
     for s in sequences:
         lab = read_sequence(labels[s])
@@ -763,9 +765,6 @@ def evaluate_folder_3d(tracks_dir: str | Path, labels: str | Path | None = None,
     scored (missing="skip") or scored as empty ("empty")."""
     from pathlib import Path
 
-    from sim.io import vendored
-    from sim.io.kitti import read_sequence, sequence_files, sequence_name
-    from sim.kitti.splits import label_sequences, resolve_split
 
     labels_dir = Path(labels) if labels is not None else vendored.LABELS
     label_files = label_sequences(labels_dir)

@@ -44,8 +44,21 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sim.base.errors import InputFormatError, UserError
+from sim.io import vendored
+from sim.io.kitti import (
+    companion,
+    read_bytes,
+    read_calib,
+    read_sequence,
+    read_text,
+    sequence_files,
+    sequence_name,
+    to_lidar,
+)
 from sim.kitti.splits import label_sequences, resolve_split
+from sim.metrics.identity import identity_metric
 from sim.metrics.tables import RANGE_BINS, RANGE_EDGES_M, _match
+from sim.metrics.trackeval_adapter import summary
 
 if TYPE_CHECKING:
     from sim.io.kitti import KittiSequence, LidarBoxes
@@ -197,9 +210,6 @@ class KittiEvaluation:
 
     def __init__(self, labels: str | Path | None = None, split: str = "val",
                  calib: str | Path | None = None) -> None:
-        from sim.io import vendored
-        from sim.io.kitti import read_text
-
         self.labels_dir = Path(labels) if labels is not None else vendored.LABELS
         self.calib_dir = Path(calib) if calib is not None else vendored.CALIB
         if not self.calib_dir.is_dir():
@@ -318,8 +328,6 @@ class KittiEvaluation:
 
     # -- input checks --------------------------------------------------------------------
     def _tracker_files(self, tracks_dir: Path) -> dict[str, Path]:
-        from sim.io.kitti import sequence_files, sequence_name
-
         if not tracks_dir.is_dir():
             raise UserError(f"{tracks_dir}: tracks folder not found")
         files = {sequence_name(p): p for p in sequence_files(tracks_dir, "tracks")}
@@ -330,8 +338,6 @@ class KittiEvaluation:
         return files
 
     def _lidar(self, path: Path, check_sizes: bool = True) -> tuple[KittiSequence, LidarBoxes]:
-        from sim.io.kitti import companion, read_calib, read_sequence, to_lidar
-
         seq = read_sequence(path, check_sizes)
         calib = read_calib(companion(self.calib_dir, path, "calibration")) if len(seq) else None
         return seq, to_lidar(seq, calib)
@@ -341,8 +347,6 @@ class KittiEvaluation:
         """The file's text for TrackEval (ids remapped, _trackeval_text), after the checks
         TrackEval would fail on with a traceback (layout, frames past the sequence's end,
         negative or repeated ids)."""
-        from sim.io.kitti import read_text
-
         seq, boxes = self._lidar(path, check_sizes=False)    # scored by their 2D boxes
         if len(seq) and seq.layout != "tracking":
             raise InputFormatError(path, _line_of_row(path, 0), "expected KITTI tracking "
@@ -460,15 +464,12 @@ def _dataset_class(gt_cache: dict[str, Any]) -> Any:
 def _metric_objects() -> dict[str, Any]:
     from trackeval.metrics import CLEAR, HOTA
 
-    from sim.metrics.identity import identity_metric
 
     cfg = {"THRESHOLD": 0.5, "PRINT_CONFIG": False}
     return {"HOTA": HOTA(), "CLEAR": CLEAR(dict(cfg)), "Identity": identity_metric(dict(cfg))}
 
 
 def _summary(raw: dict[str, Any]) -> dict[str, Any]:
-    from sim.metrics.trackeval_adapter import summary
-
     out = summary(raw)
     out["AssRe"] = float(np.mean(raw["HOTA"]["AssRe"]))
     out["AssPr"] = float(np.mean(raw["HOTA"]["AssPr"]))
@@ -572,8 +573,6 @@ def _measures(data: dict[str, Any]) -> Counts:
 
 def _line_of_row(path: str | Path, row: int) -> int:
     """1-based line number of the row-th non-blank line of a KITTI file."""
-    from sim.io.kitti import read_bytes
-
     k = -1
     for lineno, line in enumerate(read_bytes(path).splitlines(), 1):
         if line.strip():

@@ -52,6 +52,7 @@ def _ranges(names: Iterable[str]) -> str:
 
 def label_sequences(labels_dir: Path) -> dict[str, Path]:
     """{sequence name: label file} of a labels folder (NNNN.txt or NNNN.txt.gz)."""
+    # imported here, not at the top: start-up (loads numpy)
     from sim.io.kitti import sequence_files, sequence_name
 
     return {sequence_name(p): p for p in sequence_files(labels_dir, "labels")}

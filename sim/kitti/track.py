@@ -17,8 +17,22 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from robmot import track_sequence
+from robmot.config import VARIANTS
+from robmot.types import Detections
 from sim.base.errors import UserError
-from sim.trackers import entry
+from sim.io.camera import image_boxes, image_boxes_cam, in_lidar_range
+from sim.io.kitti import (
+    load_sequence,
+    poses_for,
+    rows_in_bounds,
+    sequence_files,
+    sequence_name,
+    world_to_lidar,
+    write_tracking,
+)
+from sim.io.outdir import TRACKS, check_target, staged
+from sim.trackers import entry, make_tracker, uses_robmot_config
 
 if TYPE_CHECKING:
     from robmot.config import TrackerConfig
@@ -87,8 +101,6 @@ def track_boxes(boxes: LidarBoxes, n_frames: int,
                 config: TrackerConfig) -> tuple[TrackRows, np.ndarray]:
     """A fresh tracker over frames 0..n_frames-1 of one sequence's LidarBoxes: the reported
     rows (robmot.TrackRows) and their 2D boxes (the matched detection's, -1 when coasting)."""
-    from robmot import track_sequence
-
     rows = track_sequence(boxes.frame, boxes.xyz, boxes.lwh, boxes.yaw, boxes.score, config,
                           n_frames=n_frames, ego_pose=boxes.ego_pose)
     rows = rows.take(rows.reported)
@@ -127,7 +139,6 @@ def step_boxes(boxes: LidarBoxes, n_frames: int, make: Callable[[], Any],
     the matched detection's, -1 when coasting. `seq` (the KittiSequence the boxes came from)
     and `calib` reach the tracker as frame.kitti and frame.calib."""
     from robmot.sequence import TrackRows
-    from robmot.types import Detections
 
     trk = make()
     order = np.argsort(boxes.frame, kind="stable")        # input order within a frame
@@ -188,9 +199,6 @@ def written_rows(rows: TrackRows, bbox2d: np.ndarray, seq: KittiSequence, boxes:
     The projected box is the reported 3D box. Where that is the detection's own box
     (report_box="detection", a matched row), the detection's camera box is projected as read,
     in the C++'s float precision (sim.io.camera), so the pixels are the C++'s."""
-    from sim.io.camera import image_boxes, image_boxes_cam, in_lidar_range
-    from sim.io.kitti import poses_for, world_to_lidar
-
     if not writing.needs_p2 or len(rows) == 0:
         return rows, bbox2d
     xyz, yaw = rows.xyz, rows.yaw
@@ -225,7 +233,6 @@ def bounded_rows(rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
     rows inside are written as always; the count is reported (Summary.left_bounds)."""
     import numpy as np
 
-    from sim.io.kitti import rows_in_bounds
 
     if not len(rows):
         return rows, bbox2d, 0
@@ -246,22 +253,16 @@ def bounded_rows(rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
 def write_rows(path: str | Path, rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
                poses: np.ndarray | None, point: str = "centre") -> None:
     """The rows in the KITTI tracking layout; the score column is the certainty score f_t."""
-    from sim.io.kitti import write_tracking
-
     write_tracking(path, rows.frame, rows.ids, "Car", rows.xyz, rows.lwh, rows.yaw,
                    score=rows.certainty, bbox2d=bbox2d, calib=calib, poses=poses,
                    truncated=0, occluded=0, point=point)
 
 
 def _VARIANTS() -> Any:
-    from robmot.config import VARIANTS
-
     return VARIANTS
 
 
 def _maker(tracker: tuple[str, Any, Any], config: TrackerConfig) -> Callable[[], Any]:
-    from sim.trackers import make_tracker, uses_robmot_config
-
     name, settings, context = tracker
     if uses_robmot_config(name):
         return lambda: make_tracker(name, config)
@@ -308,9 +309,6 @@ def track_folder(det_dir: str | Path, out_dir: str | Path, config: TrackerConfig
     write each; returns the counts. `tracker`: None, RobMOT with `config` (one compiled call a
     sequence); or (name, settings, context) of any other tracker (sim.trackers), stepped frame
     by frame (a built-in of RobMOT's kind, e.g. nearest, gets `config`)."""
-    from sim.io.kitti import load_sequence, sequence_files, sequence_name
-    from sim.io.outdir import TRACKS, check_target, staged
-
     t0 = time.perf_counter()
     files = sequence_files(det_dir, "detections")
     if sequences is not None:

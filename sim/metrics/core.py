@@ -24,6 +24,8 @@ import math
 
 import numpy as np
 
+from robmot.types import Tracks
+from sim.base.frames import TruthFrame
 from sim.metrics import standard as st
 from sim.metrics import testbed
 from sim.metrics import trackeval_adapter as te
@@ -225,9 +227,6 @@ def _clean(obj):
 def compile_kernels() -> None:
     """Compile (or load from numba's cache) every kernel evaluate uses, on a two-frame run:
     sim/warmup.py calls it, so that a first run does not wait for the compiler."""
-    from robmot.types import Tracks
-    from sim.base.frames import TruthFrame
-
     def frame(t):
         one = dict(ids=np.array([3]), xyz=np.zeros((1, 3)), lwh=np.ones((1, 3)), yaw=np.zeros(1))
         return (TruthFrame(frame=t, t=0.1 * t, velocity=np.zeros((1, 2)),

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim.metrics.identity import identity_metric
 from sim.metrics.standard import METRIC_NAMES, THRESHOLD
 
 
 def _metric_objects() -> dict:
     from trackeval.metrics import CLEAR, HOTA  # heavy import, only when scoring
 
-    from sim.metrics.identity import identity_metric
 
     cfg = {"THRESHOLD": THRESHOLD, "PRINT_CONFIG": False}
     return {"HOTA": HOTA(), "CLEAR": CLEAR(dict(cfg)), "Identity": identity_metric(dict(cfg))}

@@ -13,9 +13,12 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from sim.base.errors import UserError
+from sim.base.paths import REPO_ROOT
 from sim.regress.baseline import (
     Baseline,
     Check,
+    _parse,
     build_baseline,
     compare,
     read_baseline,
@@ -85,9 +88,6 @@ def default_baseline(tracker) -> tuple[Path, bool]:
 def baseline_tracker(path) -> str | None:
     """The `tracker` field of a baseline file, read leniently (None when the file is missing,
     unreadable or has no such string field): decides whether --update may replace it."""
-    from sim.base.errors import UserError
-    from sim.regress.baseline import _parse
-
     try:
         data = _parse(Path(path))
     except UserError:
@@ -113,8 +113,6 @@ def regress(tracker="robmot", *, suite=None, baseline=None, cases=(), workers: i
 
 def display_path(p) -> str:
     """Repository-relative when inside the repository (never this machine's absolute path)."""
-    from sim.base.paths import REPO_ROOT
-
     p = Path(p)
     try:
         return p.resolve().relative_to(REPO_ROOT).as_posix()

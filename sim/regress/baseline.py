@@ -49,8 +49,10 @@ import numpy as np
 import yaml
 
 from sim.base.errors import ConfigError
+from sim.base.paths import REPO_ROOT
 from sim.io.files import safe_load, write_atomic
 from sim.regress.suite import DIRECTIONS, Case, MetricRule, Suite, SuiteResult
+from sim.report.stats import mean_ci
 
 FORMAT = "robmot-regress-baseline/1"
 DIGITS = 6          # values are rounded in the file for readable diffs (tolerances are >> 1e-6)
@@ -121,8 +123,6 @@ def _r(x):
 
 
 def _rel_scenario(scen: str) -> str:
-    from sim.base.paths import REPO_ROOT
-
     p = Path(scen)
     try:
         return p.resolve().relative_to(REPO_ROOT).as_posix() if p.is_absolute() else scen
@@ -461,8 +461,6 @@ def _unpairable(e: Expected, now_per_seed: dict | None) -> str | None:
 
 
 def _interval(xs: list[float]):
-    from sim.report.stats import mean_ci
-
     return mean_ci(xs)
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
+from sim.io.files import atomic_file
 from sim.regress.baseline import Check
 from sim.regress.suite import SuiteResult
 
@@ -45,7 +46,5 @@ def junit_tree(checks: list[Check], result: SuiteResult, *, suite_name: str,
 
 
 def write_junit(path, tree: ET.ElementTree) -> None:
-    from sim.io.files import atomic_file
-
     with atomic_file(path) as fh:
         tree.write(fh, encoding="utf-8", xml_declaration=True)

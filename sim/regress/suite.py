@@ -29,6 +29,9 @@ from sim.base.errors import ConfigError
 from sim.base.fields import Fields
 from sim.base.paths import REPO_ROOT
 from sim.io.files import safe_load
+from sim.pool import worker_pool
+from sim.runner import run_scenario
+from sim.scenario import load_scenario
 
 SUITE_DIR = REPO_ROOT / "scenarios" / "regress"
 DEFAULT_SUITE = SUITE_DIR / "suite.yaml"
@@ -172,9 +175,6 @@ class SuiteResult:
 def _run_one(scenario: str, overrides: list[str], tracker,
              tracker_set: dict | None = None) -> tuple[dict, float]:
     """One scenario × seed run -> (summary, seconds). Top level: a pool pickles it."""
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
-
     t0 = time.perf_counter()
     scen = load_scenario(scenario, overrides)
     result = run_scenario(scen, tracker=tracker_for(tracker, scen), tracker_set=tracker_set)
@@ -239,8 +239,6 @@ def tracker_for(tracker, scenario):
 
 
 def _pool_map(jobs, tracker: str, workers: int, tracker_set: dict | None = None):
-    from sim.pool import worker_pool
-
     # fork: children inherit trackers registered in this process and the loaded numba kernels
     workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))
     with worker_pool(workers) as pool:

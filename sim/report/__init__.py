@@ -22,6 +22,7 @@ from pathlib import Path
 
 def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -> Path:
     """Write DIR/report.md (+ figures); see the module docstring. Returns report.md's path."""
+    # imported here, not at the top: start-up (loads numpy)
     from sim.report.report import write_report as _write
 
     return _write(study_dir, publish, occlusion_key=occlusion_key)

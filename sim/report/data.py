@@ -130,6 +130,7 @@ def switch_defaults() -> dict:
     """TrackerConfig's default value of every field (what a null `tracker.set.X` means)."""
     from dataclasses import fields
 
+    # imported here, not at the top: start-up (loads numpy)
     from robmot.config import TrackerConfig
 
     return {f.name: f.default for f in fields(TrackerConfig)}

@@ -34,6 +34,7 @@ def longest_interior_gap(evaluable: np.ndarray) -> int:
 
 def hidden_frames(scenario: str, overrides: dict, seed: int) -> dict[int, int]:
     """{vehicle id: its longest interior hidden episode [frames]} for one setting."""
+    # imported here, not at the top: start-up (loads yaml)
     from sim.runner import all_occluders, load_scenario_truth, make_sensor
     from sim.scenario import load_scenario
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+from sim.base.paths import REPO_ROOT
+from sim.io.outdir import REPORT, STUDY_REPORT, check_files, check_target, staged, staged_files
 from sim.report import flagship, occlusion, paired
 from sim.report.data import SERIES, Results, load_results, switch_columns, switch_defaults
 from sim.report.plots import FIXED, assign_colours, bars_per_setting, grouped_bars, line_panels
@@ -69,8 +71,6 @@ def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -
     with signals held (sim.io.outdir.staged_files): Ctrl-C leaves the old report whole or the
     new one whole, and a report.md or fig_*.png robmot did not write is refused before any
     work. Returns the path of report.md."""
-    from sim.io.outdir import REPORT, STUDY_REPORT, check_files, check_target, staged, staged_files
-
     d = Path(study_dir)
     if publish is not None:     # refused before any work: a folder that is not ours
         check_target(publish, REPORT, "--publish")
@@ -97,8 +97,6 @@ def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -
 def _shown(p: Path) -> str:
     """A path as it may appear in a committed file: relative to the repository when inside
     it, else as the user gave it if relative, else only its name."""
-    from sim.base.paths import REPO_ROOT
-
     try:
         return str(p.resolve().relative_to(REPO_ROOT))
     except ValueError:
@@ -106,8 +104,6 @@ def _shown(p: Path) -> str:
 
 
 def publish_command(res: Results, pub: Path) -> str:
-    from sim.base.paths import REPO_ROOT
-
     stem = res.study
     study_file = REPO_ROOT / "scenarios" / "studies" / f"{stem}.yaml"
     src = f"scenarios/studies/{stem}.yaml" if study_file.is_file() else "STUDY_FILE"

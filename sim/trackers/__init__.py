@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from robmot.config import VARIANTS, TrackerConfig
+from robmot.tracker import Tracker, finalize_output
 from robmot.types import Tracks
 from sim.base.errors import UserError
 from sim.trackers.protocol import (
@@ -63,8 +64,6 @@ class RobmotAdapter:
     """RobMOT on simulated detections: sees only boxes and scores, never truth ids."""
 
     def __init__(self, name: str, config: TrackerConfig):
-        from robmot.tracker import Tracker
-
         self.name = name
         self.config = config
         self._tracker = Tracker(config)
@@ -73,8 +72,6 @@ class RobmotAdapter:
         return self._tracker.step(frame.detections, ego_pose)
 
     def finalize(self, history: list[Tracks]) -> list[Tracks]:
-        from robmot.tracker import finalize_output
-
         return finalize_output(history, self.config)
 
 

@@ -46,6 +46,7 @@ from scipy.optimize import linear_sum_assignment
 
 from sim.base.errors import ConfigError
 from sim.base.geometry import wrap_angle
+from sim.io.kitti.frames import lidar_to_cam
 from sim.trackers.protocol import make_tracks
 
 NAME = "ab3dmot"
@@ -351,8 +352,6 @@ class AB3DMOT:
     def _boxes(self, frame, ego_pose):
         """The adapter: (boxes (M, 7) x y z θ l w h in camera coordinates, score (M,), calib
         that maps camera coordinates back to the testbed's frame)."""
-        from sim.io.kitti.frames import lidar_to_cam
-
         kitti = getattr(frame, "kitti", None)
         mode = "kitti" if kitti is not None and ego_pose is None else "world"
         if self._mode is None:

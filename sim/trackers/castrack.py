@@ -60,6 +60,8 @@ import numpy as np
 
 from robmot.types import Tracks
 from sim.base.errors import UserError
+from sim.base.geometry import wrap_angle
+from sim.io.kitti import Calib
 from sim.trackers.protocol import make_tracks
 
 __all__ = ["CONFIGS", "CasTrack", "CasTrackConfig", "make_tracker"]
@@ -166,8 +168,6 @@ class KittiCamera:
 
     @staticmethod
     def of(calib) -> KittiCamera:
-        from sim.io.kitti import Calib
-
         calib = calib or Calib.default()
         tinv = np.linalg.inv(calib.velo_to_cam)
         centre = -(np.array([0.0, 0.0, 1.0]) + tinv[:3, 1]) / 2
@@ -194,8 +194,6 @@ class KittiCamera:
     def testbed(self, box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(xyz, yaw) of CasTrack's LiDAR boxes in the testbed's convention: the box centre
         and heading sim.io.kitti.cam_to_lidar gives for the camera row CasTrack writes."""
-        from sim.base.geometry import wrap_angle
-
         ry = -box[:, 6] - np.pi / 2
         v = np.column_stack([np.cos(ry), np.sin(ry)]) @ self.heading.T
         return box[:, 0:3] + box[:, 5:6] * self.centre, wrap_angle(np.arctan2(v[:, 1], v[:, 0]))

@@ -44,7 +44,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from robmot.types import Tracks
-from sim.base.errors import UserError
+from sim.base.errors import ConfigError, UserError
 
 REQUIRED = ("ids", "xyz", "lwh", "yaw")
 OPTIONAL = ("reported", "confirmed", "matched", "det_index", "xyz_pred", "velocity", "P_diag",
@@ -249,8 +249,6 @@ def factory_parameters(factory) -> tuple[dict[str, Any], bool]:
 def check_settings(name: str, factory, settings: dict, where: str,
                    prefix: str = "tracker.set") -> None:
     """ConfigError naming `prefix`.KEY for a setting the factory does not take."""
-    from sim.base.errors import ConfigError
-
     params, var_kw = factory_parameters(factory)
     if var_kw:
         return

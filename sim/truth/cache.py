@@ -18,6 +18,7 @@ import numpy as np
 
 from sim.base.frames import TruthFrame
 from sim.base.paths import cache_root
+from sim.io.files import atomic_file
 from sim.truth.base import get_source_factory
 
 FORMAT = "1"   # bump when the file layout changes
@@ -124,7 +125,5 @@ def _read(path: Path, key: str):
 
 
 def _write(path: Path, key: str, frames, occluders) -> None:
-    from sim.io.files import atomic_file
-
     with atomic_file(path) as fh:
         np.savez(fh, key=np.array(key), **pack(frames, occluders))

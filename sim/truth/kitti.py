@@ -52,7 +52,9 @@ import numpy as np
 
 from sim.base.errors import ConfigError, UserError
 from sim.base.fields import Fields
-from sim.base.frames import KIND_CODE, TruthFrame
+from sim.base.frames import KIND_CODE, N_VEHICLE_KINDS, TruthFrame
+from sim.io import vendored
+from sim.io.kitti import read_calib, read_sequence, sequence_files
 
 VERSION = "1"
 HEAD_START_STREAM = 0x48454144   # the head start's own stream of the truth seed ("HEAD")
@@ -99,8 +101,6 @@ class KittiSource:
 
     def __init__(self, sequence: str, labels: Path, calib_dir: Path, n_frames: int | None,
                  head_start=None, seed: int = 0):
-        from sim.io.kitti import read_calib, read_sequence, sequence_files
-
         self.sequence = sequence
         self.labels_file = _sequence_file(labels, sequence, "labels", sequence_files)
         self.calib_file = _sequence_file(calib_dir, sequence, "calibration", sequence_files)
@@ -124,8 +124,6 @@ class KittiSource:
     # -- what the labeller saw -----------------------------------------------------------------
     def sensor_view(self) -> dict:
         """Sensor fields for `view: source`: the camera's FOV and the labels' reach."""
-        from sim.base.frames import N_VEHICLE_KINDS
-
         width, centre = self.camera.fov()
         b = self._boxes()
         far = [np.hypot(*b["xyz"][i, :2]) for i in np.flatnonzero(b["kind"] < N_VEHICLE_KINDS)]
@@ -276,8 +274,6 @@ def make_source(settings: dict, *, where: str, seed: int, dt: float,
                 n_frames: int | None) -> KittiSource:
     """Factory registered as "kitti" (sim/truth/base.py). `n_frames` None: the sequence's
     own length (a scenario's `duration: null`)."""
-    from sim.io import vendored
-
     f = Fields(settings, where, "source", ("sequence", "labels", "calib", "head_start"))
     seq = f.raw("sequence")
     if isinstance(seq, int) and not isinstance(seq, bool) and seq >= 0:

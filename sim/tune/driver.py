@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sim.base.errors import UserError
+from sim.tune.plots import FIGURE_WRITER
 
 FP_LABEL = {"kitti": "FP boxes (evaluation)", "simulated": "ghost frames reported"}
 
@@ -77,6 +78,7 @@ class TuneResult:
 
 def check_request(req: TuneRequest) -> None:
     """The checks that need no data: one UserError each."""
+    # imported here, not at the top: start-up (loads numpy)
     from sim.tune.objective import check_objective
 
     if req.budget < 1:
@@ -118,9 +120,9 @@ def check_outputs(req: TuneRequest) -> None:
     """Before any work: --out is not an input (--config, --study), and the figure written
     beside it (FILE.png) replaces only a figure robmot tune drew (its PNG text says so), never
     a user's file of that name."""
+    # imported here, not at the top: start-up (loads numpy)
     from sim.io.files import png_writer
     from sim.io.outdir import check_distinct
-    from sim.tune.plots import FIGURE_WRITER
 
     check_distinct({"--out": req.out}, {"--config": req.config_file, "--study": req.study})
     if not req.figure:
@@ -136,6 +138,7 @@ def check_outputs(req: TuneRequest) -> None:
 
 
 def tune(req: TuneRequest, progress=None) -> TuneResult:
+    # imported here, not at the top: start-up (loads yaml, tqdm, numpy)
     from sim.tune.search import SearchSpec, db_path, run_search
     from sim.tune.space import ScoreStats, build_space
     from sim.tune.workers import make_pool
@@ -185,6 +188,7 @@ def tune(req: TuneRequest, progress=None) -> TuneResult:
 def _base(req: TuneRequest):
     """(start TrackerConfig, base preset name, the config file's set); (None, None, {}) for
     another tracker than RobMOT."""
+    # imported here, not at the top: start-up (loads numpy)
     from robmot.config import PRESETS, preset
 
     if req.plugin:
@@ -203,6 +207,7 @@ def _base(req: TuneRequest):
 
 
 def _kitti(req: TuneRequest, base):
+    # imported here, not at the top: start-up (loads numpy)
     from sim.tune.objective import kitti_task
 
     task, scores, notes = kitti_task(req.detections, req.labels, req.calib, req.poses,
@@ -226,6 +231,7 @@ def _kitti(req: TuneRequest, base):
 
 
 def _simulated(req: TuneRequest, base, preset_name: str):
+    # imported here, not at the top: start-up (loads numba, scipy, numpy)
     from sim.sensor import PROFILES
     from sim.tune.objective import sim_task
 
@@ -256,6 +262,7 @@ def _simulated(req: TuneRequest, base, preset_name: str):
 
 
 def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, data) -> Path:
+    # imported here, not at the top: start-up (loads yaml, numpy)
     from sim.io.preset_file import write_preset_file
 
     best = outcome.best
@@ -300,6 +307,7 @@ def _write_settings(path, tracker: str, changes: dict, tuned: dict, header: str)
     commands take them as --tracker NAME with the --tracker-set flags in the header)."""
     import yaml
 
+    # imported here, not at the top: start-up (loads numpy)
     from sim.io.files import write_atomic
 
     head = "".join(f"# {line}\n" for line in header.splitlines())
@@ -336,6 +344,7 @@ def _version() -> str | None:
 
 
 def _plain(d: dict) -> dict:
+    # imported here, not at the top: start-up (loads numpy)
     from sim.io.files import plain
 
     return plain(dict(d))

@@ -25,6 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
+from sim.io import vendored
+from sim.io.kitti import companion, load_sequence, read_sequence, sequence_files, sequence_name
+from sim.kitti.splits import label_sequences, resolve_split
+from sim.kitti.track import step_boxes, track_boxes, write_rows
 
 OBJECTIVES = ("HOTA", "MOTA", "IDF1", "DetA", "AssA")      # all: higher is better
 _KITTI_KEEP = ("HOTA", "DetA", "AssA", "MOTA", "IDF1", "IDSW", "FP", "FN", "TP")
@@ -63,10 +67,6 @@ def kitti_task(detections, labels, calib, poses, split: str, base, objective: st
 
     UserError when the folders are missing or empty, when the split's sequences and the
     detections have none in common, or when a detection file has no score column."""
-    from sim.io import vendored
-    from sim.io.kitti import companion, read_sequence, sequence_files, sequence_name
-    from sim.kitti.splits import label_sequences, resolve_split
-
     labels = Path(labels) if labels is not None else vendored.LABELS
     label_files = label_sequences(labels)
     split_seqs = resolve_split(split, list(label_files), str(labels))
@@ -115,7 +115,7 @@ class KittiObjective:
     def __init__(self, task: KittiTask, scratch: Path | None = None):
         import tempfile
 
-        from sim.io.kitti import load_sequence
+        # imported here, not at the top: start-up (loads numba, scipy)
         from sim.kitti.evaluate import KittiEvaluation
 
         self.task = task
@@ -146,8 +146,6 @@ class KittiObjective:
         shutil.rmtree(self.root, ignore_errors=True)
 
     def __call__(self, values: dict) -> dict:
-        from sim.kitti.track import step_boxes, track_boxes, write_rows
-
         t0 = time.perf_counter()
         plugin = self.task.tracker
         config = self.task.base.replace(**values) if plugin is None else None
@@ -191,6 +189,7 @@ def sim_task(base_overrides: dict, base, objective: str, scenarios=None, study_f
     """The small study a simulated trial runs: scenarios (names or files) or a study file,
     tracker robmot, `base_overrides` (dotted keys: tracker.preset, noise.profile,
     tracker.set.<field>) applied to every run. (task, detection scores of its first run)."""
+    # imported here, not at the top: start-up (loads yaml, tqdm)
     from sim.study.spec import build_scenario, study_from_dict
 
     if study_file is not None:
@@ -223,6 +222,7 @@ def sim_task(base_overrides: dict, base, objective: str, scenarios=None, study_f
 
 class SimObjective:
     def __init__(self, task: SimTask):
+        # imported here, not at the top: start-up (loads yaml, tqdm)
         from sim.study.executors import Context
 
         self.task = task
@@ -232,6 +232,7 @@ class SimObjective:
         pass
 
     def __call__(self, values: dict) -> dict:
+        # imported here, not at the top: start-up (loads yaml, tqdm)
         from sim.study.executors import execute_run
 
         t0 = time.perf_counter()

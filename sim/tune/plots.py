@@ -113,6 +113,7 @@ FIGURE_WRITER = "robmot tune"      # in the PNG's text (sim.io.files.png_writer)
 
 
 def _save(fig, plt, path, title: str) -> Path:
+    # imported here, not at the top: start-up (loads numpy)
     from sim.io.files import WRITER_KEY, atomic_file
 
     fig.suptitle(title, fontsize=10)

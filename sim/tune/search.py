@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
+from sim.io.files import named_os_error
 from sim.pool import held_signals
 from sim.tune.space import Space
 
@@ -324,8 +325,6 @@ def _complete(study) -> list[Trial]:
 def _journal(db):
     """A write to the journal: Ctrl-C and SIGTERM held until it is done (held_signals), and
     an OSError without a file name (a write() on a full disk) naming the journal."""
-    from sim.io.files import named_os_error
-
     with held_signals():
         try:
             yield

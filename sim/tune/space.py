@@ -37,6 +37,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from sim.base.errors import UserError
+from sim.trackers.protocol import factory_parameters
 
 THRESHOLDS: dict[str, str] = {
     "alpha_legit": "α_legit: confirm once f_t > α_legit [score units]",
@@ -315,7 +316,6 @@ def plugin_space(name: str, factory, names, ranges: dict | None = None,
     default (a number), widened into the range."""
     import inspect
 
-    from sim.trackers.protocol import factory_parameters
 
     fixed = dict(fixed or {})
     ranges = dict(ranges or {})

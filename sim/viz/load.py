@@ -26,6 +26,7 @@ def load_run(run_dir, tracker=None, tracker_set=None):
     tracker instead of the run's own (`robmot view --tracker`)."""
     import yaml
 
+    # imported here, not at the top: start-up (loads yaml)
     from sim.runner import run_scenario
     from sim.scenario import scenario_from_dict
 

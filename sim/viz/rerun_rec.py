@@ -46,6 +46,7 @@ import rerun.blueprint as rrb
 from robmot.projection import to_world
 from sim.base.frames import KINDS, ORIGIN_GHOST, ORIGINS
 from sim.viz import style
+from sim.viz.load import run_occluders
 
 APP_ID = "robmot"
 # fixed namespace for recording ids: uuid5(namespace, run_id) is the same on every machine
@@ -491,7 +492,6 @@ def log_run(result, path, *, occluders=None, config_text: str | None = None) -> 
 
     import yaml
 
-    from sim.viz.load import run_occluders
 
     sc = result.scenario
     if config_text is None:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from robmot.projection import pose_problem
-from sim.base.errors import InputFormatError
+from sim.base.errors import InputFormatError, UserError
 from sim.io.kitti.layout import _INT_RE, MAX_FRAME, read_bytes
 
 # velo -> camera axes when no calibration is given (camera at the sensor origin)
@@ -44,8 +44,6 @@ class Calib:
     def require_p2(self, what: str) -> np.ndarray:
         """P2, or one UserError naming the file when it is missing or cannot project; `what`
         says what needs it."""
-        from sim.base.errors import UserError
-
         where = self.path if self.path is not None else "calibration"
         if self.P2 is None:
             raise UserError(f"{where}: {what} needs the camera matrix P2 (a 'P2:' line)")
