@@ -27,8 +27,8 @@ def _frames(det_dir: Path, calib_dir: Path | None, sequences):
     import numpy as np
 
     from robmot.types import Detections
-    from sim.kitti.track import _KITTI_COLUMNS, KittiFrame
     from sim.io.kitti import load_sequence, sequence_files, sequence_name
+    from sim.kitti.track import _KITTI_COLUMNS, KittiFrame
 
     out = []
     for f in sequence_files(det_dir, "detections"):
@@ -90,9 +90,9 @@ def run(name: str, settings: dict, preset, det_dir, calib_dir, split: str, repea
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_tracker import machine
 
-    from sim.kitti.splits import label_sequences, resolve_split
     from sim.io import vendored
     from sim.io.kitti import sequence_files, sequence_name
+    from sim.kitti.splits import label_sequences, resolve_split
 
     det_dir = Path(det_dir)
     have = [sequence_name(f) for f in sequence_files(det_dir, "detections")]

@@ -17,7 +17,8 @@
 `tracker` is a tracker name ("robmot", "robmot-no-dt", ..., "package.module:factory", or one
 you registered with sim.trackers.register_tracker), a class or factory called with its
 settings as keyword arguments, `tracker_set={...}` (a new tracker per run; the tracker
-protocol: docs/trackers.md), or a tracker object with step (one run). Keyword overrides are the scenario's fields, `__` for a dot:
+protocol: docs/trackers.md), or a tracker object with step (one run). Keyword overrides are
+the scenario's fields, `__` for a dot:
 `noise__ghost_birth_rate=0.5` is `--set noise.ghost_birth_rate=0.5`; `overrides=[...]` takes
 `key=value` strings as `robmot run --set` does. Same scenario + seed ⇒ the same numbers.
 """
@@ -41,6 +42,7 @@ class Testbed:
     def result(self, scenario, tracker="robmot", seed: int = 0, *, overrides=(),
                tracker_set=None, **fields):
         """The whole sim.run.runner.RunResult (truth, sensor frames, tracks, metrics)."""
+        # imported here, not at the top: start-up (loads yaml, numpy)
         from sim.regress.suite import tracker_for
         from sim.run.runner import run_scenario
         from sim.run.scenario import load_scenario
@@ -61,6 +63,7 @@ class Testbed:
                 tracker_set=None):
         """The regression suite against a baseline (defaults: the committed ones);
         a sim.regress.Report with .passed, .failed and .table()."""
+        # imported here, not at the top: start-up (loads yaml, numpy)
         from sim.regress import regress
 
         return regress(tracker, suite=suite, baseline=baseline, cases=cases, workers=workers,

@@ -11,6 +11,12 @@ from __future__ import annotations
 import os
 import signal
 import threading
+from typing import TYPE_CHECKING, Any, Literal
+
+if TYPE_CHECKING:     # annotations only: multiprocessing is imported when a pool starts
+    from collections.abc import Callable
+    from concurrent.futures import ProcessPoolExecutor
+    from types import FrameType, TracebackType
 
 
 def die_with_parent(driver_pid: int | None = None) -> None:
@@ -28,7 +34,7 @@ def die_with_parent(driver_pid: int | None = None) -> None:
         os._exit(1)
 
 
-def kill_workers(pool) -> None:
+def kill_workers(pool: ProcessPoolExecutor) -> None:
     """Cancel a ProcessPoolExecutor's queued work and SIGKILL its workers (the caller then
     shuts it down). SIGKILL, not SIGTERM: a worker forked a moment ago may not have replaced
     the signal handlers it inherited yet and would survive a SIGTERM, and the shutdown would
@@ -40,7 +46,8 @@ def kill_workers(pool) -> None:
         p.kill()
 
 
-def _start_worker(driver_pid: int, initializer, initargs: tuple) -> None:
+def _start_worker(driver_pid: int, initializer: Callable[..., object] | None,
+                  initargs: tuple[Any, ...]) -> None:
     """Every pool worker's first step: Ctrl-C reaches the whole process group, so only the
     driver handles it (and ends us, worker_pool); SIGTERM ends a worker at once (the driver's
     own handler came with the fork); die with the driver; then the pool's own initializer."""
@@ -51,7 +58,8 @@ def _start_worker(driver_pid: int, initializer, initargs: tuple) -> None:
         initializer(*initargs)
 
 
-def process_pool(workers: int, initializer=None, initargs: tuple = ()):
+def process_pool(workers: int, initializer: Callable[..., object] | None = None,
+                 initargs: tuple[Any, ...] = ()) -> ProcessPoolExecutor:
     """A ProcessPoolExecutor of `workers` forked processes (fork where the platform has it:
     they inherit the imported modules, registered trackers and compiled kernels) whose workers
     die with this process. The caller shuts it down; worker_pool does that for a block."""
@@ -69,14 +77,16 @@ class worker_pool:
     exception (Ctrl-C, SIGTERM, an error) cancels the queued work and kills the workers
     instead of waiting for them; a SIGKILLed driver's workers die with it (die_with_parent)."""
 
-    def __init__(self, workers: int, initializer=None, initargs: tuple = ()):
+    def __init__(self, workers: int, initializer: Callable[..., object] | None = None,
+                 initargs: tuple[Any, ...] = ()) -> None:
         self._args = (workers, initializer, initargs)
 
-    def __enter__(self):
+    def __enter__(self) -> ProcessPoolExecutor:
         self.pool = process_pool(*self._args)
         return self.pool
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> Literal[False]:
         if exc_type is not None:
             kill_workers(self.pool)
         self.pool.shutdown(wait=True)
@@ -98,14 +108,17 @@ class held_signals:
     this handler and replace it first thing (_init_local_worker). Outside the main thread,
     which never receives signals, it does nothing."""
 
-    def __enter__(self):
+    def __enter__(self) -> None:
         self._caught: list[int] = []
-        self._old = {}
+        self._old: dict[signal.Signals, Any] = {}
         if threading.current_thread() is threading.main_thread():
-            self._old = {sig: signal.signal(sig, lambda signum, frame: self._caught.append(signum))
+            self._old = {sig: signal.signal(sig, self._catch)
                          for sig in STOP_SIGNALS}
 
-    def __exit__(self, *exc):
+    def _catch(self, signum: int, frame: FrameType | None) -> None:
+        self._caught.append(signum)
+
+    def __exit__(self, *exc: object) -> Literal[False]:
         for sig, handler in self._old.items():
             signal.signal(sig, signal.SIG_DFL if handler is None else handler)
         if self._caught:

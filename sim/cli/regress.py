@@ -1,6 +1,6 @@
 """Run the regression suite and compare a tracker with the committed baseline.
 
-  robmot regress                                   # robmot vs scenarios/regress/baseline-robmot.json
+  robmot regress                                 # robmot vs scenarios/regress/baseline-robmot.json
   robmot regress --tracker robmot-no-dt --junit out/regress.xml
   robmot regress --case ghost_storm --case parked_drift --workers 2
   robmot regress --update                          # rewrite the baseline (only when asked)
@@ -132,9 +132,18 @@ def run(args) -> int:
 
 def _update(args, baseline) -> int:
     from sim.base.errors import UserError
-    from sim.regress import (baseline_tracker, build_baseline, compare, display_path,
-                             format_table, load_suite, own_baseline, read_baseline, run_suite,
-                             write_baseline)
+    from sim.regress import (
+        baseline_tracker,
+        build_baseline,
+        compare,
+        display_path,
+        format_table,
+        load_suite,
+        own_baseline,
+        read_baseline,
+        run_suite,
+        write_baseline,
+    )
 
     holder = baseline_tracker(baseline)
     if holder is not None and holder != args.tracker and not args.force:

@@ -21,6 +21,7 @@ The default tolerance, 2e-3 m, is above the rounding of a C++ stream's 6 signifi
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,17 +64,21 @@ class RowAgreement:
         """Every reference row written, no other row, ids one to one."""
         return self.missing == 0 and self.extra == 0 and self.conflicts == 0
 
-    def __add__(self, other: "RowAgreement") -> "RowAgreement":
+    def __add__(self, other: RowAgreement) -> RowAgreement:
         return RowAgreement("all", self.reference + other.reference, self.ours + other.ours,
                             self.matched + other.matched, self.conflicts + other.conflicts,
                             self.boxes_differ + other.boxes_differ)
 
     def line(self) -> str:
-        pct = (lambda n, d: f" ({100 * n / d:.2f} %)" if d else "")
-        return (f"{self.name}: {self.reference} reference rows, {self.ours} ours; "
-                f"{self.matched} matched, {self.missing} missing{pct(self.missing, self.reference)}, "
-                f"{self.extra} extra{pct(self.extra, self.reference)}, {self.conflicts} with "
-                f"conflicting ids, {self.boxes_differ} with another 2D box")
+        def pct(n: int, d: int) -> str:
+            return f" ({100 * n / d:.2f} %)" if d else ""
+
+        return (
+            f"{self.name}: {self.reference} reference rows, {self.ours} ours; "
+            f"{self.matched} matched, {self.missing} missing{pct(self.missing, self.reference)}, "
+            f"{self.extra} extra{pct(self.extra, self.reference)}, {self.conflicts} with "
+            f"conflicting ids, {self.boxes_differ} with another 2D box"
+        )
 
 
 @dataclass(frozen=True)
@@ -122,9 +127,14 @@ def match_rows(ours: KittiSequence, ref: KittiSequence, tol: float = TOLERANCE) 
     oi, ri = _pair_rows(ours.frame, ours.xyz_cam, ref.frame, ref.xyz_cam, tol)
     id_map = _id_mapping(ref.track_id[ri], ours.track_id[oi])
     mapped = set(map(tuple, id_map.tolist()))
-    conflict = np.fromiter(((r, o) not in mapped for r, o in
-                            zip(ref.track_id[ri].tolist(), ours.track_id[oi].tolist())),
-                           dtype=bool, count=ri.size)
+    conflict = np.fromiter(
+        (
+            (r, o) not in mapped
+            for r, o in zip(ref.track_id[ri].tolist(), ours.track_id[oi].tolist(), strict=False)
+        ),
+        dtype=bool,
+        count=ri.size,
+    )
     missing = np.setdiff1d(np.arange(len(ref)), ri)
     extra = np.setdiff1d(np.arange(len(ours)), oi)
     return RowMatch(oi, ri, conflict, missing, extra, id_map)
@@ -139,8 +149,9 @@ def compare_sequence(ours: KittiSequence, ref: KittiSequence, name: str = "",
                         int(m.conflict.sum()), int(box.sum()))
 
 
-def compare_folders(ours_dir, ref_dir, tol: float = TOLERANCE,
-                    box_tol: float = BOX_TOLERANCE, sequences=None) -> RowComparison:
+def compare_folders(ours_dir: str | Path, ref_dir: str | Path, tol: float = TOLERANCE,
+                    box_tol: float = BOX_TOLERANCE,
+                    sequences: Iterable[str] | None = None) -> RowComparison:
     """Every sequence of either folder (a sequence one folder lacks counts as empty there),
     or only those named in `sequences`."""
     ours = {sequence_name(p): p for p in sequence_files(ours_dir, "tracking results")}
@@ -153,7 +164,7 @@ def compare_folders(ours_dir, ref_dir, tol: float = TOLERANCE,
     return RowComparison(tuple(out))
 
 
-def _read(path) -> KittiSequence:
+def _read(path: str | Path | None) -> KittiSequence:
     if path is None:
         return KittiSequence.empty("")
     seq = read_sequence(path, check_sizes=False)
@@ -165,7 +176,8 @@ def _read(path) -> KittiSequence:
 
 
 # ----------------------------------------------------------------------------------------
-def _pair_rows(fa, xa, fb, xb, tol):
+def _pair_rows(fa: np.ndarray, xa: np.ndarray, fb: np.ndarray, xb: np.ndarray,
+               tol: float) -> tuple[np.ndarray, np.ndarray]:
     """One-to-one pairs (ia, ib) of rows in the same frame whose locations agree within tol
     in every coordinate; the nearest pairs first when a row has several candidates."""
     oa, ob = np.argsort(fa, kind="stable"), np.argsort(fb, kind="stable")
@@ -217,8 +229,10 @@ def _id_mapping(ref_ids: np.ndarray, our_ids: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------------
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sim.kitti.rows", description=__doc__.split("\n")[0])
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m sim.kitti.rows", description=__doc__.split("\n")[0]
+    )
     ap.add_argument("ours", help="folder of our tracking results NNNN.txt(.gz)")
     ap.add_argument("reference", help="folder of the reference tracker's results")
     ap.add_argument("--tol", type=float, default=TOLERANCE,

@@ -6,6 +6,7 @@ sequence names (``0001,0006`` or ``1,6``) is a split too.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 from sim.base.errors import UserError
@@ -20,7 +21,9 @@ SPLITS: dict[str, tuple[str, ...]] = {
 }
 
 
-def resolve_split(text: str, available: list[str] | tuple[str, ...], where: str) -> tuple[str, ...]:
+def resolve_split(
+    text: str, available: list[str] | tuple[str, ...], where: str
+) -> tuple[str, ...]:
     """The sequences a split names, checked against `available` (the labels folder's).
 
     `where` names the labels folder in errors."""
@@ -40,7 +43,7 @@ def resolve_split(text: str, available: list[str] | tuple[str, ...], where: str)
     return seqs
 
 
-def _ranges(names) -> str:
+def _ranges(names: Iterable[str]) -> str:
     names = sorted(names)
     if not names:
         return "none"
@@ -49,6 +52,7 @@ def _ranges(names) -> str:
 
 def label_sequences(labels_dir: Path) -> dict[str, Path]:
     """{sequence name: label file} of a labels folder (NNNN.txt or NNNN.txt.gz)."""
+    # imported here, not at the top: start-up (loads numpy)
     from sim.io.kitti import sequence_files, sequence_name
 
     return {sequence_name(p): p for p in sequence_files(labels_dir, "labels")}

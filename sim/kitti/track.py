@@ -9,15 +9,35 @@ a tracker's defaults, tracker_writing, then the options given), RobMOT's compile
 """
 from __future__ import annotations
 
-import sys
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from robmot import track_sequence
+from robmot.config import VARIANTS
+from robmot.types import Detections
 from sim.base.errors import UserError
-from sim.trackers import entry
+from sim.io.camera import image_boxes, image_boxes_cam, in_lidar_range
+from sim.io.kitti import (
+    load_sequence,
+    poses_for,
+    rows_in_bounds,
+    sequence_files,
+    sequence_name,
+    world_to_lidar,
+    write_tracking,
+)
+from sim.io.outdir import TRACKS, check_target, staged
+from sim.trackers import entry, make_tracker, uses_robmot_config
+
+if TYPE_CHECKING:
+    from robmot.config import TrackerConfig
+    from robmot.sequence import TrackRows
+    from sim.io.kitti import Calib, KittiSequence, LidarBoxes
 
 
 @dataclass(frozen=True)
@@ -30,7 +50,7 @@ class Writing:
     point: str = "centre"           # "centre" | "bottom"
     last_frame: str = "write"       # "write" | "skip": the rows of a file's last frame
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, choices in (("box2d", ("detection", "projected")),
                               ("output_rule", ("all", "code")), ("point", ("centre", "bottom")),
                               ("last_frame", ("write", "skip"))):
@@ -43,7 +63,7 @@ class Writing:
         return self.box2d == "projected" or self.output_rule == "code"
 
 
-def build_writing(args) -> Writing:
+def build_writing(args: Any) -> Writing:
     """The tracker's writing defaults (tracker_writing), then the explicit --box2d /
     --output-rule / --track-point / --last-frame."""
     base = tracker_writing(getattr(args, "tracker", None) or "robmot")
@@ -77,11 +97,10 @@ CODE_WRITING = tracker_writing("robmot-code")
 
 
 # ----------------------------------------------------------------------------------------
-def track_boxes(boxes, n_frames: int, config):
+def track_boxes(boxes: LidarBoxes, n_frames: int,
+                config: TrackerConfig) -> tuple[TrackRows, np.ndarray]:
     """A fresh tracker over frames 0..n_frames-1 of one sequence's LidarBoxes: the reported
     rows (robmot.TrackRows) and their 2D boxes (the matched detection's, -1 when coasting)."""
-    from robmot import track_sequence
-
     rows = track_sequence(boxes.frame, boxes.xyz, boxes.lwh, boxes.yaw, boxes.score, config,
                           n_frames=n_frames, ego_pose=boxes.ego_pose)
     rows = rows.take(rows.reported)
@@ -100,7 +119,8 @@ class KittiFrame:
 
     __slots__ = ("detections", "frame", "bbox2d", "truth_id", "origin", "kitti", "calib")
 
-    def __init__(self, detections, frame: int, bbox2d, kitti=None, calib=None):
+    def __init__(self, detections: Any, frame: int, bbox2d: np.ndarray,
+                 kitti: dict[str, np.ndarray] | None = None, calib: Calib | None = None) -> None:
         self.detections, self.frame, self.bbox2d = detections, frame, bbox2d
         self.truth_id = np.full(len(detections), -1, np.int64)
         self.origin = np.full(len(detections), -1, np.int8)
@@ -110,18 +130,21 @@ class KittiFrame:
 _KITTI_COLUMNS = ("alpha", "bbox2d", "hwl", "xyz_cam", "rotation_y", "score", "type")
 
 
-def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
+def step_boxes(boxes: LidarBoxes, n_frames: int, make: Callable[[], Any],
+               seq: KittiSequence | None = None,
+               calib: Calib | None = None) -> tuple[TrackRows, np.ndarray]:
     """A fresh tracker (`make()`) stepped over frames 0..n_frames-1 of one sequence, as `robmot
     run` steps it; its reported rows as robmot.TrackRows (det_index into the sequence's rows)
     and their 2D boxes: the tracker's own (make_tracks(bbox2d=...)) where it gives them, else
     the matched detection's, -1 when coasting. `seq` (the KittiSequence the boxes came from)
     and `calib` reach the tracker as frame.kitti and frame.calib."""
     from robmot.sequence import TrackRows
-    from robmot.types import Detections
 
     trk = make()
     order = np.argsort(boxes.frame, kind="stable")        # input order within a frame
     cut = np.searchsorted(boxes.frame[order], np.arange(n_frames + 1))
+    history: list[Any]
+    rows_of: list[np.ndarray]
     history, rows_of = [], []
     for t in range(n_frames):
         sel = order[cut[t]:cut[t + 1]]
@@ -132,8 +155,10 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
         rows_of.append(sel)
     fin = getattr(trk, "finalize", None)
     history = fin(history) if fin is not None else history
+    parts: list[dict[str, np.ndarray]]
+    own2d: list[np.ndarray]
     parts, own2d = [], []
-    for t, (tr, sel) in enumerate(zip(history, rows_of)):
+    for t, (tr, sel) in enumerate(zip(history, rows_of, strict=False)):
         r = np.flatnonzero(np.asarray(tr.reported, bool))
         own = tr.__dict__.get("_bbox2d")           # the tracker's own 2D boxes, if it gives them
         own2d.append(np.full((r.size, 4), np.nan) if own is None else np.asarray(own, float)[r])
@@ -147,7 +172,7 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
                           confirmed=np.asarray(tr.confirmed, bool)[r],
                           matched=np.asarray(tr.matched, bool)[r],
                           reported=np.ones(r.size, bool)))
-    cat = {k: (np.concatenate([p[k] for p in parts]) if parts else
+    cat: dict[str, Any] = {k: (np.concatenate([p[k] for p in parts]) if parts else
                np.zeros((0, 3) if k in ("xyz", "lwh") else 0)) for k in
            ("frame", "ids", "xyz", "lwh", "yaw", "certainty", "det_index", "confirmed",
             "matched", "reported")}
@@ -157,8 +182,8 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
         cat[k] = cat[k].astype(bool)
     rows = TrackRows(**cat)
     bbox2d = np.full((len(rows), 4), -1.0)
-    det = rows.det_index >= 0
-    bbox2d[det] = boxes.bbox2d[rows.det_index[det]]
+    matched = rows.det_index >= 0
+    bbox2d[matched] = boxes.bbox2d[rows.det_index[matched]]
     if own2d:
         mine = np.concatenate(own2d)
         given = ~np.isnan(mine).any(axis=1)
@@ -166,15 +191,14 @@ def step_boxes(boxes, n_frames: int, make, seq=None, calib=None):
     return rows, bbox2d
 
 
-def written_rows(rows, bbox2d, seq, boxes, calib, config, writing: Writing):
+def written_rows(rows: TrackRows, bbox2d: np.ndarray, seq: KittiSequence, boxes: LidarBoxes,
+                 calib: Any, config: TrackerConfig,   # calib: a Calib with P2 when needs_p2
+                 writing: Writing) -> tuple[TrackRows, np.ndarray]:
     """The rows `writing` keeps and their 2D boxes (see the module docstring).
 
     The projected box is the reported 3D box. Where that is the detection's own box
     (report_box="detection", a matched row), the detection's camera box is projected as read,
     in the C++'s float precision (sim.io.camera), so the pixels are the C++'s."""
-    from sim.io.camera import image_boxes, image_boxes_cam, in_lidar_range
-    from sim.io.kitti import poses_for, world_to_lidar
-
     if not writing.needs_p2 or len(rows) == 0:
         return rows, bbox2d
     xyz, yaw = rows.xyz, rows.yaw
@@ -200,14 +224,15 @@ def written_rows(rows, bbox2d, seq, boxes, calib, config, writing: Writing):
     return rows, bbox2d
 
 
-def bounded_rows(rows, bbox2d, calib, poses, point: str = "centre", path="<tracks>"):
+def bounded_rows(rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
+                 poses: np.ndarray | None, point: str = "centre",
+                 path: str | Path = "<tracks>") -> tuple[TrackRows, np.ndarray, int]:
     """(rows, bbox2d, tracks ended): a track whose box leaves the KITTI file bounds
     (|value| <= 1e7, sim.io.kitti.rows_in_bounds; a coasting prediction of a fast object does
     on legal input) ends there: its rows from the first one outside on are not written. The
     rows inside are written as always; the count is reported (Summary.left_bounds)."""
     import numpy as np
 
-    from sim.io.kitti import rows_in_bounds
 
     if not len(rows):
         return rows, bbox2d, 0
@@ -225,24 +250,19 @@ def bounded_rows(rows, bbox2d, calib, poses, point: str = "centre", path="<track
     return rows.take(keep), bbox2d[keep], int(ids.size)
 
 
-def write_rows(path, rows, bbox2d, calib, poses, point: str = "centre") -> None:
+def write_rows(path: str | Path, rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
+               poses: np.ndarray | None, point: str = "centre") -> None:
     """The rows in the KITTI tracking layout; the score column is the certainty score f_t."""
-    from sim.io.kitti import write_tracking
-
     write_tracking(path, rows.frame, rows.ids, "Car", rows.xyz, rows.lwh, rows.yaw,
                    score=rows.certainty, bbox2d=bbox2d, calib=calib, poses=poses,
                    truncated=0, occluded=0, point=point)
 
 
-def _VARIANTS():
-    from robmot.config import VARIANTS
-
+def _VARIANTS() -> Any:
     return VARIANTS
 
 
-def _maker(tracker, config):
-    from sim.trackers import make_tracker, uses_robmot_config
-
+def _maker(tracker: tuple[str, Any, Any], config: TrackerConfig) -> Callable[[], Any]:
     name, settings, context = tracker
     if uses_robmot_config(name):
         return lambda: make_tracker(name, config)
@@ -267,23 +287,28 @@ class Summary:
         return self.frames / self.seconds if self.seconds > 0 else float("inf")
 
     def line(self) -> str:
-        return (f"tracked {self.sequences} sequences, {self.frames} frames, {self.boxes} boxes: "
-                f"{self.tracks} tracks, {self.rows} rows written in {self.seconds:.2f} s "
-                f"({self.fps:,.0f} frames/s; parse {self.parse_s:.2f} s, track {self.track_s:.2f} s, "
-                f"write {self.write_s:.2f} s)"
-                + (f"; {self.left_bounds} track(s) ended where their box left the KITTI file "
-                   "bounds (|value| <= 1e7)" if self.left_bounds else ""))
+        return (
+            f"tracked {self.sequences} sequences, {self.frames} frames, {self.boxes} boxes: "
+            f"{self.tracks} tracks, {self.rows} rows written in {self.seconds:.2f} s "
+            f"({self.fps:,.0f} frames/s; parse {self.parse_s:.2f} s, track {self.track_s:.2f} s, "
+            f"write {self.write_s:.2f} s)"
+            + (
+                f"; {self.left_bounds} track(s) ended where their box left the KITTI file "
+                "bounds (|value| <= 1e7)"
+                if self.left_bounds
+                else ""
+            )
+        )
 
 
-def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
-                 writing: Writing = Writing(), sequences=None, tracker=None) -> Summary:
+def track_folder(det_dir: str | Path, out_dir: str | Path, config: TrackerConfig,
+                 calib_dir: str | Path | None = None, pose_dir: str | Path | None = None,
+                 writing: Writing = Writing(), sequences: Iterable[str] | None = None,
+                 tracker: tuple[str, Any, Any] | None = None) -> Summary:
     """Parse and check every sequence (or only those named in `sequences`), then track and
     write each; returns the counts. `tracker`: None, RobMOT with `config` (one compiled call a
     sequence); or (name, settings, context) of any other tracker (sim.trackers), stepped frame
     by frame (a built-in of RobMOT's kind, e.g. nearest, gets `config`)."""
-    from sim.io.kitti import load_sequence, sequence_files, sequence_name
-    from sim.io.outdir import TRACKS, check_target, staged
-
     t0 = time.perf_counter()
     files = sequence_files(det_dir, "detections")
     if sequences is not None:
@@ -296,25 +321,26 @@ def track_folder(det_dir, out_dir, config, calib_dir=None, pose_dir=None,
         raise UserError(f"{out}: output folder must differ from the detections folder")
     check_target(out, TRACKS, "OUT_DIR")     # a user's folder is refused before any work
     loaded = [load_sequence(f, calib_dir, pose_dir, writing.point) for f in files]
-    for f, (seq, _, calib) in zip(files, loaded):
+    for f, (seq, _, calib) in zip(files, loaded, strict=False):
         if len(seq) and not seq.has_score:
             raise UserError(f"{f}: detections need a score column (got {seq.layout} layout "
                             "without score)")
         if len(seq) and writing.needs_p2 and (calib is None or calib.P2 is None):
-            what = [o for o, on in (("--box2d projected", writing.box2d == "projected"),
+            opts = [o for o, on in (("--box2d projected", writing.box2d == "projected"),
                                     ("--output-rule code", writing.output_rule == "code")) if on]
-            raise UserError(f"{f}: {' and '.join(what)} {'need' if len(what) > 1 else 'needs'} "
+            raise UserError(f"{f}: {' and '.join(opts)} {'need' if len(opts) > 1 else 'needs'} "
                             "P2 to project boxes into the image: pass --calib DIR with "
                             "calib/NNNN.txt holding a P2: line (--tracker robmot-code implies "
                             "both; --box2d detection --output-rule all turn them off)")
         if len(seq) and writing.needs_p2:
             uses = [o for o, on in (("--box2d projected", writing.box2d == "projected"),
                                     ("--output-rule code", writing.output_rule == "code")) if on]
-            calib.require_p2(" and ".join(uses) + " (--tracker robmot-code implies both)")
+            # (calib is not None: the check above raised for a missing calib)
+            calib.require_p2(" and ".join(uses) + " (--tracker robmot-code implies both)")  # type: ignore[union-attr]
     s = Summary(sequences=len(files), parse_s=time.perf_counter() - t0)
     # built beside OUT and swapped into place: whole or not at all (sim.io.outdir)
     with staged(out, TRACKS, "OUT_DIR") as tmp:
-        for f, (seq, boxes, calib) in zip(files, loaded):
+        for f, (seq, boxes, calib) in zip(files, loaded, strict=False):
             t1 = time.perf_counter()
             if tracker is None:
                 rows, bbox2d = track_boxes(boxes, seq.n_frames, config)

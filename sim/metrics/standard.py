@@ -9,9 +9,9 @@ sim.metrics.identity computes it) from the kernels of sim.metrics.kernels; ``com
 the ``_*_final`` functions are TrackEval's ``combine_sequences`` and ``_compute_final_fields``,
 copied statement for statement (same numpy operations on the same types, so the same bits).
 TrackEval itself (sim.metrics.trackeval_adapter) stays the cross-check:
-tests/sim/metrics/test_metrics_compiled.py compares the two on every scenario and on random streams,
-json for json. TrackEval's per-frame Python loops over 19 alphas cost about 6× the tracker on
-a 300-frame run; these kernels cost a fraction of it (docs/benchmarks.md).
+tests/sim/metrics/test_metrics_compiled.py compares the two on every scenario and on random
+streams, json for json. TrackEval's per-frame Python loops over 19 alphas cost about 6× the
+tracker on a 300-frame run; these kernels cost a fraction of it (docs/benchmarks.md).
 
 A sequence here is TrackEval's ``data`` dict in flat form: rows of label boxes and of track
 boxes, frame-ordered, and the non-zero similarities between a frame's label and track boxes
@@ -273,5 +273,7 @@ def _identity_combine(all_res: list[dict]) -> dict:
 def _identity_final(res: dict) -> dict:
     res["IDR"] = res["IDTP"] / np.maximum(1.0, res["IDTP"] + res["IDFN"])
     res["IDP"] = res["IDTP"] / np.maximum(1.0, res["IDTP"] + res["IDFP"])
-    res["IDF1"] = res["IDTP"] / np.maximum(1.0, res["IDTP"] + 0.5 * res["IDFP"] + 0.5 * res["IDFN"])
+    res["IDF1"] = res["IDTP"] / np.maximum(
+        1.0, res["IDTP"] + 0.5 * res["IDFP"] + 0.5 * res["IDFN"]
+    )
     return res

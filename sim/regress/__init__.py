@@ -13,10 +13,27 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from sim.regress.baseline import (Baseline, Check, build_baseline, compare, read_baseline,
-                                  write_baseline)
-from sim.regress.suite import (DEFAULT_SUITE, DIRECTIONS, SUITE_DIR, Suite, SuiteResult,
-                               load_suite, run_suite, tracker_label)
+from sim.base.errors import UserError
+from sim.base.paths import REPO_ROOT
+from sim.regress.baseline import (
+    Baseline,
+    Check,
+    _parse,
+    build_baseline,
+    compare,
+    read_baseline,
+    write_baseline,
+)
+from sim.regress.suite import (
+    DEFAULT_SUITE,
+    DIRECTIONS,
+    SUITE_DIR,
+    Suite,
+    SuiteResult,
+    load_suite,
+    run_suite,
+    tracker_label,
+)
 
 DEFAULT_BASELINE = SUITE_DIR / "baseline-robmot.json"    # robmot's: what variants compare with
 
@@ -71,9 +88,6 @@ def default_baseline(tracker) -> tuple[Path, bool]:
 def baseline_tracker(path) -> str | None:
     """The `tracker` field of a baseline file, read leniently (None when the file is missing,
     unreadable or has no such string field): decides whether --update may replace it."""
-    from sim.base.errors import UserError
-    from sim.regress.baseline import _parse
-
     try:
         data = _parse(Path(path))
     except UserError:
@@ -99,8 +113,6 @@ def regress(tracker="robmot", *, suite=None, baseline=None, cases=(), workers: i
 
 def display_path(p) -> str:
     """Repository-relative when inside the repository (never this machine's absolute path)."""
-    from sim.base.paths import REPO_ROOT
-
     p = Path(p)
     try:
         return p.resolve().relative_to(REPO_ROOT).as_posix()
@@ -175,7 +187,7 @@ def format_table(checks: list[Check]) -> str:
 
     def line(r):
         return "  ".join(x.rjust(w) if rt else x.ljust(w)
-                         for x, w, rt in zip(r, widths, right)).rstrip()
+                         for x, w, rt in zip(r, widths, right, strict=False)).rstrip()
 
     sep = "  ".join("-" * w for w in widths)
     return "\n".join([line(rows[0]), sep] + [line(r) for r in rows[1:]])

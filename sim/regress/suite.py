@@ -25,10 +25,13 @@ from pathlib import Path
 
 import yaml
 
-from sim.base.paths import REPO_ROOT
 from sim.base.errors import ConfigError
 from sim.base.fields import Fields
+from sim.base.paths import REPO_ROOT
+from sim.base.pool import worker_pool
 from sim.io.files import safe_load
+from sim.run.runner import run_scenario
+from sim.run.scenario import load_scenario
 
 SUITE_DIR = REPO_ROOT / "scenarios" / "regress"
 DEFAULT_SUITE = SUITE_DIR / "suite.yaml"
@@ -78,7 +81,7 @@ class Suite:
     def case(self, name: str) -> Case:
         return next(c for c in self.cases if c.name == name)
 
-    def select(self, names) -> "Suite":
+    def select(self, names) -> Suite:
         """The same suite restricted to some cases (`robmot regress --case NAME`)."""
         if not names:
             return self
@@ -172,9 +175,6 @@ class SuiteResult:
 def _run_one(scenario: str, overrides: list[str], tracker,
              tracker_set: dict | None = None) -> tuple[dict, float]:
     """One scenario × seed run -> (summary, seconds). Top level: a pool pickles it."""
-    from sim.run.runner import run_scenario
-    from sim.run.scenario import load_scenario
-
     t0 = time.perf_counter()
     scen = load_scenario(scenario, overrides)
     result = run_scenario(scen, tracker=tracker_for(tracker, scen), tracker_set=tracker_set)
@@ -214,7 +214,7 @@ def run_suite(suite: Suite, tracker="robmot", workers: int = 1,
             _pool_map(jobs[1:], tracker, workers, tracker_set)
     else:
         outs = [_run_one(scen, ov, tracker, tracker_set) for _, _, scen, ov in jobs]
-    for (case, seed, _, _), (summary, sec) in zip(jobs, outs):
+    for (case, seed, _, _), (summary, sec) in zip(jobs, outs, strict=False):
         res.summaries.setdefault(case, {})[seed] = summary
         res.seconds[case] = res.seconds.get(case, 0.0) + sec
     res.wall = time.perf_counter() - t0
@@ -239,8 +239,6 @@ def tracker_for(tracker, scenario):
 
 
 def _pool_map(jobs, tracker: str, workers: int, tracker_set: dict | None = None):
-    from sim.base.pool import worker_pool
-
     # fork: children inherit trackers registered in this process and the loaded numba kernels
     workers = max(1, min(workers, len(jobs), os.cpu_count() or 1))
     with worker_pool(workers) as pool:

@@ -1,8 +1,8 @@
 """Study reports: Markdown with PNG figures and tables from a study's results table.
 
     from sim.report import write_report
-    write_report("runs/flagship_dt")                                 # -> runs/flagship_dt/report.md
-    write_report("runs/flagship_dt", publish="reports/dt_ablation")  # + README.md and PNGs there
+    write_report("runs/flagship_dt")                                # -> runs/flagship_dt/report.md
+    write_report("runs/flagship_dt", publish="reports/dt_ablation") # + README.md and PNGs there
 
 Reads DIR/results.parquet (one row per run, sim/study/table.py) and DIR/study.yaml; writes
 DIR/report.md and DIR/fig_*.png. Sections, each only when the table has what it needs (else
@@ -22,6 +22,7 @@ from pathlib import Path
 
 def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -> Path:
     """Write DIR/report.md (+ figures); see the module docstring. Returns report.md's path."""
+    # imported here, not at the top: start-up (loads numpy)
     from sim.report.report import write_report as _write
 
     return _write(study_dir, publish, occlusion_key=occlusion_key)

@@ -58,7 +58,9 @@ def _present(v) -> bool:
 
 
 def _sort_key(v):
-    return (0, v, "") if isinstance(v, (int, float)) and not isinstance(v, bool) else (1, 0, str(v))
+    return (
+        (0, v, "") if isinstance(v, (int, float)) and not isinstance(v, bool) else (1, 0, str(v))
+    )
 
 
 def load_results(study_dir) -> Results:
@@ -128,6 +130,7 @@ def switch_defaults() -> dict:
     """TrackerConfig's default value of every field (what a null `tracker.set.X` means)."""
     from dataclasses import fields
 
+    # imported here, not at the top: start-up (loads numpy)
     from robmot.config import TrackerConfig
 
     return {f.name: f.default for f in fields(TrackerConfig)}

@@ -34,6 +34,7 @@ def longest_interior_gap(evaluable: np.ndarray) -> int:
 
 def hidden_frames(scenario: str, overrides: dict, seed: int) -> dict[int, int]:
     """{vehicle id: its longest interior hidden episode [frames]} for one setting."""
+    # imported here, not at the top: start-up (loads yaml)
     from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
     from sim.run.scenario import load_scenario
 
@@ -44,7 +45,7 @@ def hidden_frames(scenario: str, overrides: dict, seed: int) -> dict[int, int]:
     masks: dict[int, list[bool]] = {}
     for tf in truth.frames:
         sf = sensor.observe(tf)
-        present = dict(zip(tf.ids.tolist(), sf.evaluable.tolist()))
+        present = dict(zip(tf.ids.tolist(), sf.evaluable.tolist(), strict=False))
         for vid in set(masks) | set(present):
             masks.setdefault(vid, []).append(bool(present.get(vid, False)))
     return {vid: longest_interior_gap(np.array(m)) for vid, m in sorted(masks.items())}

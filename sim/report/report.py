@@ -8,6 +8,8 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+from sim.base.paths import REPO_ROOT
+from sim.io.outdir import REPORT, STUDY_REPORT, check_files, check_target, staged, staged_files
 from sim.report import flagship, occlusion, paired
 from sim.report.data import SERIES, Results, load_results, switch_columns, switch_defaults
 from sim.report.plots import FIXED, assign_colours, bars_per_setting, grouped_bars, line_panels
@@ -43,8 +45,8 @@ class Report:
         self.figures: list[Path] = []
         order = [t for t in FIXED if any(r["tracker"] == t for r in res.rows)]
         labels = sorted({r[SERIES] for r in res.rows},
-                        key=lambda l: (order.index(l.split(" · ")[0]) if l.split(" · ")[0]
-                                       in order else len(order), l))
+                        key=lambda lab: (order.index(lab.split(" · ")[0]) if lab.split(" · ")[0]
+                                         in order else len(order), lab))
         self.series = labels
         self.colours = assign_colours(labels)
 
@@ -69,9 +71,6 @@ def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -
     with signals held (sim.io.outdir.staged_files): Ctrl-C leaves the old report whole or the
     new one whole, and a report.md or fig_*.png robmot did not write is refused before any
     work. Returns the path of report.md."""
-    from sim.io.outdir import REPORT, STUDY_REPORT, check_files, check_target, staged, \
-        staged_files
-
     d = Path(study_dir)
     if publish is not None:     # refused before any work: a folder that is not ours
         check_target(publish, REPORT, "--publish")
@@ -98,8 +97,6 @@ def write_report(study_dir, publish=None, *, occlusion_key: str | None = None) -
 def _shown(p: Path) -> str:
     """A path as it may appear in a committed file: relative to the repository when inside
     it, else as the user gave it if relative, else only its name."""
-    from sim.base.paths import REPO_ROOT
-
     try:
         return str(p.resolve().relative_to(REPO_ROOT))
     except ValueError:
@@ -107,8 +104,6 @@ def _shown(p: Path) -> str:
 
 
 def publish_command(res: Results, pub: Path) -> str:
-    from sim.base.paths import REPO_ROOT
-
     stem = res.study
     study_file = REPO_ROOT / "scenarios" / "studies" / f"{stem}.yaml"
     src = f"scenarios/studies/{stem}.yaml" if study_file.is_file() else "STUDY_FILE"
@@ -638,12 +633,18 @@ def _sweep(rep: Report, key: str, title: str, metrics: list[tuple[str, str]], xl
 
 
 def sigma(rep: Report) -> None:
-    _sweep(rep, "noise.sigma_scale", "HOTA and MOTA vs noise σ",
-           [("HOTA", "HOTA [%]"), ("MOTA", "MOTA [%]")],
-           "box jitter σ scale [× detector's D_t σ]", "e.g. grid: {noise.sigma_scale: [0.5, 1, 2]}",
-           "sigma", "Tracking accuracy vs localisation noise (mean ± 95 % CI)",
-           "σ scale multiplies the detector profile's localisation noise σx, σy "
-           "(variance by its square); the tracker's D_t stays at the preset's value.")
+    _sweep(
+        rep,
+        "noise.sigma_scale",
+        "HOTA and MOTA vs noise σ",
+        [("HOTA", "HOTA [%]"), ("MOTA", "MOTA [%]")],
+        "box jitter σ scale [× detector's D_t σ]",
+        "e.g. grid: {noise.sigma_scale: [0.5, 1, 2]}",
+        "sigma",
+        "Tracking accuracy vs localisation noise (mean ± 95 % CI)",
+        "σ scale multiplies the detector profile's localisation noise σx, σy "
+        "(variance by its square); the tracker's D_t stays at the preset's value.",
+    )
 
 
 def ghost_rate(rep: Report) -> None:
@@ -677,7 +678,7 @@ def range_bins(rep: Report) -> None:
                for b in bins]
         series_ivs[s] = ivs
         cells = []
-        for b, iv in zip(bins, ivs):
+        for b, iv in zip(bins, ivs, strict=False):
             c = fmt(iv, "MOTA")
             if b in mm:
                 c += f" [{fmt(group_intervals(rows, (SERIES,), f'IDSW@{b}').get((s,)), 'IDSW')}]"

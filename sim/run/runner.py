@@ -9,7 +9,8 @@ ego_pose); then tracker.finalize(history) and sim.metrics.evaluate. One root see
 `np.random.SeedSequence(scenario.seed).spawn(3)`: [truth source, sensor + noise, tracker].
 
 Run folder: its files and their writers are sim.run.folder (KITTI tracking layouts in
-each frame's ego camera coordinates). The folder is built as a hidden sibling `.DIR.tmp-<pid>-<random>` and renamed into place only
+each frame's ego camera coordinates). The folder is built as a hidden sibling
+`.DIR.tmp-<pid>-<random>` and renamed into place only
 when complete, so an error leaves nothing half-written; an existing --out is replaced only
 when it is a run folder (its `.robmot-run` marker and nothing but a run's files:
 sim.io.outdir). Same scenario + seed ⇒ byte-identical files.
@@ -28,10 +29,14 @@ from robmot.types import Tracks
 from sim.base.errors import UserError
 from sim.base.frames import SensorFrame, TruthFrame
 from sim.io.files import plain as _plain
-from sim.run.folder import SEQUENCE, write_run, write_tracks
+from sim.io.outdir import RUN, check_target
+from sim.run.folder import SEQUENCE, read_tracks, write_run, write_tracks
 from sim.run.replay import replay_of
 from sim.run.scenario import Scenario
 from sim.run.sources import N_STREAMS, seed_streams, source_settings, truth_seed  # noqa: F401
+from sim.trackers import Checked, entry, make_tracker, uses_robmot_config
+from sim.trackers.protocol import call_factory, check_settings
+from sim.truth.cache import load_truth
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,8 +59,6 @@ class RunResult:
 # stages (the seeds and the truth source's settings: sim/run/sources.py)
 # --------------------------------------------------------------------------------------------
 def load_scenario_truth(scenario: Scenario, use_cache: bool = True):
-    from sim.truth.cache import load_truth
-
     return load_truth(scenario.source_name, source_settings(scenario), where=scenario.where,
                       seed=truth_seed(scenario.seed), dt=scenario.dt, n_frames=scenario.n_frames,
                       use_cache=use_cache)
@@ -66,6 +69,7 @@ def all_occluders(scenario: Scenario, truth) -> list[np.ndarray]:
 
 
 def make_sensor(scenario: Scenario, occluders: list[np.ndarray]):
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor import SensorModel
 
     return SensorModel(scenario.sensor, scenario.noise, occluders=occluders,
@@ -75,6 +79,7 @@ def make_sensor(scenario: Scenario, occluders: list[np.ndarray]):
 def oracle_config(scenario: Scenario):
     """The scenario's tracker config with D_t set to the true jitter variances (σ at range 0:
     with a range-dependent σ the oracle gets its near-range value)."""
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor.profiles import jitter_sigma
 
     sx, sy = jitter_sigma(scenario.noise, np.zeros(1))[0]
@@ -87,9 +92,6 @@ def make_run_tracker(scenario: Scenario, tracker=None, tracker_set: dict | None 
     scenario's tracker.set when the scenario names no built-in), or an object with step.
     Anything but a built-in RobMOT-kind tracker is checked frame by frame
     (sim.trackers.protocol.Checked)."""
-    from sim.trackers import Checked, make_tracker, uses_robmot_config
-    from sim.trackers.protocol import call_factory, check_settings
-
     context = {"dt": scenario.dt, "preset": scenario.tracker_preset}
     own_set = None if scenario.robmot_tracker else dict(scenario.tracker_set)
     if tracker is None:
@@ -120,8 +122,6 @@ def make_run_tracker(scenario: Scenario, tracker=None, tracker_set: dict | None 
 
 
 def _factory_of(name: str):
-    from sim.trackers import entry
-
     return entry(name).factory
 
 
@@ -137,6 +137,7 @@ def _progress(iterable, total: int, enabled: bool, desc: str):
 
 def _metrics(truth, sensor, tracks, tracker_name: str, seed: int, provided=None,
              missing_why=None) -> dict:
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.metrics import evaluate
 
     return evaluate(truth, sensor, tracks, similarity="center", tracker_name=tracker_name,
@@ -147,8 +148,8 @@ def tracker_provides(trk) -> frozenset | None:
     """The Tracks fields an in-process tracker fills, None = all: a checked plugin's required
     fields and the optional ones it declares or gave on every frame
     (sim.trackers.protocol.Checked.provides); else its `provides`."""
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.metrics.needs import check_provided
-    from sim.trackers import Checked
 
     if isinstance(trk, Checked):
         from sim.trackers.protocol import REQUIRED
@@ -279,8 +280,6 @@ def _versions() -> dict:
 def _check_out_dir(out_dir: Path) -> None:
     """Refuse, before any work, a folder that is not a previous run (never delete a user's
     files): sim.io.outdir.RUN."""
-    from sim.io.outdir import RUN, check_target
-
     check_target(out_dir, RUN, "--out")
 
 
@@ -310,8 +309,6 @@ def read_external(tracks_from, truth, n_detections=None) -> tuple[list[Tracks], 
     """(world-frame Tracks per frame, the Tracks fields the file provided, {missing field:
     why}) of `--tracks-from`: a run folder's tracks (the state layout, read exactly) or a plain
     KITTI tracking file (sim.run.folder.read_tracks)."""
-    from sim.run.folder import read_tracks
-
     got = read_tracks(external_tracks_file(tracks_from), np.stack([f.ego_pose for f in truth]),
                       n_detections)
     return got.tracks, got.provided, got.missing_why
@@ -327,7 +324,11 @@ def summary_line(result: RunResult) -> str:
     s = result.metrics.get("summary") or {}
     n_det = sum(len(f.detections) for f in result.sensor)
     n_false = sum(int(np.count_nonzero(f.truth_id < 0)) for f in result.sensor)
-    n_trk = len(np.unique(np.concatenate([t.ids[t.reported] for t in result.tracks]))) if result.tracks else 0
+    n_trk = (
+        len(np.unique(np.concatenate([t.ids[t.reported] for t in result.tracks])))
+        if result.tracks
+        else 0
+    )
 
     gone = result.metrics.get("unavailable") or {}
 

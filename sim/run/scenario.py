@@ -33,13 +33,13 @@ import numpy as np
 import yaml
 
 from robmot.config import PRESETS
-from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re-exported)
 from sim.base.errors import ConfigError, UserError
 from sim.base.fields import MAX_SEED, Fields, _type_name
+from sim.base.paths import REPO_ROOT, SCENARIO_DIR  # noqa: F401  (REPO_ROOT: re-exported)
 from sim.io.files import plain, read_yaml_file, safe_load
-from sim.trackers.preset_file import read_preset_file, resolve_config_path
 from sim.trackers import check_settings, entry, uses_robmot_config
 from sim.trackers.overrides import tracker_config
+from sim.trackers.preset_file import read_preset_file, resolve_config_path
 from sim.truth.base import OWN_LENGTH, SOURCES, get_source_factory
 
 __all__ = ["Scenario", "Occluder", "load_scenario", "scenario_from_dict", "parse_override",
@@ -67,7 +67,8 @@ class Occluder:
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """A validated scenario. `raw` is the file's mapping after overrides (what to_dict resolves)."""
+    """A validated scenario. `raw` is the file's mapping after overrides (what to_dict
+    resolves)."""
 
     name: str
     description: str
@@ -87,7 +88,7 @@ class Scenario:
     tracker_config: Any        # robmot.TrackerConfig = preset(preset).replace(**set)
     raw: dict = field(repr=False, default_factory=dict)
 
-    def with_overrides(self, overrides) -> "Scenario":
+    def with_overrides(self, overrides) -> Scenario:
         """The same file with more `key=value` overrides applied (e.g. in a sweep)."""
         return scenario_from_dict(self.raw, where=self.where, overrides=overrides)
 
@@ -265,6 +266,7 @@ def _check_false_boxes_per_run(noise, n_frames: int, where: str) -> None:
     (sim.sensor.config.MAX_FALSE_PER_RUN); a frame's bound is NoiseConfig's own."""
     # imported where used, as the sensor below: start-up time (sim.sensor loads numba and
     # scipy, ~2 s, which a command that reads no scenario does not pay)
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor.config import MAX_FALSE_PER_RUN, false_boxes_per_frame
 
     for name, per_frame in false_boxes_per_frame(noise).items():
@@ -277,6 +279,7 @@ def _check_false_boxes_per_run(noise, n_frames: int, where: str) -> None:
 
 def _sensor_and_noise(f: Fields, where: str, source=None):
     # imported where used: start-up time, as in _check_false_boxes_per_run
+    # imported here, not at the top: start-up (loads numba, scipy)
     from sim.sensor import noise_from_dict, sensor_from_dict
 
     sensor_d = f.mapping("sensor", {})

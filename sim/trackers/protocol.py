@@ -38,12 +38,13 @@ says so with `provides = ("det_index", ...)` (the optional fields it does fill).
 from __future__ import annotations
 
 import inspect
-from typing import Any, Callable, Protocol
+from collections.abc import Callable
+from typing import Any, Protocol
 
 import numpy as np
 
 from robmot.types import Tracks
-from sim.base.errors import UserError
+from sim.base.errors import ConfigError, UserError
 
 REQUIRED = ("ids", "xyz", "lwh", "yaw")
 OPTIONAL = ("reported", "confirmed", "matched", "det_index", "xyz_pred", "velocity", "P_diag",
@@ -217,9 +218,11 @@ class Checked:
             raise UserError(f"tracker {self.name!r}: finalize() raised {type(exc).__name__}: "
                             f"{_first_line(exc)}{_at(exc)}") from exc
         if not isinstance(out, list) or len(out) != len(history):
-            raise UserError(f"tracker {self.name!r}: finalize() returned "
-                            f"{type(out).__name__}{'' if not hasattr(out, '__len__') else f' of {len(out)}'}"
-                            f", expected a list of {len(history)} Tracks (one a frame)")
+            raise UserError(
+                f"tracker {self.name!r}: finalize() returned "
+                f"{type(out).__name__}{'' if not hasattr(out, '__len__') else f' of {len(out)}'}"
+                f", expected a list of {len(history)} Tracks (one a frame)"
+            )
         for t, tr in enumerate(out):
             check_tracks(tr, self.name, t)
         return out
@@ -246,8 +249,6 @@ def factory_parameters(factory) -> tuple[dict[str, Any], bool]:
 def check_settings(name: str, factory, settings: dict, where: str,
                    prefix: str = "tracker.set") -> None:
     """ConfigError naming `prefix`.KEY for a setting the factory does not take."""
-    from sim.base.errors import ConfigError
-
     params, var_kw = factory_parameters(factory)
     if var_kw:
         return

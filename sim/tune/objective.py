@@ -25,6 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from sim.base.errors import UserError
+from sim.io import vendored
+from sim.io.kitti import companion, load_sequence, read_sequence, sequence_files, sequence_name
+from sim.kitti.splits import label_sequences, resolve_split
+from sim.kitti.track import step_boxes, track_boxes, write_rows
 
 OBJECTIVES = ("HOTA", "MOTA", "IDF1", "DetA", "AssA")      # all: higher is better
 _KITTI_KEEP = ("HOTA", "DetA", "AssA", "MOTA", "IDF1", "IDSW", "FP", "FN", "TP")
@@ -53,7 +57,7 @@ class KittiTask:
     poses: dict | None = None
     tracker: tuple | None = None  # (name, fixed settings) of another tracker than RobMOT
 
-    def make(self, scratch: Path | None = None) -> "KittiObjective":
+    def make(self, scratch: Path | None = None) -> KittiObjective:
         return KittiObjective(self, scratch)
 
 
@@ -63,10 +67,6 @@ def kitti_task(detections, labels, calib, poses, split: str, base, objective: st
 
     UserError when the folders are missing or empty, when the split's sequences and the
     detections have none in common, or when a detection file has no score column."""
-    from sim.kitti.splits import label_sequences, resolve_split
-    from sim.io import vendored
-    from sim.io.kitti import companion, read_sequence, sequence_files, sequence_name
-
     labels = Path(labels) if labels is not None else vendored.LABELS
     label_files = label_sequences(labels)
     split_seqs = resolve_split(split, list(label_files), str(labels))
@@ -115,8 +115,8 @@ class KittiObjective:
     def __init__(self, task: KittiTask, scratch: Path | None = None):
         import tempfile
 
+        # imported here, not at the top: start-up (loads numba, scipy)
         from sim.kitti.evaluate import KittiEvaluation
-        from sim.io.kitti import load_sequence
 
         self.task = task
         root = Path(tempfile.mkdtemp(prefix="robmot-tune-", dir=scratch))
@@ -146,8 +146,6 @@ class KittiObjective:
         shutil.rmtree(self.root, ignore_errors=True)
 
     def __call__(self, values: dict) -> dict:
-        from sim.kitti.track import step_boxes, track_boxes, write_rows
-
         t0 = time.perf_counter()
         plugin = self.task.tracker
         config = self.task.base.replace(**values) if plugin is None else None
@@ -160,8 +158,8 @@ class KittiObjective:
 
                 name, fixed = plugin
                 settings = {**fixed, **values}
-                rows, bbox2d = step_boxes(boxes, seq.n_frames, lambda: make_tracker(
-                    name, settings=settings, context={"dt": 0.1}))
+                rows, bbox2d = step_boxes(boxes, seq.n_frames, lambda name=name, settings=settings:
+                    make_tracker(name, settings=settings, context={"dt": 0.1}))
             write_rows(self.tracks / f"{s}.txt", rows, bbox2d, calib, boxes.ego_pose)
         c = self.evaluation.evaluate(self.tracks, by_range=False).combined
         rec = {k: _plain(c.summary[k]) for k in _KITTI_KEEP}
@@ -182,7 +180,7 @@ class SimTask:
     base: object                  # robmot.TrackerConfig the space's start values come from
     objective: str
 
-    def make(self, scratch: Path | None = None) -> "SimObjective":
+    def make(self, scratch: Path | None = None) -> SimObjective:
         return SimObjective(self)
 
 
@@ -191,6 +189,7 @@ def sim_task(base_overrides: dict, base, objective: str, scenarios=None, study_f
     """The small study a simulated trial runs: scenarios (names or files) or a study file,
     tracker robmot, `base_overrides` (dotted keys: tracker.preset, noise.profile,
     tracker.set.<field>) applied to every run. (task, detection scores of its first run)."""
+    # imported here, not at the top: start-up (loads yaml, tqdm)
     from sim.study.spec import build_scenario, study_from_dict
 
     if study_file is not None:
@@ -223,6 +222,7 @@ def sim_task(base_overrides: dict, base, objective: str, scenarios=None, study_f
 
 class SimObjective:
     def __init__(self, task: SimTask):
+        # imported here, not at the top: start-up (loads yaml, tqdm)
         from sim.study.executors import Context
 
         self.task = task
@@ -232,6 +232,7 @@ class SimObjective:
         pass
 
     def __call__(self, values: dict) -> dict:
+        # imported here, not at the top: start-up (loads yaml, tqdm)
         from sim.study.executors import execute_run
 
         t0 = time.perf_counter()

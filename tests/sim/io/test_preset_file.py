@@ -7,12 +7,12 @@ from pathlib import Path
 import pytest
 
 from robmot.config import preset
-from sim.cli import main
 from sim.base.errors import ConfigError
-from sim.trackers.preset_file import read_preset_file, write_preset_file
+from sim.cli import main
 from sim.run.scenario import load_scenario
+from sim.trackers.preset_file import read_preset_file, write_preset_file
 
-REPO = Path(__file__).parents[3]
+REPO = Path(__file__).parents[2]
 SCENARIO = """\
 name: tiny
 duration: 1.0

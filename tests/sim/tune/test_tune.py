@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 from robmot.config import preset
-from sim.cli import main
 from sim.base.errors import UserError
+from sim.cli import main
 from sim.tune.driver import TuneRequest, tune
 from sim.tune.space import FRAC, ScoreStats, build_space
 
-REPO = Path(__file__).parents[3]
+REPO = Path(__file__).parents[2]
 KITTI = REPO / "data" / "kitti"
 SECOND = KITTI / "detections" / "second"
 SPLIT = "0003,0017"          # two short train-minus-val sequences (144 and 145 frames)
@@ -276,7 +276,8 @@ def test_ctrl_c_inside_a_journal_write_waits_for_it_and_leaves_no_lock(tmp_path,
     """The race behind an exit 2 seen under load: Ctrl-C while Optuna holds its journal lock.
     Forced here: SIGINT arrives inside the lock's release (before its rename). Unguarded,
     Optuna 5.0 raises FileNotFoundError instead of KeyboardInterrupt and leaves the lock;
-    `held_signals` (what run_search wraps its journal writes in) lets the write finish, then raises the KeyboardInterrupt."""
+    `held_signals` (what run_search wraps its journal writes in) lets the write finish, then
+    raises the KeyboardInterrupt."""
     old = signal.signal(signal.SIGINT, signal.default_int_handler)   # as in a foreground shell
     try:
         _journal_write_interrupted(tmp_path, monkeypatch)
