@@ -1,9 +1,9 @@
 """Does the fitted detector model generalise? Leave-one-detector-out over the profile's design
 choices, and the statistics behind the sim-to-real certificate's known misses (issue 25, items 3
-and 4) -> reports/sim_to_real/generalisation.md.
+and 4) -> reports/sim_to_real_generalisation/README.md.
 
     python -m sim.experiments.generalisation --seeds 2 --work out/generalisation \
-        --out reports/sim_to_real/generalisation.md
+        --out reports/sim_to_real_generalisation
 
 Each CHOICE is a design decision of the profile model taken while looking at the four vendored
 detectors, with a real alternative (a profile field or a refit switch):
@@ -31,6 +31,7 @@ level misses (the validity's off arm: `robmot-no-validity`, for OFF_DETECTORS).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import shutil
@@ -60,6 +61,7 @@ from sim.experiments.sim_to_real import (
 from sim.fit.observations import FALSE, TRUE, collect
 from sim.io import vendored
 from sim.io.files import write_atomic
+from sim.io.outdir import REPORT, check_target, staged
 from sim.io.run_folder import write_detections
 from sim.kitti.track import track_folder, tracker_writing
 from sim.pool import worker_pool
@@ -230,6 +232,8 @@ def _replay(profile: Path, sequences, seed: int, out: Path) -> Path:
     return out
 
 
+OUT = "reports/sim_to_real_generalisation"   # not reports/sim_to_real: `robmot sim-to-real`
+                                            # replaces that folder whole and refuses others' files
 OFF = "val-novalidity"     # val, tracked by `robmot` without the validity (its effect's off arm)
 OFF_DETECTORS = ("pointrcnn", "second")     # the validity effects issue 25 names as missed
 
@@ -318,11 +322,12 @@ def run(detectors=DETECTORS, choices=tuple(CHOICES), seeds: int = 2, work="out/g
         setting_profile(det, choice, work)
     t0 = time.perf_counter()
     progress(f"{len(arms)} arms cached, {len(todo)} to compute", flush=True)
-    with worker_pool(workers) as pool:
-        for i, (key, arm) in enumerate(pool.map(_arm, todo)):
+    with contextlib.ExitStack() as stack:      # a pool only for workers > 1
+        runner = map if workers <= 1 else stack.enter_context(worker_pool(workers)).map
+        for i, (key, arm) in enumerate(runner(_arm, todo)):
             arms[key] = arm
-            hota = [100 * arm["scores"][v]["HOTA"] for v in VARIANTS]
-            progress(f"[{i + 1}/{len(todo)}] {key}: HOTA {hota[0]:.2f} / {hota[1]:.2f} "
+            hota = " / ".join(f"{100 * v['HOTA']:.2f}" for v in arm["scores"].values())
+            progress(f"[{i + 1}/{len(todo)}] {key}: HOTA {hota} "
                      f"({time.perf_counter() - t0:.0f} s)", flush=True)
     return arms
 
@@ -423,14 +428,16 @@ def misses_section(arms: dict, detectors, seeds: int) -> list[str]:
     """The statistics behind the known misses, real vs replay (shipped profiles, val)."""
     out = ["## The known misses: the statistics behind them (val, real | replay, shipped "
            f"profiles, {seeds} seeds)", "",
-           "Each row is one measured quantity, the real detector's files against the replays' "
-           "mean over seeds (± the 95 % interval). *Validity latency* is the frames from a Car "
-           "label's first frame until the certainty score of the paper's validity rule "
-           "(`robmot/validity.py`, the detector's preset α_legit) summed over the boxes the "
-           "detector matched to that label passes α_legit, as if one track held them all; "
-           "*never* is the share of label tracks whose boxes never pass it. *Score between "
-           "tracks* is the share of the true-positive score variance that lies between label "
-           "tracks (1: a car scores the same all its life).", ""]
+           "Each row is one measured quantity, the real detector's files against the "
+           "replays' mean over seeds (their lowest–highest in brackets). *Validity latency* "
+           "is the frames from a Car label's first frame until the certainty score of the "
+           "paper's validity rule (`robmot/validity.py`, the detector's preset α_legit) "
+           "summed over the boxes the detector matched to that label passes α_legit, as if "
+           "one track held them all; *never* is the share of label tracks whose boxes never "
+           "pass it. *Score variance between tracks* is the share of the true-positive score "
+           "variance that lies between label tracks (1: a car scores the same all its life). "
+           "*Miss runs* count the frames a label is missed between its first and its last "
+           "detected frame.", ""]
     rows = [
         ("HOTA `robmot`", lambda a: _score(a, "robmot", "HOTA")),
         ("MOTA `robmot`", lambda a: _score(a, "robmot", "MOTA")),
@@ -471,8 +478,11 @@ def misses_section(arms: dict, detectors, seeds: int) -> list[str]:
                 continue
             nd = 3 if ("share" in label or "recall" in label or "scoring" in label or
                        "never" in label or "variance" in label or "a frame" in label) else 2
-            m, ci = _mean_arm(arms, det, "val", None, seeds, f)
-            cells.append(f"{_n(f(real), nd)} \\| {_n(m, nd)} ± {_n(ci, nd)}")
+            vals = [f(arms[arm_key(det, "val", None, k)]) for k in range(seeds)]
+            vals = [v for v in vals if v is not None]
+            span = f" ({_n(min(vals), nd)}–{_n(max(vals), nd)})" if len(vals) > 1 else ""
+            cells.append(f"{_n(f(real), nd)} \\| {_n(float(np.mean(vals)) if vals else None, nd)}"
+                         f"{span}")
         out.append(f"| {label} | " + " | ".join(cells) + " |")
     return out
 
@@ -518,15 +528,154 @@ def effects_section(arms: dict, detectors, seeds: int) -> list[str]:
     return out
 
 
-def write_report(arms: dict, detectors, choices, seeds: int, out: Path, command: str,
-                 explanations: str = "") -> Path:
+def _st(arms, det, key, seeds, where="val") -> tuple:
+    """(real, replay mean) of a detector statistic (a dotted key into stats) or a score
+    ("variant:metric")."""
+    if ":" in key:
+        v, m = key.split(":")
+        r, sm, _ = _d(arms, det, where, v, m, seeds)
+        return r, sm
+
+    def get(a):
+        x = a["stats"]
+        if key == "long_false_runs":
+            return x["runs_per_frame"] * sum(x["run_lengths"][4:])
+        for k in key.split("."):
+            x = x[int(k)] if isinstance(x, list) else x[k]
+        return x
+    return (get(arms[arm_key(det, where, None, None)]),
+            float(np.mean([get(arms[arm_key(det, where, None, k)]) for k in range(seeds)])))
+
+
+def _rs(arms, det, key, seeds, nd=2, where="val") -> str:
+    r, m = _st(arms, det, key, seeds, where)
+    return f"{r:.{nd}f} | {m:.{nd}f}"
+
+
+def explanations(arms: dict, seeds: int) -> list[str]:
+    """Each known miss of issue 25 with the statistics beside it (real | replay, val)."""
+    a = arms
+    rs = lambda det, key, nd=2: _rs(a, det, key, seeds, nd)  # noqa: E731
+    dd = lambda det, v, m: _d(a, det, "val", v, m, seeds)[2]  # noqa: E731
+    out = ["## Each known miss and the statistic behind it", "",
+           f"Real | replay on val ({seeds} seeds; the certificate's figures, 5 seeds, in "
+           "brackets). Every number is in the tables above.", ""]
+    long_runs = "; ".join(f"{DETECTOR_NAMES[d]} {rs(d, 'long_false_runs', 3)}"
+                          for d in DETECTORS)
+    fp_code = "; ".join(f"{DETECTOR_NAMES[d]} {rs(d, 'robmot-code:FP', 0)}" for d in DETECTORS)
+    lat = "robmot:confirm_latency_frames"
+    val_slower = _st(a, "second", lat, seeds)[0] - _st(a, "second", lat, seeds, "fit")[0]
+    fp_fit = "; ".join(f"{DETECTOR_NAMES[d]} {_rs(a, d, 'robmot-code:FP', seeds, 0, 'fit')}"
+                       for d in DETECTORS)
+    runs = "; ".join(f"{DETECTOR_NAMES[d]} {rs(d, 'miss_runs_per_100')}" for d in DETECTORS)
+    long3 = "; ".join(f"{DETECTOR_NAMES[d]} {rs(d, 'miss_long_share', 3)}" for d in DETECTORS)
+    after = "; ".join(f"{DETECTOR_NAMES[d]} {rs(d, 'after_miss_below_1', 3)}"
+                      for d in DETECTORS)
+    between = "; ".join(f"{DETECTOR_NAMES[d]} {rs(d, 'score_between_share', 3)}"
+                        for d in DETECTORS)
+    out += [
+        f"- **SECOND `robmot`** (ΔHOTA {dd('second', 'robmot', 'HOTA'):+.2f}, ΔMOTA "
+        f"{dd('second', 'robmot', 'MOTA'):+.2f} [+3.64 / +7.07]) — *explained in part*. The "
+        f"replay's online tracker confirms a car {_gap(a, 'second', seeds):.1f} frames sooner "
+        f"(confirmation latency {rs('second', 'robmot:confirm_latency_frames', 1)}; FN "
+        f"{rs('second', 'robmot:FN', 0)}); on the fit sequences the latency is "
+        f"{_rs(a, 'second', 'robmot:confirm_latency_frames', seeds, 1, 'fit')}, so about "
+        f"{val_slower:.1f} of the frames are the real SECOND confirming more slowly on val "
+        "than on the sequences it was fitted on, which no fit on those sequences can give. "
+        "Yet the model misses on the fit sequences too (ΔHOTA "
+        f"{_d(a, 'second', 'fit', 'robmot', 'HOTA', seeds)[2]:+.2f}, ΔMOTA "
+        f"{_d(a, 'second', 'fit', 'robmot', 'MOTA', seeds)[2]:+.2f} there). "
+        "The statistics that feed the validity rule per label "
+        f"match: validity latency median {rs('second', 'validity_latency.median', 1)}, mean "
+        f"{rs('second', 'validity_latency.mean', 1)}, label tracks never passing α_legit "
+        f"{rs('second', 'validity_latency.never_share', 3)}, true positives below 1 "
+        f"{rs('second', 'tp_below_1', 3)}, recall 0–40 m "
+        f"{rs('second', 'recall_by_range.0', 3)}. What differs is *which* boxes score low: "
+        f"SECOND's box after a miss scores below 1 (so adds less than its gap's d/s' penalty) "
+        f"{rs('second', 'after_miss_below_1', 3)}, and the share of its score variance "
+        f"between cars (a car that scores low all its life) is "
+        f"{rs('second', 'score_between_share', 3)}. With α_legit 10 and median true-positive "
+        "score 1.7 a track needs about six unbroken boxes. The likely mechanism (a "
+        "hypothesis: the tracker's own restarts per label track were not measured here): "
+        "the real detector's hard cars stay hard, and a low-scoring box after a gap costs "
+        "an unconfirmed track more than it adds, so such tracks die and are reborn with "
+        "their certainty reset before they confirm; the replay spreads the low scores over "
+        "more cars and confirms them sooner. The per-label validity latency lets one track "
+        "hold every box and so cannot see restarts.",
+        f"- **CasA `robmot`** (ΔHOTA {dd('casa', 'robmot', 'HOTA'):+.2f} [−2.55]) — "
+        f"*explained*: in-sample the gap is −0.97 ± 1.15 (the certificate), the rest is val "
+        f"unlike the fit sequences (the real CasA's recall 0–40 m is 0.996 on val and 0.992 "
+        f"on the fit sequences; real | replay on val here "
+        f"{rs('casa', 'recall_by_range.0', 3)}). What the model adds is "
+        f"interruptions: miss runs per 100 tracked label boxes "
+        f"{rs('casa', 'miss_runs_per_100')}, shorter ones in the replay (share of "
+        f"misses in runs of 3+ frames {rs('casa', 'miss_long_share', 3)}), and each one "
+        f"before confirmation costs the online tracker: validity latency mean "
+        f"{rs('casa', 'validity_latency.mean', 1)} frames, FN {rs('casa', 'robmot:FN', 0)}, "
+        f"ΔAssA {dd('casa', 'robmot', 'AssA'):+.2f}, ΔDetA {dd('casa', 'robmot', 'DetA'):+.2f}.",
+        f"- **SECOND `robmot-code` MOTA** (ΔMOTA {dd('second', 'robmot-code', 'MOTA'):+.2f} "
+        f"[+3.06]) — *explained*: false positives {rs('second', 'robmot-code:FP', 0)} and "
+        f"false negatives {rs('second', 'robmot-code:FN', 0)}; most of the MOTA gap is the "
+        f"missing false tracks. `robmot-code` scores s' = max(s, 1), so any run of about "
+        f"α_legit = 10 false boxes confirms whatever its score: the long false-box runs (11+ "
+        f"frames, a frame) are {long_runs} — the replay draws about half of them on every "
+        f"detector, and `robmot-code`'s FP are {fp_code} (on the fit "
+        f"sequences: {fp_fit}: the model's miss for PointRCNN, PV-RCNN and SECOND, val's for "
+        "CasA). SECOND's replayed false boxes score above 0 more often than the real ones "
+        f"(a frame: {rs('second', 'false_per_frame_pos', 3)}): it is the runs' length, not "
+        "their scores. This is the candidate \"false tracks from unlabelled objects\". A "
+        "hypothesis, not measured here: the ghost classes' length histograms are fitted on "
+        "the real runs, but a drawn run is broken again by its own missed inner frames (gaps "
+        "over max_gap) and by leaving the view, so fewer long runs survive re-linking.",
+        "- **The code-choices effect overstated by 1.1–1.3 points** (CasA, PointRCNN, "
+        "PV-RCNN) — *explained*: it is Δ`robmot` − Δ`robmot-code` (the table above), the online "
+        "arm's level miss; the retrospective output gets back a track's frames before "
+        "confirmation and its s' = max(s, 1) makes a gap cost at most d, so interruptions "
+        f"cost `robmot` more. Miss runs per 100 tracked label boxes: {runs}; share of misses "
+        f"in runs of 3+ frames: {long3} (the replay interrupts a tracked car more often on "
+        "every detector: the fast part of the detection latent's persistence; "
+        "[sim_to_real_gap.md](../../docs/sim_to_real_gap.md) section 4). "
+        f"The replay also under-produces the real coupling of score and miss — boxes after a "
+        f"miss scoring < 1: {after} — and the per-car score level (score variance between "
+        f"tracks: {between}). SECOND's effect is understated instead (its `robmot` arm is "
+        "over-scored, the first item).",
+    ]
+    off = [d for d in OFF_DETECTORS if all(arm_key(d, OFF, None, k) in a
+                                           for k in (None, *range(seeds)))]
+    if off:
+        parts, worst = [], 0.0
+        for d in off:
+            on = _d(a, d, "val", "robmot", "HOTA", seeds)
+            of = _d(a, d, OFF, "robmot-no-validity", "HOTA", seeds)
+            worst = max(worst, abs(of[2]))
+            parts.append(f"{DETECTOR_NAMES[d]}: validity {on[0] - of[0]:+.2f} | "
+                         f"{on[1] - of[1]:+.2f}, Δ`robmot` {on[2]:+.2f}, "
+                         f"Δ`robmot-no-validity` {of[2]:+.2f}")
+        out.append("- **The validity effects of SECOND and PointRCNN** (issue: PointRCNN "
+                   "+4.74 | +3.31, SECOND −14.77 | −11.08) — *explained*: " + "; ".join(parts) +
+                   f". The tracker without the validity is replayed within {worst:.2f} HOTA "
+                   "points, so the effect's miss is mostly the `robmot` arm's level miss: "
+                   "SECOND's replay "
+                   "confirms sooner (first item), PointRCNN's is interrupted more (the "
+                   "code-choices item).")
+    return out
+
+
+def _gap(arms, det, seeds) -> float:
+    r, m = _st(arms, det, "robmot:confirm_latency_frames", seeds)
+    return r - m
+
+
+def write_report(arms: dict, detectors, choices, seeds: int, out: Path, command: str) -> Path:
+    """out/README.md (a published report folder, replaced whole: sim.io.outdir)."""
     rows = loo_table(arms, detectors, choices, seeds)
     names = lambda d: DETECTOR_NAMES.get(d, d)  # noqa: E731
     lines = ["# Sim-to-real: does the fitted detector model generalise?", "",
-             f"Regenerate: `{command}` (arms cached in the work folder; about "
-             f"{_minutes(arms)} minutes of one core from nothing). Seeds 0–{seeds - 1} of the "
-             "replays; every number is deterministic for them. Issue 25, items 3 and 4; the "
-             "level certificate is [README.md](README.md).", "",
+             f"Regenerate: `{command}` (each arm is cached in the work folder; the "
+             f"{len(arms)} arms took {_minutes(arms)} minutes, summed over arms, 2 at a time on "
+             f"2 shared cores). Seeds 0–{seeds - 1} of the replays; every number is "
+             "deterministic for them. Issue 25, items 3 and 4; the "
+             "level certificate is [reports/sim_to_real](../sim_to_real/README.md).", "",
              "## Leave-one-detector-out", "",
              "Each design choice below was made while looking at the four vendored detectors. "
              "For each held-out detector the choice is decided by the other three only, on "
@@ -556,11 +705,11 @@ def write_report(arms: dict, detectors, choices, seeds: int, out: Path, command:
     lines += ["", _verdict(rows, choices, detectors), ""]
     lines += misses_section(arms, detectors, seeds)
     lines += [""] + effects_section(arms, detectors, seeds)
-    if explanations:
-        lines += ["", explanations.strip()]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_atomic(out, "\n".join(lines) + "\n")
-    return out
+    if tuple(detectors) == DETECTORS:
+        lines += [""] + explanations(arms, seeds)
+    with staged(Path(out), REPORT, "--out") as tmp:
+        write_atomic(tmp / "README.md", "\n".join(lines) + "\n")
+    return Path(out) / "README.md"
 
 
 def _verdict(rows, choices, detectors) -> str:
@@ -587,25 +736,25 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=2, help="replay seeds per arm (default 2)")
     ap.add_argument("--work", default="out/generalisation",
                     help="work folder: cached arms, alternative profiles (default %(default)s)")
-    ap.add_argument("--out", default="reports/sim_to_real/generalisation.md",
-                    help="the page written (default %(default)s)")
+    ap.add_argument("--out", default=OUT,
+                    help="the published report folder written (README.md; default "
+                         "%(default)s)")
     ap.add_argument("--choices", default=",".join(CHOICES),
                     help=f"comma-separated, of {', '.join(CHOICES)} (default all)")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--explanations", default=None,
-                    help="a Markdown file appended as the misses' explanation")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     a = ap.parse_args(argv)
     choices = tuple(c for c in a.choices.split(",") if c)
     bad = [c for c in choices if c not in CHOICES]
     if bad:
         ap.error(f"--choices: unknown {bad[0]!r} (one of {', '.join(CHOICES)})")
+    if a.seeds < 1 or a.workers < 1:
+        ap.error("--seeds and --workers: expected at least 1")
+    check_target(Path(a.out), REPORT, "--out")      # before any work
     arms = run(DETECTORS, choices, a.seeds, a.work, a.workers)
-    text = Path(a.explanations).read_text() if a.explanations else ""
-    cmd = "python -m sim.experiments.generalisation" + (f" --seeds {a.seeds}" if a.seeds != 2
-                                                         else "")
-    if a.explanations:
-        cmd += f" --explanations {a.explanations}"
-    print(write_report(arms, DETECTORS, choices, a.seeds, Path(a.out), cmd, text))
+    cmd = "python -m sim.experiments.generalisation" + \
+        (f" --seeds {a.seeds}" if a.seeds != 2 else "") + \
+        (f" --choices {','.join(choices)}" if choices != tuple(CHOICES) else "")
+    print(write_report(arms, DETECTORS, choices, a.seeds, Path(a.out), cmd))
     return 0
 
 

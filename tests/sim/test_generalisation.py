@@ -126,10 +126,11 @@ def test_report_sets_real_and_replay_side_by_side(tmp_path):
             arms[g.arm_key(d, where, None, None)] = _full(70, 100.0)
             for k in range(2):
                 arms[g.arm_key(d, where, None, k)] = _full(72, 80.0)
-    out = g.write_report(arms, DETS, ("volatility",), 2, tmp_path / "p.md", "cmd")
+    out = g.write_report(arms, DETS, ("volatility",), 2, tmp_path / "rep", "cmd")
+    assert out == tmp_path / "rep" / "README.md"
     text = out.read_text()
     assert "| `volatility` | d | 2.00 / 1.00 | alternative |" in text
-    assert "| validity latency, median [frames] | 6.00 \\| 6.00 ± 0.00 |" in text
+    assert "| validity latency, median [frames] | 6.00 \\| 6.00 (6.00–6.00) |" in text
     assert "FP / FN `robmot` | 50.0 \\| 50.0 ; 100.0 \\| 80.0 |" in text
     # effects: code choices 0 | 0 (both arms +2 off), validity +3 | +3: misses 0
     assert "| a | +0.00 \\| +0.00 | +0.00 | +2.00 | +2.00 | +0.00 / +0.00 | +3.00 \\| +3.00 | " \
