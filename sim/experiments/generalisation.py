@@ -722,7 +722,9 @@ def _verdict(rows, choices, detectors) -> str:
         parts.append(f"`{c}`: the alternative chosen for {n_alt} of {len(rs)} held-out "
                      f"detectors; the chosen setting changes the held-out val loss by "
                      f"{np.mean(gain):+.2f} on average; on val the alternative would have been "
-                     f"better for {better_alt} of {len(rs)}.")
+                     f"better for {better_alt} of {len(rs)}; "
+                     + ("**the table supports the alternative**." if 2 * n_alt > len(rs) and
+                        np.mean(gain) < 0 else "the shipped setting stays."))
     return "Summary (val loss = mean over variants of |ΔHOTA| + |ΔMOTA|): " + " ".join(parts)
 
 
