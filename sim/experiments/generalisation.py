@@ -725,7 +725,11 @@ def _verdict(rows, choices, detectors) -> str:
                      f"better for {better_alt} of {len(rs)}; "
                      + ("**the table supports the alternative**." if 2 * n_alt > len(rs) and
                         np.mean(gain) < 0 else "the shipped setting stays."))
-    return "Summary (val loss = mean over variants of |ΔHOTA| + |ΔMOTA|): " + " ".join(parts)
+    return ("Summary (val loss = mean over variants of |ΔHOTA| + |ΔMOTA|): " + " ".join(parts) +
+            " With two seeds a loss difference of a few tenths is inside the seeds' spread (one "
+            "replay's HOTA moves by up to 3 points with the seed: the per-seed ranges below), "
+            "so a decision between settings that close is a coin toss, and so is the val "
+            "comparison beside it.")
 
 
 def _minutes(arms: dict) -> int:
