@@ -47,8 +47,7 @@ from robmot.config import VARIANTS as TRACKER_VARIANTS
 from robmot.validity import certainty_increment
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
-from sim.eval.kitti import KittiEvaluation
-from sim.eval.splits import label_sequences, resolve_split
+from sim.base.pool import worker_pool
 from sim.experiments.sim_to_real import (
     METRICS,
     RECALL_BINS,
@@ -62,12 +61,13 @@ from sim.fit.observations import FALSE, TRUE, collect
 from sim.io import vendored
 from sim.io.files import write_atomic
 from sim.io.outdir import REPORT, check_target, staged
-from sim.io.run_folder import write_detections
+from sim.kitti.evaluate import KittiEvaluation
+from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import track_folder, tracker_writing
-from sim.pool import worker_pool
-from sim.replay import replay_of
-from sim.runner import all_occluders, load_scenario_truth, make_sensor
-from sim.scenario import load_scenario
+from sim.run.folder import write_detections
+from sim.run.replay import replay_of
+from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
+from sim.run.scenario import load_scenario
 from sim.sensor.fitted import read_profile, write_profile
 
 # choice -> (what it is, the shipped setting, the alternative, the statistic it targets:
