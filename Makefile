@@ -9,7 +9,7 @@ KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
 KERNEL_SOURCES := $(wildcard robmot/_fast/*.py) robmot/_aot.py robmot/params.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py) sim/metrics/kernels.py
 
-.PHONY: setup kernels demo test lint bench profiles clean test-matrix
+.PHONY: setup kernels demo test lint bench bench-check bench-record profiles clean test-matrix
 
 $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 or later is required: make PY=python3.12 ...)"; exit 1; }
@@ -52,6 +52,14 @@ lint: $(LINT)
 
 bench: $(KERNELS)
 	$(BIN)/robmot bench
+
+# a quick subset of the benchmarks against benchmarks/figures.json: fails when a figure is more
+# than 1.5x its committed value (docs/benchmarks.md "Guarded figures"); bench-record rewrites it
+bench-check: $(KERNELS)
+	$(BIN)/python benchmarks/bench_check.py
+
+bench-record: $(KERNELS)
+	$(BIN)/python benchmarks/bench_check.py --record --markdown
 
 # the detector profiles of data/profiles, fitted on train-minus-val (docs/sim_to_real.md)
 profiles: $(KERNELS)
