@@ -50,7 +50,7 @@ SLOWER = 1.5          # fail above this factor on a figure
 
 
 # ----------------------------------------------------------------------------------------
-# the comparison (tests/sim/test_bench_check.py)
+# the comparison (tests/benchmarks/test_bench_check.py)
 
 def machine_kind() -> dict[str, Any]:
     cpu = platform.processor() or "unknown CPU"
@@ -177,8 +177,8 @@ def bench_tracker(repeats: int) -> dict[str, Any]:
 
 
 def bench_run(repeats: int) -> dict[str, Any]:
-    from sim.runner import run_scenario
-    from sim.scenario import load_scenario
+    from sim.run.runner import run_scenario
+    from sim.run.scenario import load_scenario
 
     scenario = load_scenario("parked_drift", [])
     cpu, wall, res = _median_of(lambda: run_scenario(scenario, use_cache=False).timings, repeats)
