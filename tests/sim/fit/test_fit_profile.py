@@ -113,7 +113,7 @@ def without_head_start(name: str, tmp_path: Path) -> Path:
     from matched boxes: a head start adds unlabelled truth (cars before their label tracks),
     which the refit's geometry (the labels) does not hold and which changes every other draw
     of the replay (with it, the seed-7 van factor refits to 0.75 against 0.93; seeds 8-10 give
-    0.89-0.96). The head start's own fit is tested in tests/sim/test_head_start.py."""
+    0.89-0.96). The head start's own fit is tested in tests/sim/fit/test_head_start.py."""
     import yaml
 
     d = yaml.safe_load((PROFILES / f"{name}.yaml").read_text())

@@ -12,7 +12,7 @@ from sim.cli import main
 from sim.run.scenario import load_scenario
 from sim.trackers.preset_file import read_preset_file, write_preset_file
 
-REPO = Path(__file__).parents[2]
+REPO = Path(__file__).parents[3]
 SCENARIO = """\
 name: tiny
 duration: 1.0

@@ -11,7 +11,7 @@ from sim.base.errors import ConfigError
 from sim.cli import main
 from sim.run.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
 
-ROOT = Path(__file__).parents[2]
+ROOT = Path(__file__).parents[3]
 NAMED = ("parked_drift", "prolonged_occlusion", "distant_objects", "ghost_storm", "dense_traffic")
 
 MINIMAL = """\

@@ -20,7 +20,7 @@ from sim.cli import main
 from sim.tune.driver import TuneRequest, tune
 from sim.tune.space import FRAC, ScoreStats, build_space
 
-REPO = Path(__file__).parents[2]
+REPO = Path(__file__).parents[3]
 KITTI = REPO / "data" / "kitti"
 SECOND = KITTI / "detections" / "second"
 SPLIT = "0003,0017"          # two short train-minus-val sequences (144 and 145 frames)
