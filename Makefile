@@ -9,7 +9,7 @@ KERNELS := $(VENV)/.kernels
 # what the compiled kernels are built from: an edit to any of these recompiles them
 KERNEL_SOURCES := $(wildcard robmot/_fast/*.py) robmot/_aot.py robmot/params.py robmot/validity.py robmot/cache.py robmot/assignment.py $(wildcard sim/sensor/*.py) sim/metrics/kernels.py
 
-.PHONY: setup kernels demo test lint bench profiles clean test-matrix
+.PHONY: setup kernels demo test lint bench profiles sim-to-real-reports clean test-matrix
 
 $(STAMP): pyproject.toml constraints.txt
 	@command -v $(PY) >/dev/null || { echo "error: $(PY) not found (Python 3.11 or later is required: make PY=python3.12 ...)"; exit 1; }
@@ -59,6 +59,17 @@ profiles: $(KERNELS)
 	    $(BIN)/robmot fit-profile --labels data/kitti/label_02 --detections data/kitti/detections/$$d \
 	        --out data/profiles/$$d.yaml || exit 1; done
 	$(BIN)/robmot fit-profile --derive-virconv data/profiles/pvrcnn.yaml --out data/profiles/virconv.yaml
+
+# everything that reads the profiles' effects: the sim-to-real certificate (levels and effects,
+# reports/sim_to_real with effects.json), then the four flagship study reports, which set its
+# rows beside their synthetic numbers (their studies are deterministic: runs/ is resumed)
+FLAGSHIP := flagship_dt:dt_ablation flagship_validity:validity_ablation \
+            flagship_code_choices:code_choices flagship_occlusion:prolonged_occlusion
+sim-to-real-reports: $(KERNELS)
+	$(BIN)/robmot sim-to-real
+	for f in $(FLAGSHIP); do s=$${f%%:*}; r=$${f##*:}; \
+	    $(BIN)/robmot study scenarios/studies/$$s.yaml --out runs/$$s --no-report --quiet && \
+	    $(BIN)/robmot report runs/$$s --publish reports/$$r || exit 1; done
 
 # Each Python of the matrix in its own venv (.venv-py311, .venv-py312, .venv-py313), under
 # constraints.txt: the core tracker tests (tests/robmot) with the tracker's own dependencies

@@ -39,7 +39,7 @@ from scipy.stats import spearmanr
 from scipy.stats import t as student_t
 
 from robmot.config import VARIANTS as TRACKER_VARIANTS
-from robmot.config import preset
+from robmot.config import PRESETS, preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
 from sim.errors import UserError
@@ -66,6 +66,45 @@ METRICS = ("HOTA", "MOTA", "IDSW", "MT", "DetA", "AssA", "LocA", "FP", "FN")
 RECALL_BINS = ((0.0, 40.0), (40.0, 60.0), (60.0, math.inf))   # [m], the issue's bins
 RUN_LENGTH_BINS = ((1, 1), (2, 2), (3, 4), (5, 10), (11, 30), (31, 10 ** 9))   # [frames]
 TARGETS = {"HOTA": 2.0, "MOTA": 3.0, "recall": 0.05}          # points, points, fraction
+# the effect certificate: every arm is also tracked with the two variants' D_t and validity
+# switched off and by the peers, each with its own configuration for the detector
+ABLATIONS = {"robmot-no-dt": ("robmot", {"use_dt_noise": False}),
+             "robmot-no-validity": ("robmot", {"use_validity": False}),
+             "robmot-code-no-dt": ("robmot-code", {"use_dt_noise": False}),
+             "robmot-code-no-validity": ("robmot-code", {"use_validity": False})}
+PEERS = ("castrack", "ab3dmot")
+EFFECT_TRACKERS = VARIANTS + tuple(ABLATIONS) + PEERS
+# key, how the report names it, the tracker "on", the tracker "off": effect = HOTA(on) − HOTA(off)
+EFFECTS = (("dt_robmot", "D_t (`robmot`)", "robmot", "robmot-no-dt"),
+           ("validity_robmot", "validity (`robmot`)", "robmot", "robmot-no-validity"),
+           ("dt_code", "D_t (`robmot-code`)", "robmot-code", "robmot-code-no-dt"),
+           ("validity_code", "validity (`robmot-code`)", "robmot-code", "robmot-code-no-validity"),
+           ("code_choices", "code choices (`robmot-code` − `robmot`)", "robmot-code", "robmot"),
+           ("vs_castrack", "`robmot` − `castrack`", "robmot", "castrack"),
+           ("vs_ab3dmot", "`robmot` − `ab3dmot`", "robmot", "ab3dmot"))
+EFFECT_TARGET = 1.0      # |real − replays' mean| [HOTA points]
+EFFECT_SIGN = 0.5        # where |real| reaches this, the replays' mean must have its sign
+DEFAULT_PRESET = "casa"  # a new detector's tracker preset unless --preset names one
+
+
+@dataclass(frozen=True)
+class Detector:
+    """One detector of a certificate: its name, its real KITTI files, the tracker preset (a
+    RobMOT preset name or a preset file) and its profile (None: fitted on train-minus-val by
+    validate, as `robmot fit-profile` fits)."""
+
+    name: str
+    detections: str
+    preset: str = DEFAULT_PRESET
+    profile: str | None = None
+    vendored: bool = False
+
+
+def vendored_detector(name: str, profiles=None) -> Detector:
+    """A detector with files in data/kitti/detections, its preset and its profile by name."""
+    profiles = Path(profiles) if profiles is not None else REPO_ROOT / "data" / "profiles"
+    return Detector(name, str(vendored.detections(name)), name, str(profiles / f"{name}.yaml"),
+                    vendored=True)
 
 
 @dataclass
@@ -127,37 +166,78 @@ def _q(x) -> list:
 # ----------------------------------------------------------------------------------------
 # tracking and scoring, as for a real detector's files
 
-def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation) -> dict:
-
-
+def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation,
+                    trackers=VARIANTS, tracker_preset: str | None = None, calib=None) -> dict:
+    """Track a detections folder with every tracker of `trackers` (VARIANTS, ABLATIONS,
+    PEERS) as `robmot track` does, score each with `evaluation`: {tracker: {metric: value}}.
+    RobMOT's variants start from `tracker_preset` (a preset name or file; default the
+    detector's name), the peers from their own configuration for it (peer_preset)."""
+    base = robmot_base(tracker_preset or detector)
+    calib = calib if calib is not None else vendored.CALIB
     out = {}
-    for variant in VARIANTS:
-        cfg = preset(detector, **TRACKER_VARIANTS[variant])
-        writing = tracker_writing(variant)
-        tracks = work / variant
+    for name in trackers:
+        tracks = work / name
         if tracks.exists():
             shutil.rmtree(tracks)
-        track_folder(det_dir, tracks, cfg, vendored.CALIB, None, writing, sequences=sequences)
+        if name in PEERS:
+            track_folder(det_dir, tracks, None, calib, None, tracker_writing(name),
+                         sequences=sequences,
+                         tracker=(name, {}, {"dt": 0.1, "preset": peer_preset(
+                             name, tracker_preset or detector)}))
+        else:
+            variant, extra = ABLATIONS.get(name, (name, {}))
+            cfg = base.replace(**TRACKER_VARIANTS[variant], **extra)
+            track_folder(det_dir, tracks, cfg, calib, None, tracker_writing(variant),
+                         sequences=sequences)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")     # a sequence without rows is scored as empty
             res = evaluation.evaluate(tracks, by_range=False)
         s, m = res.combined.summary, res.combined.measures
-        out[variant] = {k: float(s[k]) for k in METRICS}
-        out[variant]["confirm_latency_frames"] = m["confirm_latency_frames"]
+        out[name] = {k: float(s[k]) for k in METRICS}
+        out[name]["confirm_latency_frames"] = m["confirm_latency_frames"]
     return out
 
 
-def replay_folder(profile: str, sequences, seed: int, out: Path) -> Path:
+def robmot_base(tracker_preset: str):
+    """RobMOT's configuration of a preset name (robmot.config.PRESETS) or a preset file."""
+    if tracker_preset in PRESETS:
+        return preset(tracker_preset)
+    from sim.io.preset_file import read_preset_file
+
+    return read_preset_file(tracker_preset).config
+
+
+def peer_preset(peer: str, tracker_preset: str) -> str:
+    """The peer's own configuration for a detector: the one it ships for the preset's
+    detector (a preset file: its base preset), else DEFAULT_PRESET's (CasA's; AB3DMOT has one
+    KITTI configuration for every detector)."""
+    name = tracker_preset
+    if name not in PRESETS:
+        from sim.io.preset_file import read_preset_file
+
+        name = read_preset_file(tracker_preset).preset
+    if peer == "castrack":
+        from sim.trackers.castrack import CONFIGS
+    else:
+        from sim.trackers.ab3dmot import PRESETS as CONFIGS
+    return name if name in CONFIGS else DEFAULT_PRESET
+
+
+def replay_folder(profile: str, sequences, seed: int, out: Path, labels=None,
+                  calib=None) -> Path:
     """Replay `sequences` through a profile (the kitti_replay scenario) into KITTI files: the
     detections in `out`, the truth each replay is scored against in `out/labels` (the label
-    files, with a DontCare row over each head-start box the labels cover: sim/replay.py)."""
+    files, with a DontCare row over each head-start box the labels cover: sim/replay.py).
+    `labels`, `calib`: the KITTI folders the truth comes from (default the vendored ones)."""
     if out.exists():
         shutil.rmtree(out)
     (out / "meta").mkdir(parents=True)
     (out / "labels").mkdir()
     for seq in sequences:
-        sc = load_scenario("kitti_replay", [f"source.sequence={seq}", f"noise.profile={profile}",
-                                            f"seed={seed}"])
+        sets = [f"source.sequence={seq}", f"noise.profile={profile}", f"seed={seed}"]
+        sets += [f"source.labels={labels}"] if labels is not None else []
+        sets += [f"source.calib={calib}"] if calib is not None else []
+        sc = load_scenario("kitti_replay", sets)
         truth = load_scenario_truth(sc)
         sensor = make_sensor(sc, all_occluders(sc, truth))
         frames = [sensor.observe(tf) for tf in truth.frames]
@@ -172,58 +252,118 @@ def replay_folder(profile: str, sequences, seed: int, out: Path) -> Path:
 
 def _job(args) -> tuple:
     """One arm: (detector, name, Arm). name: "real", "seed<k>", "real-fit" or "sim-fit<k>"."""
-    det, name, profile, seqs, work = args
+    det, name, profile, seqs, work, labels, calib, trackers = args
 
     if name.startswith("real"):
-        folder, labels = vendored.detections(det), None
+        folder, truth = Path(det.detections), labels
     else:
         seed = int(name[7:]) if name.startswith("sim-fit") else int(name[4:])
-        folder = replay_folder(profile, seqs, seed, work / det / name / "det")
-        labels = folder / "labels"              # the replay's truth, as it was written
-    with KittiEvaluation(labels, ",".join(seqs), None) as ev:
-        arm = Arm(track_and_score(folder, det, seqs, work / det / name, ev),
-                  detector_stats(folder, seqs, labels=labels))
-    return det, name, arm
+        folder = replay_folder(profile, seqs, seed, work / det.name / name / "det", labels,
+                               calib)
+        truth = folder / "labels"              # the replay's truth, as it was written
+    with KittiEvaluation(truth, ",".join(seqs), calib) as ev:
+        arm = Arm(track_and_score(folder, det.name, seqs, work / det.name / name, ev, trackers,
+                                  det.preset, calib),
+                  detector_stats(folder, seqs, labels=truth, calib=calib))
+    return det.name, name, arm
+
+
+def _shown(path) -> str:
+    """A path as a committed report may show it: relative to the repository, else its name."""
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(REPO_ROOT.resolve()))
+    except ValueError:
+        return p.name
 
 
 def validate(detectors=DETECTORS, seeds: int = 5,
              profiles=None, work="out/sim_to_real", split: str = "val", sequences=None,
-             in_sample: bool = True, workers: int | None = None, progress=None) -> dict:
+             in_sample: bool = True, workers: int | None = None, progress=None,
+             labels=None, calib=None, effects: bool = True) -> dict:
     """Real vs replayed, per detector: {"detectors": {det: {"real": Arm, "sim": [Arm per
     seed], "real_fit": Arm and "sim_fit": [Arm per seed] on the profile's own fit sequences
-    (in-sample: as many seeds as on val), ...}}}."""
-    profiles = Path(profiles) if profiles is not None else REPO_ROOT / "data" / "profiles"
+    (in-sample: as many seeds as on val), ...}}}.
+
+    `detectors`: names with files in data/kitti/detections and a profile in `profiles`, or
+    Detector entries (any folder of KITTI files; without a profile, one is fitted on
+    train-minus-val into work/<name>/profile.yaml, as `robmot fit-profile` fits it).
+    `labels`, `calib`: the KITTI folders (default the vendored ones). `sequences`: a subset of
+    the split. `effects`: also track every arm with ABLATIONS and PEERS (the effect
+    certificate; the in-sample arms only with VARIANTS)."""
+    specs = [d if isinstance(d, Detector) else vendored_detector(d, profiles) for d in detectors]
+    names = [d.name for d in specs]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise UserError(f"--detector: {twice[0]!r} given twice")
     work = Path(work)
-    val = resolve_split(split, list(label_sequences(vendored.LABELS)), str(vendored.LABELS))
-    results = {"split": split, "seeds": seeds, "detectors": {}}
-    jobs, t0 = [], time.perf_counter()
-    for det in detectors:
-        path = profiles / f"{det}.yaml"
-        prof = read_profile(path)
-        fit_seqs = list(prof.source.get("sequences", []))
-        seen = set(fit_seqs) & set(val)
-        if seen:
-            raise UserError(f"{path}: fitted on {', '.join(sorted(seen))}, which the validation "
-                            f"split {split} holds: never validate on what a profile was fitted on")
-        have = [s for s in (sequences or val) if _has(vendored.detections(det), s)]
+    labels_dir = Path(labels) if labels is not None else vendored.LABELS
+    for folder, flag, what in ((labels_dir, "--labels", "labels"),
+                               (Path(calib) if calib is not None else vendored.CALIB, "--calib",
+                                "calibration")):
+        if not folder.is_dir():
+            raise UserError(f"{folder}: {flag}: {what} folder not found")
+    val = resolve_split(split, list(label_sequences(labels_dir)), str(labels_dir))
+    if sequences is not None:
+        off = [s for s in sequences if s not in val]
+        if off:
+            raise UserError(f"--sequences: {', '.join(off)} not in the {split} split "
+                            f"({', '.join(val)})")
+    results = {"split": split, "seeds": seeds, "detectors": {},
+               "labels": None if labels is None else _shown(labels),
+               "calib": None if calib is None else _shown(calib)}
+    jobs, t0, to_fit, checked = [], time.perf_counter(), [], []
+    for det in specs:
+        folder = Path(det.detections)
+        if not folder.is_dir():
+            raise UserError(f"{folder}: --detector {det.name}: detections folder not found")
+        want = list(sequences or val)
+        have = [s for s in want if _has(folder, s)]
+        if not det.vendored and len(have) < len(want):
+            raise UserError(f"{folder}: --detector {det.name}: no detections file for "
+                            f"{split} sequence{'s' if len(want) - len(have) > 1 else ''} "
+                            f"{', '.join(s for s in want if s not in have)} (give --sequences "
+                            "to compare on fewer)")
         if not have:
-            raise UserError(f"{vendored.detections(det)}: no detections for the {split} sequences")
-        results["detectors"][det] = {
-            "sequences": have, "fit_sequences": fit_seqs,
-            "profile": str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT)
-            else path.name, "profile_source": prof.source, "sim": [None] * seeds,
-            "head_start": prof.head_start is not None}
-        jobs += [(det, "real", str(path), have, work)]
-        jobs += [(det, f"seed{k}", str(path), have, work) for k in range(seeds)]
-        if in_sample and fit_seqs:
-            fit_have = [s for s in fit_seqs if _has(vendored.detections(det), s)]
-            results["detectors"][det]["sim_fit"] = [None] * seeds
-            jobs += [(det, "real-fit", str(path), fit_have, work)]
-            jobs += [(det, f"sim-fit{k}", str(path), fit_have, work) for k in range(seeds)]
+            raise UserError(f"{folder}: no detections for the {split} sequences")
+        if not det.vendored:
+            robmot_base(det.preset)          # an unknown preset or a bad file: before any work
+        if det.profile is None:
+            to_fit.append(det)
+        else:
+            _check_profile(Path(det.profile), val, split)
+        checked.append((det, have))
 
     # the work folder is rewritten piece by piece: only a folder it marked, or a new one
     claim_folder(work, SIM_TO_REAL_WORK, "--work", hint=adopt_hint(SIM_TO_REAL_WORK))
+    fitted = {}
+    for det in to_fit:
+        fitted[det.name] = _fit(det, labels_dir, calib, work, progress, t0)
+    for det, have in checked:
+        path = fitted.get(det.name) or Path(det.profile)
+        prof = read_profile(path)
+        fit_seqs = list(prof.source.get("sequences", []))
+        _check_profile(path, val, split, prof)
+        results["detectors"][det.name] = {
+            "sequences": have, "fit_sequences": fit_seqs,
+            "profile": _shown(path), "fitted_here": det.name in fitted,
+            "profile_source": prof.source, "sim": [None] * seeds,
+            "head_start": prof.head_start is not None,
+            "detections": _shown(det.detections), "preset": det.preset if det.preset in PRESETS
+            else _shown(det.preset), "vendored": det.vendored}
+        trackers = EFFECT_TRACKERS if effects else VARIANTS
+        common = (str(path), have, work, labels, calib, trackers)
+        jobs += [(det, "real", *common)]
+        jobs += [(det, f"seed{k}", *common) for k in range(seeds)]
+        if in_sample and fit_seqs:
+            fit_have = [s for s in fit_seqs if _has(Path(det.detections), s)]
+            results["detectors"][det.name]["sim_fit"] = [None] * seeds
+            fit_common = (str(path), fit_have, work, labels, calib, VARIANTS)
+            jobs += [(det, "real-fit", *fit_common)]
+            jobs += [(det, f"sim-fit{k}", *fit_common) for k in range(seeds)]
+
     n = workers or 2
+    jobs.sort(key=lambda j: -len(j[3]) * len(j[-1]))   # the longest first: the pool ends together
     with contextlib.ExitStack() as stack:      # a pool only for n > 1
         runner = map if n <= 1 else stack.enter_context(worker_pool(n)).map
         for det, name, arm in runner(_job, jobs):
@@ -240,6 +380,41 @@ def validate(detectors=DETECTORS, seeds: int = 5,
                          f"({time.perf_counter() - t0:.0f} s)")
     results["seconds"] = time.perf_counter() - t0
     return results
+
+
+def _check_profile(path: Path, val, split: str, prof=None) -> None:
+    """Refuse a profile fitted on any sequence the validation scores."""
+    prof = prof if prof is not None else read_profile(path)
+    seen = set(prof.source.get("sequences", [])) & set(val)
+    if seen:
+        raise UserError(f"{path}: fitted on {', '.join(sorted(seen))}, which the validation "
+                        f"split {split} holds: never validate on what a profile was fitted on")
+
+
+def _fit(det: Detector, labels_dir: Path, calib, work: Path, progress, t0) -> Path:
+    """Fit a detector's profile on train-minus-val exactly as `robmot fit-profile` does (its
+    head start linked with the detector's tracker preset) into work/<name>/profile.yaml."""
+    from sim.fit.profile import fit_profile
+    from sim.sensor.fitted import write_profile
+
+    base = det.preset if det.preset in PRESETS else None
+    if base is None:
+        from sim.io.preset_file import read_preset_file
+
+        base = read_preset_file(det.preset).preset
+    command = (f"robmot fit-profile --labels {_shown(labels_dir)} --detections "
+               f"{_shown(det.detections)} --name {det.name} --head-start-preset {base}"
+               + (f" --calib {_shown(calib)}" if calib is not None else "")
+               + f" --out {det.name}.yaml")
+    prof, _ = fit_profile(labels_dir, det.detections, calib, "train-minus-val", det.name,
+                          command=command, head_start_preset=base)
+    out = work / det.name / "profile.yaml"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_profile(out, prof)
+    if progress:
+        progress(f"{det.name:9s} profile fitted on {len(prof.source['sequences'])} sequences "
+                 f"-> {out} ({time.perf_counter() - t0:.0f} s)")
+    return out
 
 
 def _has(folder: Path, seq: str) -> bool:
@@ -319,12 +494,89 @@ def _spearman(x, y) -> float:
 
 
 def run(detectors=DETECTORS, seeds: int = 5, profiles=None, work="out/sim_to_real",
-        in_sample: bool = True, workers: int | None = None, progress=None) -> dict:
+        in_sample: bool = True, workers: int | None = None, progress=None, labels=None,
+        calib=None, sequences=None, effects: bool = True) -> dict:
     """validate() into `work`, and its results as work/results.json; the results."""
-    res = validate(detectors, seeds, profiles, work, in_sample=in_sample, workers=workers,
-                   progress=progress)
+    res = validate(detectors, seeds, profiles, work, sequences=sequences, in_sample=in_sample,
+                   workers=workers, progress=progress, labels=labels, calib=calib,
+                   effects=effects)
     write_atomic(Path(work) / "results.json", results_json(res) + "\n")
     return res
+
+
+# ----------------------------------------------------------------------------------------
+# the effect certificate: what users take from the testbed are effects (HOTA(on) − HOTA(off)),
+# so each is measured on the real files and, paired by seed, on the replays
+
+def effect_rows(entry: dict, in_sample: bool = False) -> list[dict]:
+    """One detector's effects (EFFECTS) on val (or on the profile's fit sequences): the real
+    one, the replays' per-seed on − off with mean and 95 % interval, and the verdict: met when
+    |real − mean| <= EFFECT_TARGET and, wherever |real| >= EFFECT_SIGN, the same sign."""
+    real = entry.get("real_fit") if in_sample else entry.get("real")
+    sims = _fit_arms(entry) if in_sample else [a for a in entry["sim"] if a is not None]
+    rows = []
+    for key, label, on, off in EFFECTS:
+        if real is None or not {on, off} <= set(real.scores):
+            continue
+        r = 100 * (real.scores[on]["HOTA"] - real.scores[off]["HOTA"])
+        per_seed = [100 * (a.scores[on]["HOTA"] - a.scores[off]["HOTA"]) for a in sims
+                    if {on, off} <= set(a.scores)]
+        if not per_seed:
+            continue
+        m, ci = mean_ci(per_seed)
+        close = bool(abs(m - r) <= EFFECT_TARGET)
+        signed = bool(abs(r) < EFFECT_SIGN or np.sign(m) == np.sign(r))
+        why = [] if close else [f"replays {m - r:+.2f} off"]
+        why += [] if signed else ["the sign differs"]
+        rows.append({"effect": key, "label": label, "on": on, "off": off, "real": r,
+                     "mean": m, "ci": ci, "per_seed": per_seed, "gap": m - r,
+                     "met": close and signed, "why": why,
+                     "real_inside_interval": bool(abs(m - r) <= ci),
+                     "real_inside_seeds": bool(min(per_seed) <= r <= max(per_seed))})
+    return rows
+
+
+def certificate_numbers(results: dict, command: str | None = None) -> dict:
+    """Every number of the report, as the report computes it (written by --json)."""
+    dets = {}
+    for det, e in results["detectors"].items():
+        v = verdicts(e)
+        level = []
+        for var in VARIANTS:
+            row = {"variant": var, "real": {m: _val(e["real"], var, m) for m in METRICS},
+                   "sim_mean": {m: _sim(e, var, m)[0] for m in METRICS},
+                   "sim_ci": {m: _sim(e, var, m)[1] for m in METRICS},
+                   "sim_per_seed": {m: [_val(a, var, m) for a in e["sim"]] for m in METRICS},
+                   "met": {m: bool(v[(var, m)][3]) for m in ("HOTA", "MOTA")}}
+            if e.get("real_fit") is not None and _fit_arms(e):
+                row["in_sample"] = {m: {"real": _val(e["real_fit"], var, m), "sim": mean_ci(
+                    [_val(a, var, m) for a in _fit_arms(e)])} for m in ("HOTA", "MOTA")}
+            level.append(row)
+        recall = [{"bin": _bin_label(lo, hi), "real": v[("recall", b)][0],
+                   "sim_mean": v[("recall", b)][1], "sim_ci": v[("recall", b)][2],
+                   "met": bool(v[("recall", b)][3])} for b, (lo, hi) in enumerate(RECALL_BINS)]
+        dets[det] = {"name": DETECTOR_NAMES.get(det, det), "sequences": e["sequences"],
+                     "fit_sequences": e["fit_sequences"], "profile": e["profile"],
+                     "detections": e.get("detections"), "preset": e.get("preset", det),
+                     "level": level, "recall": recall, "effects": effect_rows(e),
+                     "effects_in_sample": effect_rows(e, in_sample=True),
+                     "real_stats": e["real"].stats,
+                     "sim_stats": [a.stats for a in e["sim"]]}
+    return {"command": command, "split": results["split"], "seeds": results["seeds"],
+            "seconds": results.get("seconds"),
+            "targets": {**TARGETS, "effect": EFFECT_TARGET, "effect_sign": EFFECT_SIGN},
+            "detectors": dets}
+
+
+def effects_summary(results: dict, command: str) -> dict:
+    """The effect certificate alone, compactly (reports/sim_to_real/effects.json, which the
+    flagship reports read to set the replays' and the real data's word beside theirs)."""
+    out = {"command": command, "split": results["split"], "seeds": results["seeds"],
+           "target": EFFECT_TARGET, "sign": EFFECT_SIGN, "detectors": {}}
+    for det, e in results["detectors"].items():
+        out["detectors"][det] = {r["effect"]: {k: r[k] for k in ("real", "mean", "ci", "met")}
+                                 | {"n": len(r["per_seed"])} for r in effect_rows(e)}
+    return out
 
 
 # ----------------------------------------------------------------------------------------
@@ -423,6 +675,7 @@ def _write(results: dict, visibility: dict | None, out_dir: Path, command: str) 
     lines += _recall_table(results)
     lines += ["", "![recall by range, real vs replayed](fig_recall.png)", ""]
     lines += _missed(results)
+    lines += _effects_section(results)
     for det in dets:
         lines += _detector_section(det, results["detectors"][det])
     if visibility is not None:
@@ -430,6 +683,9 @@ def _write(results: dict, visibility: dict | None, out_dir: Path, command: str) 
     (out_dir / "README.md").write_text("\n".join(lines) + "\n")
     _fig_hota(results, out_dir / "fig_hota.png")
     _fig_recall(results, out_dir / "fig_recall.png")
+    if any(effect_rows(e) for e in results["detectors"].values()):
+        (out_dir / "effects.json").write_text(json.dumps(
+            effects_summary(results, command), indent=1, sort_keys=True) + "\n")
 
 
 # ----------------------------------------------------------------------------------------
@@ -550,6 +806,71 @@ def _missed(results) -> list[str]:
         return out
     out += ["", "What the numbers say the model misses (see the per-detector sections):", "",
             *_why(results)]
+    return out
+
+
+def _effect_cell(r: dict) -> str:
+    return f"{r['real']:+.2f} \\| {r['mean']:+.2f} ± {r['ci']:.2f} {'✓' if r['met'] else '✗'}"
+
+
+def effects_table(results: dict) -> list[str]:
+    """The effect certificate as one table: detector rows, effect columns, each cell
+    real \\| replays' mean ± 95 % interval and ✓ (met) or ✗ (missed)."""
+    rows = {det: {r["effect"]: r for r in effect_rows(e)}
+            for det, e in results["detectors"].items()}
+    keys = [k for k, *_ in EFFECTS if any(k in r for r in rows.values())]
+    if not keys:
+        return []
+    label = {k: lab for k, lab, *_ in EFFECTS}
+    out = ["| detector | " + " | ".join(label[k] for k in keys) + " |",
+           "|---|" + "---|" * len(keys)]
+    for det, r in rows.items():
+        out.append(f"| {DETECTOR_NAMES.get(det, det)} | " + " | ".join(
+            _effect_cell(r[k]) if k in r else "–" for k in keys) + " |")
+    return out
+
+
+def _effects_section(results) -> list[str]:
+    table = effects_table(results)
+    if not table:
+        return []
+    rows = [(det, r) for det, e in results["detectors"].items() for r in effect_rows(e)]
+    met = sum(r["met"] for _, r in rows)
+    n = min(len(r["per_seed"]) for _, r in rows)
+    out = ["", "## The effect certificate: what the replays say an effect is worth", "",
+           "What users take from the testbed are effects — \"D_t is worth X\", \"validity "
+           "removes Y\", \"tracker A beats B by Z\" — so each is measured on the real files "
+           "and on the replays: effect = HOTA(on) − HOTA(off) on KITTI "
+           f"{results['split']}, real detections against the real labels, and per seed on "
+           "the same replay (both trackers see the same boxes), mean ± 95 % interval over "
+           f"{_seeds(n)}. D_t and validity are switched off in the detector's own preset "
+           "(`use_dt_noise`, `use_validity`), for `robmot` (online) and `robmot-code` (the "
+           "authors' code choices and their writing); the code choices are `robmot-code` − "
+           "`robmot`; the peers `castrack` and `ab3dmot` run with their own configuration for "
+           "the detector (`robmot track --tracker T --preset DET`). **Met** when |real − "
+           f"replays' mean| ≤ {EFFECT_TARGET:g} HOTA point and, wherever |real| ≥ "
+           f"{EFFECT_SIGN:g}, the same sign. Nothing is tuned to agree.", "",
+           "Each cell: real \\| replays' mean ± 95 % interval, ✓ met, ✗ missed.", "",
+           *table, "",
+           f"**{met} of {len(rows)} effects met.**"]
+    missed = [(det, r) for det, r in rows if not r["met"]]
+    if missed:
+        out += ["", "The misses, plainly:", ""]
+        for det, r in missed:
+            lo, hi = min(r["per_seed"]), max(r["per_seed"])
+            out.append(f"- **{DETECTOR_NAMES.get(det, det)}, {r['label']}**: real "
+                       f"{r['real']:+.2f}, replays {r['mean']:+.2f} ± {r['ci']:.2f} (per seed "
+                       f"{lo:+.2f} to {hi:+.2f}): {' and '.join(r['why'])}; the real effect "
+                       f"lies {'inside' if r['real_inside_seeds'] else 'outside'} the seeds' "
+                       "range.")
+    fit = [(det, r) for det, e in results["detectors"].items()
+           for r in effect_rows(e, in_sample=True)]
+    if fit:
+        out += ["", "On each profile's own fit sequences (in-sample, the arms tracked with "
+                "`robmot` and `robmot-code` only), the code choices' effect, real \\| "
+                "replays: " + "; ".join(
+                    f"{DETECTOR_NAMES.get(det, det)} {_effect_cell(r)}" for det, r in fit
+                    if r["effect"] == "code_choices") + "."]
     return out
 
 

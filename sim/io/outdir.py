@@ -81,7 +81,8 @@ RUN = FolderKind("run folder", ".robmot-run",
 TRACKS = FolderKind("track folder", ".robmot-tracks", ("[0-9][0-9][0-9][0-9]*.txt",),
                     "written by `robmot track`; replaced as a whole by the next run into it\n",
                     files=(_SEQ,))
-REPORT = FolderKind("published report", ".robmot-report", ("README.md", "fig_*.png"),
+REPORT = FolderKind("published report", ".robmot-report", ("README.md", "fig_*.png",
+                                                          "effects.json"),
                     "written by `robmot report --publish` or `robmot reproduce`; README.md and "
                     "fig_*.png here are replaced as a whole by the next publish\n",
                     files=("README.md", r"fig_[^/]*\.png"))

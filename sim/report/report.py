@@ -8,7 +8,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from sim.report import flagship, occlusion, paired
+from sim.report import flagship, occlusion, paired, real_effects
 from sim.report.data import SERIES, Results, load_results, switch_columns, switch_defaults
 from sim.report.plots import FIXED, assign_colours, bars_per_setting, grouped_bars, line_panels
 from sim.report.stats import Interval, group_intervals, mean_ci, paired_difference, per_seed
@@ -167,6 +167,7 @@ def sections(rep: Report, occlusion_key: str | None) -> None:
     dt_ablation(rep)
     validity_ablation(rep)
     switches(rep)
+    real_effects.section(rep)   # the sim-to-real certificate's row for the study's effects
     occlusion_section(rep, occlusion_key)
     summary(rep)
     paired_trackers(rep)
