@@ -74,6 +74,9 @@ def add_arguments(p) -> None:
                    help="processes (default 2)")
     p.add_argument("--no-in-sample", action="store_true",
                    help="skip the replay of each profile's own fit sequences")
+    p.add_argument("--from-work", action="store_true",
+                   help="run nothing: write the report (and --json) again from the results of "
+                        "the last run in --work (results.json)")
     p.add_argument("--no-effects", action="store_true",
                    help="track only robmot and robmot-code (no effect certificate)")
 
@@ -191,11 +194,19 @@ def run(args) -> int:
         check_output_file(Path(args.json), "--json")
     # --work is replaced piece by piece: only a folder it marked as its own, or a new one
     # (validate marks it once its own checks pass, before it writes there)
-    check_claim(Path(args.work), SIM_TO_REAL_WORK, "--work", hint=adopt_hint(SIM_TO_REAL_WORK))
-    res = sim_to_real(dets, args.seeds, args.profiles, args.work, in_sample=not args.no_in_sample,
-                      workers=args.workers, labels=args.labels, calib=args.calib,
-                      sequences=seqs, effects=not args.no_effects,
-                      progress=lambda m: print(m, file=sys.stderr, flush=True))
+    if not args.from_work:
+        check_claim(Path(args.work), SIM_TO_REAL_WORK, "--work",
+                    hint=adopt_hint(SIM_TO_REAL_WORK))
+    if args.from_work:
+        from sim.experiments.sim_to_real import read_results
+
+        res = read_results(Path(args.work) / "results.json")
+    else:
+        res = sim_to_real(dets, args.seeds, args.profiles, args.work,
+                          in_sample=not args.no_in_sample, workers=args.workers,
+                          labels=args.labels, calib=args.calib, sequences=seqs,
+                          effects=not args.no_effects,
+                          progress=lambda m: print(m, file=sys.stderr, flush=True))
     vis = visibility_table() if args.labels is None and args.calib is None else None
     cmd = _command(args)
     path = write_report(res, args.out, cmd, visibility=vis)

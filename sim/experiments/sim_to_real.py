@@ -667,8 +667,11 @@ def write_report(results: dict, out_dir, command: str, visibility: dict | None =
 def _write(results: dict, visibility: dict | None, out_dir: Path, command: str) -> None:
     dets = list(results["detectors"])
     lines = ["# Sim-to-real: the simulated detector against the real one on KITTI val", "",
-             f"Regenerate: `{command}` (replays, tracking and scoring of every seed; a few "
-             "minutes on 2 cores). Every number below is deterministic for these seeds.", ""]
+             f"Regenerate: `{command}` (replays, tracking and scoring of every seed; four "
+             "detectors × 5 seeds with the effect certificate and without the in-sample "
+             "replays, `--no-in-sample`: 969 CPU-seconds measured, about 8 minutes on 2 free "
+             "cores; the in-sample replays add about 10 CPU-minutes). Every number below is "
+             "deterministic for these seeds.", ""]
     lines += _conditions(results)
     lines += ["", "![HOTA, real vs replayed](fig_hota.png)", ""]
     lines += _certificate(results)
@@ -1135,4 +1138,30 @@ def results_json(results: dict) -> str:
             return [plain(v) for v in x]
         return x
 
-    return json.dumps(plain(results), indent=1, sort_keys=True, default=float)
+    return json.dumps(plain(results) | {"order": list(results["detectors"])}, indent=1,
+                      sort_keys=True, default=float)
+
+
+def read_results(path) -> dict:
+    """The results of run() back from its results.json (Arms again, the detectors in their
+    order): write_report on them writes the report the run wrote."""
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+        order = data.pop("order", None) or list(data["detectors"])
+
+        def arm(d):
+            return None if d is None else Arm(d["scores"], d["stats"])
+
+        for e in data["detectors"].values():
+            for k in ("real", "real_fit"):
+                if e.get(k) is not None:
+                    e[k] = arm(e[k])
+            e["sim"] = [arm(a) for a in e["sim"]]
+            if e.get("sim_fit") is not None:
+                e["sim_fit"] = [arm(a) for a in e["sim_fit"]]
+        data["detectors"] = {d: data["detectors"][d] for d in order}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise UserError(f"{p}: not the results.json of a `robmot sim-to-real` run "
+                        f"({type(exc).__name__}: {exc})") from None
+    return data

@@ -205,6 +205,15 @@ def test_a_new_detector_gets_the_whole_certificate_end_to_end(tmp_path):
     summary = json.loads((tmp_path / "r" / "effects.json").read_text())
     assert summary["detectors"]["mydet"]["vs_ab3dmot"]["n"] == 2
     assert "--detector mydet=mydet" in data["command"]
+    # --from-work writes the same report and numbers again from the run's results.json
+    again = [a if a != str(tmp_path / "r") else str(tmp_path / "r2") for a in argv]
+    again = [a if a != str(js) else str(tmp_path / "again.json") for a in again]
+    assert main(again + ["--from-work"]) == 0
+    # (the same but for the --out its command line names)
+    assert (tmp_path / "r2" / "README.md").read_text() == text.replace("--out r ", "--out r2 ")
+    again_data = json.loads((tmp_path / "again.json").read_text())
+    assert again_data.pop("command") == data.pop("command").replace("--out r ", "--out r2 ")
+    assert again_data == data
 
 
 @pytest.mark.slow
@@ -224,6 +233,15 @@ def test_without_a_profile_the_command_fits_one_on_train_minus_val(tmp_path):
     assert mine.source["sequences"] == ref.source["sequences"]
     assert "0012" not in mine.source["sequences"]
     assert mine.localisation.dt_var_x == pytest.approx(ref.localisation.dt_var_x)
-    assert mine.detection == ref.detection
+    import yaml
+
+    from sim.sensor.fitted import write_profile
+
+    write_profile(tmp_path / "ref.yaml", ref)
+    a, b = (yaml.safe_load((p).read_text()) for p in (tmp_path / "w" / "mydet" /
+                                                         "profile.yaml", tmp_path / "ref.yaml"))
+    for d in (a, b):
+        d["source"].pop("command", None)
+    assert a == b       # the fit of `robmot fit-profile`, number for number
     text = (tmp_path / "r" / "README.md").read_text()
     assert "## mydet" in text and "w/mydet/profile.yaml" not in text
