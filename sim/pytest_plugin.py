@@ -8,7 +8,7 @@
 
     def test_survives_occlusion(testbed):
         s = testbed.run("prolonged_occlusion", tracker=MyTracker, seed=0, duration=20)
-        assert_metrics(s, MOTA=(">=", 0.5), IDSW=("<=", 10), drift_mean_m=("<", 1.0))
+        assert_metrics(s, MOTA=(">=", 50), IDSW=("<=", 10), drift_mean_m=("<", 1.0))
 
     def test_no_regression(testbed):
         report = testbed.regress(tracker="robmot")    # the committed suite and baseline
@@ -53,9 +53,12 @@ class Testbed:
     def run(self, scenario, tracker="robmot", seed: int = 0, *, overrides=(), tracker_set=None,
             **fields) -> dict:
         """Simulate, track and score one scenario; the metrics summary (metrics.json 'summary':
-        HOTA, MOTA, IDF1, IDSW, FP, FN, drift_mean_m, reid_rate, ghost_tracks_confirmed, ...)."""
-        return self.result(scenario, tracker, seed, overrides=overrides, tracker_set=tracker_set,
-                           **fields).metrics["summary"]
+        HOTA, MOTA, IDF1, IDSW, FP, FN, drift_mean_m, reid_rate, ghost_tracks_confirmed, ...;
+        rates in percent, as metrics.json has them: sim.metrics.units)."""
+        from sim.metrics.units import for_output
+
+        return for_output(self.result(scenario, tracker, seed, overrides=overrides,
+                                      tracker_set=tracker_set, **fields).metrics)["summary"]
 
     def regress(self, tracker="robmot", *, suite=None, baseline=None, cases=(), workers: int = 1,
                 tracker_set=None):
@@ -68,7 +71,7 @@ class Testbed:
 
 
 def assert_metrics(summary: dict, **checks) -> None:
-    """assert_metrics(s, MOTA=(">=", 0.5), IDSW=("<=", 3)): one AssertionError listing every
+    """assert_metrics(s, MOTA=(">=", 50), IDSW=("<=", 3)): one AssertionError listing every
     check that fails (an undefined metric, None, fails any check)."""
     bad = []
     for name, check in checks.items():

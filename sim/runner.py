@@ -41,7 +41,8 @@ class RunResult:
     truth: list[TruthFrame]
     sensor: list[SensorFrame]
     tracks: list[Tracks]          # the tracker's final history (reported masks final)
-    metrics: dict
+    metrics: dict                 # sim.metrics.evaluate's: rates as fractions (in memory only;
+    #                               metrics.json and the run line: percent, sim.metrics.units)
     out_dir: Path | None
     truth_cache_hit: bool
     occluders: list = field(default_factory=list)  # static BEV polygons the sensor used
@@ -324,7 +325,10 @@ def read_external_tracks(tracks_from, truth) -> list[Tracks]:
 
 
 def summary_line(result: RunResult) -> str:
-    s = result.metrics.get("summary") or {}
+    """The `robmot run` line: HOTA and MOTA in percent (sim.metrics.units), counts, metres."""
+    from sim.metrics.units import for_output, is_rate
+
+    s = for_output(result.metrics).get("summary") or {}
     n_det = sum(len(f.detections) for f in result.sensor)
     n_false = sum(int(np.count_nonzero(f.truth_id < 0)) for f in result.sensor)
     n_trk = len(np.unique(np.concatenate([t.ids[t.reported] for t in result.tracks]))) if result.tracks else 0
@@ -340,10 +344,13 @@ def summary_line(result: RunResult) -> str:
         if k == "drift_mean_m":       # drift is conditional on a live track: with its coverage
             cov = s.get("drift_coverage")
             if v is None:
-                return f"{k} n/a ({'no hidden frames' if cov is None else f'coverage {cov:.2f}'})"
-            return f"{k} {v:.3f} (coverage {cov:.2f})"
+                why = "no hidden frames" if cov is None else f"coverage {cov:.1f} %"
+                return f"{k} n/a ({why})"
+            return f"{k} {v:.3f} (coverage {cov:.1f} %)"
         if v is None:
             return f"{k} n/a (undefined)"
+        if is_rate(k):
+            return f"{k} {v:.2f} %"
         return f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
 
     scores = ", ".join(fmt(k) for k in ("HOTA", "MOTA", "IDSW", "drift_mean_m",

@@ -32,19 +32,22 @@ cases:
 # k_se = 2 standard errors of the 5-seed mean (written into the baseline by --update; the only
 # rule when a baseline has no per_seed). The same tracker reproduces the baseline exactly.
 tolerance: {k_se: 2.0}
+# rates (HOTA ... IDF1, drift_coverage, reid_rate) in percent, so their floors are percentage
+# points; a suite file without `units` was written when rates were fractions (0.01 = 1 point)
+units: {rates: percent}
 metrics:
-  # floor_abs in the metric's unit (for counts: per run); rel = fraction of |value|
-  HOTA: {floor_abs: 0.01}
-  DetA: {floor_abs: 0.01}
-  AssA: {floor_abs: 0.01}
-  MOTA: {floor_abs: 0.01}
-  IDF1: {floor_abs: 0.01}
+  # floor_abs in the metric's unit (rates: points; counts: per run); rel = fraction of |value|
+  HOTA: {floor_abs: 1.0}
+  DetA: {floor_abs: 1.0}
+  AssA: {floor_abs: 1.0}
+  MOTA: {floor_abs: 1.0}
+  IDF1: {floor_abs: 1.0}
   IDSW: {floor_abs: 1.0, rel: 0.05}
   FP: {floor_abs: 1.0, rel: 0.02}
   FN: {floor_abs: 2.0, rel: 0.01}
   drift_mean_m: {floor_abs: 0.05, rel: 0.05}            # [m]
-  drift_coverage: {floor_abs: 0.02}                     # share of hidden frames with drift
-  reid_rate: {floor_abs: 0.02}
+  drift_coverage: {floor_abs: 2.0}                      # % of hidden frames with drift
+  reid_rate: {floor_abs: 2.0}                           # [%]
   ghost_tracks_confirmed: {floor_abs: 0.4, rel: 0.05}   # 0.4 = 2 more ghosts over 5 seeds
   ghost_frames_reported: {floor_abs: 1.0, rel: 0.05}
   confirm_latency_frames: {floor_abs: 0.5, rel: 0.05}   # [frames]

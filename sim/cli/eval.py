@@ -38,10 +38,11 @@ and HOTA at alpha 0.25, 0.5, 0.7. Combined over the sequences only. Every scored
 box (h w l > 0, x y z, rotation_y): a file without (2D trackers, the authors' C++ output) is
 one line naming file and line. Details and each convention: docs/kitti.md.
 
---json prints one object: {"combined": {...}, "sequences": {"0001": {...}, ...}, ...}, rates
-as fractions; with --similarity 3d or both, "3d": {"thresholds": {"0.25": {"sAMOTA", "AMOTA",
-"AMOTP", "MOTA", "MOTP", "IDSW", ...}, "0.5": ..., "0.7": ...}, "HOTA", "DetA", "AssA", "LocA",
-"HOTA(0.25)", ...} (3d alone: no 2D keys). Bad input (missing columns, a sequence with no
+--json prints one object: {"combined": {...}, "sequences": {"0001": {...}, ...}, ...,
+"units": {"rates": "percent"}}, rates (HOTA, MOTA, IDF1, sAMOTA, ...) in percent as in the
+table, counts as counts; with --similarity 3d or both, "3d": {"thresholds": {"0.25": {"sAMOTA",
+"AMOTA", "AMOTP", "MOTA", "MOTP", "IDSW", ...}, "0.5": ..., "0.7": ...}, "HOTA", "DetA",
+"AssA", "LocA", "HOTA(0.25)", ...} (3d alone: no 2D keys). Bad input (missing columns, a sequence with no
 labels, frames past a sequence's end, repeated ids in a frame, an empty folder, no 3D box for
 the 3D evaluation) is one line naming file and line, exit 2.
 """
@@ -107,9 +108,14 @@ def run(args) -> int:
         res3d = evaluate_3d(args.tracks_dir, args.labels, args.split, args.missing,
                             warn=result is None)
     if args.json:
-        out = result.to_dict() if result is not None else _header_3d(res3d, args.split)
+        from sim.kitti.eval3d import RATES as RATES_3D
+        from sim.metrics.units import for_output
+
+        # rates in percent, as the tables print them; AB3DMOT's MT/PT/ML are shares there
+        out = for_output(result.to_dict() if result is not None else _header_3d(res3d, args.split))
         if res3d is not None:
-            out["3d"] = res3d.to_dict()
+            out["3d"] = {k: v for k, v in for_output(res3d.to_dict(), RATES_3D).items()
+                         if k != "units"}
         print(json.dumps(out, indent=2, allow_nan=False))
         return 0
     if result is not None:

@@ -26,7 +26,11 @@ drift_coverage is printed beside the drift. Exit code 0 when nothing regressed, 
 regression, 2 on a bad baseline/suite file or argument. Results are deterministic: the same
 tracker gives the same numbers on every run and with any --workers. --update runs the suite
 and atomically rewrites the baseline (per-seed values, and tolerances derived from the
-seed-to-seed spread for the unpaired fallback).
+seed-to-seed spread for the unpaired fallback). Rates (HOTA, MOTA, IDF1, reid_rate, ...)
+are in percent, and their baseline values, noise and tolerances in percentage points (the
+baseline's "units" field, the suite's `units:`); a baseline of format
+robmot-regress-baseline/1 or a suite file without `units` holds fractions and is converted
+when read (a tolerance of 0.02 there is 2 points).
 """
 from __future__ import annotations
 

@@ -9,8 +9,10 @@ tracker switches, drift and re-identification vs occlusion length, HOTA/MOTA vs 
 and ghosts vs ghost rate, MOTA per range bin, a per-tracker summary and every tracker's paired
 differences against the reference tracker (the first of the study's `trackers:`, paired by
 scenario, parameters and seed; drift flagged when the two cover very different shares of the
-hidden frames); a figure whose columns the table lacks is skipped with a line saying why. `robmot study` writes the report itself at
-the end of every study.
+hidden frames); a figure whose columns the table lacks is skipped with a line saying why.
+Rates are in percent ([%] in headers and axis labels); a results table written when rates
+were fractions (no robmot.units metadata) is converted when read. `robmot study` writes the
+report itself at the end of every study.
 """
 from __future__ import annotations
 

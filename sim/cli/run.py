@@ -13,9 +13,10 @@ truth/0000.txt (KITTI labels, not-evaluable truth as DontCare), detections/0000.
 detections_meta/0000.txt, tracks/0000.txt (every live track row: KITTI tracking's 18 columns
 in the camera coordinates of each frame's ego, reported rows as Car and the others as DontCare,
 then the tracker's state; docs/testbed.md), metrics.json and config.yaml (the resolved
-configuration and seeds). The same
-scenario and seed give byte-identical files. A wrong scenario file or --set gives one error
-naming the file and the field, exit code 2, and nothing written.
+configuration and seeds). HOTA, MOTA and every rate are in percent (0-100) in the printed
+line and in metrics.json, which says so ("units": {"rates": "percent"}); counts stay counts.
+The same scenario and seed give byte-identical files. A wrong scenario file or --set gives one
+error naming the file and the field, exit code 2, and nothing written.
 """
 from __future__ import annotations
 

@@ -8,8 +8,9 @@
 STUDY is a study file, or the name of one in scenarios/studies/. DIR gets study.yaml (the
 study as run), results.d/<run_id>.json (one record per finished run, written as it comes in),
 results.parquet (one row per run: run_id, study, scenario, tracker, seed, every parameter by
-its dotted key, every metric, range bins as METRIC@BIN, wall_s) and, unless --no-report, the
-report. Rerunning the same command into the same DIR resumes: finished runs are skipped, so
+its dotted key, every metric, range bins as METRIC@BIN, wall_s; rates such as HOTA, MOTA,
+reid_rate in percent, 0-100, as the metadata key robmot.units says) and, unless --no-report,
+the report. Rerunning the same command into the same DIR resumes: finished runs are skipped, so
 Ctrl-C is safe. Same study => same table on either executor. A wrong study file gives one
 error naming the file and the field, exit code 2, and nothing runs; failed runs (tracebacks
 in DIR/errors.d/) give exit code 1 and are retried on the next start.

@@ -171,11 +171,13 @@ class KittiResult:
 
 
 def _cell(summary: dict, col: str) -> str:
+    from sim.metrics.units import to_percent
+
     v = summary.get(col)
     if v is None:
         return "-"
     if col in _RATES:
-        return f"{100 * v:.2f}"
+        return f"{to_percent(v):.2f}"
     return str(int(v))
 
 

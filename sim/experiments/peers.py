@@ -160,7 +160,10 @@ def study_results(name: str, out: Path, workers: int, study_file=None):
     """Run one study (resumable, sim.study) into `out`; its results table (sim.report.data)."""
     study = load_study(study_file or REPO_ROOT / "scenarios" / "studies" / f"{name}.yaml")
     run_study(study, out, workers=workers, progress=False)
-    return load_results(out)
+    from sim.metrics.units import as_fractions
+
+    res = load_results(out)              # rates in percent; this module formats fractions
+    return dataclasses.replace(res, rows=[as_fractions(r) for r in res.rows])
 
 
 def _subset(res, **eq):
@@ -175,7 +178,12 @@ def _diff(res, ref: str, other: str, metric: str, scenario=None) -> dict:
     d["runs"] = c.n_runs
     if c.coverage is not None:
         d["coverage"] = list(c.coverage)
-        d["coverage_note"] = c.coverage_note()
+        from sim.metrics.units import to_percent
+        from sim.report.paired import coverage_note
+
+        # this module's rows hold fractions; the note is written in percent, as the report's
+        d["coverage_note"] = coverage_note(c.reference, to_percent(c.coverage[0]), c.other,
+                                           to_percent(c.coverage[1]))
     return d
 
 

@@ -118,7 +118,11 @@ def simulate(out: Path, workers: int) -> list[dict]:
 
     study = load_study(REPO_ROOT / "scenarios" / "studies" / f"{SIM_STUDY}.yaml")
     run_study(study, out, workers=workers, progress=False)
-    rows = pq.read_table(out / "results.parquet", use_threads=False).to_pylist()
+    from sim.metrics.units import as_fractions
+    from sim.study.table import current_units
+
+    table = current_units(pq.read_table(out / "results.parquet", use_threads=False))
+    rows = [as_fractions(r) for r in table.to_pylist()]    # this module's tables: fractions
     cells: dict[tuple, list[dict]] = {}
     for r in rows:
         key = (r["source.actors.0.start"], r["source.actors.1.start"],

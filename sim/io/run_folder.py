@@ -68,8 +68,10 @@ def write_run(out_dir: Path, truth, sensor, tracks, metrics: dict, config: dict,
         write_detections(tmp / "detections" / f"{seq}.txt",
                          tmp / "detections_meta" / f"{seq}.txt", sensor, replay)
         write_tracks(tmp / "tracks" / f"{seq}.txt", tracks, poses, sensor, replay, provided)
+        from sim.metrics.units import for_output  # rates in percent, "units" stated
+
         (tmp / "metrics.json").write_text(
-            json.dumps(metrics, indent=2, sort_keys=True, allow_nan=False) + "\n")
+            json.dumps(for_output(metrics), indent=2, sort_keys=True, allow_nan=False) + "\n")
         (tmp / "config.yaml").write_text(
             yaml.safe_dump(config, sort_keys=False, width=100, default_flow_style=None))
 

@@ -672,7 +672,9 @@ def _cell(d: dict, col: str) -> str:
     if v is None:
         return "-"
     if col in RATES:
-        return f"{100 * v:.2f}"
+        from sim.metrics.units import to_percent
+
+        return f"{to_percent(v):.2f}"
     return str(int(v))
 
 

@@ -9,8 +9,9 @@ metrics.json layout (keys of issue 4, plus extras)::
 Every group holds the same keys: the standard ones from TrackEval (HOTA, DetA, AssA, MOTA,
 MOTP, IDSW, IDF1, MT, ML, FP, FN, ...) and the testbed ones (drift_mean_m, drift_max_m,
 reid_rate, ghost_tracks_confirmed, ghost_frames_reported, confirm_latency_frames, ...).
-Rates are fractions in [0, 1] (MOTA may be negative), counts are ints, undefined values
-are null. "raw" keeps the summed counts so that ``combine`` can add sequences first and derive
+Rates are fractions in [0, 1] here, in memory (MOTA may be negative); what is written and
+printed (metrics.json, the run line, study records) has them in percent, converted once by
+sim.metrics.units.for_output. Counts are ints, undefined values are null. "raw" keeps the summed counts so that ``combine`` can add sequences first and derive
 the scores after, as TrackEval does.
 
 Metrics the tracker's fields cannot give (``provided``, sim.metrics.needs) are null in the

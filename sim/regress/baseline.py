@@ -1,12 +1,18 @@
 """The committed baseline: per case and metric, the mean over seeds, its per-seed values, its
 direction and a tolerance.
 
-    {"format": "robmot-regress-baseline/1", "tracker": "robmot", "suite": "...",
-     "aggregate": "mean over seeds", "tolerance_rule": "...",
+    {"format": "robmot-regress-baseline/2", "units": {"rates": "percent"},
+     "tracker": "robmot", "suite": "...", "aggregate": "mean over seeds", "tolerance_rule": "...",
      "cases": {"ghost_storm": {"scenario": "ghost_storm", "duration": 20.0, "seeds": [0, 1],
-        "metrics": {"HOTA": {"value": 0.6, "direction": "higher_better",
-                             "tolerance": {"abs": 0.05, "rel": 0.0},
-                             "std": 0.1, "n": 5, "per_seed": [...]}}}}}
+        "metrics": {"HOTA": {"value": 60.0, "direction": "higher_better",
+                             "tolerance": {"abs": 5.0, "rel": 0.0},
+                             "std": 10.0, "n": 5, "per_seed": [...]}}}}}
+
+Rates (HOTA, MOTA, IDF1, reid_rate, ...) are in percent, 0-100, and so are their `value`,
+`per_seed`, `std` and `tolerance.abs` (percentage points); `rel` is a share of |value| in any
+unit. A baseline of format robmot-regress-baseline/1 (no `units`) was written when rates were
+fractions: read_baseline converts its rates' value, per_seed, std and tolerance.abs (an abs of
+0.02 there is 2 points here), so an old baseline still gives the same verdicts.
 
 Comparison: paired by seed. Runs are deterministic and a seed fixes the truth and the sensor
 noise, so the baseline's run of seed i and today's run of seed i saw the same detections; the
@@ -52,7 +58,8 @@ from sim.errors import ConfigError
 from sim.io.files import safe_load, write_atomic
 from sim.regress.suite import DIRECTIONS, Case, MetricRule, Suite, SuiteResult
 
-FORMAT = "robmot-regress-baseline/1"
+FORMAT = "robmot-regress-baseline/2"     # /2: rates in percent, the `units` field
+OLD_FORMATS = ("robmot-regress-baseline/1",)    # rates as fractions: converted on read
 DIGITS = 6          # values are rounded in the file for readable diffs (tolerances are >> 1e-6)
 
 
@@ -111,7 +118,10 @@ def build_baseline(suite: Suite, result: SuiteResult, suite_label: str) -> dict:
                             "seeds": list(case.seeds), "set": list(case.overrides),
                             "metrics": metrics}
     own = {"tracker_settings": dict(result.tracker_settings)} if result.tracker_settings else {}
-    return {"format": FORMAT, "tracker": result.tracker, **own, "suite": suite_label,
+    from sim.metrics.units import UNITS
+
+    return {"format": FORMAT, "units": dict(UNITS), "tracker": result.tracker, **own,
+            "suite": suite_label,
             "aggregate": "mean over seeds (seeds where the metric is undefined are left out)",
             "tolerance_rule": rule_text, "cases": cases}
 
@@ -191,11 +201,19 @@ def read_baseline(path, suite: Suite) -> Baseline:
     where = str(path)
     data = _parse(Path(path))
     top = _Map(data, where, "")
-    top.keys_ok(("format", "tracker", "tracker_settings", "suite", "aggregate",
+    top.keys_ok(("format", "units", "tracker", "tracker_settings", "suite", "aggregate",
                  "tolerance_rule", "cases"))
     fmt = top.get("format", str)
-    if fmt != FORMAT:
+    if fmt != FORMAT and fmt not in OLD_FORMATS:
         raise ConfigError(where, "format", repr(FORMAT), fmt)
+    from sim.metrics.units import UNITS
+
+    units = top.d.get("units")
+    if fmt == FORMAT and units != UNITS:
+        raise ConfigError(where, "units", repr(UNITS), units)
+    if fmt in OLD_FORMATS and units is not None:
+        raise ConfigError(where, "units", f"no units field in a {fmt} baseline (rates as "
+                          "fractions)", units)
     tracker = top.get("tracker", str)
     settings = top.d.get("tracker_settings")
     if settings is not None and not (isinstance(settings, dict) and all(
@@ -213,7 +231,7 @@ def read_baseline(path, suite: Suite) -> Baseline:
         if case.name not in cases.d:
             raise ConfigError(where, f"cases.{case.name}", "a baseline for this suite case "
                               "(run `robmot regress --update` after changing the suite)")
-        expected += _case(cases.sub(case.name), case, suite, where)
+        expected += _case(cases.sub(case.name), case, suite, where, units)
     return Baseline(where, tracker, tuple(expected), dict(settings) if settings else None)
 
 
@@ -240,7 +258,7 @@ def _parse(path: Path):
                           f"valid JSON ({exc.msg}; .yaml/.yml files are read as YAML)") from None
 
 
-def _case(m: "_Map", case, suite: Suite, where: str) -> list[Expected]:
+def _case(m: "_Map", case, suite: Suite, where: str, units=None) -> list[Expected]:
     m.keys_ok(("scenario", "duration", "seeds", "set", "metrics"))
     # a baseline made for other runs than the suite's is stale, not comparable
     seeds = m.get("seeds", list)
@@ -269,11 +287,11 @@ def _case(m: "_Map", case, suite: Suite, where: str) -> list[Expected]:
         if r.name not in metrics.d:
             raise ConfigError(where, metrics.name(r.name), "a baseline entry for this suite "
                               "metric (run `robmot regress --update`)")
-        out.append(_metric(metrics.sub(r.name), case, r, where))
+        out.append(_metric(metrics.sub(r.name), case, r, where, units))
     return out
 
 
-def _metric(m: "_Map", case: Case, rule: MetricRule, where: str) -> Expected:
+def _metric(m: "_Map", case: Case, rule: MetricRule, where: str, units=None) -> Expected:
     metric = rule.name
     m.keys_ok(("value", "direction", "tolerance", "std", "n", "per_seed", "how"))
     value = m.get("value", (int, float), nullable=True)
@@ -301,6 +319,11 @@ def _metric(m: "_Map", case: Case, rule: MetricRule, where: str) -> Expected:
     per_seed = m.get("per_seed", list, default=None)
     if per_seed is not None:
         per_seed = _per_seed(m, per_seed, case.seeds, value, where)
+    from sim.metrics.units import UNITS, is_rate, to_percent
+
+    if units != UNITS and is_rate(metric):     # an old (/1) baseline: fractions to percent
+        value, t_abs = _r(to_percent(value)), _r(to_percent(t_abs))
+        per_seed = None if per_seed is None else tuple(_r(to_percent(v)) for v in per_seed)
     return Expected(case.name, metric, None if value is None else float(value), direction,
                     float(t_abs), float(t_rel), rule.floor_abs, tuple(case.seeds), per_seed)
 

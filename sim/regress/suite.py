@@ -7,8 +7,9 @@ A suite file (scenarios/regress/suite.yaml) lists short scenario runs and the me
     cases:
       - {name: ghost_storm, scenario: ghost_storm, duration: 20.0, set: [noise.clutter_rate=5]}
     tolerance: {k_se: 2.0}             # see sim.regress.baseline.derive_tolerance
+    units: {rates: percent}            # HOTA, MOTA, ... floors in percentage points
     metrics:
-      HOTA: {floor_abs: 0.01, rel: 0.0}
+      HOTA: {floor_abs: 1.0, rel: 0.0}
 
 `scenario` is a name in scenarios/ or a path relative to the suite file. Each run is
 `load_scenario(scenario, [duration=..., seed=..., *set])` tracked by the tracker under test, so
@@ -43,7 +44,7 @@ DIRECTIONS: dict[str, str] = {
                      "confirm_latency_frames", "legit_never_confirmed"), "lower_better"),
 }
 
-_TOP = ("name", "description", "seeds", "cases", "tolerance", "metrics")
+_TOP = ("name", "description", "units", "seeds", "cases", "tolerance", "metrics")
 _CASE = ("name", "scenario", "duration", "seeds", "set")
 
 
@@ -118,7 +119,15 @@ def load_suite(path=None) -> Suite:
     metrics = f.mapping("metrics")
     if not metrics:
         raise f.error("metrics", "at least one metric")
-    rules = tuple(_rule(Fields(v, where, f"metrics.{k}", ("floor_abs", "rel")), k, where)
+    # floor_abs is in the metric's unit: the file's `units` (absent: a suite written when
+    # rates were fractions, its rates' floors converted to percentage points)
+    from sim.metrics.units import UNITS
+
+    units = f.raw("units", None)
+    if units is not None and units != UNITS:
+        raise f.error("units", repr(UNITS), units)
+    rules = tuple(_rule(Fields(v, where, f"metrics.{k}", ("floor_abs", "rel")), k, where,
+                        units)
                   for k, v in metrics.items())
     return Suite(name=f.string("name"), path=path, cases=cases, metrics=rules,
                  k_se=tol.number("k_se", 2.0, lo=0))
@@ -145,12 +154,14 @@ def _case(f: Fields, seeds, base: Path) -> Case:
                 seeds=_seeds(f, "seeds", seeds), overrides=tuple(sets))
 
 
-def _rule(f: Fields, name: str, where: str) -> MetricRule:
+def _rule(f: Fields, name: str, where: str, units=None) -> MetricRule:
+    from sim.metrics.units import read_flat
+
     if name not in DIRECTIONS:
         raise ConfigError(where, f"metrics.{name}",
                           f"a known metric (one of: {', '.join(sorted(DIRECTIONS))})")
-    return MetricRule(name, DIRECTIONS[name], f.number("floor_abs", 0.0, lo=0),
-                      f.number("rel", 0.0, lo=0))
+    floor = read_flat({name: f.number("floor_abs", 0.0, lo=0)}, units)[name]
+    return MetricRule(name, DIRECTIONS[name], floor, f.number("rel", 0.0, lo=0))
 
 
 # --------------------------------------------------------------------------------------------
@@ -159,7 +170,7 @@ def _rule(f: Fields, name: str, where: str) -> MetricRule:
 @dataclass
 class SuiteResult:
     tracker: str
-    # case name -> seed -> the run's metrics summary (plain floats/ints/None)
+    # case name -> seed -> the run's metrics summary (plain floats/ints/None; rates in percent)
     summaries: dict[str, dict[int, dict]] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)   # case name -> summed run time [s]
     wall: float = 0.0                                          # [s]
@@ -184,7 +195,10 @@ def _run_one(scenario: str, overrides: list[str], tracker,
 
         raise UserError(f"{scenario}: the run produced no metrics summary "
                         f"({result.metrics.get('note', 'sim.metrics missing?')})")
-    return _plain_summary(summary), time.perf_counter() - t0
+    from sim.metrics.units import read_flat
+
+    # rates in percent, as the baseline holds them (sim.metrics.units)
+    return read_flat(_plain_summary(summary), None), time.perf_counter() - t0
 
 
 def _plain_summary(s: dict) -> dict:

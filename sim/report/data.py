@@ -76,6 +76,9 @@ def load_results(study_dir) -> Results:
         table = pq.read_table(path, use_threads=False)   # see sim/io/kitti/parse._parse_fast
     except Exception as exc:   # pyarrow raises several types for a damaged file
         raise UserError(f"{path}: not a readable Parquet table ({exc})") from None
+    from sim.study.table import current_units
+
+    table = current_units(table, str(path))    # a table written before: rates to percent
     if table.num_rows == 0:
         raise UserError(f"{path}: the results table has no rows (no finished runs)")
     missing = [c for c in ("scenario", "tracker", "seed") if c not in table.column_names]

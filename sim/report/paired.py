@@ -50,7 +50,8 @@ class Comparison:
 
 
 def coverage_note(a: str, cov_a: float | None, b: str, cov_b: float | None) -> str | None:
-    """'drift at very different coverage: A covers 15 % of hidden frames, B 57 %', or None
+    """'drift at very different coverage: A covers 15 % of hidden frames, B 57 %' (coverages
+    in percent, as the results table holds them), or None
     when the coverages are comparable (the smaller >= COVERAGE_RATIO × the larger)."""
     if not is_value(cov_a) or not is_value(cov_b):
         missing = " and ".join(n for n, c in ((a, cov_a), (b, cov_b)) if not is_value(c))
@@ -59,8 +60,8 @@ def coverage_note(a: str, cov_a: float | None, b: str, cov_b: float | None) -> s
     lo, hi = sorted((cov_a, cov_b))
     if hi <= 0 or lo >= COVERAGE_RATIO * hi - 1e-12:      # the ratio itself, not float noise
         return None
-    return (f"drift at very different coverage: {a} covers {100 * cov_a:.0f} % of hidden "
-            f"frames, {b} {100 * cov_b:.0f} %")
+    return (f"drift at very different coverage: {a} covers {cov_a:.0f} % of hidden "
+            f"frames, {b} {cov_b:.0f} %")
 
 
 def reference_tracker(res) -> str:

@@ -417,7 +417,7 @@ def occlusion_section(rep: Report, key: str | None) -> None:
                 "Re-id rate: share of occlusion episodes (≥ 10 frames without a detection, "
                 "ending with a reappearance, of a vehicle reported before) after which the car "
                 "is reported again under its old id.", "")
-        panel = {"ylabel": label("reid_rate"), "scale": 100.0,
+        panel = {"ylabel": label("reid_rate"), "scale": scale("reid_rate"),
                  "series": _ordered(rep, curves(rows, x_key, "reid_rate"))}
         rep.figure("reid_vs_occlusion", lambda p: line_panels(
             p, [panel], xlabel, "Re-identification after occlusion (mean ± 95 % CI)",
@@ -684,7 +684,7 @@ def range_bins(rep: Report) -> None:
             cells.append(c)
         body.append([s] + cells)
     rep.add(markdown(header_, body), "")
-    panel = {"ylabel": "MOTA [%]", "scale": 100.0, "series": series_ivs}
+    panel = {"ylabel": label("MOTA"), "scale": scale("MOTA"), "series": series_ivs}
     rep.figure("mota_by_range", lambda p: grouped_bars(
         p, [f"{b} m" for b in bins], [panel], "MOTA per range bin (mean ± 95 % CI)",
         rep.colours, xlabel="range from the ego"), "MOTA per range bin")

@@ -1,11 +1,12 @@
 """Markdown tables and the formatting of metric values (units, percentages, intervals)."""
 from __future__ import annotations
 
+from sim.metrics.units import RATES
 from sim.report.stats import Interval
 
-# metrics stored as fractions in [0, 1] (MOTA may be negative), shown in %
-PERCENT = {"HOTA", "DetA", "AssA", "MOTA", "MOTP", "IDF1", "reid_rate", "drift_coverage",
-           "DetRe", "DetPr", "AssRe", "AssPr", "LocA", "IDR", "IDP"}
+# rates, in percent (0-100; MOTA may be negative) in the results table as everywhere
+# (sim.metrics.units), shown with [%]
+PERCENT = RATES
 UNITS = {"drift_mean_m": "m", "drift_max_m": "m", "drift_at_reappearance_m": "m",
          "confirm_latency_frames": "frames", "wall_s": "s"}
 NAMES = {"drift_mean_m": "drift mean", "drift_max_m": "drift max",
@@ -20,7 +21,9 @@ def base(metric: str) -> str:
 
 
 def scale(metric: str) -> float:
-    return 100.0 if base(metric) in PERCENT else 1.0
+    """The display factor of a metric: 1 (the table's rates are percent already; kept for the
+    figure panels' "scale" field)."""
+    return 1.0
 
 
 def label(metric: str) -> str:

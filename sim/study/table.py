@@ -31,6 +31,10 @@ study gives the same table on any executor. Columns, in this order:
     wall_s    float64  seconds the run took in its worker (the only column that differs
               between two executions of the same study)
 
+Rates (HOTA, MOTA, IDF1, reid_rate, ...) are in percent, 0-100 (sim.metrics.units); the
+schema metadata key `robmot.units` says so ({"rates": "percent"}), and so does each record's
+`units` field. A record or table without it was written before rates were percent (fractions):
+read_records and read_table convert it when they read it.
 Nulls stay null (a metric undefined for a run, e.g. reid_rate without re-appearances); a
 metric column that is null in every row is float64. The Parquet schema metadata key
 `robmot.columns` holds JSON {"id": [...], "params": [...], "metrics": [...],
@@ -76,9 +80,27 @@ def flatten_metrics(metrics: dict | None) -> dict:
 # per-run records
 # --------------------------------------------------------------------------------------------
 def write_record(out_dir: Path, record: dict) -> None:
+    """DIR/results.d/<run_id>.json: the record with its rates in percent and `units` stated
+    (execute_run's record holds sim.metrics' fractions; sim.metrics.units)."""
     # allow_nan: a NaN metric survives the round trip (Python's json reads it back)
     write_atomic(Path(out_dir) / RESULTS_DIR / f"{record['run_id']}.json",
-                 json.dumps(record, sort_keys=False) + "\n")
+                 json.dumps(record_for_output(record), sort_keys=False) + "\n")
+
+
+def record_for_output(record: dict) -> dict:
+    """A record as results.d holds it: rates in percent, {"units": ...} after "metrics"."""
+    from sim.metrics.units import UNITS, read_flat
+
+    if record.get("units") == UNITS:
+        return record
+    out = {}
+    for k, v in record.items():
+        if k == "units":
+            continue
+        out[k] = read_flat(v, None) if k == "metrics" else v
+        if k == "metrics":
+            out["units"] = dict(UNITS)
+    return out
 
 
 def read_records(out_dir: Path, bad: dict | None = None) -> dict[str, dict]:
@@ -95,7 +117,7 @@ def read_records(out_dir: Path, bad: dict | None = None) -> dict[str, dict]:
         else:
             problem = record_problem(rec, p.stem)
         if problem is None:
-            out[p.stem] = rec
+            out[p.stem] = record_for_output(rec)   # a record written before: fractions
         elif bad is not None:
             bad[p.stem] = problem
     return out
@@ -119,6 +141,10 @@ def record_problem(rec, run_id: str) -> str | None:
     wall = rec.get("wall_s")
     if not (wall is None or (isinstance(wall, (int, float)) and not isinstance(wall, bool))):
         return f"field 'wall_s': expected a number, got {wall!r:.60}"
+    from sim.metrics.units import UNITS
+
+    if rec.get("units", UNITS) != UNITS:       # absent: written before, rates as fractions
+        return f"field 'units': expected {UNITS!r}, got {rec.get('units')!r:.60}"
     un = rec.get("unavailable", {})
     if not (isinstance(un, dict) and all(isinstance(k, str) and isinstance(v, str)
                                          for k, v in un.items())):
@@ -152,7 +178,9 @@ def build_table(study, records: dict[str, dict]):
     for k in summary + ranged:
         cols[k] = _column([r["metrics"].get(k) for r in rows], all_null=pa.float64())
     cols["wall_s"] = pa.array([r.get("wall_s") for r in rows], pa.float64())
-    meta = {"robmot.study": study.name,
+    from sim.metrics.units import UNITS
+
+    meta = {"robmot.study": study.name, "robmot.units": json.dumps(UNITS),
             "robmot.columns": json.dumps({"id": list(ID_COLUMNS), "params": params,
                                           "metrics": summary + ranged, "range_bins": bins})}
     why: dict[str, dict[str, str]] = {}      # tracker -> metric -> why it is null
@@ -202,7 +230,33 @@ def read_table(out_dir):
     """DIR/results.parquet as a pyarrow Table (`.to_pylist()` for rows)."""
     import pyarrow.parquet as pq  # start-up time (see build_table)
 
-    return pq.read_table(Path(out_dir) / TABLE_FILE, use_threads=False)  # io/kitti/parse._parse_fast
+    path = Path(out_dir) / TABLE_FILE
+    return current_units(pq.read_table(path, use_threads=False), str(path))  # see _parse_fast
+
+
+def current_units(table, where: str = TABLE_FILE):
+    """A results table in the current unit: one without the `robmot.units` metadata was
+    written before rates were percent (fractions), and its rate columns are converted
+    (sim.metrics.units); other units are a ConfigError naming the file."""
+    import pyarrow as pa
+
+    from sim.metrics.units import UNITS, is_rate, to_percent
+
+    meta = dict(table.schema.metadata or {})
+    raw = meta.get(b"robmot.units")
+    if raw is not None:
+        if json.loads(raw) != UNITS:
+            from sim.errors import ConfigError
+
+            raise ConfigError(where, "robmot.units (schema metadata)", repr(UNITS), raw.decode())
+        return table
+    for i, name in enumerate(table.column_names):
+        col = table.column(i)
+        if is_rate(name) and pa.types.is_floating(col.type):
+            table = table.set_column(i, name, pa.array([to_percent(v) for v in col.to_pylist()],
+                                                       col.type))
+    meta[b"robmot.units"] = json.dumps(UNITS).encode()
+    return table.replace_schema_metadata(meta)
 
 
 def column_groups(table) -> dict:

@@ -160,12 +160,15 @@ def test_cli_json_and_table(tmp_path, capsys):
     three = out["3d"]
     assert set(three["thresholds"]) == {"0.25", "0.5", "0.7"}
     r = three["thresholds"]["0.5"]
-    assert 0 < r["sAMOTA"] <= 1 and 0 < r["AMOTP"] <= 1 and r["TP"] > 0
-    assert 0 < three["HOTA"] <= 1 and "HOTA(0.25)" in three
+    # rates in percent as in the table (AB3DMOT's MT and ML: shares of the tracks), said so
+    assert out["units"] == {"rates": "percent"} and "units" not in three
+    assert 1 < r["sAMOTA"] <= 100 and 1 < r["AMOTP"] <= 100 and r["TP"] > 0
+    assert 0 <= r["MT"] <= 100 and isinstance(r["IDSW"], int)
+    assert 1 < three["HOTA"] <= 100 and 1 < three["HOTA(0.25)"] <= 100
     assert main(["eval", folder, "--similarity", "3d", "--split", "0006,0014"]) == 0
     text = capsys.readouterr().out
     assert "sAMOTA" in text and "HOTA on 3D IoU" in text
-    assert f"{100 * r['sAMOTA']:.2f}" in text
+    assert f"{r['sAMOTA']:.2f}" in text
 
 
 def test_cli_refuses_tracks_without_3d_boxes(capsys):

@@ -247,7 +247,10 @@ def test_cli_table_json_and_warning(tmp_path, capsys):
     # issue 26, case 27: a missing sequence is not scored by default, and said so
     assert set(obj["sequences"]) == {"0012", "0014"} and obj["missing"] == ["0016"]
     assert obj["split"] == ["0012", "0014", "0016"] and obj["missing_scored_as"] == "not scored"
-    assert 0 < obj["combined"]["HOTA"] < 1 and isinstance(obj["combined"]["IDSW"], int)
+    # rates in percent, as the table prints them, and said so; counts stay counts
+    assert obj["units"] == {"rates": "percent"}
+    assert 1 < obj["combined"]["HOTA"] < 100 and isinstance(obj["combined"]["IDSW"], int)
+    assert 1 < obj["sequences"]["0012"]["MOTA"] <= 100
     assert set(obj["combined"]["by_range"]) == {"0-30", "30-50", "50-inf"}
     assert main(["eval", str(tracks), "--split", "0012,0014"]) == 0
     text = capsys.readouterr().out

@@ -169,9 +169,10 @@ def test_run_scenario_passes_the_trackers_provides_and_the_summary_line_says_na(
     assert "drift_mean_m n/a (needs det_index, matched, xyz_pred)" in line
     assert "ghost_tracks_confirmed n/a (needs confirmed, det_index, matched)" in line
     assert "None" not in line
-    s = full.metrics["summary"]
-    assert (f"drift_mean_m {s['drift_mean_m']:.3f} (coverage {s['drift_coverage']:.2f})"
-            in summary_line(full))
+    s = full.metrics["summary"]                 # fractions in memory, percent on the line
+    assert (f"drift_mean_m {s['drift_mean_m']:.3f} (coverage "
+            f"{100 * s['drift_coverage']:.1f} %)" in summary_line(full))
+    assert f"HOTA {100 * s['HOTA']:.2f} %, MOTA {100 * s['MOTA']:.2f} %" in summary_line(full)
 
 
 def test_summary_line_without_hidden_frames():

@@ -495,8 +495,8 @@ def test_junit_xml_one_testcase_per_case_and_metric(tiny, tmp_path):
     # a regression shows as a failure with its message: tighten a baseline value by hand
     data = json.loads(tiny[1].read_text())
     hota = data["cases"]["occl"]["metrics"]["HOTA"]
-    hota["value"] += 0.5
-    hota["per_seed"] = [v + 0.5 for v in hota["per_seed"]]   # compared seed by seed
+    hota["value"] += 50.0                                     # points: rates are percent
+    hota["per_seed"] = [v + 50.0 for v in hota["per_seed"]]  # compared seed by seed
     b = tmp_path / "tight.json"
     b.write_text(json.dumps(data))
     assert cli("--suite", tiny[0], "--baseline", b, "--junit", xml) == 1
@@ -516,8 +516,12 @@ def test_testbed_fixture_runs_and_asserts(testbed):
     # track in 4 s, so a ghost knob may leave the summary as it was)
     assert s != testbed.run("ghost_storm", seed=1, duration=4, noise__miss_rate=0.3)
     assert_metrics(s, HOTA=(">=", 0.0), FP=("<=", s["FP"]))
-    with pytest.raises(AssertionError, match=r"HOTA = .*expected > 2.*NOPE: not in the summary"):
-        assert_metrics(s, HOTA=(">", 2), NOPE=("==", 1))
+    # rates in percent, as metrics.json has them; counts as counts
+    frac = testbed.result("ghost_storm", seed=1, duration=4).metrics["summary"]
+    assert s["HOTA"] == pytest.approx(100 * frac["HOTA"], rel=1e-12) and s["FP"] == frac["FP"]
+    with pytest.raises(AssertionError, match=r"HOTA = .*expected > 100.*NOPE: not in the "
+                                             r"summary"):
+        assert_metrics(s, HOTA=(">", 100), NOPE=("==", 1))      # percent: never above 100
     with pytest.raises(TypeError):
         assert_metrics(s, HOTA=0.5)
 

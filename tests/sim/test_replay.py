@@ -71,10 +71,16 @@ def test_robmot_track_and_eval_score_a_replay_as_the_run_does(replay_run, tmp_pa
     assert main(["track", str(out / "detections"), str(tmp_path / "t"), "--preset", "casa",
                  "--calib", str(vendored.CALIB)]) == 0
     res = evaluate_folder(tmp_path / "t", split=SEQ)
-    inrun = json.loads((out / "metrics.json").read_text())["kitti"]
-    assert inrun["sequence"] == SEQ and inrun == r.metrics["kitti"]
-    for k in ("HOTA", "MOTA", "IDSW", "MT", "FP", "FN"):
-        assert res.combined.summary[k] == pytest.approx(inrun[k], abs=1e-9), k
+    from sim.metrics.units import for_output
+
+    saved = json.loads((out / "metrics.json").read_text())
+    inrun = saved["kitti"]                      # the file: rates in percent, counts as counts
+    assert inrun["sequence"] == SEQ and inrun == for_output(r.metrics)["kitti"]
+    assert saved["units"] == {"rates": "percent"}
+    for k in ("HOTA", "MOTA"):
+        assert 100 * res.combined.summary[k] == pytest.approx(inrun[k], abs=1e-7), k
+    for k in ("IDSW", "MT", "FP", "FN"):
+        assert res.combined.summary[k] == inrun[k], k
     # robmot-code on the replay: the authors' rows (projected boxes, its output rule) score too
     assert main(["track", str(out / "detections"), str(tmp_path / "c"), "--preset", "casa",
                  "--tracker", "robmot-code", "--calib", str(vendored.CALIB), "--eval", SEQ]) == 0

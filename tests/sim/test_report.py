@@ -238,18 +238,18 @@ def test_paired_differences_of_a_small_study_match_the_results_table(tmp_path, m
     assert "Reference: `robmot` (the first tracker of the study's `trackers:`)" in text
     assert _cell(text, sec, "nearest", "paired runs") == "6"
     assert _cell(text, sec, "nearest", "seeds") == "3"
-    for metric, column, scale_, digits in (("HOTA", "HOTA [%]", 100, 1),
-                                           ("MOTA", "MOTA [%]", 100, 1),
-                                           ("IDSW", "IDSW", 1, 1), ("FP", "FP", 1, 1),
-                                           ("drift_mean_m", "drift mean [m]", 1, 2),
-                                           ("drift_coverage", "drift coverage [%]", 100, 1)):
+    # the table's rates are percent already (its robmot.units): shown as they are
+    for metric, column, digits in (("HOTA", "HOTA [%]", 1), ("MOTA", "MOTA [%]", 1),
+                                   ("IDSW", "IDSW", 1), ("FP", "FP", 1),
+                                   ("drift_mean_m", "drift mean [m]", 2),
+                                   ("drift_coverage", "drift coverage [%]", 1)):
         mean, half, _ = _hand_paired(rows, metric)
-        want = f"{mean * scale_:+.{digits}f} ± {half * scale_:.{digits}f}"
+        want = f"{mean:+.{digits}f} ± {half:.{digits}f}"
         assert _cell(text, sec, "nearest", column).removesuffix(" †") == want, metric
     # the per-seed HOTA differences
     _, _, d = _hand_paired(rows, "HOTA")
     for s, v in enumerate(d):
-        assert _cell(text, "Per seed, HOTA [%]", "nearest", f"seed {s}") == f"{100 * v:+.1f}"
+        assert _cell(text, "Per seed, HOTA [%]", "nearest", f"seed {s}") == f"{v:+.1f}"
     # drift is shown with its coverage and the comparison is flagged (nearest keeps few hidden
     # cars: its coverage is far below robmot's)
     cov = {t: float(np.mean([np.mean([r["drift_coverage"] for r in rows
@@ -258,15 +258,16 @@ def test_paired_differences_of_a_small_study_match_the_results_table(tmp_path, m
     assert cov["nearest"] < 0.75 * cov["robmot"]
     assert _cell(text, sec, "nearest", "drift mean [m]").endswith(" †")
     assert (f"† `nearest` − `robmot`, drift mean [m]: drift at very different coverage: robmot "
-            f"covers {100 * cov['robmot']:.0f} % of hidden frames, nearest "
-            f"{100 * cov['nearest']:.0f} %.") in text
+            f"covers {cov['robmot']:.0f} % of hidden frames, nearest "
+            f"{cov['nearest']:.0f} %.") in text
     summary = text[text.index("## Per-tracker summary"):text.index(sec)]
     assert "| drift mean [m] | drift coverage [%] |" in summary
 
 
 def _null_table(path):
     """robmot and a plugin ('mine') that provides no HOTA and no drift (null), 2 seeds × 2
-    settings; a third tracker ('wide') sweeps a setting only it has."""
+    settings; a third tracker ('wide') sweeps a setting only it has. Written as a table of
+    before rates were percent (fractions, no robmot.units metadata): the report converts it."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -318,10 +319,11 @@ def test_null_metrics_are_na_and_not_compared(tmp_path):
 def test_coverage_rule():
     from sim.report.paired import coverage_note
 
-    assert coverage_note("a", 0.57, "b", 0.15) == (
+    # coverages in percent, as the results table holds them
+    assert coverage_note("a", 57.0, "b", 15.0) == (
         "drift at very different coverage: a covers 57 % of hidden frames, b 15 %")
-    assert coverage_note("a", 0.40, "b", 0.30) is None               # 0.30 = 0.75 × 0.40
-    assert coverage_note("a", 0.40, "b", 0.2999) is not None
+    assert coverage_note("a", 40.0, "b", 30.0) is None               # 30 = 0.75 × 40
+    assert coverage_note("a", 40.0, "b", 29.99) is not None
     assert coverage_note("a", 0.0, "b", 0.0) is None                  # no hidden frame covered
     assert coverage_note("a", None, "b", 0.3).startswith("drift coverage not available for a")
 

@@ -309,14 +309,19 @@ def test_results_table_columns_and_dtypes(tmp_path):
     assert groups["range_bins"] == ["0-30", "30-50", "50-inf"]
     assert "MOTA@30-50" in groups["metrics"] and "HOTA" in groups["metrics"]
     assert names.index("MOTA@0-30") + 1 == names.index("MOTA@30-50")      # metric by metric
-    # the values are the runs' metrics.json values, nulls kept
+    # the values are the runs' metrics.json values (rates in percent), nulls kept
+    from sim.metrics.units import UNITS, for_output
     from sim.runner import run_scenario
 
+    assert json.loads(t.schema.metadata[b"robmot.units"]) == UNITS == {"rates": "percent"}
     r = study.runs[3]
-    m = run_scenario(build_scenario(study.scenario_files[r.scenario_key], r),
-                     tracker=r.tracker).metrics
+    frac = run_scenario(build_scenario(study.scenario_files[r.scenario_key], r),
+                        tracker=r.tracker).metrics
+    m = for_output(frac)
     row = t.slice(3, 1).to_pylist()[0]
     assert row["MOTA"] == m["summary"]["MOTA"] and row["IDSW"] == m["summary"]["IDSW"]
+    assert row["MOTA"] == pytest.approx(100 * frac["summary"]["MOTA"], abs=1e-12)
+    assert 1 < row["HOTA"] <= 100 and row["IDSW"] == frac["summary"]["IDSW"]   # counts stay
     assert row["MOTA@50-inf"] == m["by_range"]["50-inf"]["MOTA"]
     assert row["reid_rate"] == m["summary"]["reid_rate"]           # None stays None
     assert row["tracker.set.use_dt_noise"] is False and row["tracker"] == r.tracker

@@ -41,7 +41,9 @@ def test_tracks_from_a_runs_own_tracks_reproduces_its_metrics(tmp_path, tracker,
         assert b["summary"][k] == v, k
     assert b["by_range"] == a["by_range"] and b["raw"] == a["raw"]
     saved = json.loads((tmp_path / "a" / "metrics.json").read_text())
-    assert saved["summary"] == b["summary"]
+    from sim.metrics.units import for_output        # the file: rates in percent
+
+    assert saved["summary"] == for_output(b)["summary"] and saved["units"] == {"rates": "percent"}
     # the file read back is the tracker's history, field by field
     for t1, t2 in zip(first.tracks, again.tracks, strict=True):
         for f in ("ids", "xyz", "xyz_pred", "lwh", "yaw", "confirmed", "matched", "det_index",

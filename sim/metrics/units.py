@@ -1,0 +1,93 @@
+"""The one unit of every score and rate a user sees: percent (0-100), and the conversion to it.
+
+HOTA, DetA, AssA, LocA, MOTA, MOTP, IDF1 and every rate (reid_rate, drift_coverage, DetRe,
+IDP, ...) are percentages in everything the testbed writes or prints: `robmot run` lines, a
+run folder's metrics.json, `robmot eval` (table and --json), a study's results.d records and
+results.parquet, its report, `robmot regress` baselines and tables. Percent is what KITTI's
+and TrackEval's printed tables, the paper and the reports use (docs/testbed.md "Units").
+Counts (IDSW, FP, FN, MT, ...) stay counts, distances metres, latencies frames.
+
+The compiled metrics (sim.metrics.evaluate, combine, the KITTI evaluation) keep fractions in
+memory; ``for_output`` converts a result where it leaves for a file or a printout, and is the
+only place that scales by 100 (``to_percent``). Every file that holds rates says so in a
+``units`` field (``UNITS``); a file without it was written before (fractions) and is converted
+on read by ``read_metrics`` / ``read_flat`` (never guessed from the magnitudes).
+"""
+from __future__ import annotations
+
+UNIT = "percent"
+UNITS = {"rates": UNIT}          # the `units` field of every file that holds rates
+UNITS_TEXT = "rates (HOTA, MOTA, IDF1, DetA, AssA, reid_rate, ...) in percent, 0-100"
+
+# the scores and rates; fractions inside sim.metrics, percent (0-100) in every output
+RATES = frozenset({
+    "HOTA", "DetA", "AssA", "DetRe", "DetPr", "AssRe", "AssPr", "LocA", "OWTA",
+    "MOTA", "MOTP", "MODA", "IDF1", "IDP", "IDR", "sMOTA", "sAMOTA", "AMOTA", "AMOTP",
+    "recall", "precision", "reid_rate", "drift_coverage", "id_kept_after_gap",
+})
+_SKIP = frozenset({"raw", "units", "unavailable", "by_alpha"})   # kept as written
+
+
+def base(key: str) -> str:
+    """The metric a column or key names: 'MOTA@0-30' -> 'MOTA', 'HOTA(0.5)' -> 'HOTA'."""
+    return key.split("@", 1)[0].split("(", 1)[0].strip()
+
+
+def is_rate(key, extra=frozenset()) -> bool:
+    return isinstance(key, str) and (base(key) in RATES or key in extra)
+
+
+def to_percent(x):
+    """The one scaling of the testbed: a fraction (None stays None) in percent."""
+    if x is None or isinstance(x, bool):
+        return x
+    return 100.0 * x
+
+
+def _scaled(obj, extra=frozenset()):
+    if isinstance(obj, dict):
+        return {k: obj[k] if k in _SKIP else
+                (to_percent(v) if is_rate(k, extra) and isinstance(v, (int, float))
+                 else _scaled(v, extra))
+                for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_scaled(v, extra) for v in obj]
+    return obj
+
+
+def for_output(metrics: dict, extra=frozenset()) -> dict:
+    """A result dict (metrics.json content, `robmot eval --json`, a study record's flat
+    metrics) with every rate in percent and the ``units`` field stated. Raw counts ("raw")
+    and reasons ("unavailable") are kept as they are; the input is not changed. ``extra``:
+    keys that are rates in this result only (AB3DMOT's MT, PT, ML: shares of the tracks)."""
+    if metrics.get("units") == UNITS:
+        return dict(metrics)
+    return {**_scaled(metrics, frozenset(extra)), "units": dict(UNITS)}
+
+
+def read_metrics(data: dict, where: str, field: str = "units") -> dict:
+    """File content (metrics.json, a study record, an eval --json object) in the current unit:
+    without a ``units`` field it is a file written before rates were percent (fractions) and is
+    converted; a ``units`` field other than ``UNITS`` is a ConfigError naming file and field."""
+    u = data.get("units")
+    if u is None:
+        return for_output(data)
+    if u != UNITS:
+        from sim.errors import ConfigError
+
+        raise ConfigError(where, field, repr(UNITS), u)
+    return data
+
+
+def read_flat(values: dict, units) -> dict:
+    """A flat {metric: value} mapping (a study record's metrics, a results-table row) read
+    with its file's ``units`` (None: written before, fractions): in the current unit."""
+    return values if units == UNITS else _scaled(values)
+
+
+def as_fractions(values: dict) -> dict:
+    """The inverse of ``read_flat`` for code written for sim.metrics' in-memory fractions (the
+    experiments' own tables, sim.experiments.peers and range_dt, which format rates themselves):
+    a flat {metric: value} row in the current unit with every rate as a fraction again."""
+    return {k: v / 100.0 if is_rate(k) and isinstance(v, (int, float))
+            and not isinstance(v, bool) else v for k, v in values.items()}
