@@ -65,17 +65,23 @@ profiles: $(KERNELS)
 # only (its ahead-of-time kernels built for that Python: numba.pycc needs setuptools on 3.12+,
 # the `aot` extra), then (MATRIX_SUITE=fast, the default) the testbed's extras and its default
 # (fast) suite. Point at other interpreters with PY311=... PY312=... PY313=...; MATRIX_SUITE=core
-# runs the core tests alone.
+# runs the core tests alone. Without PY312/PY313, .ci/find-python looks for them: python3.12 on
+# PATH when it runs (a pyenv shim of an unselected version does not, and is skipped), else the
+# newest $(pyenv root)/versions/3.12.*; e.g. `make test-matrix PY313=/opt/py313/bin/python3.13`.
 PY311        ?= $(PY)
-PY312        ?= python3.12
-PY313        ?= python3.13
+ifeq ($(origin PY312),undefined)
+PY312        := $(shell .ci/find-python 3.12)
+endif
+ifeq ($(origin PY313),undefined)
+PY313        := $(shell .ci/find-python 3.13)
+endif
 MATRIX_SUITE ?= fast
 PYTEST       := python -m pytest -q -p no:cacheprovider
 
 test-matrix: matrix-311 matrix-312 matrix-313
 
 matrix-%:
-	@command -v $(PY$*) >/dev/null || { echo "error: PY$*=$(PY$*) not found (make test-matrix PY$*=/path/to/python)"; exit 1; }
+	@test -n "$(PY$*)" && command -v $(PY$*) >/dev/null || { echo "error: PY$*='$(PY$*)': no such Python found (make test-matrix PY$*=/path/to/python, or pyenv install it)"; exit 1; }
 	@test -x .venv-py$*/bin/python || $(PY$*) -m venv .venv-py$*
 	.venv-py$*/bin/pip install -q -c constraints.txt -e ".[test,aot]"
 	.venv-py$*/bin/python -m robmot._aot
