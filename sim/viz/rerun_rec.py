@@ -454,8 +454,12 @@ def log_run(result, path, *, occluders=None, config_text: str | None = None) -> 
         cfg = result.out_dir / "config.yaml" if result.out_dir is not None else None
         config_text = cfg.read_text() if cfg is not None and cfg.is_file() else \
             yaml.safe_dump(sc.to_dict(), sort_keys=False, width=100)
-    summary = (result.metrics or {}).get("summary")
-    summary_text = json.dumps(summary, indent=2, sort_keys=True, default=str) if summary else ""
+    from sim.metrics.units import UNITS_TEXT, for_output
+
+    # as metrics.json has it: rates in percent, said on the first line
+    summary = for_output(result.metrics).get("summary") if result.metrics else None
+    summary_text = (f"{UNITS_TEXT}\n" + json.dumps(summary, indent=2, sort_keys=True, default=str)
+                    if summary else "")
     return record_run(path, run_id_of(result), result.truth, result.sensor, result.tracks,
                       occluders=run_occluders(result) if occluders is None else occluders,
                       sensor_range=sc.sensor.range_max, fov_deg=sc.sensor.fov_deg,
