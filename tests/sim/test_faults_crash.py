@@ -178,7 +178,7 @@ def test_a_byte_order_mark_in_tracks_and_labels_is_dropped_and_scores_are_unchan
     tracks_bom = copy_seq(LABELS, tmp_path / "tracks_bom", edit=bom)
     labels_bom = copy_seq(LABELS, tmp_path / "labels_bom", edit=bom)
     plain = _eval_json(["eval", tracks, "--split", SEQ], capsys)["combined"]
-    assert plain["HOTA"] == pytest.approx(1.0)
+    assert plain["HOTA"] == pytest.approx(100.0)             # eval --json: percent
     with_bom = _eval_json(["eval", tracks_bom, "--split", SEQ], capsys)["combined"]
     both = _eval_json(["eval", tracks_bom, "--labels", labels_bom, "--split", SEQ],
                       capsys)["combined"]
@@ -240,7 +240,7 @@ def test_huge_track_ids_score_as_the_same_tracks_with_small_ids(tmp_path, capsys
         assert rc == 0, out.err
         runs.append(json.loads(out.out)["combined"])
     a, b = runs
-    assert 0.3 < a["HOTA"] < 1.0 and a["FP"] > 0 and a["by_range"]["0-30"]["HOTA"] is not None
+    assert 30 < a["HOTA"] < 100 and a["FP"] > 0 and a["by_range"]["0-30"]["HOTA"] is not None
     assert b == a
 
 
@@ -252,12 +252,12 @@ def test_huge_label_ids_and_ids_past_2_53_that_differ_by_one_stay_apart(tmp_path
         d, lambda i: 2**62 + i))
     base = _eval_json(["eval", plain, "--split", SEQ], capsys)["combined"]
     same = _eval_json(["eval", plain, "--labels", labels, "--split", SEQ], capsys)["combined"]
-    assert same["HOTA"] == base["HOTA"] == pytest.approx(1.0)
+    assert same["HOTA"] == base["HOTA"] == pytest.approx(100.0)
     # tracks whose ids 0 and 1 become 2**60 and 2**60 + 1: still two tracks, as with 0 and 1
     tracks = copy_seq(LABELS, tmp_path / "tracks", edit=lambda d: _with_ids(
         d, lambda i: 2**60 + i))
     got = _eval_json(["eval", tracks, "--split", SEQ], capsys)["combined"]
-    assert got["IDSW"] == base["IDSW"] == 0 and got["HOTA"] == pytest.approx(1.0)
+    assert got["IDSW"] == base["IDSW"] == 0 and got["HOTA"] == pytest.approx(100.0)
 
 
 def test_very_many_distinct_ids_are_refused_up_front_with_the_bound(tmp_path, capsys,
