@@ -5,6 +5,7 @@ replays of it. Each number the report gives is recomputed here from what it came
 studies' results tables, the scores of each tracker, the vendored reference files."""
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -60,7 +61,13 @@ def _ci(values):
 
 
 def _table(folder: Path) -> list[dict]:
-    return pq.read_table(folder / "results.parquet").to_pylist()
+    """The study's rows with rates as fractions, as the peers experiment keeps them (the table
+    itself holds percent: its robmot.units metadata)."""
+    from sim.metrics.units import UNITS, as_fractions
+
+    t = pq.read_table(folder / "results.parquet")
+    assert json.loads(t.schema.metadata[b"robmot.units"]) == UNITS
+    return [as_fractions(r) for r in t.to_pylist()]
 
 
 def test_the_occlusion_difference_is_the_one_in_the_results_table(done):

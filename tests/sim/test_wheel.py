@@ -125,7 +125,8 @@ def test_the_installed_wheel_runs_from_an_empty_folder(wheel_env):
 
     table = pq.read_table(work / "s" / "results.parquet").to_pylist()
     assert len(table) == 8 and {r["tracker"] for r in table} == {"robmot", "robmot-no-dt"}
-    assert all(0 < r["HOTA"] <= 1 for r in table)
+    assert all(0 < r["HOTA"] <= 100 for r in table)             # percent (robmot.units)
+    assert any(r["HOTA"] > 1 for r in table)
     assert (work / "s" / "report.md").is_file()
 
     # the vendored KITTI data from the install: track, then eval on the shipped labels
