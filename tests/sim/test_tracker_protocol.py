@@ -128,8 +128,10 @@ def test_the_example_in_regress_view_and_the_pytest_plugin(plugin_dir, tmp_path,
     rep = regress(SPEC, cases=("ghost_storm",), tracker_set={"max_age": 5})
     assert rep.result.tracker == SPEC and len(rep.checks) > 0
     s = testbed.run("ghost_storm", tracker=SPEC, tracker_set={"max_age": 5}, duration=4)
-    assert s == run_scenario(load_scenario("ghost_storm", ["duration=4"]), tracker=SPEC,
-                             tracker_set={"max_age": 5}).metrics["summary"]
+    from sim.metrics.units import for_output       # the plugin's summary: percent, as the file
+
+    assert s == for_output(run_scenario(load_scenario("ghost_storm", ["duration=4"]), tracker=SPEC,
+                                        tracker_set={"max_age": 5}).metrics)["summary"]
     run = tmp_path / "r"
     assert main(["run", "ghost_storm", "--seed", "0", "--out", str(run), "--quiet",
                  "--tracker", SPEC, "--tracker-set", "max_age=5", "--set", "duration=3"]) == 0
