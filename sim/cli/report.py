@@ -10,8 +10,9 @@ and ghosts vs ghost rate, MOTA per range bin, a per-tracker summary and every tr
 differences against the reference tracker (the first of the study's `trackers:`, paired by
 scenario, parameters and seed; drift flagged when the two cover very different shares of the
 hidden frames); a figure whose columns the table lacks is skipped with a line saying why.
-`robmot study` writes the report itself at
-the end of every study.
+Rates are in percent ([%] in headers and axis labels); a results table written when rates
+were fractions (no robmot.units metadata) is converted when read. `robmot study` writes the
+report itself at the end of every study.
 """
 from __future__ import annotations
 

@@ -190,11 +190,13 @@ class KittiResult:
 
 
 def _cell(summary: dict[str, Any], col: str) -> str:
+    from sim.metrics.units import to_percent
+
     v = summary.get(col)
     if v is None:
         return "-"
     if col in _RATES:
-        return f"{100 * v:.2f}"
+        return f"{to_percent(v):.2f}"
     return str(int(v))
 
 
