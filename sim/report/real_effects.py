@@ -65,9 +65,8 @@ def study_effects(res) -> list[tuple[str, str, dict]]:
 
 
 def _hota(rows, keys) -> dict:
-    """{group: {seed: HOTA in points}} (the study's table holds fractions)."""
-    return {g: {seed: 100.0 * v for seed, v in d.items()}
-            for g, d in per_seed(rows, keys, "HOTA").items()}
+    """{group: {seed: HOTA in points}} (the study's table holds percent: sim.metrics.units)."""
+    return {g: dict(d) for g, d in per_seed(rows, keys, "HOTA").items()}
 
 
 def _code_choice_rows(res):

@@ -130,7 +130,7 @@ def test_a_flagship_report_sets_the_certificates_row_beside_its_own_number(tmp_p
     rows = []
     for p, gain in (("casa", 3.0), ("second", 1.0), ("virconv", 2.0)):
         for seed in range(3):
-            for t, h in (("robmot", 0.6 + (gain + 0.1 * seed) / 100), ("robmot-no-dt", 0.6)):
+            for t, h in (("robmot", 60.0 + gain + 0.1 * seed), ("robmot-no-dt", 60.0)):  # percent
                 rows.append({"tracker": t, "seed": seed, "scenario": "s", "HOTA": h,
                              "noise.profile": p})
     res = Results(rows, ["noise.profile"], ["HOTA"], [], "flagship_dt", tmp_path)
