@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import sys
 
-from sim.fit.summary import summary  # noqa: F401  (re-exported: the printed profile)
-
 
 def add_arguments(p) -> None:
     p.add_argument("--labels", metavar="DIR", help="folder of KITTI label files (required "
@@ -87,6 +85,8 @@ def run(args) -> int:
                             head_start_preset=False if args.head_start_preset == "none"
                             else args.head_start_preset)
     write_profile(out, prof)
+    from sim.fit.summary import summary  # here: start-up (loads the sensor, numba)
+
     print(summary(prof, rep["seconds"], out))
     return 0
 

@@ -216,7 +216,7 @@ def test_every_process_pool_of_the_testbed_starts_through_sim_pool():           
 
     offenders = []
     for path in sorted((REPO / "sim").rglob("*.py")):
-        if path.name == "pool.py" and path.parent.name == "sim":
+        if path.relative_to(REPO).as_posix() == "sim/base/pool.py":      # the one place
             continue
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Call):
