@@ -13,6 +13,7 @@ import importlib
 import os
 import signal
 import sys
+import threading
 
 from sim.base.errors import Terminated, UserError
 from sim.base.paths import CACHE_HELP
@@ -130,8 +131,6 @@ def _raise_on_sigterm():
     """SIGTERM raises Terminated (a KeyboardInterrupt) in the main thread: a study ends its
     workers and a write removes its temporary folder, as on Ctrl-C. The previous handler,
     or None when not in the main thread."""
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         return None
 

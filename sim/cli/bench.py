@@ -16,7 +16,7 @@ import importlib.util
 from pathlib import Path
 
 from sim.base.errors import UserError
-from sim.base.paths import BENCH_DIR
+from sim.base.paths import BENCH_DIR, REPO_ROOT
 
 _BENCH = BENCH_DIR / "bench_tracker.py"
 
@@ -100,7 +100,6 @@ def run(args) -> int:
 
 
 def _run_other(args) -> int:
-    from sim.base.paths import REPO_ROOT
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
     check_tracker(args.tracker)

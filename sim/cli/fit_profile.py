@@ -20,6 +20,10 @@ exit 2.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
+
+from sim.base.errors import UserError
+from sim.base.paths import REPO_ROOT
 
 
 def add_arguments(p) -> None:
@@ -50,9 +54,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from sim.base.errors import UserError
     from sim.fit.profile import fit_profile
     from sim.sensor.fitted import write_profile
 
@@ -93,10 +94,6 @@ def run(args) -> int:
 
 def _shown_args(argv):
     """The command line as given, with paths shown relative to the repository when inside."""
-    from pathlib import Path
-
-    from sim.base.paths import REPO_ROOT
-
     out = []
     for a in argv:
         p = Path(a)

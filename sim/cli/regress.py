@@ -36,6 +36,9 @@ from __future__ import annotations
 
 import sys
 
+from sim.base.errors import UserError
+from sim.base.paths import INSTALLED
+
 
 def add_arguments(p) -> None:
     from sim.cli.tracker_args import add_tracker_arguments
@@ -63,7 +66,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.base.errors import UserError
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
     from sim.regress import default_baseline, display_path, own_baseline
     from sim.trackers import uses_robmot_config
@@ -86,7 +88,6 @@ def run(args) -> int:
         if args.cases:
             raise UserError("--update rewrites the whole baseline; it cannot be combined with "
                             "--case")
-        from sim.base.paths import INSTALLED
 
         if args.baseline is None and INSTALLED:   # nothing is written into the install
             raise UserError(f"--update: the shipped baselines ({own_baseline(args.tracker)}) "
@@ -135,7 +136,6 @@ def run(args) -> int:
 
 
 def _update(args, baseline) -> int:
-    from sim.base.errors import UserError
     from sim.regress import (
         baseline_tracker,
         build_baseline,

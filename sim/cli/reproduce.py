@@ -33,6 +33,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from sim.base.errors import UserError
+
 REPORTS = {"kitti_real": "reports/kitti_real", "range_dt": "reports/range_adaptive_dt",
            "peers": "reports/peers"}
 
@@ -50,7 +52,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.base.errors import UserError
     from sim.io.outdir import REPORT, REPRODUCE, check_target
 
     if args.workers is not None and args.workers < 1:

@@ -23,6 +23,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from sim.base.errors import ConfigError, UserError
+
 
 def add_arguments(p) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="scenario file or name in scenarios/")
@@ -55,7 +57,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.base.errors import ConfigError, UserError
     from sim.cli.tracker_args import renamed, tracker_overrides
     from sim.run.runner import run_scenario, summary_line
     from sim.run.scenario import load_scenario
@@ -107,8 +108,6 @@ def _write_recording(log, result, rrd: Path, out: Path | None) -> None:
 
 def _rerun_logger(path):
     """The visualiser's entry point, checked before anything runs (so a missing one fails fast)."""
-    from sim.base.errors import UserError
-
     try:
         from sim.viz import record_run
     except (ImportError, AttributeError):

@@ -27,9 +27,13 @@ vendored detectors are.
 """
 from __future__ import annotations
 
+import json
 import re
 import sys
 from pathlib import Path
+
+from sim.base.detectors import DETECTORS
+from sim.base.errors import UserError
 
 VENDORED_DEFAULT = "casa,pointrcnn,pvrcnn,second"
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_.-]*")
@@ -99,15 +103,12 @@ def _pairs(values, flag: str, names) -> dict:
 
 
 def _error(msg: str):
-    from sim.base.errors import UserError
-
     return UserError(msg)
 
 
 def detectors_of(args) -> list:
     """The run's detectors (sim.experiments.sim_to_real.Detector) from --detectors,
     --detector, --preset and --profile; one UserError naming the flag on bad input."""
-    from sim.base.detectors import DETECTORS
     from sim.experiments.sim_to_real import Detector, vendored_detector
 
     vend = [] if args.detectors is None and args.detector else \
@@ -211,8 +212,6 @@ def run(args) -> int:
     cmd = _command(args)
     path = write_report(res, args.out, cmd, visibility=vis)
     if args.json is not None:
-        import json
-
         from sim.io.files import write_atomic
 
         write_atomic(Path(args.json), json.dumps(certificate_numbers(res, cmd), indent=1,

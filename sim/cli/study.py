@@ -20,6 +20,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from sim.base.errors import UserError
+from sim.base.paths import REPO_ROOT
+
 
 def add_arguments(p) -> None:
     p.add_argument("study", metavar="STUDY", help="study file, or a name in scenarios/studies/")
@@ -48,8 +51,6 @@ def add_arguments(p) -> None:
 
 
 def resolve_study(arg: str) -> Path:
-    from sim.base.paths import REPO_ROOT
-
     p = Path(arg)
     # a bare name is a study in scenarios/studies/ unless a FILE of that name is here
     if p.suffix in (".yaml", ".yml") or p.is_file() or len(p.parts) > 1:
@@ -58,7 +59,6 @@ def resolve_study(arg: str) -> Path:
 
 
 def run(args) -> int:
-    from sim.base.errors import UserError
     from sim.study import load_study, run_study
 
     if args.workers is not None and args.workers < 1:

@@ -60,8 +60,14 @@ from __future__ import annotations
 
 import sys
 
+from robmot.config import PRESETS, VARIANTS
 from sim.base.errors import UserError
-from sim.cli.tracker_args import build_config, build_tracker  # noqa: F401  (re-exported)
+from sim.cli.eval import add_labels_option, evaluate, print_table
+from sim.cli.tracker_args import (  # noqa: F401  (build_config, build_tracker: re-exported)
+    add_tracker_arguments,
+    build_config,
+    build_tracker,
+)
 from sim.kitti.track import (  # noqa: F401  (the library; re-exported for older imports)
     _KITTI_COLUMNS,
     _VARIANTS,
@@ -82,8 +88,6 @@ from sim.kitti.track import (  # noqa: F401  (the library; re-exported for older
 
 
 def add_arguments(p) -> None:
-    from robmot.config import PRESETS, VARIANTS
-
     p.add_argument("det_dir", metavar="DET_DIR", help="folder of KITTI detection files NNNN.txt "
                    "(or NNNN.txt.gz)")
     p.add_argument("out_dir", metavar="OUT_DIR", help="folder for the track files NNNN.txt "
@@ -97,7 +101,6 @@ def add_arguments(p) -> None:
                    "R_rect and Tr_velo_cam, or R0_rect: / Tr_velo_to_cam:)")
     p.add_argument("--poses", metavar="DIR", help="pose folder (pose/NNNN.txt: per frame a 3x4 "
                    "LiDAR->world pose, 12 numbers, optionally led by the frame number)")
-    from sim.cli.tracker_args import add_tracker_arguments
 
     add_tracker_arguments(p, default="robmot", tracker_help=(
         f"a RobMOT variant: {', '.join(VARIANTS)} (robmot: the paper, the default; robmot-code: "
@@ -139,7 +142,6 @@ def add_arguments(p) -> None:
     p.add_argument("--eval", nargs="?", const="val", default=None, metavar="SPLIT",
                    help="after tracking, score OUT_DIR on the KITTI labels as `robmot eval` "
                         "does: split val (default), train-minus-val, training or 0001,0006")
-    from sim.cli.eval import add_labels_option
 
     add_labels_option(p)
 
@@ -155,8 +157,6 @@ def run(args) -> int:
     print(summary.line())
     _note_kernels()
     if evaluation is not None:
-        from sim.cli.eval import evaluate, print_table
-
         print()
         print_table(evaluate(args.out_dir, args.labels, args.calib, args.eval), args.out_dir,
                     args.eval)

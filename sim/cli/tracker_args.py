@@ -15,8 +15,11 @@ import math
 
 import yaml
 
+from robmot.config import PRESETS, VARIANTS, preset
 from sim.base.errors import ConfigError, UserError
+from sim.trackers import entry
 from sim.trackers.overrides import parse_sets
+from sim.trackers.protocol import check_settings, factory_parameters
 
 TRACKER_HELP = ("tracker: a built-in name (robmot, robmot-no-dt, robmot-no-validity, "
                 "robmot-code, robmot-std; the peers castrack and ab3dmot; nearest, oracle, "
@@ -41,7 +44,6 @@ def check_tracker(name: str | None, flag: str = "--tracker") -> None:
     """One line naming the flag when the tracker does not load (sim.trackers.entry says why)."""
     if name is None:
         return
-    from sim.trackers import entry
 
     try:
         entry(name)
@@ -103,9 +105,6 @@ _ROBMOT_FLAGS = (("no_dt", "--no-dt"), ("no_validity", "--no-validity"),
 def build_tracker(args):
     """(config, plugin): RobMOT's TrackerConfig for its kind (plugin None), or (None,
     (name, settings)) for any other tracker (checked: it loads, its settings are its own)."""
-    from sim.trackers import entry
-    from sim.trackers.protocol import check_settings
-
     name = getattr(args, "tracker", None) or "robmot"
     check_tracker(name)
     e = entry(name)
@@ -118,7 +117,6 @@ def build_tracker(args):
             args.set = list(args.set) + [f"{k}={'' if v is None else v}"
                                          for k, v in settings.items()]
         return build_config(args), None
-    from sim.trackers.protocol import factory_parameters
 
     takes = factory_parameters(e.factory)[0]
     context = {"dt": 0.1}                          # KITTI: 10 Hz
@@ -129,7 +127,6 @@ def build_tracker(args):
     if given:
         raise UserError(f"{given[0]}: a RobMOT option; tracker {name!r} takes its own settings "
                         "with --tracker-set KEY=VALUE")
-    from sim.base.errors import ConfigError
 
     try:
         check_settings(name, e.factory, settings, "--tracker-set", prefix="--tracker-set")
@@ -141,8 +138,6 @@ def build_tracker(args):
 
 def build_config(args):
     """preset (or preset file) -> variant -> switch flags -> --set, a validated TrackerConfig."""
-    from robmot.config import PRESETS, VARIANTS, preset
-
     config_file = getattr(args, "config", None)
     if (args.preset is None) == (config_file is None):
         raise UserError("give one of --preset NAME or --config FILE.yaml")

@@ -46,8 +46,11 @@ detections with no sequence in common) is one line, exit 2.
 from __future__ import annotations
 
 import shlex
+import signal
 import sys
 from pathlib import Path
+
+from sim.base.errors import UserError
 
 
 def add_arguments(p) -> None:
@@ -104,7 +107,6 @@ def add_arguments(p) -> None:
 
 def request(args):
     """The parsed arguments as a TuneRequest (checked for what needs no data)."""
-    from sim.base.errors import UserError
     from sim.trackers.overrides import parse_sets
     from sim.tune.driver import TuneRequest, check_request
     from sim.tune.space import parse_ranges
@@ -133,7 +135,6 @@ def request(args):
 
 def _plugin(args):
     """(tracker, fixed settings) for --tracker: None for RobMOT (the default)."""
-    from sim.base.errors import UserError
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
     if args.tracker is None or args.tracker == "robmot":
@@ -198,8 +199,6 @@ def _interrupt(signum, frame):
 
 
 def run(args) -> int:
-    import signal
-
     from sim.tune.driver import tune
 
     req = request(args)

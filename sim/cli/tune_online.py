@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from sim.base.errors import UserError
+
 
 def add_arguments(p) -> None:
     p.add_argument("--out", default="reports/online_tuning", metavar="DIR",
@@ -35,8 +37,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.base.errors import UserError
-
     # here, not at the top: the experiment's imports are slow (start-up of every command)
     from sim.experiments.online_tuning import BUDGET, SIM_BUDGET, online_tuning
 

@@ -19,6 +19,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from sim.base.errors import UserError
+
 RECORDING = "recording.rrd"       # the default recording, inside the run folder
 
 
@@ -42,8 +44,6 @@ def add_arguments(p) -> None:
 
 
 def parse_frames(text: str | None, n_frames: int) -> list[int]:
-    from sim.base.errors import UserError
-
     if text is None:   # three evenly spaced frames: start, middle, end
         return sorted({0, n_frames // 2, max(n_frames - 1, 0)})
     try:
@@ -59,7 +59,6 @@ def parse_frames(text: str | None, n_frames: int) -> list[int]:
 
 
 def run(args) -> int:
-    from sim.base.errors import UserError
     from sim.viz.load import load_run, run_occluders
 
     run_dir = Path(args.run_dir)
