@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import reprlib
 from typing import Any
 
 
@@ -11,8 +12,6 @@ class UserError(Exception):
 
 def _short_repr(value: object) -> str:
     """repr cut to a line: a huge (or alias-shared) value must not become a huge message."""
-    import reprlib
-
     r = reprlib.Repr()
     r.maxlevel, r.maxlist, r.maxdict, r.maxtuple, r.maxset = 3, 6, 6, 6, 6
     r.maxstring = r.maxother = r.maxlong = 80

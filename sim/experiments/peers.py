@@ -40,7 +40,7 @@ from sim.kitti.rows import compare_folders
 from sim.kitti.track import build_writing, track_folder
 from sim.report.data import load_results
 from sim.report.occlusion import measure
-from sim.report.paired import compare
+from sim.report.paired import compare, coverage_note
 from sim.report.stats import group_intervals, mean_ci, paired_difference
 from sim.study.driver import run_study
 from sim.study.spec import load_study
@@ -179,7 +179,6 @@ def _diff(res, ref: str, other: str, metric: str, scenario=None) -> dict:
     if c.coverage is not None:
         d["coverage"] = list(c.coverage)
         from sim.metrics.units import to_percent
-        from sim.report.paired import coverage_note
 
         # this module's rows hold fractions; the note is written in percent, as the report's
         d["coverage_note"] = coverage_note(c.reference, to_percent(c.coverage[0]), c.other,

@@ -35,6 +35,7 @@ from sim.report.occlusion import hidden_frames
 from sim.report.stats import mean_ci
 from sim.study.driver import run_study
 from sim.study.spec import load_study
+from sim.study.table import current_units
 
 _CODE = dict(CONFIG_VARIANTS["robmot-code"])
 
@@ -119,7 +120,6 @@ def simulate(out: Path, workers: int) -> list[dict]:
     study = load_study(REPO_ROOT / "scenarios" / "studies" / f"{SIM_STUDY}.yaml")
     run_study(study, out, workers=workers, progress=False)
     from sim.metrics.units import as_fractions
-    from sim.study.table import current_units
 
     table = current_units(pq.read_table(out / "results.parquet", use_threads=False))
     rows = [as_fractions(r) for r in table.to_pylist()]    # this module's tables: fractions

@@ -57,8 +57,9 @@ from sim.run.folder import write_detections
 from sim.run.replay import replay_of
 from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
 from sim.run.scenario import load_scenario
-from sim.sensor.fitted import read_profile
+from sim.sensor.fitted import read_profile, write_profile
 from sim.sensor.visibility import sensor_frame_visibility
+from sim.trackers.preset_file import read_preset_file
 from sim.truth.kitti import KittiSource
 
 VARIANTS = ("robmot", "robmot-code")
@@ -202,7 +203,6 @@ def robmot_base(tracker_preset: str):
     """RobMOT's configuration of a preset name (robmot.config.PRESETS) or a preset file."""
     if tracker_preset in PRESETS:
         return preset(tracker_preset)
-    from sim.trackers.preset_file import read_preset_file
 
     return read_preset_file(tracker_preset).config
 
@@ -213,8 +213,6 @@ def peer_preset(peer: str, tracker_preset: str) -> str:
     KITTI configuration for every detector)."""
     name = tracker_preset
     if name not in PRESETS:
-        from sim.trackers.preset_file import read_preset_file
-
         name = read_preset_file(tracker_preset).preset
     if peer == "castrack":
         from sim.trackers.castrack import CONFIGS
@@ -395,12 +393,9 @@ def _fit(det: Detector, labels_dir: Path, calib, work: Path, progress, t0) -> Pa
     """Fit a detector's profile on train-minus-val exactly as `robmot fit-profile` does (its
     head start linked with the detector's tracker preset) into work/<name>/profile.yaml."""
     from sim.fit.profile import fit_profile
-    from sim.sensor.fitted import write_profile
 
     base = det.preset if det.preset in PRESETS else None
     if base is None:
-        from sim.trackers.preset_file import read_preset_file
-
         base = read_preset_file(det.preset).preset
     command = (f"robmot fit-profile --labels {_shown(labels_dir)} --detections "
                f"{_shown(det.detections)} --name {det.name} --head-start-preset {base}"

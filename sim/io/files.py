@@ -3,6 +3,7 @@ plain values to write."""
 from __future__ import annotations
 
 import os
+import struct
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -101,8 +102,6 @@ WRITER_KEY = "robmot-writer"
 
 def png_writer(path: str | Path) -> str | None:
     """The WRITER_KEY text of a PNG file (None: not a PNG, or no such chunk)."""
-    import struct
-
     try:
         with open(path, "rb") as fh:
             if fh.read(8) != b"\x89PNG\r\n\x1a\n":

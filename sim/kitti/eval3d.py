@@ -50,6 +50,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numba
@@ -765,8 +766,6 @@ def evaluate_folder_3d(tracks_dir: str | Path, labels: str | Path | None = None,
     """The 3D evaluation of TRACKS_DIR/NNNN.txt(.gz) on the KITTI labels (default: the vendored
     ones) of a split, as `robmot eval --similarity 3d`: a split sequence without a file is not
     scored (missing="skip") or scored as empty ("empty")."""
-    from pathlib import Path
-
 
     labels_dir = Path(labels) if labels is not None else vendored.LABELS
     label_files = label_sequences(labels_dir)

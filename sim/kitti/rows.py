@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from robmot.assignment import greedy_pairs
+from sim.base.errors import UserError
 from sim.io.kitti import KittiSequence, read_sequence, sequence_files, sequence_name
 
 TOLERANCE = 2e-3       # [m] per camera-frame coordinate
@@ -169,8 +170,6 @@ def _read(path: str | Path | None) -> KittiSequence:
         return KittiSequence.empty("")
     seq = read_sequence(path, check_sizes=False)
     if len(seq) and seq.layout != "tracking":
-        from sim.base.errors import UserError
-
         raise UserError(f"{path}: expected tracking results (a track id column), got detections")
     return seq
 

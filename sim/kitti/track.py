@@ -19,6 +19,7 @@ import numpy as np
 
 from robmot import track_sequence
 from robmot.config import VARIANTS
+from robmot.sequence import TrackRows
 from robmot.types import Detections
 from sim.base.errors import UserError
 from sim.io.camera import image_boxes, image_boxes_cam, in_lidar_range
@@ -138,8 +139,6 @@ def step_boxes(boxes: LidarBoxes, n_frames: int, make: Callable[[], Any],
     and their 2D boxes: the tracker's own (make_tracks(bbox2d=...)) where it gives them, else
     the matched detection's, -1 when coasting. `seq` (the KittiSequence the boxes came from)
     and `calib` reach the tracker as frame.kitti and frame.calib."""
-    from robmot.sequence import TrackRows
-
     trk = make()
     order = np.argsort(boxes.frame, kind="stable")        # input order within a frame
     cut = np.searchsorted(boxes.frame[order], np.arange(n_frames + 1))
@@ -231,8 +230,6 @@ def bounded_rows(rows: TrackRows, bbox2d: np.ndarray, calib: Calib | None,
     (|value| <= 1e7, sim.io.kitti.rows_in_bounds; a coasting prediction of a fast object does
     on legal input) ends there: its rows from the first one outside on are not written. The
     rows inside are written as always; the count is reported (Summary.left_bounds)."""
-    import numpy as np
-
 
     if not len(rows):
         return rows, bbox2d, 0

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.spatial import cKDTree
 
 from sim.metrics import kernels
 from sim.metrics.similarity import CENTER_SCALE_M, pair_similarity
@@ -157,8 +158,6 @@ def _all_frame_similarities(kind, g_frame, rep_frame, g_box, k_box):
     that can have a non-zero similarity are computed: one KD-tree query finds all pairs closer
     than the similarity's reach, with frames placed apart on a third axis so that no pair
     crosses frames. Returns (truth row, reported index, similarity) arrays."""
-    from scipy.spatial import cKDTree
-
     (gx, gl, gy), (kx, kl, ky) = g_box, k_box
     if kind == "center":
         n = int(max(g_frame.max(initial=-1), rep_frame.max(initial=-1))) + 1

@@ -55,6 +55,7 @@ import numpy as np
 import yaml
 
 from sim.base.errors import ConfigError
+from sim.base.fields import _type_name
 from sim.base.paths import REPO_ROOT
 from sim.io.files import safe_load, write_atomic
 from sim.regress.suite import DIRECTIONS, Case, MetricRule, Suite, SuiteResult
@@ -356,8 +357,6 @@ class _Map:
 
     def __init__(self, d, where: str, path: str):
         if not isinstance(d, dict):
-            from sim.base.fields import _type_name
-
             raise ConfigError(where, path or "<top level>", "a mapping", _type_name(d))
         self.d, self.where, self.path = d, where, path
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import yaml
 
-from sim.base.errors import ConfigError
+from sim.base.errors import ConfigError, UserError
 from sim.base.fields import Fields
 from sim.base.paths import REPO_ROOT
 from sim.base.pool import worker_pool
@@ -191,8 +191,6 @@ def _run_one(scenario: str, overrides: list[str], tracker,
     result = run_scenario(scen, tracker=tracker_for(tracker, scen), tracker_set=tracker_set)
     summary = result.metrics.get("summary")
     if summary is None:
-        from sim.base.errors import UserError
-
         raise UserError(f"{scenario}: the run produced no metrics summary "
                         f"({result.metrics.get('note', 'sim.metrics missing?')})")
     from sim.metrics.units import read_flat

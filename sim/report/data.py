@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from sim.base.errors import UserError
@@ -131,8 +131,6 @@ def _study_spec(d: Path) -> dict:
 # --------------------------------------------------------------------------------------------
 def switch_defaults() -> dict:
     """TrackerConfig's default value of every field (what a null `tracker.set.X` means)."""
-    from dataclasses import fields
-
     # imported here, not at the top: start-up (loads numpy)
     from robmot.config import TrackerConfig
 

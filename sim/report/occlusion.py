@@ -10,6 +10,7 @@ The occlusion length of a setting is the longest such episode over its vehicles.
 """
 from __future__ import annotations
 
+import json
 import re
 
 import numpy as np
@@ -52,8 +53,6 @@ def hidden_frames(scenario: str, overrides: dict, seed: int) -> dict[int, int]:
 
 
 def _yaml_scalar(v) -> str:
-    import json
-
     return json.dumps(v) if isinstance(v, (list, dict)) else str(v).lower() \
         if isinstance(v, bool) else str(v)
 

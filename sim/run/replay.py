@@ -21,7 +21,8 @@ A replay's run folder is a normal run folder (sim/run/runner.py) with three diff
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import tempfile
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -51,8 +52,6 @@ class Replay:
         """The sensor frame with the truth boxes that are no label rows of frame tf.frame (a
         head start's: sim/truth/kitti.py) made not evaluable, as DontCare: the testbed's own
         metrics then score the labels only, as the truth file and robmot eval do."""
-        from dataclasses import replace
-
         keep = np.array([(int(tf.frame), int(i)) in self.labelled for i in tf.ids], bool)
         if keep.all() or not len(keep):
             return sf
@@ -73,16 +72,12 @@ class Replay:
 
     def write_truth(self, path: Path) -> None:
         if not self.dontcare:
-            from sim.io.kitti import read_text
-
             write_atomic(path, read_text(self.labels_file))
             return
         write_atomic(path, self.truth_text().encode())
 
     def evaluate(self, tracks_dir: Path) -> dict:
         """robmot eval of a folder holding NNNN.txt for this sequence (combined scores)."""
-        import tempfile
-
         # imported here, not at the top: start-up (loads numba, scipy)
         from sim.kitti.evaluate import KittiEvaluation
 

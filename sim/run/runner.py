@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,10 +33,10 @@ from sim.io.files import plain as _plain
 from sim.io.outdir import RUN, check_target
 from sim.run.folder import SEQUENCE, read_tracks, write_run, write_tracks
 from sim.run.replay import replay_of
-from sim.run.scenario import Scenario
+from sim.run.scenario import Scenario, load_scenario
 from sim.run.sources import N_STREAMS, seed_streams, source_settings, truth_seed  # noqa: F401
 from sim.trackers import Checked, entry, make_tracker, uses_robmot_config
-from sim.trackers.protocol import call_factory, check_settings
+from sim.trackers.protocol import REQUIRED, call_factory, check_settings
 from sim.truth.cache import load_truth
 
 
@@ -153,8 +154,6 @@ def tracker_provides(trk) -> frozenset | None:
     from sim.metrics.needs import check_provided
 
     if isinstance(trk, Checked):
-        from sim.trackers.protocol import REQUIRED
-
         return frozenset(REQUIRED) | trk.provides
     provides = getattr(trk, "provides", None)
     try:
@@ -175,8 +174,6 @@ def run_scenario(scenario: Scenario, out_dir=None, tracker=None, *, use_cache: b
     `tracker`: see make_run_tracker; `tracker_set`: a plugin tracker's settings (keyword
     arguments of its factory) when they are not the scenario's tracker.set."""
     if not isinstance(scenario, Scenario):
-        from sim.run.scenario import load_scenario
-
         scenario = load_scenario(scenario)
     out_dir = Path(out_dir) if out_dir is not None else None
     if out_dir is not None:
@@ -286,8 +283,6 @@ def _check_out_dir(out_dir: Path) -> None:
 
 def score_replay(replay, truth, sensor, tracks) -> dict:
     """robmot eval of a replay's reported tracks (written to a temporary folder)."""
-    import tempfile
-
     poses = np.stack([f.ego_pose for f in truth])
     with tempfile.TemporaryDirectory(prefix="robmot-replay-") as tmp:
         write_tracks(Path(tmp) / f"{replay.sequence}.txt", tracks, poses, sensor, replay)

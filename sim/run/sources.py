@@ -6,6 +6,8 @@ both build the truth source from these; they live here so neither imports the ot
 """
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import numpy as np
 
 from sim.io.files import plain as _plain
@@ -30,7 +32,6 @@ def source_settings(scenario: Scenario) -> dict:
     settings = scenario.source_settings
     if scenario.source_name != "kitti" or "head_start" in settings:
         return settings
-    from dataclasses import asdict
 
     from sim.sensor.profiles import get_profile
 

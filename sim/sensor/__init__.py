@@ -12,6 +12,8 @@ detector (the simulated detector of a fitted profile), profiles (profiles by nam
 `noise:` loader), model (SensorModel). sim/sensor/em is the retired "-em" model, loaded only
 when such a profile is named.
 """
+import importlib
+
 from sim.sensor.config import NoiseConfig, SensorConfig, sensor_from_dict
 from sim.sensor.model import SensorModel
 from sim.sensor.profiles import PROFILES, noise_from_dict
@@ -26,7 +28,6 @@ _EM_NAMES = {"DetectorProfile": "profiles", "detection_probability": "scores"}
 
 def __getattr__(name: str):
     if name in _EM_NAMES:
-        import importlib  # the retired model is loaded only when asked for (sim/sensor/em)
-
+        # the retired model is loaded only when asked for (sim/sensor/em)
         return getattr(importlib.import_module(f"sim.sensor.em.{_EM_NAMES[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -47,6 +47,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from sim.base.errors import ConfigError
 from sim.io.files import atomic_file, write_atomic  # noqa: F401  (write_atomic: re-exported)
 
 ID_COLUMNS = ("run_id", "study", "scenario", "tracker", "seed")
@@ -246,8 +247,6 @@ def current_units(table, where: str = TABLE_FILE):
     raw = meta.get(b"robmot.units")
     if raw is not None:
         if json.loads(raw) != UNITS:
-            from sim.base.errors import ConfigError
-
             raise ConfigError(where, "robmot.units (schema metadata)", repr(UNITS), raw.decode())
         return table
     for i, name in enumerate(table.column_names):

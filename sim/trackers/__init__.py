@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from robmot.config import VARIANTS, TrackerConfig
+from robmot.config import VARIANTS, TrackerConfig, preset
 from robmot.tracker import Tracker, finalize_output
 from robmot.types import Tracks
 from sim.base.errors import UserError
@@ -34,6 +35,8 @@ from sim.trackers.protocol import (
     Checked,
     TestbedTracker,
     TrackerFactory,
+    _at,
+    _first_line,
     call_factory,
     check_settings,
     check_tracks,
@@ -153,8 +156,6 @@ def entry(name) -> TrackerEntry:
 
 
 def _import_factory(name: str, spec: str) -> Callable[..., Any]:
-    import sys
-
     mod, _, attr = spec.partition(":")
     try:
         found = importlib.util.find_spec(mod)
@@ -172,8 +173,6 @@ def _import_factory(name: str, spec: str) -> Callable[..., Any]:
     try:
         module = importlib.import_module(mod)
     except Exception as exc:     # the plugin's own import failed: say why, and where
-        from sim.trackers.protocol import _at, _first_line
-
         raise UserError(f"tracker {name!r}: importing module {mod!r} failed: "
                         f"{type(exc).__name__}: {_first_line(exc)}{_at(exc)}") from exc
     obj = module
@@ -213,8 +212,6 @@ def make_tracker(name: str, config: TrackerConfig | None = None, *,
     e = entry(name)
     if e.robmot_config:
         if config is None:
-            from robmot.config import preset
-
             config = preset("casa")
         return e.factory(config)
     if config is not None and settings is None:

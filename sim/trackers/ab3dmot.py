@@ -44,8 +44,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from robmot.projection import to_world
 from sim.base.errors import ConfigError
 from sim.base.geometry import wrap_angle
+from sim.io.kitti.calib import Calib
 from sim.io.kitti.frames import lidar_to_cam
 from sim.trackers.protocol import make_tracks
 
@@ -344,7 +346,6 @@ class AB3DMOT:
         self._next_id = 1
         self._mode: str | None = None          # "kitti" or "world", fixed on the first frame
         self._back = None                      # (calib, its camera -> testbed transforms)
-        from sim.io.kitti.calib import Calib
 
         self._axes = Calib.default()           # the camera axes at the origin: x=-y, y=-z, z=x
 
@@ -363,8 +364,6 @@ class AB3DMOT:
             score = np.asarray(kitti["score"], np.float64)
             calib = getattr(frame, "calib", None) or self._axes
         else:
-            from robmot.projection import to_world
-
             d = frame.detections
             xyz_w, yaw_w = to_world(np.asarray(d.xyz, np.float64),
                                     np.asarray(d.yaw, np.float64), ego_pose)

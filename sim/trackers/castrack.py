@@ -61,7 +61,7 @@ import numpy as np
 from robmot.types import Tracks
 from sim.base.errors import UserError
 from sim.base.geometry import wrap_angle
-from sim.io.kitti import Calib
+from sim.io.kitti import Calib, lidar_to_world
 from sim.trackers.protocol import make_tracks
 
 __all__ = ["CONFIGS", "CasTrack", "CasTrackConfig", "make_tracker"]
@@ -411,8 +411,6 @@ class CasTrack:
                 box = _register(box, np.linalg.inv(np.asarray(pose, np.float64)))
             xyz, yaw = cam.testbed(box)
             if pose is not None:
-                from sim.io.kitti import lidar_to_world
-
                 xyz, yaw = lidar_to_world(xyz, yaw, np.broadcast_to(
                     np.asarray(pose, np.float64), (len(xyz), 4, 4)))
             prior = prior + (xyz - self.x[:, 0:3])       # the same box point as xyz
@@ -421,8 +419,6 @@ class CasTrack:
                 r = np.flatnonzero(reported)
                 bbox2d[r] = cam.box2d(box[r])
         else:
-            from sim.base.geometry import wrap_angle
-
             xyz, yaw = box[:, 0:3], wrap_angle(box[:, 6])
         return make_tracks(self.ids.copy(), xyz, lwh, yaw, frame=t, reported=reported,
                            confirmed=self.shown > 0, det_index=det_index, xyz_pred=prior,

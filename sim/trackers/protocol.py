@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -306,7 +307,5 @@ def _at(exc: BaseException) -> str:
     frames = traceback.extract_tb(exc.__traceback__)
     for fr in reversed(frames):
         if "/sim/trackers/protocol.py" not in fr.filename.replace("\\", "/"):
-            from pathlib import Path
-
             return f" ({Path(fr.filename).name}:{fr.lineno})"
     return ""

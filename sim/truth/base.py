@@ -15,6 +15,7 @@ A source named in OWN_LENGTH (a recorded sequence) also takes n_frames=None: its
 """
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterator
 from typing import Protocol, runtime_checkable
 
@@ -53,8 +54,6 @@ def register_source(name: str, factory: SourceFactory | str) -> None:
 
 
 def get_source_factory(name: str) -> SourceFactory:
-    import importlib
-
     f = SOURCES[name]
     if isinstance(f, str):
         mod, fn = f.split(":")

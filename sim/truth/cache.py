@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -73,7 +74,6 @@ def load_truth(source_name: str, settings: dict, *, where: str, seed: int, dt: f
         try:
             _write(path, key, frames, occluders)
         except OSError as exc:  # a cache is an optimisation: an unwritable one must not fail a run
-            import warnings
             warnings.warn(f"truth cache not written ({exc})", stacklevel=2)
     return Truth(frames, occluders, source.version, key, False, resolved)
 

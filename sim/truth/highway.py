@@ -37,6 +37,7 @@ Settings (the scenario's `source:` mapping):
 """
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import warnings
@@ -416,8 +417,6 @@ class HighwaySource:
 
 
 def _class_from_path(path: str):
-    import importlib
-
     mod, name = path.split(":")
     return getattr(importlib.import_module(mod), name)
 

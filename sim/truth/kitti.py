@@ -54,7 +54,7 @@ from sim.base.errors import ConfigError, UserError
 from sim.base.fields import Fields
 from sim.base.frames import KIND_CODE, N_VEHICLE_KINDS, TruthFrame
 from sim.io import vendored
-from sim.io.kitti import read_calib, read_sequence, sequence_files
+from sim.io.kitti import read_calib, read_sequence, sequence_files, to_lidar
 
 VERSION = "1"
 HEAD_START_STREAM = 0x48454144   # the head start's own stream of the truth seed ("HEAD")
@@ -149,7 +149,6 @@ class KittiSource:
     def _boxes(self) -> dict:
         if hasattr(self, "_cache"):
             return self._cache
-        from sim.io.kitti import to_lidar
 
         lab = self.labels
         keep = np.isin(lab.type, list(KITTI_KINDS)) & (lab.track_id >= 0)

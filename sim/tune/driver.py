@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sim.base.errors import UserError
-from sim.tune.plots import FIGURE_WRITER
+from sim.tune.plots import FIGURE_WRITER, search_figure
 
 FP_LABEL = {"kitti": "FP boxes (evaluation)", "simulated": "ghost frames reported"}
 
@@ -175,8 +175,6 @@ def tune(req: TuneRequest, progress=None) -> TuneResult:
     path = _write(req, preset_name, file_set, outcome, space, data)
     fig = None
     if req.figure:
-        from sim.tune.plots import search_figure
-
         fig = search_figure(figure_path(req.out), outcome.trials, space,
                             req.objective, FP_LABEL[req.kind],
                             f"robmot tune: {req.objective} on {_data_line(data)}, "

@@ -18,6 +18,8 @@ A record: {"value": the objective, "HOTA", "MOTA", ..., "latency" (confirmation 
 """
 from __future__ import annotations
 
+import shutil
+import tempfile
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -26,9 +28,11 @@ import numpy as np
 
 from sim.base.errors import UserError
 from sim.io import vendored
+from sim.io.files import read_yaml_file
 from sim.io.kitti import companion, load_sequence, read_sequence, sequence_files, sequence_name
 from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import step_boxes, track_boxes, write_rows
+from sim.trackers import make_tracker
 
 OBJECTIVES = ("HOTA", "MOTA", "IDF1", "DetA", "AssA")      # all: higher is better
 _KITTI_KEEP = ("HOTA", "DetA", "AssA", "MOTA", "IDF1", "IDSW", "FP", "FN", "TP")
@@ -113,8 +117,6 @@ class KittiObjective:
     """One worker's state: parsed detections and one KittiEvaluation, reused by every trial."""
 
     def __init__(self, task: KittiTask, scratch: Path | None = None):
-        import tempfile
-
         # imported here, not at the top: start-up (loads numba, scipy)
         from sim.kitti.evaluate import KittiEvaluation
 
@@ -140,8 +142,6 @@ class KittiObjective:
         self.tracks = root / "tracks"
 
     def close(self) -> None:
-        import shutil
-
         self.evaluation.close()
         shutil.rmtree(self.root, ignore_errors=True)
 
@@ -154,8 +154,6 @@ class KittiObjective:
             if plugin is None:
                 rows, bbox2d = track_boxes(boxes, seq.n_frames, config)
             else:
-                from sim.trackers import make_tracker
-
                 name, fixed = plugin
                 settings = {**fixed, **values}
                 rows, bbox2d = step_boxes(boxes, seq.n_frames, lambda name=name, settings=settings:
@@ -193,8 +191,6 @@ def sim_task(base_overrides: dict, base, objective: str, scenarios=None, study_f
     from sim.study.spec import build_scenario, study_from_dict
 
     if study_file is not None:
-        from sim.io.files import read_yaml_file
-
         data, _ = read_yaml_file(study_file, "an existing study file")
         if not isinstance(data, dict):
             raise UserError(f"{study_file}: expected a study mapping")

@@ -31,6 +31,7 @@ a = max(α_conf, lo) over α_nconf's range [lo, hi]: every point is a valid conf
 """
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, fields
 
@@ -314,8 +315,6 @@ def plugin_space(name: str, factory, names, ranges: dict | None = None,
     "integer": bool}}`` (or ``(low, high)``); --range SETTING=LO:HI gives or replaces one (of a
     setting of the factory). Start values: the fixed --tracker-set value, else the factory's
     default (a number), widened into the range."""
-    import inspect
-
 
     fixed = dict(fixed or {})
     ranges = dict(ranges or {})

@@ -30,6 +30,7 @@ which keeps recording well inside the 30 % budget (benchmarks/bench_rerun.py).
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -488,8 +489,6 @@ def run_id_of(result) -> str:
 
 def log_run(result, path, *, occluders=None, config_text: str | None = None) -> Path:
     """Record a sim.run.runner.RunResult (what `robmot run --rerun FILE` calls)."""
-    import json
-
     import yaml
 
 

@@ -3,6 +3,7 @@ bounds every reader and writer here keeps (sim.io.kitti)."""
 from __future__ import annotations
 
 import re
+import zlib
 from pathlib import Path
 
 from sim.base.errors import InputFormatError, UserError
@@ -75,7 +76,6 @@ def _gunzip(data: bytes, path: Path, what: str) -> bytes:
     known to fit, so a gzip bomb costs no more memory than that -- or when the bytes are not
     gzip at all (an empty file included: gzip.decompress reads it as no data)."""
     import gzip
-    import zlib
 
     if not data:
         raise UserError(f"{path}: cannot read{what}: not a gzip file (empty; a .gz name needs "
@@ -108,8 +108,6 @@ def _gunzip(data: bytes, path: Path, what: str) -> bytes:
 def read_bytes(path: str | Path, what: str = "") -> bytes:
     """A file's bytes, gunzipped when its name ends in ``.gz``; one UserError when it cannot
     be read, is not valid gzip or holds more than MAX_FILE_BYTES."""
-    import zlib
-
     path = Path(path)
     what = f" {what}" if what else ""
     try:
