@@ -57,7 +57,7 @@ class Testbed:
         """Simulate, track and score one scenario; the metrics summary (metrics.json 'summary':
         HOTA, MOTA, IDF1, IDSW, FP, FN, drift_mean_m, reid_rate, ghost_tracks_confirmed, ...;
         rates in percent, as metrics.json has them: sim.metrics.units)."""
-        from sim.metrics.units import for_output
+        from sim.metrics.units import for_output  # start-up: loads numpy, scipy, numba, yaml
 
         return for_output(self.result(scenario, tracker, seed, overrides=overrides,
                                       tracker_set=tracker_set, **fields).metrics)["summary"]

@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv in (["--jit"], ["--jit", "--testbed"]):
         return _jit(testbed_only=argv == ["--jit", "--testbed"])
-    from robmot import _kernels
+    from robmot import _kernels  # start-up: loads numpy
 
     t0 = time.perf_counter()
     aot, why = _kernels.ahead_of_time()
@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     if aot is not None:
         print("robmot: ahead-of-time kernels are up to date")
         return subprocess.run(jit, check=False).returncode
-    from robmot import _aot
+    from robmot import _aot  # start-up: loads numpy, scipy, numba, yaml
 
     print(f"robmot: building the ahead-of-time kernels ({why}), and at the same time the "
           "testbed's JIT kernels")
@@ -64,13 +64,14 @@ def _jit(testbed_only: bool = False) -> int:
     not usable); testbed_only: the testbed's alone, tracking with the oracle (which uses no
     tracker kernel), while the module is being built."""
     t0 = time.perf_counter()
-    from robmot import _kernels
+    from robmot import _kernels  # start-up: loads numpy
 
     tracker_jit = not testbed_only and _kernels.ahead_of_time()[0] is None
     if tracker_jit:
         os.environ["ROBMOT_KERNELS"] = "jit"
-    import numpy as np
+    import numpy as np  # start-up: loads numpy
 
+    # start-up: loads numpy, scipy, numba, yaml
     from robmot import preset, track_sequence
     from sim.metrics.core import compile_kernels as compile_metric_kernels
     from sim.run.runner import run_scenario

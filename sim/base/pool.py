@@ -24,7 +24,7 @@ def die_with_parent(driver_pid: int | None = None) -> None:
     worker lives on holding the caller's pipes. With `driver_pid`, also exit at once when the
     driver died before this took effect."""
     try:
-        import ctypes
+        import ctypes  # here: only in a worker, for Linux's prctl
 
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)     # PR_SET_PDEATHSIG
@@ -63,6 +63,7 @@ def process_pool(workers: int, initializer: Callable[..., object] | None = None,
     """A ProcessPoolExecutor of `workers` forked processes (fork where the platform has it:
     they inherit the imported modules, registered trackers and compiled kernels) whose workers
     die with this process. The caller shuts it down; worker_pool does that for a block."""
+    # start-up: loads multiprocessing, concurrent.futures
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 

@@ -46,6 +46,7 @@ def add_arguments(p) -> None:
                    "one of the vendored detectors)")
     p.add_argument("--config", metavar="FILE", default=None,
                    help="time the configuration of a preset file (robmot tune's) instead")
+    # here: when the parser is built (loads numpy, yaml)
     from sim.cli.tracker_args import add_tracker_arguments
 
     add_tracker_arguments(p, tracker_help=(
@@ -67,7 +68,7 @@ def run(args) -> int:
         v = getattr(args, name)
         if v is not None and v < 1:
             raise UserError(f"--{name.replace('_', '-')}: expected a whole number >= 1, got {v}")
-    from robmot.config import PRESETS, VARIANTS
+    from robmot.config import PRESETS, VARIANTS  # here: start-up of every command (loads numpy)
 
     if args.tracker is not None and args.tracker not in VARIANTS:
         return _run_other(args)
@@ -91,6 +92,7 @@ def run(args) -> int:
         print(f"wrote {folder / '0000.txt'}: {args.frames or 5000} frames of the dense load")
         return 0
     if args.config is not None:
+        # here: start-up of every command (loads numpy, yaml)
         from sim.trackers.preset_file import read_preset_file
 
         read_preset_file(args.config)          # a bad file is one line before any timing
@@ -100,6 +102,7 @@ def run(args) -> int:
 
 
 def _run_other(args) -> int:
+    # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
     check_tracker(args.tracker)

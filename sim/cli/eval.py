@@ -84,6 +84,7 @@ def add_labels_option(p) -> None:
 
 def evaluate(tracks_dir, labels, calib, split, by_range=True, missing="skip"):
     """Run the evaluation, turning missing-sequence warnings into stderr lines."""
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
     from sim.kitti.evaluate import MissingSequenceWarning, evaluate_folder
 
     with warnings.catch_warnings(record=True) as caught:
@@ -108,6 +109,7 @@ def run(args) -> int:
         res3d = evaluate_3d(args.tracks_dir, args.labels, args.split, args.missing,
                             warn=result is None)
     if args.json:
+        # here: start-up of every command (loads numpy, scipy, numba, yaml)
         from sim.kitti.eval3d import RATES as RATES_3D
         from sim.metrics.units import for_output
 
@@ -130,6 +132,7 @@ def run(args) -> int:
 def evaluate_3d(tracks_dir, labels, split, missing="skip", warn=True):
     """The 3D evaluation (sim.kitti.eval3d); names the split sequences without a file on
     stderr when `warn` (the 2D evaluation has named them otherwise)."""
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
     from sim.kitti.eval3d import evaluate_folder_3d
     from sim.kitti.evaluate import MISSING_RULES
 
@@ -141,6 +144,7 @@ def evaluate_3d(tracks_dir, labels, split, missing="skip", warn=True):
 
 
 def _header_3d(res, split) -> dict:
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
     from sim.kitti.evaluate import MISSING_RULES
 
     return {"tracks": res.tracks, "labels": res.labels, "class": "Car",
@@ -160,6 +164,7 @@ def print_table_3d(res, tracks_dir, split) -> None:
 
 
 def print_table(result, tracks_dir, split) -> None:
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
     from sim.kitti.evaluate import MISSING_RULES
 
     n = len(result.sequences) + (len(result.missing) if result.missing_rule == "skip" else 0)

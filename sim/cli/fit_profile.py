@@ -54,17 +54,20 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
     from sim.fit.profile import fit_profile
     from sim.sensor.fitted import write_profile
 
     out = Path(args.out)
     if out.suffix not in (".yaml", ".yml"):
         raise UserError(f"{out}: --out expected a .yaml file")
+    # here: start-up of every command (loads numpy)
     from sim.io.outdir import check_distinct, check_output_file
 
     check_output_file(out, "--out")      # a folder or an unwritable place: before the fit
     check_distinct({"--out": out}, {"--derive-virconv": args.derive_virconv})
     if args.derive_virconv:
+        # here: start-up of every command (loads numpy, scipy, numba, yaml)
         from sim.fit.profile import derive_virconv
         from sim.sensor.fitted import read_profile
 

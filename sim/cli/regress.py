@@ -41,6 +41,7 @@ from sim.base.paths import INSTALLED
 
 
 def add_arguments(p) -> None:
+    # here: when the parser is built (loads numpy, yaml)
     from sim.cli.tracker_args import add_tracker_arguments
 
     add_tracker_arguments(p, default="robmot")
@@ -66,6 +67,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
     from sim.regress import default_baseline, display_path, own_baseline
     from sim.trackers import uses_robmot_config
@@ -81,6 +83,7 @@ def run(args) -> int:
         raise UserError("--force only applies to --update (replacing another tracker's "
                         "baseline)")
     if args.junit:                       # checked before the suite runs, not after it
+        # here: start-up of every command (loads numpy)
         from sim.io.outdir import check_output_file
 
         check_output_file(args.junit, "--junit")
@@ -103,13 +106,13 @@ def run(args) -> int:
             print(f"note: comparing {args.tracker} against robmot's baseline "
                   f"({display_path(baseline)}); `--update` writes its own "
                   f"({display_path(own_baseline(args.tracker))})", file=sys.stderr)
-    from sim.regress import regress
+    from sim.regress import regress  # here: start-up of every command (loads numpy, yaml)
 
     report = regress(args.tracker, suite=args.suite, baseline=baseline, cases=args.cases,
                      workers=args.workers, tracker_set=args.tracker_settings or None)
     checks = report.checks if not args.quiet else report.failed
     if checks:
-        from sim.regress import format_table
+        from sim.regress import format_table  # here: start-up of every command (loads numpy, yaml)
 
         print(format_table(checks))
     if report.baseline.tracker != args.tracker and args.baseline is not None:
@@ -120,6 +123,7 @@ def run(args) -> int:
         print(f"note: baseline made with --tracker-set {report.baseline.tracker_settings or {}}, "
               f"checking {args.tracker_settings or {}}", file=sys.stderr)
     if args.junit:
+        # here: start-up of every command (loads numpy, yaml)
         from sim.regress.junit import junit_tree, write_junit
 
         write_junit(args.junit, junit_tree(report.checks, report.result,
@@ -136,6 +140,7 @@ def run(args) -> int:
 
 
 def _update(args, baseline) -> int:
+    # here: start-up of every command (loads numpy, yaml)
     from sim.regress import (
         baseline_tracker,
         build_baseline,

@@ -30,7 +30,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from sim.report import write_report
+    from sim.report import write_report  # here: start-up of every command
 
     path = write_report(args.dir, publish=args.publish, occlusion_key=args.occlusion_key)
     print(f"report: {path}" + (f" (published to {args.publish})" if args.publish else ""),

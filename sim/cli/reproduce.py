@@ -52,6 +52,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    # here: start-up of every command (loads numpy)
     from sim.io.outdir import REPORT, REPRODUCE, check_target
 
     if args.workers is not None and args.workers < 1:
@@ -71,12 +72,14 @@ def run(args) -> int:
               flush=True)
 
     if args.report == "kitti_real":
+        # here: start-up of every command (loads numpy, scipy, numba, yaml)
         from sim.experiments.kitti_real import jobs, run, write_report
 
         print(f"reproduce kitti_real: {len(jobs())} runs (tracking + scoring) and 12 D_t "
               f"estimates on {args.workers or 2} processes", file=sys.stderr)
         res = run(tracks, args.workers, progress)
     elif args.report == "peers":
+        # here: start-up of every command (loads numpy, scipy, numba, yaml, tqdm)
         from sim.experiments import peers
 
         print(f"reproduce peers: 2 studies ({len(peers.TRACKERS)} trackers), real KITTI val and "
@@ -86,6 +89,7 @@ def run(args) -> int:
                         lambda msg: print(msg, file=sys.stderr, flush=True))
         write_report = peers.write_report
     else:
+        # here: start-up of every command (loads numpy, scipy, numba, yaml, tqdm)
         from sim.experiments import range_dt
 
         print("reproduce range_dt: 4 D_t fits, 36 runs (tracking + scoring per range bin) on "

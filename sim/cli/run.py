@@ -30,6 +30,7 @@ def add_arguments(p) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="scenario file or name in scenarios/")
     p.add_argument("--seed", type=int, default=None, help="root seed (default: the scenario's)")
     p.add_argument("--out", required=True, metavar="DIR", help="run folder to write")
+    # here: when the parser is built (loads numpy, yaml)
     from sim.cli.tracker_args import add_tracker_arguments
 
     add_tracker_arguments(p, default_text="the scenario's tracker.name")
@@ -57,6 +58,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import renamed, tracker_overrides
     from sim.run.runner import run_scenario, summary_line
     from sim.run.scenario import load_scenario
@@ -77,6 +79,7 @@ def run(args) -> int:
     except ConfigError as exc:
         raise renamed(exc, args) from None
     if args.rerun:                       # checked before the run, not found after it
+        # here: start-up of every command (loads numpy)
         from sim.io.outdir import check_output_file
 
         check_output_file(args.rerun, "--rerun")
@@ -94,6 +97,7 @@ def _write_recording(log, result, rrd: Path, out: Path | None) -> None:
     """The recording, written aside and renamed into place when complete; into the run
     folder just written (`--rerun OUT/recording.rrd`) it is entered in the folder's list, as
     `robmot view` does, so the next run into OUT may replace the folder."""
+    # here: start-up of every command (loads numpy)
     from sim.io.files import atomic_path
     from sim.io.outdir import RUN, replace_in
 
@@ -109,13 +113,13 @@ def _write_recording(log, result, rrd: Path, out: Path | None) -> None:
 def _rerun_logger(path):
     """The visualiser's entry point, checked before anything runs (so a missing one fails fast)."""
     try:
-        from sim.viz import record_run
+        from sim.viz import record_run  # here: start-up of every command
     except (ImportError, AttributeError):
         raise UserError("--rerun: recordings need the 'rerun' extra (rerun-sdk), which is not "
                         "installed: pip install -c constraints.txt -e '.[rerun]'") from None
 
     def log(result, rrd):
-        import yaml
+        import yaml  # optional: yaml (the testbed extra)
 
         s = result.scenario
         record_run(rrd, f"{s.name}-seed{s.seed}-{result.tracker_name}", result.truth,

@@ -109,6 +109,7 @@ def _error(msg: str):
 def detectors_of(args) -> list:
     """The run's detectors (sim.experiments.sim_to_real.Detector) from --detectors,
     --detector, --preset and --profile; one UserError naming the flag on bad input."""
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
     from sim.experiments.sim_to_real import Detector, vendored_detector
 
     vend = [] if args.detectors is None and args.detector else \
@@ -154,7 +155,7 @@ def detectors_of(args) -> list:
                             profiles.get(name, d.profile), vendored=True))
     for name, folder in own.items():
         out.append(Detector(name, folder, presets.get(name, "casa"), profiles.get(name)))
-    from robmot.config import PRESETS
+    from robmot.config import PRESETS  # here: start-up of every command (loads numpy)
 
     for d in out:
         if d.preset not in PRESETS and not Path(d.preset).is_file():
@@ -179,6 +180,7 @@ def run(args) -> int:
         seqs = [s.strip() for s in args.sequences.split(",") if s.strip()]
         if not seqs:
             raise UserError("--sequences: expected a list, e.g. 0012,0014")
+    # here: start-up of every command (loads numpy)
     from sim.io.outdir import (
         REPORT,
         SIM_TO_REAL_WORK,
@@ -199,6 +201,7 @@ def run(args) -> int:
         check_claim(Path(args.work), SIM_TO_REAL_WORK, "--work",
                     hint=adopt_hint(SIM_TO_REAL_WORK))
     if args.from_work:
+        # here: start-up of every command (loads numpy, scipy, numba, yaml)
         from sim.experiments.sim_to_real import read_results
 
         res = read_results(Path(args.work) / "results.json")
@@ -212,7 +215,7 @@ def run(args) -> int:
     cmd = _command(args)
     path = write_report(res, args.out, cmd, visibility=vis)
     if args.json is not None:
-        from sim.io.files import write_atomic
+        from sim.io.files import write_atomic  # here: start-up of every command (loads numpy)
 
         write_atomic(Path(args.json), json.dumps(certificate_numbers(res, cmd), indent=1,
                                                  sort_keys=True, default=float) + "\n")
@@ -222,6 +225,7 @@ def run(args) -> int:
 
 def _command(args) -> str:
     """The command that regenerates the report (paths inside the repository relative)."""
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
     from sim.experiments.sim_to_real import _shown
 
     cmd = "robmot sim-to-real" + ("" if args.out == "reports/sim_to_real" else

@@ -39,6 +39,7 @@ def add_arguments(p) -> None:
     p.add_argument("--keep-runs", action="store_true",
                    help="also write every run's folder (KITTI files, metrics.json, config) "
                         "under DIR/runs/<run_id>/")
+    # here: when the parser is built (loads numpy, yaml)
     from sim.cli.tracker_args import add_tracker_arguments
 
     add_tracker_arguments(p, repeatable=True, tracker_help=(
@@ -59,10 +60,12 @@ def resolve_study(arg: str) -> Path:
 
 
 def run(args) -> int:
+    # here: start-up of every command (loads numpy, yaml, tqdm)
     from sim.study import load_study, run_study
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: expected an integer >= 1, got {args.workers}")
+    # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
     for t in args.tracker or ():
@@ -70,6 +73,7 @@ def run(args) -> int:
     study = load_study(resolve_study(args.study), trackers=args.tracker,
                        tracker_set=parse_tracker_set(args.tracker_set))
     if not args.no_report:       # a report.md or fig_*.png of a user's: refused before the runs
+        # here: start-up of every command (loads numpy)
         from sim.io.outdir import STUDY_REPORT, check_files
 
         check_files(Path(args.out), STUDY_REPORT, "--out")
@@ -85,7 +89,7 @@ def run(args) -> int:
 
 
 def write_study_report(out_dir: Path) -> None:
-    from sim.report import write_report
+    from sim.report import write_report  # here: start-up of every command
 
     path = write_report(out_dir)
     print(f"report: {path if path is not None else out_dir}", file=sys.stderr)

@@ -169,6 +169,7 @@ def _prepare_eval(args):
         if args.labels is not None:
             raise UserError("--labels is only used with --eval")
         return None
+    # here: start-up of every command (loads numpy, scipy, numba)
     from sim.kitti.evaluate import KittiEvaluation
 
     KittiEvaluation(args.labels, args.eval, args.calib).close()
@@ -177,7 +178,7 @@ def _prepare_eval(args):
 
 def _note_kernels() -> None:
     """Say so when the tracker ran on numba's JIT because the ahead-of-time module is stale."""
-    from robmot import _kernels
+    from robmot import _kernels  # here: start-up of every command
 
     if _kernels.available():
         k = _kernels.kernels()

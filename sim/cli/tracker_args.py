@@ -157,6 +157,7 @@ def build_config(args):
     changes.update(parse_sets(args.set))
     try:
         if config_file is not None:
+            # here: start-up of every command
             from sim.trackers.preset_file import read_preset_file
 
             return read_preset_file(config_file).config.replace(**changes)

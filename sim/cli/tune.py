@@ -54,7 +54,7 @@ from sim.base.errors import UserError
 
 
 def add_arguments(p) -> None:
-    from robmot.config import PRESETS
+    from robmot.config import PRESETS  # here: when the parser is built (loads numpy)
 
     data = p.add_argument_group("data: real (labelled) ...")
     data.add_argument("--detections", metavar="DIR", help="KITTI detection files NNNN.txt(.gz)")
@@ -75,6 +75,7 @@ def add_arguments(p) -> None:
     sim.add_argument("--profile", metavar="NAME", help="detector profile of the simulated "
                      "detections (default: the preset's detector)")
     cfg = p.add_argument_group("tracker and search")
+    # here: when the parser is built (loads numpy, yaml)
     from sim.cli.tracker_args import add_tracker_arguments
 
     add_tracker_arguments(cfg, tracker_help=(
@@ -107,6 +108,7 @@ def add_arguments(p) -> None:
 
 def request(args):
     """The parsed arguments as a TuneRequest (checked for what needs no data)."""
+    # here: start-up of every command (loads numpy)
     from sim.trackers.overrides import parse_sets
     from sim.tune.driver import TuneRequest, check_request
     from sim.tune.space import parse_ranges
@@ -135,6 +137,7 @@ def request(args):
 
 def _plugin(args):
     """(tracker, fixed settings) for --tracker: None for RobMOT (the default)."""
+    # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
     if args.tracker is None or args.tracker == "robmot":
@@ -142,7 +145,7 @@ def _plugin(args):
             raise UserError("--tracker-set: RobMOT's settings are --set FIELD=VALUE here")
         return None, {}
     check_tracker(args.tracker)
-    from sim.trackers import uses_robmot_config
+    from sim.trackers import uses_robmot_config  # here: start-up of every command (loads numpy)
 
     if uses_robmot_config(args.tracker):
         raise UserError(f"--tracker {args.tracker}: robmot tune searches RobMOT's thresholds "
@@ -199,7 +202,7 @@ def _interrupt(signum, frame):
 
 
 def run(args) -> int:
-    from sim.tune.driver import tune
+    from sim.tune.driver import tune  # here: start-up of every command
 
     req = request(args)
     signal.signal(signal.SIGTERM, _interrupt)
@@ -208,7 +211,7 @@ def run(args) -> int:
     try:
         res = tune(req, progress)
     except KeyboardInterrupt:
-        from sim.tune.search import db_path
+        from sim.tune.search import db_path  # here: start-up of every command (loads numpy)
 
         print(f"\ninterrupted: the finished trials are saved in {db_path(req.out)}; run the "
               "same command again to resume", file=sys.stderr)
@@ -221,7 +224,7 @@ def run(args) -> int:
 
 def summary(res, req) -> str:
     o = res.outcome
-    from sim.tune.driver import _data_line
+    from sim.tune.driver import _data_line  # here: start-up of every command
 
     ran = (f"{o.ran} trials in {o.wall_s:.0f} s on {o.workers} worker"
            f"{'s' if o.workers != 1 else ''} (median {o.trial_s:.2f} s a trial)"
@@ -236,7 +239,7 @@ def summary(res, req) -> str:
         was = f"{_short(start.values[k])} -> " if start else ""
         lines.append(f"  {k:20s} {was}{_short(v)}")
     if req.plugin:
-        from sim.tune.driver import tracker_set_flags
+        from sim.tune.driver import tracker_set_flags  # here: start-up of every command
 
         lines.append(f"use: --tracker {req.tracker} "
                      f"{tracker_set_flags({**req.tracker_set, **o.best.values})}")

@@ -60,6 +60,7 @@ def run(args) -> int:
                                      ("sim-budget", args.sim_budget, SIM_BUDGET),
                                      ("check-budget", args.check_budget, 0),
                                      ("workers", args.workers, 2)) if v != d)
+    # here: start-up of every command (loads numpy)
     from sim.io.outdir import (
         TUNE_ONLINE_WORK,
         TUNED_REPORT,

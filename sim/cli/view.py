@@ -35,6 +35,7 @@ def add_arguments(p) -> None:
     p.add_argument("--png", default=None, metavar="FILE.png",
                    help="also write a static bird's-eye-view PNG of --frames")
     p.add_argument("--no-rrd", action="store_true", help="only the PNG, no recording")
+    # here: when the parser is built (loads numpy, yaml)
     from sim.cli.tracker_args import add_tracker_arguments
 
     add_tracker_arguments(p, tracker_help=(
@@ -59,6 +60,7 @@ def parse_frames(text: str | None, n_frames: int) -> list[int]:
 
 
 def run(args) -> int:
+    # here: start-up of every command (loads numpy)
     from sim.viz.load import load_run, run_occluders
 
     run_dir = Path(args.run_dir)
@@ -66,6 +68,7 @@ def run(args) -> int:
         raise UserError("--no-rrd: nothing to do without --png FILE.png")
     if args.frames and not args.png:
         raise UserError("--frames: give --png FILE.png for the picture")
+    # here: start-up of every command (loads numpy)
     from sim.io.outdir import RUN, check_distinct, check_output_file, check_replace_in
 
     rrd = None if args.no_rrd else Path(args.out) if args.out else run_dir / RECORDING
@@ -85,6 +88,7 @@ def run(args) -> int:
     ).resolve()
     if in_run:
         check_replace_in(run_dir, RUN, RECORDING, "RUN_DIR")
+    # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
     check_tracker(args.tracker)
@@ -92,7 +96,7 @@ def run(args) -> int:
                       tracker_set=parse_tracker_set(args.tracker_set))
     occluders = run_occluders(result)
     if args.png:
-        from sim.viz.bev import bev_png
+        from sim.viz.bev import bev_png  # here: start-up of every command (loads numpy)
 
         frames = parse_frames(args.frames, len(result.truth))
         sc = result.scenario
@@ -101,6 +105,7 @@ def run(args) -> int:
         print(f"wrote {args.png} (frames {', '.join(map(str, frames))})", file=sys.stderr)
     if args.no_rrd:
         return 0
+    # here: start-up of every command (loads numpy, pyarrow, rerun)
     from sim.viz.rerun_rec import has_display, log_run, open_viewer, viewer_command
 
     out = rrd
@@ -108,12 +113,12 @@ def run(args) -> int:
     text = cfg.read_text(encoding="utf-8")
     # written aside and renamed into place when complete: Ctrl-C leaves the old one whole
     if in_run:
-        from sim.io.outdir import replace_in
+        from sim.io.outdir import replace_in  # here: start-up of every command (loads numpy)
 
         with replace_in(run_dir, RUN, RECORDING, "RUN_DIR") as tmp:
             log_run(result, tmp, occluders=occluders, config_text=text)
     else:
-        from sim.io.files import atomic_path
+        from sim.io.files import atomic_path  # here: start-up of every command (loads numpy)
 
         with atomic_path(out) as tmp:
             log_run(result, tmp, occluders=occluders, config_text=text)

@@ -109,7 +109,7 @@ def setting_profile(det: str, choice: str | None, work: Path) -> Path:
     elif choice == "volatility":
         alt = replace(prof, localisation=replace(prof.localisation, volatility=0.0), path="")
     elif choice == "head_start":
-        from sim.fit.profile import fit_profile
+        from sim.fit.profile import fit_profile  # start-up: loads sim.fit.profile
         alt, _ = fit_profile(vendored.LABELS, vendored.detections(det), vendored.CALIB,
                              split="train-minus-val", name=det, head_start_preset=False,
                              command=f"robmot fit-profile ... --head-start-preset none ({det})")

@@ -508,7 +508,7 @@ def _figure(res: dict, path: Path) -> Path:
     import matplotlib  # here, not at the top: matplotlib is slow to import (start-up)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     series = [("robmot", lambda d: _tracker(res, d, "robmot")),
               ("robmot-no-dt", lambda d: _tracker(res, d, "robmot-no-dt")),

@@ -35,7 +35,7 @@ def eval_job(folder: str, seqs: list, by_range: bool, three_d: bool = False) -> 
     out = {"summary": {k: c.summary[k] for k in KEEP}, "by_range": c.by_range,
            "measures": c.measures}
     if three_d:
-        from sim.kitti.eval3d import evaluate_folder_3d
+        from sim.kitti.eval3d import evaluate_folder_3d  # start-up: loads sim.kitti.eval3d
 
         r3 = evaluate_folder_3d(folder, sequences=seqs, missing="empty")
         out["eval3d"] = {**{t: {k: v[k] for k in ("sAMOTA", "AMOTA", "AMOTP", "MOTA", "IDSW")}

@@ -160,7 +160,7 @@ def study_results(name: str, out: Path, workers: int, study_file=None):
     """Run one study (resumable, sim.study) into `out`; its results table (sim.report.data)."""
     study = load_study(study_file or REPO_ROOT / "scenarios" / "studies" / f"{name}.yaml")
     run_study(study, out, workers=workers, progress=False)
-    from sim.metrics.units import as_fractions
+    from sim.metrics.units import as_fractions  # start-up: loads sim.metrics.units
 
     res = load_results(out)              # rates in percent; this module formats fractions
     return dataclasses.replace(res, rows=[as_fractions(r) for r in res.rows])
@@ -178,7 +178,7 @@ def _diff(res, ref: str, other: str, metric: str, scenario=None) -> dict:
     d["runs"] = c.n_runs
     if c.coverage is not None:
         d["coverage"] = list(c.coverage)
-        from sim.metrics.units import to_percent
+        from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
 
         # this module's rows hold fractions; the note is written in percent, as the report's
         d["coverage_note"] = coverage_note(c.reference, to_percent(c.coverage[0]), c.other,
@@ -715,7 +715,7 @@ def _plt():
     import matplotlib  # here, not at the top: matplotlib is slow to import (start-up)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     return plt
 

@@ -119,7 +119,7 @@ def simulate(out: Path, workers: int) -> list[dict]:
 
     study = load_study(REPO_ROOT / "scenarios" / "studies" / f"{SIM_STUDY}.yaml")
     run_study(study, out, workers=workers, progress=False)
-    from sim.metrics.units import as_fractions
+    from sim.metrics.units import as_fractions  # start-up: loads sim.metrics.units
 
     table = current_units(pq.read_table(out / "results.parquet", use_threads=False))
     rows = [as_fractions(r) for r in table.to_pylist()]    # this module's tables: fractions
@@ -393,7 +393,7 @@ def _fig_variance(res: dict, path: Path) -> Path:
     import matplotlib  # here, not at the top: matplotlib is slow to import (start-up)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), dpi=100, sharey=True)
     r = np.linspace(0, 80, 161)
@@ -429,7 +429,7 @@ def _fig_bins(res: dict, path: Path) -> Path:
     import matplotlib  # here, not at the top: matplotlib is slow to import (start-up)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     fig, axes = plt.subplots(1, len(TRACKERS), figsize=(9, 3.6), dpi=100, sharey=True)
     x = np.arange(len(BINS))

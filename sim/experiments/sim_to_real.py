@@ -215,9 +215,9 @@ def peer_preset(peer: str, tracker_preset: str) -> str:
     if name not in PRESETS:
         name = read_preset_file(tracker_preset).preset
     if peer == "castrack":
-        from sim.trackers.castrack import CONFIGS
+        from sim.trackers.castrack import CONFIGS  # start-up: loads sim.trackers.castrack
     else:
-        from sim.trackers.ab3dmot import PRESETS as CONFIGS
+        from sim.trackers.ab3dmot import PRESETS as CONFIGS  # start-up: loads sim.trackers.ab3dmot
     return name if name in CONFIGS else DEFAULT_PRESET
 
 
@@ -392,7 +392,7 @@ def _check_profile(path: Path, val, split: str, prof=None) -> None:
 def _fit(det: Detector, labels_dir: Path, calib, work: Path, progress, t0) -> Path:
     """Fit a detector's profile on train-minus-val exactly as `robmot fit-profile` does (its
     head start linked with the detector's tracker preset) into work/<name>/profile.yaml."""
-    from sim.fit.profile import fit_profile
+    from sim.fit.profile import fit_profile  # start-up: loads sim.fit.profile
 
     base = det.preset if det.preset in PRESETS else None
     if base is None:
@@ -1078,7 +1078,7 @@ def _pyplot():
     import matplotlib  # here, not at the top: matplotlib is slow to import (start-up)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     return plt
 

@@ -46,7 +46,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     replaces `path` in one rename, when it fails or a signal ends it the file is removed, so
     `path` is always the old file whole or the new one whole. A leftover of a process killed
     with SIGKILL is swept by the next one (sim.io.outdir.sweep_stale)."""
-    import secrets
+    import secrets  # start-up: loads secrets
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -127,7 +127,7 @@ def safe_load(text: str) -> Any:
     """yaml.safe_load without aliases (*name): an alias bomb (billion laughs) expands to
     gigabytes when walked or printed; no robmot file needs one. A yaml.YAMLError names the
     line of the first alias."""
-    import yaml
+    import yaml  # optional: yaml (the testbed extra)
 
     class NoAliasLoader(yaml.SafeLoader):  # type: ignore[misc]  # yaml: no annotations
         def compose_node(self, parent: Any, index: Any) -> Any:
@@ -147,7 +147,7 @@ def safe_load(text: str) -> Any:
 def read_yaml_file(path: str | Path, missing: str) -> tuple[Any, str]:
     """(data, text) of a YAML file; a missing, unreadable or malformed file is one ConfigError
     naming the file (and the YAML line). `missing` says what was expected instead."""
-    import yaml
+    import yaml  # optional: yaml (the testbed extra)
 
     where = str(path)
     try:

@@ -485,7 +485,7 @@ class _Passes:
 
     def run(self, threshold: float,
             recall_thres: float = 1.0) -> tuple[dict[str, Any], np.ndarray]:
-        from scipy.optimize import linear_sum_assignment
+        from scipy.optimize import linear_sum_assignment  # start-up: loads scipy.optimize
 
         d = self.d
         if self.track_score is None:
@@ -635,7 +635,7 @@ def _hota_raw(n_frames: int, g_by_f: Any, g_id: np.ndarray, g_van: np.ndarray,
 
 
 def _kitti_preprocessing() -> Any:
-    from trackeval.datasets import Kitti2DBox
+    from trackeval.datasets import Kitti2DBox  # optional: trackeval (the testbed extra)
 
     ds = Kitti2DBox.__new__(Kitti2DBox)      # its preprocessing only, no folders
     ds.class_name_to_class_id = {"car": 1, "van": 2, "truck": 3, "pedestrian": 4, "person": 5,
@@ -647,7 +647,7 @@ def _kitti_preprocessing() -> Any:
 
 def hota_scores(seqs: Sequence[_Sequence]) -> dict[str, Any]:
     """TrackEval's HOTA over the prepared sequences, combined (3D IoU similarity)."""
-    from trackeval.metrics import HOTA
+    from trackeval.metrics import HOTA  # optional: trackeval (the testbed extra)
 
     ds = _kitti_preprocessing()
     hota = HOTA()
@@ -701,7 +701,7 @@ def _cell(d: dict[str, Any], col: str) -> str:
     if v is None:
         return "-"
     if col in RATES:
-        from sim.metrics.units import to_percent
+        from sim.metrics.units import to_percent  # start-up: loads numpy, scipy
 
         return f"{to_percent(v):.2f}"
     return str(int(v))

@@ -190,7 +190,7 @@ class KittiResult:
 
 
 def _cell(summary: dict[str, Any], col: str) -> str:
-    from sim.metrics.units import to_percent
+    from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
 
     v = summary.get(col)
     if v is None:
@@ -450,7 +450,7 @@ def _trackeval_text(data: bytes, ids: np.ndarray, track_id: np.ndarray) -> bytes
 def _dataset_class(gt_cache: dict[str, Any]) -> Any:
     """TrackEval's Kitti2DBox, reading each label file once per KittiEvaluation (its raw
     label data does not depend on the tracker; TrackEval reads it again for every tracker)."""
-    from trackeval.datasets import Kitti2DBox
+    from trackeval.datasets import Kitti2DBox  # optional: trackeval (the testbed extra)
 
     class CachedLabels(Kitti2DBox):  # type: ignore[misc]  # trackeval: no annotations
         def _load_raw_file(self, tracker: Any, seq: str, is_gt: bool) -> Any:
@@ -464,7 +464,7 @@ def _dataset_class(gt_cache: dict[str, Any]) -> Any:
 
 
 def _metric_objects() -> dict[str, Any]:
-    from trackeval.metrics import CLEAR, HOTA
+    from trackeval.metrics import CLEAR, HOTA  # optional: trackeval (the testbed extra)
 
 
     cfg = {"THRESHOLD": 0.5, "PRINT_CONFIG": False}

@@ -218,7 +218,7 @@ def _id_mapping(ref_ids: np.ndarray, our_ids: np.ndarray) -> np.ndarray:
     ou, oinv = np.unique(pairs[:, 1], return_inverse=True)
     if ru.size == pairs.shape[0] and ou.size == pairs.shape[0]:
         return pairs.astype(np.int64)          # already one to one
-    from scipy.optimize import linear_sum_assignment
+    from scipy.optimize import linear_sum_assignment  # start-up: loads scipy.optimize
 
     w = np.zeros((ru.size, ou.size))
     w[rinv.ravel(), oinv.ravel()] = counts

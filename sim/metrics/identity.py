@@ -25,7 +25,7 @@ from scipy.sparse import coo_matrix
 
 def identity_counts(data: dict, threshold: float) -> tuple[int, int, int]:
     """(IDTP, IDFN, IDFP) of one sequence in TrackEval's ``data`` layout."""
-    from scipy.sparse.csgraph import connected_components
+    from scipy.sparse.csgraph import connected_components  # start-up: loads scipy.sparse.csgraph
 
     G, T = int(data["num_gt_ids"]), int(data["num_tracker_ids"])
     n_gt, n_tr = int(data["num_gt_dets"]), int(data["num_tracker_dets"])
@@ -69,7 +69,7 @@ def identity_counts(data: dict, threshold: float) -> tuple[int, int, int]:
 def identity_metric(config: dict):
     """A trackeval.metrics.Identity whose eval_sequence is identity_counts (same fields, same
     combine_sequences)."""
-    from trackeval.metrics import Identity
+    from trackeval.metrics import Identity  # optional: trackeval (the testbed extra)
 
     class ExactIdentity(Identity):
         def eval_sequence(self, data):

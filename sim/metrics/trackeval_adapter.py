@@ -23,6 +23,7 @@ from sim.metrics.standard import METRIC_NAMES, THRESHOLD
 
 
 def _metric_objects() -> dict:
+    # optional: trackeval (the testbed extra)
     from trackeval.metrics import CLEAR, HOTA  # heavy import, only when scoring
 
 

@@ -75,7 +75,7 @@ def read_metrics(data: dict, where: str, field: str = "units") -> dict:
     if u is None:
         return for_output(data)
     if u != UNITS:
-        from sim.base.errors import ConfigError
+        from sim.base.errors import ConfigError  # start-up: loads sim.base.errors
 
         raise ConfigError(where, field, repr(UNITS), u)
     return data

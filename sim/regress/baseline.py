@@ -121,7 +121,7 @@ def build_baseline(suite: Suite, result: SuiteResult, suite_label: str) -> dict:
                             "seeds": list(case.seeds), "set": list(case.overrides),
                             "metrics": metrics}
     own = {"tracker_settings": dict(result.tracker_settings)} if result.tracker_settings else {}
-    from sim.metrics.units import UNITS
+    from sim.metrics.units import UNITS  # start-up: loads numpy, scipy, numba
 
     return {"format": FORMAT, "units": dict(UNITS), "tracker": result.tracker, **own,
             "suite": suite_label,
@@ -207,7 +207,7 @@ def read_baseline(path, suite: Suite) -> Baseline:
     fmt = top.get("format", str)
     if fmt != FORMAT and fmt not in OLD_FORMATS:
         raise ConfigError(where, "format", repr(FORMAT), fmt)
-    from sim.metrics.units import UNITS
+    from sim.metrics.units import UNITS  # start-up: loads numpy, scipy, numba
 
     units = top.d.get("units")
     if fmt == FORMAT and units != UNITS:
@@ -320,7 +320,7 @@ def _metric(m: _Map, case: Case, rule: MetricRule, where: str, units=None) -> Ex
     per_seed = m.get("per_seed", list, default=None)
     if per_seed is not None:
         per_seed = _per_seed(m, per_seed, case.seeds, value, where)
-    from sim.metrics.units import UNITS, is_rate, to_percent
+    from sim.metrics.units import UNITS, is_rate, to_percent  # start-up: loads numpy, scipy, numba
 
     if units != UNITS and is_rate(metric):     # an old (/1) baseline: fractions to percent
         value, t_abs = _r(to_percent(value)), _r(to_percent(t_abs))

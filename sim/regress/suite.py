@@ -124,7 +124,7 @@ def load_suite(path=None) -> Suite:
         raise f.error("metrics", "at least one metric")
     # floor_abs is in the metric's unit: the file's `units` (absent: a suite written when
     # rates were fractions, its rates' floors converted to percentage points)
-    from sim.metrics.units import UNITS
+    from sim.metrics.units import UNITS  # start-up: loads numpy, scipy, numba
 
     units = f.raw("units", None)
     if units is not None and units != UNITS:
@@ -158,7 +158,7 @@ def _case(f: Fields, seeds, base: Path) -> Case:
 
 
 def _rule(f: Fields, name: str, where: str, units=None) -> MetricRule:
-    from sim.metrics.units import read_flat
+    from sim.metrics.units import read_flat  # start-up: loads numpy, scipy, numba
 
     if name not in DIRECTIONS:
         raise ConfigError(where, f"metrics.{name}",
@@ -193,7 +193,7 @@ def _run_one(scenario: str, overrides: list[str], tracker,
     if summary is None:
         raise UserError(f"{scenario}: the run produced no metrics summary "
                         f"({result.metrics.get('note', 'sim.metrics missing?')})")
-    from sim.metrics.units import read_flat
+    from sim.metrics.units import read_flat  # start-up: loads numpy, scipy, numba
 
     # rates in percent, as the baseline holds them (sim.metrics.units)
     return read_flat(_plain_summary(summary), None), time.perf_counter() - t0

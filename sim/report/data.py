@@ -72,13 +72,13 @@ def load_results(study_dir) -> Results:
     if not path.is_file():
         raise UserError(f"{d}: no {TABLE_FILE} in this folder (has `robmot study` finished "
                         "any run here?)")
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # optional: pyarrow (the testbed extra)
 
     try:
         table = pq.read_table(path, use_threads=False)   # see sim/io/kitti/parse._parse_fast
     except Exception as exc:   # pyarrow raises several types for a damaged file
         raise UserError(f"{path}: not a readable Parquet table ({exc})") from None
-    from sim.study.table import current_units
+    from sim.study.table import current_units  # start-up: loads numpy, yaml, tqdm
 
     table = current_units(table, str(path))    # a table written before: rates to percent
     if table.num_rows == 0:
@@ -92,7 +92,7 @@ def load_results(study_dir) -> Results:
             for r in table.to_pylist()]
     meta = table.schema.metadata or {}
     study = meta.get(b"robmot.study", b"").decode() or (rows[0].get("study") or d.name)
-    from sim.study.table import unavailable_reasons
+    from sim.study.table import unavailable_reasons  # start-up: loads numpy, yaml, tqdm
 
     res = Results(rows=rows, params=params, metrics=metrics, bins=bins, study=study,
                   study_dir=d, study_spec=_study_spec(d), unavailable=unavailable_reasons(table))
@@ -114,10 +114,10 @@ def _groups(table) -> tuple[list[str], list[str], list[str]]:
 
 
 def _study_spec(d: Path) -> dict:
-    import yaml
+    import yaml  # optional: yaml (the testbed extra)
 
     p = d / STUDY_FILE
-    from sim.io.files import safe_load
+    from sim.io.files import safe_load  # start-up: loads numpy
 
     try:
         data = safe_load(p.read_text(encoding="utf-8")) if p.is_file() else None

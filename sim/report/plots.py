@@ -34,10 +34,10 @@ def assign_colours(labels) -> dict[str, str]:
 
 
 def _pyplot():
-    import matplotlib
+    import matplotlib  # optional: matplotlib (the testbed extra)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     return plt
 

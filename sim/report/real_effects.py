@@ -30,7 +30,7 @@ NAMES = {"casa": "CasA", "pointrcnn": "PointRCNN", "pvrcnn": "PV-RCNN", "second"
 def load_certificate(path=None) -> dict | None:
     """The certificate's effects (None when the file is not there, e.g. an installed wheel)."""
     if path is None:
-        from sim.base.paths import REPO_ROOT
+        from sim.base.paths import REPO_ROOT  # start-up: loads sim.base.paths
 
         path = REPO_ROOT / CERTIFICATE
     p = Path(path)
@@ -74,7 +74,7 @@ def _code_choice_rows(res):
     cols = {f"tracker.set.{k}": v for k, v in CODE_CHOICES.items()}
     if not all(c in res.params for c in cols):
         return None
-    from sim.report.data import switch_defaults
+    from sim.report.data import switch_defaults  # start-up: loads sim.report.data
 
     d = switch_defaults()
     rows = [r for r in res.rows if r["tracker"] == "robmot"]
@@ -158,7 +158,7 @@ def _span(xs, nd: int) -> str:
 
 
 def markdown_table(head, body) -> str:
-    from sim.report.tables import markdown
+    from sim.report.tables import markdown  # start-up: loads numpy, scipy, numba, yaml
 
     return markdown(head, body)
 

@@ -45,7 +45,7 @@ def is_value(v) -> bool:
 
 def t_critical(n: int, level: float = LEVEL) -> float:
     """Two-sided Student-t quantile for n values (n - 1 degrees of freedom)."""
-    from scipy.stats import t
+    from scipy.stats import t  # start-up: loads scipy.stats
 
     return float(t.ppf(0.5 + level / 2.0, n - 1))
 

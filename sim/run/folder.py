@@ -82,6 +82,7 @@ def write_run(out_dir: Path, truth: Sequence[TruthFrame], sensor: Sequence[Senso
         write_detections(tmp / "detections" / f"{seq}.txt",
                          tmp / "detections_meta" / f"{seq}.txt", sensor, replay)
         write_tracks(tmp / "tracks" / f"{seq}.txt", tracks, poses, sensor, replay, provided)
+        # start-up: loads numpy, scipy, numba
         from sim.metrics.units import for_output  # rates in percent, "units" stated
 
         (tmp / "metrics.json").write_text(

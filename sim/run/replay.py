@@ -96,6 +96,7 @@ def replay_of(scenario) -> Replay | None:
     """The Replay of a scenario whose source is kitti, else None."""
     if scenario.source_name != "kitti":
         return None
+    # start-up: loads yaml, sim.truth.kitti
     from sim.run.sources import source_settings, truth_seed
     from sim.truth.kitti import make_source
 

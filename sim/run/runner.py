@@ -130,7 +130,7 @@ def _factory_of(name: str):
 def _progress(iterable, total: int, enabled: bool, desc: str):
     if not enabled:
         return iterable
-    from tqdm import tqdm
+    from tqdm import tqdm  # optional: tqdm (the testbed extra)
 
     # disable=None: no bar when stderr is not a terminal (CI logs stay clean)
     return tqdm(iterable, total=total, desc=desc, file=sys.stderr, leave=False, unit="frame",
@@ -261,7 +261,7 @@ def versions() -> dict:
 
 @functools.cache
 def _versions() -> dict:
-    from importlib import metadata
+    from importlib import metadata  # start-up: loads importlib.metadata
 
     out = {"python": ".".join(map(str, sys.version_info[:3])), "numpy": np.__version__}
     for dist in ("robmot-testbed", "scipy", "trackeval"):
@@ -318,7 +318,7 @@ def read_external_tracks(tracks_from, truth) -> list[Tracks]:
 
 def summary_line(result: RunResult) -> str:
     """The `robmot run` line: HOTA and MOTA in percent (sim.metrics.units), counts, metres."""
-    from sim.metrics.units import for_output, is_rate
+    from sim.metrics.units import for_output, is_rate  # start-up: loads numpy, scipy, numba
 
     s = for_output(result.metrics).get("summary") or {}
     n_det = sum(len(f.detections) for f in result.sensor)
@@ -334,7 +334,7 @@ def summary_line(result: RunResult) -> str:
     def fmt(k):
         v = s.get(k)
         if k in gone:
-            from sim.metrics.needs import short_reason
+            from sim.metrics.needs import short_reason  # start-up: loads numpy, scipy, numba
 
             return f"{k} n/a ({short_reason(gone[k])})"
         if k == "drift_mean_m":       # drift is conditional on a live track: with its coverage

@@ -33,7 +33,7 @@ def source_settings(scenario: Scenario) -> dict:
     if scenario.source_name != "kitti" or "head_start" in settings:
         return settings
 
-    from sim.sensor.profiles import get_profile
+    from sim.sensor.profiles import get_profile  # start-up: loads numpy, scipy, numba
 
     hs = getattr(get_profile(scenario.noise.profile), "head_start", None)
     if hs is None:

@@ -90,7 +90,7 @@ def write_record(out_dir: Path, record: dict) -> None:
 
 def record_for_output(record: dict) -> dict:
     """A record as results.d holds it: rates in percent, {"units": ...} after "metrics"."""
-    from sim.metrics.units import UNITS, read_flat
+    from sim.metrics.units import UNITS, read_flat  # start-up: loads numpy, scipy, numba
 
     if record.get("units") == UNITS:
         return record
@@ -142,7 +142,7 @@ def record_problem(rec, run_id: str) -> str | None:
     wall = rec.get("wall_s")
     if not (wall is None or (isinstance(wall, (int, float)) and not isinstance(wall, bool))):
         return f"field 'wall_s': expected a number, got {wall!r:.60}"
-    from sim.metrics.units import UNITS
+    from sim.metrics.units import UNITS  # start-up: loads numpy, scipy, numba
 
     if rec.get("units", UNITS) != UNITS:       # absent: written before, rates as fractions
         return f"field 'units': expected {UNITS!r}, got {rec.get('units')!r:.60}"
@@ -179,7 +179,7 @@ def build_table(study, records: dict[str, dict]):
     for k in summary + ranged:
         cols[k] = _column([r["metrics"].get(k) for r in rows], all_null=pa.float64())
     cols["wall_s"] = pa.array([r.get("wall_s") for r in rows], pa.float64())
-    from sim.metrics.units import UNITS
+    from sim.metrics.units import UNITS  # start-up: loads numpy, scipy, numba
 
     meta = {"robmot.study": study.name, "robmot.units": json.dumps(UNITS),
             "robmot.columns": json.dumps({"id": list(ID_COLUMNS), "params": params,
@@ -239,9 +239,9 @@ def current_units(table, where: str = TABLE_FILE):
     """A results table in the current unit: one without the `robmot.units` metadata was
     written before rates were percent (fractions), and its rate columns are converted
     (sim.metrics.units); other units are a ConfigError naming the file."""
-    import pyarrow as pa
+    import pyarrow as pa  # optional: pyarrow (the testbed extra)
 
-    from sim.metrics.units import UNITS, is_rate, to_percent
+    from sim.metrics.units import UNITS, is_rate, to_percent  # start-up: loads numpy, scipy, numba
 
     meta = dict(table.schema.metadata or {})
     raw = meta.get(b"robmot.units")

@@ -302,7 +302,7 @@ def _first_line(exc: BaseException) -> str:
 
 def _at(exc: BaseException) -> str:
     """' (file.py:LINE)' of the innermost frame outside the testbed, where the error arose."""
-    import traceback
+    import traceback  # start-up: loads traceback
 
     frames = traceback.extract_tb(exc.__traceback__)
     for fr in reversed(frames):

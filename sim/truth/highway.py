@@ -209,6 +209,7 @@ def _import_highway_env():
     # headless: pygame must never open a window, and its banner is noise in a CLI
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    # optional: gymnasium, highway_env (the testbed extra)
     import gymnasium
     import highway_env  # noqa: F401  (registers the envs)
 
@@ -220,7 +221,7 @@ class HighwaySource:
 
     def __init__(self, s: HighwaySettings, *, where: str, seed: int, dt: float, n_frames: int):
         self.s, self.where, self.seed, self.dt, self.n_frames = s, where, seed, dt, n_frames
-        from importlib.metadata import version
+        from importlib.metadata import version  # start-up: loads importlib.metadata
 
         self.version = f"{SOURCE_VERSION}+highway-env{version('highway-env')}"
         self.occluders: list[np.ndarray] = []  # highway-env has no buildings
@@ -303,6 +304,7 @@ class HighwaySource:
 
     def _replace_ego(self, u):
         """Swap the agent-controlled vehicle for an IDM/MOBIL driver in the same state."""
+        # optional: highway_env (the testbed extra)
         from highway_env.vehicle.behavior import IDMVehicle
 
         old = u.vehicle
@@ -323,6 +325,7 @@ class HighwaySource:
         return ego
 
     def _place(self, u):
+        # optional: highway_env (the testbed extra)
         from highway_env.vehicle.behavior import IDMVehicle
 
         road, ego = u.road, self._ego

@@ -168,7 +168,7 @@ class KittiSource:
             return self._boxes()
         if hasattr(self, "_truth_cache"):
             return self._truth_cache
-        from sim.sensor.fitted import draw_head_starts
+        from sim.sensor.fitted import draw_head_starts  # start-up: loads numpy, scipy, numba, yaml
 
         b = self._boxes()
         car = np.flatnonzero(b["kind"] == KIND_CODE["car"])
@@ -287,7 +287,7 @@ def make_source(settings: dict, *, where: str, seed: int, dt: float,
     calib = _folder(f, "calib", vendored.CALIB, base)
     head_start = None
     if f.has("head_start"):         # the detector profile's section (sim.run.runner passes it)
-        from sim.sensor.fitted import head_start_from
+        from sim.sensor.fitted import head_start_from  # start-up: loads numpy, scipy, numba, yaml
 
         head_start = head_start_from(f, "head_start")
     try:

@@ -169,6 +169,7 @@ def parse_settings(settings: dict, where: str) -> SumoSettings:
 
 def sumo_home(where: str) -> Path:
     try:
+        # optional: sumo (the testbed extra)
         import sumo  # the pinned eclipse-sumo wheel; never a system install
     except ImportError as e:
         raise UserError(f"{where}: SUMO is not installed (pip package eclipse-sumo): {e}") from e
@@ -176,6 +177,7 @@ def sumo_home(where: str) -> Path:
 
 
 def sumo_version() -> str:
+    # start-up: loads importlib.metadata
     from importlib.metadata import PackageNotFoundError, version
 
     try:
@@ -290,12 +292,12 @@ def _traci_api():
     ROBMOT_SUMO_API=traci asks for it, which is how the fallback is tested)."""
     if os.environ.get("ROBMOT_SUMO_API", "libsumo") != "traci":
         try:
-            import libsumo
+            import libsumo  # optional: libsumo (the testbed extra)
 
             return libsumo, True
         except ImportError:
             pass
-    import traci
+    import traci  # optional: traci (the testbed extra)
 
     return traci, False
 

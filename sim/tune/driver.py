@@ -146,10 +146,11 @@ def tune(req: TuneRequest, progress=None) -> TuneResult:
     check_request(req)
     base, preset_name, file_set = _base(req)
     if not req.plugin:       # the ranges' bounds need no data: checked before any is read
-        from sim.tune.space import check_ranges
+        from sim.tune.space import check_ranges  # start-up: loads numpy
 
         check_ranges(base, req.ranges)
     if req.plugin:       # its space needs no data: checked before any is read
+        # start-up: loads numpy
         from sim.trackers import entry
         from sim.tune.space import plugin_space
 
@@ -193,7 +194,7 @@ def _base(req: TuneRequest):
         return None, None, {}
     try:
         if req.config_file is not None:
-            from sim.trackers.preset_file import read_preset_file
+            from sim.trackers.preset_file import read_preset_file  # start-up: loads numpy, yaml
 
             pf = read_preset_file(req.config_file)
             return pf.config.replace(**req.sets), pf.preset, dict(pf.set)
@@ -217,7 +218,7 @@ def _kitti(req: TuneRequest, base):
         for files in (task.detections, task.labels, task.calib or {}, task.poses or {}):
             if s in files:
                 digest.update(files[s][0].encode() + b"\0" + files[s][1])
-    from sim.io import vendored
+    from sim.io import vendored  # start-up: loads numpy
 
     data = {"kind": "kitti", "split": req.split, "sequences": list(task.sequences),
             "detections": _shown(req.detections),
@@ -295,7 +296,7 @@ def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, d
 
 def tracker_set_flags(changes: dict) -> str:
     """The chosen settings as the --tracker-set flags that reproduce them."""
-    import shlex
+    import shlex  # start-up: loads shlex
 
     return " ".join(f"--tracker-set {shlex.quote(f'{k}={v}')}" for k, v in changes.items())
 
@@ -303,7 +304,7 @@ def tracker_set_flags(changes: dict) -> str:
 def _write_settings(path, tracker: str, changes: dict, tuned: dict, header: str) -> Path:
     """Another tracker's tuned settings: {tracker, set, tuned}, written atomically (the
     commands take them as --tracker NAME with the --tracker-set flags in the header)."""
-    import yaml
+    import yaml  # optional: yaml (the testbed extra)
 
     # imported here, not at the top: start-up (loads numpy)
     from sim.io.files import write_atomic
@@ -333,7 +334,7 @@ def _shown(path) -> str:
 
 
 def _version() -> str | None:
-    from importlib import metadata
+    from importlib import metadata  # start-up: loads importlib.metadata
 
     try:
         return metadata.version("robmot-testbed")

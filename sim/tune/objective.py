@@ -209,7 +209,7 @@ def sim_task(base_overrides: dict, base, objective: str, scenarios=None, study_f
     data["trackers"] = [tracker]
     study = study_from_dict(data, where=str(study_file or "--scenarios"), base_dir=base_dir)
     first = study.runs[0]
-    from sim.run.runner import run_scenario
+    from sim.run.runner import run_scenario  # start-up: loads yaml
 
     result = run_scenario(build_scenario(study.scenario_files[first.scenario_key], first))
     scores = np.concatenate([f.detections.score for f in result.sensor])

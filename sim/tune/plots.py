@@ -15,10 +15,10 @@ COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
 def _pyplot():
-    import matplotlib
+    import matplotlib  # optional: matplotlib (the testbed extra)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     return plt
 
@@ -73,7 +73,7 @@ def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: st
     """groups: label -> trials; HOTA against latency (left) and against FP (right), zoomed on
     the best trials (down to 8 points below the lowest group's best). refs: label ->
     (latency, fp, value) of a reference run, drawn as a cross in the group's colour."""
-    import numpy as np
+    import numpy as np  # start-up: loads numpy
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.9), squeeze=False)

@@ -109,6 +109,7 @@ def run_search(spec: SearchSpec, make_pool: Callable, db, progress=None) -> Sear
 
     make_pool() -> a pool with .workers, .evaluate(list of values) and .close(interrupted);
     called only when trials remain. progress(trial, best, done, budget) after each trial."""
+    # optional: optuna (the testbed extra)
     import optuna
     from optuna.trial import TrialState
 
@@ -146,7 +147,7 @@ def run_search(spec: SearchSpec, make_pool: Callable, db, progress=None) -> Sear
 
 
 def _batches(study, spec: SearchSpec, pool, done: list, progress, db) -> None:
-    from optuna.trial import TrialState
+    from optuna.trial import TrialState  # optional: optuna (the testbed extra)
 
     dists = spec.space.distributions()
     best = max(done, key=lambda t: (t.value, -t.number)) if done else None
@@ -188,7 +189,7 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress, db) -> None:
 
 
 def _sampler(seed: int, n_done: int):
-    import optuna
+    import optuna  # optional: optuna (the testbed extra)
 
     s = int(np.random.SeedSequence([seed, n_done]).generate_state(1)[0])
     return optuna.samplers.TPESampler(seed=s, multivariate=True, constant_liar=True,
@@ -231,6 +232,7 @@ def check_journal(db) -> None:
 
 def _storage(db):
     """Optuna's journal storage of a search, its file checked first (check_journal)."""
+    # optional: optuna (the testbed extra)
     import optuna
     from optuna.storages.journal import JournalFileBackend
 
@@ -254,7 +256,7 @@ def _not_replayed(db, exc) -> UserError:
 def _load(db, storage):
     """optuna.load_study of a checked journal whose records still do not replay (well-formed
     lines Optuna's replay rejects): one UserError naming the journal."""
-    import optuna
+    import optuna  # optional: optuna (the testbed extra)
 
     try:
         return optuna.load_study(study_name=STUDY_NAME, storage=storage)
@@ -263,7 +265,7 @@ def _load(db, storage):
 
 
 def _open(db: Path, spec: SearchSpec):
-    import optuna
+    import optuna  # optional: optuna (the testbed extra)
 
     storage = _storage(db)
     ident = json.loads(json.dumps(spec.identity(), sort_keys=True, default=str))
@@ -287,7 +289,7 @@ def _open(db: Path, spec: SearchSpec):
 
 def read_trials(db) -> list[Trial]:
     """The completed trials stored in a search's journal (for reports)."""
-    import optuna
+    import optuna  # optional: optuna (the testbed extra)
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     return _complete(_load(db, _storage(db)))
@@ -296,7 +298,7 @@ def read_trials(db) -> list[Trial]:
 def search_seconds(db) -> float:
     """How long a stored search has run, over all its starts: the length of the union of its
     trials' [start, complete] intervals (pauses between starts do not count)."""
-    import optuna
+    import optuna  # optional: optuna (the testbed extra)
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     spans = sorted((t.datetime_start.timestamp(), t.datetime_complete.timestamp())
@@ -311,7 +313,7 @@ def search_seconds(db) -> float:
 
 
 def _complete(study) -> list[Trial]:
-    from optuna.trial import TrialState
+    from optuna.trial import TrialState  # optional: optuna (the testbed extra)
 
     out = []
     for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
@@ -340,7 +342,7 @@ class _Lock:
         self.path = db.with_suffix(".search-lock")
 
     def __enter__(self):
-        import fcntl
+        import fcntl  # here: POSIX only, for the lock of a shared search
 
         self.fd = os.open(self.path, os.O_CREAT | os.O_RDWR, 0o644)
         try:

@@ -144,7 +144,7 @@ class Space:
         return out
 
     def distributions(self) -> dict:
-        import optuna
+        import optuna  # optional: optuna (the testbed extra)
 
         return {name: (optuna.distributions.IntDistribution(int(r.low), int(r.high))
                        if r.integer else

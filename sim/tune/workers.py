@@ -95,7 +95,7 @@ class RayPool:
     name = "ray"
 
     def __init__(self, task, workers: int | None, address: str | None = None):
-        import ray
+        import ray  # optional: the ray extra
 
         self._ray = ray
         self._owns = init_ray(workers, address)
@@ -133,6 +133,7 @@ def make_pool(executor: str, task, workers: int | None = None, address: str | No
         raise UserError("--address needs --executor ray")
     if executor == "ray":
         try:
+            # optional: the ray extra
             import ray  # noqa: F401
         except ImportError:
             raise UserError("--executor ray: the ray package is not installed") from None

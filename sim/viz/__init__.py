@@ -10,13 +10,13 @@ def __getattr__(name):
     # lazy re-exports: `from sim.viz import RunRecorder` loads rerun only then
     if name in ("RunRecorder", "record_run", "log_run", "recording_id_for", "open_viewer",
                 "has_display", "viewer_command"):
-        from sim.viz import rerun_rec
+        from sim.viz import rerun_rec  # optional: the rerun extra, loaded on first use
         return getattr(rerun_rec, name)
     if name == "bev_png":
-        from sim.viz.bev import bev_png
+        from sim.viz.bev import bev_png  # start-up: loaded on first use (numpy)
         return bev_png
     if name in ("load_run", "load_run_frames"):
-        from sim.viz import load
+        from sim.viz import load  # start-up: loaded on first use (numpy, yaml)
         return getattr(load, name)
     raise AttributeError(f"module 'sim.viz' has no attribute {name!r}")
 

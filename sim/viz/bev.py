@@ -24,9 +24,9 @@ TRAIL_FRAMES = 20
 def bev_png(path, frame_indices, truth, sensor, tracks, occluders=(), sensor_range: float = 80.0,
             fov_deg: float = 360.0, *, title: str | None = None, dpi: int = DPI) -> Path:
     """Write the PNG of `frame_indices` (indices into the frame lists); returns its path."""
-    import matplotlib
+    import matplotlib  # optional: matplotlib (the testbed extra)
     matplotlib.use("Agg", force=False)   # headless; keeps an interactive backend if one is set
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional: matplotlib (the testbed extra)
 
     frames = list(frame_indices)
     if not frames:
@@ -43,7 +43,7 @@ def bev_png(path, frame_indices, truth, sensor, tracks, occluders=(), sensor_ran
     if title:
         fig.suptitle(title, fontsize=11)
     fig.subplots_adjust(left=0.06 / n, right=1 - 0.02 / n, bottom=0.14, top=0.88, wspace=0.12)
-    from sim.io.files import atomic_path
+    from sim.io.files import atomic_path  # start-up: loads sim.io.files
 
     path = Path(path)
     with atomic_path(path) as tmp:     # the old picture stays whole until the new one is
@@ -67,6 +67,7 @@ def _half_extent(frames, truth, tracks, sensor_range) -> float:
 
 
 def _panel(ax, i, truth, sensor, tracks, occluders, sensor_range, fov_deg, half) -> None:
+    # optional: matplotlib (the testbed extra)
     from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.patches import Polygon
 
@@ -166,6 +167,7 @@ def _trails(tracks, i: int) -> dict:
 
 
 def _legend_handles():
+    # optional: matplotlib (the testbed extra)
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 

@@ -24,7 +24,7 @@ def load_run(run_dir, tracker=None, tracker_set=None):
     """Re-run a run folder's resolved configuration; returns the sim.run.runner.RunResult.
     `tracker` (and its `tracker_set`): re-track the run's scenario and seed with another
     tracker instead of the run's own (`robmot view --tracker`)."""
-    import yaml
+    import yaml  # optional: yaml (the testbed extra)
 
     # imported here, not at the top: start-up (loads yaml)
     from sim.run.runner import run_scenario
@@ -35,7 +35,7 @@ def load_run(run_dir, tracker=None, tracker_set=None):
     if not cfg_path.is_file():
         raise UserError(f"{run_dir}: not a run folder (no config.yaml); "
                         "make one with `robmot run SCENARIO --out DIR`")
-    from sim.io.files import safe_load
+    from sim.io.files import safe_load  # start-up: loads numpy
 
     try:
         config = safe_load(cfg_path.read_text(encoding="utf-8"))
@@ -52,7 +52,7 @@ def load_run(run_dir, tracker=None, tracker_set=None):
         data["tracker"] = {k: v for k, v in data["tracker"].items() if k not in _DERIVED_TRACKER}
     scenario = scenario_from_dict(data, where=str(cfg_path))
     if tracker is not None or tracker_set:      # another tracker on the run's scenario and seed
-        from sim.trackers import uses_robmot_config
+        from sim.trackers import uses_robmot_config  # start-up: loads numpy
 
         other = tracker if tracker is not None else run_tracker
         if other == "external":
@@ -86,7 +86,7 @@ def run_occluders(result) -> list[np.ndarray]:
     occ = getattr(result, "occluders", None)
     if occ is not None:
         return [np.asarray(o) for o in occ]
-    from sim.run.runner import all_occluders, load_scenario_truth
+    from sim.run.runner import all_occluders, load_scenario_truth  # start-up: loads numpy, yaml
 
     return all_occluders(result.scenario, load_scenario_truth(result.scenario, use_cache=True))
 

@@ -489,7 +489,7 @@ def run_id_of(result) -> str:
 
 def log_run(result, path, *, occluders=None, config_text: str | None = None) -> Path:
     """Record a sim.run.runner.RunResult (what `robmot run --rerun FILE` calls)."""
-    import yaml
+    import yaml  # optional: yaml (the testbed extra)
 
 
     sc = result.scenario
@@ -497,6 +497,7 @@ def log_run(result, path, *, occluders=None, config_text: str | None = None) -> 
         cfg = result.out_dir / "config.yaml" if result.out_dir is not None else None
         config_text = cfg.read_text() if cfg is not None and cfg.is_file() else \
             yaml.safe_dump(sc.to_dict(), sort_keys=False, width=100)
+    # start-up: loads numpy, scipy, numba, yaml
     from sim.metrics.units import UNITS_TEXT, for_output
 
     # as metrics.json has it: rates in percent, said on the first line

@@ -75,7 +75,7 @@ def _gunzip(data: bytes, path: Path, what: str) -> bytes:
     for every ordinary file) and past that only measured and decompressed again once they are
     known to fit, so a gzip bomb costs no more memory than that -- or when the bytes are not
     gzip at all (an empty file included: gzip.decompress reads it as no data)."""
-    import gzip
+    import gzip  # start-up: loads gzip
 
     if not data:
         raise UserError(f"{path}: cannot read{what}: not a gzip file (empty; a .gz name needs "

@@ -103,6 +103,7 @@ def _first_box_line(data: bytes) -> tuple[int, list[str]] | None:
 
 def _parse_fast(data: bytes, cols: list[str]) -> dict[str, np.ndarray] | None:
     """Whole file through pyarrow.csv; None when pyarrow rejects it."""
+    # optional: pyarrow (the testbed extra)
     import pyarrow as pa
     import pyarrow.csv as pcsv
 

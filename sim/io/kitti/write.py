@@ -116,14 +116,14 @@ def write_labels(path: str | Path, frame: ArrayLike, track_id: ArrayLike,
 # (arrays are built from numpy buffers: pa.array and Python scalars would import pandas)
 
 def _f64_array(x: ArrayLike) -> Any:
-    import pyarrow as pa
+    import pyarrow as pa  # optional: pyarrow (the testbed extra)
 
     x = np.ascontiguousarray(x, dtype=np.float64)
     return pa.Array.from_buffers(pa.float64(), x.shape[0], [None, pa.py_buffer(x)])
 
 
 def _const_str(text: str, k: int) -> Any:
-    import pyarrow as pa
+    import pyarrow as pa  # optional: pyarrow (the testbed extra)
 
     b = text.encode()
     offsets = np.arange(k + 1, dtype=np.int32) * len(b)
@@ -133,7 +133,7 @@ def _const_str(text: str, k: int) -> Any:
 
 
 def _str_array(names: list[str]) -> Any:
-    import pyarrow as pa
+    import pyarrow as pa  # optional: pyarrow (the testbed extra)
 
     enc = [n.encode() for n in names]
     offsets = np.cumsum([0] + [len(e) for e in enc]).astype(np.int32)
@@ -142,6 +142,7 @@ def _str_array(names: list[str]) -> Any:
 
 
 def _ints(a: ArrayLike) -> Any:
+    # optional: pyarrow (the testbed extra)
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -151,6 +152,7 @@ def _ints(a: ArrayLike) -> Any:
 
 
 def _nums(a: ArrayLike, k: int, decimals: int, limit: float = MAX_ABS) -> Any:
+    # optional: pyarrow (the testbed extra)
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -169,6 +171,7 @@ def _nums(a: ArrayLike, k: int, decimals: int, limit: float = MAX_ABS) -> Any:
 def _exact(a: ArrayLike, k: int, limit: float = MAX_ABS) -> Any:
     """Floats as the shortest decimal that reads back as the same float64 (Arrow's cast
     formats so), `nan` kept; refuses inf and |value| > limit, as the reader does."""
+    # optional: pyarrow (the testbed extra)
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -188,6 +191,7 @@ def _ints_or_nums(a: ArrayLike, k: int) -> Any:
 
 
 def _strs(a: str | ArrayLike, k: int) -> Any:
+    # optional: pyarrow (the testbed extra)
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -203,7 +207,7 @@ def _strs(a: str | ArrayLike, k: int) -> Any:
 
 
 def _join_lines(cols: list[Any], k: int) -> bytes:
-    import pyarrow.compute as pc
+    import pyarrow.compute as pc  # optional: pyarrow (the testbed extra)
 
     if k == 0:
         return b""
