@@ -19,18 +19,23 @@ for the tracker's `dt_model: range` (docs/tracker.md).
 from __future__ import annotations
 
 from sim.base.errors import UserError
-from sim.fit.calibrate import (  # noqa: F401  (the library; re-exported for older imports)
-    RANGE_EDGES_M,
-    NoiseEstimate,
-    RangeNoise,
-    _fit_variance,
-    _select,
-    calibrate_folders,
-    estimate,
-    estimate_by_range,
-    match_frame,
-    matched_pairs,
-)
+
+# the library's names, re-exported for older imports (`from sim.cli.calibrate import
+# estimate`): looked up in sim.fit.calibrate when asked for (__getattr__), not imported here,
+# because sim.fit loads scipy.optimize (about 2 s) and every `robmot ...`, `robmot --help`
+# too, imports this module to build its parser
+_LIBRARY = ("RANGE_EDGES_M", "NoiseEstimate", "RangeNoise", "_fit_variance", "_select",
+            "calibrate_folders", "estimate", "estimate_by_range", "match_frame",
+            "matched_pairs")
+
+
+def __getattr__(name: str):
+    if name in _LIBRARY:
+        # here: start-up of every command (sim.fit loads scipy.optimize), see _LIBRARY
+        import sim.fit.calibrate
+
+        return getattr(sim.fit.calibrate, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def add_arguments(p) -> None:
@@ -55,6 +60,9 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    # here: start-up of every command (sim.fit loads scipy.optimize), see _LIBRARY
+    from sim.fit.calibrate import calibrate_folders
+
     types = tuple(t.strip() for t in args.types.split(",") if t.strip())
     if not types:
         raise UserError("--types: expected at least one type name, e.g. Car,Van")

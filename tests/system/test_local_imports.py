@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import ast
 import io
+import os
+import subprocess
 import sys
 import tokenize
 from pathlib import Path
@@ -114,6 +116,23 @@ def test_every_function_local_import_in_sim_says_why():
     missing = unexplained()
     assert not missing, (f"{len(missing)} function-local imports in sim/ without a reason "
                          f"comment ({' / '.join(REASONS)}):\n" + "\n".join(missing))
+
+
+def test_the_parser_of_every_command_loads_no_fitting_and_no_scipy_optimize():
+    # `robmot --help` and the parse of every command build all the parsers: the start-up the
+    # function-local imports are there for (sim.fit loads scipy.optimize, about 2 s)
+    code = ("import sys; from sim.cli import build_parser; build_parser(); "
+            "print(' '.join(sorted(m for m in sys.modules if m.startswith(('scipy', 'sim.fit', "
+            "'sim.experiments', 'sim.tune', 'sim.regress', 'optuna', 'numba')))))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                         text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == []
+    # the old names of `robmot calibrate`'s module still import (looked up when asked for)
+    from sim.cli.calibrate import calibrate_folders, estimate
+    from sim.fit import calibrate
+
+    assert calibrate_folders is calibrate.calibrate_folders and estimate is calibrate.estimate
 
 
 if __name__ == "__main__":
