@@ -1,7 +1,8 @@
 """Older module names of the testbed, kept importable: each is the moved module itself (the
 same object, so `sim.errors.UserError is sim.base.errors.UserError`). One table instead of a
 stub file per old name, so the old names draw no import arrows across the house; installed by
-sim/__init__.py, consulted only after every real module (a file at an old name wins)."""
+sim/__init__.py, consulted only after every real module (a file at an old name wins).
+`python -m OLD.NAME` runs the moved module, as `python -m NEW.NAME` does."""
 from __future__ import annotations
 
 import importlib
@@ -27,6 +28,10 @@ MOVED = {
     "sim.eval.kitti": "sim.kitti.evaluate",
     "sim.eval.splits": "sim.kitti.splits",
     "sim.eval.paper": "sim.kitti.paper",
+    "sim.eval.rows": "sim.kitti.rows",
+    "sim.eval.peers": "sim.experiments.peers",
+    "sim.eval.range_dt": "sim.experiments.range_dt",
+    "sim.eval.sim_to_real": "sim.experiments.sim_to_real",
     "sim.tune.online": "sim.experiments.online_tuning",
     "sim.tune.report": "sim.experiments.online_tuning",
     "sim.report.sim_to_real": "sim.eval.report_sim_to_real",
@@ -50,6 +55,15 @@ class _OldName(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         own = module.__spec__.loader_state
         if isinstance(own, importlib.machinery.ModuleSpec):
             module.__spec__ = own
+
+    def get_code(self, name: str):
+        """The moved module's code: `python -m OLD.NAME` (runpy) runs the new module."""
+        spec = importlib.util.find_spec(MOVED[name])
+        loader = spec.loader if spec is not None else None
+        if not isinstance(loader, importlib.abc.InspectLoader):
+            raise ImportError(f"{MOVED[name]} (the module {name} names) has no code to run",
+                              name=name)
+        return loader.get_code(MOVED[name])
 
 
 def install() -> None:
