@@ -53,15 +53,10 @@ SLOWER = 1.5          # fail above this factor on a figure
 # the comparison (tests/benchmarks/test_bench_check.py)
 
 def machine_kind() -> dict[str, Any]:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version()}
+    sys.path.insert(0, str(BENCH))
+    from bench_tracker import cpu_model  # here: loads numpy (the comparison's tests need none)
+
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "python": platform.python_version()}
 
 
 def same_kind(a: dict[str, Any], b: dict[str, Any]) -> bool:

@@ -193,15 +193,20 @@ def time_filterpy(seqs, config) -> float:
     return time.perf_counter() - t0
 
 
-def machine() -> str:
-    cpu = "unknown CPU"
+def cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo, else platform.processor(), else "unknown CPU":
+    the CPU that machine() names and bench_check.py's machine kind records."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+                return line.split(":", 1)[1].strip()
     except OSError:
-        cpu = platform.processor() or cpu
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def machine() -> str:
+    cpu = cpu_model()
     import pyarrow
 
     from robmot import _kernels

@@ -102,3 +102,15 @@ def test_the_committed_figures_are_complete(bc):
     assert set(rec["figures"]) == names
     for f in rec["figures"].values():
         assert f["unit"] in ("s", "x") and f["value"] > 0
+
+
+def test_the_machine_kind_and_bench_tracker_name_one_cpu(bc):
+    kind = bc.machine_kind()
+    import bench_tracker  # machine_kind put benchmarks/ on the path, as the scripts do
+
+    assert kind["cpu"] == bench_tracker.cpu_model() != ""
+    models = [line.split(":", 1)[1].strip() for line in
+              Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")] \
+        if Path("/proc/cpuinfo").exists() else []
+    if models:
+        assert kind["cpu"] == models[0]
