@@ -55,6 +55,7 @@ from sim.experiments.sim_to_real import (
     _has,
     detector_stats,
     mean_ci,
+    replay_folder,
     track_and_score,
 )
 from sim.fit.observations import FALSE, TRUE, collect
@@ -64,10 +65,6 @@ from sim.io.outdir import REPORT, check_target, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import track_folder, tracker_writing
-from sim.run.folder import write_detections
-from sim.run.replay import replay_of
-from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
-from sim.run.scenario import load_scenario
 from sim.sensor.fitted import read_profile, write_profile
 
 # choice -> (what it is, the shipped setting, the alternative, the statistic it targets:
@@ -214,24 +211,6 @@ def miss_episodes(obs) -> dict:
             "after_miss_below_1": float(np.mean(np.asarray(after) < 1.0)) if after else None}
 
 
-def _replay(profile: Path, sequences, seed: int, out: Path) -> Path:
-    """sim.experiments.sim_to_real.replay_folder for any profile file."""
-    if out.exists():
-        shutil.rmtree(out)
-    (out / "meta").mkdir(parents=True)
-    (out / "labels").mkdir()
-    for seq in sequences:
-        sc = load_scenario("kitti_replay", [f"source.sequence={seq}", f"noise.profile={profile}",
-                                            f"seed={seed}"])
-        truth = load_scenario_truth(sc)
-        sensor = make_sensor(sc, all_occluders(sc, truth))
-        frames = [sensor.observe(tf) for tf in truth.frames]
-        replay = replay_of(sc)
-        write_detections(out / f"{seq}.txt", out / "meta" / f"{seq}.txt", frames, replay)
-        replay.write_truth(out / "labels" / f"{seq}.txt")
-    return out
-
-
 OUT = "reports/sim_to_real_generalisation"   # not reports/sim_to_real: `robmot sim-to-real`
                                             # replaces that folder whole and refuses others' files
 OFF = "val-novalidity"     # val, tracked by `robmot` without the validity (its effect's off arm)
@@ -268,7 +247,8 @@ def _arm(args) -> tuple[str, dict]:
     if seed is None:
         folder, labels = vendored.detections(det), None
     else:
-        folder = _replay(setting_profile(det, choice, work), seqs, seed, scratch / "det")
+        folder = replay_folder(str(setting_profile(det, choice, work)), seqs, seed,
+                               scratch / "det")
         labels = folder / "labels"
     with KittiEvaluation(labels or vendored.LABELS, ",".join(seqs), None) as ev:
         if where == OFF:
