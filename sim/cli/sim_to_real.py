@@ -27,16 +27,9 @@ vendored detectors are.
 """
 from __future__ import annotations
 
-import json
-import re
 import sys
-from pathlib import Path
 
-from sim.base.detectors import DETECTORS
 from sim.base.errors import UserError
-
-VENDORED_DEFAULT = "casa,pointrcnn,pvrcnn,second"
-_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_.-]*")
 
 
 def add_arguments(p) -> None:
@@ -85,92 +78,12 @@ def add_arguments(p) -> None:
                    help="track only robmot and robmot-code (no effect certificate)")
 
 
-def _pairs(values, flag: str, names) -> dict:
-    """[NAME=]VALUE items -> {name: value}; a bare VALUE goes to every name in `names`."""
-    out = {}
-    for v in values:
-        name, sep, rest = v.partition("=")
-        if sep and _NAME.fullmatch(name):
-            if not rest:
-                raise _error(f"{flag} {v}: expected NAME=VALUE with a value")
-            out[name] = rest
-        else:
-            if not names:
-                raise _error(f"{flag} {v}: expected NAME=VALUE (no --detector NAME=DIR to "
-                             "give it to)")
-            out.update({n: v for n in names})
-    return out
-
-
-def _error(msg: str):
-    return UserError(msg)
-
-
-def detectors_of(args) -> list:
-    """The run's detectors (sim.experiments.sim_to_real.Detector) from --detectors,
-    --detector, --preset and --profile; one UserError naming the flag on bad input."""
-    # here: start-up of every command (loads numpy, scipy, numba, yaml)
-    from sim.experiments.sim_to_real import Detector, vendored_detector
-
-    vend = [] if args.detectors is None and args.detector else \
-        [d.strip() for d in (args.detectors or VENDORED_DEFAULT).split(",") if d.strip()]
-    if args.detectors is not None and not vend:
-        raise _error("--detectors: expected at least one detector, e.g. casa,second")
-    own: dict[str, str] = {}
-    for item in args.detector:
-        name, sep, folder = item.partition("=")
-        if not sep:
-            if name in DETECTORS:
-                vend.append(name)
-                continue
-            raise _error(f"--detector {item}: expected NAME=DIR (a name of your own and the "
-                         f"folder of its KITTI detection files), or a vendored name "
-                         f"({', '.join(DETECTORS)})")
-        if not _NAME.fullmatch(name) or not folder:
-            raise _error(f"--detector {item}: expected NAME=DIR, NAME letters, digits, '_', "
-                         "'-' or '.' starting with a letter, and a folder")
-        if name in DETECTORS:
-            raise _error(f"--detector {item}: {name!r} is a vendored detector's name; give "
-                         "yours another (or give --detector {name} for the vendored one)")
-        if name in own:
-            raise _error(f"--detector {item}: {name!r} given twice")
-        if not Path(folder).is_dir():
-            raise _error(f"{folder}: --detector {name}: detections folder not found")
-        own[name] = folder
-    every = vend + list(own)
-    presets = _pairs(args.preset, "--preset", list(own))
-    profiles = _pairs(args.profile, "--profile", list(own))
-    for flag, given in (("--preset", presets), ("--profile", profiles)):
-        stray = [n for n in given if n not in every]
-        if stray:
-            raise _error(f"{flag} {stray[0]}=...: no detector {stray[0]!r} in this run "
-                         f"({', '.join(every)})")
-    for name, f in profiles.items():
-        if not Path(f).is_file():
-            raise _error(f"{f}: --profile {name}: profile file not found")
-    out = []
-    for name in vend:
-        d = vendored_detector(name, args.profiles)
-        out.append(Detector(d.name, d.detections, presets.get(name, d.preset),
-                            profiles.get(name, d.profile), vendored=True))
-    for name, folder in own.items():
-        out.append(Detector(name, folder, presets.get(name, "casa"), profiles.get(name)))
-    from robmot.config import PRESETS  # here: start-up of every command (loads numpy)
-
-    for d in out:
-        if d.preset not in PRESETS and not Path(d.preset).is_file():
-            raise _error(f"--preset {d.name}={d.preset}: neither a preset ({', '.join(PRESETS)}) "
-                         "nor a preset file")
-    return out
-
 
 def run(args) -> int:
     # here, not at the top: the experiment's imports are slow (start-up of every command)
-    from sim.base.errors import UserError
-    from sim.experiments.sim_to_real import certificate_numbers, visibility_table, write_report
-    from sim.experiments.sim_to_real import run as sim_to_real
+    from sim.experiments.sim_to_real_setup import command_line, detectors, make_report
 
-    dets = detectors_of(args)
+    dets = detectors(args.detectors, args.detector, args.preset, args.profile, args.profiles)
     if args.seeds < 2:
         raise UserError(f"--seeds: expected >= 2 (an interval needs two), got {args.seeds}")
     if args.workers is not None and args.workers < 1:
@@ -180,72 +93,14 @@ def run(args) -> int:
         seqs = [s.strip() for s in args.sequences.split(",") if s.strip()]
         if not seqs:
             raise UserError("--sequences: expected a list, e.g. 0012,0014")
-    # here: start-up of every command (loads numpy)
-    from sim.io.outdir import (
-        REPORT,
-        SIM_TO_REAL_WORK,
-        adopt_hint,
-        check_apart,
-        check_claim,
-        check_output_file,
-        check_target,
-    )
-
-    check_apart(args.out, "--out", args.work, "--work")  # the same or nested: before any work
-    check_target(Path(args.out), REPORT, "--out")        # before minutes of work
-    if args.json is not None:
-        check_output_file(Path(args.json), "--json")
-    # --work is replaced piece by piece: only a folder it marked as its own, or a new one
-    # (validate marks it once its own checks pass, before it writes there)
-    if not args.from_work:
-        check_claim(Path(args.work), SIM_TO_REAL_WORK, "--work",
-                    hint=adopt_hint(SIM_TO_REAL_WORK))
-    if args.from_work:
-        # here: start-up of every command (loads numpy, scipy, numba, yaml)
-        from sim.experiments.sim_to_real import read_results
-
-        res = read_results(Path(args.work) / "results.json")
-    else:
-        res = sim_to_real(dets, args.seeds, args.profiles, args.work,
-                          in_sample=not args.no_in_sample, workers=args.workers,
-                          labels=args.labels, calib=args.calib, sequences=seqs,
-                          effects=not args.no_effects,
-                          progress=lambda m: print(m, file=sys.stderr, flush=True))
-    vis = visibility_table() if args.labels is None and args.calib is None else None
-    cmd = _command(args)
-    path = write_report(res, args.out, cmd, visibility=vis)
-    if args.json is not None:
-        from sim.io.files import write_atomic  # here: start-up of every command (loads numpy)
-
-        write_atomic(Path(args.json), json.dumps(certificate_numbers(res, cmd), indent=1,
-                                                 sort_keys=True, default=float) + "\n")
+    cmd = command_line(args.out, args.detectors, args.detector, args.preset, args.profile,
+                       args.labels, args.calib, args.sequences, args.seeds,
+                       in_sample=not args.no_in_sample, effects=not args.no_effects)
+    path, res = make_report(dets, args.seeds, args.out, args.work, cmd, json_path=args.json,
+                            from_work=args.from_work, profiles=args.profiles,
+                            in_sample=not args.no_in_sample, workers=args.workers,
+                            labels=args.labels, calib=args.calib, sequences=seqs,
+                            effects=not args.no_effects,
+                            progress=lambda m: print(m, file=sys.stderr, flush=True))
     print(f"report: {path} ({res['seconds']:.0f} s)", file=sys.stderr)
     return 0
-
-
-def _command(args) -> str:
-    """The command that regenerates the report (paths inside the repository relative)."""
-    # here: start-up of every command (loads numpy, scipy, numba, yaml)
-    from sim.experiments.sim_to_real import _shown
-
-    cmd = "robmot sim-to-real" + ("" if args.out == "reports/sim_to_real" else
-                                  f" --out {_shown(args.out)}")
-    if args.detectors is not None and args.detectors != VENDORED_DEFAULT:
-        cmd += f" --detectors {args.detectors}"
-    for flag, values in (("--detector", args.detector), ("--preset", args.preset),
-                         ("--profile", args.profile)):
-        for v in values:
-            name, sep, rest = v.partition("=")
-            cmd += f" {flag} " + (f"{name}={_shown(rest)}" if sep and "/" in rest else v)
-    for flag, v in (("--labels", args.labels), ("--calib", args.calib),
-                    ("--sequences", args.sequences)):
-        if v is not None:
-            cmd += f" {flag} {_shown(v) if flag != '--sequences' else v}"
-    if args.seeds != 5:
-        cmd += f" --seeds {args.seeds}"
-    if args.no_in_sample:
-        cmd += " --no-in-sample"
-    if args.no_effects:
-        cmd += " --no-effects"
-    return cmd
-
