@@ -49,8 +49,6 @@ folder, no 3D box for the 3D evaluation) is one line naming file and line, exit 
 from __future__ import annotations
 
 import json
-import sys
-import warnings
 
 
 def add_arguments(p) -> None:
@@ -82,24 +80,10 @@ def add_labels_option(p) -> None:
                         "tracking training labels vendored in data/kitti/label_02")
 
 
-def evaluate(tracks_dir, labels, calib, split, by_range=True, missing="skip"):
-    """Run the evaluation, turning missing-sequence warnings into stderr lines."""
-    # here: start-up of every command (loads numpy, scipy, numba, yaml)
-    from sim.kitti.evaluate import MissingSequenceWarning, evaluate_folder
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", MissingSequenceWarning)
-        result = evaluate_folder(tracks_dir, labels, split, calib, by_range=by_range,
-                                 missing=missing)
-    for w in caught:
-        if issubclass(w.category, MissingSequenceWarning):
-            print(f"warning: {w.message}", file=sys.stderr)
-        else:
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-    return result
-
-
 def run(args) -> int:
+    # here: start-up of every command (loads numpy, scipy, numba, yaml)
+    from sim.kitti.scores import evaluate, evaluate_3d, json_of
+
     sim = getattr(args, "similarity", "2d")
     result = res3d = None
     if sim != "3d":
@@ -109,16 +93,7 @@ def run(args) -> int:
         res3d = evaluate_3d(args.tracks_dir, args.labels, args.split, args.missing,
                             warn=result is None)
     if args.json:
-        # here: start-up of every command (loads numpy, scipy, numba, yaml)
-        from sim.kitti.eval3d import RATES as RATES_3D
-        from sim.metrics.units import for_output
-
-        # rates in percent, as the tables print them; AB3DMOT's MT/PT/ML are shares there
-        out = for_output(result.to_dict() if result is not None else _header_3d(res3d, args.split))
-        if res3d is not None:
-            out["3d"] = {k: v for k, v in for_output(res3d.to_dict(), RATES_3D).items()
-                         if k != "units"}
-        print(json.dumps(out, indent=2, allow_nan=False))
+        print(json.dumps(json_of(result, res3d), indent=2, allow_nan=False))
         return 0
     if result is not None:
         print_table(result, args.tracks_dir, args.split)
@@ -127,31 +102,6 @@ def run(args) -> int:
             print("")
         print_table_3d(res3d, args.tracks_dir, args.split)
     return 0
-
-
-def evaluate_3d(tracks_dir, labels, split, missing="skip", warn=True):
-    """The 3D evaluation (sim.kitti.eval3d); names the split sequences without a file on
-    stderr when `warn` (the 2D evaluation has named them otherwise)."""
-    # here: start-up of every command (loads numpy, scipy, numba, yaml)
-    from sim.kitti.eval3d import evaluate_folder_3d
-    from sim.kitti.evaluate import MISSING_RULES
-
-    res = evaluate_folder_3d(tracks_dir, labels, split, missing=missing)
-    if warn and res.missing:
-        print(f"warning: {tracks_dir}: no tracks for sequence(s) {', '.join(res.missing)}: "
-              f"{MISSING_RULES[missing]}", file=sys.stderr)
-    return res
-
-
-def _header_3d(res, split) -> dict:
-    # here: start-up of every command (loads numpy, scipy, numba, yaml)
-    from sim.kitti.evaluate import MISSING_RULES
-
-    return {"tracks": res.tracks, "labels": res.labels, "class": "Car",
-            "similarity": "3D IoU", "split": sorted([*res.sequences, *(
-                res.missing if res.missing_rule == "skip" else ())]),
-            "missing": list(res.missing),
-            "missing_scored_as": MISSING_RULES[res.missing_rule]}
 
 
 def print_table_3d(res, tracks_dir, split) -> None:

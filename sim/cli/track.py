@@ -62,7 +62,7 @@ import sys
 
 from robmot.config import PRESETS, VARIANTS
 from sim.base.errors import UserError
-from sim.cli.eval import add_labels_option, evaluate, print_table
+from sim.cli.eval import add_labels_option, print_table
 from sim.cli.tracker_args import (  # noqa: F401  (build_config, build_tracker: re-exported)
     add_tracker_arguments,
     build_config,
@@ -157,6 +157,9 @@ def run(args) -> int:
     print(summary.line())
     _note_kernels()
     if evaluation is not None:
+        # here: start-up of every command (loads numpy, scipy, numba, yaml)
+        from sim.kitti.scores import evaluate
+
         print()
         print_table(evaluate(args.out_dir, args.labels, args.calib, args.eval), args.out_dir,
                     args.eval)
