@@ -11,15 +11,14 @@ The protocol a tracker follows: sim.trackers.protocol, docs/trackers.md.
 """
 from __future__ import annotations
 
-import math
-
-import yaml
-
-from robmot.config import PRESETS, VARIANTS, preset
 from sim.base.errors import ConfigError, UserError
 from sim.trackers import entry
-from sim.trackers.overrides import parse_sets
-from sim.trackers.protocol import check_settings, factory_parameters
+from sim.trackers.choice import (  # noqa: F401  (check_tracker, parse_tracker_set: re-exported)
+    check_tracker,
+    other_tracker,
+    parse_tracker_set,
+    robmot_config,
+)
 
 TRACKER_HELP = ("tracker: a built-in name (robmot, robmot-no-dt, robmot-no-validity, "
                 "robmot-code, robmot-std; the peers castrack and ab3dmot; nearest, oracle, "
@@ -38,40 +37,6 @@ def add_tracker_arguments(p, default: str | None = None, default_text: str | Non
                    help=tracker_help or f"{TRACKER_HELP} (default: {default_text or default})")
     p.add_argument("--tracker-set", action="append", default=[], metavar="KEY=VALUE",
                    dest="tracker_set", help=set_help or SET_HELP)
-
-
-def check_tracker(name: str | None, flag: str = "--tracker") -> None:
-    """One line naming the flag when the tracker does not load (sim.trackers.entry says why)."""
-    if name is None:
-        return
-
-    try:
-        entry(name)
-    except UserError as exc:
-        raise UserError(f"{flag} {name}: {exc}") from None
-
-
-def parse_tracker_set(items) -> dict:
-    """'KEY=VALUE' strings -> {key: YAML scalar}, one line naming the bad item."""
-    out = {}
-    for item in items or ():
-        key, sep, raw = item.partition("=")
-        key = key.strip()
-        if not sep or not key or not key.replace("_", "a").isalnum() or key[0].isdigit():
-            raise UserError(f"--tracker-set {item!r}: expected KEY=VALUE with KEY a setting "
-                            "name (letters, digits, _)")
-        try:
-            value = yaml.safe_load(raw) if raw.strip() else None
-        except yaml.YAMLError:
-            raise UserError(f"--tracker-set {key}: expected a YAML scalar, got {raw!r}") from None
-        if isinstance(value, (dict, list)) or (isinstance(value, float)
-                                               and not math.isfinite(value)):
-            raise UserError(f"--tracker-set {key}: expected a finite scalar (number, string, "
-                            f"true/false or null), got {raw!r}")
-        if key in out:
-            raise UserError(f"--tracker-set {key}: given twice")
-        out[key] = value
-    return out
 
 
 def tracker_overrides(args) -> list[str]:
@@ -118,49 +83,15 @@ def build_tracker(args):
                                          for k, v in settings.items()]
         return build_config(args), None
 
-    takes = factory_parameters(e.factory)[0]
-    context = {"dt": 0.1}                          # KITTI: 10 Hz
-    if "preset" in takes and getattr(args, "preset", None):   # its own per-detector config
-        context["preset"] = args.preset
-    given = [flag for attr, flag in _ROBMOT_FLAGS if getattr(args, attr, None)
-             and not (attr == "preset" and "preset" in takes)]
-    if given:
-        raise UserError(f"{given[0]}: a RobMOT option; tracker {name!r} takes its own settings "
-                        "with --tracker-set KEY=VALUE")
-
-    try:
-        check_settings(name, e.factory, settings, "--tracker-set", prefix="--tracker-set")
-    except ConfigError as exc:
-        raise UserError(f"--tracker-set {exc.field.split('.', 1)[-1]}: expected "
-                        f"{exc.expected}") from None
-    return None, (name, settings, context)
+    given = [(attr, flag) for attr, flag in _ROBMOT_FLAGS if getattr(args, attr, None)]
+    return None, other_tracker(name, settings, getattr(args, "preset", None), given)
 
 
 def build_config(args):
-    """preset (or preset file) -> variant -> switch flags -> --set, a validated TrackerConfig."""
-    config_file = getattr(args, "config", None)
-    if (args.preset is None) == (config_file is None):
-        raise UserError("give one of --preset NAME or --config FILE.yaml")
-    if args.preset is not None and args.preset not in PRESETS:
-        raise UserError(f"unknown preset {args.preset!r}; known: {', '.join(PRESETS)}")
-    changes = dict(VARIANTS.get(args.tracker, {}))
-    if args.no_dt:
-        changes["use_dt_noise"] = False
-    if args.no_validity:
-        changes["use_validity"] = False
-    if args.report_coasting:
-        changes["report_coasting"] = True
-    for flag, name in (("association", "association"), ("validity_score", "validity_score"),
-                       ("output", "output"), ("report_box", "report_box")):
-        if getattr(args, flag) is not None:
-            changes[name] = getattr(args, flag)
-    changes.update(parse_sets(args.set))
-    try:
-        if config_file is not None:
-            # here: start-up of every command
-            from sim.trackers.preset_file import read_preset_file
-
-            return read_preset_file(config_file).config.replace(**changes)
-        return preset(args.preset, **changes)
-    except (TypeError, ValueError) as exc:
-        raise UserError(f"tracker configuration: {exc}") from None
+    """preset (or preset file) -> variant -> switch flags -> --set, a validated TrackerConfig
+    (sim.trackers.choice.robmot_config of the options)."""
+    return robmot_config(args.preset, getattr(args, "config", None), args.tracker,
+                         no_dt=args.no_dt, no_validity=args.no_validity,
+                         report_coasting=args.report_coasting, association=args.association,
+                         validity_score=args.validity_score, output=args.output,
+                         report_box=args.report_box, sets=args.set)
