@@ -45,12 +45,8 @@ detections with no sequence in common) is one line, exit 2.
 """
 from __future__ import annotations
 
-import shlex
 import signal
 import sys
-from pathlib import Path
-
-from sim.base.errors import UserError
 
 
 def add_arguments(p) -> None:
@@ -109,77 +105,16 @@ def add_arguments(p) -> None:
 def request(args):
     """The parsed arguments as a TuneRequest (checked for what needs no data)."""
     # here: start-up of every command (loads numpy)
-    from sim.trackers.overrides import parse_sets
-    from sim.tune.driver import TuneRequest, check_request
-    from sim.tune.space import parse_ranges
+    from sim.tune.options import TuneOptions
 
-    fields = None
-    if args.fields is not None:
-        fields = tuple(f.strip() for f in args.fields.split(",") if f.strip())
-        if not fields:
-            raise UserError("empty search space: --fields names no field")
-    opt = lambda v: Path(v) if v is not None else None  # noqa: E731
-    tracker, tracker_set = _plugin(args)
-    req = TuneRequest(
-        out=Path(args.out), preset=args.preset, config_file=opt(args.config),
-        sets=parse_sets(args.set), fields=fields, ranges=parse_ranges(args.range),
-        objective=args.objective, budget=args.budget, seed=args.seed,
-        detections=opt(args.detections), labels=opt(args.labels), calib=opt(args.calib),
-        poses=opt(args.poses), split=args.split,
-        scenarios=(tuple(s.strip() for s in args.scenarios.split(",") if s.strip())
-                   if args.scenarios is not None else None),
-        study=opt(args.study), seeds=args.seeds, profile=args.profile,
-        executor=args.executor, address=args.address, workers=args.workers,
-        command=command(args), tracker=tracker, tracker_set=tracker_set)
-    check_request(req)
-    return req
-
-
-def _plugin(args):
-    """(tracker, fixed settings) for --tracker: None for RobMOT (the default)."""
-    # here: start-up of every command (loads numpy, yaml)
-    from sim.cli.tracker_args import check_tracker, parse_tracker_set
-
-    if args.tracker is None or args.tracker == "robmot":
-        if args.tracker_set:
-            raise UserError("--tracker-set: RobMOT's settings are --set FIELD=VALUE here")
-        return None, {}
-    check_tracker(args.tracker)
-    from sim.trackers import uses_robmot_config  # here: start-up of every command (loads numpy)
-
-    if uses_robmot_config(args.tracker):
-        raise UserError(f"--tracker {args.tracker}: robmot tune searches RobMOT's thresholds "
-                        "(the default) or your own tracker's settings; for a variant give its "
-                        "switches with --set")
-    return args.tracker, parse_tracker_set(args.tracker_set)
-
-
-def command(args) -> str:
-    """The command line, canonical (options in a fixed order, defaults left out)."""
-    parts = ["robmot", "tune"]
-    for opt in ("detections", "labels", "calib", "poses", "scenarios", "study", "profile",
-                "tracker", "preset", "config"):
-        if getattr(args, opt, None) is not None:
-            parts += [f"--{opt}", str(getattr(args, opt))]
-    for s in getattr(args, "tracker_set", None) or ():
-        parts += ["--tracker-set", s]
-    if args.split != "train-minus-val" and args.detections is not None:
-        parts += ["--split", args.split]
-    if args.scenarios is not None and args.seeds != 3:
-        parts += ["--seeds", str(args.seeds)]
-    for s in args.set:
-        parts += ["--set", s]
-    if args.fields is not None:
-        parts += ["--fields", args.fields]
-    for r in args.range:
-        parts += ["--range", r]
-    for opt, default in (("objective", "HOTA"), ("budget", 200), ("seed", 0)):
-        if getattr(args, opt) != default:
-            parts += [f"--{opt}", str(getattr(args, opt))]
-    if args.workers is not None:
-        parts += ["--workers", str(args.workers)]
-    parts += ["--out", str(args.out)]
-    return shlex.join(parts)
+    return TuneOptions(
+        out=args.out, detections=args.detections, labels=args.labels, calib=args.calib,
+        poses=args.poses, split=args.split, scenarios=args.scenarios, study=args.study,
+        seeds=args.seeds, profile=args.profile, tracker=args.tracker,
+        tracker_set=tuple(args.tracker_set), preset=args.preset, config=args.config,
+        set=tuple(args.set), fields=args.fields, range=tuple(args.range),
+        objective=args.objective, budget=args.budget, seed=args.seed, executor=args.executor,
+        address=args.address, workers=args.workers).request()
 
 
 def print_trial(trial, best, done: int, budget: int, objective: str = "HOTA") -> None:
