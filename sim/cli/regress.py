@@ -37,7 +37,6 @@ from __future__ import annotations
 import sys
 
 from sim.base.errors import UserError
-from sim.base.paths import INSTALLED
 
 
 def add_arguments(p) -> None:
@@ -70,13 +69,11 @@ def run(args) -> int:
     # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
     from sim.regress import default_baseline, display_path, own_baseline
-    from sim.trackers import uses_robmot_config
+    from sim.regress.update import check_tracker_settings, update_target
 
     check_tracker(args.tracker)
     args.tracker_settings = parse_tracker_set(args.tracker_set)
-    if args.tracker_settings and uses_robmot_config(args.tracker):
-        raise UserError(f"--tracker-set: tracker {args.tracker!r} takes RobMOT's settings from "
-                        "each suite case's scenario (a case's set: tracker.set.FIELD=VALUE)")
+    check_tracker_settings(args.tracker, args.tracker_settings)
     if args.workers < 1:
         raise UserError(f"--workers: expected an integer >= 1, got {args.workers}")
     if args.force and not args.update:
@@ -91,13 +88,8 @@ def run(args) -> int:
         if args.cases:
             raise UserError("--update rewrites the whole baseline; it cannot be combined with "
                             "--case")
-
-        if args.baseline is None and INSTALLED:   # nothing is written into the install
-            raise UserError(f"--update: the shipped baselines ({own_baseline(args.tracker)}) "
-                            "are part of the installed package; write yours elsewhere with "
-                            "--baseline FILE")
-        target = args.baseline if args.baseline is not None else own_baseline(args.tracker)
-        return _update(args, target)
+        target, holder = update_target(args.tracker, args.baseline, args.force)
+        return _update(args, target, holder)
     if args.baseline is not None:
         baseline = args.baseline
     else:
@@ -139,31 +131,19 @@ def run(args) -> int:
     return 0 if report.passed else 1
 
 
-def _update(args, baseline) -> int:
+def _update(args, baseline, holder) -> int:
     # here: start-up of every command (loads numpy, yaml)
     from sim.regress import (
-        baseline_tracker,
         build_baseline,
         compare,
         display_path,
         format_table,
         load_suite,
-        own_baseline,
         read_baseline,
         run_suite,
         write_baseline,
     )
 
-    holder = baseline_tracker(baseline)
-    if holder is not None and holder != args.tracker and not args.force:
-        # refused before anything runs: never silently another tracker's baseline
-        own = display_path(own_baseline(args.tracker))
-        where = (f"--baseline {display_path(baseline)}" if args.baseline is not None
-                 else display_path(baseline))
-        hint = (f", or omit --baseline to write {own}" if args.baseline is not None
-                and own != display_path(baseline) else "")
-        raise UserError(f"{where}: holds the baseline of tracker {holder!r}, not "
-                        f"{args.tracker!r}; not replaced (add --force to replace it{hint})")
     suite = load_suite(args.suite)
     result = run_suite(suite, args.tracker, workers=args.workers,
                        tracker_set=args.tracker_settings or None)
