@@ -83,47 +83,15 @@ def run(args) -> int:
         from sim.io.outdir import check_output_file
 
         check_output_file(args.rerun, "--rerun")
-    rerun_log = _rerun_logger(args.rerun) if args.rerun else None
+    # here: start-up of every command (loads numpy)
+    from sim.viz.recording import run_logger, write_recording
+
+    rerun_log = run_logger() if args.rerun else None
     result = run_scenario(scenario, out_dir=args.out, use_cache=not args.no_cache,
                           progress=not args.quiet and scenario.n_frames >= 500,
                           tracks_from=args.tracks_from)
     if rerun_log is not None:
-        _write_recording(rerun_log, result, Path(args.rerun), Path(args.out) if args.out else None)
+        write_recording(Path(args.out) if args.out else None, Path(args.rerun),
+                        lambda tmp: rerun_log(result, tmp), "--rerun")
     print(summary_line(result), file=sys.stderr)
     return 0
-
-
-def _write_recording(log, result, rrd: Path, out: Path | None) -> None:
-    """The recording, written aside and renamed into place when complete; into the run
-    folder just written (`--rerun OUT/recording.rrd`) it is entered in the folder's list, as
-    `robmot view` does, so the next run into OUT may replace the folder."""
-    # here: start-up of every command (loads numpy)
-    from sim.io.files import atomic_path
-    from sim.io.outdir import RUN, replace_in
-
-    if out is not None and rrd.absolute().resolve() == (out / "recording.rrd").absolute(
-    ).resolve():
-        with replace_in(out, RUN, "recording.rrd", "--rerun") as tmp:
-            log(result, tmp)
-    else:
-        with atomic_path(rrd) as tmp:
-            log(result, tmp)
-
-
-def _rerun_logger(path):
-    """The visualiser's entry point, checked before anything runs (so a missing one fails fast)."""
-    try:
-        from sim.viz import record_run  # here: start-up of every command
-    except (ImportError, AttributeError):
-        raise UserError("--rerun: recordings need the 'rerun' extra (rerun-sdk), which is not "
-                        "installed: pip install -c constraints.txt -e '.[rerun]'") from None
-
-    def log(result, rrd):
-        import yaml  # optional: yaml (the testbed extra)
-
-        s = result.scenario
-        record_run(rrd, f"{s.name}-seed{s.seed}-{result.tracker_name}", result.truth,
-                   result.sensor, result.tracks, occluders=result.occluders,
-                   sensor_range=s.sensor.range_max, fov_deg=s.sensor.fov_deg,
-                   config_text=yaml.safe_dump(result.config, sort_keys=False))
-    return log

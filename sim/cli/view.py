@@ -21,8 +21,6 @@ from pathlib import Path
 
 from sim.base.errors import UserError
 
-RECORDING = "recording.rrd"       # the default recording, inside the run folder
-
 
 def add_arguments(p) -> None:
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder written by `robmot run`")
@@ -69,25 +67,10 @@ def run(args) -> int:
     if args.frames and not args.png:
         raise UserError("--frames: give --png FILE.png for the picture")
     # here: start-up of every command (loads numpy)
-    from sim.io.outdir import RUN, check_distinct, check_output_file, check_replace_in
+    from sim.viz.recording import RECORDING, check_view_outputs, write_recording
 
     rrd = None if args.no_rrd else Path(args.out) if args.out else run_dir / RECORDING
-    # checked before the run is rebuilt: writable (a run folder on a read-only mount is one
-    # line, not Rerun's error), not a file of the run (its config, tracks, ...), not each
-    # other, and the run folder's recording.rrd only when it is its own
-    for flag, value in (("--png", args.png),
-                        ("--out" if args.out else "the recording (RUN_DIR/recording.rrd; --out "
-                         "FILE.rrd writes it elsewhere)", rrd)):
-        if value:
-            check_output_file(value, flag)
-    run_files = sorted(p for p in run_dir.rglob("*") if p.is_file() and p != run_dir / RECORDING
-                       ) if run_dir.is_dir() else []
-    check_distinct({"--png": args.png, "--out": rrd}, {"RUN_DIR": run_files})
-    # the run folder's own recording (by default, or named): entered in the folder's list
-    in_run = rrd is not None and rrd.absolute().resolve() == (run_dir / RECORDING).absolute(
-    ).resolve()
-    if in_run:
-        check_replace_in(run_dir, RUN, RECORDING, "RUN_DIR")
+    check_view_outputs(run_dir, rrd, args.png, bool(args.out))
     # here: start-up of every command (loads numpy, yaml)
     from sim.cli.tracker_args import check_tracker, parse_tracker_set
 
@@ -111,17 +94,9 @@ def run(args) -> int:
     out = rrd
     cfg = run_dir / "config.yaml"
     text = cfg.read_text(encoding="utf-8")
-    # written aside and renamed into place when complete: Ctrl-C leaves the old one whole
-    if in_run:
-        from sim.io.outdir import replace_in  # here: start-up of every command (loads numpy)
-
-        with replace_in(run_dir, RUN, RECORDING, "RUN_DIR") as tmp:
-            log_run(result, tmp, occluders=occluders, config_text=text)
-    else:
-        from sim.io.files import atomic_path  # here: start-up of every command (loads numpy)
-
-        with atomic_path(out) as tmp:
-            log_run(result, tmp, occluders=occluders, config_text=text)
+    write_recording(run_dir, out,
+                    lambda tmp: log_run(result, tmp, occluders=occluders, config_text=text),
+                    "RUN_DIR")
     print(f"wrote {out}", file=sys.stderr)
     how = " ".join(viewer_command(out))
     if args.spawn and open_viewer(out):
