@@ -173,9 +173,9 @@ def _prepare_eval(args):
             raise UserError("--labels is only used with --eval")
         return None
     # here: start-up of every command (loads numpy, scipy, numba)
-    from sim.kitti.evaluate import KittiEvaluation
+    from sim.kitti.scores import check_evaluation
 
-    KittiEvaluation(args.labels, args.eval, args.calib).close()
+    check_evaluation(args.labels, args.eval, args.calib)
     return args.eval
 
 

@@ -1,5 +1,6 @@
 """What `robmot eval` (sim/cli/eval.py, its options, help and tables) computes, as a library:
-the 2D evaluation of a tracks folder with its missing-sequence warnings as notes (`evaluate`),
+the 2D evaluation of a tracks folder with its missing-sequence warnings as notes (`evaluate`;
+its labels and split checked before there are tracks: `check_evaluation`),
 the 3D one (`evaluate_3d`), and the one JSON object `robmot eval --json` prints (`json_of`).
 The evaluations themselves are sim.kitti.evaluate's and sim.kitti.eval3d's."""
 from __future__ import annotations
@@ -12,7 +13,13 @@ from typing import Any
 
 from sim.kitti.eval3d import RATES as RATES_3D
 from sim.kitti.eval3d import Eval3DResult, evaluate_folder_3d
-from sim.kitti.evaluate import MISSING_RULES, KittiResult, MissingSequenceWarning, evaluate_folder
+from sim.kitti.evaluate import (
+    MISSING_RULES,
+    KittiEvaluation,
+    KittiResult,
+    MissingSequenceWarning,
+    evaluate_folder,
+)
 from sim.metrics.units import for_output
 
 Note = Callable[[str], None]
@@ -20,6 +27,13 @@ Note = Callable[[str], None]
 
 def _stderr(line: str) -> None:
     print(line, file=sys.stderr)
+
+
+def check_evaluation(labels: str | Path | None, split: str,
+                     calib: str | Path | None) -> None:
+    """The split and the labels (and calibration) of an evaluation, checked before the tracks
+    exist (`robmot track --eval`: a typo costs no tracking run); a UserError if they fail."""
+    KittiEvaluation(labels, split, calib).close()
 
 
 def evaluate(tracks_dir: str | Path, labels: str | Path | None, calib: str | Path | None,
