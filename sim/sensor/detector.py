@@ -42,7 +42,8 @@ from sim.base.geometry import wrap_angle
 from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Y, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
-from sim.sensor.tables import quantile
+from sim.sensor.kernels import cell_quantiles, class_quantiles, latents_step
+from sim.sensor.tables import _LEV, quantile
 
 
 class Latents:
@@ -54,37 +55,27 @@ class Latents:
 
     def __init__(self, persistence, corr=None):
         self.k = len(persistence)
-        self.w = np.array([p.weight_slow for p in persistence])
-        self.rho = np.array([[p.rho_slow for p in persistence], [p.rho_fast for p in persistence]])
+        self.w = np.array([p.weight_slow for p in persistence], np.float64)
+        self.rho = np.array([[p.rho_slow for p in persistence], [p.rho_fast for p in persistence]],
+                            np.float64)
         self.chol = None if corr is None else np.linalg.cholesky(np.asarray(corr, np.float64))
         self.ids = np.zeros(0, np.int64)
         self.state = np.zeros((0, 2, self.k))
         self.last = np.zeros(0, np.int64)
 
     def step(self, ids: np.ndarray, frame: int, eps: np.ndarray) -> np.ndarray:
-        """(N,K) latents of `ids` at `frame` from fresh standard normals eps (N, 2K)."""
+        """(N,K) latents of `ids` at `frame` from fresh standard normals eps (N, 2K): a known
+        id's s_t = ρ^g s_{t−g} + sqrt(1 − ρ^{2g}) ε (g frames since it was last seen) for the
+        slow and the fast part, a new one's ε; w = sqrt(weight)·slow + sqrt(1 − weight)·fast
+        (sim.sensor.kernels.latents_step)."""
         ids = np.asarray(ids, np.int64)
-        n, k = ids.size, self.k
-        eps = eps.reshape(n, 2, k)
+        eps = eps.reshape(ids.size, 2, self.k)
         if self.chol is not None:
             eps = eps @ self.chol.T
-        new = eps.copy()
-        keep = np.ones(self.ids.size, bool)
-        if self.ids.size and n:
-            i = np.minimum(np.searchsorted(self.ids, ids), self.ids.size - 1)
-            known = self.ids[i] == ids
-            g = np.maximum(frame - self.last[i[known]], 1)[:, None, None]
-            r = self.rho[None] ** g
-            # s_t = ρ^g s_{t−g} + sqrt(1 − ρ^{2g}) ε, for the slow and the fast part
-            new[known] = r * self.state[i[known]] + np.sqrt(1.0 - r * r) * eps[known]
-            keep[i[known]] = False          # the known ids move on: their old rows go
-        self.ids = np.concatenate([self.ids[keep], ids])
-        self.state = np.concatenate([self.state[keep], new])
-        self.last = np.concatenate([self.last[keep], np.full(n, frame, np.int64)])
-        order = np.argsort(self.ids, kind="stable")
-        self.ids, self.state, self.last = self.ids[order], self.state[order], self.last[order]
-        # w = sqrt(weight)·slow + sqrt(1 − weight)·fast
-        return np.sqrt(self.w) * new[:, 0] + np.sqrt(1.0 - self.w) * new[:, 1]
+        out, self.ids, self.state, self.last = latents_step(
+            self.ids, self.state, self.last, ids, int(frame), np.ascontiguousarray(eps),
+            self.w, self.rho)
+        return out
 
 
 def _bin(edges: np.ndarray, x) -> np.ndarray:
@@ -92,14 +83,6 @@ def _bin(edges: np.ndarray, x) -> np.ndarray:
     open)."""
     return np.minimum(np.maximum(np.searchsorted(edges, x, side="right") - 1, 0),
                       edges.size - 1)
-
-
-def _cells(ri: np.ndarray, vi: np.ndarray, n_v: int):
-    """(i, j, rows) of the (ri, vi) cells that hold rows, rows in their order."""
-    cell = ri * n_v + vi
-    if cell.size and (cell == cell[0]).all():          # the common case: one cell
-        return [(int(ri[0]), int(vi[0]), slice(None))]
-    return [(int(c) // n_v, int(c) % n_v, np.flatnonzero(cell == c)) for c in np.unique(cell)]
 
 
 class _Arrays:
@@ -116,6 +99,7 @@ class _Arrays:
         self.ts_range = np.asarray(ts.range_edges_m, np.float64)
         self.ts_visible = np.asarray(ts.visible_edges, np.float64)
         self.ts_q = np.asarray(ts.quantiles, np.float64)           # (R, V, levels)
+        self.ts_q4 = np.ascontiguousarray(self.ts_q[:, :, None, :])  # (R, V, 1, levels)
         self.loc_level = np.asarray(loc.level_edges, np.float64)
         self.loc_visible = np.asarray(loc.visible_edges, np.float64)
         # (S, V, channel, levels)
@@ -158,10 +142,9 @@ def true_scores(prof: FittedProfile, r, vis, level) -> np.ndarray:
     """Native scores at probability levels `level` from each box's (range bin, visible class)
     quantile table."""
     a = _arrays(prof)
-    out = np.empty(len(level))
-    for i, j, rows in _cells(_bin(a.ts_range, r), _bin(a.ts_visible, vis), a.ts_visible.size):
-        out[rows] = quantile(a.ts_q[i, j], level[rows])
-    return out
+    level = np.asarray(level, np.float64)
+    return cell_quantiles(a.ts_q4, _LEV, a.ts_range, np.asarray(r, np.float64), a.ts_visible,
+                          np.asarray(vis, np.float64), level.reshape(-1, 1))[:, 0]
 
 
 def kind_factors(prof: FittedProfile) -> np.ndarray:
@@ -258,12 +241,8 @@ class FittedDetector:
         else:
             u = ndtr(e[:, :7])
         a = _arrays(self.profile)
-        err = np.empty((n, 7))
-        for i, j, rows in _cells(_bin(a.loc_level, level), _bin(a.loc_visible, vis),
-                                 a.loc_visible.size):
-            tables, ur = a.loc_q[i, j], u[rows]
-            for k in range(len(ERROR_CHANNELS)):
-                err[rows, k] = quantile(tables[k], ur[:, k])
+        err = cell_quantiles(a.loc_q, _LEV, a.loc_level, level, a.loc_visible,
+                             np.asarray(vis, np.float64), np.ascontiguousarray(u))
         side = np.where(f[:, Y] >= 0, 1.0, -1.0)    # y and yaw errors are away from x
         err *= loc.scale_at(r)[:, None]             # the labels' own error, not twice
         err[:, 1] *= side
@@ -527,7 +506,7 @@ class FittedGhosts:
         # the classes' tables as arrays, once (the same numbers as their tuples)
         self._share = np.cumsum([c.share for c in fb.ghost_classes])
         self._lengths = [np.cumsum(gc.lengths) for gc in fb.ghost_classes]
-        self._scores = [np.asarray(gc.scores, np.float64) for gc in fb.ghost_classes]
+        self._score_tables = np.array([gc.scores for gc in fb.ghost_classes], np.float64)
         self._places = _ClassPlaces([gc.place for gc in fb.ghost_classes])
 
     def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
@@ -625,8 +604,5 @@ class FittedGhosts:
         f[:, YAW] = wrap_angle(s[k, 8] - math.atan2(pose[1, 0], pose[0, 0]))
         lo, hi = (0.0, 1.0) if cfg.ghost_score_band is None else cfg.ghost_score_band
         lv = lo + (hi - lo) * ndtr(s[k, 9])
-        cls = s[k, 12]
-        for c, scores in enumerate(self._scores):
-            m = cls == c
-            f[m, SCORE] = quantile(scores, lv[m])
+        f[:, SCORE] = class_quantiles(self._score_tables, _LEV, s[k, 12].astype(np.int64), lv)
         return Boxes.false(f, ORIGIN_GHOST, self.ids[k])
