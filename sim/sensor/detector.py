@@ -42,7 +42,18 @@ from sim.base.geometry import wrap_angle
 from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Y, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
-from sim.sensor.kernels import cell_quantiles, class_quantiles, latents_step
+from sim.sensor.kernels import (
+    cell_quantiles,
+    class_places,
+    class_quantiles,
+    ghost_age,
+    ghost_births,
+    ghost_boxes,
+    ghost_lengths,
+    ghost_show,
+    latents_step,
+    outside_by_class,
+)
 from sim.sensor.tables import _LEV, quantile
 
 
@@ -384,59 +395,37 @@ class _ClassPlaces:
         self.bearing_p = np.concatenate([np.append(a.bearing_p, 0.0) for a in arrs])
         self.n_bearing = np.array([a.bearing_p.size for a in arrs])
         self.bc_last = np.array([a.bc[-1] for a in arrs])
-        self.size_mean = np.array([a.size_mean for a in arrs]).reshape(-1, 3)
-        self.size_sd = np.array([a.size_sd for a in arrs]).reshape(-1, 3)
+        self.size_mean = np.array([a.size_mean for a in arrs], np.float64).reshape(-1, 3)
+        self.size_sd = np.array([a.size_sd for a in arrs], np.float64).reshape(-1, 3)
         self.z_mean = np.array([pl.z_mean_m for pl in places], np.float64)
         self.z_sd = np.array([pl.z_sd_m for pl in places], np.float64)
         self.arrs = arrs
 
-    def place(self, u: np.ndarray, cls: np.ndarray, sensor: SensorConfig, r_min: float,
-              crop, rng) -> tuple:
-        """(xy, z, lwh, keep) as `place(u[cls == c], places[c], ...)` gives them for each
-        class c present, in class order (the generator's draws in that order too)."""
+    def place(self, u: np.ndarray, cls: np.ndarray, sensor: SensorConfig, crop,
+              rng) -> np.ndarray:
+        """(n, 2) sensor-frame places of boxes of classes cls from uniforms u[:, :2], as
+        `place(u[cls == c], places[c], ...)` gives them for each class c present, in class
+        order (the generator's redraws in that order too; sim.sensor.kernels.class_places)."""
         n = u.shape[0]
-        present = [(c, np.flatnonzero(cls == c)) for c in range(len(self.places))]
-        present = [(c, rows) for c, rows in present if rows.size]
-        x = u[:, 0] * self.rc_last[cls]
-        y = u[:, 1] * self.bc_last[cls]
-        rb = np.empty(n, np.int64)
-        bb = np.empty(n, np.int64)
-        for c, rows in present:
-            a = self.arrs[c]
-            rb[rows] = np.searchsorted(a.rc, x[rows], side="right")
-            bb[rows] = np.searchsorted(a.bc, y[rows], side="right")
-        rb = np.minimum(np.maximum(rb - 1, 0), self.n_range[cls] - 1) + self.r_off[cls]
-        frac = (x - self.rc[rb]) / np.maximum(self.range_p[rb], 1e-12)
-        lo = self.redges[rb]
-        r = lo + np.minimum(np.maximum(frac, 0), 1) * (self.redges[rb + 1] - lo)
-        nb = self.n_bearing[cls]
-        bi = np.minimum(np.maximum(bb - 1, 0), nb - 1)
-        bfrac = (y - self.bc[bi + self.b_off[cls]]) / np.maximum(
-            self.bearing_p[bi + self.b_off[cls]], 1e-12)
-        share = (bi + np.minimum(np.maximum(bfrac, 0), 1)) / nb
         fov = math.radians(sensor.fov_deg)
-        th = math.radians(sensor.fov_centre_deg) - fov / 2 + share * fov
+        th0 = math.radians(sensor.fov_centre_deg) - fov / 2
         xy = np.empty((n, 2))
-        xy[:, 0] = r * np.cos(th)
-        xy[:, 1] = r * np.sin(th)
-
-        def inside(p):
-            return (np.abs(p[:, 0]) <= crop.crop_x_m) & (np.abs(p[:, 1]) <= crop.crop_y_m)
-
-        for c, rows in present:            # the redraws, class by class (see `place`)
-            out = rows[~inside(xy[rows])]
+        args = (self.rc, self.r_off, self.n_range, self.redges, self.range_p, self.bc,
+                self.b_off, self.n_bearing, self.bearing_p, th0, fov, xy)
+        rows = np.arange(n)
+        class_places(u, cls, rows, *args)
+        out, count = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
+                                      crop.crop_y_m)
+        start = 0
+        for c in range(len(self.places)):       # the redraws, class by class (see `place`)
+            rows, start = out[start:start + count[c]], start + count[c]
             for _ in range(20):
-                if out.size == 0:
+                if rows.size == 0:
                     break
-                xy[out] = again = _range_bearing(rng.random((out.size, 2)), self.places[c],
-                                                 sensor)
-                out = out[~inside(again)]
-        g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
-        lwh = np.maximum(self.size_mean[cls] + self.size_sd[cls] * g[:, :3], 0.3)
-        z = self.z_mean[cls] + self.z_sd[cls] * g[:, 3]
-        rr = np.hypot(xy[:, 0], xy[:, 1])
-        keep = (rr <= sensor.range_max) & (rr >= r_min) & inside(xy)
-        return xy, z, lwh, keep
+                class_places(rng.random((rows.size, 2)), cls, rows, *args)
+                rows = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
+                                        crop.crop_y_m)[0]
+        return xy
 
 
 def _fov_scale(sensor: SensorConfig, prof: FittedProfile) -> float:
@@ -508,29 +497,27 @@ class FittedGhosts:
         self._lengths = [np.cumsum(gc.lengths) for gc in fb.ghost_classes]
         self._score_tables = np.array([gc.scores for gc in fb.ghost_classes], np.float64)
         self._places = _ClassPlaces([gc.place for gc in fb.ghost_classes])
+        # the length histograms, cumulative, at one offset per class, and their tails
+        self._cum = np.concatenate(self._lengths).astype(np.float64)
+        self._c_size = np.array([c.size for c in self._lengths], np.int64)
+        self._c_off = np.concatenate([[0], np.cumsum(self._c_size)[:-1]]).astype(np.int64)
+        self._tail_extra = np.array([gc.tail_mean - (len(c) + 1) for gc, c in
+                                     zip(fb.ghost_classes, self._lengths, strict=True)],
+                                    np.float64)
+        self._tail_logq = np.array([math.log1p(-1.0 / (e + 1.0)) if e > 0 else 0.0
+                                    for e in self._tail_extra], np.float64)
 
     def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
-        cfg, fb = self.cfg, self.prof.false_boxes
+        cfg = self.cfg
         if cfg.ghost_lifetime is not None:   # the knob: min + geometric with this mean
             lo = 2 if cfg.ghost_min_lifetime is None else cfg.ghost_min_lifetime
             extra = np.floor(np.log1p(-u[:, 0]) / math.log1p(
                 -1.0 / (max(cfg.ghost_lifetime - lo, 0) + 1)))
             return (lo + np.maximum(extra, 0)).astype(np.int64)
-        length = np.zeros(u.shape[0], np.int64)
-        for ci, gc in enumerate(fb.ghost_classes):
-            m = cls == ci
-            if not m.any():             # (no ghost of this class: nothing to draw or set)
-                continue
-            c = self._lengths[ci]
-            k = np.minimum(np.searchsorted(c, u[m, 0] * c[-1], side="right"), len(c) - 1)
-            ln = 2 + k
-            tail = k == len(c) - 1
-            mean_extra = gc.tail_mean - (len(c) + 1)
-            if tail.any() and mean_extra > 0:
-                q = 1.0 / (mean_extra + 1.0)      # geometric on 0, 1, ... with that mean
-                ln[tail] += np.floor(np.log1p(-u[m][tail, 1]) / math.log1p(-q)).astype(np.int64)
-            length[m] = ln
-        return length
+        # from the class's histogram; the tail bin's runs are longer by a geometric number
+        # with the fitted tail mean (sim.sensor.kernels.ghost_lengths)
+        return ghost_lengths(u[:, 0], u[:, 1], cls, self._cum, self._c_off, self._c_size,
+                             self._tail_extra, self._tail_logq)
 
     def _born(self, pose, truth_xy):
         cfg, rng = self.cfg, self.rng
@@ -541,35 +528,35 @@ class FittedGhosts:
         if n == 0:
             return
         u = rng.random((n, 12))
-        classes = self.prof.false_boxes.ghost_classes
-        share = self._share
+        share, pl, crop = self._share, self._places, self.prof.detection
         cls = np.minimum(np.searchsorted(share, u[:, 9] * share[-1], side="right"),
-                         len(classes) - 1)
-        xy_s, z_s, lwh, keep = self._places.place(u[:, :8], cls, self.sensor, cfg.false_min_range,
-                                                  self.prof.detection, rng)
+                         share.size - 1)
+        xy_s = pl.place(u, cls, self.sensor, crop, rng)
         xy = xy_s @ pose[:2, :2].T + pose[:2, 3]
-        if truth_xy.shape[0]:
-            d2 = ((xy[:, None] - truth_xy[None]) ** 2).sum(axis=2)
-            keep &= d2.min(axis=1) >= cfg.ghost_min_gap ** 2
-        speed, head = cfg.ghost_speed_max * u[:, 8], 2 * np.pi * ((u[:, 8] * 7919.0) % 1.0)
         length = self._length(u[:, 10:12], cls)
+        g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
         slow, fast = ndtri(np.minimum(np.maximum(u[:, 6:8], 1e-9), 1 - 1e-9)).T
         w = self.pers.weight_slow
-        new = np.column_stack([xy, pose[2, 3] + z_s, speed * np.cos(head), speed * np.sin(head),
-                               lwh, head, math.sqrt(w) * slow + math.sqrt(1 - w) * fast, length,
-                               np.zeros(n), cls, slow, fast])[keep]
+        new = ghost_births(xy_s, xy, g, cls, u[:, 8], length, slow, fast,
+                           np.ascontiguousarray(truth_xy, np.float64),
+                           float(cfg.ghost_min_gap) ** 2, float(self.sensor.range_max),
+                           float(cfg.false_min_range), float(crop.crop_x_m),
+                           float(crop.crop_y_m), pl.size_mean, pl.size_sd, pl.z_mean, pl.z_sd,
+                           float(pose[2, 3]), float(cfg.ghost_speed_max), math.sqrt(w),
+                           math.sqrt(1 - w))
         self.state = np.vstack([self.state, new])
         self.ids = np.concatenate([self.ids, self.next_id + np.arange(new.shape[0])])
         self.next_id += new.shape[0]
 
     def __call__(self, frame: int, t: float, pose: np.ndarray, truth_xy: np.ndarray) -> Boxes:
+        """This frame's ghost boxes: the runs age and move, new ones are born, each run shows
+        a box or not (sim.sensor.kernels.ghost_show), those in range and view are placed in
+        the sensor frame with position noise and scored from their class's table."""
         cfg, fb = self.cfg, self.prof.false_boxes
         dt = 0.0 if self.t_last is None else t - self.t_last
         self.t_last = t
         if self.state.shape[0]:
-            live = self.state[:, 10] > 0
-            self.state, self.ids = self.state[live], self.ids[live]
-            self.state[:, 0:2] += dt * self.state[:, 3:5]
+            self.state, self.ids = ghost_age(self.state, self.ids, float(dt))
         n_old = self.state.shape[0]
         self._born(pose, truth_xy)
         s, m = self.state, self.state.shape[0]
@@ -577,32 +564,21 @@ class FittedGhosts:
             return Boxes.false(np.zeros((0, 8)), ORIGIN_GHOST, np.zeros(0, np.int64))
         u = self.rng.random(m)
         g = self.rng.standard_normal((m, 4))
-        first = np.arange(m) >= n_old
-        last = s[:, 10] <= 1
-        if n_old:   # the score level moves on: each part p = ρ p + sqrt(1 − ρ²) ε
-            p = self.pers
-            for col, rho, k in ((13, p.rho_slow, 0), (14, p.rho_fast, 3)):
-                s[:n_old, col] = rho * s[:n_old, col] + math.sqrt(1 - rho ** 2) * g[:n_old, k]
-            s[:n_old, 9] = math.sqrt(p.weight_slow) * s[:n_old, 13] + \
-                math.sqrt(1 - p.weight_slow) * s[:n_old, 14]
-        shown = first | last | (u < self.appear[s[:, 12].astype(np.int64)]) | \
-            (s[:, 11] >= fb.max_gap)
-        s[:, 11] = np.where(shown, 0, s[:, 11] + 1)
-        s[:, 10] -= 1
+        p = self.pers
+        shown = ghost_show(s, n_old, u, g, float(p.rho_slow), math.sqrt(1 - p.rho_slow ** 2),
+                           float(p.rho_fast), math.sqrt(1 - p.rho_fast ** 2),
+                           math.sqrt(p.weight_slow), math.sqrt(1 - p.weight_slow), self.appear,
+                           float(fb.max_gap))
         # world -> sensor, in view only
-        d = s[:, 0:3] - pose[:3, 3]
-        loc = d @ pose[:3, :3]
-        r = np.hypot(loc[:, 0], loc[:, 1])
-        off = wrap_angle(np.arctan2(loc[:, 1], loc[:, 0]) - self._centre)
-        k = np.flatnonzero(shown & (r <= self.sensor.range_max) & (np.abs(off) <= self._half))
-        sig = xy_sigma(self.prof, cfg, r[k])
-        f = np.empty((k.size, 8))
-        f[:, X] = loc[k, 0] + sig[:, 0] * g[k, 1]
-        f[:, Y] = loc[k, 1] + sig[:, 1] * g[k, 2]
-        f[:, Z] = loc[k, 2]
-        f[:, L:YAW] = s[k, 5:8]
-        f[:, YAW] = wrap_angle(s[k, 8] - math.atan2(pose[1, 0], pose[0, 0]))
+        loc = (s[:, 0:3] - pose[:3, 3]) @ pose[:3, :3]
+        lc = self.prof.localisation
+        ax = lc.var_x_m2 if cfg.sigma_x is None else cfg.sigma_x ** 2
+        ay = lc.var_y_m2 if cfg.sigma_y is None else cfg.sigma_y ** 2
+        f, k, cls = ghost_boxes(loc, s, shown, g, float(self.sensor.range_max), self._centre,
+                                self._half, float(ax), float(lc.var_x_r2), float(ay),
+                                float(lc.var_y_r2), float(cfg.sigma_scale),
+                                float(cfg.sigma_range_k), math.atan2(pose[1, 0], pose[0, 0]))
         lo, hi = (0.0, 1.0) if cfg.ghost_score_band is None else cfg.ghost_score_band
         lv = lo + (hi - lo) * ndtr(s[k, 9])
-        f[:, SCORE] = class_quantiles(self._score_tables, _LEV, s[k, 12].astype(np.int64), lv)
+        f[:, SCORE] = class_quantiles(self._score_tables, _LEV, cls, lv)
         return Boxes.false(f, ORIGIN_GHOST, self.ids[k])

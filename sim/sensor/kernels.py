@@ -111,3 +111,248 @@ def latents_step(ids_old, state_old, last_old, ids, frame, eps, w, rho):
         for c in range(k):
             out[a, c] = np.sqrt(w[c]) * new[a, 0, c] + np.sqrt(1.0 - w[c]) * new[a, 1, c]
     return out, all_ids[order], all_state[order], all_last[order]
+
+
+# ------------------------------------------------------------------------------- ghosts
+# numpy's float64 elementwise functions these kernels use (cos, sin, hypot, arctan2, log1p,
+# remainder, pow) are the C library's on x86 without AVX-512 (numpy's SVML loops are built for
+# AVX512_SKX only), as numba's are: the same numbers. tests/sim/sensor/test_sensor_kernels.py
+# checks it on the machine it runs on.
+@njit(cache=True)
+def _maximum(a, b):
+    """np.maximum of two floats (NaN propagates)."""
+    return a if (a >= b or a != a) else b
+
+
+@njit(cache=True)
+def _minimum(a, b):
+    """np.minimum of two floats (NaN propagates)."""
+    return a if (a <= b or a != a) else b
+
+
+@njit(cache=True)
+def _remainder(a, b):
+    """np.remainder of two floats (numpy's npy_divmod: the sign of b)."""
+    mod = np.fmod(a, b)
+    if b == 0:
+        return mod
+    if mod != 0:
+        if (b < 0) != (mod < 0):
+            mod += b
+    else:
+        mod = np.copysign(0.0, b)
+    return mod
+
+
+@njit(cache=True)
+def wrap(a):
+    """sim.base.geometry.wrap_angle of one float: (-pi, pi]."""
+    w = _remainder(a + np.pi, 2 * np.pi) - np.pi
+    return np.pi if w == -np.pi else w
+
+
+@njit(cache=True)
+def _count_le(arr, off, size, x):
+    """np.searchsorted(arr[off:off + size], x, side='right') (NaN: size)."""
+    if x != x:
+        return size
+    k = 0
+    while k < size and arr[off + k] <= x:
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def class_places(u, cls, rows, rc, r_off, n_range, redges, range_p, bc, b_off,
+                 n_bearing, bearing_p, th0, fov, xy):
+    """xy[rows[q]] = the sensor-frame place of uniforms (u[q, 0], u[q, 1]) under the Place of
+    class cls[rows[q]] (sim.sensor.detector._range_bearing: range bin and position in it,
+    bearing bin and position in it over the field of view th0 + share·fov); the classes'
+    histograms concatenated as sim.sensor.detector._ClassPlaces holds them."""
+    for q in range(rows.size):
+        a = rows[q]
+        c = cls[a]
+        nr = n_range[c]
+        ro = r_off[c]
+        x = u[q, 0] * rc[ro + nr]
+        rb = _count_le(rc, ro, nr + 1, x)
+        rb = min(max(rb - 1, 0), nr - 1) + ro
+        frac = (x - rc[rb]) / _maximum(range_p[rb], 1e-12)
+        lo = redges[rb]
+        r = lo + _minimum(_maximum(frac, 0.0), 1.0) * (redges[rb + 1] - lo)
+        nb = n_bearing[c]
+        bo = b_off[c]
+        y = u[q, 1] * bc[bo + nb]
+        bi = _count_le(bc, bo, nb + 1, y)
+        bi = min(max(bi - 1, 0), nb - 1)
+        bfrac = (y - bc[bi + bo]) / _maximum(bearing_p[bi + bo], 1e-12)
+        share = (bi + _minimum(_maximum(bfrac, 0.0), 1.0)) / nb
+        th = th0 + share * fov
+        xy[a, 0] = r * np.cos(th)
+        xy[a, 1] = r * np.sin(th)
+
+
+@njit(cache=True)
+def outside_by_class(xy, rows, cls, n_cls, crop_x, crop_y):
+    """(rows of `rows` whose place lies beyond the crop, grouped by class in class order and
+    in row order within one; their count per class)."""
+    count = np.zeros(n_cls, np.int64)
+    for q in range(rows.size):
+        a = rows[q]
+        if not (abs(xy[a, 0]) <= crop_x and abs(xy[a, 1]) <= crop_y):
+            count[cls[a]] += 1
+    start = np.zeros(n_cls + 1, np.int64)
+    for c in range(n_cls):
+        start[c + 1] = start[c] + count[c]
+    fill = start[:-1].copy()
+    out = np.empty(start[n_cls], np.int64)
+    for q in range(rows.size):
+        a = rows[q]
+        if not (abs(xy[a, 0]) <= crop_x and abs(xy[a, 1]) <= crop_y):
+            out[fill[cls[a]]] = a
+            fill[cls[a]] += 1
+    return out, count
+
+
+@njit(cache=True)
+def ghost_lengths(u0, u1, cls, cum, c_off, c_size, tail_extra, tail_logq):
+    """Run lengths [frames] from the classes' length histograms (cumulative, concatenated):
+    2 + the bin of u0, the tail bin (the last) plus a geometric floor(log1p(−u1) / log1p(−q))
+    where the class's tail_extra > 0 (tail_logq its log1p(−q))."""
+    n = u0.size
+    out = np.zeros(n, np.int64)
+    for a in range(n):
+        c = cls[a]
+        o, m = c_off[c], c_size[c]
+        k = min(_count_le(cum, o, m, u0[a] * cum[o + m - 1]), m - 1)
+        ln = 2 + k
+        if k == m - 1 and tail_extra[c] > 0:
+            ln += np.int64(np.floor(np.log1p(-u1[a]) / tail_logq[c]))
+        out[a] = ln
+    return out
+
+
+@njit(cache=True)
+def ghost_births(xy_s, xy, g, cls, u8, length, slow, fast, truth_xy, min_gap2,
+                 range_max, r_min, crop_x, crop_y, size_mean, size_sd, z_mean, z_sd, z0,
+                 speed_max, sw, sf):
+    """The state rows (15 columns, sim.sensor.detector.FittedGhosts) of the births kept: in
+    range and crop (their sensor-frame places xy_s), min_gap from every truth vehicle (their
+    world places xy)."""
+    n = xy_s.shape[0]
+    keep = np.zeros(n, np.bool_)
+    n_keep = 0
+    for a in range(n):
+        rr = np.hypot(xy_s[a, 0], xy_s[a, 1])
+        ok = rr <= range_max and rr >= r_min and abs(xy_s[a, 0]) <= crop_x and \
+            abs(xy_s[a, 1]) <= crop_y
+        if ok and truth_xy.shape[0]:
+            best = np.inf
+            for t in range(truth_xy.shape[0]):
+                dx = xy[a, 0] - truth_xy[t, 0]
+                dy = xy[a, 1] - truth_xy[t, 1]
+                d2 = dx * dx + dy * dy
+                if d2 < best or d2 != d2:
+                    best = d2
+                    if d2 != d2:
+                        break
+            ok = best >= min_gap2
+        keep[a] = ok
+        n_keep += ok
+    out = np.empty((n_keep, 15))
+    q = 0
+    two_pi = 2 * np.pi
+    for a in range(n):
+        if not keep[a]:
+            continue
+        c = cls[a]
+        speed = speed_max * u8[a]
+        head = two_pi * _remainder(u8[a] * 7919.0, 1.0)
+        out[q, 0] = xy[a, 0]
+        out[q, 1] = xy[a, 1]
+        out[q, 2] = z0 + (z_mean[c] + z_sd[c] * g[a, 3])
+        out[q, 3] = speed * np.cos(head)
+        out[q, 4] = speed * np.sin(head)
+        for j in range(3):
+            out[q, 5 + j] = _maximum(size_mean[c, j] + size_sd[c, j] * g[a, j], 0.3)
+        out[q, 8] = head
+        out[q, 9] = sw * slow[a] + sf * fast[a]
+        out[q, 10] = length[a]
+        out[q, 11] = 0.0
+        out[q, 12] = c
+        out[q, 13] = slow[a]
+        out[q, 14] = fast[a]
+        q += 1
+    return out
+
+
+@njit(cache=True)
+def ghost_age(state, ids, dt):
+    """The runs with frames left, moved on by dt [s] at their velocity."""
+    m = 0
+    for a in range(state.shape[0]):
+        if state[a, 10] > 0:
+            m += 1
+    s = np.empty((m, state.shape[1]))
+    out_ids = np.empty(m, np.int64)
+    q = 0
+    for a in range(state.shape[0]):
+        if state[a, 10] > 0:
+            s[q] = state[a]
+            s[q, 0] += dt * state[a, 3]
+            s[q, 1] += dt * state[a, 4]
+            out_ids[q] = ids[a]
+            q += 1
+    return s, out_ids
+
+
+@njit(cache=True)
+def ghost_show(s, n_old, u, g, rho_slow, c_slow, rho_fast, c_fast, sw, sf, appear, max_gap):
+    """A frame of the runs s (in place): the score level's AR(1) parts move on (the runs born
+    before this frame), which runs show a box (first, last, appear probability, at most
+    max_gap missing), misses and frames left. Returns `shown`."""
+    m = s.shape[0]
+    shown = np.empty(m, np.bool_)
+    for a in range(m):
+        if a < n_old:
+            s[a, 13] = rho_slow * s[a, 13] + c_slow * g[a, 0]
+            s[a, 14] = rho_fast * s[a, 14] + c_fast * g[a, 3]
+            s[a, 9] = sw * s[a, 13] + sf * s[a, 14]
+        sh = a >= n_old or s[a, 10] <= 1 or u[a] < appear[np.int64(s[a, 12])] or \
+            s[a, 11] >= max_gap
+        shown[a] = sh
+        s[a, 11] = 0.0 if sh else s[a, 11] + 1
+        s[a, 10] -= 1
+    return shown
+
+
+@njit(cache=True)
+def ghost_boxes(loc, s, shown, g, range_max, centre, half, ax, bx, ay, by, sigma_scale,
+                range_k, yaw0):
+    """(boxes (k, 8), their rows, the rows' classes) of the shown runs in range and view:
+    sensor-frame place loc plus position noise σ(r)·g (sim.sensor.detector.xy_sigma), the
+    run's size, yaw in the sensor frame; the score column is left to `ghost_scores`."""
+    m = loc.shape[0]
+    sel = np.empty(m, np.int64)
+    k = 0
+    for a in range(m):
+        r = np.hypot(loc[a, 0], loc[a, 1])
+        off = wrap(np.arctan2(loc[a, 1], loc[a, 0]) - centre)
+        if shown[a] and r <= range_max and abs(off) <= half:
+            sel[k] = a
+            k += 1
+    f = np.empty((k, 8))
+    cls = np.empty(k, np.int64)
+    for q in range(k):
+        a = sel[q]
+        r = np.hypot(loc[a, 0], loc[a, 1])
+        grow = sigma_scale * (1.0 + range_k * r)
+        f[q, 0] = loc[a, 0] + (np.sqrt(ax + bx * r * r) * grow) * g[a, 1]
+        f[q, 1] = loc[a, 1] + (np.sqrt(ay + by * r * r) * grow) * g[a, 2]
+        f[q, 2] = loc[a, 2]
+        f[q, 3] = s[a, 5]
+        f[q, 4] = s[a, 6]
+        f[q, 5] = s[a, 7]
+        f[q, 6] = wrap(s[a, 8] - yaw0)
+        cls[q] = np.int64(s[a, 12])
+    return f, sel[:k].copy(), cls

@@ -1,0 +1,170 @@
+"""The fitted detector's compiled kernels (sim/sensor/kernels.py) give the numbers its numpy
+code gave, bit for bit: each kernel against that code (kept in reference_detector.py) on random
+inputs (hypothesis) and the built-in profiles' tables, and whole SensorModel runs of every
+fitted profile with the old code patched back in, frame by frame, byte for byte."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as hst
+
+import sim.sensor.detector as detector
+from sim.base.frames import KIND_CODE, TruthFrame
+from sim.sensor import PROFILES, NoiseConfig, SensorConfig, SensorModel
+from sim.sensor.config import FITTED_PROFILES
+from sim.sensor.detector import Latents, _arrays, true_scores
+from sim.sensor.fitted import Persistence
+from sim.sensor.kernels import cell_quantiles, class_quantiles
+from sim.sensor.tables import _LEV, LEVELS
+from tests.sim.sensor import reference_detector as ref
+
+SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _levels(rng, n):
+    """Uniform levels with the tables' own levels, 0 and 1 among them (exact knots)."""
+    u = rng.random(n)
+    pick = rng.random(n) < 0.2
+    u[pick] = rng.choice(np.asarray(LEVELS), int(pick.sum()))
+    return u
+
+
+def _same(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.dtype == b.dtype and a.shape == b.shape
+    assert a.tobytes() == b.tobytes(), np.flatnonzero(a.ravel() != b.ravel())[:5]
+
+
+@settings(max_examples=60, **SETTINGS)
+@given(seed=hst.integers(0, 2**32 - 1), n=hst.integers(0, 300),
+       name=hst.sampled_from(FITTED_PROFILES))
+def test_table_lookups_equal_the_cell_by_cell_interp(seed, n, name):
+    prof, rng = PROFILES[name], np.random.default_rng(seed)
+    a = _arrays(prof)
+    # ranges and visible fractions on and around the bins' edges, below the first, beyond
+    r = np.concatenate([rng.uniform(-5, 120, n), a.ts_range, a.det_range])[:max(n, 1)]
+    vis = np.concatenate([rng.uniform(-0.1, 1.1, n), a.ts_visible, a.loc_visible])[:r.size]
+    level = _levels(rng, r.size)
+    _same(true_scores(prof, r, vis, level), ref.true_scores(prof, r, vis, level))
+    u = np.column_stack([_levels(rng, r.size) for _ in range(7)])
+    _same(cell_quantiles(a.loc_q, _LEV, a.loc_level, level, a.loc_visible, vis, u),
+          ref.loc_errors(prof, level, vis, u))
+    tables = np.array([gc.scores for gc in prof.false_boxes.ghost_classes], np.float64)
+    cls = rng.integers(0, tables.shape[0], r.size)
+    _same(class_quantiles(tables, _LEV, cls, level),
+          ref.ghost_scores(list(tables), cls.astype(float), level))
+
+
+def test_a_nan_falls_in_the_last_bin_as_numpy_sorts_it():
+    prof = PROFILES["casa"]
+    r = np.array([np.nan, 10.0, np.inf, -np.inf])
+    vis = np.array([0.5, np.nan, 1.0, 0.0])
+    level = np.array([0.3, 0.5, 0.7, 0.9])
+    _same(true_scores(prof, r, vis, level), ref.true_scores(prof, r, vis, level))
+
+
+persistence = hst.builds(Persistence, weight_slow=hst.floats(0, 1),
+                         rho_slow=hst.floats(0, 0.999), rho_fast=hst.floats(0, 0.999))
+
+
+@settings(max_examples=80, **SETTINGS)
+@given(seed=hst.integers(0, 2**32 - 1), pers=hst.lists(persistence, min_size=1, max_size=3),
+       n_frames=hst.integers(1, 25), n_ids=hst.integers(1, 30), corr=hst.booleans(),
+       dup=hst.booleans())
+def test_latents_equal_the_numpy_steps(seed, pers, n_frames, n_ids, corr, dup):
+    """Ids come and go (gaps of several frames, new ids, an empty frame), frames skip; a
+    repeated id in one frame (dup) is kept as numpy kept it."""
+    rng = np.random.default_rng(seed)
+    k = len(pers)
+    c = None
+    if corr and k > 1:
+        m = rng.standard_normal((k, k + 1))
+        cov = m @ m.T
+        d = np.sqrt(np.diag(cov))
+        c = cov / d[:, None] / d[None]
+    new, old = Latents(pers, c), ref.Latents(pers, c)
+    frame = 0
+    for _ in range(n_frames):
+        frame += int(rng.integers(1, 4))
+        ids = np.sort(rng.choice(n_ids * 2, int(rng.integers(0, n_ids + 1)), replace=False))
+        if dup and ids.size:
+            ids = np.append(ids, ids[0])
+        eps = rng.standard_normal((ids.size, 2 * k))
+        _same(new.step(ids, frame, eps), old.step(ids, frame, eps))
+        _same(new.ids, old.ids)
+        _same(new.state, old.state)
+        _same(new.last, old.last)
+
+
+def _scene(rng, n_frames):
+    """Truth frames of a moving ego among vehicles that come, go and come back."""
+    pool = 40
+    base = rng.uniform(-70, 70, (pool, 2))
+    vel = rng.uniform(-8, 8, (pool, 2))
+    kinds = rng.choice([KIND_CODE[k] for k in ("car", "parked", "van", "truck", "pedestrian")],
+                       pool).astype(np.int8)
+    frames = []
+    for t in range(n_frames):
+        on = np.flatnonzero(rng.random(pool) < 0.6)
+        xy = base[on] + 0.1 * t * vel[on]
+        pose = np.eye(4)
+        pose[0, 3] = 0.8 * t
+        c, s = np.cos(0.01 * t), np.sin(0.01 * t)
+        pose[:2, :2] = [[c, -s], [s, c]]
+        frames.append(TruthFrame(
+            frame=t, t=0.1 * t, ids=on.astype(np.int64) + 1000,
+            xyz=np.column_stack([xy, np.full(on.size, -1.0)]),
+            lwh=np.tile([4.5, 1.8, 1.5], (on.size, 1)), yaw=rng.uniform(-3, 3, on.size),
+            velocity=vel[on], kind=kinds[on], ego_pose=pose))
+    return frames
+
+
+def _run(frames, name, seed, noise, sensor=None):
+    occ = [np.array([[20.0, 5.0], [24.0, 5.0], [24.0, 9.0], [20.0, 9.0]])]
+    m = SensorModel(sensor or SensorConfig(fov_deg=360.0), NoiseConfig(profile=name, **noise),
+                    occ, np.random.SeedSequence(seed))
+    return [m.observe(tf) for tf in frames]
+
+
+def _reference(monkeypatch):
+    monkeypatch.setattr(detector, "Latents", ref.Latents)
+    monkeypatch.setattr(detector, "true_scores", ref.true_scores)
+    monkeypatch.setattr(detector.FittedDetector, "jitter", ref.jitter)
+    monkeypatch.setattr(detector, "FittedGhosts", ref.FittedGhosts)
+
+
+@pytest.mark.parametrize("name", FITTED_PROFILES)
+@pytest.mark.parametrize("noise", [{}, dict(sigma_z=0.2, size_sigma_rel=0.05, yaw_sigma=0.1,
+                                            score_range_slope=-0.02, ghost_score_band=(0.1, 0.6))])
+def test_whole_runs_are_byte_identical_to_the_numpy_detector(monkeypatch, name, noise):
+    _compare(monkeypatch, _scene(np.random.default_rng(7), 40), name, 11, noise)
+
+
+@pytest.mark.parametrize("noise, sensor", [
+    (dict(ghost_birth_rate=12.0, ghost_lifetime=6.0, ghost_appear_prob=0.5, ghost_min_gap=8.0,
+          ghost_speed_max=3.0, sigma_x=0.3, sigma_scale=1.5, sigma_range_k=0.01,
+          false_min_range=6.0), SensorConfig(fov_deg=90.0, fov_centre_deg=30.0)),
+    (dict(ghost_birth_rate=20.0, ghost_min_gap=0.0), SensorConfig(fov_deg=120.0,
+                                                                  range_max=50.0)),
+    (dict(ghost_birth_rate=0.0, clutter_rate=0.0), SensorConfig()),
+])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_ghost_knobs_and_views_are_byte_identical(monkeypatch, noise, sensor, seed):
+    _compare(monkeypatch, _scene(np.random.default_rng(seed), 50), "casa", seed, noise, sensor,
+             min_boxes=50)
+
+
+def _compare(monkeypatch, frames, name, seed, noise, sensor=None, min_boxes=400):
+    new = _run(frames, name, seed, noise, sensor)
+    with monkeypatch.context() as mp:
+        _reference(mp)
+        old = _run(frames, name, seed, noise, sensor)
+    n_boxes = 0
+    for a, b in zip(new, old, strict=True):
+        for key in ("truth_id", "origin", "ghost_id", "visible", "evaluable"):
+            _same(getattr(a, key), getattr(b, key))
+        for key in ("xyz", "lwh", "yaw", "score"):
+            _same(getattr(a.detections, key), getattr(b.detections, key))
+        n_boxes += len(a.detections)
+    assert n_boxes > min_boxes          # true boxes, ghosts, clutter: a real comparison
