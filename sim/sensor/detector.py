@@ -38,19 +38,22 @@ from sim.base.frames import (
     ORIGIN_GHOST,
     ORIGIN_TRUE,
 )
-from sim.base.geometry import wrap_angle
-from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Y, Z
+from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
 from sim.sensor.kernels import (
     cell_quantiles,
     class_places,
     class_quantiles,
+    detection_finish,
+    detection_table,
+    duplicates_apply,
     ghost_age,
     ghost_births,
     ghost_boxes,
     ghost_lengths,
     ghost_show,
+    jitter_apply,
     latents_step,
     outside_by_class,
 )
@@ -107,6 +110,7 @@ class _Arrays:
         self.p = np.asarray(d.p, np.float64)
         self.p_hidden = np.asarray(d.p_hidden, np.float64)
         self.kinds = kind_factors(prof)
+        self.dup_scores = np.asarray(prof.duplicates.scores, np.float64)
         self.ts_range = np.asarray(ts.range_edges_m, np.float64)
         self.ts_visible = np.asarray(ts.visible_edges, np.float64)
         self.ts_q = np.asarray(ts.quantiles, np.float64)           # (R, V, levels)
@@ -140,13 +144,14 @@ def detection_probability(prof: FittedProfile, sensor: SensorConfig, r, vis, in_
                           kind) -> np.ndarray:
     """(N,) P(detected) of truth boxes (sensor frame) under a fitted profile."""
     d, a = prof.detection, _arrays(prof)
-    ri = _bin(a.det_range, r)
-    p = a.p[ri, _bin(a.det_visible, vis)]
-    hidden = (vis <= 0) & (in_fov > 0) & (r <= sensor.range_max)
-    p = np.where(vis > 0, p, np.where(hidden & sensor.detect_hidden, a.p_hidden[ri], 0.0))
-    p = p * expit((d.crop_x_m - np.abs(xyz[:, 0])) / d.crop_scale_m) \
-        * (np.abs(xyz[:, 1]) <= d.crop_y_m)
-    return p * a.kinds[np.asarray(kind, np.int64)]
+    xyz = np.asarray(xyz, np.float64)
+    p, arg = detection_table(a.p, a.p_hidden, a.det_range, a.det_visible,
+                             np.asarray(r, np.float64), np.asarray(vis, np.float64),
+                             np.asarray(in_fov), float(sensor.range_max),
+                             bool(sensor.detect_hidden), xyz[:, 0], float(d.crop_x_m),
+                             float(d.crop_scale_m))
+    return detection_finish(p, expit(arg), xyz[:, 1], float(d.crop_y_m), a.kinds,
+                            np.asarray(kind, np.int64))
 
 
 def true_scores(prof: FittedProfile, r, vis, level) -> np.ndarray:
@@ -254,21 +259,15 @@ class FittedDetector:
         a = _arrays(self.profile)
         err = cell_quantiles(a.loc_q, _LEV, a.loc_level, level, a.loc_visible,
                              np.asarray(vis, np.float64), np.ascontiguousarray(u))
-        side = np.where(f[:, Y] >= 0, 1.0, -1.0)    # y and yaw errors are away from x
-        err *= loc.scale_at(r)[:, None]             # the labels' own error, not twice
-        err[:, 1] *= side
-        err[:, 6] *= side
-        out = f.copy()
-        sig = self.xy_sigma(r)
-        out[:, X] += sig[:, 0] * err[:, 0]
-        out[:, Y] += sig[:, 1] * err[:, 1]
-        out[:, Z] += err[:, 2] if cfg.sigma_z is None else cfg.sigma_z * e[:, 2]
-        for j in range(3):
-            rel = err[:, 3 + j] if cfg.size_sigma_rel is None else cfg.size_sigma_rel * e[:, 3 + j]
-            out[:, L + j] = np.maximum(f[:, L + j] * (1.0 + rel), 0.1)
-        dyaw = err[:, 6] if cfg.yaw_sigma is None else cfg.yaw_sigma * e[:, 6]
-        out[:, YAW] = wrap_angle(f[:, YAW] + dyaw + np.where(flip, math.pi, 0.0))
-        return out
+        # y and yaw errors are away from x; times the factor (the labels' own error, not
+        # twice); x, y times σ(r) (sim.sensor.kernels.jitter_apply)
+        ax = loc.var_x_m2 if cfg.sigma_x is None else cfg.sigma_x ** 2
+        ay = loc.var_y_m2 if cfg.sigma_y is None else cfg.sigma_y ** 2
+        r = np.asarray(r, np.float64)
+        return jitter_apply(f, err, e, flip, loc.scale_at(r).astype(np.float64), r, float(ax),
+                            float(loc.var_x_r2), float(ay), float(loc.var_y_r2),
+                            float(cfg.sigma_scale), float(cfg.sigma_range_k), _knob(cfg.sigma_z),
+                            _knob(cfg.size_sigma_rel), _knob(cfg.yaw_sigma))
 
     def duplicates(self, det: Boxes) -> Boxes:
         cfg, dp, m = self.noise, self.profile.duplicates, det.f.shape[0]
@@ -276,15 +275,15 @@ class FittedDetector:
         u = rng.random((m, 2))
         n = rng.standard_normal((m, 3))
         prob = dp.prob if cfg.duplicate_prob is None else cfg.duplicate_prob
-        k = np.flatnonzero(u[:, 0] < prob)
-        f = det.f[k]
         off = dp.offset_sigma_m if cfg.duplicate_offset is None else cfg.duplicate_offset
-        f[:, X:Z] += off * n[k, :2]
-        f[:, YAW] = wrap_angle(f[:, YAW] + 0.1 * n[k, 2])
-        f[:, SCORE] = quantile(dp.scores, u[k, 1])
-        i = det.i[k]
-        i[:, ORIGIN] = ORIGIN_DUPLICATE
+        f, i = duplicates_apply(det.f, det.i, u, n, float(prob), float(off),
+                                _arrays(self.profile).dup_scores, _LEV, ORIGIN_DUPLICATE)
         return Boxes(f, i)
+
+
+def _knob(v) -> float:
+    """A jitter knob for sim.sensor.kernels.jitter_apply: its σ, or -1 when it is not set."""
+    return -1.0 if v is None else float(v)
 
 
 def xy_sigma(prof: FittedProfile, cfg: NoiseConfig, r) -> np.ndarray:

@@ -356,3 +356,87 @@ def ghost_boxes(loc, s, shown, g, range_max, centre, half, ax, bx, ay, by, sigma
         f[q, 6] = wrap(s[a, 8] - yaw0)
         cls[q] = np.int64(s[a, 12])
     return f, sel[:k].copy(), cls
+
+
+# ------------------------------------------------------------------------------- jitter
+@njit(cache=True)
+def jitter_apply(f, err, e, flip, scale, r, ax, bx, ay, by, sigma_scale, range_k, sigma_z,
+                 size_sigma_rel, yaw_sigma):
+    """The boxes f (n, 8) with the fitted errors err (n, 7: x, y standardised, z [m], l, w, h
+    relative, yaw [rad]) applied times `scale` (y and yaw away from the x axis), x and y times
+    σ(r) (sim.sensor.detector.xy_sigma), the heading flipped where `flip`; a knob that is set
+    (>= 0; < 0: not set) replaces its channel by that σ times the latent e."""
+    n = f.shape[0]
+    out = f.copy()
+    for a in range(n):
+        side = 1.0 if f[a, 1] >= 0 else -1.0
+        s = scale[a]
+        grow = sigma_scale * (1.0 + range_k * r[a])
+        sx = np.sqrt(ax + bx * r[a] * r[a]) * grow
+        sy = np.sqrt(ay + by * r[a] * r[a]) * grow
+        out[a, 0] += sx * (err[a, 0] * s)
+        out[a, 1] += sy * ((err[a, 1] * s) * side)
+        out[a, 2] += err[a, 2] * s if sigma_z < 0 else sigma_z * e[a, 2]
+        for j in range(3):
+            rel = err[a, 3 + j] * s if size_sigma_rel < 0 else size_sigma_rel * e[a, 3 + j]
+            out[a, 3 + j] = _maximum(f[a, 3 + j] * (1.0 + rel), 0.1)
+        dyaw = (err[a, 6] * s) * side if yaw_sigma < 0 else yaw_sigma * e[a, 6]
+        out[a, 6] = wrap((f[a, 6] + dyaw) + (np.pi if flip[a] else 0.0))
+    return out
+
+
+# ------------------------------------------------------------------- detection, duplicates
+@njit(cache=True)
+def detection_table(p_tab, p_hidden, det_range, det_visible, r, vis, in_fov, range_max,
+                    detect_hidden, x, crop_x, crop_scale):
+    """(P(detected | range bin, visible bin) — the hidden column where v = 0 for a hidden box
+    the sensor detects, else 0 — and the crop's logistic argument (crop_x − |x|) / crop_scale)
+    of truth boxes: sim.sensor.detector.detection_probability before its expit."""
+    n = r.size
+    p = np.empty(n)
+    arg = np.empty(n)
+    for a in range(n):
+        ri = _bin(det_range, r[a])
+        if vis[a] > 0:
+            p[a] = p_tab[ri, _bin(det_visible, vis[a])]
+        elif vis[a] <= 0 and in_fov[a] > 0 and r[a] <= range_max and detect_hidden:
+            p[a] = p_hidden[ri]
+        else:
+            p[a] = 0.0
+        arg[a] = (crop_x - abs(x[a])) / crop_scale
+    return p, arg
+
+
+@njit(cache=True)
+def detection_finish(p, crop, y, crop_y, kinds, kind):
+    """p · σ(crop) · [|y| <= crop_y] · the kind's factor."""
+    out = np.empty(p.size)
+    for a in range(p.size):
+        inside = 1.0 if abs(y[a]) <= crop_y else 0.0
+        out[a] = p[a] * crop[a] * inside * kinds[kind[a]]
+    return out
+
+
+@njit(cache=True)
+def duplicates_apply(f, i, u, g, prob, off, scores, levels, origin):
+    """The second boxes of the detections (f, i) whose u[:, 0] < prob: moved by off · g[:, :2]
+    in x, y, turned by 0.1 · g[:, 2], scored from `scores` at u[:, 1], of `origin`."""
+    m = f.shape[0]
+    k = 0
+    for a in range(m):
+        if u[a, 0] < prob:
+            k += 1
+    fo = np.empty((k, 8))
+    io = np.empty((k, 3), np.int64)
+    q = 0
+    for a in range(m):
+        if u[a, 0] < prob:
+            fo[q] = f[a]
+            io[q] = i[a]
+            fo[q, 0] += off * g[a, 0]
+            fo[q, 1] += off * g[a, 1]
+            fo[q, 6] = wrap(f[a, 6] + 0.1 * g[a, 2])
+            fo[q, 7] = np.interp(u[a, 1], levels, scores)
+            io[q, 1] = origin
+            q += 1
+    return fo, io

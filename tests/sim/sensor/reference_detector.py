@@ -6,11 +6,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import ndtr, ndtri
+from scipy.special import expit, ndtr, ndtri
 
-from sim.base.frames import ORIGIN_GHOST
+from sim.base.frames import ORIGIN_DUPLICATE, ORIGIN_GHOST
 from sim.base.geometry import wrap_angle
-from sim.sensor.boxes import SCORE, YAW, Boxes, L, X, Y, Z
+from sim.sensor.boxes import ORIGIN, SCORE, YAW, Boxes, L, X, Y, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.detector import (
     FittedClutter,
@@ -125,6 +125,37 @@ def ghost_scores(score_tables: list, cls: np.ndarray, lv: np.ndarray) -> np.ndar
         m = cls == c
         out[m] = quantile(scores, lv[m])
     return out
+
+
+def detection_probability(prof: FittedProfile, sensor: SensorConfig, r, vis, in_fov, xyz,
+                          kind) -> np.ndarray:
+    """sim.sensor.detector.detection_probability as it was."""
+    d, a = prof.detection, _arrays(prof)
+    ri = _bin(a.det_range, r)
+    p = a.p[ri, _bin(a.det_visible, vis)]
+    hidden = (vis <= 0) & (in_fov > 0) & (r <= sensor.range_max)
+    p = np.where(vis > 0, p, np.where(hidden & sensor.detect_hidden, a.p_hidden[ri], 0.0))
+    p = p * expit((d.crop_x_m - np.abs(xyz[:, 0])) / d.crop_scale_m) \
+        * (np.abs(xyz[:, 1]) <= d.crop_y_m)
+    return p * a.kinds[np.asarray(kind, np.int64)]
+
+
+def duplicates(self, det: Boxes) -> Boxes:
+    """FittedDetector.duplicates as it was."""
+    cfg, dp, m = self.noise, self.profile.duplicates, det.f.shape[0]
+    rng = self.rng["duplicate"]
+    u = rng.random((m, 2))
+    n = rng.standard_normal((m, 3))
+    prob = dp.prob if cfg.duplicate_prob is None else cfg.duplicate_prob
+    k = np.flatnonzero(u[:, 0] < prob)
+    f = det.f[k]
+    off = dp.offset_sigma_m if cfg.duplicate_offset is None else cfg.duplicate_offset
+    f[:, X:Z] += off * n[k, :2]
+    f[:, YAW] = wrap_angle(f[:, YAW] + 0.1 * n[k, 2])
+    f[:, SCORE] = quantile(dp.scores, u[k, 1])
+    i = det.i[k]
+    i[:, ORIGIN] = ORIGIN_DUPLICATE
+    return Boxes(f, i)
 
 
 class _ClassPlaces:
@@ -335,4 +366,5 @@ class FittedGhosts:
         return Boxes.false(f, ORIGIN_GHOST, self.ids[k])
 
 
-__all__ = ["Latents", "true_scores", "loc_errors", "jitter", "ghost_scores", "FittedGhosts"]
+__all__ = ["Latents", "detection_probability", "duplicates", "true_scores", "loc_errors",
+           "jitter", "ghost_scores", "FittedGhosts"]

@@ -131,6 +131,8 @@ def _reference(monkeypatch):
     monkeypatch.setattr(detector, "Latents", ref.Latents)
     monkeypatch.setattr(detector, "true_scores", ref.true_scores)
     monkeypatch.setattr(detector.FittedDetector, "jitter", ref.jitter)
+    monkeypatch.setattr(detector.FittedDetector, "duplicates", ref.duplicates)
+    monkeypatch.setattr(detector, "detection_probability", ref.detection_probability)
     monkeypatch.setattr(detector, "FittedGhosts", ref.FittedGhosts)
 
 
