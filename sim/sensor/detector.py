@@ -480,7 +480,7 @@ class FittedGhosts:
         self.rate = fb.ghost_births_per_frame * _fov_scale(sensor, prof) \
             if cfg.ghost_birth_rate is None else cfg.ghost_birth_rate
         self.appear = np.array([c.appear_prob if cfg.ghost_appear_prob is None
-                                else cfg.ghost_appear_prob for c in fb.ghost_classes])
+                                else cfg.ghost_appear_prob for c in fb.ghost_classes], np.float64)
         self.pers = fb.ghost_persistence
         # state: x, y, z (world), vx, vy, l, w, h, yaw (world), z_score, frames left, misses,
         # length class, slow and fast parts of the score level
