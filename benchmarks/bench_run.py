@@ -4,9 +4,9 @@
     .venv/bin/python benchmarks/bench_run.py dense_traffic --set duration=30 --repeat 7 --write
 
 Targets: a 300-frame scripted scenario end to end in <= 2 s (issue 3); the metrics at most twice
-the tracker's time (issue 29). The truth is recomputed every repeat (no cache), so the truth
-stage is the real cost of the scripted source. One warm-up run first (imports, numba
-compilation), then the median of --repeat runs per stage.
+the tracker's time, the sensor at most the tracker's (issue 29). The truth is recomputed every
+repeat (no cache), so the truth stage is the real cost of the scripted source. One warm-up run
+first (imports, numba compilation), then the median of --repeat runs per stage.
 """
 from __future__ import annotations
 
@@ -64,6 +64,9 @@ def main(argv=None) -> int:
     ratio = (statistics.median(t["metrics"] for t in runs)
              / statistics.median(t["tracker"] for t in runs))
     print(f"metrics / tracker: {ratio:.2f}x — target <= 2x: {'OK' if ratio <= 2.0 else 'OVER'}")
+    ratio = (statistics.median(t["sensor"] for t in runs)
+             / statistics.median(t["tracker"] for t in runs))
+    print(f"sensor / tracker: {ratio:.2f}x — target <= 1x: {'OK' if ratio <= 1.0 else 'OVER'}")
     return 0
 
 

@@ -7,8 +7,10 @@
      from the current sources: with it, a process starts tracking without numba's ~0.5 s
      start-up. When it cannot be built (no C compiler), the JIT is used and this says so;
   2. in a fresh process, runs a short scenario and compiles the metrics' kernels, which
-     writes the machine code of the sensor's and the metrics' kernels to __pycache__ (numba's
-     JIT: they always use it). When the module has to be built, this process runs at the same
+     writes the machine code of the sensor's (the visibility's, sim/sensor/visibility.py, and
+     the fitted detector's, sim/sensor/kernels.py: the scenario's profile draws every stage)
+     and the metrics' kernels to __pycache__ (numba's JIT: they always use it). When the
+     module has to be built, this process runs at the same
      time as the build (the two are independent: on 2 cores the wait is the longer of the
      two, not their sum) and tracks the short scenario with the oracle, so that it does not
      compile the tracker's JIT; when the module is not usable in the end, a short sequence on
