@@ -61,18 +61,58 @@ def class_quantiles(tables, levels, cls, u):
 
 
 @njit(cache=True)
+def _stable_order(keys):
+    """np.argsort(keys, kind='stable') of int64 keys: a bottom-up merge sort (equal keys
+    keep their order)."""
+    n = keys.size
+    order = np.arange(n)
+    tmp = np.empty(n, np.int64)
+    width = 1
+    while width < n:
+        lo = 0
+        while lo < n:
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                if keys[order[j]] < keys[order[i]]:
+                    tmp[k] = order[j]
+                    j += 1
+                else:
+                    tmp[k] = order[i]
+                    i += 1
+                k += 1
+            while i < mid:
+                tmp[k] = order[i]
+                i += 1
+                k += 1
+            while j < hi:
+                tmp[k] = order[j]
+                j += 1
+                k += 1
+            lo = hi
+        order, tmp = tmp, order
+        width *= 2
+    return order
+
+@njit(cache=True)
 def latents_step(ids_old, state_old, last_old, ids, frame, eps, w, rho):
     """One step of sim.sensor.detector.Latents: the per-object AR(1) pairs of `ids` at
     `frame` from innovations eps (n, 2, K) (already correlated), the kept state (ids_old
     sorted, state_old (m, 2, K), last_old) moved on. Returns (latents (n, K), ids, state,
-    last), the new state sorted by id (stably: as numpy's argsort kind='stable')."""
+    last), the new state sorted by id, stably (as numpy's argsort kind='stable'). Written as
+    plain loops (no fancy indexing, no np.argsort): numba compiles it in ~3 s of CPU, not ~8."""
     n, k = ids.size, eps.shape[2]
     m = ids_old.size
-    new = eps.copy()
+    new = np.empty_like(eps)
+    for a in range(n):
+        for s in range(2):
+            for c in range(k):
+                new[a, s, c] = eps[a, s, c]
     keep = np.ones(m, np.bool_)
     if m and n:
         for a in range(n):
-            i = np.searchsorted(ids_old, ids[a])      # side='left', as numpy's default
+            i = np.searchsorted(ids_old, ids[a])
             if i > m - 1:
                 i = m - 1
             if ids_old[i] == ids[a]:
@@ -97,20 +137,34 @@ def latents_step(ids_old, state_old, last_old, ids, frame, eps, w, rho):
     for i in range(m):
         if keep[i]:
             all_ids[q] = ids_old[i]
-            all_state[q] = state_old[i]
+            for s in range(2):
+                for c in range(k):
+                    all_state[q, s, c] = state_old[i, s, c]
             all_last[q] = last_old[i]
             q += 1
     for a in range(n):
         all_ids[q] = ids[a]
-        all_state[q] = new[a]
+        for s in range(2):
+            for c in range(k):
+                all_state[q, s, c] = new[a, s, c]
         all_last[q] = frame
         q += 1
-    order = np.argsort(all_ids, kind="mergesort")
+    order = _stable_order(all_ids)
     out = np.empty((n, k))
     for a in range(n):
         for c in range(k):
             out[a, c] = np.sqrt(w[c]) * new[a, 0, c] + np.sqrt(1.0 - w[c]) * new[a, 1, c]
-    return out, all_ids[order], all_state[order], all_last[order]
+    ids_s = np.empty(tot, np.int64)
+    state_s = np.empty((tot, 2, k))
+    last_s = np.empty(tot, np.int64)
+    for q in range(tot):
+        o = order[q]
+        ids_s[q] = all_ids[o]
+        last_s[q] = all_last[o]
+        for s in range(2):
+            for c in range(k):
+                state_s[q, s, c] = all_state[o, s, c]
+    return out, ids_s, state_s, last_s
 
 
 # ------------------------------------------------------------------------------- ghosts

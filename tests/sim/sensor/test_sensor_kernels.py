@@ -170,3 +170,12 @@ def _compare(monkeypatch, frames, name, seed, noise, sensor=None, min_boxes=400)
             _same(getattr(a.detections, key), getattr(b.detections, key))
         n_boxes += len(a.detections)
     assert n_boxes > min_boxes          # true boxes, ghosts, clutter: a real comparison
+
+
+@settings(max_examples=100, **SETTINGS)
+@given(keys=hst.lists(hst.integers(-5, 40), max_size=300))
+def test_the_latents_sort_is_numpys_stable_argsort(keys):
+    """Equal ids (a repeated id in one frame) keep their order, as numpy's stable sort."""
+    from sim.sensor.kernels import _stable_order
+    k = np.asarray(keys, np.int64)
+    _same(_stable_order(k), np.argsort(k, kind="stable"))
