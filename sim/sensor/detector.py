@@ -38,11 +38,26 @@ from sim.base.frames import (
     ORIGIN_GHOST,
     ORIGIN_TRUE,
 )
-from sim.base.geometry import wrap_angle
-from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Y, Z
+from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
-from sim.sensor.tables import quantile
+from sim.sensor.kernels import (
+    cell_quantiles,
+    class_places,
+    class_quantiles,
+    detection_finish,
+    detection_table,
+    duplicates_apply,
+    ghost_age,
+    ghost_births,
+    ghost_boxes,
+    ghost_lengths,
+    ghost_show,
+    jitter_apply,
+    latents_step,
+    outside_by_class,
+)
+from sim.sensor.tables import _LEV, quantile
 
 
 class Latents:
@@ -54,37 +69,27 @@ class Latents:
 
     def __init__(self, persistence, corr=None):
         self.k = len(persistence)
-        self.w = np.array([p.weight_slow for p in persistence])
-        self.rho = np.array([[p.rho_slow for p in persistence], [p.rho_fast for p in persistence]])
+        self.w = np.array([p.weight_slow for p in persistence], np.float64)
+        self.rho = np.array([[p.rho_slow for p in persistence], [p.rho_fast for p in persistence]],
+                            np.float64)
         self.chol = None if corr is None else np.linalg.cholesky(np.asarray(corr, np.float64))
         self.ids = np.zeros(0, np.int64)
         self.state = np.zeros((0, 2, self.k))
         self.last = np.zeros(0, np.int64)
 
     def step(self, ids: np.ndarray, frame: int, eps: np.ndarray) -> np.ndarray:
-        """(N,K) latents of `ids` at `frame` from fresh standard normals eps (N, 2K)."""
+        """(N,K) latents of `ids` at `frame` from fresh standard normals eps (N, 2K): a known
+        id's s_t = ρ^g s_{t−g} + sqrt(1 − ρ^{2g}) ε (g frames since it was last seen) for the
+        slow and the fast part, a new one's ε; w = sqrt(weight)·slow + sqrt(1 − weight)·fast
+        (sim.sensor.kernels.latents_step)."""
         ids = np.asarray(ids, np.int64)
-        n, k = ids.size, self.k
-        eps = eps.reshape(n, 2, k)
+        eps = eps.reshape(ids.size, 2, self.k)
         if self.chol is not None:
             eps = eps @ self.chol.T
-        new = eps.copy()
-        keep = np.ones(self.ids.size, bool)
-        if self.ids.size and n:
-            i = np.minimum(np.searchsorted(self.ids, ids), self.ids.size - 1)
-            known = self.ids[i] == ids
-            g = np.maximum(frame - self.last[i[known]], 1)[:, None, None]
-            r = self.rho[None] ** g
-            # s_t = ρ^g s_{t−g} + sqrt(1 − ρ^{2g}) ε, for the slow and the fast part
-            new[known] = r * self.state[i[known]] + np.sqrt(1.0 - r * r) * eps[known]
-            keep[i[known]] = False          # the known ids move on: their old rows go
-        self.ids = np.concatenate([self.ids[keep], ids])
-        self.state = np.concatenate([self.state[keep], new])
-        self.last = np.concatenate([self.last[keep], np.full(n, frame, np.int64)])
-        order = np.argsort(self.ids, kind="stable")
-        self.ids, self.state, self.last = self.ids[order], self.state[order], self.last[order]
-        # w = sqrt(weight)·slow + sqrt(1 − weight)·fast
-        return np.sqrt(self.w) * new[:, 0] + np.sqrt(1.0 - self.w) * new[:, 1]
+        out, self.ids, self.state, self.last = latents_step(
+            self.ids, self.state, self.last, ids, int(frame), np.ascontiguousarray(eps),
+            self.w, self.rho)
+        return out
 
 
 def _bin(edges: np.ndarray, x) -> np.ndarray:
@@ -92,14 +97,6 @@ def _bin(edges: np.ndarray, x) -> np.ndarray:
     open)."""
     return np.minimum(np.maximum(np.searchsorted(edges, x, side="right") - 1, 0),
                       edges.size - 1)
-
-
-def _cells(ri: np.ndarray, vi: np.ndarray, n_v: int):
-    """(i, j, rows) of the (ri, vi) cells that hold rows, rows in their order."""
-    cell = ri * n_v + vi
-    if cell.size and (cell == cell[0]).all():          # the common case: one cell
-        return [(int(ri[0]), int(vi[0]), slice(None))]
-    return [(int(c) // n_v, int(c) % n_v, np.flatnonzero(cell == c)) for c in np.unique(cell)]
 
 
 class _Arrays:
@@ -113,9 +110,11 @@ class _Arrays:
         self.p = np.asarray(d.p, np.float64)
         self.p_hidden = np.asarray(d.p_hidden, np.float64)
         self.kinds = kind_factors(prof)
+        self.dup_scores = np.asarray(prof.duplicates.scores, np.float64)
         self.ts_range = np.asarray(ts.range_edges_m, np.float64)
         self.ts_visible = np.asarray(ts.visible_edges, np.float64)
         self.ts_q = np.asarray(ts.quantiles, np.float64)           # (R, V, levels)
+        self.ts_q4 = np.ascontiguousarray(self.ts_q[:, :, None, :])  # (R, V, 1, levels)
         self.loc_level = np.asarray(loc.level_edges, np.float64)
         self.loc_visible = np.asarray(loc.visible_edges, np.float64)
         # (S, V, channel, levels)
@@ -145,23 +144,23 @@ def detection_probability(prof: FittedProfile, sensor: SensorConfig, r, vis, in_
                           kind) -> np.ndarray:
     """(N,) P(detected) of truth boxes (sensor frame) under a fitted profile."""
     d, a = prof.detection, _arrays(prof)
-    ri = _bin(a.det_range, r)
-    p = a.p[ri, _bin(a.det_visible, vis)]
-    hidden = (vis <= 0) & (in_fov > 0) & (r <= sensor.range_max)
-    p = np.where(vis > 0, p, np.where(hidden & sensor.detect_hidden, a.p_hidden[ri], 0.0))
-    p = p * expit((d.crop_x_m - np.abs(xyz[:, 0])) / d.crop_scale_m) \
-        * (np.abs(xyz[:, 1]) <= d.crop_y_m)
-    return p * a.kinds[np.asarray(kind, np.int64)]
+    xyz = np.asarray(xyz, np.float64)
+    p, arg = detection_table(a.p, a.p_hidden, a.det_range, a.det_visible,
+                             np.asarray(r, np.float64), np.asarray(vis, np.float64),
+                             np.asarray(in_fov), float(sensor.range_max),
+                             bool(sensor.detect_hidden), xyz[:, 0], float(d.crop_x_m),
+                             float(d.crop_scale_m))
+    return detection_finish(p, expit(arg), xyz[:, 1], float(d.crop_y_m), a.kinds,
+                            np.asarray(kind, np.int64))
 
 
 def true_scores(prof: FittedProfile, r, vis, level) -> np.ndarray:
     """Native scores at probability levels `level` from each box's (range bin, visible class)
     quantile table."""
     a = _arrays(prof)
-    out = np.empty(len(level))
-    for i, j, rows in _cells(_bin(a.ts_range, r), _bin(a.ts_visible, vis), a.ts_visible.size):
-        out[rows] = quantile(a.ts_q[i, j], level[rows])
-    return out
+    level = np.asarray(level, np.float64)
+    return cell_quantiles(a.ts_q4, _LEV, a.ts_range, np.asarray(r, np.float64), a.ts_visible,
+                          np.asarray(vis, np.float64), level.reshape(-1, 1))[:, 0]
 
 
 def kind_factors(prof: FittedProfile) -> np.ndarray:
@@ -258,27 +257,17 @@ class FittedDetector:
         else:
             u = ndtr(e[:, :7])
         a = _arrays(self.profile)
-        err = np.empty((n, 7))
-        for i, j, rows in _cells(_bin(a.loc_level, level), _bin(a.loc_visible, vis),
-                                 a.loc_visible.size):
-            tables, ur = a.loc_q[i, j], u[rows]
-            for k in range(len(ERROR_CHANNELS)):
-                err[rows, k] = quantile(tables[k], ur[:, k])
-        side = np.where(f[:, Y] >= 0, 1.0, -1.0)    # y and yaw errors are away from x
-        err *= loc.scale_at(r)[:, None]             # the labels' own error, not twice
-        err[:, 1] *= side
-        err[:, 6] *= side
-        out = f.copy()
-        sig = self.xy_sigma(r)
-        out[:, X] += sig[:, 0] * err[:, 0]
-        out[:, Y] += sig[:, 1] * err[:, 1]
-        out[:, Z] += err[:, 2] if cfg.sigma_z is None else cfg.sigma_z * e[:, 2]
-        for j in range(3):
-            rel = err[:, 3 + j] if cfg.size_sigma_rel is None else cfg.size_sigma_rel * e[:, 3 + j]
-            out[:, L + j] = np.maximum(f[:, L + j] * (1.0 + rel), 0.1)
-        dyaw = err[:, 6] if cfg.yaw_sigma is None else cfg.yaw_sigma * e[:, 6]
-        out[:, YAW] = wrap_angle(f[:, YAW] + dyaw + np.where(flip, math.pi, 0.0))
-        return out
+        err = cell_quantiles(a.loc_q, _LEV, a.loc_level, level, a.loc_visible,
+                             np.asarray(vis, np.float64), np.ascontiguousarray(u))
+        # y and yaw errors are away from x; times the factor (the labels' own error, not
+        # twice); x, y times σ(r) (sim.sensor.kernels.jitter_apply)
+        ax = loc.var_x_m2 if cfg.sigma_x is None else cfg.sigma_x ** 2
+        ay = loc.var_y_m2 if cfg.sigma_y is None else cfg.sigma_y ** 2
+        r = np.asarray(r, np.float64)
+        return jitter_apply(f, err, e, flip, loc.scale_at(r).astype(np.float64), r, float(ax),
+                            float(loc.var_x_r2), float(ay), float(loc.var_y_r2),
+                            float(cfg.sigma_scale), float(cfg.sigma_range_k), _knob(cfg.sigma_z),
+                            _knob(cfg.size_sigma_rel), _knob(cfg.yaw_sigma))
 
     def duplicates(self, det: Boxes) -> Boxes:
         cfg, dp, m = self.noise, self.profile.duplicates, det.f.shape[0]
@@ -286,15 +275,15 @@ class FittedDetector:
         u = rng.random((m, 2))
         n = rng.standard_normal((m, 3))
         prob = dp.prob if cfg.duplicate_prob is None else cfg.duplicate_prob
-        k = np.flatnonzero(u[:, 0] < prob)
-        f = det.f[k]
         off = dp.offset_sigma_m if cfg.duplicate_offset is None else cfg.duplicate_offset
-        f[:, X:Z] += off * n[k, :2]
-        f[:, YAW] = wrap_angle(f[:, YAW] + 0.1 * n[k, 2])
-        f[:, SCORE] = quantile(dp.scores, u[k, 1])
-        i = det.i[k]
-        i[:, ORIGIN] = ORIGIN_DUPLICATE
+        f, i = duplicates_apply(det.f, det.i, u, n, float(prob), float(off),
+                                _arrays(self.profile).dup_scores, _LEV, ORIGIN_DUPLICATE)
         return Boxes(f, i)
+
+
+def _knob(v) -> float:
+    """A jitter knob for sim.sensor.kernels.jitter_apply: its σ, or -1 when it is not set."""
+    return -1.0 if v is None else float(v)
 
 
 def xy_sigma(prof: FittedProfile, cfg: NoiseConfig, r) -> np.ndarray:
@@ -405,59 +394,37 @@ class _ClassPlaces:
         self.bearing_p = np.concatenate([np.append(a.bearing_p, 0.0) for a in arrs])
         self.n_bearing = np.array([a.bearing_p.size for a in arrs])
         self.bc_last = np.array([a.bc[-1] for a in arrs])
-        self.size_mean = np.array([a.size_mean for a in arrs]).reshape(-1, 3)
-        self.size_sd = np.array([a.size_sd for a in arrs]).reshape(-1, 3)
+        self.size_mean = np.array([a.size_mean for a in arrs], np.float64).reshape(-1, 3)
+        self.size_sd = np.array([a.size_sd for a in arrs], np.float64).reshape(-1, 3)
         self.z_mean = np.array([pl.z_mean_m for pl in places], np.float64)
         self.z_sd = np.array([pl.z_sd_m for pl in places], np.float64)
         self.arrs = arrs
 
-    def place(self, u: np.ndarray, cls: np.ndarray, sensor: SensorConfig, r_min: float,
-              crop, rng) -> tuple:
-        """(xy, z, lwh, keep) as `place(u[cls == c], places[c], ...)` gives them for each
-        class c present, in class order (the generator's draws in that order too)."""
+    def place(self, u: np.ndarray, cls: np.ndarray, sensor: SensorConfig, crop,
+              rng) -> np.ndarray:
+        """(n, 2) sensor-frame places of boxes of classes cls from uniforms u[:, :2], as
+        `place(u[cls == c], places[c], ...)` gives them for each class c present, in class
+        order (the generator's redraws in that order too; sim.sensor.kernels.class_places)."""
         n = u.shape[0]
-        present = [(c, np.flatnonzero(cls == c)) for c in range(len(self.places))]
-        present = [(c, rows) for c, rows in present if rows.size]
-        x = u[:, 0] * self.rc_last[cls]
-        y = u[:, 1] * self.bc_last[cls]
-        rb = np.empty(n, np.int64)
-        bb = np.empty(n, np.int64)
-        for c, rows in present:
-            a = self.arrs[c]
-            rb[rows] = np.searchsorted(a.rc, x[rows], side="right")
-            bb[rows] = np.searchsorted(a.bc, y[rows], side="right")
-        rb = np.minimum(np.maximum(rb - 1, 0), self.n_range[cls] - 1) + self.r_off[cls]
-        frac = (x - self.rc[rb]) / np.maximum(self.range_p[rb], 1e-12)
-        lo = self.redges[rb]
-        r = lo + np.minimum(np.maximum(frac, 0), 1) * (self.redges[rb + 1] - lo)
-        nb = self.n_bearing[cls]
-        bi = np.minimum(np.maximum(bb - 1, 0), nb - 1)
-        bfrac = (y - self.bc[bi + self.b_off[cls]]) / np.maximum(
-            self.bearing_p[bi + self.b_off[cls]], 1e-12)
-        share = (bi + np.minimum(np.maximum(bfrac, 0), 1)) / nb
         fov = math.radians(sensor.fov_deg)
-        th = math.radians(sensor.fov_centre_deg) - fov / 2 + share * fov
+        th0 = math.radians(sensor.fov_centre_deg) - fov / 2
         xy = np.empty((n, 2))
-        xy[:, 0] = r * np.cos(th)
-        xy[:, 1] = r * np.sin(th)
-
-        def inside(p):
-            return (np.abs(p[:, 0]) <= crop.crop_x_m) & (np.abs(p[:, 1]) <= crop.crop_y_m)
-
-        for c, rows in present:            # the redraws, class by class (see `place`)
-            out = rows[~inside(xy[rows])]
+        args = (self.rc, self.r_off, self.n_range, self.redges, self.range_p, self.bc,
+                self.b_off, self.n_bearing, self.bearing_p, th0, fov, xy)
+        rows = np.arange(n)
+        class_places(u, cls, rows, *args)
+        out, count = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
+                                      crop.crop_y_m)
+        start = 0
+        for c in range(len(self.places)):       # the redraws, class by class (see `place`)
+            rows, start = out[start:start + count[c]], start + count[c]
             for _ in range(20):
-                if out.size == 0:
+                if rows.size == 0:
                     break
-                xy[out] = again = _range_bearing(rng.random((out.size, 2)), self.places[c],
-                                                 sensor)
-                out = out[~inside(again)]
-        g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
-        lwh = np.maximum(self.size_mean[cls] + self.size_sd[cls] * g[:, :3], 0.3)
-        z = self.z_mean[cls] + self.z_sd[cls] * g[:, 3]
-        rr = np.hypot(xy[:, 0], xy[:, 1])
-        keep = (rr <= sensor.range_max) & (rr >= r_min) & inside(xy)
-        return xy, z, lwh, keep
+                class_places(rng.random((rows.size, 2)), cls, rows, *args)
+                rows = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
+                                        crop.crop_y_m)[0]
+        return xy
 
 
 def _fov_scale(sensor: SensorConfig, prof: FittedProfile) -> float:
@@ -513,7 +480,7 @@ class FittedGhosts:
         self.rate = fb.ghost_births_per_frame * _fov_scale(sensor, prof) \
             if cfg.ghost_birth_rate is None else cfg.ghost_birth_rate
         self.appear = np.array([c.appear_prob if cfg.ghost_appear_prob is None
-                                else cfg.ghost_appear_prob for c in fb.ghost_classes])
+                                else cfg.ghost_appear_prob for c in fb.ghost_classes], np.float64)
         self.pers = fb.ghost_persistence
         # state: x, y, z (world), vx, vy, l, w, h, yaw (world), z_score, frames left, misses,
         # length class, slow and fast parts of the score level
@@ -527,31 +494,29 @@ class FittedGhosts:
         # the classes' tables as arrays, once (the same numbers as their tuples)
         self._share = np.cumsum([c.share for c in fb.ghost_classes])
         self._lengths = [np.cumsum(gc.lengths) for gc in fb.ghost_classes]
-        self._scores = [np.asarray(gc.scores, np.float64) for gc in fb.ghost_classes]
+        self._score_tables = np.array([gc.scores for gc in fb.ghost_classes], np.float64)
         self._places = _ClassPlaces([gc.place for gc in fb.ghost_classes])
+        # the length histograms, cumulative, at one offset per class, and their tails
+        self._cum = np.concatenate(self._lengths).astype(np.float64)
+        self._c_size = np.array([c.size for c in self._lengths], np.int64)
+        self._c_off = np.concatenate([[0], np.cumsum(self._c_size)[:-1]]).astype(np.int64)
+        self._tail_extra = np.array([gc.tail_mean - (len(c) + 1) for gc, c in
+                                     zip(fb.ghost_classes, self._lengths, strict=True)],
+                                    np.float64)
+        self._tail_logq = np.array([math.log1p(-1.0 / (e + 1.0)) if e > 0 else 0.0
+                                    for e in self._tail_extra], np.float64)
 
     def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
-        cfg, fb = self.cfg, self.prof.false_boxes
+        cfg = self.cfg
         if cfg.ghost_lifetime is not None:   # the knob: min + geometric with this mean
             lo = 2 if cfg.ghost_min_lifetime is None else cfg.ghost_min_lifetime
             extra = np.floor(np.log1p(-u[:, 0]) / math.log1p(
                 -1.0 / (max(cfg.ghost_lifetime - lo, 0) + 1)))
             return (lo + np.maximum(extra, 0)).astype(np.int64)
-        length = np.zeros(u.shape[0], np.int64)
-        for ci, gc in enumerate(fb.ghost_classes):
-            m = cls == ci
-            if not m.any():             # (no ghost of this class: nothing to draw or set)
-                continue
-            c = self._lengths[ci]
-            k = np.minimum(np.searchsorted(c, u[m, 0] * c[-1], side="right"), len(c) - 1)
-            ln = 2 + k
-            tail = k == len(c) - 1
-            mean_extra = gc.tail_mean - (len(c) + 1)
-            if tail.any() and mean_extra > 0:
-                q = 1.0 / (mean_extra + 1.0)      # geometric on 0, 1, ... with that mean
-                ln[tail] += np.floor(np.log1p(-u[m][tail, 1]) / math.log1p(-q)).astype(np.int64)
-            length[m] = ln
-        return length
+        # from the class's histogram; the tail bin's runs are longer by a geometric number
+        # with the fitted tail mean (sim.sensor.kernels.ghost_lengths)
+        return ghost_lengths(u[:, 0], u[:, 1], cls, self._cum, self._c_off, self._c_size,
+                             self._tail_extra, self._tail_logq)
 
     def _born(self, pose, truth_xy):
         cfg, rng = self.cfg, self.rng
@@ -562,35 +527,35 @@ class FittedGhosts:
         if n == 0:
             return
         u = rng.random((n, 12))
-        classes = self.prof.false_boxes.ghost_classes
-        share = self._share
+        share, pl, crop = self._share, self._places, self.prof.detection
         cls = np.minimum(np.searchsorted(share, u[:, 9] * share[-1], side="right"),
-                         len(classes) - 1)
-        xy_s, z_s, lwh, keep = self._places.place(u[:, :8], cls, self.sensor, cfg.false_min_range,
-                                                  self.prof.detection, rng)
+                         share.size - 1)
+        xy_s = pl.place(u, cls, self.sensor, crop, rng)
         xy = xy_s @ pose[:2, :2].T + pose[:2, 3]
-        if truth_xy.shape[0]:
-            d2 = ((xy[:, None] - truth_xy[None]) ** 2).sum(axis=2)
-            keep &= d2.min(axis=1) >= cfg.ghost_min_gap ** 2
-        speed, head = cfg.ghost_speed_max * u[:, 8], 2 * np.pi * ((u[:, 8] * 7919.0) % 1.0)
         length = self._length(u[:, 10:12], cls)
+        g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
         slow, fast = ndtri(np.minimum(np.maximum(u[:, 6:8], 1e-9), 1 - 1e-9)).T
         w = self.pers.weight_slow
-        new = np.column_stack([xy, pose[2, 3] + z_s, speed * np.cos(head), speed * np.sin(head),
-                               lwh, head, math.sqrt(w) * slow + math.sqrt(1 - w) * fast, length,
-                               np.zeros(n), cls, slow, fast])[keep]
+        new = ghost_births(xy_s, xy, g, cls, u[:, 8], length, slow, fast,
+                           np.ascontiguousarray(truth_xy, np.float64),
+                           float(cfg.ghost_min_gap) ** 2, float(self.sensor.range_max),
+                           float(cfg.false_min_range), float(crop.crop_x_m),
+                           float(crop.crop_y_m), pl.size_mean, pl.size_sd, pl.z_mean, pl.z_sd,
+                           float(pose[2, 3]), float(cfg.ghost_speed_max), math.sqrt(w),
+                           math.sqrt(1 - w))
         self.state = np.vstack([self.state, new])
         self.ids = np.concatenate([self.ids, self.next_id + np.arange(new.shape[0])])
         self.next_id += new.shape[0]
 
     def __call__(self, frame: int, t: float, pose: np.ndarray, truth_xy: np.ndarray) -> Boxes:
+        """This frame's ghost boxes: the runs age and move, new ones are born, each run shows
+        a box or not (sim.sensor.kernels.ghost_show), those in range and view are placed in
+        the sensor frame with position noise and scored from their class's table."""
         cfg, fb = self.cfg, self.prof.false_boxes
         dt = 0.0 if self.t_last is None else t - self.t_last
         self.t_last = t
         if self.state.shape[0]:
-            live = self.state[:, 10] > 0
-            self.state, self.ids = self.state[live], self.ids[live]
-            self.state[:, 0:2] += dt * self.state[:, 3:5]
+            self.state, self.ids = ghost_age(self.state, self.ids, float(dt))
         n_old = self.state.shape[0]
         self._born(pose, truth_xy)
         s, m = self.state, self.state.shape[0]
@@ -598,35 +563,21 @@ class FittedGhosts:
             return Boxes.false(np.zeros((0, 8)), ORIGIN_GHOST, np.zeros(0, np.int64))
         u = self.rng.random(m)
         g = self.rng.standard_normal((m, 4))
-        first = np.arange(m) >= n_old
-        last = s[:, 10] <= 1
-        if n_old:   # the score level moves on: each part p = ρ p + sqrt(1 − ρ²) ε
-            p = self.pers
-            for col, rho, k in ((13, p.rho_slow, 0), (14, p.rho_fast, 3)):
-                s[:n_old, col] = rho * s[:n_old, col] + math.sqrt(1 - rho ** 2) * g[:n_old, k]
-            s[:n_old, 9] = math.sqrt(p.weight_slow) * s[:n_old, 13] + \
-                math.sqrt(1 - p.weight_slow) * s[:n_old, 14]
-        shown = first | last | (u < self.appear[s[:, 12].astype(np.int64)]) | \
-            (s[:, 11] >= fb.max_gap)
-        s[:, 11] = np.where(shown, 0, s[:, 11] + 1)
-        s[:, 10] -= 1
+        p = self.pers
+        shown = ghost_show(s, n_old, u, g, float(p.rho_slow), math.sqrt(1 - p.rho_slow ** 2),
+                           float(p.rho_fast), math.sqrt(1 - p.rho_fast ** 2),
+                           math.sqrt(p.weight_slow), math.sqrt(1 - p.weight_slow), self.appear,
+                           float(fb.max_gap))
         # world -> sensor, in view only
-        d = s[:, 0:3] - pose[:3, 3]
-        loc = d @ pose[:3, :3]
-        r = np.hypot(loc[:, 0], loc[:, 1])
-        off = wrap_angle(np.arctan2(loc[:, 1], loc[:, 0]) - self._centre)
-        k = np.flatnonzero(shown & (r <= self.sensor.range_max) & (np.abs(off) <= self._half))
-        sig = xy_sigma(self.prof, cfg, r[k])
-        f = np.empty((k.size, 8))
-        f[:, X] = loc[k, 0] + sig[:, 0] * g[k, 1]
-        f[:, Y] = loc[k, 1] + sig[:, 1] * g[k, 2]
-        f[:, Z] = loc[k, 2]
-        f[:, L:YAW] = s[k, 5:8]
-        f[:, YAW] = wrap_angle(s[k, 8] - math.atan2(pose[1, 0], pose[0, 0]))
+        loc = (s[:, 0:3] - pose[:3, 3]) @ pose[:3, :3]
+        lc = self.prof.localisation
+        ax = lc.var_x_m2 if cfg.sigma_x is None else cfg.sigma_x ** 2
+        ay = lc.var_y_m2 if cfg.sigma_y is None else cfg.sigma_y ** 2
+        f, k, cls = ghost_boxes(loc, s, shown, g, float(self.sensor.range_max), self._centre,
+                                self._half, float(ax), float(lc.var_x_r2), float(ay),
+                                float(lc.var_y_r2), float(cfg.sigma_scale),
+                                float(cfg.sigma_range_k), math.atan2(pose[1, 0], pose[0, 0]))
         lo, hi = (0.0, 1.0) if cfg.ghost_score_band is None else cfg.ghost_score_band
         lv = lo + (hi - lo) * ndtr(s[k, 9])
-        cls = s[k, 12]
-        for c, scores in enumerate(self._scores):
-            m = cls == c
-            f[m, SCORE] = quantile(scores, lv[m])
+        f[:, SCORE] = class_quantiles(self._score_tables, _LEV, cls, lv)
         return Boxes.false(f, ORIGIN_GHOST, self.ids[k])
