@@ -697,14 +697,9 @@ class Eval3DResult:
 
 
 def _cell(d: dict[str, Any], col: str) -> str:
-    v = d.get(col)
-    if v is None:
-        return "-"
-    if col in RATES:
-        from sim.metrics.units import to_percent  # start-up: loads numpy, scipy
+    from sim.metrics.units import cell  # start-up: loads numpy, scipy
 
-        return f"{to_percent(v):.2f}"
-    return str(int(v))
+    return cell(d, col, RATES)
 
 
 def evaluate_3d(files: dict[str, Any], labels: dict[str, Any], n_frames: dict[str, Any],

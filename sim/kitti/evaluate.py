@@ -190,14 +190,9 @@ class KittiResult:
 
 
 def _cell(summary: dict[str, Any], col: str) -> str:
-    from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
+    from sim.metrics.units import cell  # start-up: loads sim.metrics.units
 
-    v = summary.get(col)
-    if v is None:
-        return "-"
-    if col in _RATES:
-        return f"{to_percent(v):.2f}"
-    return str(int(v))
+    return cell(summary, col, _RATES)
 
 
 # ----------------------------------------------------------------------------------------

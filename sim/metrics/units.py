@@ -46,6 +46,18 @@ def to_percent(x: Any) -> Any:
     return 100.0 * x
 
 
+def cell(values: dict, col: str, rates) -> str:
+    """One cell of a text table (`robmot eval`'s 2D and 3D tables): "-" for a missing or None
+    value, a rate (``col`` in ``rates``, the table's rate set) in percent with 2 decimals, any
+    other value (a count) as an integer."""
+    v = values.get(col)
+    if v is None:
+        return "-"
+    if col in rates:
+        return f"{to_percent(v):.2f}"
+    return str(int(v))
+
+
 def _scaled(obj, extra=frozenset()):
     if isinstance(obj, dict):
         return {k: obj[k] if k in _SKIP else

@@ -170,3 +170,18 @@ def test_suite_floors_keep_their_unit(tmp_path):
     bad.write_text(yaml.safe_dump({**base, "units": {"rates": "fraction"}}))
     with pytest.raises(ConfigError, match=r"bad\.yaml: field 'units'"):
         load_suite(bad)
+
+
+def test_one_table_cell_formatter_for_both_rate_sets():
+    from sim.kitti import eval3d, evaluate
+    from sim.metrics.units import cell
+
+    row = {"HOTA": 0.76514, "MT": 87.0, "IDSW": 0, "sAMOTA": 0.7782, "HOTA(0.5)": 0.80018,
+           "MOTA": None}
+    assert cell(row, "HOTA", {"HOTA"}) == "76.51"
+    assert cell(row, "HOTA", set()) == "0"          # not a rate of this table: a count
+    assert cell(row, "MOTA", {"MOTA"}) == "-" and cell(row, "FP", set()) == "-"
+    # the 2D table's rates: MT is a count; the 3D table's (AB3DMOT's): MT is a share
+    assert evaluate._cell(row, "MT") == "87" and eval3d._cell(row, "MT") == "8700.00"
+    assert eval3d._cell(row, "sAMOTA") == "77.82" and evaluate._cell(row, "sAMOTA") == "0"
+    assert eval3d._cell(row, "HOTA(0.5)") == "80.02" and evaluate._cell(row, "IDSW") == "0"
