@@ -64,6 +64,7 @@ from sim.io.outdir import REPORT, check_target, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import track_folder, tracker_writing
+from sim.metrics.units import UNITS, current, in_percent
 from sim.run.folder import write_detections
 from sim.run.replay import replay_of
 from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
@@ -239,7 +240,8 @@ OFF_DETECTORS = ("pointrcnn", "second")     # the validity effects issue 25 name
 
 
 def track_one(det_dir, det: str, sequences, work: Path, evaluation, variant: str) -> dict:
-    """{variant: scores} of one tracker variant (the paper's writing), as track_and_score."""
+    """{variant: scores} of one tracker variant (the paper's writing), as track_and_score
+    (rates in percent)."""
     cfg = preset(det, **TRACKER_VARIANTS[variant])
     tracks = work / variant
     if tracks.exists():
@@ -250,7 +252,7 @@ def track_one(det_dir, det: str, sequences, work: Path, evaluation, variant: str
         warnings.simplefilter("ignore")     # a sequence without rows is scored as empty
         res = evaluation.evaluate(tracks, by_range=False)
     s, m = res.combined.summary, res.combined.measures
-    return {variant: {**{k: float(s[k]) for k in METRICS},
+    return {variant: {**in_percent({k: float(s[k]) for k in METRICS}),
                       "confirm_latency_frames": m["confirm_latency_frames"]}}
 
 
@@ -281,10 +283,21 @@ def _arm(args) -> tuple[str, dict]:
                  **extra_stats(folder, seqs, labels, det)}
     elif where == "val" and CHOICES[choice][3][0] == "stats":    # the choice's own statistic
         stats = miss_episodes(collect(labels, folder, vendored.CALIB, seqs))
-    out = {"key": key, "scores": scores, "stats": stats, "seconds": time.perf_counter() - t0}
+    out = {"key": key, "scores": scores, "stats": stats, "seconds": time.perf_counter() - t0,
+           "units": dict(UNITS)}
     write_atomic(work / "arms" / f"{key}.json", json.dumps(out) + "\n")
     shutil.rmtree(scratch, ignore_errors=True)
     return key, out
+
+
+def read_arm(path: Path) -> dict:
+    """A cached arm (work/arms/KEY.json) with its scores' rates in percent: one cached before
+    rates were percent (no `units` field, fractions) is converted; the detector statistics
+    (`stats`) are as measured (fractions, counts)."""
+    arm = json.loads(path.read_text())
+    if not current(arm, str(path)):
+        arm = {**arm, "scores": in_percent(arm["scores"]), "units": dict(UNITS)}
+    return arm
 
 
 def sequences_of(det: str) -> dict:
@@ -314,7 +327,7 @@ def run(detectors=DETECTORS, choices=tuple(CHOICES), seeds: int = 2, work="out/g
         key = arm_key(det, where, choice, seed)
         f = work / "arms" / f"{key}.json"
         if f.exists():
-            arms[key] = json.loads(f.read_text())
+            arms[key] = read_arm(f)
         else:
             todo.append((key, det, where, choice, seed, sequences_of(det)[where[:3]],
                          str(work)))
@@ -326,7 +339,7 @@ def run(detectors=DETECTORS, choices=tuple(CHOICES), seeds: int = 2, work="out/g
         runner = map if workers <= 1 else stack.enter_context(worker_pool(workers)).map
         for i, (key, arm) in enumerate(runner(_arm, todo)):
             arms[key] = arm
-            hota = " / ".join(f"{100 * v['HOTA']:.2f}" for v in arm["scores"].values())
+            hota = " / ".join(f"{v['HOTA']:.2f}" for v in arm["scores"].values())
             progress(f"[{i + 1}/{len(todo)}] {key}: HOTA {hota} "
                      f"({time.perf_counter() - t0:.0f} s)", flush=True)
     return arms
@@ -336,8 +349,7 @@ def run(detectors=DETECTORS, choices=tuple(CHOICES), seeds: int = 2, work="out/g
 # the leave-one-detector-out table
 
 def _score(arm: dict, variant: str, metric: str) -> float:
-    v = arm["scores"][variant][metric]
-    return 100 * v if metric in ("HOTA", "MOTA", "DetA", "AssA", "LocA") else v
+    return arm["scores"][variant][metric]          # rates in percent (track_and_score)
 
 
 def deltas(arms: dict, det: str, where: str, choice: str | None, seeds: int) -> dict:

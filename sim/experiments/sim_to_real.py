@@ -53,6 +53,7 @@ from sim.io.outdir import REPORT, SIM_TO_REAL_WORK, adopt_hint, claim_folder, st
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import TRAINING, label_sequences, resolve_split
 from sim.kitti.track import track_folder, tracker_writing
+from sim.metrics.units import UNITS, current, in_percent, to_percent
 from sim.run.folder import write_detections
 from sim.run.replay import replay_of
 from sim.run.runner import all_occluders, load_scenario_truth, make_sensor
@@ -112,7 +113,7 @@ def vendored_detector(name: str, profiles=None) -> Detector:
 class Arm:
     """One detector's side (real, or one simulated seed): tracker scores and statistics."""
 
-    scores: dict = field(default_factory=dict)       # variant -> {metric: value}
+    scores: dict = field(default_factory=dict)       # variant -> {metric: value}, rates in %
     stats: dict = field(default_factory=dict)        # statistic -> value (list or number)
 
 
@@ -170,7 +171,8 @@ def _q(x) -> list:
 def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation,
                     trackers=VARIANTS, tracker_preset: str | None = None, calib=None) -> dict:
     """Track a detections folder with every tracker of `trackers` (VARIANTS, ABLATIONS,
-    PEERS) as `robmot track` does, score each with `evaluation`: {tracker: {metric: value}}.
+    PEERS) as `robmot track` does, score each with `evaluation`: {tracker: {metric: value}}
+    (HOTA, MOTA, DetA, AssA, LocA in percent: sim.metrics.units).
     RobMOT's variants start from `tracker_preset` (a preset name or file; default the
     detector's name), the peers from their own configuration for it (peer_preset)."""
     base = robmot_base(tracker_preset or detector)
@@ -194,7 +196,7 @@ def track_and_score(det_dir, detector: str, sequences, work: Path, evaluation,
             warnings.simplefilter("ignore")     # a sequence without rows is scored as empty
             res = evaluation.evaluate(tracks, by_range=False)
         s, m = res.combined.summary, res.combined.measures
-        out[name] = {k: float(s[k]) for k in METRICS}
+        out[name] = in_percent({k: float(s[k]) for k in METRICS})     # rates in percent
         out[name]["confirm_latency_frames"] = m["confirm_latency_frames"]
     return out
 
@@ -373,8 +375,8 @@ def validate(detectors=DETECTORS, seeds: int = 5,
             else:
                 entry[name.replace("-", "_")] = arm
             if progress:
-                progress(f"{det:9s} {name:8s} HOTA {100 * arm.scores['robmot']['HOTA']:.2f} / "
-                         f"{100 * arm.scores['robmot-code']['HOTA']:.2f}  "
+                progress(f"{det:9s} {name:8s} HOTA {arm.scores['robmot']['HOTA']:.2f} / "
+                         f"{arm.scores['robmot-code']['HOTA']:.2f}  "
                          f"({time.perf_counter() - t0:.0f} s)")
     results["seconds"] = time.perf_counter() - t0
     return results
@@ -433,8 +435,8 @@ def verdicts(entry: dict) -> dict:
     out = {}
     for variant in VARIANTS:
         for metric in ("HOTA", "MOTA"):
-            real = 100 * entry["real"].scores[variant][metric]
-            m, ci = mean_ci([100 * a.scores[variant][metric] for a in entry["sim"]])
+            real = entry["real"].scores[variant][metric]
+            m, ci = mean_ci([a.scores[variant][metric] for a in entry["sim"]])
             out[(variant, metric)] = (real, m, ci, abs(m - real) <= TARGETS[metric])
     for b, _bin in enumerate(RECALL_BINS):
         real = entry["real"].stats["recall_by_range"][b]
@@ -515,8 +517,8 @@ def effect_rows(entry: dict, in_sample: bool = False) -> list[dict]:
     for key, label, on, off in EFFECTS:
         if real is None or not {on, off} <= set(real.scores):
             continue
-        r = 100 * (real.scores[on]["HOTA"] - real.scores[off]["HOTA"])
-        per_seed = [100 * (a.scores[on]["HOTA"] - a.scores[off]["HOTA"]) for a in sims
+        r = real.scores[on]["HOTA"] - real.scores[off]["HOTA"]
+        per_seed = [a.scores[on]["HOTA"] - a.scores[off]["HOTA"] for a in sims
                     if {on, off} <= set(a.scores)]
         if not per_seed:
             continue
@@ -560,16 +562,17 @@ def certificate_numbers(results: dict, command: str | None = None) -> dict:
                      "real_stats": e["real"].stats,
                      "sim_stats": [a.stats for a in e["sim"]]}
     return {"command": command, "split": results["split"], "seeds": results["seeds"],
-            "seconds": results.get("seconds"),
+            "seconds": results.get("seconds"), "units": dict(UNITS),
             "targets": {**TARGETS, "effect": EFFECT_TARGET, "effect_sign": EFFECT_SIGN},
             "detectors": dets}
 
 
 def effects_summary(results: dict, command: str) -> dict:
     """The effect certificate alone, compactly (reports/sim_to_real/effects.json, which the
-    flagship reports read to set the replays' and the real data's word beside theirs)."""
+    flagship reports read to set the replays' and the real data's word beside theirs; effects
+    in HOTA points, `units` percent)."""
     out = {"command": command, "split": results["split"], "seeds": results["seeds"],
-           "target": EFFECT_TARGET, "sign": EFFECT_SIGN, "detectors": {}}
+           "target": EFFECT_TARGET, "sign": EFFECT_SIGN, "units": dict(UNITS), "detectors": {}}
     for det, e in results["detectors"].items():
         out["detectors"][det] = {r["effect"]: {k: r[k] for k in ("real", "mean", "ci", "met")}
                                  | {"n": len(r["per_seed"])} for r in effect_rows(e)}
@@ -580,7 +583,7 @@ def effects_summary(results: dict, command: str) -> dict:
 # report: every number comes from the results (deterministic for given seeds), every verdict
 # from TARGETS
 
-PCT = {"HOTA", "MOTA", "DetA", "AssA", "LocA"}
+PCT = {"HOTA", "MOTA", "DetA", "AssA", "LocA"}     # the rates of METRICS: percent, 2 decimals
 
 
 def _fmt(x, nd=2) -> str:
@@ -588,8 +591,7 @@ def _fmt(x, nd=2) -> str:
 
 
 def _val(arm, variant, metric) -> float:
-    v = arm.scores[variant][metric]
-    return 100 * v if metric in PCT else v
+    return arm.scores[variant][metric]
 
 
 def _sim(entry, variant, metric) -> tuple[float, float]:
@@ -616,8 +618,8 @@ def _in_sample_table(results) -> list[str]:
         for var in VARIANTS:
             cells, ok = [], True
             for m in ("HOTA", "MOTA"):
-                r = 100 * e["real_fit"].scores[var][m]
-                d, c = mean_ci([100 * a.scores[var][m] - r for a in _fit_arms(e)])
+                r = e["real_fit"].scores[var][m]
+                d, c = mean_ci([a.scores[var][m] - r for a in _fit_arms(e)])
                 ok &= abs(d) <= TARGETS[m]
                 cells += [f"{r:.2f}", f"{d:+.2f} ± {c:.2f}"]
             out.append(f"| {DETECTOR_NAMES.get(det, det)} | `{var}` | " + " | ".join(cells) +
@@ -793,10 +795,10 @@ def _missed(results) -> list[str]:
             if e.get("real_fit") is not None and _fit_arms(e):
                 fa = _fit_arms(e)
                 fh, fhc = mean_ci(
-                    [100 * (a.scores[var]["HOTA"] - e["real_fit"].scores[var]["HOTA"]) for a in fa]
+                    [a.scores[var]["HOTA"] - e["real_fit"].scores[var]["HOTA"] for a in fa]
                 )
                 fm, fmc = mean_ci(
-                    [100 * (a.scores[var]["MOTA"] - e["real_fit"].scores[var]["MOTA"]) for a in fa]
+                    [a.scores[var]["MOTA"] - e["real_fit"].scores[var]["MOTA"] for a in fa]
                 )
                 fit = (f"; on its own fit sequences ({_seeds(len(fa))}): ΔHOTA {fh:+.2f} ± "
                        f"{fhc:.2f}, ΔMOTA {fm:+.2f} ± {fmc:.2f}")
@@ -1051,8 +1053,8 @@ def _visibility_section(vis) -> list[str]:
             f"{hid_h[0] + hid_h[1]} of them `occluded` 0 or 1, and the rest spread over the low "
             "visible fractions, mostly as KITTI's `occluded` 2 (largely occluded). Boxes KITTI "
             f"calls fully visible that the geometry calls hidden: BEV "
-            f"{100 * vis['bev_visible_called_hidden']:.2f} %, with heights "
-            f"{100 * vis['height_visible_called_hidden']:.2f} %. The rank correlation with "
+            f"{to_percent(vis['bev_visible_called_hidden']):.2f} %, with heights "
+            f"{to_percent(vis['height_visible_called_hidden']):.2f} %. The rank correlation with "
             f"−`occluded` does not rise (BEV {vis['bev_spearman']:.3f}, with heights "
             f"{vis['height_spearman']:.3f}): KITTI's levels are coarse and the labeller's, and "
             "what neither geometry can know are occluders nobody labelled (trees, poles, walls, "
@@ -1135,7 +1137,9 @@ def _fig_recall(results, path: Path) -> None:
 
 
 def results_json(results: dict) -> str:
-    """The results as JSON (for out/sim_to_real/results.json)."""
+    """The results as JSON (for out/sim_to_real/results.json): the arms' scores as in memory
+    (rates in percent, the `units` field says so), the detector statistics (`stats`: recall,
+    shares) as fractions, as `robmot fit-profile` measures them."""
     def plain(x):
         if hasattr(x, "scores"):
             return {"scores": x.scores, "stats": x.stats}
@@ -1145,20 +1149,26 @@ def results_json(results: dict) -> str:
             return [plain(v) for v in x]
         return x
 
-    return json.dumps(plain(results) | {"order": list(results["detectors"])}, indent=1,
-                      sort_keys=True, default=float)
+    return json.dumps(plain(results) | {"order": list(results["detectors"]),
+                                        "units": dict(UNITS)},
+                      indent=1, sort_keys=True, default=float)
 
 
 def read_results(path) -> dict:
     """The results of run() back from its results.json (Arms again, the detectors in their
-    order): write_report on them writes the report the run wrote."""
+    order): write_report on them writes the report the run wrote. A results.json written
+    before rates were percent (no `units` field: scores as fractions) is converted."""
     p = Path(path)
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
         order = data.pop("order", None) or list(data["detectors"])
+        now = current(data, str(p))
+        data.pop("units", None)
 
         def arm(d):
-            return None if d is None else Arm(d["scores"], d["stats"])
+            if d is None:
+                return None
+            return Arm(d["scores"] if now else in_percent(d["scores"]), d["stats"])
 
         for e in data["detectors"].values():
             for k in ("real", "real_fit"):

@@ -79,6 +79,27 @@ def for_output(metrics: dict, extra=frozenset()) -> dict:
     return {**_scaled(metrics, frozenset(extra)), "units": dict(UNITS)}
 
 
+def in_percent(values, extra=frozenset()):
+    """A mapping (or list) from sim.metrics' fractions with every rate (``RATES``, ``extra``) in
+    percent, at any depth, and no ``units`` field added: for a part of a file (an experiment's
+    scores) whose top level states ``UNITS``. The input is not changed."""
+    return _scaled(values, frozenset(extra))
+
+
+def current(data: dict, where: str, field: str = "units") -> bool:
+    """Whether a file's content (a dict with the file's top level) is in the current unit: True
+    for ``units`` == ``UNITS``, False for no ``units`` field (written before rates were
+    percent: the reader converts); any other ``units`` is a ConfigError naming file and field."""
+    u = data.get("units")
+    if u is None:
+        return False
+    if u != UNITS:
+        from sim.base.errors import ConfigError  # start-up: loads sim.base.errors
+
+        raise ConfigError(where, field, repr(UNITS), u)
+    return True
+
+
 def read_metrics(data: dict, where: str, field: str = "units") -> dict:
     """File content (metrics.json, a study record, an eval --json object) in the current unit:
     without a ``units`` field it is a file written before rates were percent (fractions) and is

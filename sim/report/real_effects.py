@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from sim.metrics.units import current
 from sim.report.stats import Interval, paired_difference, per_seed
 
 CERTIFICATE = Path("reports") / "sim_to_real" / "effects.json"   # relative to the repository
@@ -28,7 +29,8 @@ NAMES = {"casa": "CasA", "pointrcnn": "PointRCNN", "pvrcnn": "PV-RCNN", "second"
 
 
 def load_certificate(path=None) -> dict | None:
-    """The certificate's effects (None when the file is not there, e.g. an installed wheel)."""
+    """The certificate's effects, in HOTA points (None when the file is not there, e.g. an
+    installed wheel); a `units` field other than percent is a ConfigError."""
     if path is None:
         from sim.base.paths import REPO_ROOT  # start-up: loads sim.base.paths
 
@@ -36,7 +38,11 @@ def load_certificate(path=None) -> dict | None:
     p = Path(path)
     if not p.is_file():
         return None
-    return json.loads(p.read_text(encoding="utf-8"))
+    data = json.loads(p.read_text(encoding="utf-8"))
+    # effects in HOTA points; one written before the `units` field held points too (the
+    # certificate always had them in points), so only another unit is refused
+    current(data, str(p))
+    return data
 
 
 def study_effects(res) -> list[tuple[str, str, dict]]:

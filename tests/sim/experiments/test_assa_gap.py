@@ -155,13 +155,13 @@ def test_coupling_lowers_the_scores_next_to_a_miss(tmp_path):
 def test_the_sim_to_real_report_names_the_largest_part_of_the_gap():
     from sim.experiments.sim_to_real import Arm, _why
 
-    def arm(det, ass, loc):
-        s = {"HOTA": 0.7, "MOTA": 0.7, "DetA": det, "AssA": ass, "LocA": loc, "FP": 10.0}
+    def arm(det, ass, loc):           # scores in percent, statistics as fractions
+        s = {"HOTA": 70.0, "MOTA": 70.0, "DetA": det, "AssA": ass, "LocA": loc, "FP": 10.0}
         return Arm({"robmot": dict(s), "robmot-code": dict(s)},
                    {"recall_by_range": [0.99, 0.9, 0.6]})
 
-    e = {"real": arm(0.70, 0.80, 0.90), "sim": [arm(0.66, 0.74, 0.89), arm(0.66, 0.74, 0.89)],
-         "real_fit": arm(0.7, 0.8, 0.9)}
+    e = {"real": arm(70.0, 80.0, 90.0), "sim": [arm(66.0, 74.0, 89.0), arm(66.0, 74.0, 89.0)],
+         "real_fit": arm(70.0, 80.0, 90.0)}
     text = " ".join(_why({"detectors": {"casa": e}}))
     assert "most of the HOTA gap" not in text
     assert "LocA itself is the smallest part" in text

@@ -14,9 +14,10 @@ DETS = ("a", "b", "c", "d")
 
 
 def _arm(hota, mota):
-    s = {"HOTA": hota / 100, "MOTA": mota / 100, "confirm_latency_frames": 5.0, "LocA": 0.9,
-         "AssA": 0.8}
-    return {"scores": {"robmot": dict(s), "robmot-code": dict(s)}, "stats": {}}
+    """An arm as computed and cached now: scores in percent, with the `units` field."""
+    s = {"HOTA": hota, "MOTA": mota, "confirm_latency_frames": 5.0, "LocA": 90.0, "AssA": 80.0}
+    return {"scores": {"robmot": dict(s), "robmot-code": dict(s)}, "stats": {},
+            "units": {"rates": "percent"}}
 
 
 def _arms(fit_alt_err: dict, val_alt_err: dict) -> dict:
@@ -108,8 +109,8 @@ def test_miss_episodes_count_runs_between_first_and_last_detection():
 def _full(hota, fn):
     a = _arm(hota, hota)
     for v in a["scores"].values():
-        v.update(DetA=0.7, FP=50.0, FN=fn, IDSW=1.0, MT=10.0)
-    a["scores"]["robmot-no-validity"] = dict(a["scores"]["robmot"], HOTA=(hota - 3) / 100)
+        v.update(DetA=70.0, FP=50.0, FN=fn, IDSW=1.0, MT=10.0)
+    a["scores"]["robmot-no-validity"] = dict(a["scores"]["robmot"], HOTA=hota - 3.0)
     a["stats"] = {"validity_latency": {"median": 6.0, "mean": 7.5, "never_share": 0.1,
                                        "tracks": 20},
                   "tp_below_1": 0.2, "score_between_share": 0.4, "fp_above_0": 0.1,
@@ -119,13 +120,18 @@ def _full(hota, fn):
     return a
 
 
-def test_report_sets_real_and_replay_side_by_side(tmp_path):
+def _report_arms() -> dict:
     arms = _arms({d: 0.5 for d in DETS}, {d: 0.0 for d in DETS})
     for d in DETS:
         for where in ("val", g.OFF):
             arms[g.arm_key(d, where, None, None)] = _full(70, 100.0)
             for k in range(2):
                 arms[g.arm_key(d, where, None, k)] = _full(72, 80.0)
+    return arms
+
+
+def test_report_sets_real_and_replay_side_by_side(tmp_path):
+    arms = _report_arms()
     out = g.write_report(arms, DETS, ("volatility",), 2, tmp_path / "rep", "cmd")
     assert out == tmp_path / "rep" / "README.md"
     text = out.read_text()
@@ -135,3 +141,39 @@ def test_report_sets_real_and_replay_side_by_side(tmp_path):
     # effects: code choices 0 | 0 (both arms +2 off), validity +3 | +3: misses 0
     assert "| a | +0.00 \\| +0.00 | +0.00 | +2.00 | +2.00 | +0.00 / +0.00 | +3.00 \\| +3.00 | " \
            "+0.00 | +2.00 | 100 \\| 80 |" in text
+
+
+def test_arms_cached_before_rates_were_percent_are_converted_on_read(tmp_path):
+    """A work folder cached by the code before (arms' scores as fractions, no `units` field)
+    gives the report the arms computed now give."""
+    import json
+
+    from sim.base.errors import ConfigError
+
+    now = _report_arms()
+    (tmp_path / "arms").mkdir()
+    for key, a in now.items():
+        old = {"key": key, "scores": {v: {m: x / 100 if m in ("HOTA", "MOTA", "DetA", "AssA",
+                                                              "LocA") else x
+                                          for m, x in s.items()} for v, s in a["scores"].items()},
+               "stats": a["stats"]}
+        (tmp_path / "arms" / f"{key}.json").write_text(json.dumps(old) + "\n")
+    arms = g.run(DETS, ("volatility",), seeds=2, work=tmp_path, workers=1,
+                 progress=lambda *a, **k: None)          # every arm cached: none computed
+    assert set(arms) == {k for k in now if g.OFF not in k}
+    key = g.arm_key("a", "val", None, 1)
+    assert arms[key]["units"] == {"rates": "percent"}
+    assert arms[key]["scores"]["robmot"]["HOTA"] == pytest.approx(72.0)
+    assert arms[key]["scores"]["robmot"]["FN"] == 80.0 and arms[key]["stats"] == now[key]["stats"]
+    arms = {k: g.read_arm(tmp_path / "arms" / f"{k}.json") for k in now}
+    a = g.write_report(arms, DETS, ("volatility",), 2, tmp_path / "old", "cmd").read_text()
+    b = g.write_report(now, DETS, ("volatility",), 2, tmp_path / "new", "cmd").read_text()
+    assert a == b
+    assert "| `volatility` | d | 2.00 / 1.00 | alternative |" in a
+    assert "| a | +0.00 \\| +0.00 | +0.00 | +2.00 | +2.00 | +0.00 / +0.00 | +3.00 \\| +3.00 | " \
+           "+0.00 | +2.00 | 100 \\| 80 |" in a
+    # a cached arm in another unit is refused, naming the file and the field
+    (tmp_path / "arms" / f"{key}.json").write_text(json.dumps({**now[key], "units": "x"}))
+    with pytest.raises(ConfigError, match=f"{key}.json: field 'units'"):
+        g.run(DETS, ("volatility",), seeds=2, work=tmp_path, workers=1,
+              progress=lambda *a, **k: None)

@@ -89,9 +89,10 @@ def test_a_profile_fitted_on_a_val_sequence_is_refused_for_a_new_detector(tmp_pa
 
 
 def _arm(scores: dict):
+    """An arm whose scores are in percent, as track_and_score gives them (sim.metrics.units)."""
     from sim.experiments.sim_to_real import EFFECT_TRACKERS, METRICS, Arm
 
-    return Arm({t: {m: 0.5 for m in METRICS} | {"HOTA": scores.get(t, 0.6)}
+    return Arm({t: {m: 50.0 for m in METRICS} | {"HOTA": scores.get(t, 60.0)}
                 for t in EFFECT_TRACKERS}, {})
 
 
@@ -101,11 +102,11 @@ def test_the_effect_verdict_is_the_gap_and_the_sign():
     # D_t (robmot) real +1.0; replays +0.5 / +0.7 / +0.9 per seed: mean +0.7, met
     # validity (robmot) real +0.7; replays −0.2 / −0.1 / −0.3: within 1.0 but the sign differs
     # code choices real +5.0; replays +6.5 / +6.0 / +7.0: +1.5 off
-    real = _arm({"robmot": 0.60, "robmot-no-dt": 0.59, "robmot-no-validity": 0.593,
-                 "robmot-code": 0.65})
-    sims = [_arm({"robmot": 0.60, "robmot-no-dt": 0.60 - d, "robmot-no-validity": 0.60 - v,
-                  "robmot-code": 0.60 + c})
-            for d, v, c in ((0.005, -0.002, 0.065), (0.007, -0.001, 0.06), (0.009, -0.003, 0.07))]
+    real = _arm({"robmot": 60.0, "robmot-no-dt": 59.0, "robmot-no-validity": 59.3,
+                 "robmot-code": 65.0})
+    sims = [_arm({"robmot": 60.0, "robmot-no-dt": 60.0 - d, "robmot-no-validity": 60.0 - v,
+                  "robmot-code": 60.0 + c})
+            for d, v, c in ((0.5, -0.2, 6.5), (0.7, -0.1, 6.0), (0.9, -0.3, 7.0))]
     rows = {r["effect"]: r for r in effect_rows({"real": real, "sim": sims})}
     dt, val, code = rows["dt_robmot"], rows["validity_robmot"], rows["code_choices"]
     assert dt["real"] == pytest.approx(1.0) and dt["mean"] == pytest.approx(0.7) and dt["met"]
@@ -115,9 +116,9 @@ def test_the_effect_verdict_is_the_gap_and_the_sign():
     assert code["gap"] == pytest.approx(1.5) and not code["met"]
     assert code["why"] == ["replays +1.50 off"]
     # a small real effect (|real| < 0.5) may have either sign
-    small = _arm({"robmot": 0.60, "robmot-no-dt": 0.598})
+    small = _arm({"robmot": 60.0, "robmot-no-dt": 59.8})
     rows = {r["effect"]: r for r in effect_rows({"real": small, "sim": [
-        _arm({"robmot-no-dt": 0.601}), _arm({"robmot-no-dt": 0.603})]})}
+        _arm({"robmot-no-dt": 60.1}), _arm({"robmot-no-dt": 60.3})]})}
     assert rows["dt_robmot"]["mean"] < 0 < rows["dt_robmot"]["real"] and rows["dt_robmot"]["met"]
     table = effects_table({"detectors": {"casa": {"real": real, "sim": sims}}})
     assert table[2].startswith("| CasA | +1.00 \\| +0.70 ± 0.50 ✓ | +0.70 \\| -0.20 ± 0.25 ✗")
