@@ -68,7 +68,7 @@ def run(args) -> int:
     def progress(i, total, rec):
         name = rec.get("name") or f"{rec['tracker']} {rec['model']}"
         print(f"[{i:2d}/{total}] {rec['detector']:9s} {name:28s} HOTA "
-              f"{100 * rec['summary']['HOTA']:.2f}  ({rec['wall_s']:.1f} s)", file=sys.stderr,
+              f"{rec['summary']['HOTA']:.2f}  ({rec['wall_s']:.1f} s)", file=sys.stderr,
               flush=True)
 
     if args.report == "kitti_real":

@@ -24,7 +24,7 @@ from robmot.config import PRESETS, preset
 from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.pool import worker_pool
-from sim.experiments.kitti_val import GATE_M, eval_job, val_sequences
+from sim.experiments.kitti_val import GATE_M, eval_job, eval_record, read_records, val_sequences
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct
 from sim.fit.calibrate import calibrate_folders
@@ -34,6 +34,7 @@ from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti import paper
 from sim.kitti.rows import compare_folders
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
+from sim.metrics.units import UNITS
 
 # name -> (what it is, TrackerConfig overrides on top of the detector's preset, how
 # `robmot track` writes: None = as every variant but robmot-code does, "code" = as the C++)
@@ -135,7 +136,8 @@ def _eval_key(folder: Path, seqs, by_range: bool) -> str:
 def run_job(job: Job, tracks_root: str) -> dict:
     """One job whole, tracking and scoring (what the pool does in two steps)."""
     r = track_job(job, tracks_root)
-    r.update(eval_job(r.pop("folder"), r["sequences"], r.pop("range_bins"), r.pop("three_d")))
+    r.update(eval_record(eval_job(r.pop("folder"), r["sequences"], r.pop("range_bins"),
+                                  r.pop("three_d"))))
     del r["eval_key"]
     return r
 
@@ -160,11 +162,19 @@ def jobs() -> list[Job]:
 
 def run(tracks_root: Path, workers: int | None = None, progress=None) -> dict:
     """Run every job and calibration into a new tracks_root (built beside and swapped into
-    place, sim.io.outdir); returns the results (also written to tracks_root/results.json)."""
+    place, sim.io.outdir); returns the results (also written to tracks_root/results.json):
+    rates in percent, the `units` field says so."""
     with staged(Path(tracks_root), REPRODUCE, "--tracks") as tmp:
         res = _run_all(tmp, workers, progress)
         (tmp / "results.json").write_text(json.dumps(res, indent=1) + "\n")
     return res
+
+
+def read_results(path) -> dict:
+    """The results of run() back from its results.json (write_report on them writes the report
+    the run wrote); one written before rates were percent (no `units` field) is converted."""
+    p = Path(path)
+    return read_records(json.loads(p.read_text(encoding="utf-8")), str(p))
 
 
 reproduce = run        # the name `robmot reproduce` and the tests knew it by
@@ -186,14 +196,14 @@ def _run_all(tracks_root: Path, workers, progress) -> dict:
         efuts = {k: pool.submit(eval_job, r["folder"], r["sequences"], r["range_bins"],
                                 r["three_d"]) for k, r in unique.items()}
         for i, r in enumerate(runs, 1):
-            r.update(efuts[r["eval_key"]].result())
+            r.update(eval_record(efuts[r["eval_key"]].result()))      # rates in percent
             r["scored_as"] = unique[r["eval_key"]]["name"]
             del r["folder"], r["eval_key"], r["range_bins"], r["three_d"]
             if progress:
                 progress(i, len(runs), r)
         dts = [f.result() for f in cfuts]
     return {"runs": runs, "dt": dts, "wall_s": round(time.perf_counter() - t0, 1),
-            "workers": workers, "scored": len(unique)}
+            "workers": workers, "scored": len(unique), "units": dict(UNITS)}
 
 
 # ----------------------------------------------------------------------------------------
@@ -439,7 +449,7 @@ def _hmi(r) -> str:
 
 
 def _span(vals, pct=True) -> str:
-    vals = [round(v * 100, 2) + 0.0 if pct else v for v in vals]     # + 0.0: no "-0.00"
+    vals = [round(v, 2) + 0.0 if pct else v for v in vals]     # + 0.0: no "-0.00"
     lo, hi = min(vals), max(vals)
     f = (lambda x: f"{x:+.2f}") if pct else (lambda x: f"{int(x):+d}")
     return f(lo) if abs(hi - lo) < 1e-9 else f"{f(lo)} to {f(hi)}"
@@ -521,7 +531,7 @@ def _figure(res: dict, path: Path) -> Path:
     w = 0.8 / (len(series) + 1)
     fig, ax = plt.subplots(figsize=(9, 4.2), dpi=100)
     for i, (label, get) in enumerate(series):
-        vals = [100 * r["summary"]["HOTA"] if (r := get(d)) else np.nan for d in DETECTORS]
+        vals = [r["summary"]["HOTA"] if (r := get(d)) else np.nan for d in DETECTORS]
         ax.bar(x + (i - len(series) / 2) * w, vals, w, label=label)
     pap = [paper.REF_ANALYSIS["HOTA"][d]["Y"] for d in DETECTORS]
     ax.bar(x + (len(series) / 2) * w, pap, w, label="paper (ref_analysis, D_t on)",

@@ -1,11 +1,13 @@
 """Scoring on KITTI val, as the experiments share it: the val sequences a detector has files
 for (val_sequences), one folder scored by `robmot eval` with one KittiEvaluation a process
 (eval_job, the summary's KEEP columns), the matching gate of the D_t estimates (GATE_M), and
-the reports' number formats (pct, delta)."""
+the reports' number formats (pct, delta), which take percent: eval_record converts a record
+of eval_job (sim.metrics' fractions) once, with sim.metrics.units."""
 from __future__ import annotations
 
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import VAL
+from sim.metrics.units import UNITS, current, in_percent
 
 KEEP = ("HOTA", "DetA", "AssA", "AssRe", "LocA", "MOTA", "MOTP", "IDSW", "Frag", "MT", "PT",
         "ML", "IDF1", "FP", "FN", "TP")
@@ -43,13 +45,31 @@ def eval_job(folder: str, seqs: list, by_range: bool, three_d: bool = False) -> 
     return out
 
 
+def eval_record(rec: dict) -> dict:
+    """An eval_job record (or a record holding one) with its rates in percent (summary,
+    by_range, measures' id_kept_after_gap, eval3d), as the experiments' results files hold it."""
+    return in_percent(rec)
+
+
+def read_records(data: dict, where: str, keys=("runs",)) -> dict:
+    """A results.json of kitti_real or range_dt (`keys`: its lists of records) in percent: one
+    written before rates were percent (no `units` field) has its records converted; another
+    `units` is a ConfigError naming the file and the field."""
+    if current(data, where):
+        return data
+    return {**data, **{k: [eval_record(r) for r in data[k]] for k in keys},
+            "units": dict(UNITS)}
+
+
 def pct(v) -> str:
-    return "–" if v is None else f"{100 * v:.2f}"
+    """A rate in percent, 2 decimals ("–" for None)."""
+    return "–" if v is None else f"{v:.2f}"
 
 
 def delta(a, b, pct=True) -> str:
+    """a − b of two rates in percent (points, 2 decimals, signed), or of two counts."""
     if a is None or b is None:
         return "–"
     if not pct:
         return f"{int(a - b):+d}"
-    return f"{round(100 * (a - b), 2) + 0.0:+.2f}"
+    return f"{round(a - b, 2) + 0.0:+.2f}"

@@ -23,7 +23,7 @@ from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
 from sim.base.pool import worker_pool
-from sim.experiments.kitti_val import GATE_M, eval_job, val_sequences
+from sim.experiments.kitti_val import GATE_M, eval_job, eval_record, read_records, val_sequences
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct
 from sim.fit.calibrate import calibrate_folders
@@ -31,6 +31,7 @@ from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti import paper
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
+from sim.metrics.units import UNITS, current, is_rate, to_percent
 from sim.report.occlusion import hidden_frames
 from sim.report.stats import mean_ci
 from sim.study.driver import run_study
@@ -81,13 +82,14 @@ def track_and_score(detector: str, tracker: str, model: str, fit: dict, root: st
     track_folder(vendored.detections(detector), folder,
                  preset(detector, **changes, **dt_changes(fit, model)), calib_dir=vendored.CALIB,
                  writing=how[writing], sequences=seqs)
-    rec = eval_job(str(folder), list(seqs), True)
+    rec = eval_record(eval_job(str(folder), list(seqs), True))      # rates in percent
     return {"detector": detector, "tracker": tracker, "model": model, **rec,
             "wall_s": round(time.perf_counter() - t0, 2)}
 
 
 def run(root: Path, workers: int | None = None, progress=None) -> dict:
-    """Fit, track and score everything into a new `root` (a marked folder); the results."""
+    """Fit, track and score everything into a new `root` (a marked folder); the results (also
+    root/results.json: rates in percent, the `units` field says so)."""
     workers = workers or min(2, os.cpu_count() or 1)
     t0 = time.perf_counter()
     with staged(Path(root), REPRODUCE, "--tracks") as tmp:
@@ -102,9 +104,23 @@ def run(root: Path, workers: int | None = None, progress=None) -> dict:
                     progress(i, len(futs), runs[-1])
         sim = simulate(tmp / "sim", workers)
         res = {"fits": fits, "runs": runs, "sim": sim,
-               "wall_s": round(time.perf_counter() - t0, 1), "workers": workers}
+               "wall_s": round(time.perf_counter() - t0, 1), "workers": workers,
+               "units": dict(UNITS)}
         (tmp / "results.json").write_text(json.dumps(res, indent=1) + "\n")
     return res
+
+
+def read_results(path) -> dict:
+    """The results of run() back from its results.json (write_report on them writes the report
+    the run wrote); one written before rates were percent (no `units` field: the runs' scores
+    and the simulation's re-identification rates as fractions) is converted."""
+    p = Path(path)
+    data = json.loads(p.read_text(encoding="utf-8"))
+    if current(data, str(p)):
+        return data
+    sim = [{**r, **{m: {**r[m], **{k: to_percent(r[m][k]) for k in ("mean", "half")}}
+                    for m in SIM_METRICS if is_rate(m)}} for r in data.get("sim") or []]
+    return {**read_records(data, str(p)), "sim": sim}
 
 
 SIM_STUDY = "range_dt_occlusion"      # scenarios/studies/range_dt_occlusion.yaml
@@ -119,10 +135,8 @@ def simulate(out: Path, workers: int) -> list[dict]:
 
     study = load_study(REPO_ROOT / "scenarios" / "studies" / f"{SIM_STUDY}.yaml")
     run_study(study, out, workers=workers, progress=False)
-    from sim.metrics.units import as_fractions  # start-up: loads sim.metrics.units
-
     table = current_units(pq.read_table(out / "results.parquet", use_threads=False))
-    rows = [as_fractions(r) for r in table.to_pylist()]    # this module's tables: fractions
+    rows = table.to_pylist()                 # rates in percent (reid_rate), as the table's
     cells: dict[tuple, list[dict]] = {}
     for r in rows:
         key = (r["source.actors.0.start"], r["source.actors.1.start"],
@@ -282,7 +296,8 @@ def _sections(res: dict, command: str, figs) -> list[str]:
             for d in DETECTORS:
                 ms = _run(res, d, t, m)["measures"]
                 k = ms["id_kept_after_gap"]
-                cells.append(f"{'–' if k is None else f'{k:.0%}'} of {ms['gap_episodes_matched']}")
+                cells.append(f"{'–' if k is None else f'{k:.0f}%'} of "      # percent
+                             f"{ms['gap_episodes_matched']}")
             L.append(f"| `{t}` | {m} | " + " | ".join(cells) + " |")
     L += ["", "KITTI val has very few such gaps (label tracks that leave the evaluation for ten "
           "frames or more and come back), so this row says little either way.", ""]
@@ -309,7 +324,7 @@ def _findings(res: dict) -> list[str]:
                                 for b in ("30-50", "50-inf")]))
             overall.append(r["summary"]["HOTA"] - c["summary"]["HOTA"])
         better_far = sum(x > 0 for x in far)
-        no_loss_near = sum(x >= -0.0005 for x in near)
+        no_loss_near = sum(x >= -0.05 for x in near)
         goal = better_far == len(DETECTORS) and no_loss_near == len(DETECTORS)
         out.append(
             f"- **`{t}`, range vs constant D_t fitted on the same data**: beyond 30 m "
@@ -349,8 +364,8 @@ def _sim_section(res: dict) -> list[str]:
             v = r[m]
             if v["mean"] is None:
                 cells.append("–")
-            elif m == "reid_rate":
-                cells.append(f"{v['mean']:.0%}" + (f" ± {v['half']:.0%}" if v["half"] else ""))
+            elif m == "reid_rate":            # percent
+                cells.append(f"{v['mean']:.0f}%" + (f" ± {v['half']:.0f}%" if v["half"] else ""))
             else:
                 cells.append(f"{v['mean']:.2f}" + (f" ± {v['half']:.2f}" if v["half"] else ""))
         L.append(f"| {r['range_m']:.0f} m | {r['hidden_frames']} | {r['tracker']} | "
@@ -375,7 +390,7 @@ def _sim_findings(res: dict) -> list[str]:
                 reid.append(r["reid_rate"]["mean"] - c["reid_rate"]["mean"])
         if d:
             lines.append(f"  at {rng:.0f} m: drift {min(d):+.2f} to {max(d):+.2f} m, "
-                         f"re-identification {min(reid):+.0%} to {max(reid):+.0%}")
+                         f"re-identification {min(reid):+.0f}% to {max(reid):+.0f}%")
     return (["- **Simulation, a parked car hidden at 20, 40, 60 m** (range vs constant D_t, both "
              "fitted; differences of the seed means over the three occlusion lengths; the "
              "intervals of the table above are wide, 8 seeds): the range model changes the "
@@ -384,7 +399,7 @@ def _sim_findings(res: dict) -> list[str]:
 
 
 def _rng(vals) -> str:
-    v = [round(100 * x, 2) + 0.0 for x in vals]
+    v = [round(x, 2) + 0.0 for x in vals]          # points (percent)
     lo, hi = min(v), max(v)
     return f"{lo:+.2f}" if lo == hi else f"{lo:+.2f} to {hi:+.2f}"
 
@@ -437,7 +452,7 @@ def _fig_bins(res: dict, path: Path) -> Path:
         for i, d in enumerate(DETECTORS):
             for m, ls in (("constant-fit", ":"), ("range-fit", "-")):
                 b = _run(res, d, t, m)["by_range"]
-                ax.plot(x, [100 * b[k]["HOTA"] for k in BINS], ls, marker="o", ms=3,
+                ax.plot(x, [b[k]["HOTA"] for k in BINS], ls, marker="o", ms=3,
                         color=f"C{i}", label=f"{DETECTOR_NAMES[d]} {m}")
         ax.set_xticks(x, [f"{b} m" for b in BINS])
         ax.set_title(t, fontsize=9)
