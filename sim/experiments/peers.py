@@ -16,6 +16,8 @@ nothing tuned, compared paired by seed:
   ranking of the trackers is set against the real one.
 
 No ego poses on KITTI: every tracker runs in the sensor frame, as the references were run.
+Rates (HOTA, MOTA, reid_rate, drift_coverage, ...) are in percent everywhere here, in memory and
+in root/results.json (its `units` field); read_results converts one written before.
 """
 from __future__ import annotations
 
@@ -31,13 +33,14 @@ from robmot.config import VARIANTS, preset
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
 from sim.base.pool import worker_pool
-from sim.experiments.kitti_val import KEEP, eval_job, val_sequences
+from sim.experiments.kitti_val import KEEP, eval_job, eval_record, val_sequences
 from sim.experiments.sim_to_real import replay_folder
 from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.rows import compare_folders
 from sim.kitti.track import build_writing, track_folder
+from sim.metrics.units import UNITS, as_fractions, current, in_percent, is_rate, to_percent
 from sim.report.data import load_results
 from sim.report.occlusion import measure
 from sim.report.paired import compare, coverage_note
@@ -104,7 +107,7 @@ def real_job(detector: str, tracker: str, root: str, sequences=None) -> dict:
     folder = Path(root) / detector / "real" / tracker
     s = track(vendored.detections(detector), folder, tracker, detector, seqs)
     rec = {"kind": "ours", "detector": detector, "tracker": tracker, "rows": s.rows,
-           **eval_job(str(folder), list(seqs), True)}
+           **eval_record(eval_job(str(folder), list(seqs), True))}
     ref = REFERENCES.get(tracker)
     if ref and detector in ref[1]:
         t = compare_folders(folder, vendored.reference(ref[0], detector), sequences=seqs).total
@@ -126,7 +129,7 @@ def reference_job(detector: str, tracker: str, sequences=None) -> dict:
     t0 = time.perf_counter()
     folder = vendored.reference(REFERENCES[tracker][0], detector)
     rec = {"kind": "reference", "detector": detector, "tracker": tracker,
-           **eval_job(str(folder), list(_seqs(detector, sequences)), True)}
+           **eval_record(eval_job(str(folder), list(_seqs(detector, sequences)), True))}
     rec["wall_s"] = round(time.perf_counter() - t0, 2)
     return rec
 
@@ -148,7 +151,7 @@ def replay_job(detector: str, seed: int, root: str, trackers=TRACKERS, sequences
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")     # a sequence without rows is scored empty
                 r = ev.evaluate(out, by_range=False)
-            scores[t] = {k: float(r.combined.summary[k]) for k in REPLAY_KEEP}
+            scores[t] = in_percent({k: float(r.combined.summary[k]) for k in REPLAY_KEEP})
     return {"kind": "replay", "detector": detector, "seed": seed, "scores": scores,
             "wall_s": round(time.perf_counter() - t0, 2)}
 
@@ -160,10 +163,7 @@ def study_results(name: str, out: Path, workers: int, study_file=None):
     """Run one study (resumable, sim.study) into `out`; its results table (sim.report.data)."""
     study = load_study(study_file or REPO_ROOT / "scenarios" / "studies" / f"{name}.yaml")
     run_study(study, out, workers=workers, progress=False)
-    from sim.metrics.units import as_fractions  # start-up: loads sim.metrics.units
-
-    res = load_results(out)              # rates in percent; this module formats fractions
-    return dataclasses.replace(res, rows=[as_fractions(r) for r in res.rows])
+    return load_results(out)              # rates in percent
 
 
 def _subset(res, **eq):
@@ -177,12 +177,8 @@ def _diff(res, ref: str, other: str, metric: str, scenario=None) -> dict:
     d["per_seed"] = {str(k): v for k, v in c.per_seed.items()}
     d["runs"] = c.n_runs
     if c.coverage is not None:
-        d["coverage"] = list(c.coverage)
-        from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
-
-        # this module's rows hold fractions; the note is written in percent, as the report's
-        d["coverage_note"] = coverage_note(c.reference, to_percent(c.coverage[0]), c.other,
-                                           to_percent(c.coverage[1]))
+        d["coverage"] = list(c.coverage)                 # percent, as the rows
+        d["coverage_note"] = coverage_note(c.reference, c.coverage[0], c.other, c.coverage[1])
     return d
 
 
@@ -273,14 +269,45 @@ def run(root: Path, workers: int | None = None, progress=None, detectors=DETECTO
                     r = recs[-1]
                     what = (f"replay {r['detector']} seed {r['seed']}" if r["kind"] == "replay"
                             else f"{r['kind']} {r['detector']} {r['tracker']} HOTA "
-                                 f"{100 * r['summary']['HOTA']:.2f}")
+                                 f"{r['summary']['HOTA']:.2f}")
                     progress(f"[{len(recs):2d}/{len(futs)}] {what} ({r['wall_s']:.0f} s)")
         res = {"sim": sim, "real": [r for r in recs if r["kind"] != "replay"],
                "replay": [r for r in recs if r["kind"] == "replay"],
                "detectors": list(detectors), "replay_seeds": replay_seeds,
-               "wall_s": round(time.perf_counter() - t0, 1), "workers": workers}
+               "wall_s": round(time.perf_counter() - t0, 1), "workers": workers,
+               "units": dict(UNITS)}
         (tmp / "results.json").write_text(json.dumps(res, indent=1) + "\n")
     return res
+
+
+def read_results(path) -> dict:
+    """The results of run() back from its results.json (write_report on them writes the report
+    the run wrote). One written before rates were percent (no `units` field: fractions) is
+    converted: the real and replay scores, and in the studies' summaries every interval and
+    paired difference of a rate (mean, half-width, per seed) and the drift coverages."""
+    p = Path(path)
+    data = json.loads(p.read_text(encoding="utf-8"))
+    if current(data, str(p)):
+        return data
+    return {**data, "real": [eval_record(r) for r in data["real"]],
+            "replay": [{**r, "scores": in_percent(r["scores"])} for r in data["replay"]],
+            "sim": _summary_in_percent(data["sim"]), "units": dict(UNITS)}
+
+
+def _summary_in_percent(obj, rate: bool = False):
+    """summarize_occlusion / summarize_stress output of fractions, in percent."""
+    if isinstance(obj, dict):
+        if "mean" in obj and "half" in obj:      # an interval or a paired difference
+            out = dict(obj)
+            if rate:
+                out["mean"], out["half"] = to_percent(obj["mean"]), to_percent(obj["half"])
+                if "per_seed" in obj:
+                    out["per_seed"] = {k: to_percent(v) for k, v in obj["per_seed"].items()}
+            if obj.get("coverage") is not None:
+                out["coverage"] = [to_percent(c) for c in obj["coverage"]]
+            return out
+        return {k: _summary_in_percent(v, is_rate(k)) for k, v in obj.items()}
+    return obj
 
 
 # ----------------------------------------------------------------------------------------
@@ -347,21 +374,19 @@ def _minutes(s: float) -> str:
 
 
 def _f(v, pct=False, digits=None) -> str:
+    """A number; a rate (pct: in percent) with 1 decimal, anything else 2, unless digits."""
     if v is None:
         return "–"
-    if pct:
-        return f"{100 * v:.{1 if digits is None else digits}f}"
-    return f"{v:.{2 if digits is None else digits}f}"
+    return f"{v:.{(1 if pct else 2) if digits is None else digits}f}"
 
 
 def _ci(d: dict, pct=False, digits=None, sign=False) -> str:
-    """'mean ± half' (in points when pct)."""
+    """'mean ± half' (a rate, pct: in points, 1 decimal unless digits)."""
     if d is None or d.get("mean") is None:
         return "n/a"
-    k = 100 if pct else 1
     dg = (1 if pct else 2) if digits is None else digits
-    m = f"{k * d['mean']:+.{dg}f}" if sign else f"{k * d['mean']:.{dg}f}"
-    return m if d.get("half") is None else f"{m} ± {k * d['half']:.{dg}f}"
+    m = f"{d['mean']:+.{dg}f}" if sign else f"{d['mean']:.{dg}f}"
+    return m if d.get("half") is None else f"{m} ± {d['half']:.{dg}f}"
 
 
 def _verdict(d: dict, higher_better=True) -> str:
@@ -470,7 +495,7 @@ def _claims(res: dict) -> list[str]:
                 tally.setdefault((peer, src), []).append(vv)
             L.append(f"| {NAMES[peer]} | {DETECTOR_NAMES[d]} | {_ci(sim_d, True, 1, True)} "
                      f"({v[0]}) | {_ci(rep, True, 1, True)} ({v[1]}) | "
-                     f"{'–' if rd is None else f'{100 * rd:+.2f}'} ({v[2]}) |")
+                     f"{'–' if rd is None else f'{rd:+.2f}'} ({v[2]}) |")
     L.append("")
     for peer in PEER_TRACKERS:
         parts = []
@@ -488,7 +513,7 @@ def _claims(res: dict) -> list[str]:
         if code:
             L.append("  With the authors' code choices instead (`robmot-code`, retrospective "
                      "output, not online; real KITTI only): "
-                     + ", ".join(f"{DETECTOR_NAMES[d]} {100 * x:+.2f}" for d, x in code)
+                     + ", ".join(f"{DETECTOR_NAMES[d]} {x:+.2f}" for d, x in code)
                      + f" HOTA — better on {sum(x > 0 for _, x in code)} of {len(code)}.")
     L.append("")
     return L
@@ -502,7 +527,7 @@ def _rate(occ, t) -> str:
             if occ["cells"].get(t, {}).get(w, {}).get("reid_rate", {}).get("mean") is not None]
     if not vals:
         return "n/a"
-    return f"{100 * min(vals):.0f}–{100 * max(vals):.0f} %"
+    return f"{min(vals):.0f}–{max(vals):.0f} %"
 
 
 def _claim1(reid, drift, ct_cov, rm_cov) -> str:
@@ -648,10 +673,13 @@ def _kitti_section(res: dict, dets, fig) -> list[str]:
                 dh = r["summary"]["HOTA"] - ref["summary"]["HOTA"]
                 same = [k for k in ("MOTA", "IDSW", "FP", "FN", "IDF1")
                         if r["summary"][k] == ref["summary"][k]]
-                worst = max(worst, max(abs(r["summary"][k] - ref["summary"][k]) for k in KEEP))
+                # the largest difference of any score, as before in the scores' own scale
+                # (fractions: the fifth decimal of HOTA), not in points
+                a, b = as_fractions(r["summary"]), as_fractions(ref["summary"])
+                worst = max(worst, max(abs(a[k] - b[k]) for k in KEEP))
                 parts.append(f"{DETECTOR_NAMES[d]} {rr['reference']:,} rows: {rr['missing']} "
                              f"missing, {rr['extra']} extra, {rr['conflicts']} conflicting, "
-                             f"HOTA {100 * dh:+.4f} points"
+                             f"HOTA {dh:+.4f} points"
                              + ("" if len(same) == 5 else f" (MOTA etc. differ: {same})"))
         if parts:
             tail = (". Every score equal." if worst == 0 else
@@ -682,7 +710,7 @@ def _kitti_section(res: dict, dets, fig) -> list[str]:
                 + " > ".join(NAMES[t] for t in ranking(realh)) + " | "
                 + " > ".join(NAMES[t] for t in ranking({t: rep[t].mean for t in TRACKERS}))
                 + " | " + (", ".join(
-                    f"{NAMES[a]} above {NAMES[b]} on real ({100 * (realh[a] - realh[b]):+.2f}), "
+                    f"{NAMES[a]} above {NAMES[b]} on real ({realh[a] - realh[b]:+.2f}), "
                     f"below on the replay ({_ci(replay_diff(res, d, a, b), True, 1, True)}, "
                     f"{_measurable(replay_diff(res, d, a, b))})"
                     for a, b in flips) or "none") + " |")
@@ -702,7 +730,7 @@ def _hmi(r) -> str:
     if not r:
         return "–"
     s = r["summary"]
-    return f"{100 * s['HOTA']:.2f} / {100 * s['MOTA']:.2f} / {s['IDSW']}"
+    return f"{s['HOTA']:.2f} / {s['MOTA']:.2f} / {s['IDSW']}"
 
 
 # ----------------------------------------------------------------------------------------
@@ -723,8 +751,8 @@ def _plt():
 def _fig_occlusion(occ: dict, path: Path) -> Path:
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), dpi=90)
-    for ax, m, lab, k in ((axes[0], "reid_rate", "re-identified [%]", 100),
-                          (axes[1], "drift_mean_m", "coasting drift [m]", 1)):
+    for ax, m, lab in ((axes[0], "reid_rate", "re-identified [%]"),
+                       (axes[1], "drift_mean_m", "coasting drift [m]")):
         for j, t in enumerate(TRACKERS):
             pts = [(occ["hidden"][w] + (j - 1.5) * 0.8, occ["cells"][t][w][m])
                    for w in occ["waits"] if occ["cells"].get(t, {}).get(w, {}).get(m, {})
@@ -732,8 +760,8 @@ def _fig_occlusion(occ: dict, path: Path) -> Path:
             if not pts:
                 continue
             x = [p[0] for p in pts]
-            y = [k * p[1]["mean"] for p in pts]
-            e = [k * (p[1]["half"] or 0) for p in pts]
+            y = [p[1]["mean"] for p in pts]
+            e = [p[1]["half"] or 0 for p in pts]
             ax.errorbar(x, y, yerr=e, marker="o", ms=3, capsize=2, color=_COLORS[t],
                         label=NAMES[t])
         ax.set_xlabel("hidden frames")
@@ -756,8 +784,8 @@ def _fig_range(st: dict, path: Path) -> Path:
         for j, t in enumerate(TRACKERS):
             v = [c[t]["all"].get(f"{m}@{b}", NONE) for b in BINS]
             ax.errorbar([i + (j - 1.5) * 0.08 for i in range(len(BINS))],
-                        [100 * (x["mean"] or 0) for x in v],
-                        yerr=[100 * (x["half"] or 0) for x in v], marker="o", ms=3,
+                        [x["mean"] or 0 for x in v],
+                        yerr=[x["half"] or 0 for x in v], marker="o", ms=3,
                         capsize=2, color=_COLORS[t], label=NAMES[t])
         ax.set_xticks(range(len(BINS)), [f"{b} m" for b in BINS])
         ax.set_title(f"distant_objects: {m} by range", fontsize=9)
@@ -777,12 +805,11 @@ def _fig_kitti(res: dict, path: Path) -> Path:
     w = 0.2
     for j, t in enumerate(TRACKERS):
         xs = [i + (j - 1.5) * w for i in range(len(dets))]
-        ax.bar(xs, [100 * real(res, d, t)["summary"]["HOTA"] for d in dets], w * 0.9,
+        ax.bar(xs, [real(res, d, t)["summary"]["HOTA"] for d in dets], w * 0.9,
                color=_COLORS[t], label=NAMES[t])
         if res["replay"]:
             reps = [mean_ci(replay_scores(res, d, t).values()) for d in dets]
-            ax.errorbar(xs, [100 * r.mean for r in reps], yerr=[100 * (r.half or 0)
-                                                               for r in reps],
+            ax.errorbar(xs, [r.mean for r in reps], yerr=[r.half or 0 for r in reps],
                         fmt="k_", ms=10, capsize=2, lw=1)
     ax.set_xticks(range(len(dets)), [DETECTOR_NAMES[d] for d in dets])
     ax.set_ylabel("HOTA [%]")

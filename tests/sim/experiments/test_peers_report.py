@@ -61,13 +61,13 @@ def _ci(values):
 
 
 def _table(folder: Path) -> list[dict]:
-    """The study's rows with rates as fractions, as the peers experiment keeps them (the table
-    itself holds percent: its robmot.units metadata)."""
-    from sim.metrics.units import UNITS, as_fractions
+    """The study's rows, rates in percent (its robmot.units metadata), as the peers experiment
+    keeps them."""
+    from sim.metrics.units import UNITS
 
     t = pq.read_table(folder / "results.parquet")
     assert json.loads(t.schema.metadata[b"robmot.units"]) == UNITS
-    return [as_fractions(r) for r in t.to_pylist()]
+    return t.to_pylist()
 
 
 def test_the_occlusion_difference_is_the_one_in_the_results_table(done):
@@ -122,11 +122,11 @@ def test_castrack_and_ab3dmot_on_real_kitti_score_as_their_references(done):
         rr = ours["reference_rows"]
         assert rr["reference"] > 100 and rr["ours"] == rr["reference"]
         assert (rr["missing"], rr["extra"], rr["conflicts"], rr["boxes_differ"]) == (0, 0, 0, 0)
-        # the same rows: the same HOTA, MOTA, IDSW; the localisation scores within 1e-6 (the
-        # reference's 2D boxes are written with fewer decimals)
+        # the same rows: the same HOTA, MOTA, IDSW; the localisation scores within 1e-4 points
+        # (the reference's 2D boxes are written with fewer decimals)
         for k in ("HOTA", "DetA", "AssA", "MOTA", "IDSW", "IDF1", "FP", "FN"):
             assert ours["summary"][k] == ref["summary"][k], k
-        assert ours["summary"] == pytest.approx(ref["summary"], abs=1e-6)
+        assert ours["summary"] == pytest.approx(ref["summary"], abs=1e-4)
     # the reference's HOTA scored independently here, as `robmot eval` scores a folder
     from sim.io import vendored
     from sim.kitti.evaluate import KittiEvaluation
@@ -134,7 +134,8 @@ def test_castrack_and_ab3dmot_on_real_kitti_score_as_their_references(done):
     ev = KittiEvaluation(split="val")
     hota = ev.evaluate(vendored.reference("castrack-online", "casa"), ["0001"]).combined
     assert peers.real(res, "casa", "castrack")["summary"]["HOTA"] == \
-        pytest.approx(hota.summary["HOTA"], abs=1e-12)
+        pytest.approx(100 * hota.summary["HOTA"], abs=1e-10)       # percent; the evaluation's
+    assert res["units"] == {"rates": "percent"}                      # fractions in memory
 
 
 def test_replay_differences_and_rankings(done):
@@ -164,11 +165,11 @@ def test_the_report_says_the_numbers(done):
                  "## Real KITTI val and its replays", "**Conditions.** No ego poses"):
         assert head in text
     reid = res["sim"]["occlusion"]["paired"]["castrack"]["all"]["reid_rate"]
-    assert f"**{100 * reid['mean']:+.0f} ± {100 * reid['half']:.0f} points**" in text
+    assert f"**{reid['mean']:+.0f} ± {reid['half']:.0f} points**" in text
     ours = peers.real(res, "casa", "castrack")["summary"]
-    assert f"{100 * ours['HOTA']:.2f} / {100 * ours['MOTA']:.2f} / {ours['IDSW']}" in text
+    assert f"{ours['HOTA']:.2f} / {ours['MOTA']:.2f} / {ours['IDSW']}" in text
     rd = peers.real(res, "casa", "robmot")["summary"]["HOTA"] - ours["HOTA"]
-    assert f"{100 * rd:+.2f} (RobMOT {'better' if rd > 0 else 'worse'})" in text
+    assert f"{rd:+.2f} (RobMOT {'better' if rd > 0 else 'worse'})" in text
     pngs = sorted(p.name for p in readme.parent.glob("*.png"))
     assert pngs == ["fig_kitti.png", "fig_occlusion.png", "fig_range.png"]
     assert all((readme.parent / p).stat().st_size < 150_000 for p in pngs)
@@ -183,3 +184,61 @@ def test_the_command_takes_peers(tmp_path, capsys):
     for name, n in (("peers_occlusion", 120), ("peers_stress", 192)):
         study = load_study(ROOT / "scenarios" / "studies" / f"{name}.yaml")
         assert len(study.runs) == n
+
+
+UNITS_DATA = ROOT / "tests" / "sim" / "data" / "units"
+
+
+def test_an_old_results_json_is_converted_and_writes_the_report_it_wrote(tmp_path):
+    """peers-results-v0.json.gz: the results.json of this module's tiny configuration written
+    by the code before rates were percent (fractions, no `units` field); peers-README-v0.md the
+    report that code wrote with it (`robmot reproduce peers`)."""
+    import gzip
+
+    from sim.base.errors import ConfigError
+
+    old_path = tmp_path / "results.json"
+    old_path.write_bytes(gzip.decompress((UNITS_DATA / "peers-results-v0.json.gz").read_bytes()))
+    old = json.loads(old_path.read_text())
+    res = peers.read_results(old_path)
+    assert "units" not in old and res["units"] == {"rates": "percent"}
+    o, n = old["real"][0], res["real"][0]
+    assert n["summary"]["HOTA"] == 100 * o["summary"]["HOTA"] and n["rows"] == o["rows"]
+    assert res["replay"][1]["scores"]["castrack"]["MOTA"] == \
+        100 * old["replay"][1]["scores"]["castrack"]["MOTA"]
+    assert res["replay"][1]["scores"]["castrack"]["IDSW"] == \
+        old["replay"][1]["scores"]["castrack"]["IDSW"]
+    po = old["sim"]["occlusion"]["paired"]["castrack"]["all"]
+    pn = res["sim"]["occlusion"]["paired"]["castrack"]["all"]
+    assert pn["reid_rate"]["mean"] == 100 * po["reid_rate"]["mean"]
+    assert pn["reid_rate"]["half"] == 100 * po["reid_rate"]["half"]
+    assert pn["reid_rate"]["per_seed"] == {k: 100 * v for k, v in po["reid_rate"]["per_seed"]
+                                           .items()}
+    assert pn["drift_mean_m"]["mean"] == po["drift_mean_m"]["mean"]            # metres
+    assert pn["drift_mean_m"]["coverage"] == [100 * c for c in po["drift_mean_m"]["coverage"]]
+    assert pn["drift_mean_m"]["coverage_note"] == po["drift_mean_m"]["coverage_note"]
+    cs = res["sim"]["stress"]["cells"]["distant_objects"]["castrack"]["all"]
+    os_ = old["sim"]["stress"]["cells"]["distant_objects"]["castrack"]["all"]
+    assert cs["MOTA@50-inf"]["mean"] == 100 * os_["MOTA@50-inf"]["mean"]
+    assert cs["IDSW"] == os_["IDSW"]                                           # a count
+    path = peers.write_report(res, tmp_path / "report", "robmot reproduce peers")
+    assert path.read_bytes() == (UNITS_DATA / "peers-README-v0.md").read_bytes()
+    new = tmp_path / "new.json"
+    new.write_text(json.dumps(res, indent=1) + "\n")
+    assert peers.read_results(new) == res
+    new.write_text(json.dumps(old | {"units": {"rates": "fraction"}}))
+    with pytest.raises(ConfigError, match="new.json: field 'units'"):
+        peers.read_results(new)
+
+
+def test_the_report_is_the_one_the_code_before_wrote(done):
+    """The same tiny configuration run now (rates in percent from the start) writes the report
+    the code before wrote (peers-README-v0.md), but for the minutes it took (its first lines)."""
+    _, res, readme = done
+    assert res["units"] == {"rates": "percent"}
+
+    def body(text: str) -> list[str]:
+        return [line for line in text.splitlines() if not line.startswith("Regenerate:")]
+
+    want = (UNITS_DATA / "peers-README-v0.md").read_text(encoding="utf-8")
+    assert body(readme.read_text(encoding="utf-8")) == body(want)
