@@ -8,10 +8,12 @@ and TrackEval's printed tables, the paper and the reports use (docs/testbed.md "
 Counts (IDSW, FP, FN, MT, ...) stay counts, distances metres, latencies frames.
 
 The compiled metrics (sim.metrics.evaluate, combine, the KITTI evaluation) keep fractions in
-memory; ``for_output`` converts a result where it leaves for a file or a printout, and is the
-only place that scales by 100 (``to_percent``). Every file that holds rates says so in a
-``units`` field (``UNITS``); a file without it was written before (fractions) and is converted
-on read by ``read_metrics`` / ``read_flat`` (never guessed from the magnitudes).
+memory; ``for_output`` converts a result where it leaves for a file or a printout
+(``in_percent`` a part of one: the experiments' scores where they leave the evaluation), and
+``to_percent`` is the only place that scales by 100; ``cell`` formats a text table's cell.
+Every file that holds rates says so in a ``units`` field (``UNITS``); a file without it was
+written before (fractions) and is converted on read by ``read_metrics`` / ``read_flat`` /
+``current`` (never guessed from the magnitudes).
 """
 from __future__ import annotations
 
@@ -121,8 +123,8 @@ def read_flat(values: dict, units) -> dict:
 
 
 def as_fractions(values: dict) -> dict:
-    """The inverse of ``read_flat`` for code written for sim.metrics' in-memory fractions (the
-    experiments' own tables, sim.experiments.peers and range_dt, which format rates themselves):
-    a flat {metric: value} row in the current unit with every rate as a fraction again."""
+    """The inverse of ``read_flat``: a flat {metric: value} row in the current unit with every
+    rate as a fraction again, for a number stated in the scores' own scale (sim.experiments.
+    peers: the largest difference of any score against a reference file)."""
     return {k: v / 100.0 if is_rate(k) and isinstance(v, (int, float))
             and not isinstance(v, bool) else v for k, v in values.items()}

@@ -5,6 +5,8 @@ tests/sim/data/units/ holds files in the formats of before, written by the code 
 metrics-v0.json (`robmot run ghost_storm --seed 1 --set duration=3`), record-v0.json (a study's
 results.d record of that run) and baseline-robmot-v1.json (the committed regress baseline of
 format robmot-regress-baseline/1, before `robmot regress --update` rewrote it in percent).
+The experiments' old results files there (sim-to-real-*, kitti-real-*, range-dt-*, peers-*) are
+read by the experiments' own tests (tests/sim/experiments/).
 """
 from __future__ import annotations
 
