@@ -146,3 +146,16 @@ def test_an_old_range_dt_results_json_writes_the_report_the_old_code_wrote(tmp_p
     new = tmp_path / "results.json"
     new.write_text(json.dumps(res, indent=1) + "\n")
     assert range_dt.read_results(new) == res
+
+
+def test_an_old_range_dt_run_writes_the_committed_report(tmp_path):
+    """range-dt-results-real-v0.json.gz: the results.json `robmot reproduce range_dt` wrote
+    before rates were percent, whose report is the committed reports/range_adaptive_dt/README.md
+    but for the command line: converted on read, it writes that report byte for byte."""
+    from sim.experiments import range_dt
+
+    res = range_dt.read_results(_unzip("range-dt-results-real-v0.json.gz", tmp_path))
+    assert res["units"] == {"rates": "percent"} and 0 <= res["sim"][0]["reid_rate"]["mean"] <= 100
+    path = range_dt.write_report(res, tmp_path / "report", "robmot reproduce range_dt")
+    assert path.read_bytes() == \
+        (REPO / "reports" / "range_adaptive_dt" / "README.md").read_bytes()
