@@ -8,10 +8,12 @@ and TrackEval's printed tables, the paper and the reports use (docs/testbed.md "
 Counts (IDSW, FP, FN, MT, ...) stay counts, distances metres, latencies frames.
 
 The compiled metrics (sim.metrics.evaluate, combine, the KITTI evaluation) keep fractions in
-memory; ``for_output`` converts a result where it leaves for a file or a printout, and is the
-only place that scales by 100 (``to_percent``). Every file that holds rates says so in a
-``units`` field (``UNITS``); a file without it was written before (fractions) and is converted
-on read by ``read_metrics`` / ``read_flat`` (never guessed from the magnitudes).
+memory; ``for_output`` converts a result where it leaves for a file or a printout
+(``in_percent`` a part of one: the experiments' scores where they leave the evaluation), and
+``to_percent`` is the only place that scales by 100; ``cell`` formats a text table's cell.
+Every file that holds rates says so in a ``units`` field (``UNITS``); a file without it was
+written before (fractions) and is converted on read by ``read_metrics`` / ``read_flat`` /
+``current`` (never guessed from the magnitudes).
 """
 from __future__ import annotations
 
@@ -46,6 +48,18 @@ def to_percent(x: Any) -> Any:
     return 100.0 * x
 
 
+def cell(values: dict, col: str, rates) -> str:
+    """One cell of a text table (`robmot eval`'s 2D and 3D tables): "-" for a missing or None
+    value, a rate (``col`` in ``rates``, the table's rate set) in percent with 2 decimals, any
+    other value (a count) as an integer."""
+    v = values.get(col)
+    if v is None:
+        return "-"
+    if col in rates:
+        return f"{to_percent(v):.2f}"
+    return str(int(v))
+
+
 def _scaled(obj, extra=frozenset()):
     if isinstance(obj, dict):
         return {k: obj[k] if k in _SKIP else
@@ -65,6 +79,27 @@ def for_output(metrics: dict, extra=frozenset()) -> dict:
     if metrics.get("units") == UNITS:
         return dict(metrics)
     return {**_scaled(metrics, frozenset(extra)), "units": dict(UNITS)}
+
+
+def in_percent(values, extra=frozenset()):
+    """A mapping (or list) from sim.metrics' fractions with every rate (``RATES``, ``extra``) in
+    percent, at any depth, and no ``units`` field added: for a part of a file (an experiment's
+    scores) whose top level states ``UNITS``. The input is not changed."""
+    return _scaled(values, frozenset(extra))
+
+
+def current(data: dict, where: str, field: str = "units") -> bool:
+    """Whether a file's content (a dict with the file's top level) is in the current unit: True
+    for ``units`` == ``UNITS``, False for no ``units`` field (written before rates were
+    percent: the reader converts); any other ``units`` is a ConfigError naming file and field."""
+    u = data.get("units")
+    if u is None:
+        return False
+    if u != UNITS:
+        from sim.base.errors import ConfigError  # start-up: loads sim.base.errors
+
+        raise ConfigError(where, field, repr(UNITS), u)
+    return True
 
 
 def read_metrics(data: dict, where: str, field: str = "units") -> dict:
@@ -88,8 +123,8 @@ def read_flat(values: dict, units) -> dict:
 
 
 def as_fractions(values: dict) -> dict:
-    """The inverse of ``read_flat`` for code written for sim.metrics' in-memory fractions (the
-    experiments' own tables, sim.experiments.peers and range_dt, which format rates themselves):
-    a flat {metric: value} row in the current unit with every rate as a fraction again."""
+    """The inverse of ``read_flat``: a flat {metric: value} row in the current unit with every
+    rate as a fraction again, for a number stated in the scores' own scale (sim.experiments.
+    peers: the largest difference of any score against a reference file)."""
     return {k: v / 100.0 if is_rate(k) and isinstance(v, (int, float))
             and not isinstance(v, bool) else v for k, v in values.items()}
