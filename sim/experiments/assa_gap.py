@@ -62,6 +62,7 @@ from sim.fit.observations import sequence_file
 from sim.io import vendored
 from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import Writing, track_folder
+from sim.metrics.units import UNITS, current, in_percent, to_percent
 from sim.sensor.fitted import read_profile, write_profile
 
 OUTCOMES = ("missed", "gated", "unconfirmed", "reported")
@@ -373,10 +374,41 @@ def compare(detector: str, split: str = "fit", seed: int = 0, work="out/assa_gap
     for arm, folder in (("real", real_dir), ("sim", sim_dir)):
         labels = sim_dir / "labels" if arm == "sim" else None    # the replay's own truth
         lives[arm] = life(folder, detector, seqs, labels=labels, config=cfg)
-        out[arm] = summarise(lives[arm], cfg)
-        out[arm]["tracker"] = hota_scores(folder, detector, seqs, base / f"tracks-{arm}", cfg,
-                                          labels=labels)
-    out["swapped_iou"] = swapped_iou(lives["real"], lives["sim"])
+        out[arm] = summary_in_percent({
+            **summarise(lives[arm], cfg),
+            "tracker": hota_scores(folder, detector, seqs, base / f"tracks-{arm}", cfg,
+                                   labels=labels)})
+    out["swapped_iou"] = _proxies_in_percent(swapped_iou(lives["real"], lives["sim"]))
+    return out
+
+
+# the AssA proxies of a summary (and of swapped_iou): fractions from assa_proxy, percent in
+# compare's results, as HOTA's AssA beside them
+PROXIES = ("assa_proxy", "assa_proxy_by_alpha", "assa_proxy_pooled_iou")
+
+
+def _proxies_in_percent(v):
+    """An AssA proxy, or a mapping of them (at any depth), in percent (None stays None)."""
+    if isinstance(v, dict):
+        return {k: _proxies_in_percent(x) for k, x in v.items()}
+    return to_percent(v)
+
+
+def tracker_in_percent(scores: dict) -> dict:
+    """hota_scores' result (fractions, as the evaluation gives them) in percent: the summary's
+    rates and every `by_alpha` list (IDSW stays a count)."""
+    return {**in_percent(scores),
+            "by_alpha": {k: [to_percent(v) for v in vals]
+                         for k, vals in scores["by_alpha"].items()}}
+
+
+def summary_in_percent(s: dict) -> dict:
+    """One arm's statistics (summarise + its `tracker` scores) with the tracker's scores and the
+    AssA proxies in percent; the detector and track statistics (shares of boxes, miss rates,
+    correlations) stay fractions, as the table prints them."""
+    out = {**s, **{k: _proxies_in_percent(s[k]) for k in PROXIES if k in s}}
+    if "tracker" in s:
+        out["tracker"] = tracker_in_percent(s["tracker"])
     return out
 
 
@@ -398,13 +430,13 @@ def swapped_iou(real: Life, sim: Life) -> dict:
                                       for a in PROXY_ALPHAS}}
 
 
-def _alpha(key, a):
+def _alpha(key, a):           # the rows read percent (compare's results)
     i = int(round(a / 0.05)) - 1
-    return lambda s: 100 * s["tracker"]["by_alpha"][key][i]
+    return lambda s: s["tracker"]["by_alpha"][key][i]
 
 
 ROWS = (
-    *((f"robmot eval {k}", (lambda key: lambda s: 100 * s["tracker"][key])(k), "{:.2f}")
+    *((f"robmot eval {k}", (lambda key: lambda s: s["tracker"][key])(k), "{:.2f}")
       for k in ("HOTA", "DetA", "AssA", "AssRe", "AssPr", "LocA")),
     *((f"AssA at α = {a:.2f}", _alpha("AssA", a), "{:.2f}")
       for a in (0.1, 0.3, 0.5, 0.7, 0.8, 0.9)),
@@ -415,11 +447,11 @@ ROWS = (
     ("held by an unconfirmed track", lambda s: s["outcome"]["unconfirmed"], "{:.3f}"),
     ("reported", lambda s: s["outcome"]["reported"], "{:.3f}"),
     ("reported, < 40 m", lambda s: s["outcome_near"]["reported"], "{:.3f}"),
-    ("AssA proxy (BEV matching, any IoU)", lambda s: 100 * s["assa_proxy"], "{:.2f}"),
-    *((f"AssA proxy, IoU >= {a}", (lambda q: lambda s: 100 * s["assa_proxy_by_alpha"][q])(a),
+    ("AssA proxy (BEV matching, any IoU)", lambda s: s["assa_proxy"], "{:.2f}"),
+    *((f"AssA proxy, IoU >= {a}", (lambda q: lambda s: s["assa_proxy_by_alpha"][q])(a),
        "{:.2f}") for a in (f"{x:.1f}" for x in PROXY_ALPHAS)),
     *((f"… IoUs pooled across label tracks, IoU >= {a}",
-       (lambda q: lambda s: 100 * s["assa_proxy_pooled_iou"][q])(a), "{:.2f}")
+       (lambda q: lambda s: s["assa_proxy_pooled_iou"][q])(a), "{:.2f}")
       for a in (f"{x:.1f}" for x in PROXY_ALPHAS)),
     ("label tracks", lambda s: s["label_tracks"], "{:d}"),
     ("tracks per label track", lambda s: s["tracks_per_label_track"], "{:.2f}"),
@@ -516,7 +548,7 @@ def table(results: list[dict]) -> str:
             v = (r["real"]["assa_proxy_by_alpha"][a], r["swapped_iou"]["real_tracking_sim_iou"][a],
                  r["swapped_iou"]["sim_tracking_real_iou"][a], r["sim"]["assa_proxy_by_alpha"][a])
             lines.append(f"| {r['detector']} | {r['split']} | {a} | " +
-                         " | ".join(_fmt(None if x is None else 100 * x, "{:.2f}") for x in v) +
+                         " | ".join(_fmt(x, "{:.2f}") for x in v) +      # percent
                          " |")
     return "\n".join(lines)
 
@@ -630,8 +662,8 @@ def with_head_start(src, dst, sequences, heads, score: float, seed: int = 0,
 
 
 def head_start_counterfactual(detector: str, seeds=(0, 1, 2), work="out/assa_gap") -> list:
-    """In-sample: the replay's tracker scores with and without the real detector's head starts
-    (`with_head_start`, score = the real true positives' median), per seed."""
+    """In-sample: the replay's tracker scores (percent) with and without the real detector's
+    head starts (`with_head_start`, score = the real true positives' median), per seed."""
     path = REPO_ROOT / "data" / "profiles" / f"{detector}.yaml"
     seqs = [s for s in read_profile(path).source.get("sequences", [])
             if _has(vendored.detections(detector), s)]
@@ -648,14 +680,14 @@ def head_start_counterfactual(detector: str, seeds=(0, 1, 2), work="out/assa_gap
         for name, folder in (("replay", rep), ("with_head_start", cf)):
             lf = life(folder, detector, seqs, config=cfg)
             sm = summarise(lf, cfg)
-            row[name] = {"tracker": hota_scores(folder, detector, seqs,
-                                                base / f"tracks-{name}-{seed}", cfg),
+            row[name] = {"tracker": tracker_in_percent(hota_scores(
+                             folder, detector, seqs, base / f"tracks-{name}-{seed}", cfg)),
                          "first_track_born_before_label": sm["first_track_born_before_label"],
                          "label_tracks_over_90pct_reported":
                              sm["label_tracks_over_90pct_reported"]}
         out.append(row)
-    real_scores = hota_scores(vendored.detections(detector), detector, seqs,
-                              base / "tracks-real", cfg)
+    real_scores = tracker_in_percent(hota_scores(vendored.detections(detector), detector, seqs,
+                                                 base / "tracks-real", cfg))
     return [{"real": real_scores, "real_head_share": float(np.mean(heads > 0)),
              "real_head_median": float(np.median(heads[heads > 0])) if (heads > 0).any()
              else 0.0}] + out
@@ -720,10 +752,66 @@ def run(detectors=("casa", "pointrcnn"), splits=("fit",), seeds: int = 1, profil
 
 
 def write_report(results: list[dict], out) -> str:
-    """out/results.json; the tables (Markdown) of the results."""
+    """out/results.json ({"results": [...], "units"}: the tracker's scores and the AssA
+    proxies in percent); the tables (Markdown) of the results."""
     Path(out).mkdir(parents=True, exist_ok=True)
-    (Path(out) / "results.json").write_text(json.dumps(results, indent=1))
+    (Path(out) / "results.json").write_text(
+        json.dumps({"results": results, "units": dict(UNITS)}, indent=1))
     return table(results)
+
+
+def _read(path, key: str):
+    """A results file's list: {key: [...], "units"} as written now, or a bare list as written
+    before rates were percent (None: convert); another `units` is a ConfigError."""
+    p = Path(path)
+    data = json.loads(p.read_text(encoding="utf-8"))
+    if isinstance(data, list):
+        return data, None
+    if not current(data, str(p)) or key not in data:
+        from sim.base.errors import ConfigError  # start-up: loads sim.base.errors
+
+        raise ConfigError(str(p), "units" if key in data else key, repr(UNITS),
+                          data.get("units"))
+    return data[key], UNITS
+
+
+def read_results(path) -> list[dict]:
+    """The results of run() back from OUT/results.json (table() on them prints the tables run
+    printed); one written before rates were percent (a bare list, fractions) is converted."""
+    results, units = _read(path, "results")
+    if units:
+        return results
+    return [{**r, "real": summary_in_percent(r["real"]), "sim": summary_in_percent(r["sim"]),
+             "swapped_iou": _proxies_in_percent(r["swapped_iou"])} for r in results]
+
+
+def read_head_start(path) -> list:
+    """head_start_counterfactual's rows back from OUT/head_start_<det>.json; one written before
+    rates were percent (a bare list, fractions) is converted."""
+    rows, units = _read(path, "rows")
+    if units:
+        return rows
+    first, rest = rows[0], rows[1:]
+    return [{**first, "real": tracker_in_percent(first["real"])}] + [
+        {**row, **{k: {**row[k], "tracker": tracker_in_percent(row[k]["tracker"])}
+                   for k in ("replay", "with_head_start")}} for row in rest]
+
+
+def head_start_text(det: str, res: list) -> str:
+    """The lines `--head-start` prints for one detector (scores in percent)."""
+    r0 = res[0]
+    lines = [f"{det}: real HOTA {r0['real']['HOTA']:.2f} AssA "
+             f"{r0['real']['AssA']:.2f}; real head starts: share "
+             f"{r0['real_head_share']:.3f}, median {r0['real_head_median']:.0f} frames"]
+    for row in res[1:]:
+        cells = [f"{k} HOTA {row[k]['tracker']['HOTA']:.2f} AssA "
+                 f"{row[k]['tracker']['AssA']:.2f} DetA "
+                 f"{row[k]['tracker']['DetA']:.2f} (born before "
+                 f"{row[k]['first_track_born_before_label']:.3f}, >90 % reported "
+                 f"{row[k]['label_tracks_over_90pct_reported']})"
+                 for k in ("replay", "with_head_start")]
+        lines.append(f"  seed {row['seed']}: " + "; ".join(cells))
+    return "\n".join(lines)
 
 
 def main(argv=None) -> int:
@@ -751,20 +839,10 @@ def main(argv=None) -> int:
     if a.head_start:
         for det in a.detectors:
             res = head_start_counterfactual(det, range(a.seeds), a.out)
-            r0 = res[0]
-            print(f"{det}: real HOTA {100 * r0['real']['HOTA']:.2f} AssA "
-                  f"{100 * r0['real']['AssA']:.2f}; real head starts: share "
-                  f"{r0['real_head_share']:.3f}, median {r0['real_head_median']:.0f} frames")
-            for row in res[1:]:
-                cells = [f"{k} HOTA {100 * row[k]['tracker']['HOTA']:.2f} AssA "
-                         f"{100 * row[k]['tracker']['AssA']:.2f} DetA "
-                         f"{100 * row[k]['tracker']['DetA']:.2f} (born before "
-                         f"{row[k]['first_track_born_before_label']:.3f}, >90 % reported "
-                         f"{row[k]['label_tracks_over_90pct_reported']})"
-                         for k in ("replay", "with_head_start")]
-                print(f"  seed {row['seed']}: " + "; ".join(cells))
+            print(head_start_text(det, res))
             Path(a.out).mkdir(parents=True, exist_ok=True)
-            (Path(a.out) / f"head_start_{det}.json").write_text(json.dumps(res, indent=1))
+            (Path(a.out) / f"head_start_{det}.json").write_text(
+                json.dumps({"rows": res, "units": dict(UNITS)}, indent=1))
         return 0
     if a.slow_only:
         a.profile_dir = str(Path(a.out) / "slow_only")

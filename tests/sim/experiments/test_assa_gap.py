@@ -181,3 +181,56 @@ def test_a_head_start_gives_label_tracks_a_running_track(tmp_path):
     assert s["outcome"]["reported"] > plain["outcome"]["reported"]
     hs = fl.head_starts(lf)
     assert hs.max() <= 6 and (hs > 0).mean() == pytest.approx(s["first_track_born_before_label"])
+
+
+UNITS_DATA = REPO_ROOT / "tests" / "sim" / "data" / "units"
+
+
+def _unzip(name: str, tmp_path):
+    p = tmp_path / name.removesuffix(".gz")
+    p.write_bytes(gzip.decompress((UNITS_DATA / name).read_bytes()))
+    return p
+
+
+def test_an_old_results_json_prints_the_tables_the_old_code_printed(tmp_path):
+    """assa-gap-results-v0.json.gz: the results.json `python -m sim.experiments.assa_gap
+    --detectors casa --split fit --seeds 1` wrote before rates were percent (a bare list,
+    fractions), and assa-gap-table-v0.md what it printed: converted on read, the tables are
+    the same bytes; written again it says its unit and reads back equal."""
+    import json
+
+    res = ag.read_results(_unzip("assa-gap-results-v0.json.gz", tmp_path))
+    real = res[0]["real"]
+    assert 60 < real["tracker"]["HOTA"] <= 100 and 60 < real["assa_proxy"] <= 100
+    assert all(v is None or 0 <= v <= 100 for v in real["tracker"]["by_alpha"]["AssA"])
+    assert 0 < real["outcome"]["reported"] < 1            # box shares stay fractions
+    assert real["tracker"]["IDSW"] == json.loads(
+        gzip.decompress((UNITS_DATA / "assa-gap-results-v0.json.gz").read_bytes())
+    )[0]["real"]["tracker"]["IDSW"]                        # counts stay counts
+    assert ag.table(res) + "\n" == (UNITS_DATA / "assa-gap-table-v0.md").read_text("utf-8")
+    assert ag.write_report(res, tmp_path / "new") == ag.table(res)
+    written = json.loads((tmp_path / "new" / "results.json").read_text())
+    assert written["units"] == {"rates": "percent"}
+    assert ag.read_results(tmp_path / "new" / "results.json") == res
+    (tmp_path / "bad.json").write_text(json.dumps({"results": res, "units": {"rates": "x"}}))
+    from sim.base.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="units"):
+        ag.read_results(tmp_path / "bad.json")
+
+
+def test_an_old_head_start_json_prints_the_lines_the_old_code_printed(tmp_path):
+    """assa-gap-head-start-v0.json.gz: head_start_casa.json as `--head-start --detectors casa
+    --seeds 1` wrote it before rates were percent, and the lines it printed: converted on read,
+    head_start_text prints them again; the new format reads back equal."""
+    import json
+
+    rows = ag.read_head_start(_unzip("assa-gap-head-start-v0.json.gz", tmp_path))
+    assert 60 < rows[0]["real"]["HOTA"] <= 100
+    assert 60 < rows[1]["with_head_start"]["tracker"]["by_alpha"]["HOTA"][0] <= 100
+    assert 0 < rows[1]["replay"]["first_track_born_before_label"] < 1     # a share: a fraction
+    text = (UNITS_DATA / "assa-gap-head-start-v0.txt").read_text("utf-8")
+    assert ag.head_start_text("casa", rows) + "\n" == text
+    p = tmp_path / "new.json"
+    p.write_text(json.dumps({"rows": rows, "units": {"rates": "percent"}}))
+    assert ag.read_head_start(p) == rows
