@@ -47,11 +47,14 @@ def run(args) -> int:
     if args.workers < 1:
         raise UserError(f"--workers {args.workers}: expected at least 1")
 
-    def progress(det, trial, best, done, total):
+    from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
+
+    def progress(det, trial, best, done, total):       # trial values: fractions (Optuna's)
         if not args.quiet and (done % 10 == 0 or done == total):
             print(f"{time.strftime('%H:%M:%S')} {det:9s} {done:3d}/{total} done  trial "
-                  f"{trial.number}  HOTA {100 * trial.value:6.2f}  best "
-                  f"{100 * best.value:6.2f} (trial {best.number})", file=sys.stderr, flush=True)
+                  f"{trial.number}  HOTA {to_percent(trial.value):6.2f}  best "
+                  f"{to_percent(best.value):6.2f} (trial {best.number})", file=sys.stderr,
+                  flush=True)
 
     cmd = "robmot tune-online" + "".join(
         f" --{k} {v}" for k, v, d in (("out", args.out, "reports/online_tuning"),

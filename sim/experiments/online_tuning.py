@@ -45,6 +45,7 @@ from sim.io.outdir import TUNED_REPORT, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import TRAIN_MINUS_VAL
 from sim.kitti.track import track_folder
+from sim.metrics.units import UNITS, as_fractions, current, in_percent, to_percent
 from sim.trackers.preset_file import read_preset_file
 from sim.tune.driver import TuneRequest, _shown, tune
 from sim.tune.plots import COLOURS, _pyplot, _save, search_figure, tradeoff_figure
@@ -178,18 +179,19 @@ def _score_job(det: str, name: str, split: str, config, tracks_root: str) -> dic
                  sequences=seqs)
     c = _EVALS[split].evaluate(folder, seqs, by_range=False).combined
     return {"detector": det, "name": name, "split": split,
-            "summary": {k: c.summary[k] for k in KEEP},
+            "summary": in_percent({k: c.summary[k] for k in KEEP}),     # rates in percent
             "latency": c.measures["confirm_latency_frames"],
             "never_reported": c.measures["label_tracks_never_reported"],
             "label_tracks": c.measures["label_tracks"], "sequences": len(seqs)}
 
 
 def cpp_hota() -> dict:
-    """Val HOTA of the authors' C++ rows (data/kitti/reference/authors-cpp), which
+    """Val HOTA (percent) of the authors' C++ rows (data/kitti/reference/authors-cpp), which
     `robmot track --tracker robmot-code` writes row for row (reports/kitti_real)."""
     with KittiEvaluation(split="val") as ev:
-        return {d: ev.evaluate(vendored.reference("authors-cpp", d), val_sequences(d),
-                               by_range=False).combined.summary["HOTA"] for d in DETECTORS}
+        return {d: to_percent(ev.evaluate(vendored.reference("authors-cpp", d), val_sequences(d),
+                                          by_range=False).combined.summary["HOTA"])
+                for d in DETECTORS}
 
 
 def score_all(work_dir: Path, workers: int = 2, check: int = 0,
@@ -217,7 +219,8 @@ def score_all(work_dir: Path, workers: int = 2, check: int = 0,
 def run(work_dir: Path, budget: int = BUDGET, workers: int = 2, progress=None,
         sim_budget: int = SIM_BUDGET, check: int = 0) -> dict:
     """Steps 1 and 2 (and the budget check when `check` > budget); the results, also in
-    WORK/results.json."""
+    WORK/results.json (the scores and cpp_hota in percent, the `units` field says so; the
+    searches' trial values stay Optuna's fractions, docs/testbed.md "Units")."""
     work_dir = Path(work_dir)
     times = tune_all(work_dir, budget, workers, progress, sim_budget=sim_budget)
     if check > budget:
@@ -228,9 +231,24 @@ def run(work_dir: Path, budget: int = BUDGET, workers: int = 2, progress=None,
            "score_s": round(time.perf_counter() - t0, 1),
            "budget": budget, "sim_budget": sim_budget, "workers": workers,
            "sim": {"scenarios": list(SIM_SCENARIOS), "seeds": SIM_SEEDS},
-           "check_budget": check if check > budget else None}
+           "check_budget": check if check > budget else None, "units": dict(UNITS)}
     write_atomic(work_dir / "results.json", json.dumps(res, indent=1) + "\n")
     return res
+
+
+def read_results(path) -> dict:
+    """The results of run() back from WORK/results.json (write_report on them writes the
+    report the run wrote); one written before rates were percent (no `units` field: the
+    scores' HOTA, DetA, AssA, MOTA, IDF1 and cpp_hota as fractions) is converted; another
+    `units` is a ConfigError naming the file and the field."""
+    p = Path(path)
+    data = json.loads(p.read_text(encoding="utf-8"))
+    if current(data, str(p)):
+        return data
+    return {**data, "scores": in_percent(data["scores"]),
+            "cpp_hota": {d: to_percent(v) for d, v in (data.get("cpp_hota") or {}).items()}
+            if data.get("cpp_hota") is not None else None,
+            "units": dict(UNITS)}
 
 
 def online_tuning(work_dir: Path, report_dir: Path, budget: int = BUDGET, workers: int = 2,
@@ -250,7 +268,7 @@ SHOWN = {"robmot": "robmot (paper presets, online)", "tuned-online": "tuned onli
          "robmot-code-online": "robmot-code choices, online",
          "tuned-retrospective": "tuned thresholds, retrospective",
          "tuned-sim": "tuned in simulation, online"}
-TARGET = 0.01          # within 1 HOTA point of robmot-code
+TARGET = 1.0           # within 1 HOTA point of robmot-code (scores in percent)
 
 
 def _get(res, det, name, split="val") -> dict:
@@ -262,12 +280,18 @@ def _h(res, det, name, split="val", key="HOTA") -> float:
     return _get(res, det, name, split)["summary"][key]
 
 
-def _pct(v) -> str:       # always a number here (kitti_val.pct prints None as –)
-    return f"{100 * v:.2f}"
+def _pct(v) -> str:       # percent; always a number here (kitti_val.pct prints None as –)
+    return f"{v:.2f}"
 
 
-def _d(a, b) -> str:
-    return f"{round(100 * (a - b), 2) + 0.0:+.2f}"
+def _d(a, b) -> str:      # a difference of percent values, in points
+    return f"{round(a - b, 2) + 0.0:+.2f}"
+
+
+def _tv(v) -> float:
+    """A search's objective (an Optuna trial value, a preset file's tuned value or start
+    value: HOTA as a fraction, as sim.tune stores it) in percent, as the scores are."""
+    return to_percent(v)
 
 
 def write_report(res: dict, work_dir: Path, report_dir: Path, command: str) -> Path:
@@ -327,7 +351,8 @@ def _figures(res, trials, spaces, out: Path) -> dict:
 
 def _ref(res, det) -> tuple:
     r = _get(res, det, "robmot-code", "train-minus-val")
-    return r["latency"], r["summary"]["FP"], r["summary"]["HOTA"]
+    # on the trials' scale (fractions, as sim.tune.plots draws them)
+    return r["latency"], r["summary"]["FP"], as_fractions({"HOTA": r["summary"]["HOTA"]})["HOTA"]
 
 
 def _bars(res, path: Path) -> Path:
@@ -338,7 +363,7 @@ def _bars(res, path: Path) -> Path:
     x = np.arange(len(DETECTORS))
     w = 0.8 / len(RUNS)
     for i, name in enumerate(RUNS):
-        vals = [100 * _h(res, d, name) for d in DETECTORS]
+        vals = [_h(res, d, name) for d in DETECTORS]                 # percent
         ax.bar(x + (i - (len(RUNS) - 1) / 2) * w, vals, w, label=SHOWN[name],
                color=COLOURS[i], hatch="//" if name == "tuned-retrospective" else None,
                alpha=0.6 if name == "tuned-retrospective" else 1.0)
@@ -457,7 +482,7 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
         what = DETECTOR_NAMES[det] + (" (simulation)" if key.endswith("-sim") else "")
         med = median(x.record["seconds"] for x in trials[key])
         L.append(f"| {what} | {f['trials']} | {secs[key] / 60:.1f} | {med:.2f} | "
-                 f"{f['best_trial']} | {_pct(f['start_value'])} → {_pct(f['value'])} |")
+                 f"{f['best_trial']} | {_pct(_tv(f['start_value']))} → {_pct(_tv(f['value']))} |")
     L += ["", "Time: how long each search ran (the union of its trials' intervals, so a "
           "search resumed later counts only its running time), on this 2-core machine shared "
           "with other work; per trial: the worker's seconds to track and score (real: the ten "
@@ -479,8 +504,8 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
           + " |", "|---|---|---|---|---|" + "---|" * len(space)]
     for d in DETECTORS:
         f = files[f"{d}-sim"]
-        L.append(f"| {DETECTOR_NAMES[d]} | {_pct(f.tuned['start_value'])} → "
-                 f"{_pct(f.tuned['value'])} | {_pct(_h(res, d, 'robmot'))} | "
+        L.append(f"| {DETECTOR_NAMES[d]} | {_pct(_tv(f.tuned['start_value']))} → "
+                 f"{_pct(_tv(f.tuned['value']))} | {_pct(_h(res, d, 'robmot'))} | "
                  f"**{_pct(_h(res, d, 'tuned-sim'))}** | {_pct(_h(res, d, 'tuned-online'))} | "
                  + " | ".join(f"{getattr(f.config, k):g}" for k in space) + " |")
     L += ["", f"![simulation trade-off]({figs['sim']})", "",
@@ -517,7 +542,7 @@ def _floor(res, files, trials) -> list[str]:
         gap = h(on) - h(code)
         cfg = files[d].config
         ts = sorted(trials[d], key=lambda x: -x.value)
-        top = [x for x in ts if x.value >= ts[0].value - 0.005]
+        top = [x for x in ts if x.value >= ts[0].value - 0.005]     # trial values: fractions
         lat = [x for x in ts if x.record.get("latency") is not None]
         fast = [x for x in lat if x.record["latency"] <= code_t["latency"]]
         s = (f"- **{n}**: tuned online {_pct(h(on))} against robmot-code {_pct(h(code))} "
@@ -537,16 +562,17 @@ def _floor(res, files, trials) -> list[str]:
                   "gate's band (α_conf, α_nconf), which only extends confirmed tracks, and "
                   "σ_est_certainty, which ends them.")
         s += (f" On train-minus-val, {len(top)} of {len(ts)} trials lie within 0.5 of the best "
-              f"({_pct(ts[0].value)}; robmot-code {_pct(h(code_t))})")
+              f"({_pct(_tv(ts[0].value))}; robmot-code {_pct(h(code_t))})")
         if fast:
             b = max(fast, key=lambda x: x.value)
             s += (f"; the best trial as quick as robmot-code (latency ≤ "
-                  f"{code_t['latency']:.1f}) scores {_pct(b.value)} and reports "
+                  f"{code_t['latency']:.1f}) scores {_pct(_tv(b.value))} and reports "
                   f"{b.record['FP']} FP boxes (robmot-code {code_t['summary']['FP']}).")
         elif lat:
             q = min(lat, key=lambda x: x.record["latency"])
             s += (f"; no trial was as quick as robmot-code ({code_t['latency']:.1f} frames): the "
-                  f"quickest waits {q.record['latency']:.1f} frames, scores {_pct(q.value)} and "
+                  f"quickest waits {q.record['latency']:.1f} frames, scores "
+                  f"{_pct(_tv(q.value))} and "
                   f"reports {q.record['FP']} FP boxes (robmot-code {code_t['summary']['FP']}).")
         out.append(s)
     return out
@@ -596,7 +622,7 @@ def _range(vals) -> str:
 
 
 def _span(vals) -> str:
-    vals = [round(100 * v, 2) + 0.0 for v in vals]
+    vals = [round(v, 2) + 0.0 for v in vals]          # differences in points
     lo, hi = min(vals), max(vals)
     return f"{lo:+.2f}" if abs(hi - lo) < 1e-9 else f"{lo:+.2f} to {hi:+.2f}"
 
@@ -624,5 +650,5 @@ def _check(res) -> list[str]:
     L += ["", f"Doubling the budget moves the best HOTA on train-minus-val by {_span(moved)}"
           + (f": the {res['budget']}-trial searches already sit on their plateau, so the gaps "
              "to `robmot-code` above are not a matter of search effort."
-             if max(moved) < 0.005 else ": a longer search still finds better thresholds.")]
+             if max(moved) < 0.5 else ": a longer search still finds better thresholds.")]
     return L + [""]
