@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sim.base.errors import UserError
+from sim.metrics.units import to_percent
 from sim.tune.plots import FIGURE_WRITER, search_figure
 
 FP_LABEL = {"kitti": "FP boxes (evaluation)", "simulated": "ghost frames reported"}
@@ -283,10 +284,10 @@ def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, d
         "robmot_version": _version(),
         "command": req.command or None,
     }
-    header = (f"Tuned by robmot tune: {req.objective} {100 * best.value:.2f} on "
-              f"{_data_line(data)} (start {100 * outcome.start.value:.2f})"
+    header = (f"Tuned by robmot tune: {req.objective} {to_percent(best.value):.2f} on "
+              f"{_data_line(data)} (start {to_percent(outcome.start.value):.2f})"
               if outcome.start else f"Tuned by robmot tune: {req.objective} "
-              f"{100 * best.value:.2f} on {_data_line(data)}")
+              f"{to_percent(best.value):.2f} on {_data_line(data)}")
     if req.command:
         header += f"\nTo redo: {req.command}"
     if req.plugin:

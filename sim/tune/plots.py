@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from sim.metrics.units import to_percent
+
 DPI = 110
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
@@ -24,7 +26,7 @@ def _pyplot():
 
 
 def _panel(ax, trials, x_of, xlabel, objective, colour="#1f77b4", log=False, label=None):
-    pts = [(x_of(t), 100 * t.value) for t in trials if x_of(t) is not None]
+    pts = [(x_of(t), to_percent(t.value)) for t in trials if x_of(t) is not None]
     if not pts:
         ax.set_visible(False)
         return
@@ -34,7 +36,8 @@ def _panel(ax, trials, x_of, xlabel, objective, colour="#1f77b4", log=False, lab
     start = next((t for t in trials if t.start), None)
     for t, marker, name in ((start, "s", "start"), (best, "*", "best")):
         if t is not None and x_of(t) is not None:
-            ax.scatter([x_of(t)], [100 * t.value], s=70 if marker == "*" else 36, marker=marker,
+            ax.scatter([x_of(t)], [to_percent(t.value)], s=70 if marker == "*" else 36,
+                       marker=marker,
                        color=colour, edgecolors="black", linewidths=0.7, zorder=3,
                        label=name if label is None else None)
     if log:
@@ -87,7 +90,7 @@ def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: st
         if refs and label in refs:
             lat, fp, v = refs[label]
             for ax, x in ((axes[0][0], lat), (axes[0][1], fp)):
-                ax.scatter([x], [100 * v], marker="X", s=70, color=c, edgecolors="black",
+                ax.scatter([x], [to_percent(v)], marker="X", s=70, color=c, edgecolors="black",
                            linewidths=0.7, zorder=4,
                            label=ref_label if (i == 0 and ax is axes[0][0]) else None)
     kept = [t for ts in groups.values() for t in ts if t.value >= lo]
@@ -95,14 +98,14 @@ def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: st
         xs = [t.record[key] for t in kept if t.record.get(key) is not None]
         if xs:
             ax.set_xlim(0, 1.05 * float(np.max(xs)))
-        ax.set_ylim(100 * lo, 100 * max(t.value for t in kept) + 0.8)
+        ax.set_ylim(to_percent(lo), to_percent(max(t.value for t in kept)) + 0.8)
     axes[0][0].legend(fontsize=8, loc="lower right")
     return _save(fig, plt, path, title)
 
 
 def _ylim(axes, trials) -> None:
-    vals = [100 * t.value for t in trials]
-    starts = [100 * t.value for t in trials if t.start]
+    vals = [to_percent(t.value) for t in trials]
+    starts = [to_percent(t.value) for t in trials if t.start]
     lo = max(min(vals), min(starts or vals) - 15)
     hi = max(vals)
     for ax in axes:
