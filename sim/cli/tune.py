@@ -121,12 +121,10 @@ def print_trial(trial, best, done: int, budget: int, objective: str = "HOTA") ->
     """One line a trial: `done`/`budget` counts completed trials; every "trial N" is Optuna's
     trial number (the journal's and the summary's; failed or interrupted trials take numbers
     too, so N may pass `done`)."""
-    from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
-
     vals = "  ".join(f"{k}={_short(v)}" for k, v in trial.values.items())
     tag = " (start)" if trial.start else ""
     print(f"{done:4d}/{budget} done  trial {trial.number}  {objective} "
-          f"{to_percent(trial.value):6.2f}  best {to_percent(best.value):6.2f} "
+          f"{trial.value:6.2f}  best {best.value:6.2f} "
           f"(trial {best.number})  "
           f"{trial.record['seconds']:.1f} s  {vals}{tag}", file=sys.stderr, flush=True)
 
@@ -162,7 +160,6 @@ def run(args) -> int:
 
 def summary(res, req) -> str:
     o = res.outcome
-    from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
     from sim.tune.driver import _data_line  # here: start-up of every command
 
     ran = (f"{o.ran} trials in {o.wall_s:.0f} s on {o.workers} worker"
@@ -172,8 +169,8 @@ def summary(res, req) -> str:
              + (f" ({o.resumed} from an earlier start)" if o.resumed else "")]
     start = o.start
     lines.append(f"{req.objective} on {_data_line(res.data)}: "
-                 + (f"start {to_percent(start.value):.2f} -> " if start else "")
-                 + f"best {to_percent(o.best.value):.2f} (trial {o.best.number})")
+                 + (f"start {start.value:.2f} -> " if start else "")
+                 + f"best {o.best.value:.2f} (trial {o.best.number})")
     for k, v in o.best.values.items():
         was = f"{_short(start.values[k])} -> " if start else ""
         lines.append(f"  {k:20s} {was}{_short(v)}")

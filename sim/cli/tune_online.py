@@ -47,13 +47,11 @@ def run(args) -> int:
     if args.workers < 1:
         raise UserError(f"--workers {args.workers}: expected at least 1")
 
-    from sim.metrics.units import to_percent  # start-up: loads sim.metrics.units
-
-    def progress(det, trial, best, done, total):       # trial values: fractions (Optuna's)
+    def progress(det, trial, best, done, total):       # trial values: percent
         if not args.quiet and (done % 10 == 0 or done == total):
             print(f"{time.strftime('%H:%M:%S')} {det:9s} {done:3d}/{total} done  trial "
-                  f"{trial.number}  HOTA {to_percent(trial.value):6.2f}  best "
-                  f"{to_percent(best.value):6.2f} (trial {best.number})", file=sys.stderr,
+                  f"{trial.number}  HOTA {trial.value:6.2f}  best "
+                  f"{best.value:6.2f} (trial {best.number})", file=sys.stderr,
                   flush=True)
 
     cmd = "robmot tune-online" + "".join(

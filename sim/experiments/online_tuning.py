@@ -45,7 +45,7 @@ from sim.io.outdir import TUNED_REPORT, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import TRAIN_MINUS_VAL
 from sim.kitti.track import track_folder
-from sim.metrics.units import UNITS, as_fractions, current, in_percent, to_percent
+from sim.metrics.units import UNITS, current, in_percent, to_percent
 from sim.trackers.preset_file import read_preset_file
 from sim.tune.driver import TuneRequest, _shown, tune
 from sim.tune.plots import COLOURS, _pyplot, _save, search_figure, tradeoff_figure
@@ -288,12 +288,6 @@ def _d(a, b) -> str:      # a difference of percent values, in points
     return f"{round(a - b, 2) + 0.0:+.2f}"
 
 
-def _tv(v) -> float:
-    """A search's objective (an Optuna trial value, a preset file's tuned value or start
-    value: HOTA as a fraction, as sim.tune stores it) in percent, as the scores are."""
-    return to_percent(v)
-
-
 def write_report(res: dict, work_dir: Path, report_dir: Path, command: str) -> Path:
     """report_dir/README.md, its figures and presets/, as a published report (replaced whole;
     a folder that is not one is refused)."""
@@ -351,8 +345,7 @@ def _figures(res, trials, spaces, out: Path) -> dict:
 
 def _ref(res, det) -> tuple:
     r = _get(res, det, "robmot-code", "train-minus-val")
-    # on the trials' scale (fractions, as sim.tune.plots draws them)
-    return r["latency"], r["summary"]["FP"], as_fractions({"HOTA": r["summary"]["HOTA"]})["HOTA"]
+    return r["latency"], r["summary"]["FP"], r["summary"]["HOTA"]      # HOTA in percent
 
 
 def _bars(res, path: Path) -> Path:
@@ -482,7 +475,7 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
         what = DETECTOR_NAMES[det] + (" (simulation)" if key.endswith("-sim") else "")
         med = median(x.record["seconds"] for x in trials[key])
         L.append(f"| {what} | {f['trials']} | {secs[key] / 60:.1f} | {med:.2f} | "
-                 f"{f['best_trial']} | {_pct(_tv(f['start_value']))} → {_pct(_tv(f['value']))} |")
+                 f"{f['best_trial']} | {_pct(f['start_value'])} → {_pct(f['value'])} |")
     L += ["", "Time: how long each search ran (the union of its trials' intervals, so a "
           "search resumed later counts only its running time), on this 2-core machine shared "
           "with other work; per trial: the worker's seconds to track and score (real: the ten "
@@ -504,8 +497,8 @@ def _sections(res, files, trials, secs, figs, command) -> list[str]:
           + " |", "|---|---|---|---|---|" + "---|" * len(space)]
     for d in DETECTORS:
         f = files[f"{d}-sim"]
-        L.append(f"| {DETECTOR_NAMES[d]} | {_pct(_tv(f.tuned['start_value']))} → "
-                 f"{_pct(_tv(f.tuned['value']))} | {_pct(_h(res, d, 'robmot'))} | "
+        L.append(f"| {DETECTOR_NAMES[d]} | {_pct(f.tuned['start_value'])} → "
+                 f"{_pct(f.tuned['value'])} | {_pct(_h(res, d, 'robmot'))} | "
                  f"**{_pct(_h(res, d, 'tuned-sim'))}** | {_pct(_h(res, d, 'tuned-online'))} | "
                  + " | ".join(f"{getattr(f.config, k):g}" for k in space) + " |")
     L += ["", f"![simulation trade-off]({figs['sim']})", "",
@@ -542,7 +535,7 @@ def _floor(res, files, trials) -> list[str]:
         gap = h(on) - h(code)
         cfg = files[d].config
         ts = sorted(trials[d], key=lambda x: -x.value)
-        top = [x for x in ts if x.value >= ts[0].value - 0.005]     # trial values: fractions
+        top = [x for x in ts if x.value >= ts[0].value - 0.5]       # trial values: percent
         lat = [x for x in ts if x.record.get("latency") is not None]
         fast = [x for x in lat if x.record["latency"] <= code_t["latency"]]
         s = (f"- **{n}**: tuned online {_pct(h(on))} against robmot-code {_pct(h(code))} "
@@ -562,17 +555,17 @@ def _floor(res, files, trials) -> list[str]:
                   "gate's band (α_conf, α_nconf), which only extends confirmed tracks, and "
                   "σ_est_certainty, which ends them.")
         s += (f" On train-minus-val, {len(top)} of {len(ts)} trials lie within 0.5 of the best "
-              f"({_pct(_tv(ts[0].value))}; robmot-code {_pct(h(code_t))})")
+              f"({_pct(ts[0].value)}; robmot-code {_pct(h(code_t))})")
         if fast:
             b = max(fast, key=lambda x: x.value)
             s += (f"; the best trial as quick as robmot-code (latency ≤ "
-                  f"{code_t['latency']:.1f}) scores {_pct(_tv(b.value))} and reports "
+                  f"{code_t['latency']:.1f}) scores {_pct(b.value)} and reports "
                   f"{b.record['FP']} FP boxes (robmot-code {code_t['summary']['FP']}).")
         elif lat:
             q = min(lat, key=lambda x: x.record["latency"])
             s += (f"; no trial was as quick as robmot-code ({code_t['latency']:.1f} frames): the "
                   f"quickest waits {q.record['latency']:.1f} frames, scores "
-                  f"{_pct(_tv(q.value))} and "
+                  f"{_pct(q.value)} and "
                   f"reports {q.record['FP']} FP boxes (robmot-code {code_t['summary']['FP']}).")
         out.append(s)
     return out

@@ -122,6 +122,29 @@ def read_flat(values: dict, units) -> dict:
     return values if units == UNITS else _scaled(values)
 
 
+def read_tuned(tuned: dict, where: str, field: str = "tuned.units") -> dict:
+    """A preset file's ``tuned:`` block (what `robmot tune` recorded) in the current unit: its
+    ``value`` and ``start_value`` (the objective, a rate) and the rates of its ``metrics`` in
+    percent. A block without ``units`` was written before the objective was stored in percent
+    (fractions) and is converted; any other ``units`` is a ConfigError naming file and field."""
+    if current(tuned, where, field):
+        return tuned
+    out = dict(tuned)
+    rate = is_rate(tuned.get("objective"))
+    for k in ("value", "start_value"):
+        if rate and _number(out.get(k)):
+            out[k] = round(to_percent(out[k]), 6)
+    if isinstance(out.get("metrics"), dict):
+        out["metrics"] = {k: round(to_percent(v), 6) if is_rate(k) and _number(v) else v
+                          for k, v in out["metrics"].items()}
+    out["units"] = dict(UNITS)
+    return out
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def as_fractions(values: dict) -> dict:
     """The inverse of ``read_flat``: a flat {metric: value} row in the current unit with every
     rate as a fraction again, for a number stated in the scores' own scale (sim.experiments.

@@ -7,8 +7,12 @@
       alpha_legit: 3.1
     tuned:                      # optional: what `robmot tune` recorded (objective, value,
       objective: HOTA           # split, sequences, detections, labels, budget, seed, space,
-      ...                       # date, robmot_version); never read back into the config
+      value: 79.14              # date, robmot_version); never read back into the config;
+      units: {rates: percent}   # value, start_value and metrics' rates in percent
     description: free text      # optional
+
+A ``tuned:`` block without ``units`` was written before the objective was stored in percent (its
+value a fraction); ``read_preset_file`` gives it in percent (``sim.metrics.units.read_tuned``).
 
 The configuration is ``robmot.preset(preset).replace(**set)``. Every command that takes a
 tracker reads it: ``robmot track --config FILE``, ``robmot run --config FILE``, a scenario's
@@ -49,7 +53,11 @@ def read_preset_file(path: str | Path) -> PresetFile:
     f = Fields(data, where, "", TOP_KEYS)
     name = cast(str, f.string("preset", choices=tuple(PRESETS)))   # required: never None
     changes = dict(f.mapping("set", {}))
-    tuned = f.mapping("tuned") if f.has("tuned") else None
+    tuned = None
+    if f.has("tuned"):
+        from sim.metrics.units import read_tuned  # start-up: sim.metrics loads numba
+
+        tuned = read_tuned(dict(f.mapping("tuned")), where)
     config = tracker_config(name, changes, where, prefix="set")
     return PresetFile(where=where, preset=name, set=changes, config=config, tuned=tuned,
                       description=cast(str, f.string("description", "")).strip())

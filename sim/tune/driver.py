@@ -6,9 +6,9 @@
 
 The preset file holds ``preset:`` (the base), ``set:`` (the --config file's set, the --set
 fields, then the chosen values) and ``tuned:`` (objective and its value on the tuning data,
-the start's value, the data, budget, seed, fixed fields, space, date, version, and the
-command, whose --workers the trials depend on). Paths are written as given, or relative to
-the current folder when they lie inside it.
+the start's value, both in percent as its ``units`` says, the data, budget, seed, fixed
+fields, space, date, version, and the command, whose --workers the trials depend on). Paths
+are written as given, or relative to the current folder when they lie inside it.
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sim.base.errors import UserError
-from sim.metrics.units import to_percent
+from sim.metrics.units import UNITS
 from sim.tune.plots import FIGURE_WRITER, search_figure
 
 FP_LABEL = {"kitti": "FP boxes (evaluation)", "simulated": "ghost frames reported"}
@@ -273,6 +273,7 @@ def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, d
     tuned = {
         "objective": req.objective, "value": round(best.value, 6),
         "start_value": round(outcome.start.value, 6) if outcome.start else None,
+        "units": dict(UNITS),          # value, start_value and the metrics' rates: percent
         "best_trial": best.number, "trials": len(outcome.trials), "budget": req.budget,
         "seed": req.seed,
         "data": {k: v for k, v in data.items() if v is not None},
@@ -284,10 +285,10 @@ def _write(req: TuneRequest, preset_name: str, file_set: dict, outcome, space, d
         "robmot_version": _version(),
         "command": req.command or None,
     }
-    header = (f"Tuned by robmot tune: {req.objective} {to_percent(best.value):.2f} on "
-              f"{_data_line(data)} (start {to_percent(outcome.start.value):.2f})"
+    header = (f"Tuned by robmot tune: {req.objective} {best.value:.2f} on "
+              f"{_data_line(data)} (start {outcome.start.value:.2f})"
               if outcome.start else f"Tuned by robmot tune: {req.objective} "
-              f"{to_percent(best.value):.2f} on {_data_line(data)}")
+              f"{best.value:.2f} on {_data_line(data)}")
     if req.command:
         header += f"\nTo redo: {req.command}"
     if req.plugin:

@@ -14,7 +14,8 @@ remote machine would lack); ``task.make(scratch)`` builds the worker's *objectiv
   the mean of each metric over the runs (sums for counts such as ghost frames).
 
 A record: {"value": the objective, "HOTA", "MOTA", ..., "latency" (confirmation latency, frames),
-"fp" (real: FP boxes of the evaluation; simulated: ghost frames reported), "seconds"}.
+"fp" (real: FP boxes of the evaluation; simulated: ghost frames reported), "seconds"}; its rates
+and the value (every objective is a rate) in percent, as every score the testbed shows.
 """
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ from sim.io.files import read_yaml_file
 from sim.io.kitti import companion, load_sequence, read_sequence, sequence_files, sequence_name
 from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import step_boxes, track_boxes, write_rows
+from sim.metrics.units import in_percent
 from sim.trackers import make_tracker
 
 OBJECTIVES = ("HOTA", "MOTA", "IDF1", "DetA", "AssA")      # all: higher is better
@@ -164,6 +166,7 @@ class KittiObjective:
         rec["latency"] = c.measures["confirm_latency_frames"]
         rec["never_reported"] = c.measures["label_tracks_never_reported"]
         rec["fp"] = rec["FP"]
+        rec = in_percent(rec)
         rec["value"] = rec[self.task.objective]
         rec["seconds"] = round(time.perf_counter() - t0, 3)
         return rec
@@ -244,6 +247,7 @@ class SimObjective:
         rec["latency"] = rec["confirm_latency_frames"]
         rec["fp"] = rec["ghost_frames_reported"]
         rec["runs"] = len(runs)
+        rec = in_percent(rec)
         rec["value"] = rec[self.task.objective]
         rec["seconds"] = round(time.perf_counter() - t0, 3)
         return rec

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim.metrics.units import to_percent
-
 DPI = 110
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
@@ -26,7 +24,7 @@ def _pyplot():
 
 
 def _panel(ax, trials, x_of, xlabel, objective, colour="#1f77b4", log=False, label=None):
-    pts = [(x_of(t), to_percent(t.value)) for t in trials if x_of(t) is not None]
+    pts = [(x_of(t), t.value) for t in trials if x_of(t) is not None]
     if not pts:
         ax.set_visible(False)
         return
@@ -36,7 +34,7 @@ def _panel(ax, trials, x_of, xlabel, objective, colour="#1f77b4", log=False, lab
     start = next((t for t in trials if t.start), None)
     for t, marker, name in ((start, "s", "start"), (best, "*", "best")):
         if t is not None and x_of(t) is not None:
-            ax.scatter([x_of(t)], [to_percent(t.value)], s=70 if marker == "*" else 36,
+            ax.scatter([x_of(t)], [t.value], s=70 if marker == "*" else 36,
                        marker=marker,
                        color=colour, edgecolors="black", linewidths=0.7, zorder=3,
                        label=name if label is None else None)
@@ -75,12 +73,12 @@ def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: st
                     refs: dict | None = None, ref_label: str = "") -> Path:
     """groups: label -> trials; HOTA against latency (left) and against FP (right), zoomed on
     the best trials (down to 8 points below the lowest group's best). refs: label ->
-    (latency, fp, value) of a reference run, drawn as a cross in the group's colour."""
+    (latency, fp, value in percent) of a reference run, drawn as a cross in the group's colour."""
     import numpy as np  # start-up: loads numpy
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.9), squeeze=False)
-    lo = min(max(t.value for t in ts) for ts in groups.values()) - 0.08
+    lo = min(max(t.value for t in ts) for ts in groups.values()) - 8.0   # percent
     for i, (label, trials) in enumerate(groups.items()):
         c = COLOURS[i % len(COLOURS)]
         _panel(axes[0][0], trials, lambda t: t.record.get("latency"),
@@ -90,7 +88,7 @@ def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: st
         if refs and label in refs:
             lat, fp, v = refs[label]
             for ax, x in ((axes[0][0], lat), (axes[0][1], fp)):
-                ax.scatter([x], [to_percent(v)], marker="X", s=70, color=c, edgecolors="black",
+                ax.scatter([x], [v], marker="X", s=70, color=c, edgecolors="black",
                            linewidths=0.7, zorder=4,
                            label=ref_label if (i == 0 and ax is axes[0][0]) else None)
     kept = [t for ts in groups.values() for t in ts if t.value >= lo]
@@ -98,14 +96,14 @@ def tradeoff_figure(path, groups: dict, objective: str, fp_label: str, title: st
         xs = [t.record[key] for t in kept if t.record.get(key) is not None]
         if xs:
             ax.set_xlim(0, 1.05 * float(np.max(xs)))
-        ax.set_ylim(to_percent(lo), to_percent(max(t.value for t in kept)) + 0.8)
+        ax.set_ylim(lo, max(t.value for t in kept) + 0.8)
     axes[0][0].legend(fontsize=8, loc="lower right")
     return _save(fig, plt, path, title)
 
 
 def _ylim(axes, trials) -> None:
-    vals = [to_percent(t.value) for t in trials]
-    starts = [to_percent(t.value) for t in trials if t.start]
+    vals = [t.value for t in trials]
+    starts = [t.value for t in trials if t.start]
     lo = max(min(vals), min(starts or vals) - 15)
     hi = max(vals)
     for ax in axes:

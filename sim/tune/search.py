@@ -27,6 +27,12 @@ lock file behind (every later write waits out its 30 s grace period) and, in Opt
 study's user attributes hold the search's settings (space,
 objective, seed, start, data): a start with other settings is refused, one with a larger
 budget continues.
+
+Units. Trial records and values are in percent (the objective is a rate) in memory and in every
+study made now, whose ``units`` user attribute says so. A study without it was made before the
+objective was stored in percent: its trials are read back in percent, and the trials a resume
+adds are stored as fractions, as its others are (TPE ranks the values, so the sampler sees what
+an uninterrupted search would have).
 """
 from __future__ import annotations
 
@@ -47,6 +53,7 @@ import numpy as np
 from sim.base.errors import UserError
 from sim.base.pool import held_signals
 from sim.io.files import named_os_error
+from sim.metrics.units import UNITS, is_rate, to_percent
 from sim.tune.space import Space
 
 STUDY_NAME = "robmot-tune"
@@ -175,10 +182,11 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress, db) -> None:
             value = r["value"]
             r = {**r, "value": float(value) if value is not None and math.isfinite(value)
                  else _WORST}
+            stored = _to_study(r, study)
             with _journal(db):
                 t.set_user_attr("values", v)
-                t.set_user_attr("record", r)
-                study.tell(t, r["value"])
+                t.set_user_attr("record", stored)
+                study.tell(t, stored["value"])
             trial = Trial(t.number, v, r, bool(t.user_attrs.get("start", False)),
                           datetime.datetime.now().isoformat(timespec="seconds"))
             done.append(trial)
@@ -284,7 +292,32 @@ def _open(db: Path, spec: SearchSpec):
         return study
     study = optuna.create_study(storage=storage, study_name=STUDY_NAME, direction="maximize")
     study.set_user_attr("settings", ident)
+    study.set_user_attr("units", dict(UNITS))
     return study
+
+
+def _fraction_keys(study, record: dict) -> frozenset:
+    """The keys of a record the study stores as fractions: none for a study made now
+    (``units``); for one made before, the rates and the value (when the objective is a rate)."""
+    if study.user_attrs.get("units") == UNITS:
+        return frozenset()
+    objective = (study.user_attrs.get("settings") or {}).get("objective")
+    return frozenset(k for k in record if is_rate(k) or (k == "value" and is_rate(objective)))
+
+
+def _scaled(record: dict, keys: frozenset, f) -> dict:
+    return {k: f(v) if k in keys and isinstance(v, float) and v != _WORST else v
+            for k, v in record.items()}
+
+
+def _to_study(record: dict, study) -> dict:
+    """A record (percent) as the study stores it (see Units in the module docstring)."""
+    return _scaled(record, _fraction_keys(study, record), lambda v: v / 100.0)
+
+
+def _from_study(record: dict, study) -> dict:
+    """A stored record in percent (see Units in the module docstring)."""
+    return _scaled(record, _fraction_keys(study, record), to_percent)
 
 
 def read_trials(db) -> list[Trial]:
@@ -318,7 +351,8 @@ def _complete(study) -> list[Trial]:
     out = []
     for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
         done = t.datetime_complete.isoformat(timespec="seconds") if t.datetime_complete else ""
-        out.append(Trial(t.number, dict(t.user_attrs["values"]), dict(t.user_attrs["record"]),
+        out.append(Trial(t.number, dict(t.user_attrs["values"]),
+                         _from_study(dict(t.user_attrs["record"]), study),
                          bool(t.user_attrs.get("start", False)), done))
     return sorted(out, key=lambda t: t.number)
 

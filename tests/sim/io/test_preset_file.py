@@ -26,13 +26,30 @@ tracker: {name: robmot, config: presets/p.yaml, set: {sigma: 2.5}}
 
 def test_write_then_read_gives_preset_replace(tmp_path):
     changes = {"output": "online", "alpha_legit": 3.25, "score_floor": 0.5}
-    tuned = {"objective": "HOTA", "value": 0.81, "space": {"alpha_legit": {"low": 0.1}}}
+    tuned = {"objective": "HOTA", "value": 81.0, "units": {"rates": "percent"},
+             "space": {"alpha_legit": {"low": 0.1}}}
     path = write_preset_file(tmp_path / "p.yaml", "second", changes, tuned,
                              header="tuned by: robmot tune ...")
     assert path.read_text().startswith("# tuned by: robmot tune ...\n")
     pf = read_preset_file(path)
-    assert pf.preset == "second" and pf.set == changes and pf.tuned["value"] == 0.81
+    assert pf.preset == "second" and pf.set == changes and pf.tuned["value"] == 81.0
     assert pf.config == preset("second", **changes)
+
+
+def test_a_tuned_block_written_in_fractions_reads_in_percent(tmp_path):
+    """Preset files written before the objective was stored in percent (no tuned.units)."""
+    p = tmp_path / "old.yaml"
+    p.write_text("preset: casa\nset: {output: online}\ntuned:\n  objective: HOTA\n"
+                 "  value: 0.791424\n  start_value: 0.701034\n  best_trial: 199\n"
+                 "  metrics: {HOTA: 0.791424, MOTA: -0.25, IDSW: 26, FP: 779, latency: 1.7715}\n")
+    t = read_preset_file(p).tuned
+    assert t["value"] == 79.1424 and t["start_value"] == 70.1034 and t["best_trial"] == 199
+    assert t["metrics"] == {"HOTA": 79.1424, "MOTA": -25.0, "IDSW": 26, "FP": 779,
+                            "latency": 1.7715}
+    assert t["units"] == {"rates": "percent"}
+    p.write_text(p.read_text() + "  units: {rates: fractions}\n")
+    with pytest.raises(ConfigError, match="tuned.units"):
+        read_preset_file(p)
 
 
 @pytest.mark.parametrize("text, field", [

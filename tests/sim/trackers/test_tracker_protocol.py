@@ -271,7 +271,7 @@ def test_robmot_tune_searches_a_plugins_own_settings(plugin_dir, tmp_path, capsy
     assert doc["tracker"] == SPEC and doc["set"]["min_hits"] == 2
     assert set(doc["set"]) == {"min_hits", "max_age", "min_score"}
     assert 0 <= doc["set"]["max_age"] <= 20 and isinstance(doc["set"]["max_age"], int)
-    assert doc["tuned"]["trials"] == 3 and 0.3 < doc["tuned"]["value"] <= 1.0
+    assert doc["tuned"]["trials"] == 3 and 30 < doc["tuned"]["value"] <= 100
     assert f"use: --tracker {SPEC} --tracker-set min_hits=2" in text
     # the written settings reproduce the tuned value through robmot track --eval
     trk = tmp_path / "trk"
@@ -282,7 +282,7 @@ def test_robmot_tune_searches_a_plugins_own_settings(plugin_dir, tmp_path, capsy
     flags = [a for k, v in doc["set"].items() for a in ("--tracker-set", f"{k}={v}")]
     assert main(["track", str(det), str(trk), "--tracker", SPEC, *flags, "--eval", "0001"]) == 0
     hota = float(re.search(r"combined\s+([\d.]+)", capsys.readouterr().out).group(1))
-    assert abs(hota - 100 * doc["tuned"]["value"]) < 0.01
+    assert abs(hota - doc["tuned"]["value"]) < 0.01          # both in percent
     # RobMOT's options are refused for another tracker; a setting with no range is named
     assert main(["tune", "--tracker", SPEC, "--detections", str(det), "--preset", "casa",
                  "--out", str(tmp_path / "x.yaml")]) == 2

@@ -109,11 +109,13 @@ def test_tiny_search_is_at_least_as_good_as_its_start_and_its_preset_reproduces_
     pf = read_preset_file(res.preset_file)
     assert pf.preset == "second" and pf.set["output"] == "online"
     assert pf.tuned["value"] == pytest.approx(o.best.value, abs=1e-6)
+    assert pf.tuned["units"] == {"rates": "percent"} and 1 < pf.tuned["value"] <= 100
     assert pf.tuned["data"]["split"] == SPLIT and pf.tuned["space"]["sigma"]["high"] == 6
     track_folder(SECOND, tmp_path / "tracks", pf.config, KITTI / "calib",
                  sequences=SPLIT.split(","))
     r = evaluate_folder(tmp_path / "tracks", split=SPLIT, by_range=False)
-    assert r.combined.summary["HOTA"] == pytest.approx(o.best.value, abs=1e-12)
+    # trial values in percent, as every score shown (sim.metrics.units)
+    assert 100 * r.combined.summary["HOTA"] == pytest.approx(o.best.value, abs=1e-10)
 
 
 def test_same_seed_same_trials_other_seed_other_trials(tmp_path):
@@ -171,6 +173,49 @@ def test_an_interrupted_search_resumes_with_the_trials_it_would_have_had(tmp_pat
     with pytest.raises(UserError, match="other settings"):
         tune(request(tmp_path, "cut.yaml", budget=7, seed=3))
     assert not list(tmp_path.glob("*lock"))
+
+
+def _stored_values(db) -> list:
+    import optuna
+    from optuna.storages.journal import JournalFileBackend
+
+    from sim.tune import search
+
+    study = optuna.load_study(study_name=search.STUDY_NAME,
+                              storage=optuna.storages.JournalStorage(JournalFileBackend(str(db))))
+    return study.user_attrs.get("units"), [t.value for t in study.trials]
+
+
+def test_a_search_stored_in_fractions_resumes_in_them_and_reads_in_percent(tmp_path, monkeypatch):
+    """A study made before the objective was stored in percent (no `units` attribute; its
+    values and records fractions): read back in percent, resumed in fractions (TPE ranks the
+    values), to the trials a search made now has."""
+    import optuna
+
+    whole = tune(request(tmp_path, "whole.yaml", budget=6)).outcome
+    units, values = _stored_values(tmp_path / "whole.optuna.journal")
+    assert units == {"rates": "percent"} and max(values) > 1 and min(values) >= 0
+    real = optuna.study.Study.set_user_attr
+
+    def as_before(self, key, value):          # what the code wrote before: no `units`
+        if key != "units":
+            real(self, key, value)
+
+    monkeypatch.setattr(optuna.study.Study, "set_user_attr", as_before)
+    tune(request(tmp_path, "old.yaml", budget=3))
+    monkeypatch.undo()
+    units, values = _stored_values(tmp_path / "old.optuna.journal")
+    assert units is None and max(values) < 1
+    assert values == pytest.approx([t.value / 100 for t in whole.trials[:3]], abs=1e-12)
+    resumed = tune(request(tmp_path, "old.yaml", budget=6)).outcome
+    assert resumed.resumed == 3 and resumed.ran == 3 and resumed.best.value > 1
+    assert [t.values for t in resumed.trials] == [t.values for t in whole.trials]
+    for a, b in zip(resumed.trials, whole.trials, strict=True):
+        assert a.value == pytest.approx(b.value, abs=1e-9)
+        assert a.record["HOTA"] == pytest.approx(b.record["HOTA"], abs=1e-9)
+        assert a.record["FP"] == b.record["FP"] and a.record["latency"] == b.record["latency"]
+    units, values = _stored_values(tmp_path / "old.optuna.journal")
+    assert units is None and len(values) == 6 and max(values) < 1   # added as fractions
 
 
 def test_ctrl_c_on_the_command_then_the_same_command_resumes(tmp_path):
