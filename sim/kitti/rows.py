@@ -71,8 +71,10 @@ class RowAgreement:
                             self.boxes_differ + other.boxes_differ)
 
     def line(self) -> str:
+        from sim.metrics.units import to_percent  # the one scaling by 100
+
         def pct(n: int, d: int) -> str:
-            return f" ({100 * n / d:.2f} %)" if d else ""
+            return f" ({to_percent(n / d):.2f} %)" if d else ""
 
         return (
             f"{self.name}: {self.reference} reference rows, {self.ours} ours; "
