@@ -65,7 +65,7 @@ from sim.io.outdir import REPORT, check_target, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import label_sequences, resolve_split
 from sim.kitti.track import track_folder, tracker_writing
-from sim.metrics.units import UNITS, current, in_percent
+from sim.metrics.units import UNITS, in_percent, read_json
 from sim.sensor.fitted import read_profile, write_profile
 
 # choice -> (what it is, the shipped setting, the alternative, the statistic it targets:
@@ -274,10 +274,8 @@ def read_arm(path: Path) -> dict:
     """A cached arm (work/arms/KEY.json) with its scores' rates in percent: one cached before
     rates were percent (no `units` field, fractions) is converted; the detector statistics
     (`stats`) are as measured (fractions, counts)."""
-    arm = json.loads(path.read_text())
-    if not current(arm, str(path)):
-        arm = {**arm, "scores": in_percent(arm["scores"]), "units": dict(UNITS)}
-    return arm
+    return read_json(path, lambda arm: {**arm, "scores": in_percent(arm["scores"]),
+                                        "units": dict(UNITS)})
 
 
 def sequences_of(det: str) -> dict:

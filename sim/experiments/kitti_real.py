@@ -24,7 +24,13 @@ from robmot.config import PRESETS, preset
 from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.pool import worker_pool
-from sim.experiments.kitti_val import GATE_M, eval_job, eval_record, read_records, val_sequences
+from sim.experiments.kitti_val import (
+    GATE_M,
+    eval_job,
+    eval_record,
+    records_in_percent,
+    val_sequences,
+)
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct
 from sim.fit.calibrate import calibrate_folders
@@ -34,7 +40,7 @@ from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti import paper
 from sim.kitti.rows import compare_folders
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
-from sim.metrics.units import UNITS
+from sim.metrics.units import UNITS, read_json
 
 # name -> (what it is, TrackerConfig overrides on top of the detector's preset, how
 # `robmot track` writes: None = as every variant but robmot-code does, "code" = as the C++)
@@ -173,8 +179,7 @@ def run(tracks_root: Path, workers: int | None = None, progress=None) -> dict:
 def read_results(path) -> dict:
     """The results of run() back from its results.json (write_report on them writes the report
     the run wrote); one written before rates were percent (no `units` field) is converted."""
-    p = Path(path)
-    return read_records(json.loads(p.read_text(encoding="utf-8")), str(p))
+    return read_json(path, records_in_percent)
 
 
 reproduce = run        # the name `robmot reproduce` and the tests knew it by

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import VAL
-from sim.metrics.units import UNITS, current, in_percent
+from sim.metrics.units import UNITS, in_percent
 
 KEEP = ("HOTA", "DetA", "AssA", "AssRe", "LocA", "MOTA", "MOTP", "IDSW", "Frag", "MT", "PT",
         "ML", "IDF1", "FP", "FN", "TP")
@@ -51,12 +51,9 @@ def eval_record(rec: dict) -> dict:
     return in_percent(rec)
 
 
-def read_records(data: dict, where: str, keys=("runs",)) -> dict:
-    """A results.json of kitti_real or range_dt (`keys`: its lists of records) in percent: one
-    written before rates were percent (no `units` field) has its records converted; another
-    `units` is a ConfigError naming the file and the field."""
-    if current(data, where):
-        return data
+def records_in_percent(data: dict, keys=("runs",)) -> dict:
+    """A results.json of kitti_real or range_dt written before rates were percent, its lists
+    of records (`keys`) converted and the `units` field stated."""
     return {**data, **{k: [eval_record(r) for r in data[k]] for k in keys},
             "units": dict(UNITS)}
 

@@ -45,7 +45,7 @@ from sim.io.outdir import TUNED_REPORT, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.splits import TRAIN_MINUS_VAL
 from sim.kitti.track import track_folder
-from sim.metrics.units import UNITS, current, in_percent, to_percent
+from sim.metrics.units import UNITS, in_percent, read_json, to_percent
 from sim.trackers.preset_file import read_preset_file
 from sim.tune.driver import TuneRequest, _shown, tune
 from sim.tune.plots import COLOURS, _pyplot, _save, search_figure, tradeoff_figure
@@ -241,10 +241,10 @@ def read_results(path) -> dict:
     report the run wrote); one written before rates were percent (no `units` field: the
     scores' HOTA, DetA, AssA, MOTA, IDF1 and cpp_hota as fractions) is converted; another
     `units` is a ConfigError naming the file and the field."""
-    p = Path(path)
-    data = json.loads(p.read_text(encoding="utf-8"))
-    if current(data, str(p)):
-        return data
+    return read_json(path, _in_percent)
+
+
+def _in_percent(data: dict) -> dict:
     return {**data, "scores": in_percent(data["scores"]),
             "cpp_hota": {d: to_percent(v) for d, v in (data.get("cpp_hota") or {}).items()}
             if data.get("cpp_hota") is not None else None,

@@ -40,7 +40,7 @@ from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti.evaluate import KittiEvaluation
 from sim.kitti.rows import compare_folders
 from sim.kitti.track import build_writing, track_folder
-from sim.metrics.units import UNITS, as_fractions, current, in_percent, is_rate, to_percent
+from sim.metrics.units import UNITS, as_fractions, in_percent, is_rate, read_json, to_percent
 from sim.report.data import load_results
 from sim.report.occlusion import measure
 from sim.report.paired import compare, coverage_note
@@ -285,10 +285,10 @@ def read_results(path) -> dict:
     the run wrote). One written before rates were percent (no `units` field: fractions) is
     converted: the real and replay scores, and in the studies' summaries every interval and
     paired difference of a rate (mean, half-width, per seed) and the drift coverages."""
-    p = Path(path)
-    data = json.loads(p.read_text(encoding="utf-8"))
-    if current(data, str(p)):
-        return data
+    return read_json(path, _in_percent)
+
+
+def _in_percent(data: dict) -> dict:
     return {**data, "real": [eval_record(r) for r in data["real"]],
             "replay": [{**r, "scores": in_percent(r["scores"])} for r in data["replay"]],
             "sim": _summary_in_percent(data["sim"]), "units": dict(UNITS)}

@@ -23,7 +23,13 @@ from robmot.config import VARIANTS as CONFIG_VARIANTS
 from sim.base.detectors import DETECTOR_NAMES, DETECTORS
 from sim.base.paths import REPO_ROOT
 from sim.base.pool import worker_pool
-from sim.experiments.kitti_val import GATE_M, eval_job, eval_record, read_records, val_sequences
+from sim.experiments.kitti_val import (
+    GATE_M,
+    eval_job,
+    eval_record,
+    records_in_percent,
+    val_sequences,
+)
 from sim.experiments.kitti_val import delta as _delta
 from sim.experiments.kitti_val import pct as _pct
 from sim.fit.calibrate import calibrate_folders
@@ -31,7 +37,7 @@ from sim.io import vendored
 from sim.io.outdir import REPORT, REPRODUCE, staged
 from sim.kitti import paper
 from sim.kitti.track import CODE_WRITING, Writing, track_folder
-from sim.metrics.units import UNITS, current, is_rate, to_percent
+from sim.metrics.units import UNITS, is_rate, read_json, to_percent
 from sim.report.occlusion import hidden_frames
 from sim.report.stats import mean_ci
 from sim.study.driver import run_study
@@ -114,13 +120,13 @@ def read_results(path) -> dict:
     """The results of run() back from its results.json (write_report on them writes the report
     the run wrote); one written before rates were percent (no `units` field: the runs' scores
     and the simulation's re-identification rates as fractions) is converted."""
-    p = Path(path)
-    data = json.loads(p.read_text(encoding="utf-8"))
-    if current(data, str(p)):
-        return data
+    return read_json(path, _in_percent)
+
+
+def _in_percent(data: dict) -> dict:
     sim = [{**r, **{m: {**r[m], **{k: to_percent(r[m][k]) for k in ("mean", "half")}}
                     for m in SIM_METRICS if is_rate(m)}} for r in data.get("sim") or []]
-    return {**read_records(data, str(p)), "sim": sim}
+    return {**records_in_percent(data), "sim": sim}
 
 
 SIM_STUDY = "range_dt_occlusion"      # scenarios/studies/range_dt_occlusion.yaml

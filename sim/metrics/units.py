@@ -17,6 +17,8 @@ written before (fractions) and is converted on read by ``read_metrics`` / ``read
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 UNIT = "percent"
@@ -120,6 +122,21 @@ def read_flat(values: dict, units) -> dict:
     """A flat {metric: value} mapping (a study record's metrics, a results-table row) read
     with its file's ``units`` (None: written before, fractions): in the current unit."""
     return values if units == UNITS else _scaled(values)
+
+
+def read_json(path, convert: Callable[[Any], Any]) -> Any:
+    """A results file's content in the current unit: the JSON of ``path`` as it is when its
+    ``units`` field is ``UNITS``; ``convert(content)`` (the file's own conversion of its
+    fractions, which states ``UNITS``) when it has none, or when its top level is not a mapping
+    (a bare list, as some were written), because it was written before rates were percent;
+    another ``units`` is a ConfigError naming the file and the field."""
+    import json  # start-up: loads json
+
+    p = Path(path)
+    data = json.loads(p.read_text(encoding="utf-8"))
+    if isinstance(data, dict) and current(data, str(p)):
+        return data
+    return convert(data)
 
 
 def read_tuned(tuned: dict, where: str, field: str = "tuned.units") -> dict:

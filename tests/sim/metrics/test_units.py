@@ -187,3 +187,23 @@ def test_one_table_cell_formatter_for_both_rate_sets():
     assert evaluate._cell(row, "MT") == "87" and eval3d._cell(row, "MT") == "8700.00"
     assert eval3d._cell(row, "sAMOTA") == "77.82" and evaluate._cell(row, "sAMOTA") == "0"
     assert eval3d._cell(row, "HOTA(0.5)") == "80.02" and evaluate._cell(row, "IDSW") == "0"
+
+
+def test_read_json_keeps_a_current_file_converts_an_old_one_and_refuses_another_unit(tmp_path):
+    from sim.metrics.units import read_json
+
+    def convert(data):
+        rows = data if isinstance(data, list) else data["rows"]
+        return {"rows": [{"HOTA": to_percent(r["HOTA"])} for r in rows], "units": dict(UNITS)}
+
+    p = tmp_path / "r.json"
+    now = {"rows": [{"HOTA": 55.5}], "units": dict(UNITS)}
+    p.write_text(json.dumps(now))
+    assert read_json(p, convert) == now
+    for old in ({"rows": [{"HOTA": 0.25}]}, [{"HOTA": 0.25}]):     # no units; a bare list
+        p.write_text(json.dumps(old))
+        assert read_json(p, convert) == {"rows": [{"HOTA": 25.0}], "units": dict(UNITS)}
+    p.write_text(json.dumps({"rows": [], "units": {"rates": "fractions"}}))
+    with pytest.raises(ConfigError, match="units") as exc:
+        read_json(p, convert)
+    assert str(p) in str(exc.value)
