@@ -71,7 +71,7 @@ class RowAgreement:
                             self.boxes_differ + other.boxes_differ)
 
     def line(self) -> str:
-        from sim.metrics.units import to_percent  # the one scaling by 100
+        from sim.metrics.units import to_percent  # start-up: sim.metrics loads numba
 
         def pct(n: int, d: int) -> str:
             return f" ({to_percent(n / d):.2f} %)" if d else ""

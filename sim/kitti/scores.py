@@ -9,10 +9,8 @@ import sys
 import warnings
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from sim.kitti.eval3d import RATES as RATES_3D
-from sim.kitti.eval3d import Eval3DResult, evaluate_folder_3d
 from sim.kitti.evaluate import (
     MISSING_RULES,
     KittiEvaluation,
@@ -21,6 +19,9 @@ from sim.kitti.evaluate import (
     evaluate_folder,
 )
 from sim.metrics.units import for_output
+
+if TYPE_CHECKING:
+    from sim.kitti.eval3d import Eval3DResult
 
 Note = Callable[[str], None]
 
@@ -58,6 +59,8 @@ def evaluate_3d(tracks_dir: str | Path, labels: str | Path | None, split: str,
                 missing: str = "skip", warn: bool = True, note: Note = _stderr) -> Eval3DResult:
     """The 3D evaluation (sim.kitti.eval3d); names the split sequences without a file to
     `note` when `warn` (the 2D evaluation has named them otherwise)."""
+    from sim.kitti.eval3d import evaluate_folder_3d  # start-up: a 2D eval never loads it
+
     res = evaluate_folder_3d(tracks_dir, labels, split, missing=missing)
     if warn and res.missing:
         note(f"warning: {tracks_dir}: no tracks for sequence(s) {', '.join(res.missing)}: "
@@ -85,6 +88,8 @@ def json_of(result: KittiResult | None, res3d: Eval3DResult | None) -> dict[str,
         raise ValueError("json_of: neither a 2D nor a 3D result")
     out: dict[str, Any] = for_output(head)
     if res3d is not None:
+        from sim.kitti.eval3d import RATES as RATES_3D  # start-up: only with a 3D result
+
         out["3d"] = {k: v for k, v in for_output(res3d.to_dict(), RATES_3D).items()
                      if k != "units"}
     return out

@@ -19,13 +19,14 @@ tests/system/test_faults_silent.py).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.sparse import coo_matrix
 
 
 def identity_counts(data: dict, threshold: float) -> tuple[int, int, int]:
     """(IDTP, IDFN, IDFP) of one sequence in TrackEval's ``data`` layout."""
-    from scipy.sparse.csgraph import connected_components  # start-up: loads scipy.sparse.csgraph
+    # start-up: scipy.optimize, scipy.sparse are slow to import
+    from scipy.optimize import linear_sum_assignment
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
 
     G, T = int(data["num_gt_ids"]), int(data["num_tracker_ids"])
     n_gt, n_tr = int(data["num_gt_dets"]), int(data["num_tracker_dets"])

@@ -18,8 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
 
 from sim.metrics import kernels
 from sim.metrics.similarity import CENTER_SCALE_M, pair_similarity
@@ -83,6 +81,8 @@ def _match(sim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """TrackEval's KITTI preprocessing match: Hungarian on similarity, pairs < 0.5 forbidden."""
     if sim.size == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    from scipy.optimize import linear_sum_assignment  # start-up: scipy.optimize is slow to import
+
     s = np.where(sim < THRESHOLD - _EPS, 0.0, sim)
     rows, cols = linear_sum_assignment(-s)
     ok = s[rows, cols] > _EPS
@@ -173,6 +173,8 @@ def _all_frame_similarities(kind, g_frame, rep_frame, g_box, k_box):
     if gx.shape[0] == 0 or kx.shape[0] == 0:
         return empty
     sep = 2.0 * reach + 1.0
+    from scipy.spatial import cKDTree  # start-up: loads scipy.spatial and scipy.sparse
+
     a = cKDTree(np.column_stack([gx[:, :2], g_frame * sep]))
     b = cKDTree(np.column_stack([kx[:, :2], rep_frame * sep]))
     pairs = a.sparse_distance_matrix(b, reach, output_type="ndarray")
