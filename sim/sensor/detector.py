@@ -43,19 +43,19 @@ from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
 from sim.sensor.kernels import (
     cell_quantiles,
-    class_places,
     class_quantiles,
     detection_finish,
     detection_table,
     duplicates_apply,
+    generator_words,
     ghost_age,
+    ghost_birth_draws,
     ghost_births,
     ghost_boxes,
     ghost_lengths,
-    ghost_show,
+    ghost_step,
     jitter_apply,
     latents_step,
-    outside_by_class,
 )
 from sim.sensor.tables import _LEV, quantile
 
@@ -374,10 +374,11 @@ def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=Non
 
 
 class _ClassPlaces:
-    """`place` for boxes of several classes at once, each with its class's Place: the first
-    draw of every box in one pass (the arithmetic of `_range_bearing`, element by element),
-    then each class's redraws in class order from the generator, as one `place` call per
-    class draws them."""
+    """The Places of several classes as the arrays sim.sensor.kernels.ghost_birth_draws reads
+    (each class's histograms at one offset): `place` for boxes of several classes at once, the
+    first draw of every box in one pass (the arithmetic of `_range_bearing`, element by
+    element), then each class's redraws in class order from the generator, as one `place`
+    call per class draws them."""
 
     def __init__(self, places: list):
         self.places = places
@@ -399,32 +400,6 @@ class _ClassPlaces:
         self.z_mean = np.array([pl.z_mean_m for pl in places], np.float64)
         self.z_sd = np.array([pl.z_sd_m for pl in places], np.float64)
         self.arrs = arrs
-
-    def place(self, u: np.ndarray, cls: np.ndarray, sensor: SensorConfig, crop,
-              rng) -> np.ndarray:
-        """(n, 2) sensor-frame places of boxes of classes cls from uniforms u[:, :2], as
-        `place(u[cls == c], places[c], ...)` gives them for each class c present, in class
-        order (the generator's redraws in that order too; sim.sensor.kernels.class_places)."""
-        n = u.shape[0]
-        fov = math.radians(sensor.fov_deg)
-        th0 = math.radians(sensor.fov_centre_deg) - fov / 2
-        xy = np.empty((n, 2))
-        args = (self.rc, self.r_off, self.n_range, self.redges, self.range_p, self.bc,
-                self.b_off, self.n_bearing, self.bearing_p, th0, fov, xy)
-        rows = np.arange(n)
-        class_places(u, cls, rows, *args)
-        out, count = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
-                                      crop.crop_y_m)
-        start = 0
-        for c in range(len(self.places)):       # the redraws, class by class (see `place`)
-            rows, start = out[start:start + count[c]], start + count[c]
-            for _ in range(20):
-                if rows.size == 0:
-                    break
-                class_places(rng.random((rows.size, 2)), cls, rows, *args)
-                rows = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
-                                        crop.crop_y_m)[0]
-        return xy
 
 
 def _fov_scale(sensor: SensorConfig, prof: FittedProfile) -> float:
@@ -505,6 +480,15 @@ class FittedGhosts:
                                     np.float64)
         self._tail_logq = np.array([math.log1p(-1.0 / (e + 1.0)) if e > 0 else 0.0
                                     for e in self._tail_extra], np.float64)
+        # the kernels draw from rng (self.rng keeps it alive), and read these once-made values
+        self._words = generator_words(rng)
+        fov = math.radians(sensor.fov_deg)
+        self._fov, self._th0 = fov, math.radians(sensor.fov_centre_deg) - fov / 2
+        p = self.pers
+        self._show_args = (float(p.rho_slow), math.sqrt(1 - p.rho_slow ** 2),
+                           float(p.rho_fast), math.sqrt(1 - p.rho_fast ** 2),
+                           math.sqrt(p.weight_slow), math.sqrt(1 - p.weight_slow), self.appear,
+                           float(fb.max_gap))
 
     def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
         cfg = self.cfg
@@ -518,56 +502,49 @@ class FittedGhosts:
         return ghost_lengths(u[:, 0], u[:, 1], cls, self._cum, self._c_off, self._c_size,
                              self._tail_extra, self._tail_logq)
 
-    def _born(self, pose, truth_xy):
+    def _born(self, pose, truth_xy) -> np.ndarray:
+        """The state rows (15 columns) of this frame's births that are kept."""
         cfg, rng = self.cfg, self.rng
         if self._births.size == 0:
             self._births = rng.poisson(self.rate, FittedClutter.BLOCK)
         n = int(self._births[0])
         self._births = self._births[1:]
         if n == 0:
-            return
-        u = rng.random((n, 12))
-        share, pl, crop = self._share, self._places, self.prof.detection
-        cls = np.minimum(np.searchsorted(share, u[:, 9] * share[-1], side="right"),
-                         share.size - 1)
-        xy_s = pl.place(u, cls, self.sensor, crop, rng)
+            return np.zeros((0, 15))
+        pl, crop = self._places, self.prof.detection
+        u, cls, xy_s, q = ghost_birth_draws(
+            self._words, n, self._share, pl.rc, pl.r_off, pl.n_range, pl.redges, pl.range_p,
+            pl.bc, pl.b_off, pl.n_bearing, pl.bearing_p, self._th0, self._fov,
+            float(crop.crop_x_m), float(crop.crop_y_m))
         xy = xy_s @ pose[:2, :2].T + pose[:2, 3]
         length = self._length(u[:, 10:12], cls)
-        g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
-        slow, fast = ndtri(np.minimum(np.maximum(u[:, 6:8], 1e-9), 1 - 1e-9)).T
+        g = ndtri(q)        # size and height (:4), the score level's slow and fast parts
         w = self.pers.weight_slow
-        new = ghost_births(xy_s, xy, g, cls, u[:, 8], length, slow, fast,
-                           np.ascontiguousarray(truth_xy, np.float64),
-                           float(cfg.ghost_min_gap) ** 2, float(self.sensor.range_max),
-                           float(cfg.false_min_range), float(crop.crop_x_m),
-                           float(crop.crop_y_m), pl.size_mean, pl.size_sd, pl.z_mean, pl.z_sd,
-                           float(pose[2, 3]), float(cfg.ghost_speed_max), math.sqrt(w),
-                           math.sqrt(1 - w))
-        self.state = np.vstack([self.state, new])
-        self.ids = np.concatenate([self.ids, self.next_id + np.arange(new.shape[0])])
-        self.next_id += new.shape[0]
+        return ghost_births(xy_s, xy, g, cls, u[:, 8], length, g[:, 4], g[:, 5],
+                            np.ascontiguousarray(truth_xy, np.float64),
+                            float(cfg.ghost_min_gap) ** 2, float(self.sensor.range_max),
+                            float(cfg.false_min_range), float(crop.crop_x_m),
+                            float(crop.crop_y_m), pl.size_mean, pl.size_sd, pl.z_mean, pl.z_sd,
+                            float(pose[2, 3]), float(cfg.ghost_speed_max), math.sqrt(w),
+                            math.sqrt(1 - w))
 
     def __call__(self, frame: int, t: float, pose: np.ndarray, truth_xy: np.ndarray) -> Boxes:
         """This frame's ghost boxes: the runs age and move, new ones are born, each run shows
         a box or not (sim.sensor.kernels.ghost_show), those in range and view are placed in
         the sensor frame with position noise and scored from their class's table."""
-        cfg, fb = self.cfg, self.prof.false_boxes
+        cfg = self.cfg
         dt = 0.0 if self.t_last is None else t - self.t_last
         self.t_last = t
         if self.state.shape[0]:
             self.state, self.ids = ghost_age(self.state, self.ids, float(dt))
         n_old = self.state.shape[0]
-        self._born(pose, truth_xy)
-        s, m = self.state, self.state.shape[0]
-        if m == 0:
+        new = self._born(pose, truth_xy)
+        self.state, self.ids, shown, g = ghost_step(
+            self._words, self.state, self.ids, new, self.next_id, n_old, *self._show_args)
+        self.next_id += new.shape[0]
+        s = self.state
+        if s.shape[0] == 0:
             return Boxes.false(np.zeros((0, 8)), ORIGIN_GHOST, np.zeros(0, np.int64))
-        u = self.rng.random(m)
-        g = self.rng.standard_normal((m, 4))
-        p = self.pers
-        shown = ghost_show(s, n_old, u, g, float(p.rho_slow), math.sqrt(1 - p.rho_slow ** 2),
-                           float(p.rho_fast), math.sqrt(1 - p.rho_fast ** 2),
-                           math.sqrt(p.weight_slow), math.sqrt(1 - p.weight_slow), self.appear,
-                           float(fb.max_gap))
         # world -> sensor, in view only
         loc = (s[:, 0:3] - pose[:3, 3]) @ pose[:3, :3]
         lc = self.prof.localisation

@@ -6,8 +6,11 @@ test_sensor_kernels.py compares them with that code, kept there as the reference
 - only the operations numpy did element by element are done here (+, −, ×, /, sqrt, pow,
   comparisons; numba's `np.interp` is numpy's algorithm), in numpy's order, with no fast-math
   (no fused multiply-add);
-- the random draws and scipy's functions (ndtr, ndtri) stay outside, vectorised over the frame:
-  passing a Generator into a kernel costs ~25 µs a call, and scipy cannot be called from numba;
+- scipy's functions (ndtr, ndtri) stay outside, vectorised over the frame (scipy cannot be
+  called from numba); a kernel that draws takes the stage's Generator as `generator_words(rng)`
+  (its bit generator's addresses, a few µs a call, where passing the Generator itself costs
+  numba ~25 µs to unbox) and draws from it with numba's Generator methods, which give numpy's
+  numbers and leave the state where numpy leaves it, in numpy's order;
 - a bin index is numpy's `searchsorted(edges, x, side="right") − 1` clamped to the bins
   (`_bin`: NaN sorts last, as in numpy).
 
@@ -16,8 +19,50 @@ in __pycache__.
 """
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+_GENERATOR = types.NumPyRandomGeneratorType("NumPyRandomGeneratorType")
+_BIT_GENERATOR = types.NumPyRandomBitGeneratorType("bit_generator")
+
+
+def generator_words(rng: np.random.Generator) -> np.ndarray:
+    """The addresses numba's Generator is made of (numba.core.boxing's unboxing reads the same
+    ones from rng.bit_generator.ctypes): state address, state, next_uint64, next_uint32,
+    next_double, bit generator. Valid while rng lives: keep rng referenced beside them."""
+    c = rng.bit_generator.ctypes
+
+    def fn(f):
+        return ctypes.cast(f, ctypes.c_void_p).value
+
+    return np.array([c.state_address, c.state.value, fn(c.next_uint64), fn(c.next_uint32),
+                     fn(c.next_double), c.bit_generator.value], np.uintp)
+
+
+@intrinsic
+def as_generator(typingctx, words):
+    """numba's Generator over the bit generator of `generator_words` (no Python object behind
+    it: nothing to unbox, nothing to reference-count)."""
+
+    def codegen(context, builder, sig, args):
+        arr = context.make_array(sig.args[0])(context, builder, args[0])
+
+        def word(i):
+            return builder.load(cgutils.gep_inbounds(builder, arr.data, i))
+
+        bg = cgutils.create_struct_proxy(_BIT_GENERATOR)(context, builder)
+        bg.state_address, bg.state = word(0), word(1)
+        bg.fnptr_next_uint64, bg.fnptr_next_uint32 = word(2), word(3)
+        bg.fnptr_next_double, bg.bit_generator = word(4), word(5)
+        g = cgutils.create_struct_proxy(_GENERATOR)(context, builder)
+        g.bit_generator = bg._getvalue()
+        return g._getvalue()
+
+    return _GENERATOR(words), codegen
 
 
 @njit(cache=True)
@@ -269,6 +314,45 @@ def outside_by_class(xy, rows, cls, n_cls, crop_x, crop_y):
 
 
 @njit(cache=True)
+def ghost_birth_draws(words, n, share, rc, r_off, n_range, redges, range_p, bc, b_off,
+                      n_bearing, bearing_p, th0, fov, crop_x, crop_y):
+    """The draws of n ghost births from the ghost stage's generator (`generator_words`), as
+    sim.sensor.detector.FittedGhosts drew them in numpy: uniforms u (n, 12), each birth's
+    class from the shares' cumulative sums at u[:, 9], its sensor-frame place (class_places),
+    and the places beyond the crop drawn again, class by class in class order, up to 20 times.
+    Returns (u, cls, xy (n, 2), u[:, 2:6] clipped to [1e-12, 1 − 1e-12] and u[:, 6:8] to
+    [1e-9, 1 − 1e-9] (n, 6): the levels of Φ⁻¹ for size, height and the score level's parts)."""
+    rng = as_generator(words)
+    u = rng.random((n, 12))
+    ns = share.size
+    cls = np.empty(n, np.int64)
+    for a in range(n):
+        cls[a] = min(_count_le(share, 0, ns, u[a, 9] * share[ns - 1]), ns - 1)
+    xy = np.empty((n, 2))
+    n_cls = r_off.size
+    rows = np.arange(n)
+    class_places(u, cls, rows, rc, r_off, n_range, redges, range_p, bc, b_off, n_bearing,
+                 bearing_p, th0, fov, xy)
+    out, count = outside_by_class(xy, rows, cls, n_cls, crop_x, crop_y)
+    start = 0
+    for c in range(n_cls):
+        rows = out[start:start + count[c]].copy()
+        start += count[c]
+        for _ in range(20):
+            if rows.size == 0:
+                break
+            class_places(rng.random((rows.size, 2)), cls, rows, rc, r_off, n_range, redges,
+                         range_p, bc, b_off, n_bearing, bearing_p, th0, fov, xy)
+            rows = outside_by_class(xy, rows, cls, n_cls, crop_x, crop_y)[0]
+    q = np.empty((n, 6))
+    for a in range(n):
+        for j in range(6):
+            lo = 1e-12 if j < 4 else 1e-9
+            q[a, j] = _minimum(_maximum(u[a, 2 + j], lo), 1 - lo)
+    return u, cls, xy, q
+
+
+@njit(cache=True)
 def ghost_lengths(u0, u1, cls, cum, c_off, c_size, tail_extra, tail_logq):
     """Run lengths [frames] from the classes' length histograms (cumulative, concatenated):
     2 + the bin of u0, the tail bin (the last) plus a geometric floor(log1p(−u1) / log1p(−q))
@@ -378,6 +462,32 @@ def ghost_show(s, n_old, u, g, rho_slow, c_slow, rho_fast, c_fast, sw, sf, appea
         s[a, 11] = 0.0 if sh else s[a, 11] + 1
         s[a, 10] -= 1
     return shown
+
+
+@njit(cache=True)
+def ghost_step(words, state, ids, new, next_id, n_old, rho_slow, c_slow, rho_fast, c_fast, sw,
+               sf, appear, max_gap):
+    """The runs `state` (ids) with the births `new` appended (ids from next_id on), then, when
+    there is a run, this frame's uniforms (m,) and normals (m, 4) from the ghost stage's
+    generator (`generator_words`) and `ghost_show`. Returns (state, ids, shown, normals)."""
+    n0, nn = state.shape[0], new.shape[0]
+    m = n0 + nn
+    s = np.empty((m, 15))
+    out_ids = np.empty(m, np.int64)
+    for a in range(n0):
+        s[a] = state[a]
+        out_ids[a] = ids[a]
+    for a in range(nn):
+        s[n0 + a] = new[a]
+        out_ids[n0 + a] = next_id + a
+    if m == 0:
+        return s, out_ids, np.empty(0, np.bool_), np.empty((0, 4))
+    rng = as_generator(words)
+    u = rng.random(m)
+    g = rng.standard_normal((m, 4))
+    shown = ghost_show(s, n_old, u, g, rho_slow, c_slow, rho_fast, c_fast, sw, sf, appear,
+                       max_gap)
+    return s, out_ids, shown, g
 
 
 @njit(cache=True)

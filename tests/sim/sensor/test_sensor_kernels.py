@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as hst
+from numba import njit
 
 import sim.sensor.detector as detector
 from sim.base.frames import KIND_CODE, TruthFrame
@@ -15,7 +16,7 @@ from sim.sensor import PROFILES, NoiseConfig, SensorConfig, SensorModel
 from sim.sensor.config import FITTED_PROFILES
 from sim.sensor.detector import Latents, _arrays, true_scores
 from sim.sensor.fitted import Persistence
-from sim.sensor.kernels import cell_quantiles, class_quantiles
+from sim.sensor.kernels import as_generator, cell_quantiles, class_quantiles, generator_words
 from sim.sensor.tables import _LEV, LEVELS
 from tests.sim.sensor import reference_detector as ref
 
@@ -179,3 +180,25 @@ def test_the_latents_sort_is_numpys_stable_argsort(keys):
     from sim.sensor.kernels import _stable_order
     k = np.asarray(keys, np.int64)
     _same(_stable_order(k), np.argsort(k, kind="stable"))
+
+
+@njit
+def _draw_sample(words, n, lam):
+    """Draws of the kinds the kernels make, in one order."""
+    rng = as_generator(words)
+    return (rng.random((n, 12)), rng.standard_normal((n, 4)), rng.poisson(lam, n),
+            rng.random(n))
+
+
+@settings(max_examples=20, **SETTINGS)
+@given(seed=hst.integers(0, 2**32 - 1), n=hst.integers(0, 50), lam=hst.floats(0.0, 30.0))
+def test_a_kernel_draws_numpys_numbers_from_the_generator_words(seed, n, lam):
+    """A kernel given generator_words(rng) draws what rng draws, in the same order, and leaves
+    rng where numpy's calls leave it (the next draws, in numpy, agree too)."""
+    a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+    u, g, k, rows = _draw_sample(generator_words(a), n, lam)
+    _same(u, b.random((n, 12)))
+    _same(g, b.standard_normal((n, 4)))
+    _same(k, b.poisson(lam, n))
+    _same(rows, b.random(n))
+    _same(a.standard_normal(7), b.standard_normal(7))
