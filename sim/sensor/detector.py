@@ -38,7 +38,7 @@ from sim.base.frames import (
     ORIGIN_GHOST,
     ORIGIN_TRUE,
 )
-from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Z
+from sim.sensor.boxes import SCORE, YAW, Boxes, L, X, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
 from sim.sensor.kernels import (
@@ -46,7 +46,6 @@ from sim.sensor.kernels import (
     class_quantiles,
     detection_finish,
     detection_table,
-    duplicates_apply,
     generator_words,
     ghost_age,
     ghost_birth_draws,
@@ -54,8 +53,9 @@ from sim.sensor.kernels import (
     ghost_boxes,
     ghost_lengths,
     ghost_step,
-    jitter_apply,
     latents_step,
+    true_frame_boxes,
+    true_frame_draws,
 )
 from sim.sensor.tables import _LEV, quantile
 
@@ -188,43 +188,61 @@ class FittedDetector:
         self.vol_latent = Latents([loc.persistence_volatility])
         self.ghosts = FittedGhosts(sensor, noise, profile, rngs["ghost"])
         self.clutter = FittedClutter(sensor, noise, profile, rngs["clutter"])
+        # the kernels draw from these (self.rng keeps them alive)
+        self._words = tuple(generator_words(rngs[k]) for k in
+                            ("detect", "score", "jitter", "volatility", "duplicate"))
+        self._const = _Constants(sensor, noise, profile)
 
     def __call__(self, truth, xyz, lwh, yaw, r, vis, in_fov) -> list[Boxes]:
-        cfg, prof, n = self.noise, self.profile, xyz.shape[0]
+        """The frame's boxes of each stage: true, duplicates, ghosts, clutter. Two kernels
+        (sim.sensor.kernels.true_frame_draws, true_frame_boxes) do the per-object work and
+        the draws of stages 2-5, in the order the stages drew them one by one; scipy's ndtr,
+        ndtri and the latents' correlation (a BLAS matmul) stay here between them."""
+        prof, c = self.profile, self._const
         ids, frame = np.asarray(truth.ids, np.int64), int(truth.frame)
-        # 2. detect
-        p = detection_probability(prof, self.sensor, r, vis, in_fov, xyz, truth.kind) \
-            * (1.0 - cfg.miss_rate)
-        eps_w = self.rng["detect"].standard_normal((n, 2))
-        w = self.det_latent.step(ids, frame, eps_w)[:, 0]
-        hit = ndtr(w) < p
-        # 3. score (its latent's innovations coupled to the detection latent's: a car near a
-        # miss scores low; c = 0 leaves the draws as they were)
-        eps_z = self.rng["score"].standard_normal((n, 2))
-        c = prof.detection.score_coupling
-        if c:
-            eps_z = -c * eps_w + math.sqrt(1.0 - c * c) * eps_z
-        z = self.score_latent.step(ids, frame, eps_z)[:, 0]
+        r = np.asarray(r, np.float64)
+        vis = np.asarray(vis, np.float64)
+        xyz = np.asarray(xyz, np.float64)
+        dl, sl = self.det_latent, self.score_latent
+        (p, w, z, eps_j, u_j, eps_v, dl.ids, dl.state, dl.last, sl.ids, sl.state,
+         sl.last) = true_frame_draws(
+            *self._words[:4], c.volatile, ids, frame, c.a.p, c.a.p_hidden, c.a.det_range,
+            c.a.det_visible, r, vis, np.asarray(in_fov), c.range_max, c.detect_hidden,
+            xyz[:, 0], xyz[:, 1], c.crop_x, c.crop_scale, c.crop_y, c.a.kinds,
+            np.asarray(truth.kind, np.int64), c.keep, dl.ids, dl.state, dl.last, dl.w,
+            dl.rho, sl.ids, sl.state, sl.last, sl.w, sl.rho, c.coupling)
+        # 2. detect: Φ(w) < p
+        nw = ndtr(w)
+        hit = nw < p
+        # 3. score
         lam = prof.detection.score_from_margin
         if lam:     # the score from the detection margin: uniform given detected
-            u = np.clip(1.0 - ndtr(w) / np.maximum(p, 1e-12), 1e-9, 1.0 - 1e-9)
+            u = np.clip(1.0 - nw / np.maximum(p, 1e-12), 1e-9, 1.0 - 1e-9)
             z = math.sqrt(lam) * ndtri(u) + math.sqrt(1.0 - lam) * z
         level = ndtr(z + self.score_shift(r, vis))
-        f = np.empty((n, 8))
-        f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw
-        f[:, SCORE] = true_scores(prof, r, vis, level)
-        # 4. jitter
-        f = self.jitter(f, r, vis, level, ids, frame)
-        k = np.flatnonzero(hit)
-        idc = np.empty((k.size, 3), np.int64)
-        idc[:, TRUTH_ID], idc[:, ORIGIN], idc[:, GHOST_ID] = ids[k], ORIGIN_TRUE, -1
-        true = Boxes(f[k], idc)
-        # 5.-7.
-        dup = self.duplicates(true)
+        # 4. jitter: errors from the fitted quantile tables of each box's class (its score
+        # level and visible fraction) at the levels Φ(e) of the per-object latents (x, y, z,
+        # l, w, h, yaw), x and y times σ(r); a knob that is set replaces its tables by a
+        # Gaussian of that σ (sigma_z, size_sigma_rel, yaw_sigma); a volatile profile's
+        # per-object scale is shared by the seven latents (sim.sensor.kernels.jitter_apply)
+        e = self.jitter_latent.step(ids, frame, eps_j)
+        if c.volatile:
+            v = self.vol_latent.step(ids, frame, eps_v)
+            kappa = prof.localisation.volatility
+            u = volatile_cdf(np.exp(kappa * v[:, :1]) * e[:, :7], kappa)
+        else:
+            u = ndtr(e[:, :7])
+        a = c.a
+        tf, ti, df, di = true_frame_boxes(
+            xyz, np.asarray(lwh, np.float64), np.asarray(yaw, np.float64), r, vis, level, hit,
+            ids, a.ts_q4, _LEV, a.ts_range, a.ts_visible, a.loc_q, a.loc_level, a.loc_visible,
+            np.ascontiguousarray(u), e, u_j, *c.jitter, self._words[4], *c.dup,
+            ORIGIN_TRUE, ORIGIN_DUPLICATE)
+        # 6.-7.
         pose = np.asarray(truth.ego_pose, np.float64)
         ghosts = self.ghosts(frame, float(truth.t), pose,
                              np.asarray(truth.xyz, np.float64)[:, :2])
-        return [true, dup, ghosts, self.clutter()]
+        return [Boxes(tf, ti), Boxes(df, di), ghosts, self.clutter()]
 
     def score_shift(self, r, vis):
         """Extra probit shift of the score level the knobs ask for (none by default):
@@ -241,44 +259,33 @@ class FittedDetector:
         """(N,2) σ of the position error at range r [m]."""
         return xy_sigma(self.profile, self.noise, r)
 
-    def jitter(self, f, r, vis, level, ids, frame):
-        """Errors from the fitted quantile tables of each box's class (its score level and
-        visible fraction) at the levels Φ(e) of the per-object latents (x, y, z, l, w, h, yaw),
-        x and y times σ(r); a knob that is set replaces its tables by a Gaussian of that σ
-        (sigma_z, size_sigma_rel, yaw_sigma)."""
-        cfg, loc, n = self.noise, self.profile.localisation, f.shape[0]
-        rng = self.rng["jitter"]
-        e = self.jitter_latent.step(ids, frame, rng.standard_normal((n, 14)))
-        flip = rng.random(n) < (loc.yaw_flip_prob if cfg.yaw_flip_prob is None
-                                else cfg.yaw_flip_prob)
-        if loc.volatility > 0:          # a per-object scale shared by the seven latents
-            v = self.vol_latent.step(ids, frame, self.rng["volatility"].standard_normal((n, 2)))
-            u = volatile_cdf(np.exp(loc.volatility * v[:, :1]) * e[:, :7], loc.volatility)
+
+class _Constants:
+    """A detector's numbers for its kernels, once: the knobs and the profile's, as the
+    stages read them every frame."""
+
+    def __init__(self, sensor: SensorConfig, cfg: NoiseConfig, prof: FittedProfile):
+        d, loc, dp = prof.detection, prof.localisation, prof.duplicates
+        self.a = _arrays(prof)
+        self.volatile = bool(loc.volatility > 0)
+        self.range_max, self.detect_hidden = float(sensor.range_max), bool(sensor.detect_hidden)
+        self.crop_x, self.crop_scale = float(d.crop_x_m), float(d.crop_scale_m)
+        self.crop_y, self.coupling = float(d.crop_y_m), float(d.score_coupling)
+        self.keep = 1.0 - cfg.miss_rate
+        flip = loc.yaw_flip_prob if cfg.yaw_flip_prob is None else cfg.yaw_flip_prob
+        if loc.error_scale_by_range:      # Localisation.scale_at's bins, or its one factor
+            edges = np.asarray(loc.error_scale_range_edges_m, np.float64)
+            scales = np.asarray(loc.error_scale_by_range, np.float64)
         else:
-            u = ndtr(e[:, :7])
-        a = _arrays(self.profile)
-        err = cell_quantiles(a.loc_q, _LEV, a.loc_level, level, a.loc_visible,
-                             np.asarray(vis, np.float64), np.ascontiguousarray(u))
-        # y and yaw errors are away from x; times the factor (the labels' own error, not
-        # twice); x, y times σ(r) (sim.sensor.kernels.jitter_apply)
+            edges, scales = np.zeros(1), np.full(1, float(loc.error_scale))
         ax = loc.var_x_m2 if cfg.sigma_x is None else cfg.sigma_x ** 2
         ay = loc.var_y_m2 if cfg.sigma_y is None else cfg.sigma_y ** 2
-        r = np.asarray(r, np.float64)
-        return jitter_apply(f, err, e, flip, loc.scale_at(r).astype(np.float64), r, float(ax),
-                            float(loc.var_x_r2), float(ay), float(loc.var_y_r2),
-                            float(cfg.sigma_scale), float(cfg.sigma_range_k), _knob(cfg.sigma_z),
-                            _knob(cfg.size_sigma_rel), _knob(cfg.yaw_sigma))
-
-    def duplicates(self, det: Boxes) -> Boxes:
-        cfg, dp, m = self.noise, self.profile.duplicates, det.f.shape[0]
-        rng = self.rng["duplicate"]
-        u = rng.random((m, 2))
-        n = rng.standard_normal((m, 3))
+        self.jitter = (float(flip), edges, scales, float(ax), float(loc.var_x_r2), float(ay),
+                       float(loc.var_y_r2), float(cfg.sigma_scale), float(cfg.sigma_range_k),
+                       _knob(cfg.sigma_z), _knob(cfg.size_sigma_rel), _knob(cfg.yaw_sigma))
         prob = dp.prob if cfg.duplicate_prob is None else cfg.duplicate_prob
         off = dp.offset_sigma_m if cfg.duplicate_offset is None else cfg.duplicate_offset
-        f, i = duplicates_apply(det.f, det.i, u, n, float(prob), float(off),
-                                _arrays(self.profile).dup_scores, _LEV, ORIGIN_DUPLICATE)
-        return Boxes(f, i)
+        self.dup = (float(prob), float(off), self.a.dup_scores)
 
 
 def _knob(v) -> float:

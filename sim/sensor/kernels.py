@@ -604,3 +604,102 @@ def duplicates_apply(f, i, u, g, prob, off, scores, levels, origin):
             io[q, 1] = origin
             q += 1
     return fo, io
+
+
+# ------------------------------------------------------------------- a frame's true boxes
+@njit(cache=True)
+def _expit(x):
+    """scipy.special.expit of one float: 1 / (1 + exp(−x)) (its formula, the same numbers:
+    tests/sim/sensor/test_sensor_kernels.py checks it)."""
+    return 1.0 / (1.0 + np.exp(-x))
+
+
+@njit(cache=True)
+def true_frame_draws(w_det, w_score, w_jitter, w_vol, volatile, ids, frame, p_tab, p_hidden,
+                     det_range, det_visible, r, vis, in_fov, range_max, detect_hidden, x, y,
+                     crop_x, crop_scale, crop_y, kinds, kind, keep, det_ids, det_state,
+                     det_last, det_w, det_rho, sc_ids, sc_state, sc_last, sc_w, sc_rho,
+                     coupling):
+    """The first part of a frame of sim.sensor.detector.FittedDetector: P(detected) of the
+    truth boxes (detection_table, expit, detection_finish, times `keep` = 1 − miss_rate), the
+    frame's draws of the detect, score, jitter (normals (n, 14), then uniforms (n,)) and, when
+    `volatile`, volatility stages from their generators (`generator_words`), the detection
+    latent's step, the score latent's innovations coupled to it (when coupling != 0) and its
+    step. Returns (p, w, z, jitter normals, jitter uniforms, volatility normals, the detection
+    latent's new (ids, state, last), the score latent's)."""
+    n = ids.size
+    p0, arg = detection_table(p_tab, p_hidden, det_range, det_visible, r, vis, in_fov,
+                              range_max, detect_hidden, x, crop_x, crop_scale)
+    crop = np.empty(n)
+    for a in range(n):
+        crop[a] = _expit(arg[a])
+    p = detection_finish(p0, crop, y, crop_y, kinds, kind)
+    for a in range(n):
+        p[a] = p[a] * keep
+    eps_w = as_generator(w_det).standard_normal((n, 2))
+    eps_z = as_generator(w_score).standard_normal((n, 2))
+    jr = as_generator(w_jitter)
+    eps_j = jr.standard_normal((n, 14))
+    u_j = jr.random(n)
+    eps_v = as_generator(w_vol).standard_normal((n, 2)) if volatile else np.empty((0, 2))
+    if coupling != 0:
+        sq = np.sqrt(1.0 - coupling * coupling)
+        for a in range(n):
+            for j in range(2):
+                eps_z[a, j] = (-coupling) * eps_w[a, j] + sq * eps_z[a, j]
+    w, d_ids, d_state, d_last = latents_step(det_ids, det_state, det_last, ids, frame,
+                                             eps_w.reshape((n, 2, 1)), det_w, det_rho)
+    z, s_ids, s_state, s_last = latents_step(sc_ids, sc_state, sc_last, ids, frame,
+                                             eps_z.reshape((n, 2, 1)), sc_w, sc_rho)
+    return (p, w[:, 0].copy(), z[:, 0].copy(), eps_j, u_j, eps_v, d_ids, d_state, d_last,
+            s_ids, s_state, s_last)
+
+
+@njit(cache=True)
+def true_frame_boxes(xyz, lwh, yaw, r, vis, level, hit, ids, ts_q4, levels, ts_range,
+                     ts_visible, loc_q, loc_level, loc_visible, u, e, u_flip, flip_prob,
+                     scale_edges, scale_by_range, ax, bx, ay, by, sigma_scale, range_k,
+                     sigma_z, size_sigma_rel, yaw_sigma, w_dup, dup_prob, dup_off, dup_scores,
+                     origin_true, origin_dup):
+    """The second part of a frame of sim.sensor.detector.FittedDetector: the truth boxes
+    scored (their true-score tables at `level`), jittered (the localisation tables at the
+    latents' levels u, jitter_apply; flipped where u_flip < flip_prob; the error scale of
+    each box's range bin, scale_edges / scale_by_range), the detected ones (`hit`) kept as
+    origin_true boxes of their truth id, then the duplicate stage's draws (uniforms (m, 2),
+    normals (m, 3), `generator_words`) and `duplicates_apply`. Returns (true f, i, duplicate
+    f, i)."""
+    n = r.size
+    f = np.empty((n, 8))
+    sc = cell_quantiles(ts_q4, levels, ts_range, r, ts_visible, vis, level.reshape((n, 1)))
+    scale = np.empty(n)
+    flip = np.empty(n, np.bool_)
+    for a in range(n):
+        for j in range(3):
+            f[a, j] = xyz[a, j]
+            f[a, 3 + j] = lwh[a, j]
+        f[a, 6] = yaw[a]
+        f[a, 7] = sc[a, 0]
+        scale[a] = scale_by_range[_bin(scale_edges, r[a])]
+        flip[a] = u_flip[a] < flip_prob
+    err = cell_quantiles(loc_q, levels, loc_level, level, loc_visible, vis, u)
+    out = jitter_apply(f, err, e, flip, scale, r, ax, bx, ay, by, sigma_scale, range_k,
+                       sigma_z, size_sigma_rel, yaw_sigma)
+    m = 0
+    for a in range(n):
+        if hit[a]:
+            m += 1
+    tf = np.empty((m, 8))
+    ti = np.empty((m, 3), np.int64)
+    q = 0
+    for a in range(n):
+        if hit[a]:
+            tf[q] = out[a]
+            ti[q, 0] = ids[a]
+            ti[q, 1] = origin_true
+            ti[q, 2] = -1
+            q += 1
+    rng = as_generator(w_dup)
+    ud = rng.random((m, 2))
+    gd = rng.standard_normal((m, 3))
+    df, di = duplicates_apply(tf, ti, ud, gd, dup_prob, dup_off, dup_scores, levels, origin_dup)
+    return tf, ti, df, di

@@ -8,9 +8,9 @@ import math
 import numpy as np
 from scipy.special import expit, ndtr, ndtri
 
-from sim.base.frames import ORIGIN_DUPLICATE, ORIGIN_GHOST
+from sim.base.frames import ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE
 from sim.base.geometry import wrap_angle
-from sim.sensor.boxes import ORIGIN, SCORE, YAW, Boxes, L, X, Y, Z
+from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Y, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.detector import (
     FittedClutter,
@@ -116,6 +116,45 @@ def jitter(self, f, r, vis, level, ids, frame):
     dyaw = err[:, 6] if cfg.yaw_sigma is None else cfg.yaw_sigma * e[:, 6]
     out[:, YAW] = wrap_angle(f[:, YAW] + dyaw + np.where(flip, math.pi, 0.0))
     return out
+
+
+def call(self, truth, xyz, lwh, yaw, r, vis, in_fov) -> list[Boxes]:
+    """FittedDetector.__call__ as it was: a numpy call (or a kernel) per stage and step."""
+    cfg, prof, n = self.noise, self.profile, xyz.shape[0]
+    ids, frame = np.asarray(truth.ids, np.int64), int(truth.frame)
+    # 2. detect
+    p = detection_probability(prof, self.sensor, r, vis, in_fov, xyz, truth.kind) \
+        * (1.0 - cfg.miss_rate)
+    eps_w = self.rng["detect"].standard_normal((n, 2))
+    w = self.det_latent.step(ids, frame, eps_w)[:, 0]
+    hit = ndtr(w) < p
+    # 3. score (its latent's innovations coupled to the detection latent's: a car near a
+    # miss scores low; c = 0 leaves the draws as they were)
+    eps_z = self.rng["score"].standard_normal((n, 2))
+    c = prof.detection.score_coupling
+    if c:
+        eps_z = -c * eps_w + math.sqrt(1.0 - c * c) * eps_z
+    z = self.score_latent.step(ids, frame, eps_z)[:, 0]
+    lam = prof.detection.score_from_margin
+    if lam:     # the score from the detection margin: uniform given detected
+        u = np.clip(1.0 - ndtr(w) / np.maximum(p, 1e-12), 1e-9, 1.0 - 1e-9)
+        z = math.sqrt(lam) * ndtri(u) + math.sqrt(1.0 - lam) * z
+    level = ndtr(z + self.score_shift(r, vis))
+    f = np.empty((n, 8))
+    f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw
+    f[:, SCORE] = true_scores(prof, r, vis, level)
+    # 4. jitter
+    f = self.jitter(f, r, vis, level, ids, frame)
+    k = np.flatnonzero(hit)
+    idc = np.empty((k.size, 3), np.int64)
+    idc[:, TRUTH_ID], idc[:, ORIGIN], idc[:, GHOST_ID] = ids[k], ORIGIN_TRUE, -1
+    true = Boxes(f[k], idc)
+    # 5.-7.
+    dup = self.duplicates(true)
+    pose = np.asarray(truth.ego_pose, np.float64)
+    ghosts = self.ghosts(frame, float(truth.t), pose,
+                         np.asarray(truth.xyz, np.float64)[:, :2])
+    return [true, dup, ghosts, self.clutter()]
 
 
 def ghost_scores(score_tables: list, cls: np.ndarray, lv: np.ndarray) -> np.ndarray:

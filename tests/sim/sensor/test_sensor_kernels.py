@@ -131,8 +131,9 @@ def _run(frames, name, seed, noise, sensor=None):
 def _reference(monkeypatch):
     monkeypatch.setattr(detector, "Latents", ref.Latents)
     monkeypatch.setattr(detector, "true_scores", ref.true_scores)
-    monkeypatch.setattr(detector.FittedDetector, "jitter", ref.jitter)
-    monkeypatch.setattr(detector.FittedDetector, "duplicates", ref.duplicates)
+    monkeypatch.setattr(detector.FittedDetector, "__call__", ref.call)
+    monkeypatch.setattr(detector.FittedDetector, "jitter", ref.jitter, raising=False)
+    monkeypatch.setattr(detector.FittedDetector, "duplicates", ref.duplicates, raising=False)
     monkeypatch.setattr(detector, "detection_probability", ref.detection_probability)
     monkeypatch.setattr(detector, "FittedGhosts", ref.FittedGhosts)
 
@@ -202,3 +203,33 @@ def test_a_kernel_draws_numpys_numbers_from_the_generator_words(seed, n, lam):
     _same(k, b.poisson(lam, n))
     _same(rows, b.random(n))
     _same(a.standard_normal(7), b.standard_normal(7))
+
+
+@pytest.mark.parametrize("detection, localisation", [
+    (dict(score_coupling=0.4, score_from_margin=0.5),
+     dict(volatility=0.0, error_scale_by_range=(), error_scale_range_edges_m=())),
+    (dict(score_coupling=0.7), dict(error_scale=1.3, error_scale_by_range=(),
+                                    error_scale_range_edges_m=())),
+])
+def test_the_profile_options_no_built_in_profile_sets_are_byte_identical(
+        monkeypatch, detection, localisation):
+    """Score coupling, the score from the margin, no volatility, one error scale: the kernels'
+    branches the built-in profiles (all volatile, all scaled by range) do not take."""
+    import dataclasses
+
+    import sim.sensor.profiles as profiles
+    base = PROFILES["casa"]
+    prof = dataclasses.replace(
+        base, detection=dataclasses.replace(base.detection, **detection),
+        localisation=dataclasses.replace(base.localisation, **localisation))
+    monkeypatch.setattr(profiles, "get_profile", lambda name: prof)
+    _compare(monkeypatch, _scene(np.random.default_rng(3), 40), "casa", 5, {})
+
+
+def test_expit_is_scipys():
+    from scipy.special import expit
+
+    from sim.sensor.kernels import _expit
+    x = np.concatenate([np.random.default_rng(0).standard_normal(20000) * 4,
+                        np.linspace(-800, 800, 20001), [0.0, -0.0, np.inf, -np.inf]])
+    _same(np.array([_expit(v) for v in x]), expit(x))
