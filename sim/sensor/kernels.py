@@ -106,9 +106,15 @@ def class_quantiles(tables, levels, cls, u):
 
 
 @njit(cache=True)
+def _lt(a, b):
+    """numpy's sort order: a < b, NaN after every number (NaNs equal among themselves)."""
+    return a < b or (b != b and a == a)
+
+
+@njit(cache=True)
 def _stable_order(keys):
-    """np.argsort(keys, kind='stable') of int64 keys: a bottom-up merge sort (equal keys
-    keep their order)."""
+    """np.argsort(keys, kind='stable') of int64 or float64 keys: a bottom-up merge sort (equal
+    keys keep their order; NaN last, as numpy sorts it)."""
     n = keys.size
     order = np.arange(n)
     tmp = np.empty(n, np.int64)
@@ -120,7 +126,7 @@ def _stable_order(keys):
             hi = min(lo + 2 * width, n)
             i, j, k = lo, mid, lo
             while i < mid and j < hi:
-                if keys[order[j]] < keys[order[i]]:
+                if _lt(keys[order[j]], keys[order[i]]):
                     tmp[k] = order[j]
                     j += 1
                 else:
@@ -703,3 +709,53 @@ def true_frame_boxes(xyz, lwh, yaw, r, vis, level, hit, ids, ts_q4, levels, ts_r
     gd = rng.standard_normal((m, 3))
     df, di = duplicates_apply(tf, ti, ud, gd, dup_prob, dup_off, dup_scores, levels, origin_dup)
     return tf, ti, df, di
+
+
+# ------------------------------------------------------------------------- the frame's join
+@njit(cache=True)
+def _rows_into(fp, ip, f, i, q):
+    """fp, ip's rows into f, i from row q on; returns the next row."""
+    for a in range(fp.shape[0]):
+        for j in range(8):
+            f[q, j] = fp[a, j]
+        for j in range(3):
+            i[q, j] = ip[a, j]
+        q += 1
+    return q
+
+
+@njit(cache=True)
+def frame_join(f0, i0, f1, i1, f2, i2, f3, i3):
+    """sim.sensor.model._frame's join of four stages' boxes (f (m, 8) float64, i (m, 3)
+    int64 each): all rows ordered by descending score, stably (np.argsort(−score,
+    kind='stable')), as the columns a frame holds: (xyz (M, 3), lwh (M, 3), yaw, score,
+    truth_id, origin (int8), ghost_id)."""
+    n = f0.shape[0] + f1.shape[0] + f2.shape[0] + f3.shape[0]
+    f = np.empty((n, 8))
+    i = np.empty((n, 3), np.int64)
+    q = _rows_into(f0, i0, f, i, 0)
+    q = _rows_into(f1, i1, f, i, q)
+    q = _rows_into(f2, i2, f, i, q)
+    q = _rows_into(f3, i3, f, i, q)
+    key = np.empty(n)
+    for a in range(n):
+        key[a] = -f[a, 7]
+    order = _stable_order(key)
+    xyz = np.empty((n, 3))
+    lwh = np.empty((n, 3))
+    yaw = np.empty(n)
+    score = np.empty(n)
+    tid = np.empty(n, np.int64)
+    origin = np.empty(n, np.int8)
+    gid = np.empty(n, np.int64)
+    for q in range(n):
+        a = order[q]
+        for j in range(3):
+            xyz[q, j] = f[a, j]
+            lwh[q, j] = f[a, 3 + j]
+        yaw[q] = f[a, 6]
+        score[q] = f[a, 7]
+        tid[q] = i[a, 0]
+        origin[q] = np.int8(i[a, 1])
+        gid[q] = i[a, 2]
+    return xyz, lwh, yaw, score, tid, origin, gid

@@ -16,6 +16,7 @@ from robmot.types import Detections
 from sim.base.frames import N_VEHICLE_KINDS, SensorFrame, TruthFrame
 from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X
 from sim.sensor.config import NoiseConfig, SensorConfig
+from sim.sensor.kernels import frame_join
 from sim.sensor.profiles import make_detector
 from sim.sensor.visibility import polygon_segments, sensor_frame_visibility
 
@@ -61,7 +62,17 @@ class SensorModel:
 
 def _frame(parts: list[Boxes], vis: np.ndarray, evaluable: np.ndarray,
            frame: int = 0) -> SensorFrame:
-    """Join the layers' boxes, ordered by descending score as detectors emit them."""
+    """Join the layers' boxes, ordered by descending score as detectors emit them (four
+    stages' float64 / int64 blocks in one kernel, sim.sensor.kernels.frame_join: the same
+    arrays)."""
+    if len(parts) == 4 and all(b.f.dtype == np.float64 and b.i.dtype == np.int64
+                               for b in parts):
+        xyz, lwh, yaw, score, tid, origin, gid = frame_join(
+            parts[0].f, parts[0].i, parts[1].f, parts[1].i, parts[2].f, parts[2].i,
+            parts[3].f, parts[3].i)
+        return SensorFrame(detections=Detections(xyz, lwh, yaw, score), truth_id=tid,
+                           origin=origin, ghost_id=gid, visible=vis, evaluable=evaluable,
+                           frame=int(frame))
     f = np.concatenate([b.f for b in parts])
     i = np.concatenate([b.i for b in parts])
     order = np.argsort(-f[:, SCORE], kind="stable")

@@ -11,6 +11,7 @@ from hypothesis import strategies as hst
 from numba import njit
 
 import sim.sensor.detector as detector
+import sim.sensor.model as model
 from sim.base.frames import KIND_CODE, TruthFrame
 from sim.sensor import PROFILES, NoiseConfig, SensorConfig, SensorModel
 from sim.sensor.config import FITTED_PROFILES
@@ -136,6 +137,7 @@ def _reference(monkeypatch):
     monkeypatch.setattr(detector.FittedDetector, "duplicates", ref.duplicates, raising=False)
     monkeypatch.setattr(detector, "detection_probability", ref.detection_probability)
     monkeypatch.setattr(detector, "FittedGhosts", ref.FittedGhosts)
+    monkeypatch.setattr(model, "_frame", ref.frame)
 
 
 @pytest.mark.parametrize("name", FITTED_PROFILES)
@@ -233,3 +235,26 @@ def test_expit_is_scipys():
     x = np.concatenate([np.random.default_rng(0).standard_normal(20000) * 4,
                         np.linspace(-800, 800, 20001), [0.0, -0.0, np.inf, -np.inf]])
     _same(np.array([_expit(v) for v in x]), expit(x))
+
+
+@settings(max_examples=60, **SETTINGS)
+@given(seed=hst.integers(0, 2**32 - 1), sizes=hst.lists(hst.integers(0, 30), min_size=4,
+                                                        max_size=4))
+def test_the_frames_join_is_numpys(seed, sizes):
+    """Four stages' boxes joined by descending score, ties (equal scores, 0 and −0) in stage
+    and row order, as numpy's stable argsort gives them."""
+    from sim.sensor.boxes import Boxes
+    rng = np.random.default_rng(seed)
+    parts = []
+    for m in sizes:
+        f = rng.normal(0, 20, (m, 8))
+        f[:, 7] = rng.choice([0.0, -0.0, 0.5, 1.0, -3.25, 7.0], m) if seed % 2 else \
+            rng.normal(0, 1, m)
+        parts.append(Boxes(f, rng.integers(-1, 50, (m, 3))))
+    vis, ev = rng.random(5), rng.random(5) < 0.5
+    a, b = model._frame(parts, vis, ev, 3), ref.frame(parts, vis, ev, 3)
+    for key in ("truth_id", "origin", "ghost_id", "visible", "evaluable"):
+        _same(getattr(a, key), getattr(b, key))
+    for key in ("xyz", "lwh", "yaw", "score"):
+        _same(getattr(a.detections, key), getattr(b.detections, key))
+    assert a.frame == b.frame == 3
