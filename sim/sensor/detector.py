@@ -199,17 +199,17 @@ class FittedDetector:
         the draws of stages 2-5, in the order the stages drew them one by one; scipy's ndtr,
         ndtri and the latents' correlation (a BLAS matmul) stay here between them."""
         prof, c = self.profile, self._const
-        ids, frame = np.asarray(truth.ids, np.int64), int(truth.frame)
-        r = np.asarray(r, np.float64)
-        vis = np.asarray(vis, np.float64)
-        xyz = np.asarray(xyz, np.float64)
+        # C-contiguous, of the kernels' dtypes: one compiled signature whatever the source
+        ids, frame = np.ascontiguousarray(truth.ids, np.int64), int(truth.frame)
+        r, vis = np.ascontiguousarray(r, np.float64), np.ascontiguousarray(vis, np.float64)
+        xyz = np.ascontiguousarray(xyz, np.float64)
         dl, sl = self.det_latent, self.score_latent
         (p, w, z, eps_j, u_j, eps_v, dl.ids, dl.state, dl.last, sl.ids, sl.state,
          sl.last) = true_frame_draws(
             *self._words[:4], c.volatile, ids, frame, c.a.p, c.a.p_hidden, c.a.det_range,
-            c.a.det_visible, r, vis, np.asarray(in_fov), c.range_max, c.detect_hidden,
-            xyz[:, 0], xyz[:, 1], c.crop_x, c.crop_scale, c.crop_y, c.a.kinds,
-            np.asarray(truth.kind, np.int64), c.keep, dl.ids, dl.state, dl.last, dl.w,
+            c.a.det_visible, r, vis, np.ascontiguousarray(in_fov), c.range_max,
+            c.detect_hidden, xyz[:, 0], xyz[:, 1], c.crop_x, c.crop_scale, c.crop_y, c.a.kinds,
+            np.ascontiguousarray(truth.kind, np.int64), c.keep, dl.ids, dl.state, dl.last, dl.w,
             dl.rho, sl.ids, sl.state, sl.last, sl.w, sl.rho, c.coupling)
         # 2. detect: Φ(w) < p
         nw = ndtr(w)
@@ -234,7 +234,8 @@ class FittedDetector:
             u = ndtr(e[:, :7])
         a = c.a
         tf, ti, df, di = true_frame_boxes(
-            xyz, np.asarray(lwh, np.float64), np.asarray(yaw, np.float64), r, vis, level, hit,
+            xyz, np.ascontiguousarray(lwh, np.float64), np.ascontiguousarray(yaw, np.float64),
+            r, vis, level, hit,
             ids, a.ts_q4, _LEV, a.ts_range, a.ts_visible, a.loc_q, a.loc_level, a.loc_visible,
             np.ascontiguousarray(u), e, u_j, *c.jitter, self._words[4], *c.dup,
             ORIGIN_TRUE, ORIGIN_DUPLICATE)
