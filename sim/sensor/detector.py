@@ -188,10 +188,20 @@ class FittedDetector:
         self.vol_latent = Latents([loc.persistence_volatility])
         self.ghosts = FittedGhosts(sensor, noise, profile, rngs["ghost"])
         self.clutter = FittedClutter(sensor, noise, profile, rngs["clutter"])
-        # the kernels draw from these (self.rng keeps them alive)
-        self._words = tuple(generator_words(rngs[k]) for k in
-                            ("detect", "score", "jitter", "volatility", "duplicate"))
+        self._words = self._draw_words()
         self._const = _Constants(sensor, noise, profile)
+
+    def _draw_words(self) -> tuple:
+        """The generators' addresses the kernels draw from (self.rng keeps them alive)."""
+        return tuple(generator_words(self.rng[k]) for k in
+                     ("detect", "score", "jitter", "volatility", "duplicate"))
+
+    def __getstate__(self):         # a copy or a pickle draws from its own generators
+        return {k: v for k, v in self.__dict__.items() if k != "_words"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._words = self._draw_words()
 
     def __call__(self, truth, xyz, lwh, yaw, r, vis, in_fov) -> list[Boxes]:
         """The frame's boxes of each stage: true, duplicates, ghosts, clutter. Two kernels
@@ -497,6 +507,13 @@ class FittedGhosts:
                            float(p.rho_fast), math.sqrt(1 - p.rho_fast ** 2),
                            math.sqrt(p.weight_slow), math.sqrt(1 - p.weight_slow), self.appear,
                            float(fb.max_gap))
+
+    def __getstate__(self):         # a copy or a pickle draws from its own generator
+        return {k: v for k, v in self.__dict__.items() if k != "_words"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._words = generator_words(self.rng)
 
     def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
         cfg = self.cfg

@@ -258,3 +258,25 @@ def test_the_frames_join_is_numpys(seed, sizes):
     for key in ("xyz", "lwh", "yaw", "score"):
         _same(getattr(a.detections, key), getattr(b.detections, key))
     assert a.frame == b.frame == 3
+
+
+def test_a_copied_or_pickled_sensor_draws_from_its_own_generators():
+    """The kernels draw through the generators' addresses: a deep copy or a pickle of a
+    SensorModel takes its own (the copy's frames equal the original's, and drawing them
+    leaves the original's generators alone)."""
+    import copy
+    import pickle
+    frames = _scene(np.random.default_rng(4), 12)
+    m = SensorModel(SensorConfig(fov_deg=360.0), NoiseConfig(profile="casa"), (),
+                    np.random.SeedSequence(9))
+    for tf in frames[:6]:
+        m.observe(tf)
+    twins = [copy.deepcopy(m), pickle.loads(pickle.dumps(m))]
+    later = [[t.observe(tf) for tf in frames[6:]] for t in twins]
+    mine = [m.observe(tf) for tf in frames[6:]]
+    for other in later:
+        for a, b in zip(mine, other, strict=True):
+            _same(a.detections.xyz, b.detections.xyz)
+            _same(a.detections.score, b.detections.score)
+            _same(a.origin, b.origin)
+    assert sum(len(a.detections) for a in mine) > 50
