@@ -38,24 +38,24 @@ from sim.base.frames import (
     ORIGIN_GHOST,
     ORIGIN_TRUE,
 )
-from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Z
+from sim.sensor.boxes import SCORE, YAW, Boxes, L, X, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, Place, volatile_cdf
 from sim.sensor.kernels import (
     cell_quantiles,
-    class_places,
     class_quantiles,
     detection_finish,
     detection_table,
-    duplicates_apply,
+    generator_words,
     ghost_age,
+    ghost_birth_draws,
     ghost_births,
     ghost_boxes,
     ghost_lengths,
-    ghost_show,
-    jitter_apply,
+    ghost_step,
     latents_step,
-    outside_by_class,
+    true_frame_boxes,
+    true_frame_draws,
 )
 from sim.sensor.tables import _LEV, quantile
 
@@ -188,43 +188,72 @@ class FittedDetector:
         self.vol_latent = Latents([loc.persistence_volatility])
         self.ghosts = FittedGhosts(sensor, noise, profile, rngs["ghost"])
         self.clutter = FittedClutter(sensor, noise, profile, rngs["clutter"])
+        self._words = self._draw_words()
+        self._const = _Constants(sensor, noise, profile)
+
+    def _draw_words(self) -> tuple:
+        """The generators' addresses the kernels draw from (self.rng keeps them alive)."""
+        return tuple(generator_words(self.rng[k]) for k in
+                     ("detect", "score", "jitter", "volatility", "duplicate"))
+
+    def __getstate__(self):         # a copy or a pickle draws from its own generators
+        return {k: v for k, v in self.__dict__.items() if k != "_words"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._words = self._draw_words()
 
     def __call__(self, truth, xyz, lwh, yaw, r, vis, in_fov) -> list[Boxes]:
-        cfg, prof, n = self.noise, self.profile, xyz.shape[0]
-        ids, frame = np.asarray(truth.ids, np.int64), int(truth.frame)
-        # 2. detect
-        p = detection_probability(prof, self.sensor, r, vis, in_fov, xyz, truth.kind) \
-            * (1.0 - cfg.miss_rate)
-        eps_w = self.rng["detect"].standard_normal((n, 2))
-        w = self.det_latent.step(ids, frame, eps_w)[:, 0]
-        hit = ndtr(w) < p
-        # 3. score (its latent's innovations coupled to the detection latent's: a car near a
-        # miss scores low; c = 0 leaves the draws as they were)
-        eps_z = self.rng["score"].standard_normal((n, 2))
-        c = prof.detection.score_coupling
-        if c:
-            eps_z = -c * eps_w + math.sqrt(1.0 - c * c) * eps_z
-        z = self.score_latent.step(ids, frame, eps_z)[:, 0]
+        """The frame's boxes of each stage: true, duplicates, ghosts, clutter. Two kernels
+        (sim.sensor.kernels.true_frame_draws, true_frame_boxes) do the per-object work and
+        the draws of stages 2-5, in the order the stages drew them one by one; scipy's ndtr,
+        ndtri and the latents' correlation (a BLAS matmul) stay here between them."""
+        prof, c = self.profile, self._const
+        # C-contiguous, of the kernels' dtypes: one compiled signature whatever the source
+        ids, frame = np.ascontiguousarray(truth.ids, np.int64), int(truth.frame)
+        r, vis = np.ascontiguousarray(r, np.float64), np.ascontiguousarray(vis, np.float64)
+        xyz = np.ascontiguousarray(xyz, np.float64)
+        dl, sl = self.det_latent, self.score_latent
+        (p, w, z, eps_j, u_j, eps_v, dl.ids, dl.state, dl.last, sl.ids, sl.state,
+         sl.last) = true_frame_draws(
+            *self._words[:4], c.volatile, ids, frame, c.a.p, c.a.p_hidden, c.a.det_range,
+            c.a.det_visible, r, vis, np.ascontiguousarray(in_fov), c.range_max,
+            c.detect_hidden, xyz[:, 0], xyz[:, 1], c.crop_x, c.crop_scale, c.crop_y, c.a.kinds,
+            np.ascontiguousarray(truth.kind, np.int64), c.keep, dl.ids, dl.state, dl.last, dl.w,
+            dl.rho, sl.ids, sl.state, sl.last, sl.w, sl.rho, c.coupling)
+        # 2. detect: Φ(w) < p
+        nw = ndtr(w)
+        hit = nw < p
+        # 3. score
         lam = prof.detection.score_from_margin
         if lam:     # the score from the detection margin: uniform given detected
-            u = np.clip(1.0 - ndtr(w) / np.maximum(p, 1e-12), 1e-9, 1.0 - 1e-9)
+            u = np.clip(1.0 - nw / np.maximum(p, 1e-12), 1e-9, 1.0 - 1e-9)
             z = math.sqrt(lam) * ndtri(u) + math.sqrt(1.0 - lam) * z
         level = ndtr(z + self.score_shift(r, vis))
-        f = np.empty((n, 8))
-        f[:, X:L], f[:, L:YAW], f[:, YAW] = xyz, lwh, yaw
-        f[:, SCORE] = true_scores(prof, r, vis, level)
-        # 4. jitter
-        f = self.jitter(f, r, vis, level, ids, frame)
-        k = np.flatnonzero(hit)
-        idc = np.empty((k.size, 3), np.int64)
-        idc[:, TRUTH_ID], idc[:, ORIGIN], idc[:, GHOST_ID] = ids[k], ORIGIN_TRUE, -1
-        true = Boxes(f[k], idc)
-        # 5.-7.
-        dup = self.duplicates(true)
+        # 4. jitter: errors from the fitted quantile tables of each box's class (its score
+        # level and visible fraction) at the levels Φ(e) of the per-object latents (x, y, z,
+        # l, w, h, yaw), x and y times σ(r); a knob that is set replaces its tables by a
+        # Gaussian of that σ (sigma_z, size_sigma_rel, yaw_sigma); a volatile profile's
+        # per-object scale is shared by the seven latents (sim.sensor.kernels.jitter_apply)
+        e = self.jitter_latent.step(ids, frame, eps_j)
+        if c.volatile:
+            v = self.vol_latent.step(ids, frame, eps_v)
+            kappa = prof.localisation.volatility
+            u = volatile_cdf(np.exp(kappa * v[:, :1]) * e[:, :7], kappa)
+        else:
+            u = ndtr(e[:, :7])
+        a = c.a
+        tf, ti, df, di = true_frame_boxes(
+            xyz, np.ascontiguousarray(lwh, np.float64), np.ascontiguousarray(yaw, np.float64),
+            r, vis, level, hit,
+            ids, a.ts_q4, _LEV, a.ts_range, a.ts_visible, a.loc_q, a.loc_level, a.loc_visible,
+            np.ascontiguousarray(u), e, u_j, *c.jitter, self._words[4], *c.dup,
+            ORIGIN_TRUE, ORIGIN_DUPLICATE)
+        # 6.-7.
         pose = np.asarray(truth.ego_pose, np.float64)
         ghosts = self.ghosts(frame, float(truth.t), pose,
                              np.asarray(truth.xyz, np.float64)[:, :2])
-        return [true, dup, ghosts, self.clutter()]
+        return [Boxes(tf, ti), Boxes(df, di), ghosts, self.clutter()]
 
     def score_shift(self, r, vis):
         """Extra probit shift of the score level the knobs ask for (none by default):
@@ -241,44 +270,33 @@ class FittedDetector:
         """(N,2) σ of the position error at range r [m]."""
         return xy_sigma(self.profile, self.noise, r)
 
-    def jitter(self, f, r, vis, level, ids, frame):
-        """Errors from the fitted quantile tables of each box's class (its score level and
-        visible fraction) at the levels Φ(e) of the per-object latents (x, y, z, l, w, h, yaw),
-        x and y times σ(r); a knob that is set replaces its tables by a Gaussian of that σ
-        (sigma_z, size_sigma_rel, yaw_sigma)."""
-        cfg, loc, n = self.noise, self.profile.localisation, f.shape[0]
-        rng = self.rng["jitter"]
-        e = self.jitter_latent.step(ids, frame, rng.standard_normal((n, 14)))
-        flip = rng.random(n) < (loc.yaw_flip_prob if cfg.yaw_flip_prob is None
-                                else cfg.yaw_flip_prob)
-        if loc.volatility > 0:          # a per-object scale shared by the seven latents
-            v = self.vol_latent.step(ids, frame, self.rng["volatility"].standard_normal((n, 2)))
-            u = volatile_cdf(np.exp(loc.volatility * v[:, :1]) * e[:, :7], loc.volatility)
+
+class _Constants:
+    """A detector's numbers for its kernels, once: the knobs and the profile's, as the
+    stages read them every frame."""
+
+    def __init__(self, sensor: SensorConfig, cfg: NoiseConfig, prof: FittedProfile):
+        d, loc, dp = prof.detection, prof.localisation, prof.duplicates
+        self.a = _arrays(prof)
+        self.volatile = bool(loc.volatility > 0)
+        self.range_max, self.detect_hidden = float(sensor.range_max), bool(sensor.detect_hidden)
+        self.crop_x, self.crop_scale = float(d.crop_x_m), float(d.crop_scale_m)
+        self.crop_y, self.coupling = float(d.crop_y_m), float(d.score_coupling)
+        self.keep = 1.0 - cfg.miss_rate
+        flip = loc.yaw_flip_prob if cfg.yaw_flip_prob is None else cfg.yaw_flip_prob
+        if loc.error_scale_by_range:      # Localisation.scale_at's bins, or its one factor
+            edges = np.asarray(loc.error_scale_range_edges_m, np.float64)
+            scales = np.asarray(loc.error_scale_by_range, np.float64)
         else:
-            u = ndtr(e[:, :7])
-        a = _arrays(self.profile)
-        err = cell_quantiles(a.loc_q, _LEV, a.loc_level, level, a.loc_visible,
-                             np.asarray(vis, np.float64), np.ascontiguousarray(u))
-        # y and yaw errors are away from x; times the factor (the labels' own error, not
-        # twice); x, y times σ(r) (sim.sensor.kernels.jitter_apply)
+            edges, scales = np.zeros(1), np.full(1, float(loc.error_scale))
         ax = loc.var_x_m2 if cfg.sigma_x is None else cfg.sigma_x ** 2
         ay = loc.var_y_m2 if cfg.sigma_y is None else cfg.sigma_y ** 2
-        r = np.asarray(r, np.float64)
-        return jitter_apply(f, err, e, flip, loc.scale_at(r).astype(np.float64), r, float(ax),
-                            float(loc.var_x_r2), float(ay), float(loc.var_y_r2),
-                            float(cfg.sigma_scale), float(cfg.sigma_range_k), _knob(cfg.sigma_z),
-                            _knob(cfg.size_sigma_rel), _knob(cfg.yaw_sigma))
-
-    def duplicates(self, det: Boxes) -> Boxes:
-        cfg, dp, m = self.noise, self.profile.duplicates, det.f.shape[0]
-        rng = self.rng["duplicate"]
-        u = rng.random((m, 2))
-        n = rng.standard_normal((m, 3))
+        self.jitter = (float(flip), edges, scales, float(ax), float(loc.var_x_r2), float(ay),
+                       float(loc.var_y_r2), float(cfg.sigma_scale), float(cfg.sigma_range_k),
+                       _knob(cfg.sigma_z), _knob(cfg.size_sigma_rel), _knob(cfg.yaw_sigma))
         prob = dp.prob if cfg.duplicate_prob is None else cfg.duplicate_prob
         off = dp.offset_sigma_m if cfg.duplicate_offset is None else cfg.duplicate_offset
-        f, i = duplicates_apply(det.f, det.i, u, n, float(prob), float(off),
-                                _arrays(self.profile).dup_scores, _LEV, ORIGIN_DUPLICATE)
-        return Boxes(f, i)
+        self.dup = (float(prob), float(off), self.a.dup_scores)
 
 
 def _knob(v) -> float:
@@ -374,10 +392,11 @@ def place(u: np.ndarray, pl: Place, sensor: SensorConfig, r_min: float, crop=Non
 
 
 class _ClassPlaces:
-    """`place` for boxes of several classes at once, each with its class's Place: the first
-    draw of every box in one pass (the arithmetic of `_range_bearing`, element by element),
-    then each class's redraws in class order from the generator, as one `place` call per
-    class draws them."""
+    """The Places of several classes as the arrays sim.sensor.kernels.ghost_birth_draws reads
+    (each class's histograms at one offset): `place` for boxes of several classes at once, the
+    first draw of every box in one pass (the arithmetic of `_range_bearing`, element by
+    element), then each class's redraws in class order from the generator, as one `place`
+    call per class draws them."""
 
     def __init__(self, places: list):
         self.places = places
@@ -399,32 +418,6 @@ class _ClassPlaces:
         self.z_mean = np.array([pl.z_mean_m for pl in places], np.float64)
         self.z_sd = np.array([pl.z_sd_m for pl in places], np.float64)
         self.arrs = arrs
-
-    def place(self, u: np.ndarray, cls: np.ndarray, sensor: SensorConfig, crop,
-              rng) -> np.ndarray:
-        """(n, 2) sensor-frame places of boxes of classes cls from uniforms u[:, :2], as
-        `place(u[cls == c], places[c], ...)` gives them for each class c present, in class
-        order (the generator's redraws in that order too; sim.sensor.kernels.class_places)."""
-        n = u.shape[0]
-        fov = math.radians(sensor.fov_deg)
-        th0 = math.radians(sensor.fov_centre_deg) - fov / 2
-        xy = np.empty((n, 2))
-        args = (self.rc, self.r_off, self.n_range, self.redges, self.range_p, self.bc,
-                self.b_off, self.n_bearing, self.bearing_p, th0, fov, xy)
-        rows = np.arange(n)
-        class_places(u, cls, rows, *args)
-        out, count = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
-                                      crop.crop_y_m)
-        start = 0
-        for c in range(len(self.places)):       # the redraws, class by class (see `place`)
-            rows, start = out[start:start + count[c]], start + count[c]
-            for _ in range(20):
-                if rows.size == 0:
-                    break
-                class_places(rng.random((rows.size, 2)), cls, rows, *args)
-                rows = outside_by_class(xy, rows, cls, len(self.places), crop.crop_x_m,
-                                        crop.crop_y_m)[0]
-        return xy
 
 
 def _fov_scale(sensor: SensorConfig, prof: FittedProfile) -> float:
@@ -505,6 +498,22 @@ class FittedGhosts:
                                     np.float64)
         self._tail_logq = np.array([math.log1p(-1.0 / (e + 1.0)) if e > 0 else 0.0
                                     for e in self._tail_extra], np.float64)
+        # the kernels draw from rng (self.rng keeps it alive), and read these once-made values
+        self._words = generator_words(rng)
+        fov = math.radians(sensor.fov_deg)
+        self._fov, self._th0 = fov, math.radians(sensor.fov_centre_deg) - fov / 2
+        p = self.pers
+        self._show_args = (float(p.rho_slow), math.sqrt(1 - p.rho_slow ** 2),
+                           float(p.rho_fast), math.sqrt(1 - p.rho_fast ** 2),
+                           math.sqrt(p.weight_slow), math.sqrt(1 - p.weight_slow), self.appear,
+                           float(fb.max_gap))
+
+    def __getstate__(self):         # a copy or a pickle draws from its own generator
+        return {k: v for k, v in self.__dict__.items() if k != "_words"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._words = generator_words(self.rng)
 
     def _length(self, u: np.ndarray, cls: np.ndarray) -> np.ndarray:
         cfg = self.cfg
@@ -518,56 +527,49 @@ class FittedGhosts:
         return ghost_lengths(u[:, 0], u[:, 1], cls, self._cum, self._c_off, self._c_size,
                              self._tail_extra, self._tail_logq)
 
-    def _born(self, pose, truth_xy):
+    def _born(self, pose, truth_xy) -> np.ndarray:
+        """The state rows (15 columns) of this frame's births that are kept."""
         cfg, rng = self.cfg, self.rng
         if self._births.size == 0:
             self._births = rng.poisson(self.rate, FittedClutter.BLOCK)
         n = int(self._births[0])
         self._births = self._births[1:]
         if n == 0:
-            return
-        u = rng.random((n, 12))
-        share, pl, crop = self._share, self._places, self.prof.detection
-        cls = np.minimum(np.searchsorted(share, u[:, 9] * share[-1], side="right"),
-                         share.size - 1)
-        xy_s = pl.place(u, cls, self.sensor, crop, rng)
+            return np.zeros((0, 15))
+        pl, crop = self._places, self.prof.detection
+        u, cls, xy_s, q = ghost_birth_draws(
+            self._words, n, self._share, pl.rc, pl.r_off, pl.n_range, pl.redges, pl.range_p,
+            pl.bc, pl.b_off, pl.n_bearing, pl.bearing_p, self._th0, self._fov,
+            float(crop.crop_x_m), float(crop.crop_y_m))
         xy = xy_s @ pose[:2, :2].T + pose[:2, 3]
         length = self._length(u[:, 10:12], cls)
-        g = ndtri(np.minimum(np.maximum(u[:, 2:6], 1e-12), 1 - 1e-12))
-        slow, fast = ndtri(np.minimum(np.maximum(u[:, 6:8], 1e-9), 1 - 1e-9)).T
+        g = ndtri(q)        # size and height (:4), the score level's slow and fast parts
         w = self.pers.weight_slow
-        new = ghost_births(xy_s, xy, g, cls, u[:, 8], length, slow, fast,
-                           np.ascontiguousarray(truth_xy, np.float64),
-                           float(cfg.ghost_min_gap) ** 2, float(self.sensor.range_max),
-                           float(cfg.false_min_range), float(crop.crop_x_m),
-                           float(crop.crop_y_m), pl.size_mean, pl.size_sd, pl.z_mean, pl.z_sd,
-                           float(pose[2, 3]), float(cfg.ghost_speed_max), math.sqrt(w),
-                           math.sqrt(1 - w))
-        self.state = np.vstack([self.state, new])
-        self.ids = np.concatenate([self.ids, self.next_id + np.arange(new.shape[0])])
-        self.next_id += new.shape[0]
+        return ghost_births(xy_s, xy, g, cls, u[:, 8], length, g[:, 4], g[:, 5],
+                            np.ascontiguousarray(truth_xy, np.float64),
+                            float(cfg.ghost_min_gap) ** 2, float(self.sensor.range_max),
+                            float(cfg.false_min_range), float(crop.crop_x_m),
+                            float(crop.crop_y_m), pl.size_mean, pl.size_sd, pl.z_mean, pl.z_sd,
+                            float(pose[2, 3]), float(cfg.ghost_speed_max), math.sqrt(w),
+                            math.sqrt(1 - w))
 
     def __call__(self, frame: int, t: float, pose: np.ndarray, truth_xy: np.ndarray) -> Boxes:
         """This frame's ghost boxes: the runs age and move, new ones are born, each run shows
         a box or not (sim.sensor.kernels.ghost_show), those in range and view are placed in
         the sensor frame with position noise and scored from their class's table."""
-        cfg, fb = self.cfg, self.prof.false_boxes
+        cfg = self.cfg
         dt = 0.0 if self.t_last is None else t - self.t_last
         self.t_last = t
         if self.state.shape[0]:
             self.state, self.ids = ghost_age(self.state, self.ids, float(dt))
         n_old = self.state.shape[0]
-        self._born(pose, truth_xy)
-        s, m = self.state, self.state.shape[0]
-        if m == 0:
+        new = self._born(pose, truth_xy)
+        self.state, self.ids, shown, g = ghost_step(
+            self._words, self.state, self.ids, new, self.next_id, n_old, *self._show_args)
+        self.next_id += new.shape[0]
+        s = self.state
+        if s.shape[0] == 0:
             return Boxes.false(np.zeros((0, 8)), ORIGIN_GHOST, np.zeros(0, np.int64))
-        u = self.rng.random(m)
-        g = self.rng.standard_normal((m, 4))
-        p = self.pers
-        shown = ghost_show(s, n_old, u, g, float(p.rho_slow), math.sqrt(1 - p.rho_slow ** 2),
-                           float(p.rho_fast), math.sqrt(1 - p.rho_fast ** 2),
-                           math.sqrt(p.weight_slow), math.sqrt(1 - p.weight_slow), self.appear,
-                           float(fb.max_gap))
         # world -> sensor, in view only
         loc = (s[:, 0:3] - pose[:3, 3]) @ pose[:3, :3]
         lc = self.prof.localisation

@@ -6,8 +6,11 @@ test_sensor_kernels.py compares them with that code, kept there as the reference
 - only the operations numpy did element by element are done here (+, −, ×, /, sqrt, pow,
   comparisons; numba's `np.interp` is numpy's algorithm), in numpy's order, with no fast-math
   (no fused multiply-add);
-- the random draws and scipy's functions (ndtr, ndtri) stay outside, vectorised over the frame:
-  passing a Generator into a kernel costs ~25 µs a call, and scipy cannot be called from numba;
+- scipy's functions (ndtr, ndtri) stay outside, vectorised over the frame (scipy cannot be
+  called from numba); a kernel that draws takes the stage's Generator as `generator_words(rng)`
+  (its bit generator's addresses, a few µs a call, where passing the Generator itself costs
+  numba ~25 µs to unbox) and draws from it with numba's Generator methods, which give numpy's
+  numbers and leave the state where numpy leaves it, in numpy's order;
 - a bin index is numpy's `searchsorted(edges, x, side="right") − 1` clamped to the bins
   (`_bin`: NaN sorts last, as in numpy).
 
@@ -16,8 +19,50 @@ in __pycache__.
 """
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+_GENERATOR = types.NumPyRandomGeneratorType("NumPyRandomGeneratorType")
+_BIT_GENERATOR = types.NumPyRandomBitGeneratorType("bit_generator")
+
+
+def generator_words(rng: np.random.Generator) -> np.ndarray:
+    """The addresses numba's Generator is made of (numba.core.boxing's unboxing reads the same
+    ones from rng.bit_generator.ctypes): state address, state, next_uint64, next_uint32,
+    next_double, bit generator. Valid while rng lives: keep rng referenced beside them."""
+    c = rng.bit_generator.ctypes
+
+    def fn(f):
+        return ctypes.cast(f, ctypes.c_void_p).value
+
+    return np.array([c.state_address, c.state.value, fn(c.next_uint64), fn(c.next_uint32),
+                     fn(c.next_double), c.bit_generator.value], np.uintp)
+
+
+@intrinsic
+def as_generator(typingctx, words):
+    """numba's Generator over the bit generator of `generator_words` (no Python object behind
+    it: nothing to unbox, nothing to reference-count)."""
+
+    def codegen(context, builder, sig, args):
+        arr = context.make_array(sig.args[0])(context, builder, args[0])
+
+        def word(i):
+            return builder.load(cgutils.gep_inbounds(builder, arr.data, i))
+
+        bg = cgutils.create_struct_proxy(_BIT_GENERATOR)(context, builder)
+        bg.state_address, bg.state = word(0), word(1)
+        bg.fnptr_next_uint64, bg.fnptr_next_uint32 = word(2), word(3)
+        bg.fnptr_next_double, bg.bit_generator = word(4), word(5)
+        g = cgutils.create_struct_proxy(_GENERATOR)(context, builder)
+        g.bit_generator = bg._getvalue()
+        return g._getvalue()
+
+    return _GENERATOR(words), codegen
 
 
 @njit(cache=True)
@@ -61,9 +106,15 @@ def class_quantiles(tables, levels, cls, u):
 
 
 @njit(cache=True)
+def _lt(a, b):
+    """numpy's sort order: a < b, NaN after every number (NaNs equal among themselves)."""
+    return a < b or (b != b and a == a)
+
+
+@njit(cache=True)
 def _stable_order(keys):
-    """np.argsort(keys, kind='stable') of int64 keys: a bottom-up merge sort (equal keys
-    keep their order)."""
+    """np.argsort(keys, kind='stable') of int64 or float64 keys: a bottom-up merge sort (equal
+    keys keep their order; NaN last, as numpy sorts it)."""
     n = keys.size
     order = np.arange(n)
     tmp = np.empty(n, np.int64)
@@ -75,7 +126,7 @@ def _stable_order(keys):
             hi = min(lo + 2 * width, n)
             i, j, k = lo, mid, lo
             while i < mid and j < hi:
-                if keys[order[j]] < keys[order[i]]:
+                if _lt(keys[order[j]], keys[order[i]]):
                     tmp[k] = order[j]
                     j += 1
                 else:
@@ -269,6 +320,45 @@ def outside_by_class(xy, rows, cls, n_cls, crop_x, crop_y):
 
 
 @njit(cache=True)
+def ghost_birth_draws(words, n, share, rc, r_off, n_range, redges, range_p, bc, b_off,
+                      n_bearing, bearing_p, th0, fov, crop_x, crop_y):
+    """The draws of n ghost births from the ghost stage's generator (`generator_words`), as
+    sim.sensor.detector.FittedGhosts drew them in numpy: uniforms u (n, 12), each birth's
+    class from the shares' cumulative sums at u[:, 9], its sensor-frame place (class_places),
+    and the places beyond the crop drawn again, class by class in class order, up to 20 times.
+    Returns (u, cls, xy (n, 2), u[:, 2:6] clipped to [1e-12, 1 − 1e-12] and u[:, 6:8] to
+    [1e-9, 1 − 1e-9] (n, 6): the levels of Φ⁻¹ for size, height and the score level's parts)."""
+    rng = as_generator(words)
+    u = rng.random((n, 12))
+    ns = share.size
+    cls = np.empty(n, np.int64)
+    for a in range(n):
+        cls[a] = min(_count_le(share, 0, ns, u[a, 9] * share[ns - 1]), ns - 1)
+    xy = np.empty((n, 2))
+    n_cls = r_off.size
+    rows = np.arange(n)
+    class_places(u, cls, rows, rc, r_off, n_range, redges, range_p, bc, b_off, n_bearing,
+                 bearing_p, th0, fov, xy)
+    out, count = outside_by_class(xy, rows, cls, n_cls, crop_x, crop_y)
+    start = 0
+    for c in range(n_cls):
+        rows = out[start:start + count[c]].copy()
+        start += count[c]
+        for _ in range(20):
+            if rows.size == 0:
+                break
+            class_places(rng.random((rows.size, 2)), cls, rows, rc, r_off, n_range, redges,
+                         range_p, bc, b_off, n_bearing, bearing_p, th0, fov, xy)
+            rows = outside_by_class(xy, rows, cls, n_cls, crop_x, crop_y)[0]
+    q = np.empty((n, 6))
+    for a in range(n):
+        for j in range(6):
+            lo = 1e-12 if j < 4 else 1e-9
+            q[a, j] = _minimum(_maximum(u[a, 2 + j], lo), 1 - lo)
+    return u, cls, xy, q
+
+
+@njit(cache=True)
 def ghost_lengths(u0, u1, cls, cum, c_off, c_size, tail_extra, tail_logq):
     """Run lengths [frames] from the classes' length histograms (cumulative, concatenated):
     2 + the bin of u0, the tail bin (the last) plus a geometric floor(log1p(−u1) / log1p(−q))
@@ -378,6 +468,32 @@ def ghost_show(s, n_old, u, g, rho_slow, c_slow, rho_fast, c_fast, sw, sf, appea
         s[a, 11] = 0.0 if sh else s[a, 11] + 1
         s[a, 10] -= 1
     return shown
+
+
+@njit(cache=True)
+def ghost_step(words, state, ids, new, next_id, n_old, rho_slow, c_slow, rho_fast, c_fast, sw,
+               sf, appear, max_gap):
+    """The runs `state` (ids) with the births `new` appended (ids from next_id on), then, when
+    there is a run, this frame's uniforms (m,) and normals (m, 4) from the ghost stage's
+    generator (`generator_words`) and `ghost_show`. Returns (state, ids, shown, normals)."""
+    n0, nn = state.shape[0], new.shape[0]
+    m = n0 + nn
+    s = np.empty((m, 15))
+    out_ids = np.empty(m, np.int64)
+    for a in range(n0):
+        s[a] = state[a]
+        out_ids[a] = ids[a]
+    for a in range(nn):
+        s[n0 + a] = new[a]
+        out_ids[n0 + a] = next_id + a
+    if m == 0:
+        return s, out_ids, np.empty(0, np.bool_), np.empty((0, 4))
+    rng = as_generator(words)
+    u = rng.random(m)
+    g = rng.standard_normal((m, 4))
+    shown = ghost_show(s, n_old, u, g, rho_slow, c_slow, rho_fast, c_fast, sw, sf, appear,
+                       max_gap)
+    return s, out_ids, shown, g
 
 
 @njit(cache=True)
@@ -494,3 +610,152 @@ def duplicates_apply(f, i, u, g, prob, off, scores, levels, origin):
             io[q, 1] = origin
             q += 1
     return fo, io
+
+
+# ------------------------------------------------------------------- a frame's true boxes
+@njit(cache=True)
+def _expit(x):
+    """scipy.special.expit of one float: 1 / (1 + exp(−x)) (its formula, the same numbers:
+    tests/sim/sensor/test_sensor_kernels.py checks it)."""
+    return 1.0 / (1.0 + np.exp(-x))
+
+
+@njit(cache=True)
+def true_frame_draws(w_det, w_score, w_jitter, w_vol, volatile, ids, frame, p_tab, p_hidden,
+                     det_range, det_visible, r, vis, in_fov, range_max, detect_hidden, x, y,
+                     crop_x, crop_scale, crop_y, kinds, kind, keep, det_ids, det_state,
+                     det_last, det_w, det_rho, sc_ids, sc_state, sc_last, sc_w, sc_rho,
+                     coupling):
+    """The first part of a frame of sim.sensor.detector.FittedDetector: P(detected) of the
+    truth boxes (detection_table, expit, detection_finish, times `keep` = 1 − miss_rate), the
+    frame's draws of the detect, score, jitter (normals (n, 14), then uniforms (n,)) and, when
+    `volatile`, volatility stages from their generators (`generator_words`), the detection
+    latent's step, the score latent's innovations coupled to it (when coupling != 0) and its
+    step. Returns (p, w, z, jitter normals, jitter uniforms, volatility normals, the detection
+    latent's new (ids, state, last), the score latent's)."""
+    n = ids.size
+    p0, arg = detection_table(p_tab, p_hidden, det_range, det_visible, r, vis, in_fov,
+                              range_max, detect_hidden, x, crop_x, crop_scale)
+    crop = np.empty(n)
+    for a in range(n):
+        crop[a] = _expit(arg[a])
+    p = detection_finish(p0, crop, y, crop_y, kinds, kind)
+    for a in range(n):
+        p[a] = p[a] * keep
+    eps_w = as_generator(w_det).standard_normal((n, 2))
+    eps_z = as_generator(w_score).standard_normal((n, 2))
+    jr = as_generator(w_jitter)
+    eps_j = jr.standard_normal((n, 14))
+    u_j = jr.random(n)
+    eps_v = as_generator(w_vol).standard_normal((n, 2)) if volatile else np.empty((0, 2))
+    if coupling != 0:
+        sq = np.sqrt(1.0 - coupling * coupling)
+        for a in range(n):
+            for j in range(2):
+                eps_z[a, j] = (-coupling) * eps_w[a, j] + sq * eps_z[a, j]
+    w, d_ids, d_state, d_last = latents_step(det_ids, det_state, det_last, ids, frame,
+                                             eps_w.reshape((n, 2, 1)), det_w, det_rho)
+    z, s_ids, s_state, s_last = latents_step(sc_ids, sc_state, sc_last, ids, frame,
+                                             eps_z.reshape((n, 2, 1)), sc_w, sc_rho)
+    return (p, w[:, 0].copy(), z[:, 0].copy(), eps_j, u_j, eps_v, d_ids, d_state, d_last,
+            s_ids, s_state, s_last)
+
+
+@njit(cache=True)
+def true_frame_boxes(xyz, lwh, yaw, r, vis, level, hit, ids, ts_q4, levels, ts_range,
+                     ts_visible, loc_q, loc_level, loc_visible, u, e, u_flip, flip_prob,
+                     scale_edges, scale_by_range, ax, bx, ay, by, sigma_scale, range_k,
+                     sigma_z, size_sigma_rel, yaw_sigma, w_dup, dup_prob, dup_off, dup_scores,
+                     origin_true, origin_dup):
+    """The second part of a frame of sim.sensor.detector.FittedDetector: the truth boxes
+    scored (their true-score tables at `level`), jittered (the localisation tables at the
+    latents' levels u, jitter_apply; flipped where u_flip < flip_prob; the error scale of
+    each box's range bin, scale_edges / scale_by_range), the detected ones (`hit`) kept as
+    origin_true boxes of their truth id, then the duplicate stage's draws (uniforms (m, 2),
+    normals (m, 3), `generator_words`) and `duplicates_apply`. Returns (true f, i, duplicate
+    f, i)."""
+    n = r.size
+    f = np.empty((n, 8))
+    sc = cell_quantiles(ts_q4, levels, ts_range, r, ts_visible, vis, level.reshape((n, 1)))
+    scale = np.empty(n)
+    flip = np.empty(n, np.bool_)
+    for a in range(n):
+        for j in range(3):
+            f[a, j] = xyz[a, j]
+            f[a, 3 + j] = lwh[a, j]
+        f[a, 6] = yaw[a]
+        f[a, 7] = sc[a, 0]
+        scale[a] = scale_by_range[_bin(scale_edges, r[a])]
+        flip[a] = u_flip[a] < flip_prob
+    err = cell_quantiles(loc_q, levels, loc_level, level, loc_visible, vis, u)
+    out = jitter_apply(f, err, e, flip, scale, r, ax, bx, ay, by, sigma_scale, range_k,
+                       sigma_z, size_sigma_rel, yaw_sigma)
+    m = 0
+    for a in range(n):
+        if hit[a]:
+            m += 1
+    tf = np.empty((m, 8))
+    ti = np.empty((m, 3), np.int64)
+    q = 0
+    for a in range(n):
+        if hit[a]:
+            tf[q] = out[a]
+            ti[q, 0] = ids[a]
+            ti[q, 1] = origin_true
+            ti[q, 2] = -1
+            q += 1
+    rng = as_generator(w_dup)
+    ud = rng.random((m, 2))
+    gd = rng.standard_normal((m, 3))
+    df, di = duplicates_apply(tf, ti, ud, gd, dup_prob, dup_off, dup_scores, levels, origin_dup)
+    return tf, ti, df, di
+
+
+# ------------------------------------------------------------------------- the frame's join
+@njit(cache=True)
+def _rows_into(fp, ip, f, i, q):
+    """fp, ip's rows into f, i from row q on; returns the next row."""
+    for a in range(fp.shape[0]):
+        for j in range(8):
+            f[q, j] = fp[a, j]
+        for j in range(3):
+            i[q, j] = ip[a, j]
+        q += 1
+    return q
+
+
+@njit(cache=True)
+def frame_join(f0, i0, f1, i1, f2, i2, f3, i3):
+    """sim.sensor.model._frame's join of four stages' boxes (f (m, 8) float64, i (m, 3)
+    int64 each): all rows ordered by descending score, stably (np.argsort(−score,
+    kind='stable')), as the columns a frame holds: (xyz (M, 3), lwh (M, 3), yaw, score,
+    truth_id, origin (int8), ghost_id)."""
+    n = f0.shape[0] + f1.shape[0] + f2.shape[0] + f3.shape[0]
+    f = np.empty((n, 8))
+    i = np.empty((n, 3), np.int64)
+    q = _rows_into(f0, i0, f, i, 0)
+    q = _rows_into(f1, i1, f, i, q)
+    q = _rows_into(f2, i2, f, i, q)
+    q = _rows_into(f3, i3, f, i, q)
+    key = np.empty(n)
+    for a in range(n):
+        key[a] = -f[a, 7]
+    order = _stable_order(key)
+    xyz = np.empty((n, 3))
+    lwh = np.empty((n, 3))
+    yaw = np.empty(n)
+    score = np.empty(n)
+    tid = np.empty(n, np.int64)
+    origin = np.empty(n, np.int8)
+    gid = np.empty(n, np.int64)
+    for q in range(n):
+        a = order[q]
+        for j in range(3):
+            xyz[q, j] = f[a, j]
+            lwh[q, j] = f[a, 3 + j]
+        yaw[q] = f[a, 6]
+        score[q] = f[a, 7]
+        tid[q] = i[a, 0]
+        origin[q] = np.int8(i[a, 1])
+        gid[q] = i[a, 2]
+    return xyz, lwh, yaw, score, tid, origin, gid

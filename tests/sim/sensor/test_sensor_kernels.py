@@ -8,14 +8,16 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as hst
+from numba import njit
 
 import sim.sensor.detector as detector
+import sim.sensor.model as model
 from sim.base.frames import KIND_CODE, TruthFrame
 from sim.sensor import PROFILES, NoiseConfig, SensorConfig, SensorModel
 from sim.sensor.config import FITTED_PROFILES
 from sim.sensor.detector import Latents, _arrays, true_scores
 from sim.sensor.fitted import Persistence
-from sim.sensor.kernels import cell_quantiles, class_quantiles
+from sim.sensor.kernels import as_generator, cell_quantiles, class_quantiles, generator_words
 from sim.sensor.tables import _LEV, LEVELS
 from tests.sim.sensor import reference_detector as ref
 
@@ -130,10 +132,12 @@ def _run(frames, name, seed, noise, sensor=None):
 def _reference(monkeypatch):
     monkeypatch.setattr(detector, "Latents", ref.Latents)
     monkeypatch.setattr(detector, "true_scores", ref.true_scores)
-    monkeypatch.setattr(detector.FittedDetector, "jitter", ref.jitter)
-    monkeypatch.setattr(detector.FittedDetector, "duplicates", ref.duplicates)
+    monkeypatch.setattr(detector.FittedDetector, "__call__", ref.call)
+    monkeypatch.setattr(detector.FittedDetector, "jitter", ref.jitter, raising=False)
+    monkeypatch.setattr(detector.FittedDetector, "duplicates", ref.duplicates, raising=False)
     monkeypatch.setattr(detector, "detection_probability", ref.detection_probability)
     monkeypatch.setattr(detector, "FittedGhosts", ref.FittedGhosts)
+    monkeypatch.setattr(model, "_frame", ref.frame)
 
 
 @pytest.mark.parametrize("name", FITTED_PROFILES)
@@ -179,3 +183,100 @@ def test_the_latents_sort_is_numpys_stable_argsort(keys):
     from sim.sensor.kernels import _stable_order
     k = np.asarray(keys, np.int64)
     _same(_stable_order(k), np.argsort(k, kind="stable"))
+
+
+@njit
+def _draw_sample(words, n, lam):
+    """Draws of the kinds the kernels make, in one order."""
+    rng = as_generator(words)
+    return (rng.random((n, 12)), rng.standard_normal((n, 4)), rng.poisson(lam, n),
+            rng.random(n))
+
+
+@settings(max_examples=20, **SETTINGS)
+@given(seed=hst.integers(0, 2**32 - 1), n=hst.integers(0, 50), lam=hst.floats(0.0, 30.0))
+def test_a_kernel_draws_numpys_numbers_from_the_generator_words(seed, n, lam):
+    """A kernel given generator_words(rng) draws what rng draws, in the same order, and leaves
+    rng where numpy's calls leave it (the next draws, in numpy, agree too)."""
+    a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+    u, g, k, rows = _draw_sample(generator_words(a), n, lam)
+    _same(u, b.random((n, 12)))
+    _same(g, b.standard_normal((n, 4)))
+    _same(k, b.poisson(lam, n))
+    _same(rows, b.random(n))
+    _same(a.standard_normal(7), b.standard_normal(7))
+
+
+@pytest.mark.parametrize("detection, localisation", [
+    (dict(score_coupling=0.4, score_from_margin=0.5),
+     dict(volatility=0.0, error_scale_by_range=(), error_scale_range_edges_m=())),
+    (dict(score_coupling=0.7), dict(error_scale=1.3, error_scale_by_range=(),
+                                    error_scale_range_edges_m=())),
+])
+def test_the_profile_options_no_built_in_profile_sets_are_byte_identical(
+        monkeypatch, detection, localisation):
+    """Score coupling, the score from the margin, no volatility, one error scale: the kernels'
+    branches the built-in profiles (all volatile, all scaled by range) do not take."""
+    import dataclasses
+
+    import sim.sensor.profiles as profiles
+    base = PROFILES["casa"]
+    prof = dataclasses.replace(
+        base, detection=dataclasses.replace(base.detection, **detection),
+        localisation=dataclasses.replace(base.localisation, **localisation))
+    monkeypatch.setattr(profiles, "get_profile", lambda name: prof)
+    _compare(monkeypatch, _scene(np.random.default_rng(3), 40), "casa", 5, {})
+
+
+def test_expit_is_scipys():
+    from scipy.special import expit
+
+    from sim.sensor.kernels import _expit
+    x = np.concatenate([np.random.default_rng(0).standard_normal(20000) * 4,
+                        np.linspace(-800, 800, 20001), [0.0, -0.0, np.inf, -np.inf]])
+    _same(np.array([_expit(v) for v in x]), expit(x))
+
+
+@settings(max_examples=60, **SETTINGS)
+@given(seed=hst.integers(0, 2**32 - 1), sizes=hst.lists(hst.integers(0, 30), min_size=4,
+                                                        max_size=4))
+def test_the_frames_join_is_numpys(seed, sizes):
+    """Four stages' boxes joined by descending score, ties (equal scores, 0 and −0) in stage
+    and row order, as numpy's stable argsort gives them."""
+    from sim.sensor.boxes import Boxes
+    rng = np.random.default_rng(seed)
+    parts = []
+    for m in sizes:
+        f = rng.normal(0, 20, (m, 8))
+        f[:, 7] = rng.choice([0.0, -0.0, 0.5, 1.0, -3.25, 7.0], m) if seed % 2 else \
+            rng.normal(0, 1, m)
+        parts.append(Boxes(f, rng.integers(-1, 50, (m, 3))))
+    vis, ev = rng.random(5), rng.random(5) < 0.5
+    a, b = model._frame(parts, vis, ev, 3), ref.frame(parts, vis, ev, 3)
+    for key in ("truth_id", "origin", "ghost_id", "visible", "evaluable"):
+        _same(getattr(a, key), getattr(b, key))
+    for key in ("xyz", "lwh", "yaw", "score"):
+        _same(getattr(a.detections, key), getattr(b.detections, key))
+    assert a.frame == b.frame == 3
+
+
+def test_a_copied_or_pickled_sensor_draws_from_its_own_generators():
+    """The kernels draw through the generators' addresses: a deep copy or a pickle of a
+    SensorModel takes its own (the copy's frames equal the original's, and drawing them
+    leaves the original's generators alone)."""
+    import copy
+    import pickle
+    frames = _scene(np.random.default_rng(4), 12)
+    m = SensorModel(SensorConfig(fov_deg=360.0), NoiseConfig(profile="casa"), (),
+                    np.random.SeedSequence(9))
+    for tf in frames[:6]:
+        m.observe(tf)
+    twins = [copy.deepcopy(m), pickle.loads(pickle.dumps(m))]
+    later = [[t.observe(tf) for tf in frames[6:]] for t in twins]
+    mine = [m.observe(tf) for tf in frames[6:]]
+    for other in later:
+        for a, b in zip(mine, other, strict=True):
+            _same(a.detections.xyz, b.detections.xyz)
+            _same(a.detections.score, b.detections.score)
+            _same(a.origin, b.origin)
+    assert sum(len(a.detections) for a in mine) > 50
