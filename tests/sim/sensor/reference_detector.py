@@ -50,7 +50,12 @@ class Latents:
             i = np.minimum(np.searchsorted(self.ids, ids), self.ids.size - 1)
             known = self.ids[i] == ids
             g = np.maximum(frame - self.last[i[known]], 1)[:, None, None]
-            r = self.rho[None] ** g
+            # The one change from the pre-kernel code: pow element by element. numpy's power
+            # squares (x*x) when the exponent is one value broadcast (here: one known id) and
+            # it is 2, instead of calling pow, so the old code gave rho*rho (<= 1 ulp off
+            # pow(rho, 2)) when one known id came back after a gap of 2 frames; the kernel
+            # computes pow(rho, g) always (no committed output was affected: .ci/same-outputs).
+            r = np.vectorize(math.pow, otypes=[float])(self.rho[None], g)
             new[known] = r * self.state[i[known]] + np.sqrt(1.0 - r * r) * eps[known]
             keep[i[known]] = False
         self.ids = np.concatenate([self.ids[keep], ids])
