@@ -5,8 +5,9 @@ set: {output: online, alpha_legit: 0.8314, alpha_nconf: 0.9444, alpha_conf: 0.05
   score_floor: 0.3342}
 tuned:
   objective: HOTA
-  value: 0.791424
-  start_value: 0.701034
+  value: 79.142391
+  start_value: 70.103386
+  units: {rates: percent}
   best_trial: 199
   trials: 200
   budget: 200
@@ -27,9 +28,9 @@ tuned:
     sigma: {low: 0.5, high: 6}
     sigma_est_certainty: {low: 0.5, high: 50, log: true}
     score_floor: {low: 0.001, high: 7.455116, log: true}
-  metrics: {HOTA: 0.791424, DetA: 0.759602, AssA: 0.826523, MOTA: 0.842203, IDF1: 0.914333, IDSW: 26,
+  metrics: {HOTA: 79.142391, DetA: 75.960195, AssA: 82.652332, MOTA: 84.220254, IDF1: 91.433257, IDSW: 26,
     FP: 779, FN: 1671, TP: 14020, latency: 1.771505, never_reported: 7, fp: 779}
-  date: '2026-12-15'
+  date: '2026-12-24'
   robmot_version: 0.1.0
   command: robmot tune --detections data/kitti/detections/casa --calib data/kitti/calib --preset casa
     --set output=online --workers 2 --out out/online_tuning/casa-online.yaml

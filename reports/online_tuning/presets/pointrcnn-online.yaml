@@ -5,8 +5,9 @@ set: {output: online, alpha_legit: 4.329, alpha_nconf: 1.617, alpha_conf: 0.6113
   score_floor: 0.0475}
 tuned:
   objective: HOTA
-  value: 0.739857
-  start_value: 0.683611
+  value: 73.98571
+  start_value: 68.361122
+  units: {rates: percent}
   best_trial: 139
   trials: 200
   budget: 200
@@ -27,9 +28,9 @@ tuned:
     sigma: {low: 0.5, high: 6}
     sigma_est_certainty: {low: 0.5, high: 50, log: true}
     score_floor: {low: 0.001, high: 14.28166, log: true}
-  metrics: {HOTA: 0.739857, DetA: 0.697176, AssA: 0.786575, MOTA: 0.785418, IDF1: 0.88067, IDSW: 23, FP: 906,
-    FN: 2438, TP: 13253, latency: 3.221311, never_reported: 13, fp: 906}
-  date: '2026-12-15'
+  metrics: {HOTA: 73.98571, DetA: 69.71757, AssA: 78.657531, MOTA: 78.541839, IDF1: 88.067002, IDSW: 23,
+    FP: 906, FN: 2438, TP: 13253, latency: 3.221311, never_reported: 13, fp: 906}
+  date: '2026-12-24'
   robmot_version: 0.1.0
   command: robmot tune --detections data/kitti/detections/pointrcnn --calib data/kitti/calib --preset
     pointrcnn --set output=online --workers 2 --out out/online_tuning/pointrcnn-online.yaml

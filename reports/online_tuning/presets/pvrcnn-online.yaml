@@ -5,8 +5,9 @@ set: {output: online, alpha_legit: 1.007, alpha_nconf: 1.416, alpha_conf: 0.9823
   score_floor: 6.038}
 tuned:
   objective: HOTA
-  value: 0.759924
-  start_value: 0.707541
+  value: 75.992395
+  start_value: 70.754116
+  units: {rates: percent}
   best_trial: 26
   trials: 200
   budget: 200
@@ -27,9 +28,9 @@ tuned:
     sigma: {low: 0.5, high: 6}
     sigma_est_certainty: {low: 0.5, high: 50, log: true}
     score_floor: {low: 0.001, high: 7.948678, log: true}
-  metrics: {HOTA: 0.759924, DetA: 0.720155, AssA: 0.803842, MOTA: 0.796635, IDF1: 0.889985, IDSW: 42,
+  metrics: {HOTA: 75.992395, DetA: 72.015512, AssA: 80.384205, MOTA: 79.663501, IDF1: 88.99852, IDSW: 42,
     FP: 1086, FN: 2063, TP: 13628, latency: 2.27248, never_reported: 12, fp: 1086}
-  date: '2026-12-15'
+  date: '2026-12-24'
   robmot_version: 0.1.0
   command: robmot tune --detections data/kitti/detections/pvrcnn --calib data/kitti/calib --preset pvrcnn
     --set output=online --workers 2 --out out/online_tuning/pvrcnn-online.yaml

@@ -5,8 +5,9 @@ set: {output: online, alpha_legit: 0.06576, alpha_nconf: 0.0757, alpha_conf: -0.
   score_floor: 0.01668}
 tuned:
   objective: HOTA
-  value: 0.75195
-  start_value: 0.528799
+  value: 75.194976
+  start_value: 52.87994
+  units: {rates: percent}
   best_trial: 176
   trials: 200
   budget: 200
@@ -27,9 +28,9 @@ tuned:
     sigma: {low: 0.5, high: 6}
     sigma_est_certainty: {low: 0.5, high: 50, log: true}
     score_floor: {low: 0.001, high: 2.75966, log: true}
-  metrics: {HOTA: 0.75195, DetA: 0.716839, AssA: 0.790624, MOTA: 0.805685, IDF1: 0.89351, IDSW: 35, FP: 747,
-    FN: 2267, TP: 13424, latency: 3.419619, never_reported: 12, fp: 747}
-  date: '2026-12-15'
+  metrics: {HOTA: 75.194976, DetA: 71.683923, AssA: 79.062416, MOTA: 80.568479, IDF1: 89.351015, IDSW: 35,
+    FP: 747, FN: 2267, TP: 13424, latency: 3.419619, never_reported: 12, fp: 747}
+  date: '2026-12-24'
   robmot_version: 0.1.0
   command: robmot tune --detections data/kitti/detections/second --calib data/kitti/calib --preset second
     --set output=online --workers 2 --out out/online_tuning/second-online.yaml
