@@ -73,6 +73,13 @@ def _frame(parts: list[Boxes], vis: np.ndarray, evaluable: np.ndarray,
         return SensorFrame(detections=Detections(xyz, lwh, yaw, score), truth_id=tid,
                            origin=origin, ghost_id=gid, visible=vis, evaluable=evaluable,
                            frame=int(frame))
+    return join_numpy(parts, vis, evaluable, frame)
+
+
+def join_numpy(parts: list[Boxes], vis: np.ndarray, evaluable: np.ndarray,
+               frame: int = 0) -> SensorFrame:
+    """`_frame` in numpy, for any number of stages and dtypes (and the join the kernel is
+    tested against, tests/sim/sensor/test_sensor_kernels.py)."""
     f = np.concatenate([b.f for b in parts])
     i = np.concatenate([b.i for b in parts])
     order = np.argsort(-f[:, SCORE], kind="stable")

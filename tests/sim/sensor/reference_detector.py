@@ -8,8 +8,7 @@ import math
 import numpy as np
 from scipy.special import expit, ndtr, ndtri
 
-from robmot.types import Detections
-from sim.base.frames import ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE, SensorFrame
+from sim.base.frames import ORIGIN_DUPLICATE, ORIGIN_GHOST, ORIGIN_TRUE
 from sim.base.geometry import wrap_angle
 from sim.sensor.boxes import GHOST_ID, ORIGIN, SCORE, TRUTH_ID, YAW, Boxes, L, X, Y, Z
 from sim.sensor.config import NoiseConfig, SensorConfig
@@ -23,6 +22,7 @@ from sim.sensor.detector import (
     xy_sigma,
 )
 from sim.sensor.fitted import ERROR_CHANNELS, FittedProfile, volatile_cdf
+from sim.sensor.model import join_numpy
 from sim.sensor.tables import quantile
 
 
@@ -415,14 +415,5 @@ __all__ = ["Latents", "detection_probability", "duplicates", "true_scores", "loc
            "jitter", "ghost_scores", "FittedGhosts"]
 
 
-def frame(parts: list[Boxes], vis: np.ndarray, evaluable: np.ndarray,
-          frame: int = 0) -> SensorFrame:
-    """sim.sensor.model._frame as it was: the join in numpy."""
-    f = np.concatenate([b.f for b in parts])
-    i = np.concatenate([b.i for b in parts])
-    order = np.argsort(-f[:, SCORE], kind="stable")
-    f, i = f[order], i[order]
-    det = Detections(f[:, X:L], f[:, L:YAW], f[:, YAW], f[:, SCORE])
-    return SensorFrame(detections=det, truth_id=i[:, TRUTH_ID].copy(),
-                       origin=i[:, ORIGIN].astype(np.int8), ghost_id=i[:, GHOST_ID].copy(),
-                       visible=vis, evaluable=evaluable, frame=int(frame))
+# sim.sensor.model._frame as it was, the join in numpy: its numpy path, kept in the product
+frame = join_numpy
