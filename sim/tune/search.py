@@ -157,6 +157,7 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress, db) -> None:
     from optuna.trial import TrialState  # optional: optuna (the testbed extra)
 
     dists = spec.space.distributions()
+    in_fractions = _in_fractions(study)         # see Units in the module docstring
     best = max(done, key=lambda t: (t.value, -t.number)) if done else None
     while len(done) < spec.budget:
         k = min(pool.workers, spec.budget - len(done))
@@ -182,7 +183,7 @@ def _batches(study, spec: SearchSpec, pool, done: list, progress, db) -> None:
             value = r["value"]
             r = {**r, "value": float(value) if value is not None and math.isfinite(value)
                  else _WORST}
-            stored = _to_study(r, study)
+            stored = _scaled(r, in_fractions, lambda v: v / 100.0)   # as the study stores it
             with _journal(db):
                 t.set_user_attr("values", v)
                 t.set_user_attr("record", stored)
@@ -296,28 +297,20 @@ def _open(db: Path, spec: SearchSpec):
     return study
 
 
-def _fraction_keys(study, record: dict) -> frozenset:
-    """The keys of a record the study stores as fractions: none for a study made now
-    (``units``); for one made before, the rates and the value (when the objective is a rate)."""
-    if study.user_attrs.get("units") == UNITS:
-        return frozenset()
-    objective = (study.user_attrs.get("settings") or {}).get("objective")
-    return frozenset(k for k in record if is_rate(k) or (k == "value" and is_rate(objective)))
+def _in_fractions(study) -> Callable[[str], bool]:
+    """Which record keys the study stores as fractions: none for a study made now (``units``);
+    for one made before, the rates and the value (when the objective is a rate). Read once a
+    study, not once a record."""
+    attrs = study.user_attrs
+    if attrs.get("units") == UNITS:
+        return lambda k: False
+    value_too = is_rate((attrs.get("settings") or {}).get("objective"))
+    return lambda k: is_rate(k) or (k == "value" and value_too)
 
 
-def _scaled(record: dict, keys: frozenset, f) -> dict:
-    return {k: f(v) if k in keys and isinstance(v, float) and v != _WORST else v
+def _scaled(record: dict, in_fractions: Callable[[str], bool], f) -> dict:
+    return {k: f(v) if in_fractions(k) and isinstance(v, float) and v != _WORST else v
             for k, v in record.items()}
-
-
-def _to_study(record: dict, study) -> dict:
-    """A record (percent) as the study stores it (see Units in the module docstring)."""
-    return _scaled(record, _fraction_keys(study, record), lambda v: v / 100.0)
-
-
-def _from_study(record: dict, study) -> dict:
-    """A stored record in percent (see Units in the module docstring)."""
-    return _scaled(record, _fraction_keys(study, record), to_percent)
 
 
 def read_trials(db) -> list[Trial]:
@@ -349,10 +342,11 @@ def _complete(study) -> list[Trial]:
     from optuna.trial import TrialState  # optional: optuna (the testbed extra)
 
     out = []
+    in_fractions = _in_fractions(study)
     for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
         done = t.datetime_complete.isoformat(timespec="seconds") if t.datetime_complete else ""
         out.append(Trial(t.number, dict(t.user_attrs["values"]),
-                         _from_study(dict(t.user_attrs["record"]), study),
+                         _scaled(dict(t.user_attrs["record"]), in_fractions, to_percent),
                          bool(t.user_attrs.get("start", False)), done))
     return sorted(out, key=lambda t: t.number)
 
